@@ -1,0 +1,18 @@
+"""Decentralized control laws, registered explicitly by name.
+
+A controller is a class: `__init__(**params)` takes its `[controller]` table
+(minus `name`), `reset(n, rng)` is called once before period 0 and
+`step(perception) -> Command` once per period. It may expose `coordination`
+(the (n,) coordination variables after the last step, with `circular = True`
+when they are angles to compare circularly) and `weight_matrix` (the sparse W
+of the last step). Controllers import numpy, scipy and `sim2d.types` only.
+"""
+
+from controllers.consensus import Consensus
+from controllers.weights import SCHEMES
+from sim2d.types import Registry
+
+CONTROLLERS: Registry[type] = Registry("controller")
+CONTROLLERS.register("consensus")(Consensus)
+
+__all__ = ["CONTROLLERS", "SCHEMES", "Consensus"]

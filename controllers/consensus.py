@@ -1,0 +1,63 @@
+"""Nearest-neighbour heading consensus: the linear rule and Vicsek's vector average."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controllers.weights import SCHEMES, consensus_weights
+from sim2d.types import Command, Perception
+
+RULES = ("jadbabaie", "vicsek")
+
+
+class Consensus:
+    """Heading consensus by weighted nearest-neighbour averaging.
+
+    ## Reference
+    `rule = "jadbabaie"`: phi_i(k+1) = sum_j W_ij(k) phi_j(k), the linear
+    average of real-valued coordination variables (Jadbabaie, Lin & Morse
+    2003; the report's eq. sim_jadbabie / sim_weighted_avg). It averages angles
+    as numbers, so it means what it says only for headings inside a half-open
+    interval shorter than pi (the report uses [0, pi)).
+
+    `rule = "vicsek"`: theta_i(k+1) = atan2(sum_j W_ij sin theta_j,
+    sum_j W_ij cos theta_j) (Vicsek et al. 1995; eq. vicsek_model with atan2
+    for the right quadrant): correct across the 0 / 2 pi cut, not linear.
+
+    ## Parameters
+    - `rule`: "jadbabaie" | "vicsek".
+    - `weights`: a weighting scheme name (see `controllers.weights`).
+    - `laziness`: alpha in [0, 1): W' = (1 - alpha) W + alpha I.
+
+    ## Messages
+    Each robot sends its coordination variable phi_i (and whatever its
+    weighting scheme needs, e.g. its neighbour list). The commanded heading is
+    phi_i(k+1), held for the period; the speed is the world's constant speed.
+    """
+
+    def __init__(self, rule: str = "jadbabaie", weights: str = "uniform",
+                 laziness: float = 0.0) -> None:
+        if rule not in RULES:
+            raise ValueError(f"rule must be one of {', '.join(RULES)}, got {rule!r}")
+        self.rule = rule
+        self.scheme = SCHEMES.get(weights)(laziness=laziness)
+        self.circular = rule == "vicsek"
+        self.coordination: np.ndarray | None = None
+        self.weight_matrix = None
+
+    def reset(self, n: int, rng: np.random.Generator) -> None:
+        """Forget the coordination variables; they start from the first measured headings."""
+        self.coordination = None
+        self.weight_matrix = None
+
+    def step(self, perception: Perception) -> Command:
+        """One averaging update phi(k+1) = W(k) phi(k) (or its vector form)."""
+        phi = perception.heading.copy() if self.coordination is None else self.coordination
+        w = consensus_weights(self.scheme, perception.neighbours)
+        if self.rule == "jadbabaie":
+            phi = w @ phi
+        else:
+            phi = np.arctan2(w @ np.sin(phi), w @ np.cos(phi))
+        self.coordination = phi
+        self.weight_matrix = w
+        return Command(speed=np.full(perception.n, perception.task.speed), heading=phi.copy())

@@ -1,0 +1,56 @@
+"""Neighbour-weighting schemes shared by every averaging law.
+
+A scheme maps this period's graph to weights over the members of each robot's
+average: itself, its neighbours and, where a law has one, a virtual member
+(the boundary). It returns a sparse (n, n + 1) row-stochastic matrix whose last
+column is the virtual member; consensus laws have none, so their last column is
+empty and the first n columns are the weight matrix W of the report.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import sparse
+from scipy.sparse import csr_array
+
+from sim2d.types import Registry
+
+SCHEMES: Registry[type] = Registry("weighting scheme")
+
+
+def lazy(weights: csr_array, laziness: float) -> csr_array:
+    """W' = (1 - alpha) W + alpha I on the first n columns (alpha = `laziness`)."""
+    if laziness == 0.0:
+        return weights
+    n = weights.shape[0]
+    eye = sparse.eye_array(n, n + 1, format="csr")
+    return csr_array((1.0 - laziness) * weights + laziness * eye)
+
+
+def consensus_weights(scheme: object, adjacency: csr_array) -> csr_array:
+    """The n x n weight matrix W of a consensus law (the scheme's matrix without its virtual column)."""
+    n = adjacency.shape[0]
+    return csr_array(scheme.weights(adjacency)[:, :n])
+
+
+@SCHEMES.register("uniform")
+class Uniform:
+    """w_ii = w_ij = 1 / (1 + |N_i|): the nearest-neighbour rule of Jadbabaie et al. (2003).
+
+    Message needed from each neighbour: its coordination variable only.
+    """
+
+    def __init__(self, laziness: float = 0.0) -> None:
+        if not 0.0 <= laziness < 1.0:
+            raise ValueError(f"laziness must be in [0, 1), got {laziness}")
+        self.laziness = laziness
+
+    def weights(self, adjacency: csr_array) -> csr_array:
+        """Row-stochastic (n, n + 1) weights with an empty virtual column."""
+        n = adjacency.shape[0]
+        a = csr_array(adjacency, dtype=float)
+        members = a + sparse.eye_array(n, format="csr")
+        inv = 1.0 / np.asarray(members.sum(axis=1)).ravel()
+        w = sparse.diags_array(inv) @ members
+        w = sparse.hstack([w, csr_array((n, 1))], format="csr")
+        return lazy(csr_array(w), self.laziness)

@@ -1,0 +1,74 @@
+"""The ideal unicycle: the report's discrete-time kinematics, outside pymunk."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+
+from robots.limits import snap_heading, wrap
+from sim2d.types import Command, RobotSpec, RobotState
+
+
+class IdealUnicycle:
+    """Pure kinematics s(k+1) = s(k) + T v u(theta), instant heading, no contacts.
+
+    ## Reference
+    The report's robot model (chapter 5, eq. sim_sys1-2), with the heading
+    commanded at period k taking effect at once for that period.
+
+    ## Assumptions
+    |v| is capped at `v_max` (and turn-rate commands at `w_max`); nothing else
+    limits motion. Robots pass through walls and each other: crossings and
+    overlaps are measured, not prevented. With `heading_steps = M` the heading
+    is exactly the nearest stepper level of the command.
+
+    Turn-rate commands integrate theta(k+1) = theta(k) + T w and move along
+    the mid-period heading theta(k) + T w / 2.
+    """
+
+    physical: ClassVar[bool] = False
+
+    def __init__(self, spec: RobotSpec, poses: np.ndarray, space: object = None) -> None:
+        self.spec = spec
+        self._position = np.array(poses[:, :2], dtype=float)
+        heading = np.array(poses[:, 2], dtype=float)
+        if spec.heading_steps:
+            heading = snap_heading(heading, spec.heading_steps)
+        self._heading = heading
+        self._speed = np.zeros(len(poses))
+        self._turn_rate = np.zeros(len(poses))
+
+    def state(self) -> RobotState:
+        """Copies of the current positions, headings, speeds and turn rates."""
+        return RobotState(
+            self._position.copy(), self._heading.copy(), self._speed.copy(),
+            self._turn_rate.copy(),
+        )
+
+    def advance(self, command: Command, alive: np.ndarray, T: float, substeps: int) -> None:
+        """Apply `command` for one control period of length T (substeps unused)."""
+        spec = self.spec
+        v = np.where(alive, command.speed, 0.0)
+        if spec.v_max is not None:
+            v = np.clip(v, -spec.v_max, spec.v_max)
+        old = self._heading
+        if command.heading is not None:
+            new = np.where(alive, command.heading, old)
+            if spec.heading_steps:
+                new = snap_heading(new, spec.heading_steps)
+            travel = new
+        else:
+            w = np.where(alive, command.turn_rate, 0.0)
+            if spec.w_max is not None:
+                w = np.clip(w, -spec.w_max, spec.w_max)
+            new = old + T * w
+            if spec.heading_steps:
+                new = snap_heading(new, spec.heading_steps)
+            travel = old + 0.5 * T * w
+        self._position = self._position + (T * v)[:, None] * np.column_stack(
+            (np.cos(travel), np.sin(travel))
+        )
+        self._turn_rate = wrap(new - old) / T
+        self._heading = new
+        self._speed = v

@@ -1,0 +1,133 @@
+"""The `sim2d` command line: run, check, list.
+
+Exit codes: 0 success; 1 a run that stopped on a fault (its results are
+still written) or a failed picture; 2 a bad world file or argument, with a
+one-line message.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from tqdm import tqdm
+
+import controllers
+import robots
+from sim2d import __version__
+from sim2d.engine import simulate
+from sim2d.loading import WorldError, list_worlds, load_world
+from sim2d.plots import plot_trajectories
+from sim2d.results import write_run
+
+HEADLINE = ("iterations_to_consensus", "iterations_round4", "heading_spread", "min_separation",
+            "max_speed")
+
+
+class ArgumentError(Exception):
+    """A bad command-line argument (exit code 2)."""
+
+
+def _overrides(args: argparse.Namespace) -> list[str]:
+    sets = list(args.set or [])
+    if getattr(args, "seed", None) is not None:
+        sets.append(f"run.seed={args.seed}")
+    return sets
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """Simulate a world headless and write its run directory."""
+    world = load_world(args.world, _overrides(args))
+    out = Path(args.out) if args.out else Path("renders") / world.name
+    quiet = args.quiet or not sys.stderr.isatty()
+    with tqdm(total=world.run.periods, unit="period", desc=world.name, delay=2.0,
+              disable=quiet, leave=False) as bar:
+        result = simulate(world, progress=lambda k: bar.update(k - bar.n))
+    write_run(result, out)
+    print(f"{world.name}: {result.status}, {result.trajectory.periods} periods in "
+          f"{result.wall_time:.2f} s -> {out}")
+    for key in HEADLINE:
+        print(f"  {key} = {result.metrics.get(key)}")
+    code = 0
+    if result.error:
+        print(f"sim2d: run stopped: {result.error} (results so far kept in {out})", file=sys.stderr)
+        code = 1
+    if not args.no_plot:
+        try:
+            plot_trajectories(world, result.trajectory, out / "trajectories.png")
+        except Exception as exc:  # a picture must never cost the run its results
+            print(f"sim2d: could not draw {out / 'trajectories.png'}: {exc} "
+                  f"(results kept in {out})", file=sys.stderr)
+            code = 1
+    return code
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    """Validate a world (and draw one deployment) without running it."""
+    from sim2d.engine import check_deployment
+
+    world = load_world(args.world, _overrides(args))
+    check_deployment(world)
+    print(f"ok: {world.name} ({world.robots.count} x {world.robots.model}, "
+          f"controller {world.controller.name}, {world.run.periods} periods of "
+          f"{world.run.control_period:g} s)")
+    return 0
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    """List shipped worlds, controllers, robot models and weighting schemes."""
+    tables = {
+        "worlds": list_worlds(),
+        "controllers": controllers.CONTROLLERS.names(),
+        "models": robots.MODELS.names(),
+        "schemes": controllers.SCHEMES.names(),
+    }
+    for name in [args.what] if args.what else tables:
+        print(f"{name}:")
+        for entry in tables[name]:
+            print(f"  {entry}")
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    """The argument parser of `sim2d`."""
+    p = argparse.ArgumentParser(prog="sim2d", description=__doc__.splitlines()[0])
+    p.add_argument("--version", action="version", version=f"sim2d {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def world_args(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("world", help="world file, or the short name of a shipped world")
+        sp.add_argument("--set", action="append", metavar="KEY=VALUE",
+                        help="override a world key, e.g. --set controller.rule=vicsek")
+
+    run = sub.add_parser("run", help="simulate a world headless")
+    world_args(run)
+    run.add_argument("--seed", type=int, help="same as --set run.seed=N")
+    run.add_argument("--out", help="run directory (default renders/WORLD)")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument("--no-plot", action="store_true", help="skip trajectories.png")
+    run.set_defaults(func=cmd_run)
+
+    check = sub.add_parser("check", help="validate a world without running it")
+    world_args(check)
+    check.set_defaults(func=cmd_check)
+
+    lst = sub.add_parser("list", help="list worlds, controllers, models, schemes")
+    lst.add_argument("what", nargs="?", choices=["worlds", "controllers", "models", "schemes"])
+    lst.set_defaults(func=cmd_list)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the exit code."""
+    args = parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except WorldError as exc:
+        print(f"sim2d: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,66 @@
+"""Initial poses: explicit, or drawn at random in a polygon region."""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+from scipy.sparse.csgraph import connected_components
+
+from sim2d.network import disk_graph
+from sim2d.world import World, WorldCheckError
+
+DRAW_TRIES = 200
+POINT_TRIES = 200
+
+
+def _draw_positions(region: shapely.Polygon, n: int, gap: float, rng: np.random.Generator
+                    ) -> np.ndarray | None:
+    """n points inside `region`, pairwise at least `gap` apart (rejection sampling)."""
+    xmin, ymin, xmax, ymax = region.bounds
+    shapely.prepare(region)
+    points = np.empty((0, 2))
+    for _ in range(POINT_TRIES):
+        need = n - len(points)
+        cand = rng.uniform((xmin, ymin), (xmax, ymax), size=(4 * need + 8, 2))
+        cand = cand[shapely.contains_xy(region, cand[:, 0], cand[:, 1])]
+        for p in cand:
+            if len(points) == 0 or np.min(np.hypot(*(points - p).T)) >= gap:
+                points = np.vstack([points, p])
+                if len(points) == n:
+                    return points
+    return None
+
+
+def deploy(world: World, rng: np.random.Generator) -> np.ndarray:
+    """(n, 3) poses [x, y, theta] in robot order.
+
+    A random deployment keeps robot discs apart (centres at least 2 radii plus
+    1 mm apart) and, with `connected = true`, redraws until the disk graph of
+    radius R_c is connected; both with bounded tries and an error naming
+    `robots.deploy` when the region cannot hold the team.
+    """
+    spec = world.robots
+    d = spec.deploy
+    if d.poses is not None:
+        return np.array(d.poses, dtype=float)
+    region = shapely.Polygon(d.region)
+    for _ in range(DRAW_TRIES):
+        pos = _draw_positions(region, spec.count, 2.0 * spec.radius + 1e-3, rng)
+        if pos is None:
+            raise WorldCheckError(
+                "robots.deploy.region",
+                f"could not place {spec.count} non-overlapping robots of radius {spec.radius} m "
+                f"in the region after {POINT_TRIES} rounds of sampling",
+            )
+        heading = rng.uniform(d.heading[0], d.heading[1], size=spec.count)
+        if not d.connected:
+            return np.column_stack([pos, heading])
+        alive = np.ones(spec.count, dtype=bool)
+        graph = disk_graph(pos, alive, world.comm_range)
+        if connected_components(graph, directed=False)[0] == 1:
+            return np.column_stack([pos, heading])
+    raise WorldCheckError(
+        "robots.deploy.connected",
+        f"no connected deployment (disk graph of radius R_c = {world.comm_range} m) found in "
+        f"{DRAW_TRIES} draws: enlarge robots.comm_range or shrink robots.deploy.region",
+    )

@@ -1,0 +1,95 @@
+"""Numbers computed from a recorded trajectory (ALGORITHMS.md 1.4 and 7)."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from sim2d.recorder import Trajectory
+
+
+def circular_mean(angles: np.ndarray) -> float:
+    """Mean direction of a set of angles (rad)."""
+    return float(np.arctan2(np.sin(angles).mean(), np.cos(angles).mean()))
+
+
+def circular_spread(angles: np.ndarray) -> float:
+    """Twice the largest angular distance from the circular mean (rad); 0 for one angle.
+
+    For angles whose resultant vanishes (no mean direction) the spread is 2 pi.
+    """
+    if len(angles) < 2:
+        return 0.0
+    s, c = np.sin(angles).sum(), np.cos(angles).sum()
+    if np.hypot(s, c) < 1e-12 * len(angles):
+        return 2.0 * np.pi
+    dev = np.angle(np.exp(1j * (angles - np.arctan2(s, c))))
+    return float(2.0 * np.abs(dev).max())
+
+
+def spread_series(values: np.ndarray, alive: np.ndarray, circular: bool) -> np.ndarray:
+    """Per period: max - min of the alive robots' values (circular spread for angles)."""
+    out = np.zeros(len(values))
+    for k, (v, a) in enumerate(zip(values, alive, strict=True)):
+        v = v[a]
+        if len(v) > 1:
+            out[k] = circular_spread(v) if circular else float(v.max() - v.min())
+    return out
+
+
+def iterations_to_consensus(values: np.ndarray, alive: np.ndarray, tol: float,
+                            circular: bool = False) -> int | None:
+    """First period k from which the spread stays below `tol` to the end; None if never."""
+    above = np.flatnonzero(spread_series(values, alive, circular) >= tol)
+    if len(above) == 0:
+        return 0
+    k = int(above[-1]) + 1
+    return k if k < len(values) else None
+
+
+def iterations_round4(values: np.ndarray, alive: np.ndarray) -> int | None:
+    """The report's count: first period at which all alive values agree rounded to 4 decimals."""
+    for k, (v, a) in enumerate(zip(values, alive, strict=True)):
+        r = np.round(v[a], 4)
+        if len(r) == 0 or (r == r[0]).all():
+            return k
+    return None
+
+
+def min_separation(position: np.ndarray, radius: float) -> float | None:
+    """Closest approach of any two robot surfaces over the recorded periods (m; < 0: overlap)."""
+    if position.shape[1] < 2:
+        return None
+    best = np.inf
+    for p in position:
+        d, _ = cKDTree(p).query(p, k=2)
+        best = min(best, float(d[:, 1].min()))
+    return best - 2.0 * radius
+
+
+def _finite_or_none(x: float) -> float | None:
+    return float(x) if np.isfinite(x) else None
+
+
+def consensus_metrics(traj: Trajectory, radius: float, tol: float, circular: bool
+                      ) -> dict[str, float | int | bool | None]:
+    """The foundation metrics: spreads, consensus counts, separation and the motion limits seen."""
+    final_alive = traj.alive[-1]
+    phi = traj.coordination if traj.coordination is not None else traj.heading
+    phi_circular = circular or traj.coordination is None
+    final_phi = phi[-1][final_alive]
+    metrics: dict[str, float | int | bool | None] = {
+        "periods": traj.periods,
+        "heading_spread": circular_spread(traj.heading[-1][final_alive]),
+        "iterations_to_consensus": iterations_to_consensus(phi, traj.alive, tol, phi_circular),
+        "iterations_round4": iterations_round4(phi, traj.alive),
+        "final_coordination_spread": (circular_spread(final_phi) if phi_circular
+                                      else float(np.ptp(final_phi)) if len(final_phi) else 0.0),
+        "final_coordination_mean": (circular_mean(final_phi) if phi_circular
+                                    else float(final_phi.mean()) if len(final_phi) else None),
+        "min_separation": min_separation(traj.position, radius),
+        "max_speed": _finite_or_none(np.abs(traj.speed).max(initial=0.0)),
+        "max_turn_rate": _finite_or_none(np.abs(traj.turn_rate).max(initial=0.0)),
+        "alive_final": int(final_alive.sum()),
+    }
+    return metrics

@@ -1,0 +1,59 @@
+"""The communication graph of one control period, as a sparse 0/1 CSR matrix."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import sparse
+from scipy.sparse import csr_array
+from scipy.spatial import cKDTree
+
+
+def _symmetric(i: np.ndarray, j: np.ndarray, n: int) -> csr_array:
+    data = np.ones(2 * len(i))
+    return csr_array((data, (np.concatenate([i, j]), np.concatenate([j, i]))), shape=(n, n))
+
+
+def disk_graph(position: np.ndarray, alive: np.ndarray, radius: float) -> csr_array:
+    """Edges between alive robots at most `radius` apart (cKDTree pair search)."""
+    n = len(position)
+    idx = np.flatnonzero(alive)
+    if len(idx) < 2 or radius <= 0.0:
+        return csr_array((n, n))
+    pairs = cKDTree(position[idx]).query_pairs(radius, output_type="ndarray")
+    return _symmetric(idx[pairs[:, 0]], idx[pairs[:, 1]], n)
+
+
+def fixed_graph(adjacency: np.ndarray, alive: np.ndarray) -> csr_array:
+    """A fixed topology with the dead robots' rows and columns removed."""
+    i, j = np.nonzero(np.triu(adjacency, 1))
+    keep = alive[i] & alive[j]
+    return _symmetric(i[keep], j[keep], len(adjacency))
+
+
+def drop_links(graph: csr_array, p: float, rng: np.random.Generator) -> csr_array:
+    """Each undirected link independently removed with probability p (both directions)."""
+    if p == 0.0:
+        return graph
+    upper = sparse.triu(graph, 1).tocoo()
+    keep = rng.random(upper.nnz) >= p
+    return _symmetric(upper.row[keep], upper.col[keep], graph.shape[0])
+
+
+class NetworkModel:
+    """Builds each period's graph for a world: disk or fixed, then dropout."""
+
+    def __init__(self, kind: str, comm_range: float, adjacency: list[list[int]] | None,
+                 dropout: float, rng: np.random.Generator) -> None:
+        self.kind = kind
+        self.comm_range = comm_range
+        self.adjacency = None if adjacency is None else np.asarray(adjacency, dtype=int)
+        self.dropout = dropout
+        self.rng = rng
+
+    def graph(self, position: np.ndarray, alive: np.ndarray) -> csr_array:
+        """This period's 0/1 graph; the dead have no edges."""
+        if self.kind == "fixed":
+            g = fixed_graph(self.adjacency, alive)
+        else:
+            g = disk_graph(position, alive, self.comm_range)
+        return drop_links(g, self.dropout, self.rng)

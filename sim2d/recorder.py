@@ -1,0 +1,104 @@
+"""Recording a run into preallocated arrays, one row per control period."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim2d.types import Command, RobotState
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A run's recorded arrays (see DESIGN.md, "Results").
+
+    State arrays have one row per recorded period 0..K (K + 1 rows), command
+    arrays one per executed period (K rows). `coordination` is None when the
+    controller exposes none; exactly one of `command_heading` and
+    `command_turn_rate` is set.
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    heading: np.ndarray
+    speed: np.ndarray
+    turn_rate: np.ndarray
+    alive: np.ndarray
+    neighbour_count: np.ndarray
+    coordination: np.ndarray | None
+    command_speed: np.ndarray
+    command_heading: np.ndarray | None
+    command_turn_rate: np.ndarray | None
+
+    @property
+    def periods(self) -> int:
+        """K, the number of executed control periods."""
+        return len(self.command_speed)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The arrays that are present, by their file names."""
+        return {k: v for k, v in self.__dict__.items() if v is not None}
+
+
+class Recorder:
+    """Preallocated (K + 1, n) arrays filled in place; `trajectory(k)` cuts them to k periods."""
+
+    def __init__(self, periods: int, n: int, coordination: bool) -> None:
+        rows = periods + 1
+        self.t = np.zeros(rows)
+        self.position = np.zeros((rows, n, 2))
+        self.heading = np.zeros((rows, n))
+        self.speed = np.zeros((rows, n))
+        self.turn_rate = np.zeros((rows, n))
+        self.alive = np.zeros((rows, n), dtype=bool)
+        self.neighbour_count = np.zeros((rows, n), dtype=np.int32)
+        self.coordination = np.zeros((rows, n)) if coordination else None
+        self.command_speed = np.zeros((periods, n))
+        self.command_angle = np.zeros((periods, n))
+        self.command_is_heading: bool | None = None
+
+    def state(self, k: int, t: float, state: RobotState, alive: np.ndarray,
+              neighbour_count: np.ndarray) -> None:
+        """Row k of the state arrays."""
+        self.t[k] = t
+        self.position[k] = state.position
+        self.heading[k] = state.heading
+        self.speed[k] = state.speed
+        self.turn_rate[k] = state.turn_rate
+        self.alive[k] = alive
+        self.neighbour_count[k] = neighbour_count
+
+    def command(self, k: int, command: Command) -> None:
+        """Row k of the command arrays."""
+        self.command_speed[k] = command.speed
+        is_heading = command.heading is not None
+        self.command_angle[k] = command.heading if is_heading else command.turn_rate
+        if self.command_is_heading is None:
+            self.command_is_heading = is_heading
+        elif self.command_is_heading != is_heading:
+            raise ValueError("a controller must not switch between heading and turn-rate commands")
+
+    def coordinate(self, k: int, values: np.ndarray) -> None:
+        """Row k of the coordination variables."""
+        if self.coordination is not None:
+            self.coordination[k] = values
+
+    def trajectory(self, periods_done: int) -> Trajectory:
+        """The arrays of periods 0..periods_done (copies cut to length)."""
+        rows = slice(0, periods_done + 1)
+        cmd = slice(0, periods_done)
+        heading_cmd = self.command_is_heading is not False
+        return Trajectory(
+            t=self.t[rows].copy(),
+            position=self.position[rows].copy(),
+            heading=self.heading[rows].copy(),
+            speed=self.speed[rows].copy(),
+            turn_rate=self.turn_rate[rows].copy(),
+            alive=self.alive[rows].copy(),
+            neighbour_count=self.neighbour_count[rows].copy(),
+            coordination=None if self.coordination is None else self.coordination[rows].copy(),
+            command_speed=self.command_speed[cmd].copy(),
+            command_heading=self.command_angle[cmd].copy() if heading_cmd else None,
+            command_turn_rate=None if heading_cmd else self.command_angle[cmd].copy(),
+        )

@@ -1,0 +1,83 @@
+"""A run directory: `summary.json` and `trajectory.npz` (DESIGN.md, "Results")."""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sim2d.engine import RunResult
+from sim2d.recorder import Trajectory
+
+PACKAGES = ("sim2d", "numpy", "scipy", "pymunk", "shapely", "pydantic")
+
+
+def versions() -> dict[str, str]:
+    """Versions of Python and of the packages a run's numbers depend on."""
+    out = {"python": platform.python_version()}
+    for name in PACKAGES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "unknown"
+    return out
+
+
+def summary(result: RunResult) -> dict[str, Any]:
+    """The JSON-ready summary of a run."""
+    world = result.world
+    return {
+        "world": world.name,
+        "source": world.source,
+        "status": result.status,
+        "error": result.error,
+        "seed": world.run.seed,
+        "controller": {"name": world.controller.name, **world.controller.params},
+        "robot_model": world.robots.model,
+        "robot_count": world.robots.count,
+        "periods": world.run.periods,
+        "control_period": world.run.control_period,
+        **result.info,
+        "wall_time": result.wall_time,
+        "versions": versions(),
+        "metrics": result.metrics,
+        "world_config": world.model_dump(mode="json", exclude={"name", "source"}),
+    }
+
+
+def _atomic_write(path: Path, write: Any) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    write(tmp)
+    os.replace(tmp, path)
+
+
+def write_run(result: RunResult, out: Path) -> None:
+    """Write `trajectory.npz` then `summary.json` into `out` (created if needed)."""
+    out.mkdir(parents=True, exist_ok=True)
+    arrays = result.trajectory.arrays()
+
+    def save_npz(tmp: Path) -> None:
+        with tmp.open("wb") as fh:
+            np.savez_compressed(fh, **arrays)
+
+    _atomic_write(out / "trajectory.npz", save_npz)
+    text = json.dumps(summary(result), indent=2, allow_nan=False)
+    _atomic_write(out / "summary.json", lambda tmp: tmp.write_text(text + "\n", encoding="utf-8"))
+
+
+def read_trajectory(run_dir: Path) -> Trajectory:
+    """The Trajectory stored in a run directory."""
+    with np.load(Path(run_dir) / "trajectory.npz") as data:
+        fields = {k: data[k] for k in data.files}
+    names = Trajectory.__dataclass_fields__
+    return Trajectory(**{k: fields.get(k) for k in names})
+
+
+def read_summary(run_dir: Path) -> dict[str, Any]:
+    """The summary stored in a run directory."""
+    return json.loads((Path(run_dir) / "summary.json").read_text(encoding="utf-8"))

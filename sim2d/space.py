@@ -1,0 +1,32 @@
+"""The pymunk space of a physical run: zero gravity, static walls and obstacles."""
+
+from __future__ import annotations
+
+import pymunk
+
+from sim2d.geometry import Walls
+
+WALL_RADIUS = 0.025
+"""Half-thickness of every wall segment (m): walls with thickness do not let fast discs tunnel."""
+
+COLLISION_SLOP = 1e-3
+"""Allowed overlap of shapes (m); pymunk's default of 0.1 is far too loose for robots of 0.15 m."""
+
+
+def build_space(walls: Walls) -> pymunk.Space:
+    """A fresh single-threaded space with the static geometry (robots are added by their model)."""
+    space = pymunk.Space()
+    space.gravity = (0.0, 0.0)
+    space.collision_slop = COLLISION_SLOP
+    static = space.static_body
+    shapes: list[pymunk.Shape] = []
+    for a, b in walls.segments:
+        seg = pymunk.Segment(static, tuple(a), tuple(b), WALL_RADIUS)
+        shapes.append(seg)
+    for poly in walls.polygons:
+        shapes.append(pymunk.Poly(static, [tuple(p) for p in poly]))
+    for s in shapes:
+        s.friction = 0.3
+        s.elasticity = 0.0
+    space.add(*shapes)
+    return space

@@ -1,0 +1,325 @@
+"""The typed, immutable description of a scenario, as a world file states it.
+
+Each TOML section is a frozen pydantic model with unknown keys forbidden, so
+a typo is an error, never silently ignored. Checks that span sections (an
+adjacency matrix against the robot count, event indices, room in the
+deployment region) live in `check_world`, which names the key it blames.
+See DESIGN.md, "World files", for an example with every section.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal
+
+import numpy as np
+import shapely
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    FiniteFloat,
+    field_validator,
+    model_validator,
+)
+
+from sim2d.angles import parse_angle
+
+Angle = Annotated[float, BeforeValidator(parse_angle)]
+Point = tuple[FiniteFloat, FiniteFloat]
+PositiveFinite = Annotated[FiniteFloat, Field(gt=0)]
+NonNegativeFinite = Annotated[FiniteFloat, Field(ge=0)]
+
+
+class Section(BaseModel):
+    """A world-file table: frozen, unknown keys forbidden."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class WorldCheckError(ValueError):
+    """A cross-section check failed; `path` is the key it blames."""
+
+    def __init__(self, path: str, message: str) -> None:
+        super().__init__(message)
+        self.path = path
+        self.message = message
+
+
+def _simple_polyline(points: list[Point], what: str) -> list[Point]:
+    if any(a == b for a, b in zip(points, points[1:], strict=False)):
+        raise ValueError(f"{what} repeats a point")
+    if not shapely.LineString(points).is_simple:
+        raise ValueError(f"{what} crosses itself")
+    return points
+
+
+def _valid_polygon(points: list[Point], what: str) -> list[Point]:
+    poly = shapely.Polygon(points)
+    if not poly.is_valid or poly.area <= 0.0:
+        raise ValueError(f"{what} must be a simple polygon with positive area (no self-intersection)")
+    return points
+
+
+class RunSettings(Section):
+    """[run]: the three clocks and the seed."""
+
+    duration: PositiveFinite = Field(description="simulated time, s")
+    control_period: PositiveFinite = Field(1.0, description="T, s: one controller step")
+    physics_dt: PositiveFinite = Field(1.0 / 60.0, description="physics step, s")
+    frame_period: PositiveFinite | None = Field(None, description="render frame period, s")
+    seed: int = 0
+
+    @model_validator(mode="after")
+    def _clocks(self) -> RunSettings:
+        if self.physics_dt > self.control_period:
+            raise ValueError("physics_dt must not exceed control_period")
+        periods = self.duration / self.control_period
+        if abs(periods - round(periods)) > 1e-6 * max(1.0, periods):
+            raise ValueError("duration must be a whole number of control periods")
+        return self
+
+    @property
+    def periods(self) -> int:
+        """K, the number of control periods."""
+        return round(self.duration / self.control_period)
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control period (physics_dt rounded to divide T)."""
+        return max(1, round(self.control_period / self.physics_dt))
+
+
+class Arena(Section):
+    """[arena]: an axis-aligned box of solid walls around the world."""
+
+    min: Point
+    max: Point
+    solid: bool = True
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Arena:
+        if not (self.min[0] < self.max[0] and self.min[1] < self.max[1]):
+            raise ValueError("min must be below and left of max")
+        return self
+
+
+class Boundary(Section):
+    """[[boundary]]: a polyline; vertex order is the sweep direction."""
+
+    name: str | None = None
+    points: list[Point] = Field(min_length=2)
+    side: Literal["left", "right"] = "right"
+    solid: bool = True
+
+    @field_validator("points")
+    @classmethod
+    def _simple(cls, v: list[Point]) -> list[Point]:
+        return _simple_polyline(v, "points")
+
+
+class Corridor(Section):
+    """[corridor]: two parallel solid walls either side of `axis`, `width` apart."""
+
+    axis: tuple[Point, Point]
+    width: PositiveFinite
+
+    @field_validator("axis")
+    @classmethod
+    def _distinct(cls, v: tuple[Point, Point]) -> tuple[Point, Point]:
+        if v[0] == v[1]:
+            raise ValueError("axis needs two distinct points")
+        return v
+
+
+class Landmark(Section):
+    """[[landmark]]: a named point every robot is told about."""
+
+    name: str
+    at: Point
+
+
+class Obstacle(Section):
+    """[[obstacle]]: a solid polygon."""
+
+    polygon: list[Point] = Field(min_length=3)
+
+    @field_validator("polygon")
+    @classmethod
+    def _valid(cls, v: list[Point]) -> list[Point]:
+        return _valid_polygon(v, "polygon")
+
+
+class Deploy(Section):
+    """[robots.deploy]: random in a polygon region, or explicit poses."""
+
+    region: list[Point] | None = Field(None, min_length=3)
+    heading: tuple[Angle, Angle] = (0.0, 2.0 * math.pi)
+    connected: bool = False
+    poses: list[tuple[FiniteFloat, FiniteFloat, Angle]] | None = None
+
+    @field_validator("region")
+    @classmethod
+    def _valid(cls, v: list[Point] | None) -> list[Point] | None:
+        return v if v is None else _valid_polygon(v, "region")
+
+    @model_validator(mode="after")
+    def _one_kind(self) -> Deploy:
+        if (self.region is None) == (self.poses is None):
+            raise ValueError("give exactly one of region and poses")
+        if self.heading[1] < self.heading[0]:
+            raise ValueError("heading range must be [low, high] with low <= high")
+        return self
+
+
+class Robots(Section):
+    """[robots]: the team, its physical limits and its sensing ranges."""
+
+    count: int = Field(ge=1)
+    model: str = "diff_drive"
+    radius: PositiveFinite = 0.15
+    mass: PositiveFinite = 1.0
+    wheel_base: PositiveFinite = 0.25
+    wheel_radius: PositiveFinite = 0.05
+    wheel_speed_max: PositiveFinite = 20.0
+    v_max: PositiveFinite | None = None
+    w_max: PositiveFinite | None = None
+    accel_max: PositiveFinite = 4.0
+    angular_accel_max: PositiveFinite = 40.0
+    traction: PositiveFinite = 8.0
+    heading_steps: int = Field(0, ge=0)
+    comm_range: NonNegativeFinite = Field(description="R_c, m")
+    sensing_range: NonNegativeFinite | None = Field(None, description="R_s, m (default R_c)")
+    boundary_range: NonNegativeFinite | None = Field(None, description="R_b, m (default R_c)")
+    speed: FiniteFloat = Field(0.0, description="constant speed for heading-only laws, m/s")
+    deploy: Deploy
+
+    @field_validator("heading_steps")
+    @classmethod
+    def _steps(cls, v: int) -> int:
+        if v == 1:
+            raise ValueError("heading_steps must be 0 (continuous) or at least 2")
+        return v
+
+
+class Network(Section):
+    """[network]: the communication graph."""
+
+    kind: Literal["disk", "fixed"] = "disk"
+    adjacency: list[list[int]] | None = None
+    dropout: float = Field(0.0, ge=0.0, lt=1.0)
+
+    @model_validator(mode="after")
+    def _matrix(self) -> Network:
+        if self.kind == "fixed" and self.adjacency is None:
+            raise ValueError("kind = 'fixed' needs an adjacency matrix")
+        if self.kind == "disk" and self.adjacency is not None:
+            raise ValueError("adjacency is only for kind = 'fixed'")
+        return self
+
+
+class ControllerSpec(Section):
+    """[controller]: `name` plus the controller's own parameters."""
+
+    model_config = ConfigDict(extra="allow", frozen=True)
+
+    name: str
+
+    @property
+    def params(self) -> dict[str, Any]:
+        """The table minus `name`: the controller's keyword arguments."""
+        return dict(self.model_extra or {})
+
+
+class Task(Section):
+    """[task]: what is measured, and the tolerances that count as success."""
+
+    kind: Literal["consensus", "sweep", "barrier", "corridor"] = "consensus"
+    tolerance: PositiveFinite = Field(0.01, description="formation error counted as formed, m")
+    consensus_tolerance: PositiveFinite = Field(
+        1e-4, description="spread of coordination variables counted as consensus"
+    )
+
+
+class Diagnostics(Section):
+    """[diagnostics]: optional extra recordings."""
+
+    weight_matrices: bool = False
+
+
+class Event(Section):
+    """[[event]]: robots failing at a time."""
+
+    at: NonNegativeFinite
+    fail: list[int] = Field(min_length=1)
+
+
+class World(Section):
+    """A whole scenario. `name` and `source` are set by the loader."""
+
+    name: str = "world"
+    source: str | None = None
+    description: str = ""
+    run: RunSettings
+    arena: Arena | None = None
+    boundary: list[Boundary] = []
+    corridor: Corridor | None = None
+    landmark: list[Landmark] = []
+    obstacle: list[Obstacle] = []
+    robots: Robots
+    network: Network = Network()
+    controller: ControllerSpec
+    task: Task = Task()
+    diagnostics: Diagnostics = Diagnostics()
+    event: list[Event] = []
+
+    @property
+    def comm_range(self) -> float:
+        """R_c, m."""
+        return self.robots.comm_range
+
+    @property
+    def boundary_range(self) -> float:
+        """R_b, m (R_c unless set)."""
+        r = self.robots.boundary_range
+        return self.robots.comm_range if r is None else r
+
+
+def check_world(world: World) -> None:
+    """Checks across sections; raises WorldCheckError naming the key."""
+    n = world.robots.count
+    adjacency = world.network.adjacency
+    if adjacency is not None:
+        a = np.asarray(adjacency) if all(len(r) == len(adjacency) for r in adjacency) else None
+        if a is None or a.shape != (len(adjacency), len(adjacency)):
+            raise WorldCheckError("network.adjacency", "expected a square matrix")
+        if a.shape[0] != n:
+            raise WorldCheckError(
+                "network.adjacency", f"expected {n} x {n} (robots.count = {n}), got {a.shape[0]} x {a.shape[0]}"
+            )
+        if not np.isin(a, (0, 1)).all():
+            raise WorldCheckError("network.adjacency", "expected entries 0 or 1")
+        if not (a == a.T).all():
+            raise WorldCheckError("network.adjacency", "expected a symmetric matrix")
+        if np.diag(a).any():
+            raise WorldCheckError("network.adjacency", "expected a zero diagonal")
+    poses = world.robots.deploy.poses
+    if poses is not None and len(poses) != n:
+        raise WorldCheckError(
+            "robots.deploy.poses", f"expected {n} poses (robots.count = {n}), got {len(poses)}"
+        )
+    region = world.robots.deploy.region
+    if region is not None:
+        area = shapely.Polygon(region).area
+        needed = n * math.pi * world.robots.radius**2 / 0.4
+        if needed > area:
+            raise WorldCheckError(
+                "robots.deploy.region",
+                f"no room for {n} robots of radius {world.robots.radius} m: the region's area is "
+                f"{area:.3g} m^2, random placement needs at least {needed:.3g} m^2",
+            )
+    for e, event in enumerate(world.event):
+        bad = [i for i in event.fail if not 0 <= i < n]
+        if bad:
+            raise WorldCheckError(f"event[{e}].fail", f"expected robot indices in 0..{n - 1}, got {bad}")
