@@ -151,7 +151,7 @@ class DiffDrive:
             w_want = self._target_turn_rate
         v_want, w_want = saturate(self._target_speed, w_want, spec)
         dv, dw = v_want - v_now, w_want - omega
-        with np.errstate(divide="ignore"):
+        with np.errstate(divide="ignore", over="ignore"):
             frac = np.minimum(
                 1.0,
                 np.minimum(spec.accel_max * dt / np.abs(dv), spec.angular_accel_max * dt / np.abs(dw)),

@@ -1,0 +1,42 @@
+"""Shared helpers for the test suite."""
+
+from __future__ import annotations
+
+import copy
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from sim2d.loading import validate_world, worlds_dir
+from sim2d.world import World
+
+WORLDS = worlds_dir()
+
+
+def shipped_doc(name: str) -> dict[str, Any]:
+    """The raw TOML document of a shipped world."""
+    return tomllib.loads((WORLDS / f"{name}.toml").read_text())
+
+
+def make_world(doc: dict[str, Any], name: str = "test") -> World:
+    """A validated World from a raw document (source 'test.toml')."""
+    return validate_world(copy.deepcopy(doc), "test.toml", name)
+
+
+SMALL = {
+    "run": {"duration": 5.0, "control_period": 0.5},
+    "robots": {
+        "count": 5, "model": "ideal_unicycle", "comm_range": 1.2, "speed": 0.05,
+        "deploy": {"region": [[0, 0], [2, 0], [2, 2], [0, 2]], "heading": [0.0, "pi"],
+                   "connected": True},
+    },
+    "controller": {"name": "consensus"},
+}
+
+
+@pytest.fixture
+def small_doc() -> dict[str, Any]:
+    """A small, fast consensus world as a raw document (a fresh copy per test)."""
+    return copy.deepcopy(SMALL)

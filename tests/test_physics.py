@@ -1,0 +1,169 @@
+"""Physics invariants of the robot models (free motion, contacts, walls, stepper)."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from robots.diff_drive import DiffDrive
+from robots.ideal_unicycle import IdealUnicycle
+from robots.limits import saturate, snap_heading, wrap
+from sim2d.geometry import Walls
+from sim2d.space import WALL_RADIUS, build_space
+from sim2d.types import Command, RobotSpec
+
+DT = 1.0 / 60.0
+SPEC = RobotSpec(v_max=0.8, w_max=1.5)
+NO_WALLS = Walls(np.empty((0, 2, 2)), ())
+
+
+def reachable(v: np.ndarray, w: np.ndarray, spec: RobotSpec, tol: float = 1e-9) -> np.ndarray:
+    """Whether each (v, w) lies inside the wheel-speed diamond and the caps."""
+    load = np.abs(v) / spec.wheel_v_max + np.abs(w) / spec.wheel_w_max
+    ok = load <= 1.0 + tol
+    if spec.v_max is not None:
+        ok &= np.abs(v) <= spec.v_max * (1 + tol)
+    if spec.w_max is not None:
+        ok &= np.abs(w) <= spec.w_max * (1 + tol)
+    return ok
+
+
+def spread_out(n: int) -> np.ndarray:
+    """n poses 10 m apart (no contacts during the tests' short drives)."""
+    return np.column_stack([10.0 * np.arange(n), np.zeros(n), np.linspace(0, 3, n)])
+
+
+commands = st.lists(
+    st.tuples(st.floats(-3, 3), st.floats(-10, 10), st.booleans()), min_size=1, max_size=4
+)
+
+
+@settings(max_examples=25, deadline=None)
+@given(commands)
+def test_free_motion_stays_reachable_and_does_not_slip(cmds):
+    n = len(cmds)
+    model = DiffDrive(SPEC, spread_out(n), build_space(NO_WALLS))
+    speed = np.array([c[0] for c in cmds])
+    angle = np.array([c[1] for c in cmds])
+    use_heading = cmds[0][2]
+    cmd = (Command(speed, heading=angle) if use_heading else Command(speed, turn_rate=angle))
+    model.set_command(cmd, np.ones(n, dtype=bool))
+    for _ in range(90):
+        before = model.state()
+        model.step_physics(DT)
+        after = model.state()
+        bodies = list(model.space.bodies)
+        body_speed = np.array([b.velocity.length for b in bodies])
+        assert reachable(body_speed, after.turn_rate, SPEC).all()
+        step = after.position - before.position
+        length = np.hypot(step[:, 0], step[:, 1])
+        mid = before.heading + 0.5 * (after.heading - before.heading)
+        normal = np.abs(-step[:, 0] * np.sin(mid) + step[:, 1] * np.cos(mid))
+        moving = length > 1e-9
+        assert (normal[moving] <= 0.01 * length[moving]).all()
+        # the end-of-step lateral speed is the discretisation's residue, v w dt / 2 at most
+        lateral = np.abs(model.lateral_speed())
+        assert (lateral <= 1.01 * body_speed * np.abs(after.turn_rate) * DT / 2 + 1e-12).all()
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.floats(-5, 5), st.floats(-50, 50))
+def test_saturation_keeps_turning_radius(v, w):
+    sv, sw = saturate(np.array([v]), np.array([w]), SPEC)
+    assert reachable(sv, sw, SPEC).all()
+    assert np.isclose(sv[0] * w, sw[0] * v, atol=1e-12)  # same ratio v / w
+    if reachable(np.array([v]), np.array([w]), SPEC)[0]:
+        assert sv[0] == v and sw[0] == w
+
+
+def test_robot_driven_at_a_wall_stops_at_it():
+    walls = Walls(np.array([[[2.0, -5.0], [2.0, 5.0]]]), ())
+    model = DiffDrive(SPEC, np.array([[0.0, 0.0, 0.0]]), build_space(walls))
+    model.set_command(Command(np.array([0.8]), heading=np.array([0.0])), np.array([True]))
+    face = 2.0 - WALL_RADIUS - SPEC.radius
+    deepest = -np.inf
+    for _ in range(600):
+        model.step_physics(DT)
+        deepest = max(deepest, model.state().position[0, 0] - face)
+    state = model.state()
+    assert deepest <= SPEC.v_max * DT  # one step of travel, before the contact is found
+    assert abs(state.position[0, 0] - face) < 0.005
+    assert abs(state.speed[0]) < 1e-6
+
+
+def test_discs_do_not_interpenetrate():
+    rng = np.random.default_rng(3)
+    n = 12
+    square = np.array([[0, 0], [3, 0], [3, 3], [0, 3], [0, 0]], dtype=float)
+    walls = Walls(np.stack([square[:-1], square[1:]], axis=1), ())
+    grid = np.stack(np.meshgrid(np.linspace(0.5, 2.5, 4), np.linspace(0.7, 2.3, 3)), -1)
+    poses = np.column_stack([grid.reshape(-1, 2), rng.uniform(0, 2 * np.pi, n)])
+    model = DiffDrive(SPEC, poses, build_space(walls))
+    worst = 0.0
+    for k in range(20):  # everyone heads for the centre, then somewhere random
+        if k % 5 == 0:
+            goal = np.full((n, 2), 1.5) if k == 0 else rng.uniform(0.3, 2.7, (n, 2))
+            d = goal - model.state().position
+            cmd = Command(np.full(n, 0.8), heading=np.arctan2(d[:, 1], d[:, 0]))
+        model.advance(cmd, np.ones(n, dtype=bool), 0.5, 30)
+        p = model.state().position
+        gap = np.hypot(*(p[:, None] - p[None]).transpose(2, 0, 1)) + np.eye(n) * 9
+        worst = max(worst, 2 * SPEC.radius - gap.min())
+    assert worst < SPEC.v_max * DT + 0.005
+
+
+def test_diff_drive_converges_to_the_ideal_unicycle_as_dt_shrinks():
+    rng = np.random.default_rng(1)
+    K, T = 40, 0.5
+    speeds = rng.uniform(0.1, 0.5, K)
+    headings = np.cumsum(rng.uniform(-0.4, 0.4, K))
+    generous = RobotSpec(wheel_speed_max=1e4, accel_max=1e6, angular_accel_max=1e8,
+                         traction=1e6)
+    poses = np.array([[0.0, 0.0, 0.0]])
+    alive = np.ones(1, dtype=bool)
+    ideal = IdealUnicycle(generous, poses)
+    for k in range(K):
+        ideal.advance(Command(speeds[k:k + 1], heading=headings[k:k + 1]), alive, T, 1)
+    errors = []
+    for substeps in (15, 30, 60, 120):
+        model = DiffDrive(generous, poses, build_space(NO_WALLS))
+        for k in range(K):
+            model.advance(Command(speeds[k:k + 1], heading=headings[k:k + 1]), alive, T, substeps)
+        errors.append(np.hypot(*(model.state().position - ideal.state().position)[0]))
+    assert all(b < 0.6 * a for a, b in zip(errors, errors[1:], strict=False))
+    assert errors[1] < 0.005  # 30 substeps = the default dt of 1/60 s at T = 0.5 s
+
+
+def test_stepper_headings_settle_on_the_grid():
+    steps = 20
+    q = 2 * np.pi / steps
+    rng = np.random.default_rng(0)
+    n = 6
+    target = rng.uniform(-4, 4, n)
+    spec = RobotSpec(v_max=0.8, w_max=1.5, heading_steps=steps)
+    poses = spread_out(n)
+    alive = np.ones(n, dtype=bool)
+    cmd = Command(np.full(n, 0.3), heading=target)
+    ideal = IdealUnicycle(spec, poses)
+    ideal.advance(cmd, alive, 1.0, 1)
+    levels = ideal.state().heading / q
+    assert np.array_equal(levels, np.round(levels))
+    assert np.array_equal(ideal.state().heading, snap_heading(target, steps))
+    physical = DiffDrive(spec, poses, build_space(NO_WALLS))
+    for _ in range(5):
+        physical.advance(cmd, alive, 1.0, 60)
+    err = wrap(physical.state().heading - snap_heading(target, steps))
+    assert np.abs(err).max() < 1e-3
+
+
+def test_failed_robots_brake_and_stay():
+    model = DiffDrive(SPEC, spread_out(2), build_space(NO_WALLS))
+    model.advance(Command(np.full(2, 0.8), heading=np.zeros(2)), np.ones(2, dtype=bool), 1.0, 60)
+    start = model.state().position.copy()
+    model.advance(Command(np.full(2, 0.8), heading=np.zeros(2)), np.array([True, False]), 1.0, 60)
+    state = model.state()
+    assert abs(state.speed[1]) < 1e-9
+    moved = np.hypot(*(state.position - start).T)
+    assert moved[1] < 0.8 ** 2 / (2 * SPEC.accel_max) + 1e-6  # braking distance
+    assert moved[0] > 0.7
