@@ -9,9 +9,9 @@
 
 __version__ = "0.1.0"
 
-from sim2d.engine import RunResult, SimulationError, simulate  # noqa: E402
-from sim2d.loading import WorldError, list_worlds, load_world  # noqa: E402
-from sim2d.results import read_summary, read_trajectory, write_run  # noqa: E402
+from sim2d.engine import RunResult, SimulationError, simulate
+from sim2d.loading import WorldError, list_worlds, load_world
+from sim2d.results import read_summary, read_trajectory, write_run
 
 __all__ = [
     "RunResult",

@@ -103,8 +103,8 @@ def _first_error(source: str, err: ValidationError) -> WorldError:
     errors = err.errors(include_url=False)
     e = errors[0]
     # tuple/union branches add type names to the location; drop them
-    loc = tuple(p for p in e["loc"] if isinstance(p, int) or not p[:1].isupper()
-                and p not in ("function-after", "function-before", "tuple", "list", "none"))
+    loc = tuple(p for p in e["loc"] if isinstance(p, int) or (not p[:1].isupper()
+                and p not in ("function-after", "function-before", "tuple", "list", "none")))
     if e["type"] == "extra_forbidden":
         msg = "unknown key"
     elif e["type"] == "missing":

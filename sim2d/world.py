@@ -9,6 +9,7 @@ See DESIGN.md, "World files", for an example with every section.
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import Annotated, Any, Literal
 
@@ -48,7 +49,7 @@ class WorldCheckError(ValueError):
 
 
 def _simple_polyline(points: list[Point], what: str) -> list[Point]:
-    if any(a == b for a, b in zip(points, points[1:], strict=False)):
+    if any(a == b for a, b in itertools.pairwise(points)):
         raise ValueError(f"{what} repeats a point")
     if not shapely.LineString(points).is_simple:
         raise ValueError(f"{what} crosses itself")
@@ -291,12 +292,13 @@ def check_world(world: World) -> None:
     n = world.robots.count
     adjacency = world.network.adjacency
     if adjacency is not None:
-        a = np.asarray(adjacency) if all(len(r) == len(adjacency) for r in adjacency) else None
-        if a is None or a.shape != (len(adjacency), len(adjacency)):
+        size = len(adjacency)
+        if any(len(row) != size for row in adjacency):
             raise WorldCheckError("network.adjacency", "expected a square matrix")
-        if a.shape[0] != n:
+        a = np.asarray(adjacency)
+        if size != n:
             raise WorldCheckError(
-                "network.adjacency", f"expected {n} x {n} (robots.count = {n}), got {a.shape[0]} x {a.shape[0]}"
+                "network.adjacency", f"expected {n} x {n} (robots.count = {n}), got {size} x {size}"
             )
         if not np.isin(a, (0, 1)).all():
             raise WorldCheckError("network.adjacency", "expected entries 0 or 1")

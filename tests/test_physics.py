@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -131,7 +133,7 @@ def test_diff_drive_converges_to_the_ideal_unicycle_as_dt_shrinks():
         for k in range(K):
             model.advance(Command(speeds[k:k + 1], heading=headings[k:k + 1]), alive, T, substeps)
         errors.append(np.hypot(*(model.state().position - ideal.state().position)[0]))
-    assert all(b < 0.6 * a for a, b in zip(errors, errors[1:], strict=False))
+    assert all(b < 0.6 * a for a, b in itertools.pairwise(errors))
     assert errors[1] < 0.005  # 30 substeps = the default dt of 1/60 s at T = 0.5 s
 
 

@@ -1,0 +1,34 @@
+"""Controllers that misbehave on purpose, loaded by tests as `tests.faulty:Class`."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sim2d.types import Command, Perception
+
+
+class NanAtPeriod:
+    """Commands heading 0 until period `at`, then NaN for robot `robot`."""
+
+    def __init__(self, at: int = 3, robot: int = 2) -> None:
+        self.at, self.robot = at, robot
+
+    def reset(self, n: int, rng: np.random.Generator) -> None:
+        """Nothing to reset."""
+
+    def step(self, perception: Perception) -> Command:
+        """Heading 0, speed 0.1, with one NaN from period `at` on."""
+        heading = np.zeros(perception.n)
+        if perception.k >= self.at:
+            heading[self.robot] = np.nan
+        return Command(np.full(perception.n, 0.1), heading=heading)
+
+
+class RaisesAtPeriod(NanAtPeriod):
+    """Raises a RuntimeError at period `at`."""
+
+    def step(self, perception: Perception) -> Command:
+        """Fails at period `at`."""
+        if perception.k >= self.at:
+            raise RuntimeError("sensor driver crashed")
+        return super().step(perception)

@@ -1,0 +1,97 @@
+"""The run loop: determinism, faults that keep results, failures, results files."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from sim2d.engine import simulate
+from sim2d.results import read_summary, read_trajectory, write_run
+from tests.conftest import make_world
+
+
+@pytest.mark.parametrize("model", ["ideal_unicycle", "diff_drive"])
+def test_same_seed_gives_identical_arrays(small_doc, model, tmp_path):
+    small_doc["robots"]["model"] = model
+    world = make_world(small_doc)
+    for run in ("a", "b"):
+        write_run(simulate(world), tmp_path / run)
+    a, b = (read_trajectory(tmp_path / r).arrays() for r in ("a", "b"))
+    assert a.keys() == b.keys()
+    for key in a:
+        assert a[key].tobytes() == b[key].tobytes(), key
+    small_doc["run"]["seed"] = 1
+    other = simulate(make_world(small_doc)).trajectory
+    assert not np.array_equal(other.position, a["position"])
+
+
+def test_trajectory_arrays_have_the_documented_shapes(small_doc):
+    traj = simulate(make_world(small_doc)).trajectory
+    K, n = 10, 5
+    assert traj.t.shape == (K + 1,)
+    assert traj.position.shape == (K + 1, n, 2)
+    for name in ("heading", "speed", "alive", "neighbour_count", "coordination"):
+        assert getattr(traj, name).shape == (K + 1, n), name
+    assert traj.command_speed.shape == traj.command_heading.shape == (K, n)
+    assert traj.command_turn_rate is None
+    assert np.allclose(traj.t, 0.5 * np.arange(K + 1))
+
+
+def test_non_finite_command_stops_the_run_and_keeps_what_was_computed(small_doc, tmp_path):
+    small_doc["controller"] = {"name": "tests.faulty:NanAtPeriod", "at": 3, "robot": 2}
+    result = simulate(make_world(small_doc))
+    assert result.status == "error"
+    assert "non-finite heading (nan) for robot 2 at period 3" in result.error
+    assert result.trajectory.periods == 3
+    assert result.trajectory.position.shape[0] == 4
+    write_run(result, tmp_path)
+    assert read_summary(tmp_path)["status"] == "error"
+    assert read_trajectory(tmp_path).command_speed.shape == (3, 5)
+
+
+def test_a_raising_controller_keeps_the_run(small_doc):
+    small_doc["controller"] = {"name": "tests.faulty:RaisesAtPeriod", "at": 4}
+    result = simulate(make_world(small_doc))
+    assert result.status == "error"
+    assert result.error == "RuntimeError at period 4: sensor driver crashed"
+    assert result.trajectory.periods == 4
+
+
+def test_failed_robots_stop_and_leave_every_neighbourhood(small_doc):
+    small_doc["robots"]["comm_range"] = 10.0  # complete graph
+    small_doc["event"] = [{"at": 1.2, "fail": [1, 3]}]
+    traj = simulate(make_world(small_doc)).trajectory
+    k_fail = 3  # first period with kT >= 1.2 s
+    assert traj.alive[:k_fail].all()
+    assert not traj.alive[k_fail:, [1, 3]].any()
+    assert (traj.neighbour_count[k_fail:, [1, 3]] == 0).all()
+    assert (traj.neighbour_count[k_fail:, [0, 2, 4]] == 2).all()
+    frozen = traj.position[k_fail:, [1, 3]]
+    assert np.allclose(frozen, frozen[0])
+    assert (traj.coordination[k_fail:, 1] == traj.coordination[k_fail, 1]).all()
+
+
+def test_summary_holds_what_a_user_needs(small_doc, tmp_path):
+    result = simulate(make_world(small_doc))
+    write_run(result, tmp_path)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    for key in ("world", "seed", "controller", "robot_count", "versions", "wall_time", "metrics"):
+        assert key in summary
+    assert summary["versions"]["pymunk"].startswith("7")
+    for key in ("heading_spread", "iterations_to_consensus", "iterations_round4",
+                "min_separation", "max_speed", "max_turn_rate"):
+        assert key in summary["metrics"]
+    assert summary["metrics"]["max_speed"] == pytest.approx(0.05)
+
+
+def test_fixed_topology_and_dropout(small_doc):
+    ring = [[1 if abs(i - j) in (1, 4) else 0 for j in range(5)] for i in range(5)]
+    small_doc["network"] = {"kind": "fixed", "adjacency": ring}
+    traj = simulate(make_world(small_doc)).trajectory
+    assert (traj.neighbour_count == 2).all()
+    small_doc["network"]["dropout"] = 0.5
+    dropped = simulate(make_world(small_doc)).trajectory
+    assert dropped.neighbour_count.mean() == pytest.approx(1.0, abs=0.35)
+    assert (dropped.neighbour_count <= 2).all()

@@ -1,0 +1,66 @@
+"""Decentralized means local: a robot no message can reach does not change i's command."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.sparse.csgraph import shortest_path
+
+import controllers
+from sim2d.network import disk_graph
+from sim2d.types import Perception, TaskInfo
+
+# every shipped controller, with parameter sets that exercise each of its branches
+CASES = {
+    "consensus": [{"rule": "jadbabaie"}, {"rule": "vicsek"}, {"laziness": 0.3}],
+}
+REACH = 2  # hops a message can bring: neighbours, and neighbours' neighbour lists
+
+
+def test_every_controller_has_locality_cases():
+    assert sorted(CASES) == controllers.CONTROLLERS.names()
+
+
+def perception(pos, heading, speed, graph) -> Perception:
+    n = len(heading)
+    return Perception(k=0, t=0.0, T=0.5, position=pos, heading=heading, speed=speed,
+                      alive=np.ones(n, dtype=bool), neighbours=graph, task=TaskInfo(speed=0.1))
+
+
+@pytest.mark.parametrize(("name", "params"),
+                         [(n, p) for n, ps in CASES.items() for p in ps])
+def test_far_robots_do_not_change_a_command(name, params):
+    rng = np.random.default_rng(5)
+    n = 40
+    pos = rng.uniform(0, 8, (n, 2))
+    heading = rng.uniform(0, np.pi, n)
+    speed = rng.uniform(0, 0.5, n)
+    graph = disk_graph(pos, np.ones(n, dtype=bool), 1.5)
+    hops = shortest_path(graph, unweighted=True)
+    cls = controllers.CONTROLLERS.get(name)
+    checked = 0
+    for i in range(n):
+        far = np.flatnonzero(hops[i] > REACH)
+        if len(far) == 0:
+            continue
+        base = cls(**params)
+        base.reset(n, np.random.default_rng(0))
+        before = base.step(perception(pos, heading, speed, graph))
+        h2, s2, p2 = heading.copy(), speed.copy(), pos.copy()
+        h2[far] = rng.uniform(0, np.pi, len(far))
+        s2[far] += 1.0
+        p2[far] += rng.normal(0, 0.01, (len(far), 2))
+        changed = cls(**params)
+        changed.reset(n, np.random.default_rng(0))
+        after = changed.step(perception(p2, h2, s2, graph))
+        assert after.speed[i] == before.speed[i]
+        assert after.heading[i] == before.heading[i]
+        near = np.flatnonzero(hops[i] == 1)
+        checked += 1
+        if len(near):  # and the check has teeth: a neighbour's change does reach i
+            h3 = heading.copy()
+            h3[near] += 0.3
+            moved = cls(**params)
+            moved.reset(n, np.random.default_rng(0))
+            assert moved.step(perception(pos, h3, speed, graph)).heading[i] != before.heading[i]
+    assert checked > 10

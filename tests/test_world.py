@@ -1,0 +1,187 @@
+"""World files: good ones load, each kind of bad input gets its message, no traceback ever."""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from typing import Any
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from sim2d.angles import parse_angle
+from sim2d.engine import check_deployment
+from sim2d.loading import (
+    WorldError,
+    apply_override,
+    list_worlds,
+    load_world,
+    parse_override,
+    validate_world,
+)
+from tests.conftest import WORLDS, make_world, shipped_doc
+
+
+def error_of(doc: dict[str, Any]) -> str:
+    with pytest.raises(WorldError) as info:
+        w = make_world(doc)
+        check_deployment(w)
+    return str(info.value)
+
+
+@pytest.mark.parametrize("name", list_worlds())
+def test_shipped_worlds_load(name):
+    world = load_world(name)
+    assert world.name == name
+    assert check_deployment(world).shape == (world.robots.count, 3)
+
+
+def test_world_by_path_and_by_name_agree():
+    assert load_world(WORLDS / "consensus_random_66.toml") == load_world("consensus_random_66")
+
+
+def test_unknown_world_lists_the_shipped_ones():
+    with pytest.raises(WorldError, match="consensus_random_66"):
+        load_world("no_such_world")
+
+
+@pytest.mark.parametrize(("mutate", "expected"), [
+    (lambda d: d["robots"].update(colour="red"), "test.toml: robots.colour: unknown key"),
+    (lambda d: d["robots"].update(count="six"), "test.toml: robots.count: Input should be a valid integer"),
+    (lambda d: d["robots"].update(comm_range=-1.0), "test.toml: robots.comm_range: Input should be greater than or equal to 0"),
+    (lambda d: d["robots"].update(boundary_range=-0.5), "test.toml: robots.boundary_range: Input should be greater than or equal to 0"),
+    (lambda d: d.update(obstacle=[{"polygon": [[0, 0], [1, 1], [1, 0], [0, 1]]}]),
+     "test.toml: obstacle[0].polygon: polygon must be a simple polygon"),
+    (lambda d: d["robots"]["deploy"].update(region=[[0, 0], [0.3, 0], [0.3, 0.3], [0, 0.3]]),
+     "test.toml: robots.deploy.region: no room for 5 robots"),
+    (lambda d: d.update(network={"kind": "fixed", "adjacency": [[0, 1], [1, 0], [0, 0]]}),
+     "test.toml: network.adjacency: expected a square matrix"),
+    (lambda d: d.update(network={"kind": "fixed", "adjacency": [[0, 1, 0, 0, 0], [0, 0, 1, 0, 0],
+                                                                [0, 1, 0, 0, 0], [0, 0, 0, 0, 0],
+                                                                [0, 0, 0, 0, 0]]}),
+     "test.toml: network.adjacency: expected a symmetric matrix"),
+    (lambda d: d.update(network={"kind": "fixed", "adjacency": [[0, 1], [1, 0]]}),
+     "test.toml: network.adjacency: expected 5 x 5 (robots.count = 5)"),
+    (lambda d: d["run"].update(duration=5.2), "test.toml: run: duration must be a whole number"),
+    (lambda d: d["controller"].update(name="nope"), "test.toml: controller.name: unknown controller 'nope'"),
+    (lambda d: d["controller"].update(gain=2), "test.toml: controller.gain: unknown parameter of 'consensus'"),
+    (lambda d: d["controller"].update(rule="mean"), "test.toml: controller: rule must be one of"),
+    (lambda d: d["robots"].update(model="tank"), "test.toml: robots.model: unknown robot model 'tank'"),
+    (lambda d: d.update(event=[{"at": 1.0, "fail": [7]}]), "test.toml: event[0].fail: expected robot indices in 0..4"),
+    (lambda d: d["robots"]["deploy"].update(heading=[0, "half a turn"]), "test.toml: robots.deploy.heading[1]: expected an angle"),
+    (lambda d: d["robots"].pop("comm_range"), "test.toml: robots.comm_range: missing required key"),
+    (lambda d: d["robots"].update(comm_range=0.01),
+     "test.toml: robots.deploy.connected: no connected deployment"),
+    (lambda d: d["robots"]["deploy"].update(poses=[[0, 0, 0]]),
+     "test.toml: robots.deploy: Value error, give exactly one of region and poses"),
+])
+def test_bad_input_names_file_key_and_expectation(small_doc, mutate, expected):
+    mutate(small_doc)
+    message = error_of(small_doc)
+    assert message.startswith(expected.replace(": Value error,", ":")), message
+    assert "\n" not in message
+
+
+def test_explicit_poses_must_match_count(small_doc):
+    small_doc["robots"]["deploy"] = {"poses": [[0, 0, 0], [1, 0, "pi/2"]]}
+    assert error_of(small_doc).startswith("test.toml: robots.deploy.poses: expected 5 poses")
+    small_doc["robots"]["count"] = 2
+    assert make_world(small_doc).robots.deploy.poses[1][2] == pytest.approx(math.pi / 2)
+
+
+def test_angles_accept_numbers_and_strings():
+    assert parse_angle("pi") == math.pi
+    assert parse_angle("-3pi/4") == -3 * math.pi / 4
+    assert parse_angle("2*pi/3") == 2 * math.pi / 3
+    assert parse_angle("45deg") == math.pi / 4
+    assert parse_angle(1) == 1.0
+    for bad in ("pie", "pi/0", True, "deg"):
+        with pytest.raises(ValueError):
+            parse_angle(bad)
+
+
+def test_overrides_use_the_same_validation():
+    world = load_world("consensus_random_66", ["robots.count=12", "controller.rule=vicsek",
+                                               "run.seed=4"])
+    assert (world.robots.count, world.controller.params["rule"], world.run.seed) == (12, "vicsek", 4)
+    with pytest.raises(WorldError, match=r"robots\.comm_range: Input should be greater"):
+        load_world("consensus_random_66", ["robots.comm_range=-2"])
+    with pytest.raises(WorldError, match=r"robots\.colour: unknown key"):
+        load_world("consensus_random_66", ["robots.colour=red"])
+    with pytest.raises(WorldError, match="expected key=value"):
+        parse_override("robots.count")
+    doc = {"boundary": [{"side": "left"}]}
+    apply_override(doc, "boundary.0.side", "right")
+    assert doc == {"boundary": [{"side": "right"}]}
+    with pytest.raises(WorldError, match=r"boundary\.3: expected an index below 1"):
+        apply_override(doc, "boundary.3.side", "right")
+
+
+def test_worlds_are_immutable():
+    world = load_world("consensus_random_66")
+    with pytest.raises(Exception, match="frozen"):
+        world.robots.count = 3
+
+
+toml_scalars = st.one_of(
+    st.integers(-5, 100), st.floats(allow_nan=True, allow_infinity=True), st.booleans(),
+    st.text(max_size=8), st.sampled_from(["pi", "pi/2", "90deg", "uniform", "vicsek", "fixed"]),
+)
+toml_values = st.recursive(
+    toml_scalars,
+    lambda inner: st.one_of(st.lists(inner, max_size=4),
+                            st.dictionaries(st.text(max_size=6), inner, max_size=4)),
+    max_leaves=12,
+)
+keys = st.sampled_from(["run", "robots", "network", "controller", "task", "arena", "boundary",
+                        "event", "obstacle", "landmark", "deploy", "count", "comm_range",
+                        "duration", "region", "poses", "adjacency", "name", "x"])
+
+
+def _assert_clean(doc: Any) -> None:
+    try:
+        world = validate_world(doc, "fuzz.toml")
+        check_deployment(world)
+    except WorldError as exc:
+        assert str(exc).startswith("fuzz.toml")
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.dictionaries(keys, toml_values, max_size=6))
+def test_fuzz_random_documents_give_clean_errors(doc):
+    _assert_clean(doc)
+
+
+def _paths(node: Any, prefix: tuple = ()) -> list[tuple]:
+    out = [prefix] if prefix else []
+    if isinstance(node, dict):
+        for k, v in node.items():
+            out += _paths(v, (*prefix, k))
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            out += _paths(v, (*prefix, i))
+    return out
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.sampled_from(list_worlds()), st.data())
+def test_fuzz_mutated_shipped_worlds_give_clean_errors(name, data):
+    doc = shipped_doc(name)
+    for _ in range(data.draw(st.integers(1, 3))):
+        paths = _paths(doc)
+        path = data.draw(st.sampled_from(paths))
+        parent = doc
+        for part in path[:-1]:
+            parent = parent[part]
+        if data.draw(st.booleans()) and isinstance(parent, dict):
+            del parent[path[-1]]
+        else:
+            parent[path[-1]] = data.draw(toml_values)
+    _assert_clean(copy.deepcopy(doc))
+
+
+def test_every_shipped_world_parses_as_toml():
+    for path in WORLDS.glob("*.toml"):
+        assert isinstance(tomllib.loads(path.read_text()), dict)
