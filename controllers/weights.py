@@ -30,7 +30,26 @@ def lazy(weights: csr_array, laziness: float) -> csr_array:
 def consensus_weights(scheme: object, adjacency: csr_array) -> csr_array:
     """The n x n weight matrix W of a consensus law (the scheme's matrix without its virtual column)."""
     n = adjacency.shape[0]
-    return csr_array(scheme.weights(adjacency)[:, :n])
+    w = scheme.weights(adjacency)
+    if w[:, [n]].nnz:
+        raise ValueError("a consensus law has no virtual member: the last column must be empty")
+    return csr_array((w.data, w.indices, w.indptr), shape=(n, n))
+
+
+def with_self(adjacency: csr_array) -> csr_array:
+    """The 0/1 pattern of each robot's average, itself and its neighbours: A + I, sorted rows."""
+    n = adjacency.shape[0]
+    members = csr_array(adjacency + sparse.eye_array(n, format="csr"))
+    members.sort_indices()
+    return members
+
+
+def row_normalised(members: csr_array, values: np.ndarray) -> csr_array:
+    """(n, n + 1) weights on the pattern of `members` with the given entries, each row / its sum."""
+    n = members.shape[0]
+    row_sum = np.add.reduceat(values, members.indptr[:-1]) if len(values) else np.zeros(0)
+    data = values / np.repeat(row_sum, np.diff(members.indptr))
+    return csr_array((data, members.indices, members.indptr), shape=(n, n + 1))
 
 
 @SCHEMES.register("uniform")
@@ -47,10 +66,5 @@ class Uniform:
 
     def weights(self, adjacency: csr_array) -> csr_array:
         """Row-stochastic (n, n + 1) weights with an empty virtual column."""
-        n = adjacency.shape[0]
-        a = csr_array(adjacency, dtype=float)
-        members = a + sparse.eye_array(n, format="csr")
-        inv = 1.0 / np.asarray(members.sum(axis=1)).ravel()
-        w = sparse.diags_array(inv) @ members
-        w = sparse.hstack([w, csr_array((n, 1))], format="csr")
-        return lazy(csr_array(w), self.laziness)
+        members = with_self(adjacency)
+        return lazy(row_normalised(members, np.ones(members.nnz)), self.laziness)

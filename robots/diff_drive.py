@@ -31,12 +31,12 @@ class DiffDrive:
       feedback w = sign(e) min(w_cap, |e| / dt, sqrt(2 alpha |e|)) on the
       heading error e (time-optimal braking, so no overshoot), or the
       commanded turn rate;
-    - scaled into the reachable set (wheel-speed diamond and caps) keeping the
-      turning radius;
     - approached from the body's measured (v, w) by at most `accel_max * dt`
-      and `angular_accel_max * dt` (moving along the straight segment between
-      the two points, so a reachable start stays reachable): a bounded motor
-      force, so contacts push the robot like a real body;
+      and `angular_accel_max * dt` (along the straight segment between the
+      two points): a bounded motor force, so contacts push the robot like a
+      real body;
+    - scaled into the reachable set (wheel-speed diamond and caps), keeping
+      the turning radius: the drive never commands outside it;
     - lateral velocity (a push, or the discretisation's end-of-step residue)
       decays by at most `traction * dt`: the wheels' grip, which ideal rolling
       makes exact in free motion;
@@ -73,19 +73,20 @@ class DiffDrive:
             space.add(body, shape)
         layout = batch.get_body_layout(_READ)
         self._stride = layout.float_stride
-        self._col = {f: layout[f][0] for f in (
-            batch.BodyFields.ANGLE, batch.BodyFields.POSITION,
-            batch.BodyFields.VELOCITY, batch.BodyFields.ANGULAR_VELOCITY,
-        )}
+        self._angle_col = layout[batch.BodyFields.ANGLE][0]
+        self._pos_col = layout[batch.BodyFields.POSITION][0]
+        self._vel_col = layout[batch.BodyFields.VELOCITY][0]
+        self._omega_col = layout[batch.BodyFields.ANGULAR_VELOCITY][0]
         self._read_buffer = batch.Buffer()
         rows = self._read()
         if len(rows) < self.n or not np.allclose(
-            rows[: self.n, self._col[batch.BodyFields.POSITION]:][:, :2], poses[:, :2]
+            rows[: self.n, self._pos_col:self._pos_col + 2], poses[:, :2]
         ):
             raise RuntimeError("diff_drive: robots must be the first bodies of the space")
         wlayout = batch.get_body_layout(_WRITE)
         self._wvel = wlayout[batch.BodyFields.VELOCITY][0]
         self._wang = wlayout[batch.BodyFields.ANGULAR_VELOCITY][0]
+        # rows after the robots are static bodies: their zero velocities are written back as read
         self._write_array = np.zeros((len(rows), wlayout.float_stride))
         self._write_buffer = batch.Buffer()
         self._write_buffer.set_float_buf(self._write_array.reshape(-1))
@@ -96,31 +97,29 @@ class DiffDrive:
         self._alive = np.ones(self.n, dtype=bool)
 
     def _read(self) -> np.ndarray:
+        """All body records as a (bodies, fields) view of the read buffer (valid until the next read)."""
         self._read_buffer.clear()
         batch.get_space_bodies(self.space, _READ, self._read_buffer)
         return np.frombuffer(self._read_buffer.float_buf(), dtype=np.float64).reshape(
             -1, self._stride
         )
 
-    def _robot_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        rows = self._read()
-        c = self._col
-        angle = rows[: self.n, c[batch.BodyFields.ANGLE]].copy()
-        pos = rows[: self.n, c[batch.BodyFields.POSITION]:c[batch.BodyFields.POSITION] + 2].copy()
-        vel = rows[: self.n, c[batch.BodyFields.VELOCITY]:c[batch.BodyFields.VELOCITY] + 2].copy()
-        omega = rows[: self.n, c[batch.BodyFields.ANGULAR_VELOCITY]].copy()
-        return rows, angle, pos, vel, omega
+    def _robot_columns(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Contiguous copies of angle, x-y position, x and y velocity, angular velocity of the robots."""
+        cols = self._read()[: self.n].T.copy()
+        p, v = self._pos_col, self._vel_col
+        return cols[self._angle_col], cols[p:p + 2].T, cols[v], cols[v + 1], cols[self._omega_col]
 
     def state(self) -> RobotState:
         """Positions, body headings, forward speeds and turn rates, read in bulk."""
-        _, angle, pos, vel, omega = self._robot_rows()
-        speed = vel[:, 0] * np.cos(angle) + vel[:, 1] * np.sin(angle)
-        return RobotState(pos, angle, speed, omega)
+        angle, pos, vx, vy, omega = self._robot_columns()
+        speed = vx * np.cos(angle) + vy * np.sin(angle)
+        return RobotState(pos.copy(), angle.copy(), speed, omega.copy())
 
     def lateral_speed(self) -> np.ndarray:
         """Body speed normal to the heading right now (m/s): slip, or a push."""
-        _, angle, _, vel, _ = self._robot_rows()
-        return -vel[:, 0] * np.sin(angle) + vel[:, 1] * np.cos(angle)
+        angle, _, vx, vy, _ = self._robot_columns()
+        return vy * np.cos(angle) - vx * np.sin(angle)
 
     def set_command(self, command: Command, alive: np.ndarray) -> None:
         """Hold `command` as the drive target until the next call."""
@@ -138,35 +137,35 @@ class DiffDrive:
     def step_physics(self, dt: float) -> None:
         """Set every robot's drive velocity for one physics step, then step the space."""
         spec = self.spec
-        rows, angle, _, vel, omega = self._robot_rows()
+        angle, _, vx, vy, omega = self._robot_columns()
         cos, sin = np.cos(angle), np.sin(angle)
-        v_now = vel[:, 0] * cos + vel[:, 1] * sin
-        lateral = -vel[:, 0] * sin + vel[:, 1] * cos
+        v_now = vx * cos + vy * sin
+        lateral = vy * cos - vx * sin
         if self._target_turn_rate is None:
             err = wrap(self._target_heading - angle)
-            mag = np.minimum(np.abs(err) / dt, np.sqrt(2.0 * spec.angular_accel_max * np.abs(err)))
-            w_want = np.sign(err) * np.minimum(mag, self._w_cap)
-            w_want = np.where(self._alive, w_want, 0.0)
+            size = np.abs(err)
+            mag = np.minimum(size / dt, np.sqrt(2.0 * spec.angular_accel_max * size))
+            w_want = np.copysign(np.minimum(mag, self._w_cap), err)
+            w_want[~self._alive] = 0.0
         else:
             w_want = self._target_turn_rate
-        v_want, w_want = saturate(self._target_speed, w_want, spec)
-        dv, dw = v_want - v_now, w_want - omega
-        with np.errstate(divide="ignore", over="ignore"):
-            frac = np.minimum(
-                1.0,
-                np.minimum(spec.accel_max * dt / np.abs(dv), spec.angular_accel_max * dt / np.abs(dw)),
-            )
+        # step toward the wanted (v, w) by at most the acceleration limits, then scale into the
+        # reachable set: from a reachable start this converges to saturate(wanted), keeping
+        # the turning radius, and a body pushed outside the set is brought back at once
+        dv, dw = self._target_speed - v_now, w_want - omega
+        tiny = 1e-300  # no division by zero when a robot is already at its target
+        frac = np.minimum(spec.accel_max * dt / np.maximum(np.abs(dv), tiny),
+                          spec.angular_accel_max * dt / np.maximum(np.abs(dw), tiny))
+        np.minimum(frac, 1.0, out=frac)
         v, w = saturate(v_now + frac * dv, omega + frac * dw, spec)
-        lateral = lateral - np.clip(lateral, -spec.traction * dt, spec.traction * dt)
-        mid = angle + 0.5 * w * dt
+        grip = spec.traction * dt
+        lateral -= np.maximum(np.minimum(lateral, grip), -grip)
+        mid = angle + 0.5 * dt * w
         cm, sm = np.cos(mid), np.sin(mid)
-        out = self._write_array
-        vc = self._col[batch.BodyFields.VELOCITY]
-        out[:, self._wvel:self._wvel + 2] = rows[:, vc:vc + 2]
-        out[:, self._wang] = rows[:, self._col[batch.BodyFields.ANGULAR_VELOCITY]]
-        out[: self.n, self._wvel] = v * cm - lateral * sm
-        out[: self.n, self._wvel + 1] = v * sm + lateral * cm
-        out[: self.n, self._wang] = w
+        out = self._write_array[: self.n]
+        out[:, self._wvel] = v * cm - lateral * sm
+        out[:, self._wvel + 1] = v * sm + lateral * cm
+        out[:, self._wang] = w
         batch.set_space_bodies(self.space, _WRITE, self._write_buffer)
         self.space.step(dt)
 

@@ -16,8 +16,8 @@ TWO_PI = 2.0 * np.pi
 
 
 def wrap(angle: np.ndarray) -> np.ndarray:
-    """Angle wrapped to [-pi, pi)."""
-    return (angle + np.pi) % TWO_PI - np.pi
+    """Angle wrapped to [-pi, pi] (round-to-nearest turn; faster than a modulo)."""
+    return angle - TWO_PI * np.round(angle / TWO_PI)
 
 
 def turn_rate_cap(spec: RobotSpec) -> float:
@@ -34,13 +34,14 @@ def saturate(v: np.ndarray, w: np.ndarray, spec: RobotSpec) -> tuple[np.ndarray,
     wheels together rather than clipping each, so the robot follows the same
     arc, only slower).
     """
-    load = np.abs(v) / spec.wheel_v_max + np.abs(w) / spec.wheel_w_max
+    av, aw = np.abs(v), np.abs(w)
+    load = av * (1.0 / spec.wheel_v_max) + aw * (1.0 / spec.wheel_w_max)
     if spec.v_max is not None:
-        load = np.maximum(load, np.abs(v) / spec.v_max)
+        np.maximum(load, av * (1.0 / spec.v_max), out=load)
     if spec.w_max is not None:
-        load = np.maximum(load, np.abs(w) / spec.w_max)
-    scale = 1.0 / np.maximum(load, 1.0)
-    return v * scale, w * scale
+        np.maximum(load, aw * (1.0 / spec.w_max), out=load)
+    np.maximum(load, 1.0, out=load)
+    return v / load, w / load
 
 
 def snap_heading(heading: np.ndarray, steps: int) -> np.ndarray:

@@ -1,0 +1,46 @@
+"""Helpers shared by the benchmark scripts: timing medians, tables, JSON output."""
+
+from __future__ import annotations
+
+import json
+import platform
+import statistics
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+RESULTS = Path(__file__).parent / "results"
+
+
+def median_times(fns: list[Callable[[], Any]], repeats: int = 3) -> list[float]:
+    """Median wall time (s) of each function over `repeats` rounds, after one warm-up round.
+
+    The functions run interleaved, round by round, so that a slow spell of the
+    shared machine hits every one of them alike and their ratios stay fair.
+    """
+    for fn in fns:
+        fn()
+    times: list[list[float]] = [[] for _ in fns]
+    for _ in range(repeats):
+        for fn, out in zip(fns, times, strict=True):
+            start = time.perf_counter()
+            fn()
+            out.append(time.perf_counter() - start)
+    return [statistics.median(t) for t in times]
+
+
+def report(name: str, scenario: str, columns: list[str], rows: list[list[Any]]) -> None:
+    """Print a table and write it, with the scenario, to benchmarks/results/NAME.json."""
+    print(scenario)
+    widths = [max(len(str(c)), *(len(_fmt(r[i])) for r in rows)) for i, c in enumerate(columns)]
+    print("  ".join(str(c).rjust(w) for c, w in zip(columns, widths, strict=True)))
+    for r in rows:
+        print("  ".join(_fmt(v).rjust(w) for v, w in zip(r, widths, strict=True)))
+    RESULTS.mkdir(exist_ok=True)
+    out = {"scenario": scenario, "machine": platform.platform(), "columns": columns, "rows": rows}
+    (RESULTS / f"{name}.json").write_text(json.dumps(out, indent=2) + "\n")
+
+
+def _fmt(v: Any) -> str:
+    return f"{v:.3g}" if isinstance(v, float) else str(v)
