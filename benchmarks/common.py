@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import platform
 import statistics
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -13,20 +12,19 @@ from typing import Any
 RESULTS = Path(__file__).parent / "results"
 
 
-def median_times(fns: list[Callable[[], Any]], repeats: int = 3) -> list[float]:
-    """Median wall time (s) of each function over `repeats` rounds, after one warm-up round.
+def median_times(fns: list[Callable[[], float]], repeats: int = 3) -> list[float]:
+    """Median of the times (s) each function returns, over `repeats` rounds after a warm-up round.
 
-    The functions run interleaved, round by round, so that a slow spell of the
-    shared machine hits every one of them alike and their ratios stay fair.
+    Each function times its own measured part and returns it. The functions
+    run interleaved, round by round, so that a slow spell of the shared
+    machine hits every one of them alike and their ratios stay fair.
     """
     for fn in fns:
         fn()
     times: list[list[float]] = [[] for _ in fns]
     for _ in range(repeats):
         for fn, out in zip(fns, times, strict=True):
-            start = time.perf_counter()
-            fn()
-            out.append(time.perf_counter() - start)
+            out.append(fn())
     return [statistics.median(t) for t in times]
 
 

@@ -5,12 +5,14 @@ consensus controller, T = 0.5 s, dt = 1/60 s (30 physics steps per period).
 The reference is a bare loop over the same bodies and the same drive
 mechanism (body velocities set in bulk with pymunk's batch API, then
 `space.step`), with no sensing, controller, drive law or recording: the limit.
+Both are timed over periods 2..K, set-up and post-run metrics excluded.
 Target (issue 2): ratio >= 0.5 at N = 1000. Run: python benchmarks/physics_step_rate.py
 """
 
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 from pymunk import batch
@@ -40,8 +42,20 @@ def world_for(n: int):
     return validate_world(doc, f"bench-{n}")
 
 
-def bare_loop(world) -> None:
-    """The same bodies, velocities set in bulk from a fixed buffer, then space.step."""
+def sim2d_loop(world) -> float:
+    """Wall time of sim2d's run loop from the end of period 1 to the end of the run (s).
+
+    Timed through the progress callback, so that set-up (deployment, body
+    creation) and the metrics after the run stay out of the figure, as they
+    stay out of the bare loop's.
+    """
+    stamps: list[float] = []
+    simulate(world, progress=lambda k: stamps.append(time.perf_counter()))
+    return stamps[-1] - stamps[0]
+
+
+def bare_loop(world) -> float:
+    """Wall time of stepping the same bodies (velocities set in bulk) over PERIODS - 1 periods (s)."""
     poses = check_deployment(world)
     space = build_space(world_walls(world))
     DiffDrive(robot_spec(world), poses, space)  # adds the same bodies and shapes
@@ -56,17 +70,22 @@ def bare_loop(world) -> None:
     buf = batch.Buffer()
     buf.set_float_buf(values.reshape(-1))
     dt = world.run.control_period / SUBSTEPS
-    for _ in range(PERIODS * SUBSTEPS):
+    for _ in range(SUBSTEPS):  # period 1, untimed like sim2d's
         batch.set_space_bodies(space, fields, buf)
         space.step(dt)
+    start = time.perf_counter()
+    for _ in range((PERIODS - 1) * SUBSTEPS):
+        batch.set_space_bodies(space, fields, buf)
+        space.step(dt)
+    return time.perf_counter() - start
 
 
 def main() -> None:
     rows = []
     for n in (10, 100, 1000):
         world = world_for(n)
-        steps = n * PERIODS * SUBSTEPS
-        t_sim, t_bare = median_times([lambda w=world: simulate(w), lambda w=world: bare_loop(w)],
+        steps = n * (PERIODS - 1) * SUBSTEPS
+        t_sim, t_bare = median_times([lambda w=world: sim2d_loop(w), lambda w=world: bare_loop(w)],
                                      repeats=5)
         rows.append([n, steps / t_sim, steps / t_bare, t_bare / t_sim])
     report("physics_step_rate",
