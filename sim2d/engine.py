@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -48,13 +48,7 @@ class RunResult:
 
 def robot_spec(world: World) -> RobotSpec:
     """The RobotSpec of a world's team."""
-    r = world.robots
-    return RobotSpec(
-        radius=r.radius, mass=r.mass, wheel_base=r.wheel_base, wheel_radius=r.wheel_radius,
-        wheel_speed_max=r.wheel_speed_max, v_max=r.v_max, w_max=r.w_max,
-        accel_max=r.accel_max, angular_accel_max=r.angular_accel_max, traction=r.traction,
-        heading_steps=r.heading_steps,
-    )
+    return RobotSpec(**{f.name: getattr(world.robots, f.name) for f in fields(RobotSpec)})
 
 
 def task_info(world: World) -> TaskInfo:

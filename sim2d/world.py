@@ -26,11 +26,13 @@ from pydantic import (
 )
 
 from sim2d.angles import parse_angle
+from sim2d.types import RobotSpec
 
 Angle = Annotated[float, BeforeValidator(parse_angle)]
 Point = tuple[FiniteFloat, FiniteFloat]
 PositiveFinite = Annotated[FiniteFloat, Field(gt=0)]
 NonNegativeFinite = Annotated[FiniteFloat, Field(ge=0)]
+_SPEC = RobotSpec()  # the physical defaults live in one place
 
 
 class Section(BaseModel):
@@ -179,16 +181,16 @@ class Robots(Section):
 
     count: int = Field(ge=1)
     model: str = "diff_drive"
-    radius: PositiveFinite = 0.15
-    mass: PositiveFinite = 1.0
-    wheel_base: PositiveFinite = 0.25
-    wheel_radius: PositiveFinite = 0.05
-    wheel_speed_max: PositiveFinite = 20.0
-    v_max: PositiveFinite | None = None
-    w_max: PositiveFinite | None = None
-    accel_max: PositiveFinite = 4.0
-    angular_accel_max: PositiveFinite = 40.0
-    traction: PositiveFinite = 8.0
+    radius: PositiveFinite = _SPEC.radius
+    mass: PositiveFinite = _SPEC.mass
+    wheel_base: PositiveFinite = _SPEC.wheel_base
+    wheel_radius: PositiveFinite = _SPEC.wheel_radius
+    wheel_speed_max: PositiveFinite = _SPEC.wheel_speed_max
+    v_max: PositiveFinite | None = _SPEC.v_max
+    w_max: PositiveFinite | None = _SPEC.w_max
+    accel_max: PositiveFinite = _SPEC.accel_max
+    angular_accel_max: PositiveFinite = _SPEC.angular_accel_max
+    traction: PositiveFinite = _SPEC.traction
     heading_steps: int = Field(0, ge=0)
     comm_range: NonNegativeFinite = Field(description="R_c, m")
     sensing_range: NonNegativeFinite | None = Field(None, description="R_s, m (default R_c)")
