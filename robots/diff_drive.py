@@ -114,7 +114,7 @@ class DiffDrive:
         """Positions, body headings, forward speeds and turn rates, read in bulk."""
         angle, pos, vx, vy, omega = self._robot_columns()
         speed = vx * np.cos(angle) + vy * np.sin(angle)
-        return RobotState(pos.copy(), angle.copy(), speed, omega.copy())
+        return RobotState(pos, angle, speed, omega)  # already copies of the read buffer
 
     def lateral_speed(self) -> np.ndarray:
         """Body speed normal to the heading right now (m/s): slip, or a push."""
