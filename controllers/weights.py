@@ -31,7 +31,7 @@ def consensus_weights(scheme: object, adjacency: csr_array) -> csr_array:
     """The n x n weight matrix W of a consensus law (the scheme's matrix without its virtual column)."""
     n = adjacency.shape[0]
     w = scheme.weights(adjacency)
-    if w[:, [n]].nnz:
+    if (w.indices == n).any():
         raise ValueError("a consensus law has no virtual member: the last column must be empty")
     return csr_array((w.data, w.indices, w.indptr), shape=(n, n))
 
