@@ -37,11 +37,20 @@ def consensus_weights(scheme: object, adjacency: csr_array) -> csr_array:
 
 
 def with_self(adjacency: csr_array) -> csr_array:
-    """The 0/1 pattern of each robot's average, itself and its neighbours: A + I, sorted rows."""
+    """The 0/1 pattern of each robot's average, A + I, with robot i first in its row i.
+
+    `adjacency` has a zero diagonal (the graph of a period). Built by inserting
+    the diagonal into the index arrays, without a sparse addition.
+    """
     n = adjacency.shape[0]
-    members = csr_array(adjacency + sparse.eye_array(n, format="csr"))
-    members.sort_indices()
-    return members
+    indptr = adjacency.indptr + np.arange(n + 1)
+    indices = np.empty(adjacency.nnz + n, dtype=adjacency.indices.dtype)
+    own = indptr[:-1]
+    others = np.ones(len(indices), dtype=bool)
+    others[own] = False
+    indices[own] = np.arange(n)
+    indices[others] = adjacency.indices
+    return csr_array((np.ones(len(indices)), indices, indptr), shape=(n, n))
 
 
 def row_normalised(members: csr_array, values: np.ndarray) -> csr_array:

@@ -11,13 +11,42 @@ from pymunk import batch
 from robots.limits import saturate, snap_heading, turn_rate_cap, wrap
 from sim2d.types import Command, RobotSpec, RobotState
 
-_READ = (
-    batch.BodyFields.ANGLE
-    | batch.BodyFields.POSITION
-    | batch.BodyFields.VELOCITY
-    | batch.BodyFields.ANGULAR_VELOCITY
-)
-_WRITE = batch.BodyFields.VELOCITY | batch.BodyFields.ANGULAR_VELOCITY
+_F = batch.BodyFields
+_MOTION = _F.ANGLE | _F.VELOCITY | _F.ANGULAR_VELOCITY  # what the drive law reads every step
+_STATE = _MOTION | _F.POSITION  # what sensing reads every control period
+_WRITE = _F.VELOCITY | _F.ANGULAR_VELOCITY
+
+
+def _unit(heading32: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """cos and sin of float32 headings in [-pi, pi], returned as float64.
+
+    numpy vectorises float32 trigonometry (5x faster than float64 here); a
+    direction good to 1e-7 rad is far below anything the physics resolves
+    (pymunk's collision slop here is 1 mm), and every other quantity of the
+    drive law stays float64.
+    """
+    return np.cos(heading32).astype(np.float64), np.sin(heading32).astype(np.float64)
+
+
+class _Reader:
+    """Bulk reads of some body fields of the first n bodies, one contiguous row per scalar."""
+
+    def __init__(self, space: pymunk.Space, fields: batch.BodyFields, n: int) -> None:
+        layout = batch.get_body_layout(fields)
+        self.space, self.fields, self.n = space, fields, n
+        self.stride = layout.float_stride
+        self.offset = {f: layout[f][0] for f in layout.fields}
+        self.buffer = batch.Buffer()
+
+    def records(self) -> np.ndarray:
+        """Every body's record, (bodies, stride): a view of the buffer, valid until the next read."""
+        self.buffer.clear()
+        batch.get_space_bodies(self.space, self.fields, self.buffer)
+        return np.frombuffer(self.buffer.float_buf(), dtype=np.float64).reshape(-1, self.stride)
+
+    def columns(self) -> np.ndarray:
+        """(stride, n) copy: row `offset[field]` (+1 for y) holds that field of every robot."""
+        return self.records()[: self.n].T.copy()
 
 
 class DiffDrive:
@@ -71,60 +100,50 @@ class DiffDrive:
             shape.friction = 0.3
             shape.elasticity = 0.0
             space.add(body, shape)
-        layout = batch.get_body_layout(_READ)
-        self._stride = layout.float_stride
-        self._angle_col = layout[batch.BodyFields.ANGLE][0]
-        self._pos_col = layout[batch.BodyFields.POSITION][0]
-        self._vel_col = layout[batch.BodyFields.VELOCITY][0]
-        self._omega_col = layout[batch.BodyFields.ANGULAR_VELOCITY][0]
-        self._read_buffer = batch.Buffer()
-        rows = self._read()
-        if len(rows) < self.n or not np.allclose(
-            rows[: self.n, self._pos_col:self._pos_col + 2], poses[:, :2]
-        ):
+        self._state_reader = _Reader(space, _STATE, self.n)
+        self._motion_reader = _Reader(space, _MOTION, self.n)
+        records = self._state_reader.records()
+        p = self._state_reader.offset[_F.POSITION]
+        if len(records) < self.n or not np.allclose(records[: self.n, p:p + 2], poses[:, :2]):
             raise RuntimeError("diff_drive: robots must be the first bodies of the space")
         wlayout = batch.get_body_layout(_WRITE)
-        self._wvel = wlayout[batch.BodyFields.VELOCITY][0]
-        self._wang = wlayout[batch.BodyFields.ANGULAR_VELOCITY][0]
+        self._wvel = wlayout[_F.VELOCITY][0]
+        self._wang = wlayout[_F.ANGULAR_VELOCITY][0]
         # rows after the robots are static bodies: their zero velocities are written back as read
-        self._write_array = np.zeros((len(rows), wlayout.float_stride))
+        self._write_array = np.zeros((len(records), wlayout.float_stride))
         self._write_buffer = batch.Buffer()
         self._write_buffer.set_float_buf(self._write_array.reshape(-1))
         self._w_cap = turn_rate_cap(spec)
         self._target_heading = heading.copy()
         self._target_speed = np.zeros(self.n)
         self._target_turn_rate: np.ndarray | None = None
-        self._alive = np.ones(self.n, dtype=bool)
+        self._turn_cap = np.full(self.n, self._w_cap)
 
-    def _read(self) -> np.ndarray:
-        """All body records as a (bodies, fields) view of the read buffer (valid until the next read)."""
-        self._read_buffer.clear()
-        batch.get_space_bodies(self.space, _READ, self._read_buffer)
-        return np.frombuffer(self._read_buffer.float_buf(), dtype=np.float64).reshape(
-            -1, self._stride
-        )
-
-    def _robot_columns(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Contiguous copies of angle, x-y position, x and y velocity, angular velocity of the robots."""
-        cols = self._read()[: self.n].T.copy()
-        p, v = self._pos_col, self._vel_col
-        return cols[self._angle_col], cols[p:p + 2].T, cols[v], cols[v + 1], cols[self._omega_col]
+    def _motion(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Angle, x and y velocity, angular velocity of every robot (fresh arrays)."""
+        cols = self._motion_reader.columns()
+        off = self._motion_reader.offset
+        v = off[_F.VELOCITY]
+        return cols[off[_F.ANGLE]], cols[v], cols[v + 1], cols[off[_F.ANGULAR_VELOCITY]]
 
     def state(self) -> RobotState:
         """Positions, body headings, forward speeds and turn rates, read in bulk."""
-        angle, pos, vx, vy, omega = self._robot_columns()
-        speed = vx * np.cos(angle) + vy * np.sin(angle)
-        return RobotState(pos, angle, speed, omega)  # already copies of the read buffer
+        cols = self._state_reader.columns()
+        off = self._state_reader.offset
+        angle, p, v = cols[off[_F.ANGLE]], off[_F.POSITION], off[_F.VELOCITY]
+        speed = cols[v] * np.cos(angle) + cols[v + 1] * np.sin(angle)
+        return RobotState(cols[p:p + 2].T, angle, speed, cols[off[_F.ANGULAR_VELOCITY]])
 
     def lateral_speed(self) -> np.ndarray:
         """Body speed normal to the heading right now (m/s): slip, or a push."""
-        angle, _, vx, vy, _ = self._robot_columns()
+        angle, vx, vy, _ = self._motion()
         return vy * np.cos(angle) - vx * np.sin(angle)
 
     def set_command(self, command: Command, alive: np.ndarray) -> None:
         """Hold `command` as the drive target until the next call."""
-        self._alive = np.asarray(alive, dtype=bool)
-        self._target_speed = np.where(self._alive, command.speed, 0.0)
+        alive = np.asarray(alive, dtype=bool)
+        self._target_speed = np.where(alive, command.speed, 0.0)
+        self._turn_cap = np.where(alive, self._w_cap, 0.0)  # the failed brake to rest
         if command.heading is not None:
             heading = command.heading
             if self.spec.heading_steps:
@@ -132,36 +151,38 @@ class DiffDrive:
             self._target_heading = heading
             self._target_turn_rate = None
         else:
-            self._target_turn_rate = np.where(self._alive, command.turn_rate, 0.0)
+            self._target_turn_rate = np.where(alive, command.turn_rate, 0.0)
 
     def step_physics(self, dt: float) -> None:
         """Set every robot's drive velocity for one physics step, then step the space."""
         spec = self.spec
-        angle, _, vx, vy, omega = self._robot_columns()
-        cos, sin = np.cos(angle), np.sin(angle)
-        v_now = vx * cos + vy * sin
-        lateral = vy * cos - vx * sin
+        angle, vx, vy, omega = self._motion()
         if self._target_turn_rate is None:
             err = wrap(self._target_heading - angle)
             size = np.abs(err)
-            mag = np.minimum(size / dt, np.sqrt(2.0 * spec.angular_accel_max * size))
-            w_want = np.copysign(np.minimum(mag, self._w_cap), err)
-            w_want[~self._alive] = 0.0
+            mag = np.minimum(size * (1.0 / dt), np.sqrt(size * (2.0 * spec.angular_accel_max)))
+            w_want = np.copysign(np.minimum(mag, self._turn_cap), err)
         else:
             w_want = self._target_turn_rate
-        # step toward the wanted (v, w) by at most the acceleration limits, then scale into the
-        # reachable set: from a reachable start this converges to saturate(wanted), keeping
-        # the turning radius, and a body pushed outside the set is brought back at once
+        heading32 = wrap(angle).astype(np.float32)
+        cos, sin = _unit(heading32)
+        v_now = vx * cos + vy * sin
+        lateral = vy * cos - vx * sin
+        # step toward the wanted (v, w) by at most the acceleration limits (both components by
+        # the same fraction), then scale into the reachable set: from a reachable start this
+        # converges to saturate(wanted), keeping the turning radius, and a body pushed outside
+        # the set is brought back at once
         dv, dw = self._target_speed - v_now, w_want - omega
-        tiny = 1e-300  # no division by zero when a robot is already at its target
-        frac = np.minimum(spec.accel_max * dt / np.maximum(np.abs(dv), tiny),
-                          spec.angular_accel_max * dt / np.maximum(np.abs(dw), tiny))
-        np.minimum(frac, 1.0, out=frac)
-        v, w = saturate(v_now + frac * dv, omega + frac * dw, spec)
+        excess = np.maximum(np.abs(dv) * (1.0 / (spec.accel_max * dt)),
+                            np.abs(dw) * (1.0 / (spec.angular_accel_max * dt)))
+        np.maximum(excess, 1.0, out=excess)
+        v, w = saturate(v_now + dv / excess, omega + dw / excess, spec)
         grip = spec.traction * dt
         lateral -= np.maximum(np.minimum(lateral, grip), -grip)
-        mid = angle + 0.5 * dt * w
-        cm, sm = np.cos(mid), np.sin(mid)
+        cm, sm = _unit(heading32 + (0.5 * dt * w).astype(np.float32))
+        norm = 1.0 / np.sqrt(cm * cm + sm * sm)  # |u| = 1 in float64: the speed cap holds exactly
+        cm *= norm
+        sm *= norm
         out = self._write_array[: self.n]
         out[:, self._wvel] = v * cm - lateral * sm
         out[:, self._wvel + 1] = v * sm + lateral * cm

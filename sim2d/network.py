@@ -9,8 +9,13 @@ from scipy.spatial import cKDTree
 
 
 def _symmetric(i: np.ndarray, j: np.ndarray, n: int) -> csr_array:
-    data = np.ones(2 * len(i))
-    return csr_array((data, (np.concatenate([i, j]), np.concatenate([j, i]))), shape=(n, n))
+    """The 0/1 CSR graph of the undirected links i[k]-j[k], rows sorted, built directly."""
+    rows = np.concatenate([i, j])
+    cols = np.concatenate([j, i])
+    order = np.argsort(rows * n + cols)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
+    return csr_array((np.ones(len(rows)), cols[order], indptr), shape=(n, n))
 
 
 def disk_graph(position: np.ndarray, alive: np.ndarray, radius: float) -> csr_array:

@@ -64,9 +64,11 @@ def test_free_motion_stays_reachable_and_does_not_slip(cmds):
         normal = np.abs(-step[:, 0] * np.sin(mid) + step[:, 1] * np.cos(mid))
         moving = length > 1e-9
         assert (normal[moving] <= 0.01 * length[moving]).all()
-        # the end-of-step lateral speed is the discretisation's residue, v w dt / 2 at most
+        # the end-of-step lateral speed is the discretisation's residue, v w dt / 2 at most, plus
+        # the float32 direction of the drive law (float32 epsilon, 1.2e-7, times the speed)
         lateral = np.abs(model.lateral_speed())
-        assert (lateral <= 1.01 * body_speed * np.abs(after.turn_rate) * DT / 2 + 1e-12).all()
+        bound = body_speed * (1.01 * np.abs(after.turn_rate) * DT / 2 + 2.4e-7) + 1e-12
+        assert (lateral <= bound).all()
 
 
 @settings(max_examples=30, deadline=None)
