@@ -71,7 +71,9 @@ class DiffDrive:
       makes exact in free motion;
     - the forward velocity is set along the mid-step heading theta + w dt / 2,
       so each step's displacement lies along that heading (a second-order
-      approximation of the arc): no sideways slip in free motion.
+      approximation of the arc): no sideways slip in free motion. The unit
+      vectors are computed in float32 (see `_unit`), the written one
+      renormalised in float64.
 
     Failed robots brake to rest and stay in the space as obstacles.
 
