@@ -5,14 +5,18 @@ A controller is a class: `__init__(**params)` takes its `[controller]` table
 `step(perception) -> Command` once per period. It may expose `coordination`
 (the (n,) coordination variables after the last step, with `circular = True`
 when they are angles to compare circularly) and `weight_matrix` (the sparse W
-of the last step). Controllers import numpy, scipy and `sim2d.types` only.
+of the last step). `message` names what a robot sends its neighbours
+("neighbours", a neighbour list, makes the law two-hop; the locality test
+reads it). Controllers import numpy, scipy and `sim2d.types` only.
 """
 
 from controllers.consensus import Consensus
+from controllers.quantized import QuantizedHeading
 from controllers.weights import SCHEMES
 from sim2d.types import Registry
 
 CONTROLLERS: Registry[type] = Registry("controller")
 CONTROLLERS.register("consensus")(Consensus)
+CONTROLLERS.register("quantized")(QuantizedHeading)
 
-__all__ = ["CONTROLLERS", "SCHEMES", "Consensus"]
+__all__ = ["CONTROLLERS", "SCHEMES", "Consensus", "QuantizedHeading"]

@@ -30,9 +30,10 @@ class Consensus:
     - `laziness`: alpha in [0, 1): W' = (1 - alpha) W + alpha I.
 
     ## Messages
-    Each robot sends its coordination variable phi_i (and whatever its
-    weighting scheme needs, e.g. its neighbour list). The commanded heading is
-    phi_i(k+1), held for the period; the speed is the world's constant speed.
+    `message` lists what each robot sends its neighbours: its coordination
+    variable phi_i, plus what the weighting scheme needs (its neighbour list
+    for `cosine`). The commanded heading is phi_i(k+1), held for the period;
+    the speed is the world's constant speed.
     """
 
     def __init__(self, rule: str = "jadbabaie", weights: str = "uniform",
@@ -41,6 +42,7 @@ class Consensus:
             raise ValueError(f"rule must be one of {', '.join(RULES)}, got {rule!r}")
         self.rule = rule
         self.scheme = SCHEMES.get(weights)(laziness=laziness)
+        self.message = ("coordination", *self.scheme.message)
         self.circular = rule == "vicsek"
         self.coordination: np.ndarray | None = None
         self.weight_matrix = None

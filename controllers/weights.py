@@ -61,12 +61,14 @@ def row_normalised(members: csr_array, values: np.ndarray) -> csr_array:
     return csr_array((data, members.indices, members.indptr), shape=(n, n + 1))
 
 
-@SCHEMES.register("uniform")
-class Uniform:
-    """w_ii = w_ij = 1 / (1 + |N_i|): the nearest-neighbour rule of Jadbabaie et al. (2003).
+class _Scheme:
+    """Shared by the schemes: the optional laziness alpha, and the message the scheme needs.
 
-    Message needed from each neighbour: its coordination variable only.
+    `message` names what each neighbour must send beyond its coordination
+    variable; "neighbours" (its neighbour list) makes the scheme two-hop.
     """
+
+    message: tuple[str, ...] = ()
 
     def __init__(self, laziness: float = 0.0) -> None:
         if not 0.0 <= laziness < 1.0:
@@ -74,6 +76,65 @@ class Uniform:
         self.laziness = laziness
 
     def weights(self, adjacency: csr_array) -> csr_array:
-        """Row-stochastic (n, n + 1) weights with an empty virtual column."""
+        """Row-stochastic (n, n + 1) weights with an empty virtual column, laziness applied."""
+        return lazy(self.plain_weights(adjacency), self.laziness)
+
+    def plain_weights(self, adjacency: csr_array) -> csr_array:
+        """The scheme as written (no laziness)."""
+        raise NotImplementedError
+
+
+@SCHEMES.register("uniform")
+class Uniform(_Scheme):
+    """w_ii = w_ij = 1 / (1 + |N_i|): the nearest-neighbour rule of Jadbabaie et al. (2003).
+
+    Message needed from each neighbour: its coordination variable only.
+    """
+
+    def plain_weights(self, adjacency: csr_array) -> csr_array:
+        """Uniform weights over each robot and its neighbours."""
         members = with_self(adjacency)
-        return lazy(row_normalised(members, np.ones(members.nnz)), self.laziness)
+        return row_normalised(members, np.ones(members.nnz))
+
+
+@SCHEMES.register("cosine")
+class Cosine(_Scheme):
+    """Weights from Salton's cosine dissimilarity of neighbour lists (report, chapter 5).
+
+    ## Reference
+    c_ij = <a_i, a_j> / (|a_i| |a_j|) on the zero-diagonal rows of the
+    adjacency matrix A [eq:cos_sim], i.e. |N_i ∩ N_j| / sqrt(|N_i| |N_j|);
+    w_ij = 1 - c_ij [eq:neighbour_weight]; if sum_j w_ij > 1 every w_ij is
+    divided by that sum [eq:norm_edge_weight]; w_ii = 1 - sum_j w_ij
+    [eq:self_weight]. A robot with no neighbours keeps w_ii = 1.
+
+    ## Behaviour (ALGORITHMS.md 1.3)
+    As written, w_ii = 0 for essentially every robot, so on bipartite graphs
+    (a path, a tree, an even cycle) W has eigenvalue -1 and the headings
+    oscillate forever. `laziness = 0.1` is the working variant.
+
+    Message needed from each neighbour: its coordination variable and its
+    neighbour list (two hops, still local).
+    """
+
+    message = ("neighbours",)
+
+    def plain_weights(self, adjacency: csr_array) -> csr_array:
+        """Cosine-dissimilarity weights on each robot's neighbours, the rest on itself."""
+        n = adjacency.shape[0]
+        a = csr_array(adjacency, dtype=float)
+        a.sort_indices()
+        degree = np.diff(a.indptr).astype(float)
+        rows = np.repeat(np.arange(n), np.diff(a.indptr))
+        cols = a.indices
+        shared = np.asarray(csr_array(a @ a)[rows, cols]).ravel()  # |N_i ∩ N_j| per link
+        w = 1.0 - shared / np.sqrt(degree[rows] * degree[cols])
+        row_sum = np.bincount(rows, weights=w, minlength=n)
+        w /= np.repeat(np.maximum(row_sum, 1.0), np.diff(a.indptr))
+        own = 1.0 - np.minimum(row_sum, 1.0)
+        indices = np.concatenate([np.arange(n), cols])
+        data = np.concatenate([own, w])
+        order = np.lexsort((indices, np.concatenate([np.arange(n), rows])))
+        indptr = a.indptr + np.arange(n + 1)
+        return csr_array((data[order], indices[order], indptr), shape=(n, n + 1))
+

@@ -11,13 +11,14 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
 
 import robots
 from sim2d.deploy import deploy
+from sim2d.diagnostics import ProductDiagnostics, diagnostics_metrics
 from sim2d.geometry import world_walls
 from sim2d.loading import WorldError, build_controller, resolve_class
 from sim2d.metrics import consensus_metrics
@@ -58,6 +59,7 @@ def task_info(world: World) -> TaskInfo:
     return TaskInfo(
         kind=world.task.kind,
         speed=world.robots.speed,
+        heading_steps=world.robots.heading_steps,
         landmarks=tuple(tuple(lm.at) for lm in world.landmark),
         boundary_side=side,
         corridor_axis=None if corridor is None else corridor.axis,
@@ -134,6 +136,7 @@ def simulate(world: World, progress: Callable[[int], None] | None = None) -> Run
     fails = failure_periods(world)
     has_coordination = hasattr(controller, "coordination")
     rec = Recorder(K, n, has_coordination)
+    diag = ProductDiagnostics(n, K) if world.diagnostics.weight_matrices else None
     status, error, k = "ok", None, 0
     try:
         for k in range(K + 1):
@@ -156,6 +159,12 @@ def simulate(world: World, progress: Callable[[int], None] | None = None) -> Run
             rec.command(k, command)
             if has_coordination:
                 rec.coordinate(k + 1, controller.coordination)
+            if diag is not None:
+                weights = getattr(controller, "weight_matrix", None)
+                if weights is None:
+                    raise SimulationError(f"controller {world.controller.name!r} exposes no "
+                                          "weight_matrix, needed by [diagnostics] weight_matrices")
+                diag.add(weights)
             model.advance(command, alive, T, substeps)
             if progress is not None:
                 progress(k + 1)
@@ -168,6 +177,12 @@ def simulate(world: World, progress: Callable[[int], None] | None = None) -> Run
     trajectory = rec.trajectory(k)
     metrics = consensus_metrics(trajectory, spec.radius, world.task.consensus_tolerance,
                                 bool(getattr(controller, "circular", False)))
+    if diag is not None:
+        series = diag.arrays()
+        trajectory = replace(trajectory, **series)
+        mean_w = diag.total / diag.count if diag.count else None
+        metrics.update(diagnostics_metrics(series["product_rank"], series["product_kappa"],
+                                           series["product_nu"], mean_w))
     info = {"physics_dt": T / substeps if model_cls.physical else None,
             "substeps": substeps if model_cls.physical else None}
     return RunResult(world, trajectory, metrics, time.perf_counter() - started, status, error, info)

@@ -67,6 +67,17 @@ def min_separation(position: np.ndarray, radius: float) -> float | None:
     return best - 2.0 * radius
 
 
+SETTLE_PERIODS = 20
+
+
+def settled(values: np.ndarray, alive: np.ndarray, periods: int = SETTLE_PERIODS) -> bool:
+    """Whether the alive robots' values stayed exactly constant over the last `periods` periods."""
+    if len(values) <= periods:
+        return False
+    tail, mask = values[-periods - 1:], alive[-1]
+    return bool((tail[:, mask] == tail[-1, mask]).all())
+
+
 def _finite_or_none(x: float) -> float | None:
     return float(x) if np.isfinite(x) else None
 
@@ -91,5 +102,6 @@ def consensus_metrics(traj: Trajectory, radius: float, tol: float, circular: boo
         "max_speed": _finite_or_none(np.abs(traj.speed).max(initial=0.0)),
         "max_turn_rate": _finite_or_none(np.abs(traj.turn_rate).max(initial=0.0)),
         "alive_final": int(final_alive.sum()),
+        "headings_settled": settled(phi, traj.alive),
     }
     return metrics

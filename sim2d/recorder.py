@@ -16,7 +16,9 @@ class Trajectory:
     State arrays have one row per recorded period 0..K (K + 1 rows), command
     arrays one per executed period (K rows). `coordination` is None when the
     controller exposes none; exactly one of `command_heading` and
-    `command_turn_rate` is set.
+    `command_turn_rate` is set. The `product_*` series (rank and ergodicity
+    coefficients of the products of weight matrices, see `sim2d.diagnostics`)
+    are present when the world asks for weight-matrix diagnostics.
     """
 
     t: np.ndarray
@@ -30,6 +32,9 @@ class Trajectory:
     command_speed: np.ndarray
     command_heading: np.ndarray | None
     command_turn_rate: np.ndarray | None
+    product_rank: np.ndarray | None = None  # (K,) with [diagnostics] weight_matrices
+    product_kappa: np.ndarray | None = None
+    product_nu: np.ndarray | None = None
 
     @property
     def periods(self) -> int:

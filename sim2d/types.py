@@ -81,6 +81,7 @@ class TaskInfo:
 
     kind: str = "consensus"
     speed: float = 0.0  # constant speed for laws that steer heading only (m/s)
+    heading_steps: int = 0  # M of the robots' heading stepper (0: continuous)
     landmarks: tuple[tuple[float, float], ...] = ()
     boundary_side: str | None = None  # "left" | "right": the side of B the team is on
     corridor_axis: tuple[tuple[float, float], tuple[float, float]] | None = None

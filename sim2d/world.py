@@ -26,6 +26,7 @@ from pydantic import (
 )
 
 from sim2d.angles import parse_angle
+from sim2d.diagnostics import MAX_ROBOTS
 from sim2d.types import RobotSpec
 
 Angle = Annotated[float, BeforeValidator(parse_angle)]
@@ -323,6 +324,10 @@ def check_world(world: World) -> None:
                 f"no room for {n} robots of radius {world.robots.radius} m: the region's area is "
                 f"{area:.3g} m^2, random placement needs at least {needed:.3g} m^2",
             )
+    if world.diagnostics.weight_matrices and n > MAX_ROBOTS:
+        raise WorldCheckError("diagnostics.weight_matrices",
+                              f"dense weight-matrix products are limited to {MAX_ROBOTS} robots "
+                              f"(robots.count = {n})")
     for e, event in enumerate(world.event):
         bad = [i for i in event.fail if not 0 <= i < n]
         if bad:

@@ -12,9 +12,14 @@ from sim2d.types import Perception, TaskInfo
 
 # every shipped controller, with parameter sets that exercise each of its branches
 CASES = {
-    "consensus": [{"rule": "jadbabaie"}, {"rule": "vicsek"}, {"laziness": 0.3}],
+    "consensus": [{"rule": "jadbabaie"}, {"rule": "vicsek"}, {"laziness": 0.3},
+                  {"weights": "cosine"}, {"weights": "cosine", "rule": "vicsek", "laziness": 0.1}],
 }
-REACH = 2  # hops a message can bring: neighbours, and neighbours' neighbour lists
+
+
+def reach(controller) -> int:
+    """Hops a message can bring: neighbours, and their neighbour lists when the message has them."""
+    return 2 if "neighbours" in controller.message else 1
 
 
 def test_every_controller_has_locality_cases():
@@ -39,8 +44,9 @@ def test_far_robots_do_not_change_a_command(name, params):
     hops = shortest_path(graph, unweighted=True)
     cls = controllers.CONTROLLERS.get(name)
     checked = 0
+    hop_limit = reach(cls(**params))
     for i in range(n):
-        far = np.flatnonzero(hops[i] > REACH)
+        far = np.flatnonzero(hops[i] > hop_limit)
         if len(far) == 0:
             continue
         base = cls(**params)

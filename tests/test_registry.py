@@ -18,7 +18,8 @@ def classes_with(package, method: str) -> set[type]:
     for info in pkgutil.iter_modules(package.__path__):
         module = importlib.import_module(f"{package.__name__}.{info.name}")
         for _, obj in inspect.getmembers(module, inspect.isclass):
-            if obj.__module__ == module.__name__ and hasattr(obj, method):
+            public = not obj.__name__.startswith("_")  # private bases are not plugins
+            if public and obj.__module__ == module.__name__ and hasattr(obj, method):
                 found.add(obj)
     return found
 

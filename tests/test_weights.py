@@ -1,0 +1,64 @@
+"""Weighting schemes: stochastic, local, and the exact values ALGORITHMS.md 1.3 gives."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.sparse import csr_array
+
+import controllers
+from controllers.weights import consensus_weights
+from sim2d.diagnostics import slem
+from sim2d.network import disk_graph
+from tests.graphs import COMPLETE_12, TWO_CLIQUES, path
+
+
+def dense(name: str, adjacency: np.ndarray, **params) -> np.ndarray:
+    scheme = controllers.SCHEMES.get(name)(**params)
+    full = scheme.weights(csr_array(adjacency))
+    assert full.shape == (len(adjacency), len(adjacency) + 1)
+    assert full[:, [len(adjacency)]].nnz == 0  # consensus: the virtual column stays empty
+    return consensus_weights(scheme, csr_array(adjacency)).toarray()
+
+
+@pytest.mark.parametrize("name", controllers.SCHEMES.names())
+@pytest.mark.parametrize("laziness", [0.0, 0.3])
+@pytest.mark.parametrize("seed", range(5))
+def test_rows_sum_to_one_nonnegative_and_zero_outside_the_graph(name, laziness, seed):
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform(0, 4, (30, 2))
+    alive = rng.random(30) > 0.1
+    a = disk_graph(pos, alive, 1.4).toarray()
+    w = dense(name, a, laziness=laziness)
+    assert np.allclose(w.sum(axis=1), 1.0, atol=1e-12)
+    assert (w >= -1e-15).all()
+    outside = (a == 0) & ~np.eye(30, dtype=bool)
+    assert (w[outside] == 0).all()
+    lonely = a.sum(axis=1) == 0
+    assert (np.diag(w)[lonely] == 1.0).all()
+
+
+def test_cosine_on_the_complete_graph_has_zero_self_weight():
+    w = dense("cosine", COMPLETE_12)
+    assert np.allclose(w, COMPLETE_12 / 11)
+    assert (np.diag(w) == 0).all()
+    assert np.allclose(dense("uniform", COMPLETE_12), 1 / 12)
+
+
+def test_two_clique_slems():
+    assert slem(dense("cosine", TWO_CLIQUES)) == pytest.approx(0.860427, abs=1e-6)
+    assert slem(dense("uniform", TWO_CLIQUES)) == pytest.approx(0.957646, abs=1e-6)
+
+
+def test_cosine_on_a_bipartite_graph_has_eigenvalue_minus_one_and_laziness_removes_it():
+    w = dense("cosine", path(4))
+    assert np.isclose(np.linalg.eigvals(w).real.min(), -1.0)
+    assert slem(w) == pytest.approx(1.0)
+    lazy = dense("cosine", path(4), laziness=0.1)
+    assert np.allclose(lazy, 0.9 * w + 0.1 * np.eye(4))
+    assert slem(lazy) < 0.9
+
+
+def test_laziness_must_be_below_one():
+    with pytest.raises(ValueError, match="laziness must be in"):
+        controllers.SCHEMES.get("uniform")(laziness=1.0)
