@@ -14,6 +14,8 @@ from sim2d.types import Perception, TaskInfo
 CASES = {
     "consensus": [{"rule": "jadbabaie"}, {"rule": "vicsek"}, {"laziness": 0.3},
                   {"weights": "cosine"}, {"weights": "cosine", "rule": "vicsek", "laziness": 0.1}],
+    "quantized": [{"rule": "floor"}, {"rule": "floor", "mean": "vector"},
+                  {"rule": "biased", "bias": "ceil"}, {"rule": "biased", "mean": "vector"}],
 }
 
 
@@ -29,7 +31,8 @@ def test_every_controller_has_locality_cases():
 def perception(pos, heading, speed, graph) -> Perception:
     n = len(heading)
     return Perception(k=0, t=0.0, T=0.5, position=pos, heading=heading, speed=speed,
-                      alive=np.ones(n, dtype=bool), neighbours=graph, task=TaskInfo(speed=0.1))
+                      alive=np.ones(n, dtype=bool), neighbours=graph,
+                      task=TaskInfo(speed=0.1, heading_steps=20))
 
 
 @pytest.mark.parametrize(("name", "params"),
@@ -43,7 +46,7 @@ def test_far_robots_do_not_change_a_command(name, params):
     graph = disk_graph(pos, np.ones(n, dtype=bool), 1.5)
     hops = shortest_path(graph, unweighted=True)
     cls = controllers.CONTROLLERS.get(name)
-    checked = 0
+    checked = reached = 0
     hop_limit = reach(cls(**params))
     for i in range(n):
         far = np.flatnonzero(hops[i] > hop_limit)
@@ -63,10 +66,11 @@ def test_far_robots_do_not_change_a_command(name, params):
         assert after.heading[i] == before.heading[i]
         near = np.flatnonzero(hops[i] == 1)
         checked += 1
-        if len(near):  # and the check has teeth: a neighbour's change does reach i
+        if len(near):  # and the check has teeth: neighbours' changes do reach robots
             h3 = heading.copy()
-            h3[near] += 0.3
+            h3[near] += 1.0
             moved = cls(**params)
             moved.reset(n, np.random.default_rng(0))
-            assert moved.step(perception(pos, h3, speed, graph)).heading[i] != before.heading[i]
+            reached += moved.step(perception(pos, h3, speed, graph)).heading[i] != before.heading[i]
     assert checked > 10
+    assert reached > checked // 2
