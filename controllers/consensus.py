@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers.weights import SCHEMES, consensus_weights
+from controllers.weights import SCHEMES, square
 from sim2d.types import Command, Perception
 
 RULES = ("jadbabaie", "vicsek")
@@ -45,21 +45,27 @@ class Consensus:
         self.message = ("coordination", *self.scheme.message)
         self.circular = rule == "vicsek"
         self.coordination: np.ndarray | None = None
-        self.weight_matrix = None
+        self._weights = None
 
     def reset(self, n: int, rng: np.random.Generator) -> None:
         """Forget the coordination variables; they start from the first measured headings."""
         self.coordination = None
-        self.weight_matrix = None
+        self._weights = None
+
+    @property
+    def weight_matrix(self):
+        """The sparse n x n W of the last step (None before the first)."""
+        return None if self._weights is None else square(self._weights)
 
     def step(self, perception: Perception) -> Command:
         """One averaging update phi(k+1) = W(k) phi(k) (or its vector form)."""
         phi = perception.heading.copy() if self.coordination is None else self.coordination
-        w = consensus_weights(self.scheme, perception.neighbours)
+        # the scheme's (n, n + 1) matrix has an empty virtual column: pad with a zero, no copy of W
+        w = self.scheme.weights(perception.neighbours)
         if self.rule == "jadbabaie":
-            phi = w @ phi
+            phi = w @ np.append(phi, 0.0)
         else:
-            phi = np.arctan2(w @ np.sin(phi), w @ np.cos(phi))
+            phi = np.arctan2(w @ np.append(np.sin(phi), 0.0), w @ np.append(np.cos(phi), 0.0))
         self.coordination = phi
-        self.weight_matrix = w
+        self._weights = w
         return Command(speed=np.full(perception.n, perception.task.speed), heading=phi.copy())

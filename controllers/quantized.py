@@ -22,7 +22,6 @@ SNAP = 1e-9
 def _edges(adjacency) -> tuple[np.ndarray, np.ndarray, csr_array]:
     """Directed edge lists (i, j) of a symmetric 0/1 matrix and the (E, n) row-summing matrix."""
     a = csr_array(adjacency)
-    a.sort_indices()
     n = a.shape[0]
     rows = np.repeat(np.arange(n), np.diff(a.indptr))
     cols = a.indices

@@ -27,17 +27,16 @@ def lazy(weights: csr_array, laziness: float) -> csr_array:
     return csr_array((1.0 - laziness) * weights + laziness * eye)
 
 
-def consensus_weights(scheme: object, adjacency: csr_array) -> csr_array:
-    """The n x n weight matrix W of a consensus law (the scheme's matrix without its virtual column)."""
-    n = adjacency.shape[0]
-    w = scheme.weights(adjacency)
-    if (w.indices == n).any():
+def square(weights: csr_array) -> csr_array:
+    """The n x n weight matrix W of a consensus law: a scheme's (n, n + 1) matrix, virtual column dropped."""
+    n = weights.shape[0]
+    if (weights.indices == n).any():
         raise ValueError("a consensus law has no virtual member: the last column must be empty")
-    return csr_array((w.data, w.indices, w.indptr), shape=(n, n))
+    return csr_array((weights.data, weights.indices, weights.indptr), shape=(n, n))
 
 
-def with_self(adjacency: csr_array) -> csr_array:
-    """The 0/1 pattern of each robot's average, A + I, with robot i first in its row i.
+def with_self(adjacency: csr_array) -> tuple[np.ndarray, np.ndarray]:
+    """CSR pattern (indptr, indices) of each robot's average, A + I, robot i first in row i.
 
     `adjacency` has a zero diagonal (the graph of a period). Built by inserting
     the diagonal into the index arrays, without a sparse addition.
@@ -50,15 +49,15 @@ def with_self(adjacency: csr_array) -> csr_array:
     others[own] = False
     indices[own] = np.arange(n)
     indices[others] = adjacency.indices
-    return csr_array((np.ones(len(indices)), indices, indptr), shape=(n, n))
+    return indptr, indices
 
 
-def row_normalised(members: csr_array, values: np.ndarray) -> csr_array:
-    """(n, n + 1) weights on the pattern of `members` with the given entries, each row / its sum."""
-    n = members.shape[0]
-    row_sum = np.add.reduceat(values, members.indptr[:-1]) if len(values) else np.zeros(0)
-    data = values / np.repeat(row_sum, np.diff(members.indptr))
-    return csr_array((data, members.indices, members.indptr), shape=(n, n + 1))
+def row_normalised(indptr: np.ndarray, indices: np.ndarray, values: np.ndarray) -> csr_array:
+    """(n, n + 1) weights on the pattern (indptr, indices) with the given entries, rows / their sums."""
+    n = len(indptr) - 1
+    row_sum = np.add.reduceat(values, indptr[:-1]) if len(values) else np.zeros(0)
+    data = values / np.repeat(row_sum, np.diff(indptr))
+    return csr_array((data, indices, indptr), shape=(n, n + 1))
 
 
 class _Scheme:
@@ -93,8 +92,8 @@ class Uniform(_Scheme):
 
     def plain_weights(self, adjacency: csr_array) -> csr_array:
         """Uniform weights over each robot and its neighbours."""
-        members = with_self(adjacency)
-        return row_normalised(members, np.ones(members.nnz))
+        indptr, indices = with_self(adjacency)
+        return row_normalised(indptr, indices, np.ones(len(indices)))
 
 
 @SCHEMES.register("cosine")
@@ -123,7 +122,6 @@ class Cosine(_Scheme):
         """Cosine-dissimilarity weights on each robot's neighbours, the rest on itself."""
         n = adjacency.shape[0]
         a = csr_array(adjacency, dtype=float)
-        a.sort_indices()
         degree = np.diff(a.indptr).astype(float)
         rows = np.repeat(np.arange(n), np.diff(a.indptr))
         cols = a.indices

@@ -1,4 +1,4 @@
-"""The `sim2d` command line: run, check, list.
+"""The `sim2d` command line: run, check, compare, list.
 
 Exit codes: 0 success; 1 a run that stopped on a fault (its results are
 still written) or a failed picture; 2 a bad world file or argument, with a
@@ -8,6 +8,7 @@ one-line message.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -16,6 +17,7 @@ from tqdm import tqdm
 import controllers
 import robots
 from sim2d import __version__
+from sim2d.compare import compare, parse_seeds, table
 from sim2d.engine import simulate
 from sim2d.loading import WorldError, list_worlds, load_world
 from sim2d.plots import plot_trajectories
@@ -75,6 +77,25 @@ def cmd_check(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_compare(args: argparse.Namespace) -> int:
+    """Run two configurations of a world over many seeds and print the paired comparison."""
+    seeds = parse_seeds(args.seeds)
+    quiet = args.quiet or not sys.stderr.isatty()
+    with tqdm(total=2 * len(seeds), unit="run", desc="compare", disable=quiet, leave=False) as bar:
+        try:
+            report = compare(args.world, args.set or [], args.vs or [], seeds, args.metric,
+                             args.both or [], progress=lambda k: bar.update(k - bar.n))
+        except RuntimeError as exc:
+            print(f"sim2d: compare stopped: {exc}", file=sys.stderr)
+            return 1
+    print(table(report))
+    out = Path(args.json) if args.json else Path("renders") / f"compare_{report['world']}.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+    print(f"  -> {out}")
+    return 0
+
+
 def cmd_list(args: argparse.Namespace) -> int:
     """List shipped worlds, controllers, robot models and weighting schemes."""
     tables = {
@@ -112,6 +133,18 @@ def parser() -> argparse.ArgumentParser:
     check = sub.add_parser("check", help="validate a world without running it")
     world_args(check)
     check.set_defaults(func=cmd_check)
+
+    cmp = sub.add_parser("compare", help="two configurations of a world over many seeds")
+    cmp.add_argument("world", help="world file, or the short name of a shipped world")
+    cmp.add_argument("--set", action="append", metavar="KEY=VALUE", help="configuration A")
+    cmp.add_argument("--vs", action="append", metavar="KEY=VALUE", help="configuration B")
+    cmp.add_argument("--both", action="append", metavar="KEY=VALUE", help="override for both")
+    cmp.add_argument("--seeds", default="0:100", help="a:b (half-open) or a comma list")
+    cmp.add_argument("--metric", default="iterations_to_consensus",
+                     help="summary metric to compare (lower wins)")
+    cmp.add_argument("--json", help="where to write the table (default renders/compare_WORLD.json)")
+    cmp.add_argument("--quiet", action="store_true", help="no progress bar")
+    cmp.set_defaults(func=cmd_compare)
 
     lst = sub.add_parser("list", help="list worlds, controllers, models, schemes")
     lst.add_argument("what", nargs="?", choices=["worlds", "controllers", "models", "schemes"])

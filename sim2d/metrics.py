@@ -56,14 +56,20 @@ def iterations_round4(values: np.ndarray, alive: np.ndarray) -> int | None:
     return None
 
 
+DENSE_PAIRS = 4096  # up to this many robot pairs, all distances at once beat a k-d tree
+
+
 def min_separation(position: np.ndarray, radius: float) -> float | None:
     """Closest approach of any two robot surfaces over the recorded periods (m; < 0: overlap)."""
-    if position.shape[1] < 2:
+    n = position.shape[1]
+    if n < 2:
         return None
-    best = np.inf
-    for p in position:
-        d, _ = cKDTree(p).query(p, k=2)
-        best = min(best, float(d[:, 1].min()))
+    if n * n <= DENSE_PAIRS:
+        i, j = np.triu_indices(n, 1)
+        gap = position[:, i] - position[:, j]
+        best = float(np.sqrt((gap**2).sum(axis=-1).min()))
+    else:
+        best = min(float(cKDTree(p).query(p, k=2)[0][:, 1].min()) for p in position)
     return best - 2.0 * radius
 
 

@@ -28,11 +28,11 @@ def disk_graph(position: np.ndarray, alive: np.ndarray, radius: float) -> csr_ar
     return _symmetric(idx[pairs[:, 0]], idx[pairs[:, 1]], n)
 
 
-def fixed_graph(adjacency: np.ndarray, alive: np.ndarray) -> csr_array:
-    """A fixed topology with the dead robots' rows and columns removed."""
-    i, j = np.nonzero(np.triu(adjacency, 1))
+def fixed_graph(links: tuple[np.ndarray, np.ndarray], alive: np.ndarray) -> csr_array:
+    """A fixed topology, given by its undirected links (i < j), without the dead robots' links."""
+    i, j = links
     keep = alive[i] & alive[j]
-    return _symmetric(i[keep], j[keep], len(adjacency))
+    return _symmetric(i[keep], j[keep], len(alive))
 
 
 def drop_links(graph: csr_array, p: float, rng: np.random.Generator) -> csr_array:
@@ -51,14 +51,18 @@ class NetworkModel:
                  dropout: float, rng: np.random.Generator) -> None:
         self.kind = kind
         self.comm_range = comm_range
-        self.adjacency = None if adjacency is None else np.asarray(adjacency, dtype=int)
+        self.links = None if adjacency is None else np.nonzero(np.triu(np.asarray(adjacency), 1))
         self.dropout = dropout
         self.rng = rng
+        self._fixed: csr_array | None = None
+        self._fixed_alive: np.ndarray | None = None
 
     def graph(self, position: np.ndarray, alive: np.ndarray) -> csr_array:
-        """This period's 0/1 graph; the dead have no edges."""
-        if self.kind == "fixed":
-            g = fixed_graph(self.adjacency, alive)
-        else:
+        """This period's 0/1 graph; the dead have no edges. Treat it as read-only."""
+        if self.kind == "disk":
             g = disk_graph(position, alive, self.comm_range)
+        else:  # a fixed topology changes only when a robot fails
+            if self._fixed is None or not np.array_equal(self._fixed_alive, alive):
+                self._fixed, self._fixed_alive = fixed_graph(self.links, alive), alive.copy()
+            g = self._fixed
         return drop_links(g, self.dropout, self.rng)

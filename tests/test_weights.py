@@ -7,7 +7,7 @@ import pytest
 from scipy.sparse import csr_array
 
 import controllers
-from controllers.weights import consensus_weights
+from controllers.weights import square
 from sim2d.diagnostics import slem
 from sim2d.network import disk_graph
 from tests.graphs import COMPLETE_12, TWO_CLIQUES, path
@@ -18,7 +18,7 @@ def dense(name: str, adjacency: np.ndarray, **params) -> np.ndarray:
     full = scheme.weights(csr_array(adjacency))
     assert full.shape == (len(adjacency), len(adjacency) + 1)
     assert full[:, [len(adjacency)]].nnz == 0  # consensus: the virtual column stays empty
-    return consensus_weights(scheme, csr_array(adjacency)).toarray()
+    return square(full).toarray()
 
 
 @pytest.mark.parametrize("name", controllers.SCHEMES.names())

@@ -1,0 +1,129 @@
+"""Two configurations of one world over many seeds: the paired comparison behind a claim.
+
+Every seed runs once with configuration A and once with B, so each pair
+shares its initial deployment and headings. Summary statistics are over the
+runs that reached the metric (a run whose metric is null, e.g. no consensus,
+is counted as not reached); p5 and p95 are linear-interpolation percentiles.
+A pair is won by the configuration with the smaller metric; a run that
+reached beats one that did not; equal values, or neither reaching, tie.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from sim2d.engine import simulate
+from sim2d.loading import WorldError, load_world
+
+
+def parse_seeds(text: str) -> list[int]:
+    """Seeds from "a:b" (a, a + 1, ..., b - 1) or a comma list "1,5,9"."""
+    try:
+        if ":" in text:
+            start, _, stop = text.partition(":")
+            seeds = list(range(int(start), int(stop)))
+        else:
+            seeds = [int(s) for s in text.split(",")]
+    except ValueError:
+        raise WorldError("--seeds", "", f"expected a:b or a comma list of integers, got {text!r}"
+                         ) from None
+    if not seeds:
+        raise WorldError("--seeds", "", f"no seeds in {text!r}")
+    return seeds
+
+
+def summarise(values: list[float | None]) -> dict[str, Any]:
+    """Count, reached, median, p5 and p95 of the runs that reached."""
+    got = np.array([v for v in values if v is not None], dtype=float)
+    stats: dict[str, Any] = {"runs": len(values), "reached": len(got)}
+    for name, q in (("median", 50), ("p5", 5), ("p95", 95)):
+        stats[name] = float(np.percentile(got, q)) if len(got) else None
+    return stats
+
+
+def paired(a: list[float | None], b: list[float | None]) -> dict[str, Any]:
+    """Fractions of seeds won by A, won by B and tied, and the median paired ratio A / B."""
+    wins_a = wins_b = ties = 0
+    ratios = []
+    for x, y in zip(a, b, strict=True):
+        if x is not None and y is not None:
+            wins_a += x < y
+            wins_b += y < x
+            ties += x == y
+            if y > 0:
+                ratios.append(x / y)
+        elif x is not None:
+            wins_a += 1
+        elif y is not None:
+            wins_b += 1
+        else:
+            ties += 1
+    n = len(a)
+    return {"a_wins": wins_a / n, "b_wins": wins_b / n, "ties": ties / n,
+            "median_ratio_a_over_b": float(np.median(ratios)) if ratios else None,
+            "pairs_with_ratio": len(ratios)}
+
+
+def compare(world_ref: str, a: list[str], b: list[str], seeds: list[int],
+            metric: str = "iterations_to_consensus", common: list[str] = (),
+            progress: Callable[[int], None] | None = None) -> dict[str, Any]:
+    """Run every seed under overrides `common + a` and `common + b`; the comparison as a dict."""
+    worlds = [load_world(world_ref, [*common, *overrides]) for overrides in (a, b)]
+    values: list[list[float | None]] = [[], []]
+    done = 0
+    for seed in seeds:
+        for side, base in enumerate(worlds):
+            world = base.model_copy(update={"run": base.run.model_copy(update={"seed": seed})})
+            result = simulate(world)
+            if result.status != "ok":
+                raise RuntimeError(f"seed {seed}, configuration {'AB'[side]}: {result.error}")
+            if metric not in result.metrics:
+                known = ", ".join(sorted(result.metrics))
+                raise WorldError("--metric", "", f"unknown metric {metric!r} (known: {known})")
+            values[side].append(result.metrics[metric])
+            done += 1
+            if progress is not None:
+                progress(done)
+    return {
+        "world": worlds[0].name,
+        "metric": metric,
+        "seeds": list(seeds),
+        "common": list(common),
+        "a": {"overrides": list(a), **summarise(values[0]), "values": values[0]},
+        "b": {"overrides": list(b), **summarise(values[1]), "values": values[1]},
+        "paired": paired(values[0], values[1]),
+    }
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "-"
+    return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+
+def table(report: dict[str, Any]) -> str:
+    """The comparison as a plain-text table."""
+    seeds = report["seeds"]
+    lines = [f"{report['world']}: {report['metric']} over {len(seeds)} seeds "
+             f"({seeds[0]}..{seeds[-1]}), each run under A and under B"]
+    if report["common"]:
+        lines.append(f"  both: {' '.join(report['common'])}")
+    head = ["", "overrides", "runs", "reached", "median", "p5", "p95", "wins"]
+    rows = []
+    for side, wins in (("a", "a_wins"), ("b", "b_wins")):
+        r = report[side]
+        rows.append([side.upper(), " ".join(r["overrides"]) or "(world as is)", r["runs"],
+                     r["reached"], r["median"], r["p5"], r["p95"],
+                     f"{100 * report['paired'][wins]:.1f}%"])
+    cells = [head] + [[_fmt(c) for c in row] for row in rows]
+    widths = [max(len(row[i]) for row in cells) for i in range(len(head))]
+    for row in cells:
+        lines.append("  " + "  ".join(c.ljust(w) if i < 2 else c.rjust(w)
+                                      for i, (c, w) in enumerate(zip(row, widths, strict=True))))
+    p = report["paired"]
+    lines.append(f"  ties {100 * p['ties']:.1f}%; median paired ratio A / B = "
+                 f"{_fmt(p['median_ratio_a_over_b'])} over {p['pairs_with_ratio']} pairs")
+    return "\n".join(lines)
