@@ -34,6 +34,8 @@ def _draw_positions(region: shapely.Polygon, n: int, gap: float, rng: np.random.
 def deploy(world: World, rng: np.random.Generator) -> np.ndarray:
     """(n, 3) poses [x, y, theta] in robot order.
 
+    Explicit poses without a heading get one drawn from the `heading` range.
+
     A random deployment keeps robot discs apart (centres at least 2 radii plus
     1 mm apart) and, with `connected = true`, redraws until the disk graph of
     radius R_c is connected; both with bounded tries and an error naming
@@ -42,7 +44,10 @@ def deploy(world: World, rng: np.random.Generator) -> np.ndarray:
     spec = world.robots
     d = spec.deploy
     if d.poses is not None:
-        return np.array(d.poses, dtype=float)
+        poses = np.array([(*p[:2], p[2] if len(p) == 3 else np.nan) for p in d.poses])
+        drawn = np.isnan(poses[:, 2])
+        poses[drawn, 2] = rng.uniform(d.heading[0], d.heading[1], size=int(drawn.sum()))
+        return poses
     region = shapely.Polygon(d.region)
     for _ in range(DRAW_TRIES):
         pos = _draw_positions(region, spec.count, 2.0 * spec.radius + 1e-3, rng)

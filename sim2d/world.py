@@ -156,12 +156,15 @@ class Obstacle(Section):
 
 
 class Deploy(Section):
-    """[robots.deploy]: random in a polygon region, or explicit poses."""
+    """[robots.deploy]: random in a polygon region, or explicit poses.
+
+    A pose is [x, y, theta], or [x, y] for a heading drawn from `heading`.
+    """
 
     region: list[Point] | None = Field(None, min_length=3)
     heading: tuple[Angle, Angle] = (0.0, 2.0 * math.pi)
     connected: bool = False
-    poses: list[tuple[FiniteFloat, FiniteFloat, Angle]] | None = None
+    poses: list[tuple[FiniteFloat, FiniteFloat, Angle] | tuple[FiniteFloat, FiniteFloat]] | None = None
 
     @field_validator("region")
     @classmethod

@@ -89,6 +89,9 @@ def test_explicit_poses_must_match_count(small_doc):
     assert error_of(small_doc).startswith("test.toml: robots.deploy.poses: expected 5 poses")
     small_doc["robots"]["count"] = 2
     assert make_world(small_doc).robots.deploy.poses[1][2] == pytest.approx(math.pi / 2)
+    small_doc["robots"]["deploy"] = {"poses": [[0, 0], [1, 0, 0.5]], "heading": [1.0, 2.0]}
+    poses = check_deployment(make_world(small_doc))
+    assert 1.0 <= poses[0, 2] <= 2.0 and poses[1, 2] == 0.5  # [x, y] draws a heading
 
 
 def test_angles_accept_numbers_and_strings():
