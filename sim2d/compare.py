@@ -107,7 +107,8 @@ def _fmt(v: Any) -> str:
 def table(report: dict[str, Any]) -> str:
     """The comparison as a plain-text table."""
     seeds = report["seeds"]
-    lines = [f"{report['world']}: {report['metric']} over {len(seeds)} seeds "
+    count = f"{len(seeds)} seed{'s' if len(seeds) != 1 else ''}"
+    lines = [f"{report['world']}: {report['metric']} over {count} "
              f"({seeds[0]}..{seeds[-1]}), each run under A and under B"]
     if report["common"]:
         lines.append(f"  both: {' '.join(report['common'])}")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
@@ -42,5 +43,26 @@ def plot_trajectories(world: World, traj: Trajectory, path: Path) -> None:
     ax.set_title(f"{world.name}: {world.controller.name}, {world.robots.count} robots, "
                  f"t = {traj.t[-1]:g} s")
     ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+
+
+def draw_coordination(ax, traj: Trajectory, title: str) -> None:
+    """Each robot's coordination variable (heading, rad) against the control period."""
+    values = traj.coordination if traj.coordination is not None else traj.heading
+    k = np.arange(len(values))
+    ax.plot(k, values, lw=0.9)
+    ax.set_xlabel("iteration k (control periods)")
+    ax.set_ylabel("coordination variable phi (rad)")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+
+
+def plot_coordination_pair(runs: list[tuple[str, Trajectory]], path: Path) -> None:
+    """Side-by-side coordination plots of runs of one world (e.g. two weightings), as PNG."""
+    fig = Figure(figsize=(5.2 * len(runs), 4.0), dpi=120)
+    axes = fig.subplots(1, len(runs), sharey=True, squeeze=False)[0]
+    for ax, (title, traj) in zip(axes, runs, strict=True):
+        draw_coordination(ax, traj, title)
     fig.tight_layout()
     fig.savefig(path)
