@@ -10,13 +10,19 @@ of the last step). `message` names what a robot sends its neighbours
 reads it). Controllers import numpy, scipy and `sim2d.types` only.
 """
 
+from controllers.barrier import Barrier, CorridorSweep
 from controllers.consensus import Consensus
 from controllers.quantized import QuantizedHeading
+from controllers.sweep import Sweep
 from controllers.weights import SCHEMES
 from sim2d.types import Registry
 
 CONTROLLERS: Registry[type] = Registry("controller")
 CONTROLLERS.register("consensus")(Consensus)
 CONTROLLERS.register("quantized")(QuantizedHeading)
+CONTROLLERS.register("sweep")(Sweep)
+CONTROLLERS.register("barrier")(Barrier)
+CONTROLLERS.register("corridor")(CorridorSweep)
 
-__all__ = ["CONTROLLERS", "SCHEMES", "Consensus", "QuantizedHeading"]
+__all__ = ["CONTROLLERS", "SCHEMES", "Barrier", "Consensus", "CorridorSweep", "QuantizedHeading",
+           "Sweep"]

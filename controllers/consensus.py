@@ -42,6 +42,8 @@ class Consensus:
             raise ValueError(f"rule must be one of {', '.join(RULES)}, got {rule!r}")
         self.rule = rule
         self.scheme = SCHEMES.get(weights)(laziness=laziness)
+        if self.scheme.needs_boundary:
+            raise ValueError(f"weights {weights!r} need a boundary; consensus has none")
         self.message = ("coordination", *self.scheme.message)
         self.circular = rule == "vicsek"
         self.coordination: np.ndarray | None = None

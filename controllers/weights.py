@@ -9,6 +9,8 @@ empty and the first n columns are the weight matrix W of the report.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from scipy import sparse
 from scipy.sparse import csr_array
@@ -35,20 +37,49 @@ def square(weights: csr_array) -> csr_array:
     return csr_array((weights.data, weights.indices, weights.indptr), shape=(n, n))
 
 
-def with_self(adjacency: csr_array) -> tuple[np.ndarray, np.ndarray]:
-    """CSR pattern (indptr, indices) of each robot's average, A + I, robot i first in row i.
+@dataclass(frozen=True)
+class VirtualMember:
+    """The boundary B as the report's virtual neighbour "0" of the robots that detect it.
 
-    `adjacency` has a zero diagonal (the graph of a period). Built by inserting
-    the diagonal into the index arrays, without a sparse addition.
+    Robot i sees B at `point[i]` with unit normal `normal[i]`; `position` holds
+    the members' positions (its own, and its neighbours' from their
+    messages), so i can tell how far each member is from B as it sees B.
+    """
+
+    present: np.ndarray  # (n,) bool
+    point: np.ndarray  # (n, 2)
+    normal: np.ndarray  # (n, 2)
+    position: np.ndarray  # (n, 2)
+
+    def distance(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """Distance of member cols[k] from B as robot rows[k] sees it (the line through f, normal nu)."""
+        rel = self.position[cols] - self.point[rows]
+        return np.abs((rel * self.normal[rows]).sum(axis=1))
+
+
+def members(adjacency: csr_array, virtual: VirtualMember | None = None
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """CSR pattern (indptr, indices) of each robot's average: itself first, its neighbours, then
+    the virtual member (column n) where it is present.
+
+    `adjacency` has a zero diagonal (the graph of a period). Built by writing
+    the index arrays directly, without sparse additions.
     """
     n = adjacency.shape[0]
-    indptr = adjacency.indptr + np.arange(n + 1)
-    indices = np.empty(adjacency.nnz + n, dtype=adjacency.indices.dtype)
+    degree = np.diff(adjacency.indptr)
+    extra = np.zeros(n, dtype=np.int64) if virtual is None else virtual.present.astype(np.int64)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(1 + degree + extra, out=indptr[1:])
+    indices = np.empty(indptr[-1], dtype=np.int64)
     own = indptr[:-1]
-    others = np.ones(len(indices), dtype=bool)
-    others[own] = False
     indices[own] = np.arange(n)
-    indices[others] = adjacency.indices
+    if virtual is not None:
+        indices[indptr[1:][virtual.present] - 1] = n
+    slot = np.ones(len(indices), dtype=bool)
+    slot[own] = False
+    if virtual is not None:
+        slot[indptr[1:][virtual.present] - 1] = False
+    indices[slot] = adjacency.indices
     return indptr, indices
 
 
@@ -65,35 +96,95 @@ class _Scheme:
 
     `message` names what each neighbour must send beyond its coordination
     variable; "neighbours" (its neighbour list) makes the scheme two-hop.
+    Laws with a virtual member (the sweep's boundary) pass a VirtualMember;
+    `track_weights` are the weights of the along-track average, the same as
+    the heading weights for every scheme but `boundary`.
     """
 
     message: tuple[str, ...] = ()
+    needs_boundary = False
+    track_differs = False  # whether track_weights differ from the heading weights
 
     def __init__(self, laziness: float = 0.0) -> None:
         if not 0.0 <= laziness < 1.0:
             raise ValueError(f"laziness must be in [0, 1), got {laziness}")
         self.laziness = laziness
 
-    def weights(self, adjacency: csr_array) -> csr_array:
-        """Row-stochastic (n, n + 1) weights with an empty virtual column, laziness applied."""
-        return lazy(self.plain_weights(adjacency), self.laziness)
+    def weights(self, adjacency: csr_array, virtual: VirtualMember | None = None) -> csr_array:
+        """Row-stochastic (n, n + 1) heading weights, laziness applied."""
+        return lazy(self.plain_weights(adjacency, virtual), self.laziness)
 
-    def plain_weights(self, adjacency: csr_array) -> csr_array:
+    def track_weights(self, adjacency: csr_array, virtual: VirtualMember | None = None
+                      ) -> csr_array:
+        """Row-stochastic (n, n + 1) weights of the along-track average."""
+        return self.weights(adjacency, virtual)
+
+    def plain_weights(self, adjacency: csr_array, virtual: VirtualMember | None) -> csr_array:
         """The scheme as written (no laziness)."""
         raise NotImplementedError
 
 
 @SCHEMES.register("uniform")
 class Uniform(_Scheme):
-    """w_ii = w_ij = 1 / (1 + |N_i|): the nearest-neighbour rule of Jadbabaie et al. (2003).
+    """w_ii = w_ij = 1 / (1 + |N_i|) (+ 1 for the virtual member): Jadbabaie et al. (2003).
 
     Message needed from each neighbour: its coordination variable only.
     """
 
-    def plain_weights(self, adjacency: csr_array) -> csr_array:
-        """Uniform weights over each robot and its neighbours."""
-        indptr, indices = with_self(adjacency)
+    def plain_weights(self, adjacency: csr_array, virtual: VirtualMember | None) -> csr_array:
+        """Uniform weights over each robot's members."""
+        indptr, indices = members(adjacency, virtual)
         return row_normalised(indptr, indices, np.ones(len(indices)))
+
+
+@SCHEMES.register("boundary")
+class BoundaryRank(_Scheme):
+    """The report's weighted averages for sweeping (chapter 3), by rank of distance to B.
+
+    ## Reference
+    A robot that detects B ranks the members of its average by distance to B
+    as it sees B (the virtual member, distance 0, first; then the nearest
+    robot ... the farthest; ties by index), K members, rank r = 0 .. K-1:
+    heading weights w_r proportional to K - r (3/6, 2/6, 1/6 for K = 3, the
+    report's example), along-track weights m_r proportional to r + 1 (1/6,
+    2/6, 3/6). Robots that detect no boundary use uniform weights (the report:
+    "w_ii = w_ij for B ∩ R_b = ∅"; its text has != by mistake).
+
+    The ranking beyond two neighbours is sim2d's generalisation of the
+    report's example (ALGORITHMS.md 4). Message needed: each neighbour's
+    coordination variable and position.
+    """
+
+    needs_boundary = True
+    track_differs = True
+
+    def _ranked(self, adjacency: csr_array, virtual: VirtualMember | None, heading: bool
+                ) -> csr_array:
+        if virtual is None:
+            raise ValueError("boundary weights need a boundary (a law with a virtual member)")
+        indptr, indices = members(adjacency, virtual)
+        n = len(indptr) - 1
+        size = np.diff(indptr)
+        rows = np.repeat(np.arange(n), size)
+        robot = indices < n
+        dist = np.full(len(indices), -1.0)  # the virtual member ranks first
+        dist[robot] = virtual.distance(rows[robot], indices[robot])
+        order = np.lexsort((indices, dist, rows))
+        rank = np.empty(len(indices), dtype=np.int64)
+        rank[order] = np.arange(len(indices)) - indptr[rows[order]]
+        k = size[rows]
+        values = (k - rank) if heading else (rank + 1)
+        values = np.where(virtual.present[rows], values, 1).astype(float)
+        return row_normalised(indptr, indices, values)
+
+    def plain_weights(self, adjacency: csr_array, virtual: VirtualMember | None) -> csr_array:
+        """Heading weights: nearer B weighs more."""
+        return self._ranked(adjacency, virtual, heading=True)
+
+    def track_weights(self, adjacency: csr_array, virtual: VirtualMember | None = None
+                      ) -> csr_array:
+        """Along-track weights: farther from B weighs more."""
+        return lazy(self._ranked(adjacency, virtual, heading=False), self.laziness)
 
 
 @SCHEMES.register("cosine")
@@ -118,8 +209,17 @@ class Cosine(_Scheme):
 
     message = ("neighbours",)
 
-    def plain_weights(self, adjacency: csr_array) -> csr_array:
-        """Cosine-dissimilarity weights on each robot's neighbours, the rest on itself."""
+    def plain_weights(self, adjacency: csr_array, virtual: VirtualMember | None) -> csr_array:
+        """Cosine-dissimilarity weights on each robot's neighbours, the rest on itself.
+
+        A virtual member is one more node of the graph, adjacent to the robots
+        that detect it; its own row is dropped.
+        """
+        if virtual is not None:
+            n = adjacency.shape[0]
+            hub = csr_array(virtual.present.astype(float)[:, None])
+            augmented = sparse.block_array([[adjacency, hub], [hub.T, None]], format="csr")
+            return csr_array(self.plain_weights(augmented, None)[:n, : n + 1])
         n = adjacency.shape[0]
         a = csr_array(adjacency, dtype=float)
         degree = np.diff(a.indptr).astype(float)

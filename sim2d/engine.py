@@ -19,6 +19,7 @@ import numpy as np
 import robots
 from sim2d.deploy import deploy
 from sim2d.diagnostics import ProductDiagnostics, diagnostics_metrics
+from sim2d.formation import formation_metrics
 from sim2d.geometry import world_walls
 from sim2d.loading import WorldError, build_controller, resolve_class
 from sim2d.metrics import consensus_metrics
@@ -177,6 +178,8 @@ def simulate(world: World, progress: Callable[[int], None] | None = None) -> Run
     trajectory = rec.trajectory(k)
     metrics = consensus_metrics(trajectory, spec.radius, world.task.consensus_tolerance,
                                 bool(getattr(controller, "circular", False)))
+    if world.task.kind != "consensus" and trajectory.alive[-1].any():
+        metrics.update(formation_metrics(world, trajectory))
     if diag is not None:
         series = diag.arrays()
         trajectory = replace(trajectory, **series)

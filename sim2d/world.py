@@ -327,6 +327,18 @@ def check_world(world: World) -> None:
                 f"no room for {n} robots of radius {world.robots.radius} m: the region's area is "
                 f"{area:.3g} m^2, random placement needs at least {needed:.3g} m^2",
             )
+    kind = world.task.kind
+    params = world.controller.params
+    if kind == "sweep" and not world.boundary:
+        raise WorldCheckError("task.kind", "a sweep task needs a [[boundary]]")
+    if kind == "barrier" and len(world.landmark) < 2:
+        raise WorldCheckError("task.kind", "a barrier task needs two [[landmark]]s")
+    if kind == "corridor" and world.corridor is None:
+        raise WorldCheckError("task.kind", "a corridor task needs a [corridor]")
+    for key in {"sweep": ("spacing", "sweep_speed"), "corridor": ("sweep_speed",)}.get(kind, ()):
+        if not isinstance(params.get(key), int | float) or isinstance(params.get(key), bool):
+            raise WorldCheckError(f"controller.{key}",
+                                  f"a {kind} task needs a number here (task knowledge)")
     if world.diagnostics.weight_matrices and n > MAX_ROBOTS:
         raise WorldCheckError("diagnostics.weight_matrices",
                               f"dense weight-matrix products are limited to {MAX_ROBOTS} robots "

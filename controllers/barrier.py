@@ -1,0 +1,130 @@
+"""Barrier coverage between two landmarks, and the corridor sweep (Cheng & Savkin 2009, 2011)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controllers.lines import nearest_on_each_side
+from controllers.weights import SCHEMES
+from sim2d.types import Command, Perception
+
+
+def _toward(position: np.ndarray, target: np.ndarray, T: float) -> Command:
+    """Drive to `target` in one period: speed |target - s| / T along atan2(target - s)."""
+    step = target - position
+    speed = np.hypot(step[:, 0], step[:, 1]) / T
+    return Command(speed=speed, heading=np.arctan2(step[:, 1], step[:, 0]))
+
+
+def between_ends(q: np.ndarray, neighbours, low: float, high: float, gain: float) -> np.ndarray:
+    """Q = q + g ((q_l + q_r) / 2 - q), with the ends `low`, `high` as virtual neighbours.
+
+    q_l = low if q <= low, else the nearest neighbour below (or `low`, whichever
+    is nearer); q_r likewise with `high` (ALGORITHMS.md 5). g = 0.5 keeps the
+    order of the robots; g = 1 (jump to the midpoint) swaps it.
+    """
+    left, right = nearest_on_each_side(neighbours.indptr, q, q[neighbours.indices])
+    q_l = np.where(q <= low, low, np.fmax(left, low))
+    q_r = np.where(q >= high, high, np.fmin(right, high))
+    return q + gain * ((q_l + q_r) / 2 - q)
+
+
+def _check_gain(gain: float) -> float:
+    if not 0.0 < gain <= 1.0:
+        raise ValueError(f"gain must be in (0, 1], got {gain}")
+    return float(gain)
+
+
+class Barrier:
+    """Robots spread evenly between two landmarks L1 and L2.
+
+    ## Reference
+    Cheng & Savkin 2009 and the report's survey (ALGORITHMS.md 5): targets
+    h_i = L1 + i D / (n + 1) u, D = |L2 - L1|, u = (L2 - L1) / D. Each robot
+    moves its projection q = u . (s - L1) toward the midpoint of its nearest
+    neighbours on either side (the landmarks as virtual end neighbours) by the
+    gain g, and its offset r = u_perp . (s - L1) by (1 - g) toward the line.
+    Requires D / (n + 1) < R_c.
+
+    ## Parameters
+    - `gain`: g in (0, 1], default 0.5 (order-preserving); g = 1 is the
+      "jump to the midpoint" rule, whose simultaneous jumps swap the order.
+
+    ## Task knowledge and messages
+    L1 and L2 are the world's first two landmarks, told to every robot; each
+    robot sends its position.
+    """
+
+    message = ("position",)
+
+    def __init__(self, gain: float = 0.5) -> None:
+        self.gain = _check_gain(gain)
+
+    def reset(self, n: int, rng: np.random.Generator) -> None:
+        """No state."""
+
+    def step(self, perception: Perception) -> Command:
+        """One period of the barrier rule for every robot."""
+        p = perception
+        if len(p.task.landmarks) < 2:
+            raise ValueError("the barrier controller needs two landmarks")
+        l1, l2 = (np.asarray(x, dtype=float) for x in p.task.landmarks[:2])
+        span = float(np.linalg.norm(l2 - l1))
+        u = (l2 - l1) / span
+        u_perp = np.array([-u[1], u[0]])
+        rel = p.position - l1
+        q, r = rel @ u, rel @ u_perp
+        big_q = between_ends(q, p.neighbours, 0.0, span, self.gain)
+        target = l1 + big_q[:, None] * u + ((1 - self.gain) * r)[:, None] * u_perp
+        return _toward(p.position, target, p.T)
+
+
+class CorridorSweep:
+    """A barrier across a corridor that sweeps along it at v_0 (Cheng & Savkin 2011).
+
+    ## Reference
+    ALGORITHMS.md 6: walls W1 = {l . p = d1}, W2 = {l . p = d2}, l the right
+    normal of the corridor direction m. Across: the barrier rule on q = l . s
+    with the walls as virtual ends (spacing (d1 - d2) / (n + 1)); along:
+    a_i <- the weighted mean of a = m . s over the robot and its neighbours,
+    plus v_0 T.
+
+    ## Parameters
+    - `sweep_speed`: v_0 (m/s).
+    - `gain`: g of the barrier rule, default 0.5.
+    - `weights`, `laziness`: the weighting scheme of the along-corridor mean.
+
+    ## Task knowledge and messages
+    The corridor (axis and width) is told to every robot; each robot sends
+    its position.
+    """
+
+    message = ("position",)
+
+    def __init__(self, sweep_speed: float, gain: float = 0.5, weights: str = "uniform",
+                 laziness: float = 0.0) -> None:
+        self.sweep_speed = float(sweep_speed)
+        self.gain = _check_gain(gain)
+        self.scheme = SCHEMES.get(weights)(laziness=laziness)
+        if self.scheme.needs_boundary:
+            raise ValueError(f"weights {weights!r} need a boundary; the corridor has none")
+        self.message = ("position", *self.scheme.message)
+
+    def reset(self, n: int, rng: np.random.Generator) -> None:
+        """No state."""
+
+    def step(self, perception: Perception) -> Command:
+        """One period of the corridor law for every robot."""
+        p = perception
+        if p.task.corridor_axis is None:
+            raise ValueError("the corridor controller needs a [corridor]")
+        a, b = (np.asarray(x, dtype=float) for x in p.task.corridor_axis)
+        m = (b - a) / np.linalg.norm(b - a)
+        normal = np.array([m[1], -m[0]])
+        centre, half = float(normal @ a), p.task.corridor_width / 2
+        q = p.position @ normal
+        across = between_ends(q, p.neighbours, centre - half, centre + half, self.gain)
+        w = self.scheme.weights(p.neighbours)
+        along = w @ np.append(p.position @ m, 0.0) + self.sweep_speed * p.T
+        target = across[:, None] * normal + along[:, None] * m
+        return _toward(p.position, target, p.T)

@@ -1,0 +1,134 @@
+"""Sweep coverage along a boundary (Cheng & Savkin 2011; the report's chapter 3; ALGORITHMS.md 4)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controllers.lines import nearest_on_each_side, spacing_target
+from controllers.weights import SCHEMES, VirtualMember
+from sim2d.types import Command, Perception
+
+BOUNDARY_RULES = ("corrected", "as_written")
+PARALLEL = 1e-6  # |t . e_T| below this: the boundary runs along the line, take b = f
+STILL = 1e-12  # speeds below this count as v = 0: the heading stays Theta
+
+
+class Sweep:
+    """Robots form a line perpendicular to the boundary B, spaced d, and sweep along B at v_0.
+
+    ## Reference
+    Cheng & Savkin 2011 (uniform weights) and the report's chapter 3 (the
+    `boundary` weighted averages), with the corrections of ALGORITHMS.md 4:
+    c and q are recomputed from measured positions every period, the
+    moving line is {p : p . u(phi_b) = c_0 + k T v_0}, and the boundary acts
+    as an end neighbour with the rule "if the boundary point's q is beyond
+    the robot's, it is the left neighbour (the robot is pushed back); else
+    the nearer of it and the left neighbour wins". The report's printed rule
+    ("q_r := q_b if q_b <= q_i; q_l := q_b if q_b >= q_i", swapped) is
+    `boundary_rule = "as_written"`: it crosses the boundary.
+
+    ## Parameters
+    - `spacing`: d (m); it must be below min(R_c, R_b).
+    - `sweep_speed`: v_0 (m/s).
+    - `weights`: a weighting scheme (`uniform`, `boundary`, `cosine`);
+      `laziness` as for every scheme.
+    - `boundary_rule`: "corrected" | "as_written".
+
+    ## Per robot, per period (from its own sensors and its neighbours' messages)
+    Members: itself, its neighbours F and, when it detects B within R_b, the
+    boundary as virtual member 0 at the nearest point f with heading phi_0.
+    Theta = sum w h over members (coordination variables; phi_0 unwrapped to
+    within pi of the robot's own), phi_i(k+1) = Theta, e_T = u(Theta),
+    e_L = (sin Theta, -cos Theta); C = sum m (point . e_T); c_ii = s_i . e_T;
+    q = s . e_L; the spacing target Q from the nearest neighbours in q (and
+    the boundary point b on the line p . e_T = C); vbar = (Q - q_i) / T,
+    vhat = (C - c_ii + v_0 T) / T; the command is the velocity
+    vbar e_L + vhat e_T: speed hypot(vbar, vhat) and its direction, which
+    equals the report's Theta + beta - pi/2 (vhat >= 0) or
+    Theta - beta - pi/2 (vhat < 0), beta = arccos(vbar / v).
+
+    Ties: a neighbour at exactly the robot's q is neither its left nor its
+    right neighbour; a speed below 1e-12 m/s keeps the heading Theta.
+
+    ## Messages
+    Each robot sends its coordination variable phi_j and its position s_j.
+    """
+
+    circular = False
+    message = ("coordination", "position")
+
+    def __init__(self, spacing: float, sweep_speed: float, weights: str = "uniform",
+                 laziness: float = 0.0, boundary_rule: str = "corrected") -> None:
+        if spacing <= 0:
+            raise ValueError(f"spacing must be positive, got {spacing}")
+        if boundary_rule not in BOUNDARY_RULES:
+            raise ValueError(f"boundary_rule must be one of {', '.join(BOUNDARY_RULES)}, "
+                             f"got {boundary_rule!r}")
+        self.spacing = float(spacing)
+        self.sweep_speed = float(sweep_speed)
+        self.scheme = SCHEMES.get(weights)(laziness=laziness)
+        self.message = ("coordination", "position", *self.scheme.message)
+        self.boundary_rule = boundary_rule
+        self.coordination: np.ndarray | None = None
+
+    def reset(self, n: int, rng: np.random.Generator) -> None:
+        """Coordination variables start from the first measured headings."""
+        self.coordination = None
+
+    def step(self, perception: Perception) -> Command:
+        """One period of the sweep law for every robot."""
+        p = perception
+        if p.boundary is None:
+            raise ValueError("the sweep controller needs a [[boundary]] in the world")
+        n, T, d = p.n, p.T, self.spacing
+        phi = p.heading.copy() if self.coordination is None else self.coordination
+        view = p.boundary
+        det = view.detected
+        f = np.where(det[:, None], view.point, 0.0)
+        phi0 = np.where(det, view.direction, 0.0)
+        phi0 = phi + np.angle(np.exp(1j * (phi0 - phi)))  # within pi of the robot's own
+        t = np.column_stack([np.cos(phi0), np.sin(phi0)])
+        virtual = VirtualMember(det, f, np.column_stack([-t[:, 1], t[:, 0]]), p.position)
+        w = self.scheme.weights(p.neighbours, virtual)
+        m = self.scheme.track_weights(p.neighbours, virtual) if self.scheme.track_differs else w
+        boundary_col = np.zeros(n + 1)
+        boundary_col[n] = 1.0
+        w_b = w @ boundary_col
+        theta = w @ np.append(phi, 0.0) + w_b * phi0
+        cos, sin = np.cos(theta), np.sin(theta)
+        x, y = p.position[:, 0], p.position[:, 1]
+        m_b = m @ boundary_col
+        c_big = (cos * (m @ np.append(x, 0.0)) + sin * (m @ np.append(y, 0.0))
+                 + m_b * (f[:, 0] * cos + f[:, 1] * sin))
+        c_own = x * cos + y * sin
+        q_own = x * sin - y * cos
+        graph = p.neighbours
+        rows = np.repeat(np.arange(n), np.diff(graph.indptr))
+        cols = graph.indices
+        sigma = 1.0 if p.task.boundary_side != "left" else -1.0
+        q_nb = sigma * (x[cols] * sin[rows] - y[cols] * cos[rows])
+        own = sigma * q_own
+        left, right = nearest_on_each_side(graph.indptr, own, q_nb)
+        # the boundary as an end neighbour, at b on the line p . e_T = C through B's direction
+        along = t[:, 0] * cos + t[:, 1] * sin
+        with np.errstate(divide="ignore", invalid="ignore"):
+            shift = np.where(np.abs(along) < PARALLEL, 0.0,
+                             (c_big - (f[:, 0] * cos + f[:, 1] * sin)) / along)
+        b = f + shift[:, None] * t
+        qb = sigma * (b[:, 0] * sin - b[:, 1] * cos)
+        if self.boundary_rule == "corrected":
+            behind = det & (qb >= own)
+            right = np.where(behind & ~np.isnan(right) & (right <= qb), np.nan, right)
+            left = np.where(behind | (det & (np.isnan(left) | (qb > left))), qb, left)
+        else:  # as printed: q_r := q_b if q_b <= q_i; q_l := q_b if q_b >= q_i
+            right = np.where(det & (qb <= own), qb, right)
+            left = np.where(det & (qb >= own), qb, left)
+        target = spacing_target(own, left, right, d)
+        vbar = sigma * (target - own) / T
+        vhat = (c_big - c_own + self.sweep_speed * T) / T
+        vel_x = vbar * sin + vhat * cos
+        vel_y = -vbar * cos + vhat * sin
+        speed = np.hypot(vel_x, vel_y)
+        heading = np.where(speed < STILL, theta, np.arctan2(vel_y, vel_x))
+        self.coordination = np.where(p.alive, theta, phi)
+        return Command(speed=speed, heading=heading)

@@ -1,0 +1,168 @@
+"""Formation metrics of coverage runs (ALGORITHMS.md 7), computed per recorded period.
+
+- Sweep: the boundary segment at the formation's foot (the one nearest the
+  robot closest to B) gives the direction phi_b and the normal n_B toward
+  the robots' side; robots are ordered by distance from B, z_1 nearest; the
+  foot p_b is the mean of s_{z_i} - i d n_B projected on the segment's line;
+  robot z_i's error is ||s_{z_i} - (p_b + i d n_B)||.
+- Barrier: robots sorted by q = u . (s - L1); error ||s_{z_i} - h_i||,
+  h_i = L1 + i D / (n + 1) u.
+- Corridor: robots sorted across the corridor; the targets are evenly
+  spaced (d1 - d2) / (n + 1) across it, at the team's mean position along it.
+
+Only robots alive at a period count, and n is their number.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robots.limits import wrap
+from sim2d.recorder import Trajectory
+from sim2d.world import World
+
+
+def _segments(points: list[tuple[float, float]]) -> tuple[np.ndarray, np.ndarray]:
+    p = np.asarray(points, dtype=float)
+    d = np.diff(p, axis=0)
+    return p[:-1], d / np.linalg.norm(d, axis=1)[:, None]
+
+
+def sweep_errors(world: World, position: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
+    """Per robot errors (n,), the foot segment's direction phi_b and its normal n_B."""
+    boundary = world.boundary[0]
+    pts = np.asarray(boundary.points, dtype=float)
+    start, tangent = _segments(boundary.points)
+    ends = pts[1:]
+    d = float(world.controller.params["spacing"])
+    # the robot closest to B, and the segment it is nearest to
+    rel = position[:, None, :] - start[None]
+    along = np.clip((rel * tangent[None]).sum(-1), 0.0, np.linalg.norm(ends - start, axis=1))
+    foot = start[None] + along[..., None] * tangent[None]
+    dist = np.linalg.norm(position[:, None, :] - foot, axis=-1)  # (robots, segments)
+    closest = int(np.argmin(dist.min(axis=1)))
+    seg = int(np.argmin(dist[closest]))
+    a, t = start[seg], tangent[seg]
+    normal = np.array([t[1], -t[0]]) if boundary.side == "right" else np.array([-t[1], t[0]])
+    order = np.argsort((position - a) @ normal, kind="stable")
+    i = np.arange(1, len(position) + 1)[:, None]
+    s = position[order]
+    mean = (s - i * d * normal).mean(axis=0)
+    p_b = a + ((mean - a) @ t) * t
+    err = np.empty(len(position))
+    err[order] = np.linalg.norm(s - (p_b + i * d * normal), axis=1)
+    return err, float(np.arctan2(t[1], t[0])), normal
+
+
+def barrier_errors(world: World, position: np.ndarray) -> np.ndarray:
+    """Per robot distance to its evenly spaced point between the landmarks L1 and L2."""
+    l1, l2 = (np.asarray(lm.at, dtype=float) for lm in world.landmark[:2])
+    span = np.linalg.norm(l2 - l1)
+    u = (l2 - l1) / span
+    order = np.argsort((position - l1) @ u, kind="stable")
+    i = np.arange(1, len(position) + 1)[:, None]
+    err = np.empty(len(position))
+    err[order] = np.linalg.norm(position[order] - (l1 + i * span / (len(position) + 1) * u), axis=1)
+    return err
+
+
+def corridor_frame(world: World) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """(m, l, d2, d1): the corridor direction, its right normal l, and the walls at l . p = d."""
+    a, b = (np.asarray(p, dtype=float) for p in world.corridor.axis)
+    m = (b - a) / np.linalg.norm(b - a)
+    normal = np.array([m[1], -m[0]])
+    c = float(normal @ a)
+    half = world.corridor.width / 2
+    return m, normal, c - half, c + half
+
+
+def corridor_errors(world: World, position: np.ndarray) -> np.ndarray:
+    """Per robot distance to its target across the corridor, at the team's mean position along it."""
+    m, normal, d2, d1 = corridor_frame(world)
+    q = position @ normal
+    order = np.argsort(q, kind="stable")
+    i = np.arange(1, len(position) + 1)
+    across = d2 + i * (d1 - d2) / (len(position) + 1)
+    along = position @ m
+    err = np.empty(len(position))
+    err[order] = np.hypot(q[order] - across, along[order] - along.mean())
+    return err
+
+
+def error_series(world: World, traj: Trajectory) -> np.ndarray:
+    """Per recorded period, the max error over alive robots (NaN with fewer than one)."""
+    kind = world.task.kind
+    out = np.full(len(traj.t), np.nan)
+    for k, (pos, alive) in enumerate(zip(traj.position, traj.alive, strict=True)):
+        p = pos[alive]
+        if len(p) == 0:
+            continue
+        if kind == "sweep":
+            err = sweep_errors(world, p)[0]
+        elif kind == "barrier":
+            err = barrier_errors(world, p)
+        else:
+            err = corridor_errors(world, p)
+        out[k] = err.max()
+    return out
+
+
+def periods_to_form(series: np.ndarray, tolerance: float, start: int = 0) -> int | None:
+    """First period (from `start`) after which the error stays below `tolerance`; None if never."""
+    above = np.flatnonzero(~(series[start:] < tolerance))
+    if len(above) == 0:
+        return start
+    k = start + int(above[-1]) + 1
+    return k if k < len(series) else None
+
+
+def smoothness(traj: Trajectory, sweep_direction: float | None) -> dict[str, float]:
+    """Per robot total turning, worst single-period heading change, distance moved backwards."""
+    turn = np.abs(wrap(np.diff(traj.heading, axis=0)))
+    total = turn.sum(axis=0)
+    out = {"turning_mean": float(total.mean()), "turning_worst": float(total.max()),
+           "max_heading_step": float(turn.max(initial=0.0))}
+    if sweep_direction is not None:
+        t0 = np.array([np.cos(sweep_direction), np.sin(sweep_direction)])
+        back = np.maximum(0.0, -(np.diff(traj.position, axis=0) @ t0)).sum(axis=0)
+        out |= {"retreat_mean": float(back.mean()), "retreat_worst": float(back.max())}
+    return out
+
+
+def formation_metrics(world: World, traj: Trajectory) -> dict[str, float | int | None]:
+    """formation_error (final max), its mean, spacing, heading and speed errors, periods to form."""
+    kind = world.task.kind
+    series = error_series(world, traj)
+    alive = traj.alive[-1]
+    pos = traj.position[-1][alive]
+    metrics: dict[str, float | int | None] = {}
+    if kind == "sweep":
+        err, phi_b, normal = sweep_errors(world, pos)
+        d = float(world.controller.params["spacing"])
+        t = np.array([np.cos(phi_b), np.sin(phi_b)])
+        a = np.asarray(world.boundary[0].points[0], dtype=float)
+        dist = np.sort((pos - a) @ normal)
+        gaps = np.diff(np.concatenate([[0.0], dist]))
+        metrics["spacing_error"] = float(np.abs(gaps - d).max())
+        metrics["heading_error"] = float(np.abs(wrap(traj.heading[-1][alive] - phi_b)).max())
+        if len(traj.t) > 1:
+            step = (traj.position[-1] - traj.position[-2])[alive] @ t / (traj.t[-1] - traj.t[-2])
+            v0 = float(world.controller.params["sweep_speed"])
+            metrics["sweep_speed_error"] = float(abs(step.mean() - v0))
+        b0 = np.asarray(world.boundary[0].points, dtype=float)
+        first = b0[1] - b0[0]
+        metrics |= smoothness(traj, float(np.arctan2(first[1], first[0])))
+    else:
+        err = barrier_errors(world, pos) if kind == "barrier" else corridor_errors(world, pos)
+        metrics |= smoothness(traj, None)
+    metrics["formation_error"] = float(err.max())
+    metrics["formation_error_mean"] = float(err.mean())
+    metrics["periods_to_form"] = periods_to_form(series, world.task.tolerance)
+    fails = [e.at for e in world.event if e.fail]
+    if fails:
+        k_fail = int(np.ceil(min(fails) / world.run.control_period - 1e-9))
+        if 0 < k_fail < len(series):
+            metrics["formation_error_before_failure"] = float(series[k_fail - 1])
+            reformed = periods_to_form(series, world.task.tolerance, k_fail)
+            metrics["periods_to_reform"] = None if reformed is None else reformed - k_fail
+    return metrics
