@@ -179,7 +179,7 @@ def simulate(world: World, progress: Callable[[int], None] | None = None) -> Run
     metrics = consensus_metrics(trajectory, spec.radius, world.task.consensus_tolerance,
                                 bool(getattr(controller, "circular", False)))
     if world.task.kind != "consensus" and trajectory.alive[-1].any():
-        metrics.update(formation_metrics(world, trajectory))
+        metrics.update(formation_metrics(world, trajectory, model_cls.physical))
     if diag is not None:
         series = diag.arrays()
         trajectory = replace(trajectory, **series)

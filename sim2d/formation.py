@@ -19,6 +19,8 @@ import numpy as np
 
 from robots.limits import wrap
 from sim2d.recorder import Trajectory
+from sim2d.sensing import BoundarySensor
+from sim2d.space import WALL_RADIUS
 from sim2d.world import World
 
 
@@ -28,8 +30,9 @@ def _segments(points: list[tuple[float, float]]) -> tuple[np.ndarray, np.ndarray
     return p[:-1], d / np.linalg.norm(d, axis=1)[:, None]
 
 
-def sweep_errors(world: World, position: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
-    """Per robot errors (n,), the foot segment's direction phi_b and its normal n_B."""
+def sweep_errors(world: World, position: np.ndarray
+                 ) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
+    """Per robot errors (n,), and the foot segment's direction phi_b, normal n_B and start point."""
     boundary = world.boundary[0]
     pts = np.asarray(boundary.points, dtype=float)
     start, tangent = _segments(boundary.points)
@@ -51,7 +54,7 @@ def sweep_errors(world: World, position: np.ndarray) -> tuple[np.ndarray, float,
     p_b = a + ((mean - a) @ t) * t
     err = np.empty(len(position))
     err[order] = np.linalg.norm(s - (p_b + i * d * normal), axis=1)
-    return err, float(np.arctan2(t[1], t[0])), normal
+    return err, float(np.arctan2(t[1], t[0])), normal, a
 
 
 def barrier_errors(world: World, position: np.ndarray) -> np.ndarray:
@@ -116,6 +119,27 @@ def periods_to_form(series: np.ndarray, tolerance: float, start: int = 0) -> int
     return k if k < len(series) else None
 
 
+CONTACT_GAP = 0.01  # m: a robot's surface this close to a solid boundary counts as pressed on it
+
+
+def boundary_periods(world: World, traj: Trajectory) -> dict[str, int]:
+    """Periods with some alive robot on the wrong side of B, and with one pressed against it.
+
+    The side is the boundary sensor's (nearest point, local segment); pressed
+    means the robot's surface within 1 cm of the wall's surface.
+    """
+    boundary = world.boundary[0]
+    sensor = BoundarySensor(boundary.points, np.inf)
+    want = 1 if boundary.side == "left" else -1
+    reach = world.robots.radius + WALL_RADIUS + CONTACT_GAP
+    across = against = 0
+    for pos, alive in zip(traj.position, traj.alive, strict=True):
+        view = sensor.view(pos, alive)
+        across += bool((view.side[alive] == -want).any())
+        against += bool((view.distance[alive] <= reach).any())
+    return {"periods_across_boundary": across, "periods_against_boundary": against}
+
+
 def smoothness(traj: Trajectory, sweep_direction: float | None) -> dict[str, float]:
     """Per robot total turning, worst single-period heading change, distance moved backwards."""
     turn = np.abs(wrap(np.diff(traj.heading, axis=0)))
@@ -129,19 +153,25 @@ def smoothness(traj: Trajectory, sweep_direction: float | None) -> dict[str, flo
     return out
 
 
-def formation_metrics(world: World, traj: Trajectory) -> dict[str, float | int | None]:
-    """formation_error (final max), its mean, spacing, heading and speed errors, periods to form."""
+def formation_metrics(world: World, traj: Trajectory, physical: bool
+                      ) -> dict[str, float | int | None]:
+    """formation_error (final max), its mean, spacing, heading and speed errors, periods to form.
+
+    "Formed" means below `task.tolerance`, or `task.physical_tolerance` for
+    robots in the physics when the world sets one.
+    """
     kind = world.task.kind
+    tol = world.task.physical_tolerance if physical else None
+    tol = world.task.tolerance if tol is None else tol
     series = error_series(world, traj)
     alive = traj.alive[-1]
     pos = traj.position[-1][alive]
     metrics: dict[str, float | int | None] = {}
     if kind == "sweep":
-        err, phi_b, normal = sweep_errors(world, pos)
+        err, phi_b, normal, foot = sweep_errors(world, pos)
         d = float(world.controller.params["spacing"])
         t = np.array([np.cos(phi_b), np.sin(phi_b)])
-        a = np.asarray(world.boundary[0].points[0], dtype=float)
-        dist = np.sort((pos - a) @ normal)
+        dist = np.sort((pos - foot) @ normal)
         gaps = np.diff(np.concatenate([[0.0], dist]))
         metrics["spacing_error"] = float(np.abs(gaps - d).max())
         metrics["heading_error"] = float(np.abs(wrap(traj.heading[-1][alive] - phi_b)).max())
@@ -152,17 +182,18 @@ def formation_metrics(world: World, traj: Trajectory) -> dict[str, float | int |
         b0 = np.asarray(world.boundary[0].points, dtype=float)
         first = b0[1] - b0[0]
         metrics |= smoothness(traj, float(np.arctan2(first[1], first[0])))
+        metrics |= boundary_periods(world, traj)
     else:
         err = barrier_errors(world, pos) if kind == "barrier" else corridor_errors(world, pos)
         metrics |= smoothness(traj, None)
     metrics["formation_error"] = float(err.max())
     metrics["formation_error_mean"] = float(err.mean())
-    metrics["periods_to_form"] = periods_to_form(series, world.task.tolerance)
+    metrics["periods_to_form"] = periods_to_form(series, tol)
     fails = [e.at for e in world.event if e.fail]
     if fails:
         k_fail = int(np.ceil(min(fails) / world.run.control_period - 1e-9))
         if 0 < k_fail < len(series):
             metrics["formation_error_before_failure"] = float(series[k_fail - 1])
-            reformed = periods_to_form(series, world.task.tolerance, k_fail)
+            reformed = periods_to_form(series, tol, k_fail)
             metrics["periods_to_reform"] = None if reformed is None else reformed - k_fail
     return metrics

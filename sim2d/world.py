@@ -244,6 +244,8 @@ class Task(Section):
 
     kind: Literal["consensus", "sweep", "barrier", "corridor"] = "consensus"
     tolerance: PositiveFinite = Field(0.01, description="formation error counted as formed, m")
+    physical_tolerance: PositiveFinite | None = Field(
+        None, description="the same for robots in the physics (default: tolerance), m")
     consensus_tolerance: PositiveFinite = Field(
         1e-4, description="spread of coordination variables counted as consensus"
     )

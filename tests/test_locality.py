@@ -8,6 +8,7 @@ from scipy.sparse.csgraph import shortest_path
 
 import controllers
 from sim2d.network import disk_graph
+from sim2d.sensing import BoundarySensor
 from sim2d.types import Perception, TaskInfo
 
 # every shipped controller, with parameter sets that exercise each of its branches
@@ -16,7 +17,16 @@ CASES = {
                   {"weights": "cosine"}, {"weights": "cosine", "rule": "vicsek", "laziness": 0.1}],
     "quantized": [{"rule": "floor"}, {"rule": "floor", "mean": "vector"},
                   {"rule": "biased", "bias": "ceil"}, {"rule": "biased", "mean": "vector"}],
+    "sweep": [{"spacing": 1.0, "sweep_speed": 0.05},
+              {"spacing": 1.0, "sweep_speed": 0.05, "weights": "boundary"},
+              {"spacing": 1.0, "sweep_speed": 0.05, "weights": "cosine"},
+              {"spacing": 1.0, "sweep_speed": 0.05, "boundary_rule": "as_written"}],
+    "barrier": [{"gain": 0.5}, {"gain": 1.0}],
+    "corridor": [{"sweep_speed": 0.05}, {"sweep_speed": 0.05, "weights": "cosine"}],
 }
+SENSOR = BoundarySensor([(0.0, -20.0), (0.0, 20.0)], boundary_range=1.5)
+TASK = TaskInfo(speed=0.1, heading_steps=20, landmarks=((0.0, 0.0), (8.0, 0.0)),
+                boundary_side="right", corridor_axis=((0.0, 4.0), (8.0, 4.0)), corridor_width=8.0)
 
 
 def reach(controller) -> int:
@@ -29,10 +39,10 @@ def test_every_controller_has_locality_cases():
 
 
 def perception(pos, heading, speed, graph) -> Perception:
-    n = len(heading)
+    """Robot i's row: its own state and its own boundary sensor; the graph held fixed."""
+    alive = np.ones(len(heading), dtype=bool)
     return Perception(k=0, t=0.0, T=0.5, position=pos, heading=heading, speed=speed,
-                      alive=np.ones(n, dtype=bool), neighbours=graph,
-                      task=TaskInfo(speed=0.1, heading_steps=20))
+                      alive=alive, neighbours=graph, boundary=SENSOR.view(pos, alive), task=TASK)
 
 
 @pytest.mark.parametrize(("name", "params"),
@@ -67,10 +77,11 @@ def test_far_robots_do_not_change_a_command(name, params):
         near = np.flatnonzero(hops[i] == 1)
         checked += 1
         if len(near):  # and the check has teeth: neighbours' changes do reach robots
-            h3 = heading.copy()
+            h3, p3 = heading.copy(), pos.copy()
             h3[near] += 1.0
+            p3[near] += 0.3
             moved = cls(**params)
             moved.reset(n, np.random.default_rng(0))
-            reached += moved.step(perception(pos, h3, speed, graph)).heading[i] != before.heading[i]
+            reached += moved.step(perception(p3, h3, speed, graph)).heading[i] != before.heading[i]
     assert checked > 10
     assert reached > checked // 2

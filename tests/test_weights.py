@@ -7,7 +7,7 @@ import pytest
 from scipy.sparse import csr_array
 
 import controllers
-from controllers.weights import square
+from controllers.weights import VirtualMember, square
 from sim2d.diagnostics import slem
 from sim2d.network import disk_graph
 from tests.graphs import COMPLETE_12, TWO_CLIQUES, path
@@ -21,6 +21,13 @@ def dense(name: str, adjacency: np.ndarray, **params) -> np.ndarray:
     return square(full).toarray()
 
 
+def boundary_at_x0(pos: np.ndarray, present: np.ndarray) -> VirtualMember:
+    """The line x = 0 as every detecting robot sees it."""
+    n = len(pos)
+    point = np.column_stack([np.zeros(n), pos[:, 1]])
+    return VirtualMember(present, point, np.tile([1.0, 0.0], (n, 1)), pos)
+
+
 @pytest.mark.parametrize("name", controllers.SCHEMES.names())
 @pytest.mark.parametrize("laziness", [0.0, 0.3])
 @pytest.mark.parametrize("seed", range(5))
@@ -28,14 +35,36 @@ def test_rows_sum_to_one_nonnegative_and_zero_outside_the_graph(name, laziness, 
     rng = np.random.default_rng(seed)
     pos = rng.uniform(0, 4, (30, 2))
     alive = rng.random(30) > 0.1
-    a = disk_graph(pos, alive, 1.4).toarray()
-    w = dense(name, a, laziness=laziness)
-    assert np.allclose(w.sum(axis=1), 1.0, atol=1e-12)
-    assert (w >= -1e-15).all()
-    outside = (a == 0) & ~np.eye(30, dtype=bool)
-    assert (w[outside] == 0).all()
-    lonely = a.sum(axis=1) == 0
-    assert (np.diag(w)[lonely] == 1.0).all()
+    a = disk_graph(pos, alive, 1.4)
+    scheme = controllers.SCHEMES.get(name)(laziness=laziness)
+    present = alive & (pos[:, 0] < 1.4)
+    virtual = boundary_at_x0(pos, present)
+    matrices = [scheme.weights(a, virtual), scheme.track_weights(a, virtual)]
+    if not scheme.needs_boundary:
+        matrices.append(scheme.weights(a))
+    allowed = np.hstack([a.toarray() + np.eye(30), present[:, None]]) > 0
+    for full in matrices:
+        w = full.toarray()
+        assert w.shape == (30, 31)
+        assert np.allclose(w.sum(axis=1), 1.0, atol=1e-12)
+        assert (w >= -1e-15).all()
+        assert (w[~allowed] == 0).all()
+    if not scheme.needs_boundary:
+        lonely = np.diff(a.indptr) == 0
+        assert (np.diag(matrices[-1].toarray())[lonely] == 1.0).all()
+
+
+def test_boundary_ranks_reproduce_the_reports_example():
+    # robot 0 with one neighbour farther from B: heading 3/6, 2/6, 1/6, along-track the reverse
+    a = csr_array(np.array([[0.0, 1.0], [1.0, 0.0]]))
+    pos = np.array([[1.0, 0.0], [2.0, 0.0]])
+    scheme = controllers.SCHEMES.get("boundary")()
+    virtual = boundary_at_x0(pos, np.array([True, False]))
+    assert np.allclose(scheme.weights(a, virtual).toarray()[0], [2 / 6, 1 / 6, 3 / 6])
+    assert np.allclose(scheme.track_weights(a, virtual).toarray()[0], [2 / 6, 3 / 6, 1 / 6])
+    assert np.allclose(scheme.weights(a, virtual).toarray()[1], [0.5, 0.5, 0.0])  # no B: uniform
+    with pytest.raises(ValueError, match="need a boundary"):
+        scheme.weights(a)
 
 
 def test_cosine_on_the_complete_graph_has_zero_self_weight():

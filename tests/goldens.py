@@ -1,0 +1,68 @@
+"""Golden metrics of the coverage worlds: what the suite checks a controller against.
+
+Regenerate after a change that alters results on purpose (and say why in the
+commit): `.venv/bin/python -m tests.goldens`. Files: worlds/golden/WORLD.json,
+one entry per "model/weights" configuration.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from sim2d import list_worlds, load_world, simulate
+from sim2d.loading import worlds_dir
+
+GOLDEN_DIR = worlds_dir() / "golden"
+KEYS = ("formation_error", "formation_error_mean", "periods_to_form", "spacing_error",
+        "heading_error", "sweep_speed_error", "turning_mean", "turning_worst",
+        "max_heading_step", "retreat_mean", "retreat_worst", "formation_error_before_failure",
+        "periods_to_reform", "min_separation", "periods_across_boundary",
+        "periods_against_boundary")
+
+
+def coverage_worlds() -> list[str]:
+    """The shipped worlds whose task is a formation."""
+    return [w for w in list_worlds() if load_world(w).task.kind != "consensus"]
+
+
+def configurations(name: str) -> list[tuple[str, str | None]]:
+    """(model, weights) pairs checked for a world: ideal robots with each weighting of a sweep,
+    physical robots with the world's own weighting."""
+    world = load_world(name)
+    weights = ["uniform", "boundary"] if world.controller.name == "sweep" else [None]
+    own = world.controller.params.get("weights") if world.controller.name == "sweep" else None
+    return [("ideal_unicycle", w) for w in weights] + [("diff_drive", own)]
+
+
+def key(model: str, weights: str | None) -> str:
+    """The entry name of a configuration in a golden file."""
+    return f"{model}/{weights or 'default'}"
+
+
+def measure(name: str, model: str, weights: str | None) -> dict[str, float | int | None]:
+    """The golden metrics of one configuration of a world."""
+    sets = [f"robots.model={model}"] + ([f"controller.weights={weights}"] if weights else [])
+    result = simulate(load_world(name, sets))
+    if result.status != "ok":
+        raise RuntimeError(f"{name} {key(model, weights)}: {result.error}")
+    return {k: result.metrics[k] for k in KEYS if k in result.metrics}
+
+
+def load(name: str) -> dict[str, dict]:
+    """The stored goldens of a world."""
+    return json.loads((GOLDEN_DIR / f"{name}.json").read_text())
+
+
+def main() -> None:
+    """Measure and write every coverage world's goldens."""
+    GOLDEN_DIR.mkdir(exist_ok=True)
+    for name in coverage_worlds():
+        entries = {key(m, w): measure(name, m, w) for m, w in configurations(name)}
+        path = Path(GOLDEN_DIR / f"{name}.json")
+        path.write_text(json.dumps(entries, indent=2, sort_keys=True) + "\n")
+        print(path)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,123 @@
+"""Coverage formations: regression against golden metrics, and the laws' measured behaviour."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sim2d import load_world, simulate
+from sim2d.formation import corridor_frame
+from sim2d.space import WALL_RADIUS
+from tests import goldens
+
+CASES = [(w, m, k) for w in goldens.coverage_worlds() for m, k in goldens.configurations(w)]
+
+
+@pytest.mark.parametrize(("name", "model", "weights"), CASES,
+                         ids=[f"{w}-{goldens.key(m, k)}" for w, m, k in CASES])
+def test_coverage_world_matches_its_goldens(name, model, weights):
+    world = load_world(name, [f"robots.model={model}"])
+    physical = model == "diff_drive"
+    tol = world.task.physical_tolerance if physical else world.task.tolerance
+    got = goldens.measure(name, model, weights)
+    assert got["formation_error"] < tol
+    assert got["periods_to_form"] is not None
+    want = goldens.load(name)[goldens.key(model, weights)]
+    assert got.keys() == want.keys()
+    for k, v in want.items():
+        if v is None or isinstance(v, int):
+            assert got[k] == v, k
+        else:
+            assert got[k] == pytest.approx(v, rel=1e-6, abs=1e-9), k
+
+
+@pytest.mark.parametrize("weights", ["uniform", "boundary"])
+def test_ideal_robots_form_the_moving_line_from_random_starts(weights):
+    # 8 seeds here; 50 per weighting measured with sim2d compare (docs/coverage.md)
+    for seed in range(8):
+        world = load_world("sweep_line", [f"controller.weights={weights}", f"run.seed={seed}"])
+        m = simulate(world).metrics
+        assert m["formation_error"] < 1e-6, seed
+        assert m["heading_error"] < 1e-6 and m["sweep_speed_error"] < 1e-9
+        assert m["periods_across_boundary"] == 0
+
+
+def test_the_printed_boundary_rule_crosses_the_boundary():
+    crossed = 0
+    for seed in range(10):
+        world = load_world("sweep_line", ["controller.boundary_rule=as_written",
+                                          f"run.seed={seed}", "run.duration=300"])
+        m = simulate(world).metrics
+        crossed += m["periods_across_boundary"] > 0
+        assert m["formation_error"] > 1.0
+    assert crossed >= 8  # measured: 10 of 10
+
+
+def test_with_a_solid_boundary_the_printed_rule_presses_physical_robots_on_it():
+    world = load_world("sweep_line", ["controller.boundary_rule=as_written", "run.duration=100",
+                                      "robots.model=diff_drive"])
+    m = simulate(world).metrics
+    assert m["periods_across_boundary"] == 0
+    assert m["periods_against_boundary"] >= 90  # measured: every period after the first
+
+
+@pytest.mark.parametrize("n", [3, 6, 12])
+def test_barrier_robots_end_at_evenly_spaced_points(n):
+    world = load_world("barrier_landmarks", [f"robots.count={n}", "run.duration=1500"])
+    m = simulate(world).metrics
+    assert m["formation_error"] < 1e-6
+
+
+def order_changes(traj, l1, u) -> int:
+    ranks = np.argsort(np.argsort((traj.position - l1) @ u, axis=1), axis=1)
+    return int((np.diff(ranks, axis=0) != 0).any(axis=1).sum())
+
+
+TIGHT = ["robots.comm_range=1.2", "robots.deploy.connected=false", "robots.radius=0.05"]
+
+
+def coincident(traj) -> bool:
+    p = traj.position[-1]
+    gap = np.hypot(*(p[:, None] - p[None]).transpose(2, 0, 1)) + 9 * np.eye(len(p))
+    return bool(gap.min() < 1e-6)
+
+
+def test_barrier_jump_to_the_midpoint_swaps_the_order_and_fails():
+    # R_c = 1.2 m, just above the spacing D / (n + 1) = 1 m: g = 0.5 forms the barrier in 8 of 8
+    # seeds, g = 1 in none (measured; with the shipped R_c = 2 m both gains form it)
+    u, l1 = np.array([1.0, 0.0]), np.array([0.0, 0.0])
+    swaps = {0.5: 0, 1.0: 0}
+    formed = {0.5: 0, 1.0: 0}
+    together = 0
+    for seed in range(8):
+        for gain in swaps:
+            result = simulate(load_world("barrier_landmarks", [
+                f"run.seed={seed}", f"controller.gain={gain}", *TIGHT]))
+            swaps[gain] += order_changes(result.trajectory, l1, u)
+            formed[gain] += result.metrics["formation_error"] < 1e-6
+            together += gain == 1.0 and coincident(result.trajectory)
+    assert formed[0.5] == 8 and formed[1.0] == 0
+    assert swaps[1.0] > 5 * swaps[0.5]  # measured: 211 against 29
+    assert together >= 1  # measured: 2 runs end with two robots on the same spot
+
+
+@pytest.mark.parametrize("model", ["ideal_unicycle", "diff_drive"])
+def test_corridor_robots_stay_inside_and_space_evenly(model):
+    world = load_world("corridor_sweep", [f"robots.model={model}"])
+    traj = simulate(world).trajectory
+    _, normal, d2, d1 = corridor_frame(world)
+    q = traj.position @ normal
+    margin = world.robots.radius + WALL_RADIUS - 0.015 if model == "diff_drive" else 0.0
+    assert (q > d2 + margin).all() and (q < d1 - margin).all()
+    gaps = np.diff(np.sort(q[-1]))
+    assert np.allclose(gaps, (d1 - d2) / (world.robots.count + 1), atol=1e-6)
+
+
+def test_a_failure_in_the_middle_splits_a_chain_wider_than_the_radio_range():
+    # sweep_failure uses d = 0.9 so that the gap (2d) stays within R_c = 2 m and the team
+    # re-forms; with d = 1.5 the gap is 3 m and the two groups never meet again
+    reformed = simulate(load_world("sweep_failure")).metrics
+    assert reformed["formation_error_before_failure"] < 1e-5
+    assert reformed["periods_to_reform"] is not None and reformed["formation_error"] < 1e-6
+    split = simulate(load_world("sweep_failure", ["controller.spacing=1.5"])).metrics
+    assert split["periods_to_reform"] is None and split["formation_error"] > 1.0
