@@ -15,6 +15,8 @@ Only robots alive at a period count, and n is their number.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from robots.limits import wrap
@@ -30,43 +32,54 @@ def _segments(points: list[tuple[float, float]]) -> tuple[np.ndarray, np.ndarray
     return p[:-1], d / np.linalg.norm(d, axis=1)[:, None]
 
 
-def sweep_errors(world: World, position: np.ndarray
-                 ) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
-    """Per robot errors (n,), and the foot segment's direction phi_b, normal n_B and start point."""
+@dataclass(frozen=True)
+class SweepFoot:
+    """The boundary segment at the formation's foot: its start, direction phi_b and normal n_B."""
+
+    start: np.ndarray
+    direction: float
+    normal: np.ndarray
+
+
+def sweep_foot(world: World, position: np.ndarray) -> SweepFoot:
+    """The segment nearest the robot closest to B, with n_B toward the robots' side."""
     boundary = world.boundary[0]
     pts = np.asarray(boundary.points, dtype=float)
     start, tangent = _segments(boundary.points)
-    ends = pts[1:]
-    d = float(world.controller.params["spacing"])
-    # the robot closest to B, and the segment it is nearest to
     rel = position[:, None, :] - start[None]
-    along = np.clip((rel * tangent[None]).sum(-1), 0.0, np.linalg.norm(ends - start, axis=1))
+    along = np.clip((rel * tangent[None]).sum(-1), 0.0, np.linalg.norm(pts[1:] - start, axis=1))
     foot = start[None] + along[..., None] * tangent[None]
     dist = np.linalg.norm(position[:, None, :] - foot, axis=-1)  # (robots, segments)
-    closest = int(np.argmin(dist.min(axis=1)))
-    seg = int(np.argmin(dist[closest]))
-    a, t = start[seg], tangent[seg]
+    seg = int(np.argmin(dist[int(np.argmin(dist.min(axis=1)))]))
+    t = tangent[seg]
     normal = np.array([t[1], -t[0]]) if boundary.side == "right" else np.array([-t[1], t[0]])
-    order = np.argsort((position - a) @ normal, kind="stable")
+    return SweepFoot(start[seg], float(np.arctan2(t[1], t[0])), normal)
+
+
+def sweep_targets(world: World, position: np.ndarray) -> np.ndarray:
+    """Each robot's target p_b + i d n_B (robots ordered by distance from B, z_1 nearest)."""
+    foot = sweep_foot(world, position)
+    d = float(world.controller.params["spacing"])
+    t = np.array([np.cos(foot.direction), np.sin(foot.direction)])
+    order = np.argsort((position - foot.start) @ foot.normal, kind="stable")
     i = np.arange(1, len(position) + 1)[:, None]
-    s = position[order]
-    mean = (s - i * d * normal).mean(axis=0)
-    p_b = a + ((mean - a) @ t) * t
-    err = np.empty(len(position))
-    err[order] = np.linalg.norm(s - (p_b + i * d * normal), axis=1)
-    return err, float(np.arctan2(t[1], t[0])), normal, a
+    mean = (position[order] - i * d * foot.normal).mean(axis=0)
+    p_b = foot.start + ((mean - foot.start) @ t) * t
+    out = np.empty_like(position)
+    out[order] = p_b + i * d * foot.normal
+    return out
 
 
-def barrier_errors(world: World, position: np.ndarray) -> np.ndarray:
-    """Per robot distance to its evenly spaced point between the landmarks L1 and L2."""
+def barrier_targets(world: World, position: np.ndarray) -> np.ndarray:
+    """Each robot's evenly spaced point h_i between the landmarks L1 and L2 (ordered along u)."""
     l1, l2 = (np.asarray(lm.at, dtype=float) for lm in world.landmark[:2])
     span = np.linalg.norm(l2 - l1)
     u = (l2 - l1) / span
     order = np.argsort((position - l1) @ u, kind="stable")
     i = np.arange(1, len(position) + 1)[:, None]
-    err = np.empty(len(position))
-    err[order] = np.linalg.norm(position[order] - (l1 + i * span / (len(position) + 1) * u), axis=1)
-    return err
+    out = np.empty_like(position)
+    out[order] = l1 + i * span / (len(position) + 1) * u
+    return out
 
 
 def corridor_frame(world: World) -> tuple[np.ndarray, np.ndarray, float, float]:
@@ -79,34 +92,37 @@ def corridor_frame(world: World) -> tuple[np.ndarray, np.ndarray, float, float]:
     return m, normal, c - half, c + half
 
 
-def corridor_errors(world: World, position: np.ndarray) -> np.ndarray:
-    """Per robot distance to its target across the corridor, at the team's mean position along it."""
+def corridor_targets(world: World, position: np.ndarray) -> np.ndarray:
+    """Each robot's target: evenly spaced across the corridor, at the team's mean position along it."""
     m, normal, d2, d1 = corridor_frame(world)
     q = position @ normal
     order = np.argsort(q, kind="stable")
     i = np.arange(1, len(position) + 1)
     across = d2 + i * (d1 - d2) / (len(position) + 1)
-    along = position @ m
-    err = np.empty(len(position))
-    err[order] = np.hypot(q[order] - across, along[order] - along.mean())
-    return err
+    out = np.empty_like(position)
+    out[order] = across[:, None] * normal + (position @ m).mean() * m
+    return out
+
+
+TARGETS = {"sweep": sweep_targets, "barrier": barrier_targets, "corridor": corridor_targets}
+
+
+def targets(world: World, position: np.ndarray) -> np.ndarray:
+    """The target point of every robot in `position` for the world's formation task."""
+    return TARGETS[world.task.kind](world, position)
+
+
+def errors(world: World, position: np.ndarray) -> np.ndarray:
+    """Each robot's distance to its target point."""
+    return np.linalg.norm(position - targets(world, position), axis=1)
 
 
 def error_series(world: World, traj: Trajectory) -> np.ndarray:
     """Per recorded period, the max error over alive robots (NaN with fewer than one)."""
-    kind = world.task.kind
     out = np.full(len(traj.t), np.nan)
     for k, (pos, alive) in enumerate(zip(traj.position, traj.alive, strict=True)):
-        p = pos[alive]
-        if len(p) == 0:
-            continue
-        if kind == "sweep":
-            err = sweep_errors(world, p)[0]
-        elif kind == "barrier":
-            err = barrier_errors(world, p)
-        else:
-            err = corridor_errors(world, p)
-        out[k] = err.max()
+        if alive.any():
+            out[k] = errors(world, pos[alive]).max()
     return out
 
 
@@ -167,11 +183,13 @@ def formation_metrics(world: World, traj: Trajectory, physical: bool
     alive = traj.alive[-1]
     pos = traj.position[-1][alive]
     metrics: dict[str, float | int | None] = {}
+    err = errors(world, pos)
     if kind == "sweep":
-        err, phi_b, normal, foot = sweep_errors(world, pos)
+        foot = sweep_foot(world, pos)
+        phi_b = foot.direction
         d = float(world.controller.params["spacing"])
         t = np.array([np.cos(phi_b), np.sin(phi_b)])
-        dist = np.sort((pos - foot) @ normal)
+        dist = np.sort((pos - foot.start) @ foot.normal)
         gaps = np.diff(np.concatenate([[0.0], dist]))
         metrics["spacing_error"] = float(np.abs(gaps - d).max())
         metrics["heading_error"] = float(np.abs(wrap(traj.heading[-1][alive] - phi_b)).max())
@@ -184,7 +202,6 @@ def formation_metrics(world: World, traj: Trajectory, physical: bool
         metrics |= smoothness(traj, float(np.arctan2(first[1], first[0])))
         metrics |= boundary_periods(world, traj)
     else:
-        err = barrier_errors(world, pos) if kind == "barrier" else corridor_errors(world, pos)
         metrics |= smoothness(traj, None)
     metrics["formation_error"] = float(err.max())
     metrics["formation_error_mean"] = float(err.mean())
