@@ -4,8 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import imageio.v2 as imageio
+
 from sim2d import load_world, simulate
 from sim2d.plots import plot_coordination_pair
+from sim2d.render import Frames, RenderOptions
 
 IMG = Path(__file__).parent / "img"
 
@@ -24,6 +27,17 @@ def two_cliques_convergence(seed: int = 0) -> Path:
     return path
 
 
+def demo_frame(world_name: str = "consensus_random_66", at: float = 0.5) -> Path:
+    """One frame of the README's main job, a fraction `at` of the way through the run."""
+    world = load_world(world_name)
+    traj = simulate(world).trajectory
+    frames = Frames([(world, traj)], RenderOptions(width=960, height=540))
+    path = IMG / "demo_frame.png"
+    imageio.imwrite(path, frames.frame(round(at * (len(traj.t) - 1))))
+    return path
+
+
 if __name__ == "__main__":
     IMG.mkdir(exist_ok=True)
     print(two_cliques_convergence())
+    print(demo_frame())

@@ -1,4 +1,4 @@
-"""The `sim2d` command line: run, check, compare, list.
+"""The `sim2d` command line: run, check, compare, render, figures, list.
 
 Exit codes: 0 success; 1 a run that stopped on a fault (its results are
 still written) or a failed picture; 2 a bad world file or argument, with a
@@ -20,11 +20,16 @@ from sim2d import __version__
 from sim2d.compare import compare, parse_seeds, table
 from sim2d.engine import simulate
 from sim2d.loading import WorldError, list_worlds, load_world
-from sim2d.plots import plot_trajectories
-from sim2d.results import write_run
+from sim2d.plots import plot_trajectories, write_figures
+from sim2d.render import RenderError, RenderOptions, frame_indices, render_video
+from sim2d.results import read_trajectory, read_world, write_run
 
-HEADLINE = ("iterations_to_consensus", "iterations_round4", "heading_spread", "min_separation",
-            "max_speed")
+HEADLINE = {
+    "consensus": ("iterations_to_consensus", "iterations_round4", "heading_spread",
+                  "min_separation", "max_speed"),
+    "formation": ("formation_error", "periods_to_form", "spacing_error", "min_separation",
+                  "max_speed"),
+}
 
 
 class ArgumentError(Exception):
@@ -49,7 +54,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     write_run(result, out)
     print(f"{world.name}: {result.status}, {result.trajectory.periods} periods in "
           f"{result.wall_time:.2f} s -> {out}")
-    for key in HEADLINE:
+    for key in HEADLINE["consensus" if world.task.kind == "consensus" else "formation"]:
         print(f"  {key} = {result.metrics.get(key)}")
     code = 0
     if result.error:
@@ -62,7 +67,58 @@ def cmd_run(args: argparse.Namespace) -> int:
             print(f"sim2d: could not draw {out / 'trajectories.png'}: {exc} "
                   f"(results kept in {out})", file=sys.stderr)
             code = 1
+    if args.figures:
+        try:
+            write_figures(world, result.trajectory, out / "figures")
+        except Exception as exc:  # figures must never cost the run its results
+            print(f"sim2d: could not draw the figures: {exc} (results kept in {out})",
+                  file=sys.stderr)
+            code = 1
+    if args.render:
+        code = max(code, _render([(world, result.trajectory)], Path(args.render), args, out))
     return code
+
+
+def _options(args: argparse.Namespace) -> RenderOptions:
+    return RenderOptions(width=args.width, height=args.height, fps=args.fps,
+                         trail=args.trail, links=not args.no_links, ranges=args.ranges,
+                         frame_period=args.frame_period)
+
+
+def _render(runs, path: Path, args: argparse.Namespace, kept: Path | str) -> int:
+    """Render with a progress bar; a failure is reported with the results kept (exit 1)."""
+    world, traj = max(runs, key=lambda run: len(run[1].t))
+    total = len(frame_indices(world, traj, args.frame_period))
+    quiet = getattr(args, "quiet", False) or not sys.stderr.isatty()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tqdm(total=total, unit="frame", desc="render", disable=quiet, leave=False) as bar:
+            frames = render_video(runs, path, _options(args), progress=lambda k: bar.update(k - bar.n))
+    except (RenderError, OSError) as exc:
+        print(f"sim2d: render failed: {exc} (results kept in {kept})", file=sys.stderr)
+        return 1
+    print(f"  {frames} frames -> {path}")
+    return 0
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    """Render finished run directories again (two: side by side) without simulating."""
+    if len(args.runs) > 2:
+        raise ArgumentError("render takes one run directory, or two to show side by side")
+    runs = [(read_world(Path(d)), read_trajectory(Path(d))) for d in args.runs]
+    out = Path(args.out) if args.out else Path("renders") / f"{runs[0][0].name}.mp4"
+    return _render(runs, out, args, " and ".join(args.runs))
+
+
+def cmd_figures(args: argparse.Namespace) -> int:
+    """Write the static figures of a run directory."""
+    run = Path(args.run)
+    out = Path(args.out) if args.out else run / "figures"
+    paths = write_figures(read_world(run), read_trajectory(run), out, args.format,
+                          (args.width, args.height))
+    for p in paths:
+        print(f"  {p}")
+    return 0
 
 
 def cmd_check(args: argparse.Namespace) -> int:
@@ -122,13 +178,40 @@ def parser() -> argparse.ArgumentParser:
         sp.add_argument("--set", action="append", metavar="KEY=VALUE",
                         help="override a world key, e.g. --set controller.rule=vicsek")
 
+    def video_args(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("--width", type=int, default=1280, help="video width, pixels")
+        sp.add_argument("--height", type=int, default=720, help="video height, pixels")
+        sp.add_argument("--fps", type=float, default=20.0, help="video frames per second")
+        sp.add_argument("--frame-period", type=float, help="simulated seconds per frame")
+        sp.add_argument("--trail", type=int, default=40, help="periods of fading trail (0: none)")
+        sp.add_argument("--no-links", action="store_true", help="do not draw radio links")
+        sp.add_argument("--ranges", action="store_true", help="draw communication circles")
+
     run = sub.add_parser("run", help="simulate a world headless")
     world_args(run)
     run.add_argument("--seed", type=int, help="same as --set run.seed=N")
     run.add_argument("--out", help="run directory (default renders/WORLD)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("--no-plot", action="store_true", help="skip trajectories.png")
+    run.add_argument("--render", metavar="VIDEO", help="also write a video (.mp4 or .gif)")
+    run.add_argument("--figures", action="store_true", help="also write OUT/figures/*.png")
+    video_args(run)
     run.set_defaults(func=cmd_run)
+
+    ren = sub.add_parser("render", help="render run directories again (two: side by side)")
+    ren.add_argument("runs", nargs="+", metavar="RUN_DIR")
+    ren.add_argument("--out", help="video file, .mp4 or .gif (default renders/WORLD.mp4)")
+    ren.add_argument("--quiet", action="store_true", help="no progress bar")
+    video_args(ren)
+    ren.set_defaults(func=cmd_render)
+
+    fig = sub.add_parser("figures", help="static figures of a run directory")
+    fig.add_argument("run", metavar="RUN_DIR")
+    fig.add_argument("--out", help="folder (default RUN_DIR/figures)")
+    fig.add_argument("--format", default="png", choices=["png", "svg", "pdf"])
+    fig.add_argument("--width", type=int, default=900, help="pixels")
+    fig.add_argument("--height", type=int, default=700, help="pixels")
+    fig.set_defaults(func=cmd_figures)
 
     check = sub.add_parser("check", help="validate a world without running it")
     world_args(check)
@@ -157,7 +240,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         return args.func(args)
-    except WorldError as exc:
+    except (WorldError, ArgumentError) as exc:
         print(f"sim2d: {exc}", file=sys.stderr)
         return 2
 

@@ -13,9 +13,10 @@ from sim2d.recorder import Trajectory
 from sim2d.world import World
 
 
-def plot_trajectories(world: World, traj: Trajectory, path: Path) -> None:
-    """Robot paths (start: circle, end: filled disc), walls, boundaries and landmarks, as PNG."""
-    fig = Figure(figsize=(7, 6), dpi=120)
+def plot_trajectories(world: World, traj: Trajectory, path: Path,
+                      size: tuple[int, int] = (840, 720)) -> None:
+    """Robot paths (start: circle, end: filled disc), walls, boundaries and landmarks."""
+    fig = Figure(figsize=(size[0] / 120, size[1] / 120), dpi=120)
     ax = fig.subplots()
     walls = world_walls(world)
     if len(walls.segments):
@@ -66,3 +67,75 @@ def plot_coordination_pair(runs: list[tuple[str, Trajectory]], path: Path) -> No
         draw_coordination(ax, traj, title)
     fig.tight_layout()
     fig.savefig(path)
+
+
+FIGURE_NAMES = ("deployment_initial", "trajectories", "deployment_final", "coordination",
+                "weight_products")
+
+
+def _deployment(world: World, traj: Trajectory, k: int, path: Path, size: tuple[int, int]) -> None:
+    fig = Figure(figsize=(size[0] / 100, size[1] / 100), dpi=100)
+    ax = fig.subplots()
+    walls = world_walls(world)
+    if len(walls.segments):
+        ax.add_collection(LineCollection(walls.segments, colors="0.25", linewidths=2))
+    for b in world.boundary:
+        xs, ys = zip(*b.points, strict=True)
+        ax.plot(xs, ys, color="tab:brown", lw=2)
+    pos, heading, alive = traj.position[k], traj.heading[k], traj.alive[k]
+    r = world.robots.radius
+    ax.quiver(pos[alive, 0], pos[alive, 1], np.cos(heading[alive]), np.sin(heading[alive]),
+              angles="xy", color="tab:green", width=0.004)
+    ax.scatter(pos[alive, 0], pos[alive, 1], s=20, color="tab:blue", zorder=3)
+    if (~alive).any():
+        ax.scatter(pos[~alive, 0], pos[~alive, 1], marker="x", color="k", label="failed")
+    pad = max(4 * r, 0.1 * max(np.ptp(pos[:, 0]), np.ptp(pos[:, 1]), 1e-9))
+    ax.set_xlim(pos[:, 0].min() - pad, pos[:, 0].max() + pad)
+    ax.set_ylim(pos[:, 1].min() - pad, pos[:, 1].max() + pad)
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"{world.name}: deployment at t = {traj.t[k]:g} s (period {k})")
+    fig.tight_layout()
+    fig.savefig(path)
+
+
+def write_figures(world: World, traj: Trajectory, out: Path, fmt: str = "png",
+                  size: tuple[int, int] = (900, 700)) -> list[Path]:
+    """The report's figures of a run: deployments, trajectories, coordination, diagnostics."""
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    path = out / f"deployment_initial.{fmt}"
+    _deployment(world, traj, 0, path, size)
+    paths.append(path)
+    path = out / f"trajectories.{fmt}"
+    plot_trajectories(world, traj, path, size)
+    paths.append(path)
+    path = out / f"deployment_final.{fmt}"
+    _deployment(world, traj, len(traj.t) - 1, path, size)
+    paths.append(path)
+    fig = Figure(figsize=(size[0] / 100, size[1] / 100), dpi=100)
+    draw_coordination(fig.subplots(), traj, f"{world.name}: coordination variables")
+    fig.tight_layout()
+    path = out / f"coordination.{fmt}"
+    fig.savefig(path)
+    paths.append(path)
+    if traj.product_rank is not None:
+        fig = Figure(figsize=(size[0] / 100, size[1] / 100), dpi=100)
+        top, bottom = fig.subplots(2, 1, sharex=True)
+        k = np.arange(1, len(traj.product_rank) + 1)
+        top.step(k, traj.product_rank, where="post", color="tab:blue")
+        top.set_ylabel("rank of W(k)...W(1)")
+        top.set_title(f"{world.name}: products of weight matrices")
+        bottom.semilogy(k, np.maximum(traj.product_kappa, 1e-300), label="kappa (proper)")
+        bottom.semilogy(k, traj.product_nu, label="nu (improper: tends to 1 - max pi_j)")
+        bottom.set_xlabel("iteration k (control periods)")
+        bottom.set_ylabel("ergodicity coefficient")
+        bottom.legend(fontsize=8)
+        for ax in (top, bottom):
+            ax.grid(alpha=0.3)
+        fig.tight_layout()
+        path = out / f"weight_products.{fmt}"
+        fig.savefig(path)
+        paths.append(path)
+    return paths

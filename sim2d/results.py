@@ -12,7 +12,9 @@ from typing import Any
 import numpy as np
 
 from sim2d.engine import RunResult
+from sim2d.loading import validate_world
 from sim2d.recorder import Trajectory
+from sim2d.world import World
 
 PACKAGES = ("sim2d", "numpy", "scipy", "pymunk", "shapely", "pydantic")
 
@@ -76,6 +78,12 @@ def read_trajectory(run_dir: Path) -> Trajectory:
         fields = {k: data[k] for k in data.files}
     names = Trajectory.__dataclass_fields__
     return Trajectory(**{k: fields.get(k) for k in names})
+
+
+def read_world(run_dir: Path) -> World:
+    """The world a run directory was made from, rebuilt and validated from its summary."""
+    data = read_summary(run_dir)
+    return validate_world(data["world_config"], data.get("source") or str(run_dir), data["world"])
 
 
 def read_summary(run_dir: Path) -> dict[str, Any]:

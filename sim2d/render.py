@@ -1,0 +1,259 @@
+"""Off-screen video of a recorded run: MP4 (imageio-ffmpeg, libx264) or GIF (pillow).
+
+Rendering reads only the recorded trajectory, never a live simulation, so a
+render that fails cannot lose or change a run's results. Frames are drawn by
+matplotlib's Agg canvas on artists created once and updated in place, and
+stream to imageio's writer one at a time: memory stays flat with run length.
+
+What a frame shows: walls, boundaries, the corridor, landmarks, obstacles;
+each robot as a disc of its true radius with a heading line; fading trails;
+optionally the communication links (the disk graph of R_c, or the fixed
+topology, of the recorded positions: dropped links are not recorded) and
+communication circles; for formation tasks each robot's target point; a
+title with the world, controller, weighting and the clock. Failed robots are
+drawn grey with a cross.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import imageio.v2 as imageio
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import EllipseCollection, LineCollection
+from matplotlib.figure import Figure
+
+from sim2d.formation import targets
+from sim2d.geometry import world_walls
+from sim2d.network import disk_graph, fixed_graph
+from sim2d.recorder import Trajectory
+from sim2d.world import World
+
+ROBOT_COLOURS = np.array([[0.12, 0.47, 0.71], [1.0, 0.50, 0.05], [0.17, 0.63, 0.17],
+                          [0.84, 0.15, 0.16], [0.58, 0.40, 0.74], [0.55, 0.34, 0.29],
+                          [0.89, 0.47, 0.76], [0.74, 0.74, 0.13], [0.09, 0.75, 0.81]])
+FAILED_COLOUR = np.array([0.6, 0.6, 0.6])
+FORMATS = (".mp4", ".gif")
+
+
+class RenderError(RuntimeError):
+    """A render could not be written (the run's results are untouched)."""
+
+
+@dataclass(frozen=True)
+class RenderOptions:
+    """How a video looks: pixel size, frame rate, what is drawn."""
+
+    width: int = 1280
+    height: int = 720
+    fps: float = 20.0
+    trail: int = 40  # periods of fading trail; 0 for none
+    links: bool = True
+    ranges: bool = False  # communication circles of radius R_c
+    frame_period: float | None = None  # s of simulated time per frame (default: the world's)
+
+
+def frame_indices(world: World, traj: Trajectory, frame_period: float | None) -> np.ndarray:
+    """Recorded periods shown as frames: every `frame_period` seconds, and always the last."""
+    period = frame_period or world.run.frame_period or world.run.control_period
+    step = max(1, round(period / world.run.control_period))
+    idx = np.arange(0, len(traj.t), step)
+    return idx if idx[-1] == len(traj.t) - 1 else np.append(idx, len(traj.t) - 1)
+
+
+def _fit(centre: np.ndarray, size: np.ndarray, aspect: float) -> tuple[tuple, tuple]:
+    size = size.copy()
+    if size[0] / size[1] < aspect:
+        size[0] = size[1] * aspect
+    else:
+        size[1] = size[0] / aspect
+    half = size / 2
+    return (centre[0] - half[0], centre[0] + half[0]), (centre[1] - half[1], centre[1] + half[1])
+
+
+class Camera:
+    """Axis limits per frame: a fixed view when the whole run fits, else one following the team.
+
+    The window holds the team's largest extent over the run plus a margin
+    (8 % of it and three robot radii); it is centred on the alive robots each
+    frame.
+    """
+
+    def __init__(self, world: World, traj: Trajectory, aspect: float) -> None:
+        self.aspect = aspect
+        pos = traj.position
+        team = np.array([np.ptp(p[a], axis=0) if a.any() else (0.0, 0.0)
+                         for p, a in zip(pos, traj.alive, strict=True)]).max(axis=0)
+        margin = 0.08 * team.max() + 3 * world.robots.radius
+        self.window = np.maximum(team + 2 * margin, 1.0)
+        everything = pos.reshape(-1, 2)
+        if world.landmark:
+            everything = np.vstack([everything, [lm.at for lm in world.landmark]])
+        lo, hi = everything.min(axis=0), everything.max(axis=0)
+        whole = hi - lo + 2 * margin
+        self.fixed = (_fit((lo + hi) / 2, whole, aspect)
+                      if (whole <= 2 * self.window).all() else None)
+        self.traj = traj
+
+    def limits(self, k: int) -> tuple[tuple, tuple]:
+        """(xlim, ylim) of recorded period k."""
+        if self.fixed is not None:
+            return self.fixed
+        p, a = self.traj.position[k], self.traj.alive[k]
+        p = p[a] if a.any() else p
+        return _fit((p.min(axis=0) + p.max(axis=0)) / 2, self.window, self.aspect)
+
+
+class RunDrawer:
+    """The artists of one run on one axes, created once and updated in place."""
+
+    def __init__(self, world: World, traj: Trajectory, options: RenderOptions, ax) -> None:
+        self.world, self.traj, self.options, self.ax = world, traj, options, ax
+        fig = ax.figure
+        box = ax.get_position()
+        aspect = (box.width * fig.get_figwidth()) / (box.height * fig.get_figheight())
+        self.camera = Camera(world, traj, aspect)
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_axis_off()
+        self._static()
+        n = traj.position.shape[1]
+        r = world.robots.radius
+        self.colours = ROBOT_COLOURS[np.arange(n) % len(ROBOT_COLOURS)]
+        self.trails = LineCollection([], linewidths=1.2, zorder=2)
+        self.links = LineCollection([], colors=[(0.3, 0.3, 0.3, 0.35)], linewidths=0.8, zorder=1)
+        self.ranges = EllipseCollection(np.full(n, 2 * world.comm_range), np.full(n, 2 * world.comm_range),
+                                        np.zeros(n), units="xy", offsets=traj.position[0],
+                                        offset_transform=ax.transData, facecolors="none",
+                                        edgecolors=[(0.5, 0.5, 0.5, 0.3)], linewidths=0.6, zorder=1)
+        self.discs = EllipseCollection(np.full(n, 2 * r), np.full(n, 2 * r), np.zeros(n), units="xy",
+                                       offsets=traj.position[0], offset_transform=ax.transData,
+                                       edgecolors="black", linewidths=0.6, zorder=4)
+        self.arrows = LineCollection([], colors="black", linewidths=1.2, zorder=5)
+        self.failed = ax.scatter([], [], marker="x", s=40, color="black", zorder=6)
+        self.goals = ax.scatter([], [], marker="+", s=60, color=(0.2, 0.2, 0.2), zorder=3)
+        for artist in (self.trails, self.links, self.discs, self.arrows):
+            ax.add_collection(artist)
+        if options.ranges:
+            ax.add_collection(self.ranges)
+        self.title = ax.set_title("", fontsize=11)
+        self.adjacency = (np.asarray(world.network.adjacency) if world.network.adjacency is not None
+                          else None)
+
+    def _static(self) -> None:
+        ax, world = self.ax, self.world
+        walls = world_walls(world)
+        if len(walls.segments):
+            ax.add_collection(LineCollection(walls.segments, colors="0.2", linewidths=2.5, zorder=1))
+        for b in world.boundary:
+            xs, ys = zip(*b.points, strict=True)
+            ax.plot(xs, ys, color="#8c510a", lw=3 if b.solid else 2,
+                    ls="-" if b.solid else "--", zorder=1)
+        for poly in walls.polygons:
+            ax.fill(poly[:, 0], poly[:, 1], color="0.75", zorder=1)
+        for lm in world.landmark:
+            ax.plot(*lm.at, marker="*", ms=14, color="#d62728", zorder=3)
+            ax.annotate(lm.name, lm.at, textcoords="offset points", xytext=(6, 6), fontsize=10)
+
+    def _label(self, k: int) -> str:
+        c = self.world.controller
+        params = ", ".join(f"{key}={value}" for key, value in c.params.items())
+        return (f"{self.world.name}: {c.name}({params}), {self.world.robots.model}\n"
+                f"t = {self.traj.t[k]:.1f} s, period {k}")
+
+    def update(self, k: int) -> None:
+        """Move every artist to recorded period k (the last one for k beyond the run)."""
+        traj, opts = self.traj, self.options
+        k = min(k, len(traj.t) - 1)
+        xlim, ylim = self.camera.limits(k)
+        self.ax.set_xlim(*xlim)
+        self.ax.set_ylim(*ylim)
+        pos, alive, heading = traj.position[k], traj.alive[k], traj.heading[k]
+        r = self.world.robots.radius
+        colours = np.where(alive[:, None], self.colours, FAILED_COLOUR)
+        self.discs.set_offsets(pos)
+        self.discs.set_facecolor(colours)
+        tip = pos + 1.6 * r * np.column_stack([np.cos(heading), np.sin(heading)])
+        self.arrows.set_segments(np.stack([pos, tip], axis=1))
+        self.failed.set_offsets(pos[~alive] if (~alive).any() else np.empty((0, 2)))
+        if opts.trail:
+            start = max(0, k - opts.trail)
+            seg = np.stack([traj.position[start:k], traj.position[start + 1:k + 1]], axis=2)
+            seg = seg.reshape(-1, 2, 2)  # (periods * robots, 2, 2), period-major
+            age = np.repeat(np.arange(k - start), pos.shape[0])
+            rgba = np.zeros((len(seg), 4))
+            rgba[:, :3] = np.tile(self.colours, (k - start, 1))
+            rgba[:, 3] = 0.8 * (age + 1) / max(1, k - start)
+            self.trails.set_segments(seg)
+            self.trails.set_color(rgba)
+        if opts.links:
+            graph = (fixed_graph(np.nonzero(np.triu(self.adjacency, 1)), alive)
+                     if self.adjacency is not None else disk_graph(pos, alive, self.world.comm_range))
+            rows = np.repeat(np.arange(len(pos)), np.diff(graph.indptr))
+            upper = rows < graph.indices
+            self.links.set_segments(np.stack([pos[rows[upper]], pos[graph.indices[upper]]], axis=1))
+        if opts.ranges:
+            self.ranges.set_offsets(pos)
+        if self.world.task.kind != "consensus" and alive.any():
+            self.goals.set_offsets(targets(self.world, pos[alive]))
+        self.title.set_text(self._label(k))
+
+
+
+class Frames:
+    """A figure of one or more runs side by side; `frame(k)` draws recorded period k of each."""
+
+    def __init__(self, runs: list[tuple[World, Trajectory]], options: RenderOptions) -> None:
+        dpi = 100
+        self.fig = Figure(figsize=(options.width / dpi, options.height / dpi), dpi=dpi)
+        self.canvas = FigureCanvasAgg(self.fig)
+        width = 1.0 / len(runs)
+        self.drawers = [
+            RunDrawer(world, traj, options, self.fig.add_axes((i * width, 0.0, width, 0.9)))
+            for i, (world, traj) in enumerate(runs)
+        ]
+
+    def frame(self, k: int) -> np.ndarray:
+        """The (height, width, 3) uint8 image of period k."""
+        for drawer in self.drawers:
+            drawer.update(k)
+        self.canvas.draw()
+        return np.asarray(self.canvas.buffer_rgba())[..., :3].copy()
+
+
+def open_writer(path: Path, fps: float):
+    """An imageio writer for MP4 (libx264, yuv420p) or GIF (pillow, looping), by the file's suffix."""
+    suffix = path.suffix.lower()
+    if suffix == ".mp4":
+        return imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=1,
+                                  pixelformat="yuv420p")
+    if suffix == ".gif":
+        return imageio.get_writer(path, mode="I", duration=1000.0 / fps, loop=0)
+    raise RenderError(f"{path}: unknown video format {suffix!r} (expected {' or '.join(FORMATS)})")
+
+
+def render_video(runs: list[tuple[World, Trajectory]], path: Path,
+                 options: RenderOptions = RenderOptions(),
+                 progress: Callable[[int], None] | None = None) -> int:
+    """Write one run, or several side by side, as a video; returns the number of frames.
+
+    Frames follow the longest run (a shorter one holds its last frame).
+    Every failure is a RenderError naming the file.
+    """
+    path = Path(path)
+    world, traj = max(runs, key=lambda run: len(run[1].t))
+    indices = frame_indices(world, traj, options.frame_period)
+    try:
+        frames = Frames(runs, options)
+        with open_writer(path, options.fps) as writer:
+            for done, k in enumerate(indices, 1):
+                writer.append_data(frames.frame(int(k)))
+                if progress is not None:
+                    progress(done)
+    except RenderError:
+        raise
+    except Exception as exc:
+        raise RenderError(f"{path}: {type(exc).__name__}: {exc}") from exc
+    return len(indices)

@@ -1,0 +1,133 @@
+"""Off-screen rendering: videos that decode, frames that show robots where they are, no lost runs."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import imageio.v2 as imageio
+import numpy as np
+import pytest
+from PIL import Image
+
+from sim2d import load_world, simulate
+from sim2d.cli import main
+from sim2d.render import ROBOT_COLOURS, Frames, RenderError, RenderOptions, render_video
+from sim2d.results import read_world, write_run
+from tests.conftest import make_world
+
+SMALL = RenderOptions(width=320, height=240, fps=10)
+
+
+@pytest.fixture(scope="module")
+def barrier():
+    world = load_world("barrier_landmarks", ["run.duration=40"])
+    return world, simulate(world).trajectory
+
+
+@pytest.mark.parametrize("suffix", [".mp4", ".gif"])
+def test_video_decodes_with_one_frame_per_recorded_period(barrier, tmp_path, suffix):
+    world, traj = barrier
+    path = tmp_path / f"v{suffix}"
+    count = render_video([(world, traj)], path, SMALL)
+    assert count == len(traj.t) == 41
+    frames = imageio.mimread(path, memtest=False)
+    assert len(frames) == 41
+    assert frames[0].shape[:2] == (240, 320)
+    assert np.abs(frames[0].astype(int) - frames[-1].astype(int)).sum() > 0  # robots moved
+
+
+def test_frame_period_sets_the_frame_count(barrier, tmp_path):
+    world, traj = barrier
+    opts = RenderOptions(width=320, height=240, frame_period=5.0)
+    assert render_video([(world, traj)], tmp_path / "v.mp4", opts) == 9  # t = 0, 5, ..., 40
+
+
+def test_a_robot_is_drawn_at_the_pixel_its_position_maps_to(small_doc):
+    small_doc["robots"].update(count=1, radius=0.3, deploy={"poses": [[1.0, 2.0, 0.0]]})
+    world = make_world(small_doc)
+    traj = simulate(world).trajectory
+    frames = Frames([(world, traj)], RenderOptions(width=400, height=300, trail=0, links=False))
+    for k in (0, len(traj.t) - 1):
+        image = frames.frame(k)
+        ax = frames.drawers[0].ax
+        # a point half a radius behind the centre: inside the disc, clear of the heading line
+        behind = traj.position[k, 0] - 0.5 * 0.3 * np.array([np.cos(traj.heading[k, 0]),
+                                                             np.sin(traj.heading[k, 0])])
+        x, y = ax.transData.transform(behind)
+        pixel = image[round(image.shape[0] - y), round(x)]
+        assert np.allclose(pixel / 255, ROBOT_COLOURS[0], atol=0.05), (k, pixel)
+        x, y = ax.transData.transform(traj.position[k, 0] + np.array([0.0, 0.9]))
+        assert (image[round(image.shape[0] - y), round(x)] == 255).all()  # background
+
+
+def test_frames_are_written_one_at_a_time(barrier, tmp_path, monkeypatch):
+    import sim2d.render as render
+
+    seen = []
+    real = render.open_writer
+
+    class Spy:
+        def __init__(self, writer):
+            self.writer = writer
+
+        def __enter__(self):
+            self.writer.__enter__()
+            return self
+
+        def __exit__(self, *exc):
+            return self.writer.__exit__(*exc)
+
+        def append_data(self, frame):
+            seen.append(frame.shape)
+            self.writer.append_data(frame)
+
+    monkeypatch.setattr(render, "open_writer", lambda path, fps: Spy(real(path, fps)))
+    world, traj = barrier
+    render_video([(world, traj)], tmp_path / "v.gif", SMALL)
+    assert seen == [(240, 320, 3)] * len(traj.t)  # streamed frame by frame, never a stack
+
+
+def test_unknown_format_is_a_render_error(barrier, tmp_path):
+    world, traj = barrier
+    with pytest.raises(RenderError, match="unknown video format"):
+        render_video([(world, traj)], tmp_path / "v.avi", SMALL)
+
+
+def test_a_failed_render_keeps_the_run_and_exits_non_zero(tmp_path, capsys):
+    out = tmp_path / "run"
+    blocked = tmp_path / "blocked"
+    blocked.write_text("a file, not a folder")
+    code = main(["run", "barrier_landmarks", "--out", str(out), "--quiet", "--no-plot",
+                 "--set", "run.duration=20", "--render", str(blocked / "v.mp4")])
+    assert code == 1
+    assert "render failed" in capsys.readouterr().err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "ok" and (out / "trajectory.npz").stat().st_size > 0
+
+
+def test_render_and_figures_of_finished_runs(tmp_path, capsys):
+    a, b = tmp_path / "a", tmp_path / "b"
+    for out, gain in ((a, 0.5), (b, 1.0)):
+        world = load_world("barrier_landmarks", ["run.duration=20", f"controller.gain={gain}",
+                                                 "diagnostics.weight_matrices=false"])
+        write_run(simulate(world), out)
+    assert read_world(a).controller.params["gain"] == 0.5
+    video = tmp_path / "ab.mp4"
+    assert main(["render", str(a), str(b), "--out", str(video), "--width", "640",
+                 "--height", "240", "--quiet"]) == 0
+    assert imageio.get_reader(video).get_data(0).shape == (240, 640, 3)
+    assert main(["figures", str(a), "--width", "500", "--height", "400"]) == 0
+    written = sorted(Path(a / "figures").glob("*.png"))
+    assert [p.stem for p in written] == ["coordination", "deployment_final",
+                                         "deployment_initial", "trajectories"]
+    for p in written:
+        assert Image.open(p).size == (500, 400) and p.stat().st_size > 5000
+
+
+def test_weight_product_figure_for_diagnostic_runs(tmp_path):
+    world = load_world("consensus_complete_12")
+    write_run(simulate(world), tmp_path)
+    assert main(["figures", str(tmp_path), "--format", "svg"]) == 0
+    svg = (tmp_path / "figures" / "weight_products.svg").read_text()
+    assert "rank of W(k)" in svg
