@@ -1,4 +1,4 @@
-"""Regenerate the figures of docs/consensus.md: `.venv/bin/python docs/figures.py`."""
+"""Regenerate the figures of the README and docs/: `.venv/bin/python docs/figures.py`."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import imageio.v2 as imageio
 
 from sim2d import load_world, simulate
 from sim2d.plots import plot_coordination_pair
-from sim2d.render import Frames, RenderOptions
+from sim2d.render import Frames, RenderOptions, render_video
 
 IMG = Path(__file__).parent / "img"
 
@@ -37,7 +37,24 @@ def demo_frame(world_name: str = "consensus_random_66", at: float = 0.5) -> Path
     return path
 
 
+COVERAGE_GIFS = {"sweep_line": 10, "sweep_turn": 25, "sweep_worst_angle": 25, "sweep_arbitrary": 25,
+                 "sweep_failure": 15, "barrier_landmarks": 8, "corridor_sweep": 6}
+
+
+def coverage_gifs() -> list[Path]:
+    """A small GIF of every coverage world (seed 0, ideal robots), for docs/coverage.md."""
+    paths = []
+    for name, frame_period in COVERAGE_GIFS.items():
+        world = load_world(name)
+        path = IMG / f"{name}.gif"
+        render_video([(world, simulate(world).trajectory)], path,
+                     RenderOptions(width=480, height=300, fps=15, frame_period=frame_period, trail=20))
+        paths.append(path)
+    return paths
+
+
 if __name__ == "__main__":
     IMG.mkdir(exist_ok=True)
     print(two_cliques_convergence())
     print(demo_frame())
+    print(*coverage_gifs(), sep="\n")

@@ -77,9 +77,10 @@ def _fit(centre: np.ndarray, size: np.ndarray, aspect: float) -> tuple[tuple, tu
 class Camera:
     """Axis limits per frame: a fixed view when the whole run fits, else one following the team.
 
-    The window holds the team's largest extent over the run plus a margin
-    (8 % of it and three robot radii); it is centred on the alive robots each
-    frame.
+    The fixed view holds every recorded position plus a margin of 8 % and
+    three robot radii. A following window holds the team's largest extent
+    plus R_c on every side (so a boundary or wall the robots sense is in
+    view), centred on the alive robots each frame.
     """
 
     def __init__(self, world: World, traj: Trajectory, aspect: float) -> None:
@@ -88,7 +89,7 @@ class Camera:
         team = np.array([np.ptp(p[a], axis=0) if a.any() else (0.0, 0.0)
                          for p, a in zip(pos, traj.alive, strict=True)]).max(axis=0)
         margin = 0.08 * team.max() + 3 * world.robots.radius
-        self.window = np.maximum(team + 2 * margin, 1.0)
+        self.window = np.maximum(team + 2 * max(margin, world.comm_range), 1.0)
         everything = pos.reshape(-1, 2)
         if world.landmark:
             everything = np.vstack([everything, [lm.at for lm in world.landmark]])
@@ -138,7 +139,7 @@ class RunDrawer:
             ax.add_collection(artist)
         if options.ranges:
             ax.add_collection(self.ranges)
-        self.title = ax.set_title("", fontsize=11)
+        self.title = ax.set_title("", fontsize=max(6.0, min(11.0, fig.bbox.width / 110)))
         self.adjacency = (np.asarray(world.network.adjacency) if world.network.adjacency is not None
                           else None)
 
