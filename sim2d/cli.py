@@ -1,4 +1,4 @@
-"""The `sim2d` command line: run, check, compare, render, figures, list.
+"""The `sim2d` command line: run, check, compare, batch, render, figures, list.
 
 Exit codes: 0 success; 1 a run that stopped on a fault (its results are
 still written) or a failed picture; 2 a bad world file or argument, with a
@@ -20,7 +20,7 @@ from sim2d import __version__
 from sim2d.compare import compare, parse_seeds, table
 from sim2d.engine import simulate
 from sim2d.loading import WorldError, list_worlds, load_world
-from sim2d.plots import plot_trajectories, write_figures
+from sim2d.plots import plot_trajectories, write_batch_figures, write_figures
 from sim2d.render import RenderError, RenderOptions, frame_indices, render_video
 from sim2d.results import read_trajectory, read_world, write_run
 
@@ -111,11 +111,18 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 
 def cmd_figures(args: argparse.Namespace) -> int:
-    """Write the static figures of a run directory."""
+    """Write the static figures of a run directory (or the box plots of a batch directory)."""
     run = Path(args.run)
     out = Path(args.out) if args.out else run / "figures"
-    paths = write_figures(read_world(run), read_trajectory(run), out, args.format,
-                          (args.width, args.height))
+    if (run / "results.parquet").is_file():
+        paths = write_batch_figures(run, out, args.format, (args.width, args.height))
+    else:
+        paths = write_figures(read_world(run), read_trajectory(run), out, args.format,
+                              (args.width, args.height))
+    if not paths:
+        print(f"sim2d: nothing to draw in {run}: no run reached any of the plotted metrics",
+              file=sys.stderr)
+        return 1
     for p in paths:
         print(f"  {p}")
     return 0
@@ -150,6 +157,44 @@ def cmd_compare(args: argparse.Namespace) -> int:
     out.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
     print(f"  -> {out}")
     return 0
+
+
+def cmd_batch(args: argparse.Namespace) -> int:
+    """Every grid cell x seed of a world on Dask; rows as they arrive, a summary at the end."""
+    from sim2d.batch import parse_grid, run_batch
+
+    seeds = parse_seeds(args.seeds)
+    grid = parse_grid(args.grid or [])
+    load_world(args.world, args.set or [])  # a bad world or override fails here, once
+    quiet = args.quiet or not sys.stderr.isatty()
+    with tqdm(unit="run", desc="batch", disable=quiet) as bar:
+        def progress(done: int, failed: int, total: int) -> None:
+            bar.total = total
+            bar.set_postfix(failed=failed)
+            bar.update(done - bar.n)
+
+        try:
+            rows = run_batch(args.world, seeds, grid, args.out, args.set or [],
+                             client=args.scheduler, workers=args.workers, csv=args.csv,
+                             keep_trajectories=args.keep_trajectories, progress=progress)
+        except KeyboardInterrupt:
+            print(f"sim2d: batch interrupted; finished rows are kept in {args.out} "
+                  "(run the same command again to complete it)", file=sys.stderr)
+            return 130
+    summary = json.loads((Path(args.out) / "summary.json").read_text())
+    failed = sum(r["status"] != "ok" for r in rows)
+    print(f"{summary['world']}: {len(rows)} runs, {failed} failed -> {args.out}/results.parquet")
+    for cell in summary["cells"]:
+        label = " ".join(f"{k}={v}" for k, v in cell["cell"].items()) or "(world as is)"
+        parts = [f"{cell['runs']} runs"]
+        for metric in ("iterations_to_consensus", "periods_to_form"):
+            if metric in cell:
+                m = cell[metric]
+                spread = (f"median {m['median']:.4g} (p5-p95 {m['p5']:.4g}-{m['p95']:.4g})"
+                          if m["median"] is not None else "none")
+                parts.append(f"converged {cell[f'converged ({metric})']}; {metric} {spread}")
+        print(f"  {label}: " + "; ".join(parts))
+    return 1 if failed else 0
 
 
 def cmd_list(args: argparse.Namespace) -> int:
@@ -205,8 +250,8 @@ def parser() -> argparse.ArgumentParser:
     video_args(ren)
     ren.set_defaults(func=cmd_render)
 
-    fig = sub.add_parser("figures", help="static figures of a run directory")
-    fig.add_argument("run", metavar="RUN_DIR")
+    fig = sub.add_parser("figures", help="static figures of a run (or batch) directory")
+    fig.add_argument("run", metavar="RUN_DIR", help="a run directory, or a batch directory")
     fig.add_argument("--out", help="folder (default RUN_DIR/figures)")
     fig.add_argument("--format", default="png", choices=["png", "svg", "pdf"])
     fig.add_argument("--width", type=int, default=900, help="pixels")
@@ -228,6 +273,21 @@ def parser() -> argparse.ArgumentParser:
     cmp.add_argument("--json", help="where to write the table (default renders/compare_WORLD.json)")
     cmp.add_argument("--quiet", action="store_true", help="no progress bar")
     cmp.set_defaults(func=cmd_compare)
+
+    bat = sub.add_parser("batch", help="seed sweeps and parameter grids on Dask")
+    bat.add_argument("world", help="world file, or the short name of a shipped world")
+    bat.add_argument("--seeds", default="0:100", help="a:b (half-open) or a comma list")
+    bat.add_argument("--grid", action="append", metavar="KEY=V1,V2,...",
+                     help="a grid axis; every combination of axes is run for every seed")
+    bat.add_argument("--set", action="append", metavar="KEY=VALUE", help="override for all runs")
+    bat.add_argument("--workers", type=int, help="local workers (default: one per core)")
+    bat.add_argument("--scheduler", help="address of an existing Dask scheduler, tcp://HOST:PORT")
+    bat.add_argument("--out", required=True, help="batch directory")
+    bat.add_argument("--csv", action="store_true", help="also write results.csv")
+    bat.add_argument("--keep-trajectories", action="store_true",
+                     help="also keep every run directory under OUT/runs")
+    bat.add_argument("--quiet", action="store_true", help="no progress bar")
+    bat.set_defaults(func=cmd_batch)
 
     lst = sub.add_parser("list", help="list worlds, controllers, models, schemes")
     lst.add_argument("what", nargs="?", choices=["worlds", "controllers", "models", "schemes"])

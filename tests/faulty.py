@@ -32,3 +32,19 @@ class RaisesAtPeriod(NanAtPeriod):
         if perception.k >= self.at:
             raise RuntimeError("sensor driver crashed")
         return super().step(perception)
+
+
+class FailsForSomeSeeds:
+    """Raises in reset for about half of the seeds (the run's own generator decides)."""
+
+    def __init__(self, **params: object) -> None:
+        self.params = params
+
+    def reset(self, n: int, rng: np.random.Generator) -> None:
+        """Fails when the seed's first draw is below one half."""
+        if rng.random() < 0.5:
+            raise RuntimeError("this seed fails on purpose")
+
+    def step(self, perception: Perception) -> Command:
+        """Heading 0 at speed 0.1."""
+        return Command(np.full(perception.n, 0.1), heading=np.zeros(perception.n))

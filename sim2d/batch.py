@@ -1,0 +1,198 @@
+"""Seed sweeps and parameter grids on Dask (`dask.distributed`): one machine or a cluster.
+
+Every combination of grid values times every seed is one run. Runs go to
+Dask workers (a local cluster with one single-threaded worker per core by
+default, or an existing scheduler's address); a worker that dies has its
+runs retried by Dask. Rows are appended to `DIR/rows.jsonl` the moment they
+arrive, so an interrupted batch (Ctrl-C, a killed process) keeps every
+finished row, and running the same command again skips them. At the end
+(also after Ctrl-C) `DIR/results.parquet` (and `results.csv` on request)
+and `DIR/summary.json` are written from those rows.
+
+A run's row depends only on the world, its grid values and its seed: the
+world file's text travels with each task, so workers on other machines need
+no shared files.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import json
+import os
+import time
+import tomllib
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sim2d.loading import WorldError, apply_override, parse_override, resolve_world, validate_world
+
+ROWS = "rows.jsonl"
+CONVERGED = ("iterations_to_consensus", "periods_to_form")
+
+
+def parse_grid(items: list[str]) -> dict[str, list[Any]]:
+    """`key=v1,v2,...` items -> {key: [values]}, each value read as TOML (else a string)."""
+    grid: dict[str, list[Any]] = {}
+    for item in items:
+        key, sep, raw = item.partition("=")
+        if not sep or not key.strip() or not raw.strip():
+            raise WorldError("--grid", item, "expected key=value1,value2,...")
+        grid[key.strip()] = [parse_override(f"{key}={v}")[1] for v in raw.split(",")]
+    return grid
+
+
+def run_key(cell: dict[str, Any], seed: int, overrides: list[str]) -> str:
+    """The identity of one run in a batch: its grid values, seed and the batch's overrides."""
+    return json.dumps({"grid": cell, "seed": seed, "set": list(overrides)}, sort_keys=True)
+
+
+def run_one(text: str, source: str, name: str, overrides: list[str], cell: dict[str, Any],
+            seed: int, keep: str | None) -> dict[str, Any]:
+    """Run one grid cell and seed; the row of the results table (never raises)."""
+    from sim2d.engine import simulate
+    from sim2d.results import write_run
+
+    row: dict[str, Any] = {f"grid.{k}": v for k, v in cell.items()}
+    row |= {"seed": seed, "status": "ok", "error": None}
+    started = time.perf_counter()
+    try:
+        doc = tomllib.loads(text)
+        for item in overrides:
+            apply_override(doc, *parse_override(item))
+        for key, value in cell.items():
+            apply_override(doc, key, copy.deepcopy(value))
+        apply_override(doc, "run.seed", seed)
+        result = simulate(validate_world(doc, source, name))
+        if result.status != "ok":
+            row |= {"status": result.status, "error": result.error}
+        row |= result.metrics
+        if keep is not None:
+            tag = "_".join(f"{k}={v}" for k, v in cell.items())
+            write_run(result, Path(keep) / (f"{tag}_seed{seed}" if tag else f"seed{seed}"))
+    except Exception as exc:  # a run that raises is a row, and the batch goes on
+        row |= {"status": "error", "error": f"{type(exc).__name__}: {exc}"}
+    row["wall_time"] = time.perf_counter() - started
+    row["key"] = run_key(cell, seed, overrides)
+    return row
+
+
+def _done_rows(out: Path) -> dict[str, dict[str, Any]]:
+    path = out / ROWS
+    if not path.exists():
+        return {}
+    rows = {}
+    for line in path.read_text(encoding="utf-8").splitlines():
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError:  # a line cut short when the process was killed
+            continue
+        rows[row["key"]] = row
+    return rows
+
+
+def _percentiles(values: list[float]) -> dict[str, float | None]:
+    if not values:
+        return {"median": None, "p5": None, "p95": None}
+    return {name: float(np.percentile(values, q)) for name, q in (("median", 50), ("p5", 5),
+                                                                  ("p95", 95))}
+
+
+def summarise_cells(rows: list[dict[str, Any]], grid: dict[str, list[Any]]) -> list[dict[str, Any]]:
+    """Per grid cell: runs, failed runs, converged runs, and the spread of the main metrics."""
+    cells = []
+    for values in itertools.product(*grid.values()) if grid else [()]:
+        cell = dict(zip(grid, values, strict=True))
+        mine = [r for r in rows if all(r.get(f"grid.{k}") == v for k, v in cell.items())]
+        ok = [r for r in mine if r["status"] == "ok"]
+        entry: dict[str, Any] = {"cell": cell, "runs": len(mine), "failed": len(mine) - len(ok)}
+        for metric in CONVERGED:
+            if any(metric in r for r in ok):
+                got = [r[metric] for r in ok if r.get(metric) is not None]
+                entry[f"converged ({metric})"] = len(got)
+                entry[metric] = _percentiles(got)
+        if any("formation_error" in r for r in ok):
+            entry["formation_error"] = _percentiles([r["formation_error"] for r in ok])
+        cells.append(entry)
+    return cells
+
+
+def write_tables(rows: list[dict[str, Any]], out: Path, csv: bool) -> None:
+    """results.parquet (and results.csv) from the rows, one column per key."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+    import pyarrow.parquet as pq
+
+    columns = sorted({k for r in rows for k in r} - {"key"})
+    table = pa.Table.from_pylist([{c: r.get(c) for c in columns} for r in rows])
+    pq.write_table(table, out / "results.parquet")
+    if csv:
+        pacsv.write_csv(table, out / "results.csv")
+
+
+def run_batch(world: str | Path, seeds: list[int], grid: dict[str, list[Any]] | None = None,
+              out: str | Path = "renders/batch", overrides: list[str] = (),
+              client: Any = None, workers: int | None = None, csv: bool = False,
+              keep_trajectories: bool = False,
+              progress: Callable[[int, int, int], None] | None = None) -> list[dict[str, Any]]:
+    """Run every grid cell x seed on Dask; the rows of the results table, in grid-then-seed order.
+
+    `client`: a `distributed.Client` (or a scheduler address); None starts a
+    local cluster with `workers` single-threaded workers (default: one per
+    core). `progress(done, failed, total)` is called as rows arrive.
+    """
+    from distributed import Client, LocalCluster, as_completed
+
+    path = resolve_world(world)
+    text = path.read_text(encoding="utf-8")
+    grid = dict(grid or {})
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    cells = [dict(zip(grid, v, strict=True)) for v in itertools.product(*grid.values())] or [{}]
+    overrides = list(overrides)
+    keys = {(i, s): run_key(cell, s, overrides) for i, cell in enumerate(cells) for s in seeds}
+    wanted = [(i, cell, seed) for i, cell in enumerate(cells) for seed in seeds]
+    rows = _done_rows(out)
+    todo = [(c, s) for i, c, s in wanted if keys[i, s] not in rows]
+    keep = str(out / "runs") if keep_trajectories else None
+    failed = sum(rows[keys[i, s]]["status"] != "ok" for i, _, s in wanted if keys[i, s] in rows)
+    done = len(wanted) - len(todo)
+    if progress is not None:
+        progress(done, failed, len(wanted))
+    own_cluster = None
+    own_client = client is None or isinstance(client, str)  # closed here; a caller's is left open
+    if client is None:
+        own_cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                                   processes=True, dashboard_address=None)
+        client = Client(own_cluster)
+    elif isinstance(client, str):
+        client = Client(client)
+    try:
+        futures = [client.submit(run_one, text, str(path), path.stem, overrides, c, s, keep,
+                                 pure=False, retries=2) for c, s in todo]
+        with (out / ROWS).open("a", encoding="utf-8") as log:
+            for future in as_completed(futures):
+                row = future.result()
+                log.write(json.dumps(row, default=float) + "\n")
+                log.flush()
+                rows[row["key"]] = row
+                done += 1
+                failed += row["status"] != "ok"
+                if progress is not None:
+                    progress(done, failed, len(wanted))
+    finally:
+        ordered = [rows[keys[i, s]] for i, _, s in wanted if keys[i, s] in rows]
+        if ordered:
+            write_tables(ordered, out, csv)
+            summary = {"world": path.stem, "seeds": list(seeds), "grid": grid,
+                       "overrides": overrides, "rows": len(ordered),
+                       "cells": summarise_cells(ordered, grid)}
+            (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
+        if own_client:
+            client.close()
+        if own_cluster is not None:
+            own_cluster.close()
+    return ordered

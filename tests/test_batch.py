@@ -1,0 +1,97 @@
+"""Batch runs on Dask: equal to single runs, scheduler-independent, resumable, loss-free."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pyarrow.parquet as pq
+import pytest
+from distributed import LocalCluster
+
+from sim2d import load_world, simulate
+from sim2d.batch import run_batch
+
+WORLD = "consensus_random_66"
+SET = ["run.duration=15"]  # 30 periods: most runs reach consensus
+GRID = {"controller.rule": ["jadbabaie", "vicsek"]}
+SEEDS = list(range(20))
+
+
+def table(path) -> list[dict]:
+    rows = pq.read_table(path / "results.parquet").to_pylist()
+    for r in rows:
+        r.pop("wall_time")
+    return rows
+
+
+@pytest.fixture(scope="module")
+def local_default(tmp_path_factory):
+    out = tmp_path_factory.mktemp("local")
+    return out, run_batch(WORLD, SEEDS, GRID, out, SET, workers=2)
+
+
+def test_every_cell_and_seed_is_a_row_equal_to_a_single_run(local_default):
+    out, rows = local_default
+    assert len(rows) == 40 and all(r["status"] == "ok" for r in rows)
+    for row in rows[::7]:
+        alone = simulate(load_world(WORLD, [*SET, f"controller.rule={row['grid.controller.rule']}",
+                                            f"run.seed={row['seed']}"]))
+        for key, value in alone.metrics.items():
+            assert row[key] == value, key
+    assert [(r["grid.controller.rule"], r["seed"]) for r in rows] == [
+        (rule, s) for rule in GRID["controller.rule"] for s in SEEDS]
+    summary = json.loads((out / "summary.json").read_text())
+    assert [c["runs"] for c in summary["cells"]] == [20, 20]
+
+
+def test_batch_figures_are_box_plots_per_cell(local_default, tmp_path):
+    from PIL import Image
+
+    from sim2d.cli import main
+
+    out, _ = local_default
+    assert main(["figures", str(out), "--out", str(tmp_path), "--width", "600",
+                 "--height", "400"]) == 0
+    written = sorted(p.name for p in tmp_path.glob("*.png"))
+    assert "batch_iterations_round4.png" in written
+    assert Image.open(tmp_path / "batch_iterations_round4.png").size == (600, 400)
+
+
+def test_an_explicit_local_cluster_gives_the_identical_table(local_default, tmp_path):
+    out, _ = local_default
+    with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster:
+        run_batch(WORLD, SEEDS, GRID, tmp_path, SET, client=cluster.scheduler_address)
+    assert table(tmp_path) == table(out)
+
+
+def test_runs_that_raise_are_error_rows_and_the_batch_goes_on(tmp_path):
+    rows = run_batch(WORLD, list(range(10)), None, tmp_path,
+                     [*SET, "controller.name=tests.faulty:FailsForSomeSeeds"], workers=2)
+    errors = [r for r in rows if r["status"] != "ok"]
+    assert 0 < len(errors) < 10
+    assert all("this seed fails on purpose" in r["error"] for r in errors)
+
+
+def test_a_killed_batch_resumes_without_losing_or_redoing_rows(tmp_path):
+    command = [sys.executable, "-m", "sim2d.cli", "batch", WORLD, "--seeds", "0:40",
+               "--set", "run.duration=20", "--out", str(tmp_path), "--workers", "1", "--quiet"]
+    proc = subprocess.Popen(command, start_new_session=True)  # its own group: workers die with it
+    log = tmp_path / "rows.jsonl"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and (not log.exists() or
+                                           len(log.read_text().splitlines()) < 5):
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = [json.loads(line)["key"] for line in log.read_text().splitlines() if line.strip()]
+    assert 5 <= len(before) < 40
+    assert subprocess.run(command).returncode == 0
+    after = [json.loads(line)["key"] for line in log.read_text().splitlines() if line.strip()]
+    assert len(after) == len(set(after)) == 40  # none lost, none run twice
+    assert after[: len(before)] == before
+    assert len(pq.read_table(tmp_path / "results.parquet")) == 40
