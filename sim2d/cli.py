@@ -1,8 +1,9 @@
 """The `sim2d` command line: run, check, compare, batch, render, figures, list.
 
 Exit codes: 0 success; 1 a run that stopped on a fault (its results are
-still written) or a failed picture; 2 a bad world file or argument, with a
-one-line message.
+still written), a failed picture or render, or a batch with failed runs; 2 a
+bad world file or argument, with a one-line message; 130 an interrupted
+batch (its finished rows are kept).
 """
 
 from __future__ import annotations
@@ -161,7 +162,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def cmd_batch(args: argparse.Namespace) -> int:
     """Every grid cell x seed of a world on Dask; rows as they arrive, a summary at the end."""
-    from sim2d.batch import parse_grid, run_batch
+    from sim2d.batch import parse_grid, run_batch  # Dask is imported only for batches
 
     seeds = parse_seeds(args.seeds)
     grid = parse_grid(args.grid or [])

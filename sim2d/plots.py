@@ -13,22 +13,29 @@ from sim2d.recorder import Trajectory
 from sim2d.world import World
 
 
+def draw_world(ax, world: World) -> None:
+    """The static geometry: walls (arena, corridor, solid boundaries), boundaries as polylines
+    (dashed when not solid), obstacles and named landmarks."""
+    walls = world_walls(world)
+    if len(walls.segments):
+        ax.add_collection(LineCollection(walls.segments, colors="0.25", linewidths=2.5, zorder=1))
+    for b in world.boundary:
+        xs, ys = zip(*b.points, strict=True)
+        ax.plot(xs, ys, color="#8c510a", lw=3 if b.solid else 2, ls="-" if b.solid else "--",
+                zorder=1, label=b.name or "boundary")
+    for poly in walls.polygons:
+        ax.fill(poly[:, 0], poly[:, 1], color="0.75", zorder=1)
+    for lm in world.landmark:
+        ax.plot(*lm.at, marker="*", ms=13, color="#d62728", zorder=3)
+        ax.annotate(lm.name, lm.at, textcoords="offset points", xytext=(6, 6), fontsize=10)
+
+
 def plot_trajectories(world: World, traj: Trajectory, path: Path,
                       size: tuple[int, int] = (840, 720)) -> None:
     """Robot paths (start: circle, end: filled disc), walls, boundaries and landmarks."""
     fig = Figure(figsize=(size[0] / 120, size[1] / 120), dpi=120)
     ax = fig.subplots()
-    walls = world_walls(world)
-    if len(walls.segments):
-        ax.add_collection(LineCollection(walls.segments, colors="0.25", linewidths=2))
-    for b in world.boundary:
-        xs, ys = zip(*b.points, strict=True)
-        ax.plot(xs, ys, color="tab:brown", lw=2, label=b.name or "boundary")
-    for poly in walls.polygons:
-        ax.fill(poly[:, 0], poly[:, 1], color="0.7")
-    for lm in world.landmark:
-        ax.plot(*lm.at, marker="*", ms=12, color="tab:red")
-        ax.annotate(lm.name, lm.at, textcoords="offset points", xytext=(5, 5))
+    draw_world(ax, world)
     pos = traj.position
     ax.plot(pos[:, :, 0], pos[:, :, 1], lw=0.8, alpha=0.8)
     ax.scatter(pos[0, :, 0], pos[0, :, 1], s=12, facecolors="none", edgecolors="0.3",
@@ -69,19 +76,10 @@ def plot_coordination_pair(runs: list[tuple[str, Trajectory]], path: Path) -> No
     fig.savefig(path)
 
 
-FIGURE_NAMES = ("deployment_initial", "trajectories", "deployment_final", "coordination",
-                "weight_products")
-
-
 def _deployment(world: World, traj: Trajectory, k: int, path: Path, size: tuple[int, int]) -> None:
     fig = Figure(figsize=(size[0] / 100, size[1] / 100), dpi=100)
     ax = fig.subplots()
-    walls = world_walls(world)
-    if len(walls.segments):
-        ax.add_collection(LineCollection(walls.segments, colors="0.25", linewidths=2))
-    for b in world.boundary:
-        xs, ys = zip(*b.points, strict=True)
-        ax.plot(xs, ys, color="tab:brown", lw=2)
+    draw_world(ax, world)
     pos, heading, alive = traj.position[k], traj.heading[k], traj.alive[k]
     r = world.robots.radius
     ax.quiver(pos[alive, 0], pos[alive, 1], np.cos(heading[alive]), np.sin(heading[alive]),

@@ -27,8 +27,8 @@ from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.figure import Figure
 
 from sim2d.formation import targets
-from sim2d.geometry import world_walls
 from sim2d.network import disk_graph, fixed_graph
+from sim2d.plots import draw_world
 from sim2d.recorder import Trajectory
 from sim2d.world import World
 
@@ -119,7 +119,7 @@ class RunDrawer:
         self.camera = Camera(world, traj, aspect)
         ax.set_aspect("equal", adjustable="box")
         ax.set_axis_off()
-        self._static()
+        draw_world(ax, world)
         n = traj.position.shape[1]
         r = world.robots.radius
         self.colours = ROBOT_COLOURS[np.arange(n) % len(ROBOT_COLOURS)]
@@ -140,23 +140,9 @@ class RunDrawer:
         if options.ranges:
             ax.add_collection(self.ranges)
         self.title = ax.set_title("", fontsize=max(6.0, min(11.0, fig.bbox.width / 110)))
-        self.adjacency = (np.asarray(world.network.adjacency) if world.network.adjacency is not None
-                          else None)
-
-    def _static(self) -> None:
-        ax, world = self.ax, self.world
-        walls = world_walls(world)
-        if len(walls.segments):
-            ax.add_collection(LineCollection(walls.segments, colors="0.2", linewidths=2.5, zorder=1))
-        for b in world.boundary:
-            xs, ys = zip(*b.points, strict=True)
-            ax.plot(xs, ys, color="#8c510a", lw=3 if b.solid else 2,
-                    ls="-" if b.solid else "--", zorder=1)
-        for poly in walls.polygons:
-            ax.fill(poly[:, 0], poly[:, 1], color="0.75", zorder=1)
-        for lm in world.landmark:
-            ax.plot(*lm.at, marker="*", ms=14, color="#d62728", zorder=3)
-            ax.annotate(lm.name, lm.at, textcoords="offset points", xytext=(6, 6), fontsize=10)
+        adjacency = world.network.adjacency
+        self.links_fixed = (None if adjacency is None
+                            else np.nonzero(np.triu(np.asarray(adjacency), 1)))
 
     def _label(self, k: int) -> str:
         c = self.world.controller
@@ -190,8 +176,8 @@ class RunDrawer:
             self.trails.set_segments(seg)
             self.trails.set_color(rgba)
         if opts.links:
-            graph = (fixed_graph(np.nonzero(np.triu(self.adjacency, 1)), alive)
-                     if self.adjacency is not None else disk_graph(pos, alive, self.world.comm_range))
+            graph = (fixed_graph(self.links_fixed, alive) if self.links_fixed is not None
+                     else disk_graph(pos, alive, self.world.comm_range))
             rows = np.repeat(np.arange(len(pos)), np.diff(graph.indptr))
             upper = rows < graph.indices
             self.links.set_segments(np.stack([pos[rows[upper]], pos[graph.indices[upper]]], axis=1))
