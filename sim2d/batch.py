@@ -57,7 +57,7 @@ def run_one(text: str, source: str, name: str, overrides: list[str], cell: dict[
     from sim2d.results import write_run
 
     row: dict[str, Any] = {f"grid.{k}": v for k, v in cell.items()}
-    row |= {"seed": seed, "status": "ok", "error": None}
+    row |= {"seed": seed, "status": "ok"}  # "ok", or the error message
     started = time.perf_counter()
     try:
         doc = tomllib.loads(text)
@@ -68,13 +68,13 @@ def run_one(text: str, source: str, name: str, overrides: list[str], cell: dict[
         apply_override(doc, "run.seed", seed)
         result = simulate(validate_world(doc, source, name))
         if result.status != "ok":
-            row |= {"status": result.status, "error": result.error}
+            row["status"] = result.error
         row |= result.metrics
         if keep is not None:
             tag = "_".join(f"{k}={v}" for k, v in cell.items())
             write_run(result, Path(keep) / (f"{tag}_seed{seed}" if tag else f"seed{seed}"))
     except Exception as exc:  # a run that raises is a row, and the batch goes on
-        row |= {"status": "error", "error": f"{type(exc).__name__}: {exc}"}
+        row["status"] = f"{type(exc).__name__}: {exc}"
     row["wall_time"] = time.perf_counter() - started
     row["key"] = run_key(cell, seed, overrides)
     return row

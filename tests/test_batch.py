@@ -74,7 +74,7 @@ def test_runs_that_raise_are_error_rows_and_the_batch_goes_on(tmp_path):
                      [*SET, "controller.name=tests.faulty:FailsForSomeSeeds"], workers=2)
     errors = [r for r in rows if r["status"] != "ok"]
     assert 0 < len(errors) < 10
-    assert all("this seed fails on purpose" in r["error"] for r in errors)
+    assert all("this seed fails on purpose" in r["status"] for r in errors)
 
 
 def test_a_killed_batch_resumes_without_losing_or_redoing_rows(tmp_path):
