@@ -6,8 +6,8 @@ fading trails and radio links. The bare loop draws the same artists (discs
 of the true radius, heading lines, trails, links) on one Agg canvas and
 streams them to the same writer, with none of sim2d's machinery: the limit.
 Target (issue 5): sim2d >= 0.8 of the bare rate. Memory: peak RSS of a
-2,000-frame render against a 200-frame one, each in a fresh process: flat
-means streaming. Run: python -m benchmarks.render_rate
+2,000-frame render against a 200-frame one (MP4 and GIF, 640x360), each in a
+fresh process: flat means streaming. Run: python -m benchmarks.render_rate
 """
 
 from __future__ import annotations
@@ -97,11 +97,11 @@ def bare_render(world, traj, path: Path) -> float:
     return time.perf_counter() - start
 
 
-def peak_rss(periods: int) -> float:
+def peak_rss(periods: int, suffix: str) -> float:
     """Peak RSS (MiB) of a fresh process that simulates and renders `periods` frames."""
     code = ("import sys, tempfile, pathlib, resource; from benchmarks.render_rate import *;"
             f"w, t = world_and_run({periods});"
-            "p = pathlib.Path(tempfile.mkdtemp()) / 'v.mp4';"
+            f"p = pathlib.Path(tempfile.mkdtemp()) / 'v{suffix}';"
             "render_video([(w, t)], p, RenderOptions(width=640, height=360, trail=TRAIL));"
             "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
@@ -118,11 +118,13 @@ def main() -> None:
     report("render_rate", "300 frames, 1280x720 MP4, 100 robots, trails and links; median of 3 "
            "interleaved rounds after a warm-up", ["renderer", "frames/s"], rows)
     print(f"ratio sim2d / bare = {t_bare / t_sim:.2f} (target >= 0.8)")
-    small, large = peak_rss(199), peak_rss(1999)
-    print(f"peak RSS: 200 frames {small:.0f} MiB, 2,000 frames {large:.0f} MiB "
-          f"(ratio {large / small:.2f}; the trajectory itself grows by "
-          f"{1800 * 100 * 8 * 7 / 2**20:.0f} MiB)")
-    memory = {"rss_200_frames_mib": small, "rss_2000_frames_mib": large}
+    memory = {}
+    for suffix in (".mp4", ".gif"):
+        small, large = peak_rss(199, suffix), peak_rss(1999, suffix)
+        print(f"peak RSS {suffix}: 200 frames {small:.0f} MiB, 2,000 frames {large:.0f} MiB "
+              f"(ratio {large / small:.2f}; the trajectory itself grows by "
+              f"{1800 * 100 * 8 * 7 / 2**20:.0f} MiB)")
+        memory[suffix] = {"rss_200_frames_mib": small, "rss_2000_frames_mib": large}
     (Path(__file__).parent / "results" / "render_memory.json").write_text(json.dumps(memory) + "\n")
 
 

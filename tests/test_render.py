@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 from pathlib import Path
 
@@ -61,10 +62,12 @@ def test_a_robot_is_drawn_at_the_pixel_its_position_maps_to(small_doc):
         assert (image[round(image.shape[0] - y), round(x)] == 255).all()  # background
 
 
-def test_frames_are_written_one_at_a_time(barrier, tmp_path, monkeypatch):
+@pytest.mark.parametrize("suffix", [".gif", ".mp4"])
+def test_frames_stream_to_the_file_while_rendering(barrier, tmp_path, monkeypatch, suffix):
     import sim2d.render as render
 
-    seen = []
+    path = tmp_path / f"v{suffix}"
+    sizes = []
     real = render.open_writer
 
     class Spy:
@@ -79,13 +82,17 @@ def test_frames_are_written_one_at_a_time(barrier, tmp_path, monkeypatch):
             return self.writer.__exit__(*exc)
 
         def append_data(self, frame):
-            seen.append(frame.shape)
             self.writer.append_data(frame)
+            sizes.append(path.stat().st_size if path.exists() else 0)
 
-    monkeypatch.setattr(render, "open_writer", lambda path, fps: Spy(real(path, fps)))
+    monkeypatch.setattr(render, "open_writer", lambda p, fps: Spy(real(p, fps)))
     world, traj = barrier
-    render_video([(world, traj)], tmp_path / "v.gif", SMALL)
-    assert seen == [(240, 320, 3)] * len(traj.t)  # streamed frame by frame, never a stack
+    render_video([(world, traj)], path, SMALL)
+    assert len(sizes) == len(traj.t)
+    if suffix == ".gif":  # every frame is on disk before the next is drawn
+        assert all(b > a for a, b in itertools.pairwise(sizes))
+    else:  # ffmpeg writes as it goes, in chunks
+        assert 0 < sizes[len(sizes) // 2] < path.stat().st_size
 
 
 def test_unknown_format_is_a_render_error(barrier, tmp_path):
