@@ -27,13 +27,13 @@ def two_cliques_convergence(seed: int = 0) -> Path:
     return path
 
 
-def demo_frame(world_name: str = "consensus_random_66", at: float = 0.5) -> Path:
+def demo_frame(world_name: str = "sweep_arbitrary", at: float = 0.4) -> Path:
     """One frame of the README's main job, a fraction `at` of the way through the run."""
     world = load_world(world_name)
     traj = simulate(world).trajectory
     frames = Frames([(world, traj)], RenderOptions(width=960, height=540))
     path = IMG / "demo_frame.png"
-    imageio.imwrite(path, frames.frame(round(at * (len(traj.t) - 1))))
+    imageio.imwrite(path, frames.frame(at * traj.t[-1]))
     return path
 
 

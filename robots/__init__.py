@@ -2,7 +2,9 @@
 
 Each model is a class `Model(spec, poses, space)` with a class attribute
 `physical` (whether it lives in a pymunk space), `state() -> RobotState` and
-`advance(command, alive, T, substeps)`. Models are registered here by name,
+`advance(command, alive, T, substeps, samples=1) -> list[RobotState]` (the
+states at j T / samples inside the period, 0 < j < samples, which the engine
+records for frames finer than T). Models are registered here by name,
 explicitly; a world may also name a user's class as `package.module:Class`.
 """
 

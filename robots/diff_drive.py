@@ -192,9 +192,19 @@ class DiffDrive:
         batch.set_space_bodies(self.space, _WRITE, self._write_buffer)
         self.space.step(dt)
 
-    def advance(self, command: Command, alive: np.ndarray, T: float, substeps: int) -> None:
-        """Hold `command` for one control period: `substeps` physics steps of T / substeps."""
+    def advance(self, command: Command, alive: np.ndarray, T: float, substeps: int,
+                samples: int = 1) -> list[RobotState]:
+        """Hold `command` for one control period: `substeps` physics steps of T / substeps.
+
+        Returns the states after every substeps / samples physics steps inside
+        the period (none for samples = 1); samples must divide substeps.
+        """
         self.set_command(command, alive)
         dt = T / substeps
-        for _ in range(substeps):
+        every = substeps // samples
+        inside = []
+        for i in range(1, substeps + 1):
             self.step_physics(dt)
+            if i % every == 0 and i < substeps:
+                inside.append(self.state())
+        return inside

@@ -46,8 +46,14 @@ class IdealUnicycle:
             self._turn_rate.copy(),
         )
 
-    def advance(self, command: Command, alive: np.ndarray, T: float, substeps: int) -> None:
-        """Apply `command` for one control period of length T (substeps unused)."""
+    def advance(self, command: Command, alive: np.ndarray, T: float, substeps: int,
+                samples: int = 1) -> list[RobotState]:
+        """Apply `command` for one control period of length T (substeps unused).
+
+        Returns the states at times jT / samples, 0 < j < samples, inside the
+        period: on the straight step, with the new heading (turn-rate commands:
+        the heading turned by j T w / samples).
+        """
         spec = self.spec
         v = np.where(alive, command.speed, 0.0)
         if spec.v_max is not None:
@@ -66,9 +72,13 @@ class IdealUnicycle:
             if spec.heading_steps:
                 new = snap_heading(new, spec.heading_steps)
             travel = old + 0.5 * T * w
-        self._position = self._position + (T * v)[:, None] * np.column_stack(
-            (np.cos(travel), np.sin(travel))
-        )
-        self._turn_rate = wrap(new - old) / T
+        step = (T * v)[:, None] * np.column_stack((np.cos(travel), np.sin(travel)))
+        turn_rate = wrap(new - old) / T
+        inside = [RobotState(self._position + (j / samples) * step,
+                             new if command.heading is not None else old + (j * T / samples) * w,
+                             v, turn_rate) for j in range(1, samples)]
+        self._position = self._position + step
+        self._turn_rate = turn_rate
         self._heading = new
         self._speed = v
+        return inside

@@ -22,7 +22,7 @@ from sim2d.compare import compare, parse_seeds, table
 from sim2d.engine import simulate
 from sim2d.loading import WorldError, list_worlds, load_world
 from sim2d.plots import plot_trajectories, write_batch_figures, write_figures
-from sim2d.render import RenderError, RenderOptions, frame_indices, render_video
+from sim2d.render import RenderError, RenderOptions, render_video, video_times
 from sim2d.results import read_trajectory, read_world, write_run
 
 HEADLINE = {
@@ -41,6 +41,8 @@ def _overrides(args: argparse.Namespace) -> list[str]:
     sets = list(args.set or [])
     if getattr(args, "seed", None) is not None:
         sets.append(f"run.seed={args.seed}")
+    if getattr(args, "frame_period", None) is not None:  # sim2d run: record the frames it asks for
+        sets.append(f"run.frame_period={args.frame_period}")
     return sets
 
 
@@ -88,10 +90,9 @@ def _options(args: argparse.Namespace) -> RenderOptions:
 
 def _render(runs, path: Path, args: argparse.Namespace, kept: Path | str) -> int:
     """Render with a progress bar; a failure is reported with the results kept (exit 1)."""
-    world, traj = max(runs, key=lambda run: len(run[1].t))
-    total = len(frame_indices(world, traj, args.frame_period))
     quiet = getattr(args, "quiet", False) or not sys.stderr.isatty()
     try:
+        total = len(video_times(runs, args.frame_period))
         path.parent.mkdir(parents=True, exist_ok=True)
         with tqdm(total=total, unit="frame", desc="render", disable=quiet, leave=False) as bar:
             frames = render_video(runs, path, _options(args), progress=lambda k: bar.update(k - bar.n))

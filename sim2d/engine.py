@@ -136,7 +136,8 @@ def simulate(world: World, progress: Callable[[int], None] | None = None) -> Run
     task = task_info(world)
     fails = failure_periods(world)
     has_coordination = hasattr(controller, "coordination")
-    rec = Recorder(K, n, has_coordination)
+    samples = world.run.samples
+    rec = Recorder(K, n, has_coordination, samples)
     diag = ProductDiagnostics(n, K) if world.diagnostics.weight_matrices else None
     status, error, k = "ok", None, 0
     try:
@@ -166,7 +167,13 @@ def simulate(world: World, progress: Callable[[int], None] | None = None) -> Run
                     raise SimulationError(f"controller {world.controller.name!r} exposes no "
                                           "weight_matrix, needed by [diagnostics] weight_matrices")
                 diag.add(weights)
-            model.advance(command, alive, T, substeps)
+            inside = model.advance(command, alive, T, substeps, samples)
+            if samples > 1:
+                if len(inside) != samples - 1:
+                    raise SimulationError(f"robot model returned {len(inside)} states inside period "
+                                          f"{k}, expected {samples - 1} ([run] frame_period)")
+                for j, between in enumerate(inside, 1):
+                    rec.frame(k * samples + j, (k + j / samples) * T, between, alive)
             if progress is not None:
                 progress(k + 1)
     except SimulationError as exc:

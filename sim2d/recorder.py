@@ -35,6 +35,11 @@ class Trajectory:
     product_rank: np.ndarray | None = None  # (K,) with [diagnostics] weight_matrices
     product_kappa: np.ndarray | None = None
     product_nu: np.ndarray | None = None
+    # with [run] frame_period = T / m for m > 1: the states every T / m, (K m + 1) rows
+    frame_t: np.ndarray | None = None
+    frame_position: np.ndarray | None = None
+    frame_heading: np.ndarray | None = None
+    frame_alive: np.ndarray | None = None
 
     @property
     def periods(self) -> int:
@@ -49,8 +54,14 @@ class Trajectory:
 class Recorder:
     """Preallocated (K + 1, n) arrays filled in place; `trajectory(k)` cuts them to k periods."""
 
-    def __init__(self, periods: int, n: int, coordination: bool) -> None:
+    def __init__(self, periods: int, n: int, coordination: bool, samples: int = 1) -> None:
         rows = periods + 1
+        self.samples = samples
+        frames = periods * samples + 1 if samples > 1 else 0
+        self.frame_t = np.zeros(frames)
+        self.frame_position = np.zeros((frames, n, 2))
+        self.frame_heading = np.zeros((frames, n))
+        self.frame_alive = np.zeros((frames, n), dtype=bool)
         self.t = np.zeros(rows)
         self.position = np.zeros((rows, n, 2))
         self.heading = np.zeros((rows, n))
@@ -73,6 +84,15 @@ class Recorder:
         self.turn_rate[k] = state.turn_rate
         self.alive[k] = alive
         self.neighbour_count[k] = neighbour_count
+        if self.samples > 1:
+            self.frame(k * self.samples, t, state, alive)
+
+    def frame(self, row: int, t: float, state: RobotState, alive: np.ndarray) -> None:
+        """Row `row` of the frame arrays (period k is row k * samples)."""
+        self.frame_t[row] = t
+        self.frame_position[row] = state.position
+        self.frame_heading[row] = state.heading
+        self.frame_alive[row] = alive
 
     def command(self, k: int, command: Command) -> None:
         """Row k of the command arrays."""
@@ -94,6 +114,7 @@ class Recorder:
         rows = slice(0, periods_done + 1)
         cmd = slice(0, periods_done)
         heading_cmd = self.command_is_heading is not False
+        frames = slice(0, periods_done * self.samples + 1) if self.samples > 1 else None
         return Trajectory(
             t=self.t[rows].copy(),
             position=self.position[rows].copy(),
@@ -106,4 +127,10 @@ class Recorder:
             command_speed=self.command_speed[cmd].copy(),
             command_heading=self.command_angle[cmd].copy() if heading_cmd else None,
             command_turn_rate=None if heading_cmd else self.command_angle[cmd].copy(),
+            **({} if frames is None else {
+                "frame_t": self.frame_t[frames].copy(),
+                "frame_position": self.frame_position[frames].copy(),
+                "frame_heading": self.frame_heading[frames].copy(),
+                "frame_alive": self.frame_alive[frames].copy(),
+            }),
         )

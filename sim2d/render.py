@@ -56,12 +56,47 @@ class RenderOptions:
     frame_period: float | None = None  # s of simulated time per frame (default: the world's)
 
 
-def frame_indices(world: World, traj: Trajectory, frame_period: float | None) -> np.ndarray:
-    """Recorded periods shown as frames: every `frame_period` seconds, and always the last."""
+@dataclass(frozen=True)
+class Samples:
+    """The recorded states a video is drawn from: one row per period, or the finer frame rows."""
+
+    t: np.ndarray
+    position: np.ndarray
+    heading: np.ndarray
+    alive: np.ndarray
+    per_period: int  # rows per control period
+
+    @classmethod
+    def of(cls, traj: Trajectory) -> Samples:
+        """The finest states a trajectory holds."""
+        if traj.frame_t is None:
+            return cls(traj.t, traj.position, traj.heading, traj.alive, 1)
+        per_period = (len(traj.frame_t) - 1) // max(1, len(traj.t) - 1)
+        return cls(traj.frame_t, traj.frame_position, traj.frame_heading, traj.frame_alive,
+                   max(1, per_period))
+
+    def row(self, time: float) -> int:
+        """The last row at or before `time` (the final row beyond the end)."""
+        return int(np.clip(np.searchsorted(self.t, time + 1e-9, side="right") - 1, 0, len(self.t) - 1))
+
+
+def frame_times(world: World, traj: Trajectory, frame_period: float | None) -> np.ndarray:
+    """Simulated times shown as frames: every `frame_period` seconds, and always the last.
+
+    A frame period finer than the recorded states is a RenderError telling
+    how to record them.
+    """
+    samples = Samples.of(traj)
+    dt = world.run.control_period / samples.per_period
     period = frame_period or world.run.frame_period or world.run.control_period
-    step = max(1, round(period / world.run.control_period))
-    idx = np.arange(0, len(traj.t), step)
-    return idx if idx[-1] == len(traj.t) - 1 else np.append(idx, len(traj.t) - 1)
+    if period < dt * (1 - 1e-9):
+        raise RenderError(f"frame period {period} s is finer than the recorded states (every {dt} s): "
+                          f"run the world with [run] frame_period = {period} (sim2d run --frame-period) "
+                          "to record them")
+    idx = np.arange(0, len(samples.t), max(1, round(period / dt)))
+    if idx[-1] != len(samples.t) - 1:
+        idx = np.append(idx, len(samples.t) - 1)
+    return samples.t[idx]
 
 
 def _fit(centre: np.ndarray, size: np.ndarray, aspect: float) -> tuple[tuple, tuple]:
@@ -83,11 +118,11 @@ class Camera:
     view), centred on the alive robots each frame.
     """
 
-    def __init__(self, world: World, traj: Trajectory, aspect: float) -> None:
+    def __init__(self, world: World, samples: Samples, aspect: float) -> None:
         self.aspect = aspect
-        pos = traj.position
+        pos = samples.position
         team = np.array([np.ptp(p[a], axis=0) if a.any() else (0.0, 0.0)
-                         for p, a in zip(pos, traj.alive, strict=True)]).max(axis=0)
+                         for p, a in zip(pos, samples.alive, strict=True)]).max(axis=0)
         margin = 0.08 * team.max() + 3 * world.robots.radius
         self.window = np.maximum(team + 2 * max(margin, world.comm_range), 1.0)
         everything = pos.reshape(-1, 2)
@@ -97,13 +132,13 @@ class Camera:
         whole = hi - lo + 2 * margin
         self.fixed = (_fit((lo + hi) / 2, whole, aspect)
                       if (whole <= 2 * self.window).all() else None)
-        self.traj = traj
+        self.samples = samples
 
-    def limits(self, k: int) -> tuple[tuple, tuple]:
-        """(xlim, ylim) of recorded period k."""
+    def limits(self, i: int) -> tuple[tuple, tuple]:
+        """(xlim, ylim) of recorded row i."""
         if self.fixed is not None:
             return self.fixed
-        p, a = self.traj.position[k], self.traj.alive[k]
+        p, a = self.samples.position[i], self.samples.alive[i]
         p = p[a] if a.any() else p
         return _fit((p.min(axis=0) + p.max(axis=0)) / 2, self.window, self.aspect)
 
@@ -112,11 +147,12 @@ class RunDrawer:
     """The artists of one run on one axes, created once and updated in place."""
 
     def __init__(self, world: World, traj: Trajectory, options: RenderOptions, ax) -> None:
-        self.world, self.traj, self.options, self.ax = world, traj, options, ax
+        self.world, self.options, self.ax = world, options, ax
+        self.samples = Samples.of(traj)
         fig = ax.figure
         box = ax.get_position()
         aspect = (box.width * fig.get_figwidth()) / (box.height * fig.get_figheight())
-        self.camera = Camera(world, traj, aspect)
+        self.camera = Camera(world, self.samples, aspect)
         ax.set_aspect("equal", adjustable="box")
         ax.set_axis_off()
         draw_world(ax, world)
@@ -144,20 +180,21 @@ class RunDrawer:
         self.links_fixed = (None if adjacency is None
                             else np.nonzero(np.triu(np.asarray(adjacency), 1)))
 
-    def _label(self, k: int) -> str:
+    def _label(self, i: int) -> str:
         c = self.world.controller
         params = ", ".join(f"{key}={value}" for key, value in c.params.items())
+        digits = 1 if self.samples.per_period == 1 else 2
         return (f"{self.world.name}: {c.name}({params}), {self.world.robots.model}\n"
-                f"t = {self.traj.t[k]:.1f} s, period {k}")
+                f"t = {self.samples.t[i]:.{digits}f} s, period {i // self.samples.per_period}")
 
-    def update(self, k: int) -> None:
-        """Move every artist to recorded period k (the last one for k beyond the run)."""
-        traj, opts = self.traj, self.options
-        k = min(k, len(traj.t) - 1)
-        xlim, ylim = self.camera.limits(k)
+    def update(self, time: float) -> None:
+        """Move every artist to the last recorded state at or before `time` (s)."""
+        samples, opts = self.samples, self.options
+        i = samples.row(time)
+        xlim, ylim = self.camera.limits(i)
         self.ax.set_xlim(*xlim)
         self.ax.set_ylim(*ylim)
-        pos, alive, heading = traj.position[k], traj.alive[k], traj.heading[k]
+        pos, alive, heading = samples.position[i], samples.alive[i], samples.heading[i]
         r = self.world.robots.radius
         colours = np.where(alive[:, None], self.colours, FAILED_COLOUR)
         self.discs.set_offsets(pos)
@@ -166,13 +203,13 @@ class RunDrawer:
         self.arrows.set_segments(np.stack([pos, tip], axis=1))
         self.failed.set_offsets(pos[~alive] if (~alive).any() else np.empty((0, 2)))
         if opts.trail:
-            start = max(0, k - opts.trail)
-            seg = np.stack([traj.position[start:k], traj.position[start + 1:k + 1]], axis=2)
-            seg = seg.reshape(-1, 2, 2)  # (periods * robots, 2, 2), period-major
-            age = np.repeat(np.arange(k - start), pos.shape[0])
+            start = max(0, i - opts.trail * samples.per_period)
+            seg = np.stack([samples.position[start:i], samples.position[start + 1:i + 1]], axis=2)
+            seg = seg.reshape(-1, 2, 2)  # (rows * robots, 2, 2), row-major
+            age = np.repeat(np.arange(i - start), pos.shape[0])
             rgba = np.zeros((len(seg), 4))
-            rgba[:, :3] = np.tile(self.colours, (k - start, 1))
-            rgba[:, 3] = 0.8 * (age + 1) / max(1, k - start)
+            rgba[:, :3] = np.tile(self.colours, (i - start, 1))
+            rgba[:, 3] = 0.8 * (age + 1) / max(1, i - start)
             self.trails.set_segments(seg)
             self.trails.set_color(rgba)
         if opts.links:
@@ -185,12 +222,12 @@ class RunDrawer:
             self.ranges.set_offsets(pos)
         if self.world.task.kind != "consensus" and alive.any():
             self.goals.set_offsets(targets(self.world, pos[alive]))
-        self.title.set_text(self._label(k))
+        self.title.set_text(self._label(i))
 
 
 
 class Frames:
-    """A figure of one or more runs side by side; `frame(k)` draws recorded period k of each."""
+    """A figure of one or more runs side by side; `frame(t)` draws each at simulated time t."""
 
     def __init__(self, runs: list[tuple[World, Trajectory]], options: RenderOptions) -> None:
         dpi = 100
@@ -202,10 +239,10 @@ class Frames:
             for i, (world, traj) in enumerate(runs)
         ]
 
-    def frame(self, k: int) -> np.ndarray:
-        """The (height, width, 3) uint8 image of period k."""
+    def frame(self, time: float) -> np.ndarray:
+        """The (height, width, 3) uint8 image at simulated time `time` (s)."""
         for drawer in self.drawers:
-            drawer.update(k)
+            drawer.update(time)
         self.canvas.draw()
         return np.asarray(self.canvas.buffer_rgba())[..., :3].copy()
 
@@ -236,17 +273,22 @@ def render_video(runs: list[tuple[World, Trajectory]], path: Path,
     Every failure is a RenderError naming the file.
     """
     path = Path(path)
-    world, traj = max(runs, key=lambda run: len(run[1].t))
-    indices = frame_indices(world, traj, options.frame_period)
+    times = video_times(runs, options.frame_period)
     try:
         frames = Frames(runs, options)
         with open_writer(path, options.fps) as writer:
-            for done, k in enumerate(indices, 1):
-                writer.append_data(frames.frame(int(k)))
+            for done, time in enumerate(times, 1):
+                writer.append_data(frames.frame(float(time)))
                 if progress is not None:
                     progress(done)
     except RenderError:
         raise
     except Exception as exc:
         raise RenderError(f"{path}: {type(exc).__name__}: {exc}") from exc
-    return len(indices)
+    return len(times)
+
+
+def video_times(runs: list[tuple[World, Trajectory]], frame_period: float | None) -> np.ndarray:
+    """The frame times of a video of `runs`: those of the longest run."""
+    world, traj = max(runs, key=lambda run: run[1].t[-1])
+    return frame_times(world, traj, frame_period)

@@ -72,7 +72,9 @@ class RunSettings(Section):
     duration: PositiveFinite = Field(description="simulated time, s")
     control_period: PositiveFinite = Field(1.0, description="T, s: one controller step")
     physics_dt: PositiveFinite = Field(1.0 / 60.0, description="physics step, s")
-    frame_period: PositiveFinite | None = Field(None, description="render frame period, s")
+    frame_period: PositiveFinite | None = Field(
+        None, description="render frame period, s; shorter than control_period, the run also records "
+        "the states between control periods")
     seed: int = 0
 
     @model_validator(mode="after")
@@ -82,12 +84,26 @@ class RunSettings(Section):
         periods = self.duration / self.control_period
         if abs(periods - round(periods)) > 1e-6 * max(1.0, periods):
             raise ValueError("duration must be a whole number of control periods")
+        if self.frame_period is not None and self.frame_period < self.control_period:
+            samples = self.control_period / self.frame_period
+            if abs(samples - round(samples)) > 1e-6 * samples or self.substeps % round(samples):
+                raise ValueError(
+                    f"frame_period {self.frame_period} s shorter than control_period must divide "
+                    f"it into a whole number of frames, each a whole number of physics steps "
+                    f"({self.substeps} per period)")
         return self
 
     @property
     def periods(self) -> int:
         """K, the number of control periods."""
         return round(self.duration / self.control_period)
+
+    @property
+    def samples(self) -> int:
+        """States recorded per control period: T / frame_period when frames are finer than T, else 1."""
+        if self.frame_period is None or self.frame_period >= self.control_period:
+            return 1
+        return round(self.control_period / self.frame_period)
 
     @property
     def substeps(self) -> int:

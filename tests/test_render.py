@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import imageio.v2 as imageio
@@ -14,7 +15,7 @@ from PIL import Image
 from sim2d import load_world, simulate
 from sim2d.cli import main
 from sim2d.render import ROBOT_COLOURS, Frames, RenderError, RenderOptions, render_video
-from sim2d.results import read_world, write_run
+from sim2d.results import read_trajectory, read_world, write_run
 from tests.conftest import make_world
 
 SMALL = RenderOptions(width=320, height=240, fps=10)
@@ -44,13 +45,51 @@ def test_frame_period_sets_the_frame_count(barrier, tmp_path):
     assert render_video([(world, traj)], tmp_path / "v.mp4", opts) == 9  # t = 0, 5, ..., 40
 
 
+@pytest.mark.parametrize("model", ["ideal_unicycle", "diff_drive"])
+def test_frames_finer_than_the_control_period_are_recorded_without_changing_the_run(model):
+    sets = ["run.duration=12", f"robots.model={model}"]
+    plain = simulate(load_world("sweep_line", sets)).trajectory
+    fine = simulate(load_world("sweep_line", [*sets, "run.frame_period=0.25"])).trajectory
+    for name, array in plain.arrays().items():
+        assert np.array_equal(array, getattr(fine, name)), name  # the run itself is unchanged
+    assert plain.frame_t is None and len(fine.frame_t) == 12 * 4 + 1
+    assert np.allclose(fine.frame_t, np.arange(49) * 0.25)
+    assert np.array_equal(fine.frame_position[::4], plain.position)
+    # between periods the robots are part of the way along each period's motion
+    step = np.linalg.norm(plain.position[1:] - plain.position[:-1], axis=2)
+    part = np.linalg.norm(fine.frame_position[2::4] - plain.position[:-1], axis=2)
+    moving = step > 1e-3
+    assert moving.sum() > 20 and (part[moving] < step[moving]).all() and (part[moving] > 0).all()
+    if model == "ideal_unicycle":  # on the straight step, half-way at j = 2 of 4
+        assert np.allclose(part, 0.5 * step)
+
+
+def test_a_video_at_a_quarter_period_has_four_frames_per_period(tmp_path):
+    world = load_world("sweep_line", ["run.duration=10", "run.frame_period=0.25"])
+    traj = simulate(world).trajectory
+    assert render_video([(world, traj)], tmp_path / "v.gif", SMALL) == 41
+    assert render_video([(world, traj)], tmp_path / "v.gif", replace(SMALL, frame_period=0.5)) == 21
+    plain = load_world("sweep_line", ["run.duration=10"])
+    with pytest.raises(RenderError, match=r"frame period 0.25 s is finer than the recorded states"):
+        render_video([(plain, simulate(plain).trajectory)], tmp_path / "w.gif",
+                     replace(SMALL, frame_period=0.25))
+
+
+def test_run_frame_period_flag_records_the_frames_it_renders(tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", "sweep_line", "--out", str(out), "--quiet", "--no-plot", "--set",
+                 "run.duration=5", "--frame-period", "0.5", "--render", str(tmp_path / "v.gif")]) == 0
+    assert len(imageio.mimread(tmp_path / "v.gif")) == 11
+    assert len(read_trajectory(out).frame_t) == 11
+
+
 def test_a_robot_is_drawn_at_the_pixel_its_position_maps_to(small_doc):
     small_doc["robots"].update(count=1, radius=0.3, deploy={"poses": [[1.0, 2.0, 0.0]]})
     world = make_world(small_doc)
     traj = simulate(world).trajectory
     frames = Frames([(world, traj)], RenderOptions(width=400, height=300, trail=0, links=False))
     for k in (0, len(traj.t) - 1):
-        image = frames.frame(k)
+        image = frames.frame(traj.t[k])
         ax = frames.drawers[0].ax
         # a point half a radius behind the centre: inside the disc, clear of the heading line
         behind = traj.position[k, 0] - 0.5 * 0.3 * np.array([np.cos(traj.heading[k, 0]),

@@ -65,6 +65,11 @@ def test_unknown_world_lists_the_shipped_ones():
     (lambda d: d.update(network={"kind": "fixed", "adjacency": [[0, 1], [1, 0]]}),
      "test.toml: network.adjacency: expected 5 x 5 (robots.count = 5)"),
     (lambda d: d["run"].update(duration=5.2), "test.toml: run: duration must be a whole number"),
+    (lambda d: d["run"].update(frame_period=0.3), "test.toml: run: frame_period 0.3 s shorter than "
+     "control_period must divide it into a whole number of frames"),
+    (lambda d: d["run"].update(frame_period=0.125, physics_dt=0.5 / 30),
+     "test.toml: run: frame_period 0.125 s shorter than control_period must divide it into a whole "
+     "number of frames, each a whole number of physics steps (30 per period)"),
     (lambda d: d["controller"].update(name="nope"), "test.toml: controller.name: unknown controller 'nope'"),
     (lambda d: d["controller"].update(gain=2), "test.toml: controller.gain: unknown parameter of 'consensus'"),
     (lambda d: d["controller"].update(rule="mean"), "test.toml: controller: rule must be one of"),
