@@ -38,7 +38,7 @@ def demo_frame(world_name: str = "sweep_arbitrary", at: float = 0.4) -> Path:
 
 
 COVERAGE_GIFS = {"sweep_line": 10, "sweep_turn": 25, "sweep_worst_angle": 25, "sweep_arbitrary": 25,
-                 "sweep_failure": 15, "barrier_landmarks": 8, "corridor_sweep": 6}
+                 "sweep_failure": 15, "sweep_join": 15, "barrier_landmarks": 8, "corridor_sweep": 6}
 
 
 def coverage_gifs() -> list[Path]:

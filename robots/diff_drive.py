@@ -15,6 +15,7 @@ _F = batch.BodyFields
 _MOTION = _F.ANGLE | _F.VELOCITY | _F.ANGULAR_VELOCITY  # what the drive law reads every step
 _STATE = _MOTION | _F.POSITION  # what sensing reads every control period
 _WRITE = _F.VELOCITY | _F.ANGULAR_VELOCITY
+ABSENT = pymunk.ShapeFilter(categories=0, mask=0)  # a robot that has not joined yet collides with nothing
 
 
 def _unit(heading32: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -94,6 +95,7 @@ class DiffDrive:
         heading = np.asarray(poses[:, 2], dtype=float)
         if spec.heading_steps:
             heading = snap_heading(heading, spec.heading_steps)
+        self._shapes = []
         for (x, y), angle in zip(poses[:, :2], heading, strict=True):
             body = pymunk.Body(spec.mass, moment)
             body.position = (float(x), float(y))
@@ -102,6 +104,7 @@ class DiffDrive:
             shape.friction = 0.3
             shape.elasticity = 0.0
             space.add(body, shape)
+            self._shapes.append(shape)
         self._state_reader = _Reader(space, _STATE, self.n)
         self._motion_reader = _Reader(space, _MOTION, self.n)
         records = self._state_reader.records()
@@ -140,6 +143,15 @@ class DiffDrive:
         """Body speed normal to the heading right now (m/s): slip, or a push."""
         angle, vx, vy, _ = self._motion()
         return vy * np.cos(angle) - vx * np.sin(angle)
+
+    def set_present(self, present: np.ndarray) -> None:
+        """Robots not yet present touch nothing: their discs collide again once they join.
+
+        (Called by the engine at the start and at each join; an absent robot,
+        never alive, is held at rest at its join pose.)
+        """
+        for shape, here in zip(self._shapes, present, strict=True):
+            shape.filter = pymunk.ShapeFilter() if here else ABSENT
 
     def set_command(self, command: Command, alive: np.ndarray) -> None:
         """Hold `command` as the drive target until the next call."""

@@ -46,6 +46,9 @@ class IdealUnicycle:
             self._turn_rate.copy(),
         )
 
+    def set_present(self, present: np.ndarray) -> None:
+        """Nothing to do: ideal robots touch nothing, and absent ones are never alive."""
+
     def advance(self, command: Command, alive: np.ndarray, T: float, substeps: int,
                 samples: int = 1) -> list[RobotState]:
         """Apply `command` for one control period of length T (substeps unused).

@@ -8,7 +8,6 @@ recorded so far: the result carries its status and error message.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
@@ -19,6 +18,7 @@ import numpy as np
 import robots
 from sim2d.deploy import deploy
 from sim2d.diagnostics import ProductDiagnostics, diagnostics_metrics
+from sim2d.events import arrival_periods, failure_periods, join_poses
 from sim2d.formation import formation_metrics
 from sim2d.geometry import world_walls
 from sim2d.loading import WorldError, build_controller, resolve_class
@@ -68,16 +68,6 @@ def task_info(world: World) -> TaskInfo:
     )
 
 
-def failure_periods(world: World) -> np.ndarray:
-    """Per robot, the first period k with kT >= the time it fails (a huge number if never)."""
-    out = np.full(world.robots.count, np.iinfo(np.int64).max)
-    T = world.run.control_period
-    for event in world.event:
-        k = math.ceil(event.at / T - 1e-9)
-        out[event.fail] = np.minimum(out[event.fail], k)
-    return out
-
-
 def check_command(command: Command, n: int, alive: np.ndarray, k: int) -> None:
     """Shapes (n,) and finite values for every alive robot, or a SimulationError."""
     for name in ("speed", "heading", "turn_rate"):
@@ -102,9 +92,9 @@ def run_rngs(world: World) -> list[np.random.Generator]:
 
 
 def initial_poses(world: World, rng: np.random.Generator) -> np.ndarray:
-    """The (n, 3) start poses; a region that cannot hold the team is a WorldError."""
+    """The (team, 3) start poses, joining robots' last; a region that cannot hold the team is a WorldError."""
     try:
-        return deploy(world, rng)
+        return np.vstack([deploy(world, rng), join_poses(world)])
     except WorldCheckError as exc:
         raise WorldError(world.source or world.name, exc.path, exc.message) from None
 
@@ -118,7 +108,7 @@ def simulate(world: World, progress: Callable[[int], None] | None = None) -> Run
     """Run a world to its end (or to the first fault) and compute its metrics."""
     started = time.perf_counter()
     rng_deploy, rng_network, rng_controller = run_rngs(world)
-    n = world.robots.count
+    n = world.team_size
     T = world.run.control_period
     K = world.run.periods
     substeps = world.run.substeps
@@ -135,6 +125,8 @@ def simulate(world: World, progress: Callable[[int], None] | None = None) -> Run
               if world.boundary else None)
     task = task_info(world)
     fails = failure_periods(world)
+    arrives = arrival_periods(world)
+    joins = set(arrives[world.robots.count:].tolist())
     has_coordination = hasattr(controller, "coordination")
     samples = world.run.samples
     rec = Recorder(K, n, has_coordination, samples)
@@ -142,7 +134,9 @@ def simulate(world: World, progress: Callable[[int], None] | None = None) -> Run
     status, error, k = "ok", None, 0
     try:
         for k in range(K + 1):
-            alive = fails > k
+            alive = (arrives <= k) & (fails > k)
+            if joins and (k == 0 or k in joins):
+                model.set_present(arrives <= k)
             state = model.state()
             graph = network.graph(state.position, alive)
             rec.state(k, k * T, state, alive, np.diff(graph.indptr))

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from robots.limits import wrap
+from sim2d.events import event_period
 from sim2d.recorder import Trajectory
 from sim2d.sensing import BoundarySensor
 from sim2d.space import WALL_RADIUS
@@ -206,11 +207,10 @@ def formation_metrics(world: World, traj: Trajectory, physical: bool
     metrics["formation_error"] = float(err.max())
     metrics["formation_error_mean"] = float(err.mean())
     metrics["periods_to_form"] = periods_to_form(series, tol)
-    fails = [e.at for e in world.event if e.fail]
-    if fails:
-        k_fail = int(np.ceil(min(fails) / world.run.control_period - 1e-9))
-        if 0 < k_fail < len(series):
-            metrics["formation_error_before_failure"] = float(series[k_fail - 1])
-            reformed = periods_to_form(series, tol, k_fail)
-            metrics["periods_to_reform"] = None if reformed is None else reformed - k_fail
+    if world.event:
+        k_event = min(event_period(world, e.at) for e in world.event)
+        if 0 < k_event < len(series):
+            metrics["formation_error_before_event"] = float(series[k_event - 1])
+            reformed = periods_to_form(series, tol, k_event)
+            metrics["periods_to_reform"] = None if reformed is None else reformed - k_event
     return metrics

@@ -8,6 +8,7 @@ import numpy as np
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
+from sim2d.events import present
 from sim2d.geometry import world_walls
 from sim2d.recorder import Trajectory
 from sim2d.world import World
@@ -41,14 +42,15 @@ def plot_trajectories(world: World, traj: Trajectory, path: Path,
     ax.scatter(pos[0, :, 0], pos[0, :, 1], s=12, facecolors="none", edgecolors="0.3",
                label="start")
     alive = traj.alive[-1]
+    failed = present(world, [len(traj.t) - 1])[0] & ~alive
     ax.scatter(pos[-1, alive, 0], pos[-1, alive, 1], s=14, color="tab:blue", label="end")
-    if (~alive).any():
-        ax.scatter(pos[-1, ~alive, 0], pos[-1, ~alive, 1], s=30, marker="x", color="k",
+    if failed.any():
+        ax.scatter(pos[-1, failed, 0], pos[-1, failed, 1], s=30, marker="x", color="k",
                    label="failed")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_title(f"{world.name}: {world.controller.name}, {world.robots.count} robots, "
+    ax.set_title(f"{world.name}: {world.controller.name}, {world.team_size} robots, "
                  f"t = {traj.t[-1]:g} s")
     ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
@@ -80,7 +82,8 @@ def _deployment(world: World, traj: Trajectory, k: int, path: Path, size: tuple[
     fig = Figure(figsize=(size[0] / 100, size[1] / 100), dpi=100)
     ax = fig.subplots()
     draw_world(ax, world)
-    pos, heading, alive = traj.position[k], traj.heading[k], traj.alive[k]
+    here = present(world, [k])[0]
+    pos, heading, alive = traj.position[k][here], traj.heading[k][here], traj.alive[k][here]
     r = world.robots.radius
     ax.quiver(pos[alive, 0], pos[alive, 1], np.cos(heading[alive]), np.sin(heading[alive]),
               angles="xy", color="tab:green", width=0.004)

@@ -26,6 +26,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.figure import Figure
 
+from sim2d.events import arrival_periods
 from sim2d.formation import targets
 from sim2d.network import disk_graph, fixed_graph
 from sim2d.plots import draw_world
@@ -158,6 +159,7 @@ class RunDrawer:
         draw_world(ax, world)
         n = traj.position.shape[1]
         r = world.robots.radius
+        self.arrives = arrival_periods(world)
         self.colours = ROBOT_COLOURS[np.arange(n) % len(ROBOT_COLOURS)]
         self.trails = LineCollection([], linewidths=1.2, zorder=2)
         self.links = LineCollection([], colors=[(0.3, 0.3, 0.3, 0.35)], linewidths=0.8, zorder=1)
@@ -195,13 +197,16 @@ class RunDrawer:
         self.ax.set_xlim(*xlim)
         self.ax.set_ylim(*ylim)
         pos, alive, heading = samples.position[i], samples.alive[i], samples.heading[i]
+        here = self.arrives <= i // samples.per_period  # robots that have not joined are not drawn
         r = self.world.robots.radius
         colours = np.where(alive[:, None], self.colours, FAILED_COLOUR)
         self.discs.set_offsets(pos)
-        self.discs.set_facecolor(colours)
+        self.discs.set_facecolor(np.column_stack([colours, here]))
+        self.discs.set_edgecolor(np.column_stack([np.zeros((len(pos), 3)), here]))
         tip = pos + 1.6 * r * np.column_stack([np.cos(heading), np.sin(heading)])
-        self.arrows.set_segments(np.stack([pos, tip], axis=1))
-        self.failed.set_offsets(pos[~alive] if (~alive).any() else np.empty((0, 2)))
+        self.arrows.set_segments(np.stack([pos, tip], axis=1)[here])
+        failed = here & ~alive
+        self.failed.set_offsets(pos[failed] if failed.any() else np.empty((0, 2)))
         if opts.trail:
             start = max(0, i - opts.trail * samples.per_period)
             seg = np.stack([samples.position[start:i], samples.position[start + 1:i + 1]], axis=2)

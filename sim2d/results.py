@@ -41,7 +41,7 @@ def summary(result: RunResult) -> dict[str, Any]:
         "seed": world.run.seed,
         "controller": {"name": world.controller.name, **world.controller.params},
         "robot_model": world.robots.model,
-        "robot_count": world.robots.count,
+        "robot_count": world.team_size,
         "periods": world.run.periods,
         "control_period": world.run.control_period,
         **result.info,

@@ -274,10 +274,17 @@ class Diagnostics(Section):
 
 
 class Event(Section):
-    """[[event]]: robots failing at a time."""
+    """[[event]]: at time `at`, robots fail (team indices) or join (new robots at [x, y, theta])."""
 
     at: NonNegativeFinite
-    fail: list[int] = Field(min_length=1)
+    fail: list[int] = []
+    join: list[tuple[FiniteFloat, FiniteFloat, Angle]] = []
+
+    @model_validator(mode="after")
+    def _something_happens(self) -> Event:
+        if not self.fail and not self.join:
+            raise ValueError("give fail = [robot indices] or join = [[x, y, theta], ...]")
+        return self
 
 
 class World(Section):
@@ -298,6 +305,11 @@ class World(Section):
     task: Task = Task()
     diagnostics: Diagnostics = Diagnostics()
     event: list[Event] = []
+
+    @property
+    def team_size(self) -> int:
+        """Every robot of the run: robots.count plus those the events add."""
+        return self.robots.count + sum(len(e.join) for e in self.event)
 
     @property
     def comm_range(self) -> float:
@@ -357,11 +369,16 @@ def check_world(world: World) -> None:
         if not isinstance(params.get(key), int | float) or isinstance(params.get(key), bool):
             raise WorldCheckError(f"controller.{key}",
                                   f"a {kind} task needs a number here (task knowledge)")
-    if world.diagnostics.weight_matrices and n > MAX_ROBOTS:
+    if world.diagnostics.weight_matrices and world.team_size > MAX_ROBOTS:
         raise WorldCheckError("diagnostics.weight_matrices",
                               f"dense weight-matrix products are limited to {MAX_ROBOTS} robots "
-                              f"(robots.count = {n})")
+                              f"(team of {world.team_size})")
+    team = world.team_size
     for e, event in enumerate(world.event):
-        bad = [i for i in event.fail if not 0 <= i < n]
+        bad = [i for i in event.fail if not 0 <= i < team]
         if bad:
-            raise WorldCheckError(f"event[{e}].fail", f"expected robot indices in 0..{n - 1}, got {bad}")
+            raise WorldCheckError(f"event[{e}].fail",
+                                  f"expected robot indices in 0..{team - 1}, got {bad}")
+        if event.join and world.network.kind == "fixed":
+            raise WorldCheckError(f"event[{e}].join",
+                                  "a fixed topology has no row for a joining robot (use kind = \"disk\")")

@@ -1,13 +1,14 @@
 """Golden metrics of the coverage worlds: what the suite checks a controller against.
 
 Regenerate after a change that alters results on purpose (and say why in the
-commit): `.venv/bin/python -m tests.goldens`. Files: worlds/golden/WORLD.json,
+commit): `.venv/bin/python -m tests.goldens [WORLD...]`. Files: worlds/golden/WORLD.json,
 one entry per "model/weights" configuration.
 """
 
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 from sim2d import list_worlds, load_world, simulate
@@ -16,7 +17,7 @@ from sim2d.loading import worlds_dir
 GOLDEN_DIR = worlds_dir() / "golden"
 KEYS = ("formation_error", "formation_error_mean", "periods_to_form", "spacing_error",
         "heading_error", "sweep_speed_error", "turning_mean", "turning_worst",
-        "max_heading_step", "retreat_mean", "retreat_worst", "formation_error_before_failure",
+        "max_heading_step", "retreat_mean", "retreat_worst", "formation_error_before_event",
         "periods_to_reform", "min_separation", "periods_across_boundary",
         "periods_against_boundary")
 
@@ -54,10 +55,10 @@ def load(name: str) -> dict[str, dict]:
     return json.loads((GOLDEN_DIR / f"{name}.json").read_text())
 
 
-def main() -> None:
-    """Measure and write every coverage world's goldens."""
+def main(names: list[str]) -> None:
+    """Measure and write the goldens of the named coverage worlds (all of them if none)."""
     GOLDEN_DIR.mkdir(exist_ok=True)
-    for name in coverage_worlds():
+    for name in names or coverage_worlds():
         entries = {key(m, w): measure(name, m, w) for m, w in configurations(name)}
         path = Path(GOLDEN_DIR / f"{name}.json")
         path.write_text(json.dumps(entries, indent=2, sort_keys=True) + "\n")
@@ -65,4 +66,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

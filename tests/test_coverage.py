@@ -117,7 +117,17 @@ def test_a_failure_in_the_middle_splits_a_chain_wider_than_the_radio_range():
     # sweep_failure uses d = 0.9 so that the gap (2d) stays within R_c = 2 m and the team
     # re-forms; with d = 1.5 the gap is 3 m and the two groups never meet again
     reformed = simulate(load_world("sweep_failure")).metrics
-    assert reformed["formation_error_before_failure"] < 1e-5
+    assert reformed["formation_error_before_event"] < 1e-5
     assert reformed["periods_to_reform"] is not None and reformed["formation_error"] < 1e-6
     split = simulate(load_world("sweep_failure", ["controller.spacing=1.5"])).metrics
     assert split["periods_to_reform"] is None and split["formation_error"] > 1.0
+
+
+def test_a_robot_joining_the_sweep_is_taken_into_the_line():
+    traj_result = simulate(load_world("sweep_join"))
+    m, traj = traj_result.metrics, traj_result.trajectory
+    assert not traj.alive[:500, 6].any() and traj.alive[500:].all()
+    assert m["formation_error_before_event"] < 1e-5  # six formed, measured 7.0e-7
+    assert m["periods_to_reform"] is not None and m["formation_error"] < 1e-6  # seven formed: 511
+    gaps = np.diff(np.sort(traj.position[-1, :, 0]))
+    assert np.allclose(gaps, 0.9, atol=1e-6)

@@ -73,6 +73,24 @@ def test_failed_robots_stop_and_leave_every_neighbourhood(small_doc):
     assert (traj.coordination[k_fail:, 1] == traj.coordination[k_fail, 1]).all()
 
 
+def test_joining_robots_are_absent_until_they_join(small_doc):
+    small_doc["robots"]["comm_range"] = 10.0  # complete graph
+    small_doc["event"] = [{"at": 1.2, "join": [[1.0, 1.0, 0.0], [1.5, 0.5, "pi/2"]]},
+                          {"at": 3.0, "fail": [5]}]
+    world = make_world(small_doc)
+    assert world.team_size == 7
+    traj = simulate(world).trajectory
+    k_join, k_fail = 3, 6
+    assert traj.position.shape[1] == 7
+    assert not traj.alive[:k_join, 5:].any() and traj.alive[k_join:k_fail, 5:].all()
+    assert not traj.alive[k_fail:, 5].any() and traj.alive[k_fail:, 6].all()
+    assert (traj.neighbour_count[:k_join, :5] == 4).all() and (traj.neighbour_count[:k_join, 5:] == 0).all()
+    assert (traj.neighbour_count[k_join:k_fail] == 6).all()
+    assert np.allclose(traj.position[:k_join + 1, 5:], [[1.0, 1.0], [1.5, 0.5]])  # waiting at the pose
+    assert (traj.coordination[:k_join + 1, 6] == np.pi / 2).all()
+    assert traj.coordination[-1, 6] != np.pi / 2  # then it takes part
+
+
 def test_summary_holds_what_a_user_needs(small_doc, tmp_path):
     result = simulate(make_world(small_doc))
     write_run(result, tmp_path)

@@ -171,3 +171,17 @@ def test_failed_robots_brake_and_stay():
     moved = np.hypot(*(state.position - start).T)
     assert moved[1] < 0.8 ** 2 / (2 * SPEC.accel_max) + 1e-6  # braking distance
     assert moved[0] > 0.7
+
+
+def test_a_robot_not_yet_present_touches_nothing():
+    poses = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])  # robot 1 waits on robot 0's path
+    model = DiffDrive(SPEC, poses, build_space(NO_WALLS))
+    model.set_present(np.array([True, False]))
+    for _ in range(3):
+        model.advance(Command(np.array([0.8, 0.0]), heading=np.zeros(2)), np.array([True, False]), 1.0, 60)
+    state = model.state()
+    assert state.position[0, 0] > 2.0 and abs(state.position[0, 1]) < 1e-9  # drove straight through
+    assert np.allclose(state.position[1], [1.0, 0.0])
+    model.set_present(np.ones(2, dtype=bool))  # once present, it is an obstacle again
+    model.advance(Command(np.array([-0.8, 0.0]), heading=np.array([np.pi, 0.0])), np.ones(2, dtype=bool), 3.0, 180)
+    assert model.state().position[0, 0] > 1.0 + 2 * SPEC.radius - 0.01

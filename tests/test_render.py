@@ -101,6 +101,19 @@ def test_a_robot_is_drawn_at_the_pixel_its_position_maps_to(small_doc):
         assert (image[round(image.shape[0] - y), round(x)] == 255).all()  # background
 
 
+def test_a_robot_is_drawn_only_once_it_has_joined():
+    world = load_world("sweep_join", ["run.duration=502"])
+    traj = simulate(world).trajectory
+    frames = Frames([(world, traj)], RenderOptions(width=640, height=360, trail=0, links=False))
+    seen = []
+    for t in (499.0, 500.0):
+        image = frames.frame(t)
+        x, y = frames.drawers[0].ax.transData.transform(traj.position[500, 6] - [0.05, 0.0])
+        seen.append(image[round(image.shape[0] - y), round(x)] / 255)
+    assert np.allclose(seen[0], 1.0)  # background where the robot will appear
+    assert np.allclose(seen[1], ROBOT_COLOURS[6], atol=0.05)
+
+
 @pytest.mark.parametrize("suffix", [".gif", ".mp4"])
 def test_frames_stream_to_the_file_while_rendering(barrier, tmp_path, monkeypatch, suffix):
     import sim2d.render as render

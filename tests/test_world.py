@@ -35,7 +35,7 @@ def error_of(doc: dict[str, Any]) -> str:
 def test_shipped_worlds_load(name):
     world = load_world(name)
     assert world.name == name
-    assert check_deployment(world).shape == (world.robots.count, 3)
+    assert check_deployment(world).shape == (world.team_size, 3)
 
 
 def test_world_by_path_and_by_name_agree():
@@ -75,6 +75,15 @@ def test_unknown_world_lists_the_shipped_ones():
     (lambda d: d["controller"].update(rule="mean"), "test.toml: controller: rule must be one of"),
     (lambda d: d["robots"].update(model="tank"), "test.toml: robots.model: unknown robot model 'tank'"),
     (lambda d: d.update(event=[{"at": 1.0, "fail": [7]}]), "test.toml: event[0].fail: expected robot indices in 0..4"),
+    (lambda d: d.update(event=[{"at": 1.0, "join": [[1, 1, 0]]}, {"at": 2.0, "fail": [6]}]),
+     "test.toml: event[1].fail: expected robot indices in 0..5, got [6]"),
+    (lambda d: d.update(event=[{"at": 1.0}]),
+     "test.toml: event[0]: give fail = [robot indices] or join = [[x, y, theta], ...]"),
+    (lambda d: d.update(event=[{"at": 1.0, "join": [[1, 1]]}]), "test.toml: event[0].join[0]"),
+    (lambda d: d.update(network={"kind": "fixed", "adjacency": [[0, 1, 0, 0, 1], [1, 0, 1, 0, 0],
+                                 [0, 1, 0, 1, 0], [0, 0, 1, 0, 1], [1, 0, 0, 1, 0]]},
+                        event=[{"at": 1.0, "join": [[1, 1, 0]]}]),
+     "test.toml: event[0].join: a fixed topology has no row for a joining robot"),
     (lambda d: d["robots"]["deploy"].update(heading=[0, "half a turn"]), "test.toml: robots.deploy.heading[1]: expected an angle"),
     (lambda d: d["robots"].pop("comm_range"), "test.toml: robots.comm_range: missing required key"),
     (lambda d: d["robots"].update(comm_range=0.01),
