@@ -29,8 +29,7 @@ def measure(workers: int, runs: int) -> tuple[float, float]:
     return runs / elapsed, 1.0 - busy / (elapsed * workers)
 
 
-def main() -> None:
-    runs = int(sys.argv[1]) if len(sys.argv) > 1 else 200
+def main(runs: int = 200) -> None:
     one = measure(1, runs)
     two = measure(2, runs)
     report("batch_rate", f"sweep_line, ideal robots, {runs} runs of about 0.7 s, local cluster "
@@ -41,4 +40,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 200)

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -23,12 +22,11 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.common import report
+from benchmarks.irsim import irsim_python
 from sim2d.engine import simulate
 from sim2d.loading import validate_world
 from sim2d.render import RenderOptions, render_video
-from sim2d.types import Command, Perception
 
-VENV = Path(__file__).parent / ".venv-irsim"
 FRAMES = 100
 GRID = [(1.0 + 2.0 * c, 1.0 + 3.0 * r) for r in range(4) for c in range(5)]
 
@@ -60,26 +58,9 @@ print(json.dumps({{"seconds": time.perf_counter() - t0}}))
 """
 
 
-class Constant:
-    """Constant commands v = 0.5 m/s, w = 0.05 rad/s (the scenario's)."""
-
-    def __init__(self) -> None:
-        pass
-
-    def reset(self, n: int, rng: np.random.Generator) -> None:
-        """No state."""
-
-    def step(self, perception: Perception) -> Command:
-        """The same command for every robot."""
-        return Command(np.full(perception.n, 0.5), turn_rate=np.full(perception.n, 0.05))
-
-
 def irsim_seconds(work: Path) -> float:
     """Wall time of IR-SIM simulating and saving the GIF, in a fresh process of its own venv."""
-    python = VENV / "bin" / "python"
-    if not python.exists():
-        subprocess.run([sys.executable, "-m", "venv", str(VENV)], check=True)
-        subprocess.run([str(python), "-m", "pip", "install", "-q", "ir-sim"], check=True)
+    python = irsim_python()
     states = [[x, y, 0.0] for x, y in GRID]
     (work / "scene.yaml").write_text(SCENE.format(states=states))
     out = subprocess.run([str(python), "-c", IRSIM_RUN.format(frames=FRAMES)], cwd=work,
@@ -95,7 +76,7 @@ def sim2d_seconds(work: Path) -> float:
         "arena": {"min": [0, 0], "max": [20, 20]},
         "robots": {"count": 20, "model": "ideal_unicycle", "radius": 0.2, "comm_range": 2.5,
                    "deploy": {"poses": [[x, y, 0.0] for x, y in GRID]}},
-        "controller": {"name": "benchmarks.irsim_render:Constant"},
+        "controller": {"name": "benchmarks.irsim:Constant"},
     }
     world = validate_world(doc, "bench-irsim")
     render_video([(world, simulate(world).trajectory)], work / "sim2d.gif",

@@ -10,7 +10,8 @@ mechanism (body velocities set in bulk with pymunk's batch API, then
 `space.step`) replaying the commands sim2d recorded, with no sensing,
 controller, drive law or recording: the limit.
 Both are timed over periods 2..K, set-up and post-run metrics excluded.
-Target (issue 2): ratio >= 0.5 at N = 1000. Run: python benchmarks/physics_step_rate.py
+Targets: ratio >= 0.5 at N = 1000 (issue 2) and at N = 5000 (issue 7).
+Run: python -m benchmarks.physics_step_rate
 """
 
 from __future__ import annotations
@@ -96,7 +97,7 @@ def bare_loop(world, speed: np.ndarray, heading: np.ndarray) -> float:
 
 def main() -> None:
     rows = []
-    for n in (10, 100, 1000):
+    for n in (100, 1000, 5000):
         world = world_for(n)
         steps = n * (PERIODS - 1) * SUBSTEPS
         _, speed, heading = sim2d_loop(world)  # the commands the bare loop replays
@@ -110,8 +111,8 @@ def main() -> None:
            f"diff_drive Vicsek consensus, T = 0.5 s, dt = 1/60 s, {PERIODS} periods, bare loop "
            "replaying sim2d's commands; median of 5 interleaved rounds after a warm-up",
            ["N", "sim2d robot-steps/s", "bare robot-steps/s", "ratio"], rows)
-    ratio = rows[-1][3]
-    print(f"target ratio >= 0.5 at N = 1000: {'met' if ratio >= 0.5 else 'NOT met'} ({ratio:.2f})")
+    for n, *_, ratio in rows[1:]:
+        print(f"target ratio >= 0.5 at N = {n}: {'met' if ratio >= 0.5 else 'NOT met'} ({ratio:.2f})")
 
 
 if __name__ == "__main__":

@@ -8,8 +8,8 @@ import numpy as np
 import pymunk
 from pymunk import batch
 
-from robots.limits import saturate, snap_heading, turn_rate_cap, wrap
-from sim2d.types import Command, RobotSpec, RobotState
+from robots.limits import saturate, snap_heading, turn_rate_cap
+from sim2d.types import Command, RobotSpec, RobotState, wrap
 
 _F = batch.BodyFields
 _MOTION = _F.ANGLE | _F.VELOCITY | _F.ANGULAR_VELOCITY  # what the drive law reads every step
@@ -60,7 +60,8 @@ class DiffDrive:
     - the wanted (v, w): v from the command, w from a saturated heading
       feedback w = sign(e) min(w_cap, |e| / dt, sqrt(2 alpha |e|)) on the
       heading error e (time-optimal braking, so no overshoot), or the
-      commanded turn rate;
+      commanded turn rate; with `slow_while_turning`, v times max(0, cos e),
+      so that a robot turning far does not drive off the wrong way meanwhile;
     - approached from the body's measured (v, w) by at most `accel_max * dt`
       and `angular_accel_max * dt` (along the straight segment between the
       two points): a bounded motor force, so contacts push the robot like a
@@ -125,11 +126,16 @@ class DiffDrive:
         self._turn_cap = np.full(self.n, self._w_cap)
 
     def _motion(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Angle, x and y velocity, angular velocity of every robot (fresh arrays)."""
-        cols = self._motion_reader.columns()
+        """Angle, x and y velocity, angular velocity of every robot.
+
+        Strided views of the read buffer (no copy: 40 us a step at N = 1000),
+        valid until the next read.
+        """
+        records = self._motion_reader.records()[: self.n]
         off = self._motion_reader.offset
         v = off[_F.VELOCITY]
-        return cols[off[_F.ANGLE]], cols[v], cols[v + 1], cols[off[_F.ANGULAR_VELOCITY]]
+        return (records[:, off[_F.ANGLE]], records[:, v], records[:, v + 1],
+                records[:, off[_F.ANGULAR_VELOCITY]])
 
     def state(self) -> RobotState:
         """Positions, body headings, forward speeds and turn rates, read in bulk."""
@@ -176,8 +182,10 @@ class DiffDrive:
             size = np.abs(err)
             mag = np.minimum(size * (1.0 / dt), np.sqrt(size * (2.0 * spec.angular_accel_max)))
             w_want = np.copysign(np.minimum(mag, self._turn_cap), err)
+            v_want = (self._target_speed * np.maximum(np.cos(err), 0.0) if spec.slow_while_turning
+                      else self._target_speed)
         else:
-            w_want = self._target_turn_rate
+            w_want, v_want = self._target_turn_rate, self._target_speed
         heading32 = wrap(angle).astype(np.float32)
         cos, sin = _unit(heading32)
         v_now = vx * cos + vy * sin
@@ -186,7 +194,7 @@ class DiffDrive:
         # the same fraction), then scale into the reachable set: from a reachable start this
         # converges to saturate(wanted), keeping the turning radius, and a body pushed outside
         # the set is brought back at once
-        dv, dw = self._target_speed - v_now, w_want - omega
+        dv, dw = v_want - v_now, w_want - omega
         excess = np.maximum(np.abs(dv) * (1.0 / (spec.accel_max * dt)),
                             np.abs(dw) * (1.0 / (spec.angular_accel_max * dt)))
         np.maximum(excess, 1.0, out=excess)

@@ -6,8 +6,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from robots.limits import snap_heading, wrap
-from sim2d.types import Command, RobotSpec, RobotState
+from robots.limits import snap_heading
+from sim2d.types import Command, RobotSpec, RobotState, wrap
 
 
 class IdealUnicycle:

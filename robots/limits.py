@@ -10,14 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim2d.types import RobotSpec
-
-TWO_PI = 2.0 * np.pi
-
-
-def wrap(angle: np.ndarray) -> np.ndarray:
-    """Angle wrapped to [-pi, pi] (round-to-nearest turn; faster than a modulo)."""
-    return angle - TWO_PI * np.round(angle / TWO_PI)
+from sim2d.types import TWO_PI, RobotSpec
 
 
 def turn_rate_cap(spec: RobotSpec) -> float:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
 
 from sim2d.network import disk_graph
 from sim2d.world import World, WorldCheckError
@@ -15,7 +16,13 @@ POINT_TRIES = 200
 
 def _draw_positions(region: shapely.Polygon, n: int, gap: float, rng: np.random.Generator
                     ) -> np.ndarray | None:
-    """n points inside `region`, pairwise at least `gap` apart (rejection sampling)."""
+    """n points inside `region`, pairwise at least `gap` apart (rejection sampling).
+
+    Candidates are drawn in batches and taken in draw order, each if it lies
+    at least `gap` from every point taken before it; the neighbour searches
+    are cKDTree queries, so only candidates that clash with an earlier one
+    are looked at one by one.
+    """
     xmin, ymin, xmax, ymax = region.bounds
     shapely.prepare(region)
     points = np.empty((0, 2))
@@ -23,11 +30,18 @@ def _draw_positions(region: shapely.Polygon, n: int, gap: float, rng: np.random.
         need = n - len(points)
         cand = rng.uniform((xmin, ymin), (xmax, ymax), size=(4 * need + 8, 2))
         cand = cand[shapely.contains_xy(region, cand[:, 0], cand[:, 1])]
-        for p in cand:
-            if len(points) == 0 or np.min(np.hypot(*(points - p).T)) >= gap:
-                points = np.vstack([points, p])
-                if len(points) == n:
-                    return points
+        keep = np.ones(len(cand), dtype=bool)
+        if len(points) and len(cand):
+            _, nearest = cKDTree(points).query(cand)
+            keep = np.hypot(*(points[nearest] - cand).T) >= gap
+        pairs = cKDTree(cand).query_pairs(gap, output_type="ndarray")  # i < j
+        pairs = pairs[np.hypot(*(cand[pairs[:, 0]] - cand[pairs[:, 1]]).T) < gap]
+        for i, j in pairs[np.argsort(pairs[:, 1], kind="stable")].tolist():
+            if keep[i] and keep[j]:  # j comes after i, which is taken: j is not
+                keep[j] = False
+        points = np.vstack([points, cand[keep][:need]])
+        if len(points) == n:
+            return points
     return None
 
 

@@ -78,7 +78,10 @@ def check_command(command: Command, n: int, alive: np.ndarray, k: int) -> None:
             raise SimulationError(
                 f"controller returned {name} of shape {np.shape(value)}, expected ({n},) at period {k}"
             )
-        bad = np.flatnonzero(alive & ~np.isfinite(value))
+        finite = np.isfinite(value)
+        if finite.all():
+            continue
+        bad = np.flatnonzero(alive & ~finite)
         if len(bad):
             raise SimulationError(
                 f"controller returned a non-finite {name} ({value[bad[0]]}) for robot {bad[0]} "

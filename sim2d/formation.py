@@ -19,11 +19,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robots.limits import wrap
 from sim2d.events import event_period
 from sim2d.recorder import Trajectory
 from sim2d.sensing import BoundarySensor
 from sim2d.space import WALL_RADIUS
+from sim2d.types import wrap
 from sim2d.world import World
 
 

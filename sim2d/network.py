@@ -21,6 +21,11 @@ def _symmetric(i: np.ndarray, j: np.ndarray, n: int) -> csr_array:
 def disk_graph(position: np.ndarray, alive: np.ndarray, radius: float) -> csr_array:
     """Edges between alive robots at most `radius` apart (cKDTree pair search)."""
     n = len(position)
+    if alive.all():  # the usual case: no re-indexing
+        if n < 2 or radius <= 0.0:
+            return csr_array((n, n))
+        pairs = cKDTree(position).query_pairs(radius, output_type="ndarray")
+        return _symmetric(pairs[:, 0], pairs[:, 1], n)
     idx = np.flatnonzero(alive)
     if len(idx) < 2 or radius <= 0.0:
         return csr_array((n, n))

@@ -1,4 +1,4 @@
-"""Data that crosses the rooms of sim2d: robot specs, perceptions, commands.
+"""Data that crosses the rooms of sim2d: robot specs, perceptions, commands (and `wrap`).
 
 This module is a leaf: it imports numpy and scipy's sparse array type only, so
 that `controllers/` and `robots/` can depend on it without depending on the
@@ -15,6 +15,12 @@ import numpy as np
 from scipy.sparse import csr_array
 
 T = TypeVar("T")
+TWO_PI = 2.0 * np.pi
+
+
+def wrap(angle: np.ndarray) -> np.ndarray:
+    """Angle wrapped to [-pi, pi] (round-to-nearest turn; faster than a modulo)."""
+    return angle - TWO_PI * np.rint(angle / TWO_PI)
 
 
 @dataclass(frozen=True)
@@ -25,6 +31,9 @@ class RobotSpec:
     `v_max` and `w_max` are optional caps on top of the wheel-speed limit; `None`
     means only the wheels limit. `heading_steps = M > 0` makes the heading a
     stepper with levels {0, Q, ..., (M-1)Q}, Q = 2 pi / M.
+    `slow_while_turning` makes a physical drive scale the commanded forward
+    speed by max(0, cos e) on its heading error e (an option; off, the drive
+    goes at the commanded speed while it turns, as the laws assume).
     """
 
     radius: float = 0.15
@@ -38,6 +47,7 @@ class RobotSpec:
     angular_accel_max: float = 40.0
     traction: float = 8.0
     heading_steps: int = 0
+    slow_while_turning: bool = False
 
     @property
     def wheel_v_max(self) -> float:

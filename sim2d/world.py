@@ -212,6 +212,8 @@ class Robots(Section):
     angular_accel_max: PositiveFinite = _SPEC.angular_accel_max
     traction: PositiveFinite = _SPEC.traction
     heading_steps: int = Field(0, ge=0)
+    slow_while_turning: bool = Field(False, description="diff_drive: forward speed times max(0, cos e) "
+                                     "on the heading error e")
     comm_range: NonNegativeFinite = Field(description="R_c, m")
     sensing_range: NonNegativeFinite | None = Field(None, description="R_s, m (default R_c)")
     boundary_range: NonNegativeFinite | None = Field(None, description="R_b, m (default R_c)")

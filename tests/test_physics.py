@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+from dataclasses import replace
 
 import numpy as np
 from hypothesis import given, settings
@@ -10,10 +11,10 @@ from hypothesis import strategies as st
 
 from robots.diff_drive import DiffDrive
 from robots.ideal_unicycle import IdealUnicycle
-from robots.limits import saturate, snap_heading, wrap
+from robots.limits import saturate, snap_heading
 from sim2d.geometry import Walls
 from sim2d.space import WALL_RADIUS, build_space
-from sim2d.types import Command, RobotSpec
+from sim2d.types import Command, RobotSpec, wrap
 
 DT = 1.0 / 60.0
 SPEC = RobotSpec(v_max=0.8, w_max=1.5)
@@ -185,3 +186,19 @@ def test_a_robot_not_yet_present_touches_nothing():
     model.set_present(np.ones(2, dtype=bool))  # once present, it is an obstacle again
     model.advance(Command(np.array([-0.8, 0.0]), heading=np.array([np.pi, 0.0])), np.ones(2, dtype=bool), 3.0, 180)
     assert model.state().position[0, 0] > 1.0 + 2 * SPEC.radius - 0.01
+
+
+def test_slowing_while_turning_keeps_a_reversing_robot_from_driving_off():
+    reached = {}
+    for slow in (False, True):
+        model = DiffDrive(replace(SPEC, slow_while_turning=slow), np.array([[0.0, 0.0, 0.0]]),
+                          build_space(NO_WALLS))
+        model.set_command(Command(np.array([0.5]), heading=np.array([np.pi])), np.ones(1, dtype=bool))
+        xs = []
+        for _ in range(180):  # 3 s: the half turn takes pi / 1.5 = 2.1 s
+            model.step_physics(1 / 60)
+            xs.append(model.state().position[0, 0])
+        reached[slow] = max(xs), xs[-1]
+    assert reached[False][0] > 0.3  # the plain drive goes the wrong way while it turns
+    assert reached[True][0] < 1e-6  # slowed by cos e: no forward motion until |e| < pi / 2
+    assert reached[True][1] < -0.1  # and then it goes the commanded way

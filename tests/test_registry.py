@@ -5,6 +5,8 @@ from __future__ import annotations
 import importlib
 import inspect
 import pkgutil
+import subprocess
+import sys
 
 import pytest
 
@@ -47,3 +49,8 @@ def test_duplicate_names_are_errors():
         reg.register("a")(float)
     with pytest.raises(KeyError, match="known: a"):
         reg.get("b")
+
+
+@pytest.mark.parametrize("module", ["robots.diff_drive", "robots.limits", "controllers.sweep", "sim2d.types"])
+def test_every_room_imports_first_without_a_cycle(module):
+    subprocess.run([sys.executable, "-c", f"import {module}"], check=True)

@@ -1,0 +1,28 @@
+"""Every benchmark, one after another: python -m benchmarks [NAME...] (default: all of them).
+
+Each prints its table and verdicts and writes benchmarks/results/NAME.json;
+see benchmarks/README.md for what each one measures.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import time
+
+NAMES = ("physics_step_rate", "scale", "irsim_step_rate", "render_rate", "irsim_render", "batch_rate")
+
+
+def main(names: list[str]) -> None:
+    unknown = sorted(set(names) - set(NAMES))
+    if unknown:
+        sys.exit(f"unknown benchmark {', '.join(unknown)}; expected some of {', '.join(NAMES)}")
+    for name in names or NAMES:
+        started = time.perf_counter()
+        print(f"== {name}", flush=True)
+        importlib.import_module(f"benchmarks.{name}").main()
+        print(f"({time.perf_counter() - started:.0f} s)\n", flush=True)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

@@ -1,0 +1,145 @@
+"""Simulated robot-seconds per wall second: sim2d against IR-SIM (issue 7).
+
+Scenario, the same in both: N differential-drive robots of radius 0.2 m on a
+grid in a 100 m x 100 m arena (x in [12, 88] m, y in [2, 78] m, all heading
+0), constant commands v = 0.5 m/s, w = 0.05 rad/s for 20 s of simulated
+time. Every robot drives the same 10 m circle from its own start, so the
+team moves in lockstep and nothing touches. IR-SIM (its own venv, see
+benchmarks/irsim.py): step 0.1 s, the commands given to `env.step` for
+every robot, no display. sim2d: the physical `diff_drive` model at its
+default physics step (1/60 s, inside the arena's walls) and the
+`ideal_unicycle` model, each with a control period of 0.1 s (IR-SIM's step:
+every period pays for sensing, the neighbour search, the controller and
+recording) and of 1 s (sim2d's default and the report's T; the commands
+are constant, so the control period changes only how often the team is
+sensed and commanded: the 60 physics steps a second are the same). Only
+the stepping loops are timed (set-up excluded in both): IR-SIM's `env.step`
+loop, and sim2d's run loop over periods 2..K. Median of 3 interleaved
+rounds after a warm-up. Targets: diff_drive >= 10x IR-SIM at N = 100 and
+300; ideal_unicycle >= 100x. Run: python -m benchmarks.irsim_step_rate
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks.common import report
+from benchmarks.irsim import SPEED, TURN_RATE, irsim_python
+from sim2d.engine import simulate
+from sim2d.loading import validate_world
+
+SIZES = (10, 100, 300)
+STEP = 0.1
+STEPS = 200
+
+SCENE = """world:
+  height: 100
+  width: 100
+  step_time: {step}
+  sample_time: {step}
+robot:
+  - number: {n}
+    distribution: {{name: 'manual'}}
+    kinematics: {{name: 'diff'}}
+    shape: {{name: 'circle', radius: 0.2}}
+    state: {states}
+    vel_max: [1.0, 1.0]
+"""
+
+IRSIM_RUN = """
+import json, time, numpy as np, irsim
+env = irsim.make('scene.yaml', display=False)
+n = len(env.robot_list)
+action = [np.array([[{v}], [{w}]])] * n
+ids = list(range(n))
+t0 = time.perf_counter()
+for _ in range({steps}):
+    env.step(action, action_id=ids)
+print(json.dumps({{"seconds": time.perf_counter() - t0}}))
+"""
+
+
+def grid(n: int) -> list[list[float]]:
+    """n start poses [x, y, 0] on a grid in [12, 88] x [2, 78]."""
+    cols = math.ceil(math.sqrt(n))
+    rows = math.ceil(n / cols)
+    xs = np.linspace(12.0, 88.0, cols)
+    ys = np.linspace(2.0, 78.0, max(rows, 2))[:rows]
+    return [[float(xs[i % cols]), float(ys[i // cols]), 0.0] for i in range(n)]
+
+
+def irsim_seconds(n: int, work: Path) -> float:
+    """Wall time of IR-SIM's stepping loop, in a fresh process of its own venv."""
+    (work / "scene.yaml").write_text(SCENE.format(step=STEP, n=n, states=grid(n)))
+    out = subprocess.run([str(irsim_python()), "-c",
+                          IRSIM_RUN.format(v=SPEED, w=TURN_RATE, steps=STEPS)],
+                         cwd=work, capture_output=True, text=True, check=True,
+                         env={"MPLBACKEND": "Agg"})
+    return json.loads(out.stdout.strip().splitlines()[-1])["seconds"]
+
+
+def world_for(n: int, model: str, control_period: float):
+    """The scenario as a sim2d world."""
+    doc = {
+        "run": {"duration": STEPS * STEP, "control_period": control_period},
+        "arena": {"min": [0.0, 0.0], "max": [100.0, 100.0]},
+        "robots": {"count": n, "model": model, "radius": 0.2, "comm_range": 2.0, "v_max": 1.0,
+                   "w_max": 1.0, "deploy": {"poses": grid(n)}},
+        "controller": {"name": "benchmarks.irsim:Constant"},
+    }
+    return validate_world(doc, f"irsim-steps-{n}")
+
+
+def sim2d_seconds(world) -> tuple[float, int]:
+    """Wall time of sim2d's run loop over periods 2..K, and the number of periods it covers."""
+    stamps: list[float] = []
+    simulate(world, progress=lambda k: stamps.append(time.perf_counter()))
+    return stamps[-1] - stamps[0], len(stamps) - 1
+
+
+CONFIGS = [(model, T) for model in ("diff_drive", "ideal_unicycle") for T in (STEP, 1.0)]
+
+
+def main() -> None:
+    work = Path(tempfile.mkdtemp())
+    rows, verdicts = [], []
+    for n in SIZES:
+        runs = {"IR-SIM": lambda n=n: (irsim_seconds(n, work), STEPS)}
+        worlds = {(m, T): world_for(n, m, T) for m, T in CONFIGS}
+        runs |= {name: lambda w=w: sim2d_seconds(w) for name, w in worlds.items()}
+        for run in runs.values():  # warm-up (and IR-SIM's venv on first use)
+            run()
+        rates: dict = {name: [] for name in runs}
+        for _ in range(3):
+            for name, run in runs.items():
+                seconds, periods = run()
+                period = STEP if name == "IR-SIM" else name[1]
+                rates[name].append(n * periods * period / seconds)
+        rate = {name: float(np.median(r)) for name, r in rates.items()}
+        ir = rate.pop("IR-SIM")
+        rows.append([n, ir, *rate.values(), *(r / ir for r in rate.values())])
+        if n >= 100:
+            for (model, T), r in rate.items():
+                target = 10 if model == "diff_drive" else 100
+                verdicts.append(f"N = {n}, {model}, T = {T:g} s: {r / ir:.1f}x IR-SIM "
+                                f"({'met' if r / ir >= target else 'NOT met'}, target {target}x)")
+    names = [f"{'phys' if m == 'diff_drive' else 'ideal'} T={T:g}" for m, T in CONFIGS]
+    report("irsim_step_rate",
+           f"N diff-drive robots r = 0.2 m on a grid in 100 m x 100 m, v = {SPEED} m/s, "
+           f"w = {TURN_RATE} rad/s, {STEPS * STEP:g} s simulated; IR-SIM step {STEP} s; sim2d "
+           "diff_drive (phys) at dt = 1/60 s and ideal_unicycle, control period T; robot-seconds "
+           "per wall second of the stepping loops, then the ratios to IR-SIM; median of 3 "
+           "interleaved rounds after a warm-up",
+           ["N", "IR-SIM", *names, *(f"{name} / IR-SIM" for name in names)], rows)
+    print(*verdicts, sep="\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,113 @@
+"""Control periods per second and peak memory of large teams (issue 7): N = 1,000 to 100,000.
+
+Scenario: ideal unicycles (r = 0.2 m) at random in a square of side
+1.2 sqrt(N) m (0.69 robots per m^2), R_c = R_b = 2 m (about 8.7 neighbours
+each), T = 1 s. Consensus: the Jadbabaie rule with uniform weights, headings
+U[0, pi). Sweep: the straight boundary x = 0 along the square's left side,
+d = 1.5 m, v_0 = 0.05 m/s, uniform weights. Each configuration runs in a
+fresh process (its peak RSS is the process's): a warm-up run, then 3 timed
+runs of K periods; the cost per period is the run loop's wall time over
+periods 2..K (sensing, neighbour search, controller, robot model,
+recording; deployment and the metrics after the run excluded), median of
+the 3. The fitted exponent b of cost ~ N^b is compared with that of
+N log N over the same N. Targets: b no larger than N log N's, and
+N = 10,000 at >= 5 periods per second.
+Run: python -m benchmarks.scale
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import resource
+import statistics
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from benchmarks.common import report
+from sim2d.engine import simulate
+from sim2d.loading import validate_world
+
+SIZES = (1_000, 10_000, 100_000)
+PERIODS = {1_000: 60, 10_000: 20, 100_000: 8}
+CONTROLLERS = {
+    "consensus": {"name": "consensus", "rule": "jadbabaie", "weights": "uniform"},
+    "sweep": {"name": "sweep", "spacing": 1.5, "sweep_speed": 0.05, "weights": "uniform"},
+}
+
+
+def world_for(controller: str, n: int):
+    """The scale world of `controller` with n robots."""
+    side = 1.2 * math.sqrt(n)
+    doc = {
+        "run": {"duration": float(PERIODS[n]), "control_period": 1.0},
+        "robots": {"count": n, "model": "ideal_unicycle", "radius": 0.2, "comm_range": 2.0,
+                   "boundary_range": 2.0, "speed": 0.05, "v_max": 0.8,
+                   "deploy": {"region": [[0.2, 0], [side, 0], [side, side], [0.2, side]],
+                              "heading": [0.0, "pi"]}},
+        "controller": CONTROLLERS[controller],
+    }
+    if controller == "sweep":
+        doc["boundary"] = [{"points": [[0.0, -1.0], [0.0, side + 100.0]], "side": "right"}]
+        doc["task"] = {"kind": "sweep"}
+    return validate_world(doc, f"scale-{controller}-{n}")
+
+
+def period_cost(world) -> float:
+    """Wall time (s) per period of one run's loop, over periods 2..K."""
+    stamps: list[float] = []
+    simulate(world, progress=lambda k: stamps.append(time.perf_counter()))
+    return (stamps[-1] - stamps[0]) / (len(stamps) - 1)
+
+
+def measure_one(controller: str, n: int) -> dict[str, float]:
+    """In this process: the median cost per period of 3 runs after a warm-up, and the peak RSS."""
+    world = world_for(controller, n)
+    period_cost(world)
+    cost = statistics.median(period_cost(world) for _ in range(3))
+    peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return {"cost": cost, "peak_mib": peak_kib / 1024}
+
+
+def measure(controller: str, n: int) -> dict[str, float]:
+    """measure_one in a fresh Python process."""
+    out = subprocess.run([sys.executable, "-m", "benchmarks.scale", controller, str(n)],
+                         capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def exponent(sizes: np.ndarray, values: np.ndarray) -> float:
+    """Least-squares slope of log(values) against log(sizes)."""
+    return float(np.polyfit(np.log(sizes), np.log(values), 1)[0])
+
+
+def main() -> None:
+    sizes = np.array(SIZES, dtype=float)
+    nlogn = exponent(sizes, sizes * np.log(sizes))
+    rows, verdicts = [], []
+    for controller in CONTROLLERS:
+        results = [measure(controller, n) for n in SIZES]
+        costs = np.array([r["cost"] for r in results])
+        b = exponent(sizes, costs)
+        for n, r in zip(SIZES, results, strict=True):
+            rows.append([controller, n, PERIODS[n], 1.0 / r["cost"], 1e6 * r["cost"] / n,
+                         r["peak_mib"], round(b, 3)])
+        rate_10k = 1.0 / costs[SIZES.index(10_000)]
+        verdicts.append(f"{controller}: exponent {b:.2f} against N log N's {nlogn:.2f} "
+                        f"({'met' if b <= nlogn else 'NOT met'}); {rate_10k:.1f} periods/s at "
+                        f"N = 10,000 ({'met' if rate_10k >= 5 else 'NOT met'}, target >= 5)")
+    report("scale", "ideal unicycles, 0.69 robots/m^2, R_c = 2 m, T = 1 s; cost per period over "
+           "periods 2..K, median of 3 runs after a warm-up, one fresh process per row",
+           ["controller", "N", "K", "periods/s", "us per robot-period", "peak RSS MiB",
+            "fitted exponent"], rows)
+    print(*verdicts, sep="\n")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) == 3:
+        print(json.dumps(measure_one(sys.argv[1], int(sys.argv[2]))))
+    else:
+        main()
