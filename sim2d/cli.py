@@ -136,7 +136,9 @@ def cmd_check(args: argparse.Namespace) -> int:
 
     world = load_world(args.world, _overrides(args))
     check_deployment(world)
-    print(f"ok: {world.name} ({world.robots.count} x {world.robots.model}, "
+    joining = world.team_size - world.robots.count
+    team = f"{world.robots.count}" + (f" + {joining} joining" if joining else "")
+    print(f"ok: {world.name} ({team} x {world.robots.model}, "
           f"controller {world.controller.name}, {world.run.periods} periods of "
           f"{world.run.control_period:g} s)")
     return 0
