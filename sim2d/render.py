@@ -11,7 +11,10 @@ optionally the communication links (the disk graph of R_c, or the fixed
 topology, of the recorded positions: dropped links are not recorded) and
 communication circles; for formation tasks each robot's target point; a
 title with the world, controller, weighting and the clock. Failed robots are
-drawn grey with a cross.
+drawn grey with a cross; robots that have not joined yet are not drawn.
+Frames are looked up by simulated time in the finest states recorded: the
+control periods, or the states in between when the run recorded them
+([run] frame_period shorter than T).
 """
 
 from __future__ import annotations

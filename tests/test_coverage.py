@@ -131,3 +131,13 @@ def test_a_robot_joining_the_sweep_is_taken_into_the_line():
     assert m["periods_to_reform"] is not None and m["formation_error"] < 1e-6  # seven formed: 511
     gaps = np.diff(np.sort(traj.position[-1, :, 0]))
     assert np.allclose(gaps, 0.9, atol=1e-6)
+
+
+def test_slowing_while_turning_forms_where_the_plain_drive_does_not():
+    # seed 17 is one of the 16 of 100 seeds where physical robots with uniform weights do not form
+    # the line; slowing by cos(heading error) forms it in 99 of the 100 (docs/coverage.md)
+    sets = ["run.seed=17", "robots.model=diff_drive", "controller.weights=uniform"]
+    plain = simulate(load_world("sweep_line", sets)).metrics
+    slowed = simulate(load_world("sweep_line", [*sets, "robots.slow_while_turning=true"])).metrics
+    assert plain["periods_to_form"] is None and plain["formation_error"] > 0.1
+    assert slowed["periods_to_form"] is not None and slowed["formation_error"] < 0.02
