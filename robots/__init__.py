@@ -6,8 +6,8 @@ Each model is a class `Model(spec, poses, space)` with a class attribute
 states at j T / samples inside the period, 0 < j < samples, which the engine
 records for frames finer than T), and, for worlds where robots join,
 `set_present(mask)` (robots not yet present must touch nothing). Models are
-registered here by name,
-explicitly; a world may also name a user's class as `package.module:Class`.
+registered here by name, explicitly; a world may also name a user's class as
+`package.module:Class`.
 """
 
 from robots.diff_drive import DiffDrive
