@@ -30,7 +30,9 @@ from sim2d.diagnostics import MAX_ROBOTS
 from sim2d.types import RobotSpec
 
 Angle = Annotated[float, BeforeValidator(parse_angle)]
-Point = tuple[FiniteFloat, FiniteFloat]
+MAX_COORDINATE = 1e9  # m: beyond this, squared distances in the neighbour search lose all precision
+Coordinate = Annotated[FiniteFloat, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
+Point = tuple[Coordinate, Coordinate]
 PositiveFinite = Annotated[FiniteFloat, Field(gt=0)]
 NonNegativeFinite = Annotated[FiniteFloat, Field(ge=0)]
 _SPEC = RobotSpec()  # the physical defaults live in one place
@@ -180,7 +182,7 @@ class Deploy(Section):
     region: list[Point] | None = Field(None, min_length=3)
     heading: tuple[Angle, Angle] = (0.0, 2.0 * math.pi)
     connected: bool = False
-    poses: list[tuple[FiniteFloat, FiniteFloat, Angle] | tuple[FiniteFloat, FiniteFloat]] | None = None
+    poses: list[tuple[Coordinate, Coordinate, Angle] | tuple[Coordinate, Coordinate]] | None = None
 
     @field_validator("region")
     @classmethod
@@ -280,7 +282,7 @@ class Event(Section):
 
     at: NonNegativeFinite
     fail: list[int] = []
-    join: list[tuple[FiniteFloat, FiniteFloat, Angle]] = []
+    join: list[tuple[Coordinate, Coordinate, Angle]] = []
 
     @model_validator(mode="after")
     def _something_happens(self) -> Event:
