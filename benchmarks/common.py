@@ -5,9 +5,12 @@ from __future__ import annotations
 import json
 import platform
 import statistics
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
+
+from sim2d.engine import RunResult, simulate
 
 RESULTS = Path(__file__).parent / "results"
 
@@ -26,6 +29,17 @@ def median_times(fns: list[Callable[[], float]], repeats: int = 3) -> list[float
         for fn, out in zip(fns, times, strict=True):
             out.append(fn())
     return [statistics.median(t) for t in times]
+
+
+def timed_run(world) -> tuple[float, int, RunResult]:
+    """Wall time (s) of sim2d's run loop over periods 2..K, the periods that covers, and the result.
+
+    Timed through the progress callback, so that set-up (deployment, body
+    creation) and the metrics after the run stay out of the figure.
+    """
+    stamps: list[float] = []
+    result = simulate(world, progress=lambda k: stamps.append(time.perf_counter()))
+    return stamps[-1] - stamps[0], len(stamps) - 1, result
 
 
 def report(name: str, scenario: str, columns: list[str], rows: list[list[Any]]) -> None:

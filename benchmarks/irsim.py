@@ -6,6 +6,7 @@ benchmarks/.venv-irsim on first use and runs in processes of its own.
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -25,6 +26,13 @@ def irsim_python() -> Path:
         subprocess.run([sys.executable, "-m", "venv", str(VENV)], check=True)
         subprocess.run([str(python), "-m", "pip", "install", "-q", "ir-sim"], check=True)
     return python
+
+
+def irsim_seconds(script: str, work: Path) -> float:
+    """Run `script` (which prints {"seconds": ...} last) with IR-SIM's Python in `work`; the seconds."""
+    out = subprocess.run([str(irsim_python()), "-c", script], cwd=work, capture_output=True,
+                         text=True, check=True, env={"MPLBACKEND": "Agg"})
+    return json.loads(out.stdout.strip().splitlines()[-1])["seconds"]
 
 
 class Constant:

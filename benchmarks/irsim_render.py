@@ -13,8 +13,6 @@ frames per second. Run: python -m benchmarks.irsim_render
 
 from __future__ import annotations
 
-import json
-import subprocess
 import tempfile
 import time
 from pathlib import Path
@@ -22,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.common import report
-from benchmarks.irsim import irsim_python
+from benchmarks.irsim import irsim_seconds
 from sim2d.engine import simulate
 from sim2d.loading import validate_world
 from sim2d.render import RenderOptions, render_video
@@ -58,14 +56,11 @@ print(json.dumps({{"seconds": time.perf_counter() - t0}}))
 """
 
 
-def irsim_seconds(work: Path) -> float:
+def irsim_gif_seconds(work: Path) -> float:
     """Wall time of IR-SIM simulating and saving the GIF, in a fresh process of its own venv."""
-    python = irsim_python()
     states = [[x, y, 0.0] for x, y in GRID]
     (work / "scene.yaml").write_text(SCENE.format(states=states))
-    out = subprocess.run([str(python), "-c", IRSIM_RUN.format(frames=FRAMES)], cwd=work,
-                         capture_output=True, text=True, check=True, env={"MPLBACKEND": "Agg"})
-    return json.loads(out.stdout.strip().splitlines()[-1])["seconds"]
+    return irsim_seconds(IRSIM_RUN.format(frames=FRAMES), work)
 
 
 def sim2d_seconds(work: Path) -> float:
@@ -86,11 +81,11 @@ def sim2d_seconds(work: Path) -> float:
 
 def main() -> None:
     work = Path(tempfile.mkdtemp())
-    irsim_seconds(work)  # warm-up (and the venv on first use)
+    irsim_gif_seconds(work)  # warm-up (and the venv on first use)
     sim2d_seconds(work)
     times = {"irsim": [], "sim2d": []}
     for _ in range(3):
-        times["irsim"].append(irsim_seconds(work))
+        times["irsim"].append(irsim_gif_seconds(work))
         times["sim2d"].append(sim2d_seconds(work))
     t_ir, t_s2 = (float(np.median(times[k])) for k in ("irsim", "sim2d"))
     report("irsim_render", f"20 robots, {FRAMES} frames, GIF about 800 x 800, simulation "

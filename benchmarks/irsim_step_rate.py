@@ -21,18 +21,14 @@ rounds after a warm-up. Targets: diff_drive >= 10x IR-SIM at N = 100 and
 
 from __future__ import annotations
 
-import json
 import math
-import subprocess
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
-from benchmarks.common import report
-from benchmarks.irsim import SPEED, TURN_RATE, irsim_python
-from sim2d.engine import simulate
+from benchmarks.common import report, timed_run
+from benchmarks.irsim import SPEED, TURN_RATE, irsim_seconds
 from sim2d.loading import validate_world
 
 SIZES = (10, 100, 300)
@@ -75,14 +71,10 @@ def grid(n: int) -> list[list[float]]:
     return [[float(xs[i % cols]), float(ys[i // cols]), 0.0] for i in range(n)]
 
 
-def irsim_seconds(n: int, work: Path) -> float:
+def irsim_step_seconds(n: int, work: Path) -> float:
     """Wall time of IR-SIM's stepping loop, in a fresh process of its own venv."""
     (work / "scene.yaml").write_text(SCENE.format(step=STEP, n=n, states=grid(n)))
-    out = subprocess.run([str(irsim_python()), "-c",
-                          IRSIM_RUN.format(v=SPEED, w=TURN_RATE, steps=STEPS)],
-                         cwd=work, capture_output=True, text=True, check=True,
-                         env={"MPLBACKEND": "Agg"})
-    return json.loads(out.stdout.strip().splitlines()[-1])["seconds"]
+    return irsim_seconds(IRSIM_RUN.format(v=SPEED, w=TURN_RATE, steps=STEPS), work)
 
 
 def world_for(n: int, model: str, control_period: float):
@@ -99,9 +91,7 @@ def world_for(n: int, model: str, control_period: float):
 
 def sim2d_seconds(world) -> tuple[float, int]:
     """Wall time of sim2d's run loop over periods 2..K, and the number of periods it covers."""
-    stamps: list[float] = []
-    simulate(world, progress=lambda k: stamps.append(time.perf_counter()))
-    return stamps[-1] - stamps[0], len(stamps) - 1
+    return timed_run(world)[:2]
 
 
 CONFIGS = [(model, T) for model in ("diff_drive", "ideal_unicycle") for T in (STEP, 1.0)]
@@ -111,7 +101,7 @@ def main() -> None:
     work = Path(tempfile.mkdtemp())
     rows, verdicts = [], []
     for n in SIZES:
-        runs = {"IR-SIM": lambda n=n: (irsim_seconds(n, work), STEPS)}
+        runs = {"IR-SIM": lambda n=n: (irsim_step_seconds(n, work), STEPS)}
         worlds = {(m, T): world_for(n, m, T) for m, T in CONFIGS}
         runs |= {name: lambda w=w: sim2d_seconds(w) for name, w in worlds.items()}
         for run in runs.values():  # warm-up (and IR-SIM's venv on first use)

@@ -22,9 +22,9 @@ import time
 import numpy as np
 from pymunk import batch
 
-from benchmarks.common import median_times, report
+from benchmarks.common import median_times, report, timed_run
 from robots.diff_drive import DiffDrive
-from sim2d.engine import check_deployment, robot_spec, simulate
+from sim2d.engine import check_deployment, robot_spec
 from sim2d.geometry import world_walls
 from sim2d.loading import validate_world
 from sim2d.space import build_space
@@ -52,16 +52,10 @@ def world_for(n: int):
 
 
 def sim2d_loop(world) -> tuple[float, np.ndarray, np.ndarray]:
-    """Wall time (s) of sim2d's run loop over periods 2..K, and the commands it recorded.
-
-    Timed through the progress callback, so that set-up (deployment, body
-    creation) and the metrics after the run stay out of the figure, as they
-    stay out of the bare loop's.
-    """
-    stamps: list[float] = []
-    result = simulate(world, progress=lambda k: stamps.append(time.perf_counter()))
-    traj = result.trajectory
-    return stamps[-1] - stamps[0], traj.command_speed, traj.command_heading
+    """Wall time (s) of sim2d's run loop over periods 2..K (set-up and metrics excluded, as they
+    are from the bare loop's), and the commands it recorded."""
+    seconds, _, result = timed_run(world)
+    return seconds, result.trajectory.command_speed, result.trajectory.command_heading
 
 
 def bare_loop(world, speed: np.ndarray, heading: np.ndarray) -> float:

@@ -23,12 +23,10 @@ import resource
 import statistics
 import subprocess
 import sys
-import time
 
 import numpy as np
 
-from benchmarks.common import report
-from sim2d.engine import simulate
+from benchmarks.common import report, timed_run
 from sim2d.loading import validate_world
 
 SIZES = (1_000, 10_000, 100_000)
@@ -58,9 +56,8 @@ def world_for(controller: str, n: int):
 
 def period_cost(world) -> float:
     """Wall time (s) per period of one run's loop, over periods 2..K."""
-    stamps: list[float] = []
-    simulate(world, progress=lambda k: stamps.append(time.perf_counter()))
-    return (stamps[-1] - stamps[0]) / (len(stamps) - 1)
+    seconds, periods, _ = timed_run(world)
+    return seconds / periods
 
 
 def measure_one(controller: str, n: int) -> dict[str, float]:
