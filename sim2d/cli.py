@@ -165,7 +165,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def cmd_batch(args: argparse.Namespace) -> int:
     """Every grid cell x seed of a world on Dask; rows as they arrive, a summary at the end."""
-    from sim2d.batch import parse_grid, run_batch  # Dask is imported only for batches
+    from sim2d.batch import CONVERGED, parse_grid, run_batch  # Dask is imported only for batches
 
     seeds = parse_seeds(args.seeds)
     grid = parse_grid(args.grid or [])
@@ -191,7 +191,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
     for cell in summary["cells"]:
         label = " ".join(f"{k}={v}" for k, v in cell["cell"].items()) or "(world as is)"
         parts = [f"{cell['runs']} runs"]
-        for metric in ("iterations_to_consensus", "periods_to_form"):
+        for metric in CONVERGED:
             if metric in cell:
                 m = cell[metric]
                 spread = (f"median {m['median']:.4g} (p5-p95 {m['p5']:.4g}-{m['p95']:.4g})"
