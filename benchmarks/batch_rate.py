@@ -15,7 +15,7 @@ import tempfile
 import time
 
 from benchmarks.common import report
-from sim2d.batch import run_batch
+from sim2d.experiments.batch import run_batch
 
 
 def measure(workers: int, runs: int) -> tuple[float, float]:

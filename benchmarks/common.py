@@ -10,7 +10,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from sim2d.engine import RunResult, simulate
+from sim2d.sim.simulation import RunResult, simulate
 
 RESULTS = Path(__file__).parent / "results"
 

@@ -21,9 +21,9 @@ import numpy as np
 
 from benchmarks.common import report
 from benchmarks.irsim import irsim_seconds
-from sim2d.engine import simulate
-from sim2d.loading import validate_world
-from sim2d.render import RenderOptions, render_video
+from sim2d.output.render import RenderOptions, render_video
+from sim2d.sim.simulation import simulate
+from sim2d.world.loading import validate_world
 
 FRAMES = 100
 GRID = [(1.0 + 2.0 * c, 1.0 + 3.0 * r) for r in range(4) for c in range(5)]

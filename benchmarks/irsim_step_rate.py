@@ -29,7 +29,7 @@ import numpy as np
 
 from benchmarks.common import report, timed_run
 from benchmarks.irsim import SPEED, TURN_RATE, irsim_seconds
-from sim2d.loading import validate_world
+from sim2d.world.loading import validate_world
 
 SIZES = (10, 100, 300)
 STEP = 0.1

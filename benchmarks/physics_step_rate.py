@@ -23,11 +23,11 @@ import numpy as np
 from pymunk import batch
 
 from benchmarks.common import median_times, report, timed_run
-from robots.diff_drive import DiffDrive
-from sim2d.engine import check_deployment, robot_spec
-from sim2d.geometry import world_walls
-from sim2d.loading import validate_world
-from sim2d.space import build_space
+from sim2d.robots.diff_drive import DiffDrive
+from sim2d.sim.simulation import check_deployment, robot_spec
+from sim2d.sim.space import build_space
+from sim2d.world.geometry import world_walls
+from sim2d.world.loading import validate_world
 
 PERIODS = 40
 SUBSTEPS = 30

@@ -25,16 +25,16 @@ from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.figure import Figure
 
 from benchmarks.common import median_times, report
-from sim2d.loading import validate_world
-from sim2d.network import disk_graph
-from sim2d.render import ROBOT_COLOURS, RenderOptions, open_writer, render_video
+from sim2d.output.render import ROBOT_COLOURS, RenderOptions, open_writer, render_video
+from sim2d.sim.network import disk_graph
+from sim2d.world.loading import validate_world
 
 TRAIL = 40
 
 
 def world_and_run(periods: int):
     """The benchmark world, simulated for `periods` control periods."""
-    from sim2d.engine import simulate
+    from sim2d.sim.simulation import simulate
 
     doc = {
         "run": {"duration": periods * 0.5, "control_period": 0.5},

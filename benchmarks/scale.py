@@ -27,7 +27,7 @@ import sys
 import numpy as np
 
 from benchmarks.common import report, timed_run
-from sim2d.loading import validate_world
+from sim2d.world.loading import validate_world
 
 SIZES = (1_000, 10_000, 100_000)
 PERIODS = {1_000: 60, 10_000: 20, 100_000: 8}

@@ -10,11 +10,11 @@ of the last step). `message` names what a robot sends its neighbours
 reads it). Controllers import numpy, scipy and `sim2d.types` only.
 """
 
-from controllers.barrier import Barrier, CorridorSweep
-from controllers.consensus import Consensus
-from controllers.quantized import QuantizedHeading
-from controllers.sweep import Sweep
-from controllers.weights import SCHEMES
+from sim2d.controllers.barrier import Barrier, CorridorSweep
+from sim2d.controllers.consensus import Consensus
+from sim2d.controllers.quantized import QuantizedHeading
+from sim2d.controllers.sweep import Sweep
+from sim2d.controllers.weights import SCHEMES
 from sim2d.types import Registry
 
 CONTROLLERS: Registry[type] = Registry("controller")

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers.lines import nearest_on_each_side
-from controllers.weights import SCHEMES
+from sim2d.controllers.lines import nearest_on_each_side
+from sim2d.controllers.weights import SCHEMES
 from sim2d.types import Command, Perception
 
 

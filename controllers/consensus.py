@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers.weights import SCHEMES, square
+from sim2d.controllers.weights import SCHEMES, square
 from sim2d.types import Command, Perception
 
 RULES = ("jadbabaie", "vicsek")

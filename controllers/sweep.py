@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers.lines import nearest_on_each_side, spacing_target
-from controllers.weights import SCHEMES, VirtualMember
+from sim2d.controllers.lines import nearest_on_each_side, spacing_target
+from sim2d.controllers.weights import SCHEMES, VirtualMember
 from sim2d.types import Command, Perception
 
 BOUNDARY_RULES = ("corrected", "as_written")

@@ -7,8 +7,8 @@ from pathlib import Path
 import imageio.v2 as imageio
 
 from sim2d import load_world, simulate
-from sim2d.plots import plot_coordination_pair
-from sim2d.render import Frames, RenderOptions, render_video
+from sim2d.output.plots import plot_coordination_pair
+from sim2d.output.render import Frames, RenderOptions, render_video
 
 IMG = Path(__file__).parent / "img"
 

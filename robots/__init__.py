@@ -10,8 +10,8 @@ registered here by name, explicitly; a world may also name a user's class as
 `package.module:Class`.
 """
 
-from robots.diff_drive import DiffDrive
-from robots.ideal_unicycle import IdealUnicycle
+from sim2d.robots.diff_drive import DiffDrive
+from sim2d.robots.ideal_unicycle import IdealUnicycle
 from sim2d.types import Registry
 
 MODELS: Registry[type] = Registry("robot model")

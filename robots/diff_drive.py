@@ -8,7 +8,7 @@ import numpy as np
 import pymunk
 from pymunk import batch
 
-from robots.limits import saturate, snap_heading, turn_rate_cap
+from sim2d.robots.limits import saturate, snap_heading, turn_rate_cap
 from sim2d.types import Command, RobotSpec, RobotState, wrap
 
 _F = batch.BodyFields

@@ -6,7 +6,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from robots.limits import snap_heading
+from sim2d.robots.limits import snap_heading
 from sim2d.types import Command, RobotSpec, RobotState, wrap
 
 

@@ -9,9 +9,9 @@
 
 __version__ = "0.1.0"
 
-from sim2d.engine import RunResult, SimulationError, simulate
-from sim2d.loading import WorldError, list_worlds, load_world
-from sim2d.results import read_summary, read_trajectory, write_run
+from sim2d.output.results import read_summary, read_trajectory, write_run
+from sim2d.sim.simulation import RunResult, SimulationError, simulate
+from sim2d.world.loading import WorldError, list_worlds, load_world
 
 __all__ = [
     "RunResult",

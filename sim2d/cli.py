@@ -15,15 +15,13 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-import controllers
-import robots
-from sim2d import __version__
-from sim2d.compare import compare, parse_seeds, table
-from sim2d.engine import simulate
-from sim2d.loading import WorldError, list_worlds, load_world
-from sim2d.plots import plot_trajectories, write_batch_figures, write_figures
-from sim2d.render import RenderError, RenderOptions, render_video, video_times
-from sim2d.results import read_trajectory, read_world, write_run
+from sim2d import __version__, controllers, robots
+from sim2d.experiments.compare import compare, parse_seeds, table
+from sim2d.output.plots import plot_trajectories, write_batch_figures, write_figures
+from sim2d.output.render import RenderError, RenderOptions, render_video, video_times
+from sim2d.output.results import read_trajectory, read_world, write_run
+from sim2d.sim.simulation import simulate
+from sim2d.world.loading import WorldError, list_worlds, load_world
 
 HEADLINE = {
     "consensus": ("iterations_to_consensus", "iterations_round4", "heading_spread",
@@ -132,7 +130,7 @@ def cmd_figures(args: argparse.Namespace) -> int:
 
 def cmd_check(args: argparse.Namespace) -> int:
     """Validate a world (and draw one deployment) without running it."""
-    from sim2d.engine import check_deployment
+    from sim2d.sim.simulation import check_deployment
 
     world = load_world(args.world, _overrides(args))
     check_deployment(world)
@@ -165,7 +163,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def cmd_batch(args: argparse.Namespace) -> int:
     """Every grid cell x seed of a world on Dask; rows as they arrive, a summary at the end."""
-    from sim2d.batch import CONVERGED, parse_grid, run_batch  # Dask is imported only for batches
+    from sim2d.experiments.batch import CONVERGED, parse_grid, run_batch  # Dask is imported only for batches
 
     seeds = parse_seeds(args.seeds)
     grid = parse_grid(args.grid or [])

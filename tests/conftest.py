@@ -8,8 +8,8 @@ from typing import Any
 
 import pytest
 
-from sim2d.loading import validate_world, worlds_dir
-from sim2d.world import World
+from sim2d.world.loading import validate_world, worlds_dir
+from sim2d.world.schema import World
 
 WORLDS = worlds_dir()
 

@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from sim2d import list_worlds, load_world, simulate
-from sim2d.loading import worlds_dir
+from sim2d.world.loading import worlds_dir
 
 GOLDEN_DIR = worlds_dir() / "golden"
 KEYS = ("formation_error", "formation_error_mean", "periods_to_form", "spacing_error",

@@ -14,7 +14,7 @@ import pytest
 from distributed import LocalCluster
 
 from sim2d import load_world, simulate
-from sim2d.batch import run_batch
+from sim2d.experiments.batch import run_batch
 
 WORLD = "consensus_random_66"
 SET = ["run.duration=15"]  # 30 periods: most runs reach consensus

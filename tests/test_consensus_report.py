@@ -9,7 +9,7 @@ import pytest
 
 from sim2d import list_worlds, load_world, simulate
 from sim2d.cli import main
-from sim2d.compare import compare, paired, parse_seeds, summarise
+from sim2d.experiments.compare import compare, paired, parse_seeds, summarise
 
 NO_DIAG = "diagnostics.weight_matrices=false"
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from sim2d import load_world, simulate
-from sim2d.metrics import circular_spread
+from sim2d.measure.consensus import circular_spread
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from sim2d import load_world, simulate
-from sim2d.formation import corridor_frame
-from sim2d.space import WALL_RADIUS
+from sim2d.sim.space import WALL_RADIUS
+from sim2d.tasks.formation import corridor_frame
 from tests import goldens
 
 CASES = [(w, m, k) for w in goldens.coverage_worlds() for m, k in goldens.configurations(w)]

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim2d.diagnostics import ProductDiagnostics, diagnostics_metrics, kappa, nu, slem
-from sim2d.network import disk_graph
+from sim2d.measure.diagnostics import ProductDiagnostics, diagnostics_metrics, kappa, nu, slem
+from sim2d.sim.network import disk_graph
 from tests.graphs import path
 
 

@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from sim2d.engine import simulate
-from sim2d.results import read_summary, read_trajectory, write_run
+from sim2d.output.results import read_summary, read_trajectory, write_run
+from sim2d.sim.simulation import simulate
 from tests.conftest import make_world
 
 

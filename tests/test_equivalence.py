@@ -15,9 +15,9 @@ import math
 import numpy as np
 import pytest
 
-import controllers
-from sim2d.network import disk_graph
-from sim2d.sensing import BoundarySensor
+from sim2d import controllers
+from sim2d.sim.network import disk_graph
+from sim2d.sim.sensing import BoundarySensor
 from sim2d.types import Perception, TaskInfo
 
 T = 1.0

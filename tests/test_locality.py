@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from scipy.sparse.csgraph import shortest_path
 
-import controllers
-from sim2d.network import disk_graph
-from sim2d.sensing import BoundarySensor
+from sim2d import controllers
+from sim2d.sim.network import disk_graph
+from sim2d.sim.sensing import BoundarySensor
 from sim2d.types import Perception, TaskInfo
 
 # every shipped controller, with parameter sets that exercise each of its branches

@@ -9,12 +9,12 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from robots.diff_drive import DiffDrive
-from robots.ideal_unicycle import IdealUnicycle
-from robots.limits import saturate, snap_heading
-from sim2d.geometry import Walls
-from sim2d.space import WALL_RADIUS, build_space
+from sim2d.robots.diff_drive import DiffDrive
+from sim2d.robots.ideal_unicycle import IdealUnicycle
+from sim2d.robots.limits import saturate, snap_heading
+from sim2d.sim.space import WALL_RADIUS, build_space
 from sim2d.types import Command, RobotSpec, wrap
+from sim2d.world.geometry import Walls
 
 DT = 1.0 / 60.0
 SPEC = RobotSpec(v_max=0.8, w_max=1.5)

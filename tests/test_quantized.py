@@ -7,8 +7,8 @@ import itertools
 import numpy as np
 import pytest
 
-from controllers.quantized import QuantizedHeading, quantized_update
-from sim2d.network import disk_graph
+from sim2d.controllers.quantized import QuantizedHeading, quantized_update
+from sim2d.sim.network import disk_graph
 from sim2d.types import Perception, TaskInfo
 from tests.graphs import path, ring
 

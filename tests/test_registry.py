@@ -10,8 +10,7 @@ import sys
 
 import pytest
 
-import controllers
-import robots
+from sim2d import controllers, robots
 from sim2d.types import Registry
 
 

@@ -14,8 +14,8 @@ from PIL import Image
 
 from sim2d import load_world, simulate
 from sim2d.cli import main
-from sim2d.render import ROBOT_COLOURS, Frames, RenderError, RenderOptions, render_video
-from sim2d.results import read_trajectory, read_world, write_run
+from sim2d.output.render import ROBOT_COLOURS, Frames, RenderError, RenderOptions, render_video
+from sim2d.output.results import read_trajectory, read_world, write_run
 from tests.conftest import make_world
 
 SMALL = RenderOptions(width=320, height=240, fps=10)
@@ -116,7 +116,7 @@ def test_a_robot_is_drawn_only_once_it_has_joined():
 
 @pytest.mark.parametrize("suffix", [".gif", ".mp4"])
 def test_frames_stream_to_the_file_while_rendering(barrier, tmp_path, monkeypatch, suffix):
-    import sim2d.render as render
+    import sim2d.output.render as render
 
     path = tmp_path / f"v{suffix}"
     sizes = []

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim2d.engine import simulate
-from sim2d.geometry import corridor_walls
-from sim2d.sensing import BoundarySensor
+from sim2d.sim.sensing import BoundarySensor
+from sim2d.sim.simulation import simulate
+from sim2d.world.geometry import corridor_walls
 from tests.conftest import make_world
 
 

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from scipy.sparse import csr_array
 
-import controllers
-from controllers.weights import VirtualMember, square
-from sim2d.diagnostics import slem
-from sim2d.network import disk_graph
+from sim2d import controllers
+from sim2d.controllers.weights import VirtualMember, square
+from sim2d.measure.diagnostics import slem
+from sim2d.sim.network import disk_graph
 from tests.graphs import COMPLETE_12, TWO_CLIQUES, path
 
 

@@ -11,9 +11,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from sim2d.angles import parse_angle
-from sim2d.engine import check_deployment
-from sim2d.loading import (
+from sim2d.sim.simulation import check_deployment
+from sim2d.world.angles import parse_angle
+from sim2d.world.loading import (
     WorldError,
     apply_override,
     list_worlds,

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from sim2d.world import World
+from sim2d.world.schema import World
 
 NEVER = np.iinfo(np.int64).max
 

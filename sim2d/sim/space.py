@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pymunk
 
-from sim2d.geometry import Walls
+from sim2d.world.geometry import Walls
 
 WALL_RADIUS = 0.025
 """Half-thickness of every wall segment (m): walls with thickness do not let fast discs tunnel."""

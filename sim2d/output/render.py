@@ -29,12 +29,12 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.figure import Figure
 
-from sim2d.events import arrival_periods
-from sim2d.formation import targets
-from sim2d.network import disk_graph, fixed_graph
-from sim2d.plots import draw_world
-from sim2d.recorder import Trajectory
-from sim2d.world import World
+from sim2d.output.plots import draw_world
+from sim2d.sim.network import disk_graph, fixed_graph
+from sim2d.sim.recorder import Trajectory
+from sim2d.tasks.formation import targets
+from sim2d.world.events import arrival_periods
+from sim2d.world.schema import World
 
 ROBOT_COLOURS = np.array([[0.12, 0.47, 0.71], [1.0, 0.50, 0.05], [0.17, 0.63, 0.17],
                           [0.84, 0.15, 0.16], [0.58, 0.40, 0.74], [0.55, 0.34, 0.29],

@@ -15,20 +15,20 @@ from typing import Any
 
 import numpy as np
 
-import robots
-from sim2d.deploy import deploy
-from sim2d.diagnostics import ProductDiagnostics, diagnostics_metrics
-from sim2d.events import arrival_periods, failure_periods, join_poses
-from sim2d.formation import formation_metrics
-from sim2d.geometry import world_walls
-from sim2d.loading import WorldError, build_controller, resolve_class
-from sim2d.metrics import consensus_metrics
-from sim2d.network import NetworkModel
-from sim2d.recorder import Recorder, Trajectory
-from sim2d.sensing import BoundarySensor
-from sim2d.space import build_space
+from sim2d import robots
+from sim2d.measure.consensus import consensus_metrics
+from sim2d.measure.diagnostics import ProductDiagnostics, diagnostics_metrics
+from sim2d.sim.network import NetworkModel
+from sim2d.sim.recorder import Recorder, Trajectory
+from sim2d.sim.sensing import BoundarySensor
+from sim2d.sim.space import build_space
+from sim2d.tasks.formation import formation_metrics
 from sim2d.types import Command, Perception, RobotSpec, TaskInfo
-from sim2d.world import World, WorldCheckError
+from sim2d.world.deploy import deploy
+from sim2d.world.events import arrival_periods, failure_periods, join_poses
+from sim2d.world.geometry import world_walls
+from sim2d.world.loading import WorldError, build_controller, resolve_class
+from sim2d.world.schema import World, WorldCheckError
 
 
 class SimulationError(RuntimeError):

@@ -19,12 +19,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim2d.events import event_period
-from sim2d.recorder import Trajectory
-from sim2d.sensing import BoundarySensor
-from sim2d.space import WALL_RADIUS
+from sim2d.sim.recorder import Trajectory
+from sim2d.sim.sensing import BoundarySensor
+from sim2d.sim.space import WALL_RADIUS
 from sim2d.types import wrap
-from sim2d.world import World
+from sim2d.world.events import event_period
+from sim2d.world.schema import World
 
 
 def _segments(points: list[tuple[float, float]]) -> tuple[np.ndarray, np.ndarray]:

@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from sim2d.engine import simulate
-from sim2d.loading import WorldError, load_world
+from sim2d.sim.simulation import simulate
+from sim2d.world.loading import WorldError, load_world
 
 
 def parse_seeds(text: str) -> list[int]:

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim2d.world import World
+from sim2d.world.schema import World
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from sim2d.loading import WorldError, apply_override, parse_override, resolve_world, validate_world
+from sim2d.world.loading import WorldError, apply_override, parse_override, resolve_world, validate_world
 
 ROWS = "rows.jsonl"
 CONVERGED = ("iterations_to_consensus", "periods_to_form")
@@ -53,8 +53,8 @@ def run_key(cell: dict[str, Any], seed: int, overrides: list[str]) -> str:
 def run_one(text: str, source: str, name: str, overrides: list[str], cell: dict[str, Any],
             seed: int, keep: str | None) -> dict[str, Any]:
     """Run one grid cell and seed; the row of the results table (never raises)."""
-    from sim2d.engine import simulate
-    from sim2d.results import write_run
+    from sim2d.output.results import write_run
+    from sim2d.sim.simulation import simulate
 
     row: dict[str, Any] = {f"grid.{k}": v for k, v in cell.items()}
     row |= {"seed": seed, "status": "ok"}  # "ok", or the error message

@@ -8,10 +8,10 @@ import numpy as np
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
-from sim2d.events import present
-from sim2d.geometry import world_walls
-from sim2d.recorder import Trajectory
-from sim2d.world import World
+from sim2d.sim.recorder import Trajectory
+from sim2d.world.events import present
+from sim2d.world.geometry import world_walls
+from sim2d.world.schema import World
 
 
 def draw_world(ax, world: World) -> None:

@@ -7,8 +7,8 @@ import shapely
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from sim2d.network import disk_graph
-from sim2d.world import World, WorldCheckError
+from sim2d.sim.network import disk_graph
+from sim2d.world.schema import World, WorldCheckError
 
 DRAW_TRIES = 200
 POINT_TRIES = 200

@@ -11,10 +11,10 @@ from typing import Any
 
 import numpy as np
 
-from sim2d.engine import RunResult
-from sim2d.loading import validate_world
-from sim2d.recorder import Trajectory
-from sim2d.world import World
+from sim2d.sim.recorder import Trajectory
+from sim2d.sim.simulation import RunResult
+from sim2d.world.loading import validate_world
+from sim2d.world.schema import World
 
 PACKAGES = ("sim2d", "numpy", "scipy", "pymunk", "shapely", "pydantic")
 

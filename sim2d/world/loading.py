@@ -15,10 +15,9 @@ from typing import Any
 
 from pydantic import ValidationError
 
-import controllers
-import robots
+from sim2d import controllers, robots
 from sim2d.types import Registry
-from sim2d.world import World, WorldCheckError, check_world
+from sim2d.world.schema import World, WorldCheckError, check_world
 
 
 class WorldError(ValueError):
@@ -31,9 +30,8 @@ class WorldError(ValueError):
 
 
 def worlds_dir() -> Path:
-    """The folder of shipped worlds (inside an installed package, or the checkout's `worlds/`)."""
-    installed = Path(__file__).parent / "_worlds"
-    return installed if installed.is_dir() else Path(__file__).resolve().parent.parent / "worlds"
+    """The folder of shipped worlds: `sim2d/_worlds` (the checkout's `worlds/`, linked into the package)."""
+    return Path(__file__).parents[1] / "_worlds"
 
 
 def list_worlds() -> list[str]:

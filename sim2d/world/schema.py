@@ -25,9 +25,9 @@ from pydantic import (
     model_validator,
 )
 
-from sim2d.angles import parse_angle
-from sim2d.diagnostics import MAX_ROBOTS
+from sim2d.measure.diagnostics import MAX_ROBOTS
 from sim2d.types import RobotSpec
+from sim2d.world.angles import parse_angle
 
 Angle = Annotated[float, BeforeValidator(parse_angle)]
 MAX_COORDINATE = 1e9  # m: beyond this, squared distances in the neighbour search lose all precision

@@ -17,7 +17,7 @@ class Trajectory:
     arrays one per executed period (K rows). `coordination` is None when the
     controller exposes none; exactly one of `command_heading` and
     `command_turn_rate` is set. The `product_*` series (rank and ergodicity
-    coefficients of the products of weight matrices, see `sim2d.diagnostics`)
+    coefficients of the products of weight matrices, see `sim2d.measure.diagnostics`)
     are present when the world asks for weight-matrix diagnostics.
     """
 

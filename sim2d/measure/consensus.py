@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from sim2d.recorder import Trajectory
+from sim2d.sim.recorder import Trajectory
 
 
 def circular_mean(angles: np.ndarray) -> float:
