@@ -24,7 +24,7 @@ from pymunk import batch
 
 from benchmarks.common import median_times, report, timed_run
 from sim2d.robots.diff_drive import DiffDrive
-from sim2d.sim.simulation import check_deployment, robot_spec
+from sim2d.sim.simulation import initial_poses, robot_spec, run_rngs
 from sim2d.sim.space import build_space
 from sim2d.world.geometry import world_walls
 from sim2d.world.loading import validate_world
@@ -66,7 +66,7 @@ def bare_loop(world, speed: np.ndarray, heading: np.ndarray) -> float:
     sensing, controller, drive law or recording. The robots follow nearly the
     paths of the sim2d run, so both loops meet nearly the same contacts.
     """
-    poses = check_deployment(world)
+    poses = initial_poses(world, run_rngs(world)[0])
     space = build_space(world_walls(world))
     DiffDrive(robot_spec(world), poses, space)  # adds the same bodies and shapes
     fields = batch.BodyFields.VELOCITY | batch.BodyFields.ANGULAR_VELOCITY

@@ -33,7 +33,7 @@ SIZES = (1_000, 10_000, 100_000)
 PERIODS = {1_000: 60, 10_000: 20, 100_000: 8}
 CONTROLLERS = {
     "consensus": {"name": "consensus", "rule": "jadbabaie", "weights": "uniform"},
-    "sweep": {"name": "sweep", "spacing": 1.5, "sweep_speed": 0.05, "weights": "uniform"},
+    "sweep": {"name": "sweep", "weights": "uniform"},
 }
 
 
@@ -50,7 +50,7 @@ def world_for(controller: str, n: int):
     }
     if controller == "sweep":
         doc["boundary"] = [{"points": [[0.0, -1.0], [0.0, side + 100.0]], "side": "right"}]
-        doc["task"] = {"kind": "sweep"}
+        doc["task"] = {"kind": "sweep", "spacing": 1.5, "sweep_speed": 0.05}
     return validate_world(doc, f"scale-{controller}-{n}")
 
 

@@ -20,7 +20,7 @@ def between_ends(q: np.ndarray, neighbours, low: float, high: float, gain: float
     """Q = q + g ((q_l + q_r) / 2 - q), with the ends `low`, `high` as virtual neighbours.
 
     q_l = low if q <= low, else the nearest neighbour below (or `low`, whichever
-    is nearer); q_r likewise with `high` (ALGORITHMS.md 5). g = 0.5 keeps the
+    is nearer); q_r likewise with `high` (docs/algorithms.md, "Barrier"). g = 0.5 keeps the
     order of the robots; g = 1 (jump to the midpoint) swaps it.
     """
     left, right = nearest_on_each_side(neighbours.indptr, q, q[neighbours.indices])
@@ -39,7 +39,7 @@ class Barrier:
     """Robots spread evenly between two landmarks L1 and L2.
 
     ## Reference
-    Cheng & Savkin 2009 and the report's survey (ALGORITHMS.md 5): targets
+    Cheng & Savkin 2009 and the report's survey (docs/algorithms.md, "Barrier"): targets
     h_i = L1 + i D / (n + 1) u, D = |L2 - L1|, u = (L2 - L1) / D. Each robot
     moves its projection q = u . (s - L1) toward the midpoint of its nearest
     neighbours on either side (the landmarks as virtual end neighbours) by the
@@ -68,9 +68,7 @@ class Barrier:
         p = perception
         if len(p.task.landmarks) < 2:
             raise ValueError("the barrier controller needs two landmarks")
-        l1, l2 = (np.asarray(x, dtype=float) for x in p.task.landmarks[:2])
-        span = float(np.linalg.norm(l2 - l1))
-        u = (l2 - l1) / span
+        l1, u, span = p.task.landmark_frame()
         u_perp = np.array([-u[1], u[0]])
         rel = p.position - l1
         q, r = rel @ u, rel @ u_perp
@@ -83,27 +81,25 @@ class CorridorSweep:
     """A barrier across a corridor that sweeps along it at v_0 (Cheng & Savkin 2011).
 
     ## Reference
-    ALGORITHMS.md 6: walls W1 = {l . p = d1}, W2 = {l . p = d2}, l the right
+    docs/algorithms.md, "Corridor": walls W1 = {l . p = d1}, W2 = {l . p = d2}, l the right
     normal of the corridor direction m. Across: the barrier rule on q = l . s
     with the walls as virtual ends (spacing (d1 - d2) / (n + 1)); along:
     a_i <- the weighted mean of a = m . s over the robot and its neighbours,
     plus v_0 T.
 
     ## Parameters
-    - `sweep_speed`: v_0 (m/s).
     - `gain`: g of the barrier rule, default 0.5.
     - `weights`, `laziness`: the weighting scheme of the along-corridor mean.
 
     ## Task knowledge and messages
-    The corridor (axis and width) is told to every robot; each robot sends
-    its position.
+    The corridor (axis and width) and the corridor task's `[task]
+    sweep_speed` (v_0, m/s) are told to every robot; each robot sends its
+    position.
     """
 
     message = ("position",)
 
-    def __init__(self, sweep_speed: float, gain: float = 0.5, weights: str = "uniform",
-                 laziness: float = 0.0) -> None:
-        self.sweep_speed = float(sweep_speed)
+    def __init__(self, gain: float = 0.5, weights: str = "uniform", laziness: float = 0.0) -> None:
         self.gain = _check_gain(gain)
         self.scheme = SCHEMES.get(weights)(laziness=laziness)
         if self.scheme.needs_boundary:
@@ -116,15 +112,12 @@ class CorridorSweep:
     def step(self, perception: Perception) -> Command:
         """One period of the corridor law for every robot."""
         p = perception
-        if p.task.corridor_axis is None:
-            raise ValueError("the corridor controller needs a [corridor]")
-        a, b = (np.asarray(x, dtype=float) for x in p.task.corridor_axis)
-        m = (b - a) / np.linalg.norm(b - a)
-        normal = np.array([m[1], -m[0]])
-        centre, half = float(normal @ a), p.task.corridor_width / 2
+        if p.task.corridor_axis is None or "sweep_speed" not in p.task.params:
+            raise ValueError("the corridor controller needs a [corridor] and [task] sweep_speed")
+        m, normal, d2, d1 = p.task.corridor_frame()
         q = p.position @ normal
-        across = between_ends(q, p.neighbours, centre - half, centre + half, self.gain)
+        across = between_ends(q, p.neighbours, d2, d1, self.gain)
         w = self.scheme.weights(p.neighbours)
-        along = w @ np.append(p.position @ m, 0.0) + self.sweep_speed * p.T
+        along = w @ np.append(p.position @ m, 0.0) + float(p.task.params["sweep_speed"]) * p.T
         target = across[:, None] * normal + along[:, None] * m
         return _toward(p.position, target, p.T)

@@ -1,4 +1,4 @@
-"""Quantized heading consensus on a stepper (report chapter 4; ALGORITHMS.md 2).
+"""Quantized heading consensus on a stepper (report chapter 4; docs/algorithms.md, "Quantized consensus").
 
 Headings are integer levels m in {0, ..., M-1}, theta = m Q, Q = 2 pi / M.
 All arithmetic is on integers; a vector mean becomes a level by
@@ -103,7 +103,7 @@ class QuantizedHeading:
     knowledge). Levels start from the measured headings, rounded to the grid.
     Commanded headings are always on the grid.
 
-    ## Expected result (ALGORITHMS.md 2, checked exhaustively)
+    ## Expected result (docs/algorithms.md, "Quantized consensus"; checked exhaustively)
     The floor rule with raw levels never cycles on a fixed connected graph;
     with vector means a ring of 4 cycles (0,1,11,10) <-> (1,0,10,11); the
     biased rule creates period-2 cycles (two robots at levels 0 and 1 swap

@@ -1,4 +1,7 @@
-"""Sweep coverage along a boundary (Cheng & Savkin 2011; the report's chapter 3; ALGORITHMS.md 4)."""
+"""Sweep coverage along a boundary (Cheng & Savkin 2011; the report's chapter 3).
+
+docs/algorithms.md, "Sweep", states the law with its corrections.
+"""
 
 from __future__ import annotations
 
@@ -18,7 +21,8 @@ class Sweep:
 
     ## Reference
     Cheng & Savkin 2011 (uniform weights) and the report's chapter 3 (the
-    `boundary` weighted averages), with the corrections of ALGORITHMS.md 4:
+    `boundary` weighted averages), with the corrections of docs/algorithms.md
+    ("Sweep"):
     c and q are recomputed from measured positions every period, the
     moving line is {p : p . u(phi_b) = c_0 + k T v_0}, and the boundary acts
     as an end neighbour with the rule "if the boundary point's q is beyond
@@ -27,9 +31,12 @@ class Sweep:
     ("q_r := q_b if q_b <= q_i; q_l := q_b if q_b >= q_i", swapped) is
     `boundary_rule = "as_written"`: it crosses the boundary.
 
+    ## Task knowledge
+    The sweep task's `[task] spacing` (d, m; below min(R_c, R_b)) and
+    `sweep_speed` (v_0, m/s), told to every robot (`TaskInfo.params`), and
+    the side of B the team is on.
+
     ## Parameters
-    - `spacing`: d (m); it must be below min(R_c, R_b).
-    - `sweep_speed`: v_0 (m/s).
     - `weights`: a weighting scheme (`uniform`, `boundary`, `cosine`);
       `laziness` as for every scheme.
     - `boundary_rule`: "corrected" | "as_written".
@@ -57,15 +64,11 @@ class Sweep:
     circular = False
     message = ("coordination", "position")
 
-    def __init__(self, spacing: float, sweep_speed: float, weights: str = "uniform",
-                 laziness: float = 0.0, boundary_rule: str = "corrected") -> None:
-        if spacing <= 0:
-            raise ValueError(f"spacing must be positive, got {spacing}")
+    def __init__(self, weights: str = "uniform", laziness: float = 0.0,
+                 boundary_rule: str = "corrected") -> None:
         if boundary_rule not in BOUNDARY_RULES:
             raise ValueError(f"boundary_rule must be one of {', '.join(BOUNDARY_RULES)}, "
                              f"got {boundary_rule!r}")
-        self.spacing = float(spacing)
-        self.sweep_speed = float(sweep_speed)
         self.scheme = SCHEMES.get(weights)(laziness=laziness)
         self.message = ("coordination", "position", *self.scheme.message)
         self.boundary_rule = boundary_rule
@@ -80,7 +83,9 @@ class Sweep:
         p = perception
         if p.boundary is None:
             raise ValueError("the sweep controller needs a [[boundary]] in the world")
-        n, T, d = p.n, p.T, self.spacing
+        if "spacing" not in p.task.params or "sweep_speed" not in p.task.params:
+            raise ValueError("the sweep controller needs [task] spacing and sweep_speed (a sweep task)")
+        n, T, d = p.n, p.T, float(p.task.params["spacing"])
         phi = p.heading.copy() if self.coordination is None else self.coordination
         view = p.boundary
         det = view.detected
@@ -125,7 +130,7 @@ class Sweep:
             left = np.where(det & (qb >= own), qb, left)
         target = spacing_target(own, left, right, d)
         vbar = sigma * (target - own) / T
-        vhat = (c_big - c_own + self.sweep_speed * T) / T
+        vhat = (c_big - c_own + float(p.task.params["sweep_speed"]) * T) / T
         vel_x = vbar * sin + vhat * cos
         vel_y = -vbar * cos + vhat * sin
         speed = np.hypot(vel_x, vel_y)

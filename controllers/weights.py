@@ -151,7 +151,7 @@ class BoundaryRank(_Scheme):
     "w_ii = w_ij for B ∩ R_b = ∅"; its text has != by mistake).
 
     The ranking beyond two neighbours is sim2d's generalisation of the
-    report's example (ALGORITHMS.md 4). Message needed: each neighbour's
+    report's example (docs/algorithms.md, "Sweep"). Message needed: each neighbour's
     coordination variable and position.
     """
 
@@ -198,7 +198,7 @@ class Cosine(_Scheme):
     divided by that sum [eq:norm_edge_weight]; w_ii = 1 - sum_j w_ij
     [eq:self_weight]. A robot with no neighbours keeps w_ii = 1.
 
-    ## Behaviour (ALGORITHMS.md 1.3)
+    ## Behaviour (docs/algorithms.md, "Weighting schemes")
     As written, w_ii = 0 for essentially every robot, so on bipartite graphs
     (a path, a tree, an even cycle) W has eigenvalue -1 and the headings
     oscillate forever. `laziness = 0.1` is the working variant.

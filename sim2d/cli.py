@@ -15,20 +15,13 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from sim2d import __version__, controllers, robots
+from sim2d import __version__
 from sim2d.experiments.compare import compare, parse_seeds, table
 from sim2d.output.plots import plot_trajectories, write_batch_figures, write_figures
 from sim2d.output.render import RenderError, RenderOptions, render_video, video_times
 from sim2d.output.results import read_trajectory, read_world, write_run
 from sim2d.sim.simulation import simulate
-from sim2d.world.loading import WorldError, list_worlds, load_world
-
-HEADLINE = {
-    "consensus": ("iterations_to_consensus", "iterations_round4", "heading_spread",
-                  "min_separation", "max_speed"),
-    "formation": ("formation_error", "periods_to_form", "spacing_error", "min_separation",
-                  "max_speed"),
-}
+from sim2d.world.loading import WorldError, build_task, list_worlds, load_world
 
 
 class ArgumentError(Exception):
@@ -44,9 +37,14 @@ def _overrides(args: argparse.Namespace) -> list[str]:
     return sets
 
 
+def _load(args: argparse.Namespace):
+    """The world named on the command line, with its overrides and plugin files."""
+    return load_world(args.world, _overrides(args), args.plugin or ())
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     """Simulate a world headless and write its run directory."""
-    world = load_world(args.world, _overrides(args))
+    world = _load(args)
     out = Path(args.out) if args.out else Path("renders") / world.name
     quiet = args.quiet or not sys.stderr.isatty()
     with tqdm(total=world.run.periods, unit="period", desc=world.name, delay=2.0,
@@ -55,7 +53,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     write_run(result, out)
     print(f"{world.name}: {result.status}, {result.trajectory.periods} periods in "
           f"{result.wall_time:.2f} s -> {out}")
-    for key in HEADLINE["consensus" if world.task.kind == "consensus" else "formation"]:
+    for key in build_task(world).headline:
         print(f"  {key} = {result.metrics.get(key)}")
     code = 0
     if result.error:
@@ -105,7 +103,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     """Render finished run directories again (two: side by side) without simulating."""
     if len(args.runs) > 2:
         raise ArgumentError("render takes one run directory, or two to show side by side")
-    runs = [(read_world(Path(d)), read_trajectory(Path(d))) for d in args.runs]
+    runs = [(read_world(d), read_trajectory(d)) for d in args.runs]
     out = Path(args.out) if args.out else Path("renders") / f"{runs[0][0].name}.mp4"
     return _render(runs, out, args, " and ".join(args.runs))
 
@@ -129,16 +127,24 @@ def cmd_figures(args: argparse.Namespace) -> int:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    """Validate a world (and draw one deployment) without running it."""
-    from sim2d.sim.simulation import check_deployment
+    """Validate a world, build its first period, and check any plugin class it names."""
+    from sim2d.sim.checks import PluginCheckError, check_plugins
+    from sim2d.sim.simulation import Simulation
 
-    world = load_world(args.world, _overrides(args))
-    check_deployment(world)
+    world = _load(args)
+    Simulation(world).reset()
+    try:
+        checked = check_plugins(world)
+    except PluginCheckError as exc:
+        print(f"sim2d: {world.source}: {exc}", file=sys.stderr)
+        return 1
     joining = world.team_size - world.robots.count
     team = f"{world.robots.count}" + (f" + {joining} joining" if joining else "")
     print(f"ok: {world.name} ({team} x {world.robots.model}, "
           f"controller {world.controller.name}, {world.run.periods} periods of "
           f"{world.run.control_period:g} s)")
+    for line in checked:
+        print(f"  checked {line}")
     return 0
 
 
@@ -149,7 +155,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     with tqdm(total=2 * len(seeds), unit="run", desc="compare", disable=quiet, leave=False) as bar:
         try:
             report = compare(args.world, args.set or [], args.vs or [], seeds, args.metric,
-                             args.both or [], progress=lambda k: bar.update(k - bar.n))
+                             args.both or [], progress=lambda k: bar.update(k - bar.n),
+                             plugins=args.plugin or ())
         except RuntimeError as exc:
             print(f"sim2d: compare stopped: {exc}", file=sys.stderr)
             return 1
@@ -163,11 +170,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def cmd_batch(args: argparse.Namespace) -> int:
     """Every grid cell x seed of a world on Dask; rows as they arrive, a summary at the end."""
-    from sim2d.experiments.batch import CONVERGED, parse_grid, run_batch  # Dask is imported only for batches
+    from sim2d.experiments.batch import parse_grid, run_batch  # Dask is imported only for batches
+    from sim2d.tasks import converged_metrics
 
     seeds = parse_seeds(args.seeds)
     grid = parse_grid(args.grid or [])
-    load_world(args.world, args.set or [])  # a bad world or override fails here, once
+    load_world(args.world, args.set or [], args.plugin or ())  # a bad world or override fails here, once
     quiet = args.quiet or not sys.stderr.isatty()
     with tqdm(unit="run", desc="batch", disable=quiet) as bar:
         def progress(done: int, failed: int, total: int) -> None:
@@ -178,7 +186,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
         try:
             rows = run_batch(args.world, seeds, grid, args.out, args.set or [],
                              client=args.scheduler, workers=args.workers, csv=args.csv,
-                             keep_trajectories=args.keep_trajectories, progress=progress)
+                             keep_trajectories=args.keep_trajectories, progress=progress,
+                             plugins=args.plugin or ())
         except KeyboardInterrupt:
             print(f"sim2d: batch interrupted; finished rows are kept in {args.out} "
                   "(run the same command again to complete it)", file=sys.stderr)
@@ -189,7 +198,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
     for cell in summary["cells"]:
         label = " ".join(f"{k}={v}" for k, v in cell["cell"].items()) or "(world as is)"
         parts = [f"{cell['runs']} runs"]
-        for metric in CONVERGED:
+        for metric in converged_metrics():
             if metric in cell:
                 m = cell[metric]
                 spread = (f"median {m['median']:.4g} (p5-p95 {m['p5']:.4g}-{m['p95']:.4g})"
@@ -200,12 +209,17 @@ def cmd_batch(args: argparse.Namespace) -> int:
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    """List shipped worlds, controllers, robot models and weighting schemes."""
+    """List shipped worlds, controllers, robot models, tasks and weighting schemes."""
+    from sim2d.controllers import CONTROLLERS, SCHEMES
+    from sim2d.robots import MODELS
+    from sim2d.tasks import TASKS
+
     tables = {
         "worlds": list_worlds(),
-        "controllers": controllers.CONTROLLERS.names(),
-        "models": robots.MODELS.names(),
-        "schemes": controllers.SCHEMES.names(),
+        "controllers": CONTROLLERS.names(),
+        "models": MODELS.names(),
+        "tasks": TASKS.names(),
+        "schemes": SCHEMES.names(),
     }
     for name in [args.what] if args.what else tables:
         print(f"{name}:")
@@ -220,10 +234,15 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"sim2d {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
+    def plugin_arg(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("--plugin", action="append", metavar="FILE.py",
+                        help="a .py file whose classes the world may name as STEM:Class (repeatable)")
+
     def world_args(sp: argparse.ArgumentParser) -> None:
         sp.add_argument("world", help="world file, or the short name of a shipped world")
         sp.add_argument("--set", action="append", metavar="KEY=VALUE",
                         help="override a world key, e.g. --set controller.rule=vicsek")
+        plugin_arg(sp)
 
     def video_args(sp: argparse.ArgumentParser) -> None:
         sp.add_argument("--width", type=int, default=1280, help="video width, pixels")
@@ -274,6 +293,7 @@ def parser() -> argparse.ArgumentParser:
                      help="summary metric to compare (lower wins)")
     cmp.add_argument("--json", help="where to write the table (default renders/compare_WORLD.json)")
     cmp.add_argument("--quiet", action="store_true", help="no progress bar")
+    plugin_arg(cmp)
     cmp.set_defaults(func=cmd_compare)
 
     bat = sub.add_parser("batch", help="seed sweeps and parameter grids on Dask")
@@ -289,10 +309,11 @@ def parser() -> argparse.ArgumentParser:
     bat.add_argument("--keep-trajectories", action="store_true",
                      help="also keep every run directory under OUT/runs")
     bat.add_argument("--quiet", action="store_true", help="no progress bar")
+    plugin_arg(bat)
     bat.set_defaults(func=cmd_batch)
 
-    lst = sub.add_parser("list", help="list worlds, controllers, models, schemes")
-    lst.add_argument("what", nargs="?", choices=["worlds", "controllers", "models", "schemes"])
+    lst = sub.add_parser("list", help="list worlds, controllers, models, tasks, schemes")
+    lst.add_argument("what", nargs="?", choices=["worlds", "controllers", "models", "tasks", "schemes"])
     lst.set_defaults(func=cmd_list)
     return p
 

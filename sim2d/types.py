@@ -1,18 +1,27 @@
-"""Data that crosses the rooms of sim2d: robot specs, perceptions, commands (and `wrap`).
+"""The shared vocabulary of sim2d: robot specs, perceptions, commands, and the plugin protocols.
 
-This module is a leaf: it imports numpy and scipy's sparse array type only, so
-that `controllers/` and `robots/` can depend on it without depending on the
-engine.
+This module is a leaf: it imports numpy only (scipy's sparse array and the
+world types appear in annotations alone), so that `sim2d.controllers`,
+`sim2d.robots` and a plugin author's code can depend on it without loading
+the engine. The protocols say what a controller, a robot model and a task
+must provide; `missing_members` checks a class against one before anything
+is instantiated, and `sim2d.check_controller` / `sim2d.check_model` check a
+plugin's behaviour.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import inspect
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Generic, TypeVar
+from typing import TYPE_CHECKING, Any, ClassVar, Generic, Protocol, TypeVar, get_origin, runtime_checkable
 
 import numpy as np
-from scipy.sparse import csr_array
+
+if TYPE_CHECKING:
+    from scipy.sparse import csr_array
+
+    from sim2d.sim.recorder import Trajectory
 
 T = TypeVar("T")
 TWO_PI = 2.0 * np.pi
@@ -87,7 +96,11 @@ class BoundaryView:
 
 @dataclass(frozen=True)
 class TaskInfo:
-    """Task knowledge every robot is told (the same for all; no breach of locality)."""
+    """Task knowledge every robot is told (the same for all; no breach of locality).
+
+    `params` holds the task's own `[task]` parameters (the sweep's `spacing`
+    and `sweep_speed`, the corridor's `sweep_speed`), validated by the task.
+    """
 
     kind: str = "consensus"
     speed: float = 0.0  # constant speed for laws that steer heading only (m/s)
@@ -96,6 +109,21 @@ class TaskInfo:
     boundary_side: str | None = None  # "left" | "right": the side of B the team is on
     corridor_axis: tuple[tuple[float, float], tuple[float, float]] | None = None
     corridor_width: float | None = None
+    params: Mapping[str, Any] = field(default_factory=dict)
+
+    def landmark_frame(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """(L1, u, D): the first landmark, the unit vector toward the second, their distance."""
+        l1, l2 = (np.asarray(x, dtype=float) for x in self.landmarks[:2])
+        span = float(np.linalg.norm(l2 - l1))
+        return l1, (l2 - l1) / span, span
+
+    def corridor_frame(self) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """(m, l, d2, d1): the corridor direction m, its right normal l, and the walls at l . p = d."""
+        a, b = (np.asarray(x, dtype=float) for x in self.corridor_axis)
+        m = (b - a) / np.linalg.norm(b - a)
+        normal = np.array([m[1], -m[0]])
+        centre, half = float(normal @ a), self.corridor_width / 2
+        return m, normal, centre - half, centre + half
 
 
 @dataclass(frozen=True)
@@ -171,3 +199,109 @@ class Registry(Generic[T]):
     def names(self) -> list[str]:
         """Registered names, sorted."""
         return sorted(self._entries)
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """A decentralized law, called once per control period for every robot at once.
+
+    `__init__(**params)` takes the world's `[controller]` table (minus
+    `name`); `reset(n, rng)` is called once before period 0 with the run's
+    own generator; `step(perception) -> Command` once per period. Robot i's
+    command may depend only on row i of the perception and on the rows of the
+    robots that reach i by a message. `message` names what each robot sends
+    its neighbours; "neighbours" (its neighbour list) makes the law two-hop.
+    """
+
+    message: tuple[str, ...]
+
+    def reset(self, n: int, rng: np.random.Generator) -> None:
+        """Forget every state of a previous run."""
+
+    def step(self, perception: Perception) -> Command:
+        """The command of every robot for this period."""
+
+
+@runtime_checkable
+class Coordinating(Protocol):
+    """A controller with coordination variables: the (n,) values after its last step.
+
+    `circular` says whether they are angles, compared circularly by the metrics.
+    """
+
+    coordination: np.ndarray | None
+    circular: bool
+
+
+@runtime_checkable
+class WeightMatrixSource(Protocol):
+    """A linear law that exposes the sparse n x n weight matrix W of its last step."""
+
+    weight_matrix: csr_array | None
+
+
+@runtime_checkable
+class RobotModel(Protocol):
+    """How a command becomes motion, for every robot of a team at once.
+
+    Built as `Model(spec, poses, space)`; `physical` says whether it lives in
+    a pymunk space (then `space` is the run's, else None). `advance` holds a
+    command for one control period of `substeps` physics steps and returns
+    the states at j T / samples inside it, 0 < j < samples. Robots not yet
+    present (`set_present`) must touch nothing.
+    """
+
+    physical: ClassVar[bool]
+
+    def state(self) -> RobotState:
+        """Positions, headings, forward speeds and turn rates of every robot now."""
+
+    def advance(self, command: Command, alive: np.ndarray, T: float, substeps: int,
+                samples: int = 1) -> list[RobotState]:
+        """Hold `command` for one control period."""
+
+    def set_present(self, present: np.ndarray) -> None:
+        """Which robots take part in contacts (those that have joined)."""
+
+
+@runtime_checkable
+class Task(Protocol):
+    """A coverage problem: what a world asks of the team and how a run of it is measured.
+
+    Built as `Task(world)`, which validates the task's own `[task]`
+    parameters and what the task needs of the world (raising
+    `sim2d.world.schema.WorldCheckError` naming the key). `params` is what
+    every robot is told (`TaskInfo.params`); `targets(position)` each alive
+    robot's target point this period (None for tasks without one);
+    `metrics(trajectory, physical)` the task's numbers of a run. `headline`
+    names the metrics the command line prints, `converged` the metric that
+    counts a run as converged (None when the run never converges).
+    """
+
+    headline: ClassVar[tuple[str, ...]]
+    converged: ClassVar[str]
+    params: Mapping[str, Any]
+
+    def targets(self, position: np.ndarray) -> np.ndarray | None:
+        """(m, 2) target points of the m robots at `position`, or None."""
+
+    def metrics(self, trajectory: Trajectory, physical: bool) -> dict[str, Any]:
+        """The task's metrics of a recorded run."""
+
+
+def missing_members(cls: type, protocol: type) -> list[str]:
+    """The methods and class variables of `protocol` that class `cls` lacks (sorted).
+
+    Instance attributes a protocol declares (such as a controller's `message`)
+    exist only once the class is instantiated; `sim2d.check_controller`
+    checks those.
+    """
+    wanted = set()
+    for base in protocol.__mro__:
+        if base in (object, Protocol, Generic) or not getattr(base, "_is_protocol", False):
+            continue
+        wanted |= {name for name, value in vars(base).items()
+                   if not name.startswith("_") and inspect.isfunction(value)}
+        wanted |= {name for name, hint in vars(base).get("__annotations__", {}).items()
+                   if "ClassVar" in str(hint) or get_origin(hint) is ClassVar}
+    return sorted(name for name in wanted if not hasattr(cls, name))

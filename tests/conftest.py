@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import tomllib
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -12,6 +13,7 @@ from sim2d.world.loading import validate_world, worlds_dir
 from sim2d.world.schema import World
 
 WORLDS = worlds_dir()
+FAULTY = Path(__file__).parent / "faulty.py"  # controllers that misbehave, named faulty:Class
 
 
 def shipped_doc(name: str) -> dict[str, Any]:
@@ -20,8 +22,8 @@ def shipped_doc(name: str) -> dict[str, Any]:
 
 
 def make_world(doc: dict[str, Any], name: str = "test") -> World:
-    """A validated World from a raw document (source 'test.toml')."""
-    return validate_world(copy.deepcopy(doc), "test.toml", name)
+    """A validated World from a raw document (source 'test.toml'), which may name `faulty:Class`."""
+    return validate_world(copy.deepcopy(doc), "test.toml", name, [FAULTY])
 
 
 SMALL = {

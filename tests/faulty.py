@@ -1,4 +1,4 @@
-"""Controllers that misbehave on purpose, loaded by tests as `tests.faulty:Class`."""
+"""Controllers that misbehave on purpose: a plugin file the tests name, its classes `faulty:Class`."""
 
 from __future__ import annotations
 
@@ -9,6 +9,8 @@ from sim2d.types import Command, Perception
 
 class NanAtPeriod:
     """Commands heading 0 until period `at`, then NaN for robot `robot`."""
+
+    message = ("nothing",)
 
     def __init__(self, at: int = 3, robot: int = 2) -> None:
         self.at, self.robot = at, robot
@@ -36,6 +38,8 @@ class RaisesAtPeriod(NanAtPeriod):
 
 class FailsForSomeSeeds:
     """Raises in reset for about half of the seeds (the run's own generator decides)."""
+
+    message = ("nothing",)
 
     def __init__(self, **params: object) -> None:
         self.params = params

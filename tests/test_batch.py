@@ -15,6 +15,7 @@ from distributed import LocalCluster
 
 from sim2d import load_world, simulate
 from sim2d.experiments.batch import run_batch
+from tests.conftest import FAULTY
 
 WORLD = "consensus_random_66"
 SET = ["run.duration=15"]  # 30 periods: most runs reach consensus
@@ -71,7 +72,7 @@ def test_an_explicit_local_cluster_gives_the_identical_table(local_default, tmp_
 
 def test_runs_that_raise_are_error_rows_and_the_batch_goes_on(tmp_path):
     rows = run_batch(WORLD, list(range(10)), None, tmp_path,
-                     [*SET, "controller.name=tests.faulty:FailsForSomeSeeds"], workers=2)
+                     [*SET, "controller.name=faulty:FailsForSomeSeeds"], workers=2, plugins=[FAULTY])
     errors = [r for r in rows if r["status"] != "ok"]
     assert 0 < len(errors) < 10
     assert all("this seed fails on purpose" in r["status"] for r in errors)

@@ -8,6 +8,7 @@ import stat
 import pytest
 
 from sim2d.cli import main
+from tests.conftest import FAULTY
 
 
 def test_run_writes_summary_trajectory_and_picture(tmp_path, capsys):
@@ -53,7 +54,7 @@ def test_check_and_list(capsys):
 def test_a_fault_keeps_results_and_exits_1(tmp_path, capsys):
     out = tmp_path / "run"
     code = main(["run", "consensus_random_66", "--out", str(out), "--quiet",
-                 "--set", "controller={name = 'tests.faulty:NanAtPeriod', at = 2}",
+                 "--set", "controller={name = 'faulty:NanAtPeriod', at = 2}", "--plugin", str(FAULTY),
                  "--set", "run.duration=5"])
     assert code == 1
     assert json.loads((out / "summary.json").read_text())["status"] == "error"

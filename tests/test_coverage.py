@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from sim2d import load_world, simulate
-from sim2d.sim.space import WALL_RADIUS
-from sim2d.tasks.formation import corridor_frame
+from sim2d.world.geometry import WALL_RADIUS
+from sim2d.world.loading import build_task
 from tests import goldens
 
 CASES = [(w, m, k) for w in goldens.coverage_worlds() for m, k in goldens.configurations(w)]
@@ -105,7 +105,7 @@ def test_barrier_jump_to_the_midpoint_swaps_the_order_and_fails():
 def test_corridor_robots_stay_inside_and_space_evenly(model):
     world = load_world("corridor_sweep", [f"robots.model={model}"])
     traj = simulate(world).trajectory
-    _, normal, d2, d1 = corridor_frame(world)
+    _, normal, d2, d1 = build_task(world).info.corridor_frame()
     q = traj.position @ normal
     margin = world.robots.radius + WALL_RADIUS - 0.015 if model == "diff_drive" else 0.0
     assert (q > d2 + margin).all() and (q < d1 - margin).all()
@@ -119,7 +119,7 @@ def test_a_failure_in_the_middle_splits_a_chain_wider_than_the_radio_range():
     reformed = simulate(load_world("sweep_failure")).metrics
     assert reformed["formation_error_before_event"] < 1e-5
     assert reformed["periods_to_reform"] is not None and reformed["formation_error"] < 1e-6
-    split = simulate(load_world("sweep_failure", ["controller.spacing=1.5"])).metrics
+    split = simulate(load_world("sweep_failure", ["task.spacing=1.5"])).metrics
     assert split["periods_to_reform"] is None and split["formation_error"] > 1.0
 
 

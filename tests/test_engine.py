@@ -40,7 +40,7 @@ def test_trajectory_arrays_have_the_documented_shapes(small_doc):
 
 
 def test_non_finite_command_stops_the_run_and_keeps_what_was_computed(small_doc, tmp_path):
-    small_doc["controller"] = {"name": "tests.faulty:NanAtPeriod", "at": 3, "robot": 2}
+    small_doc["controller"] = {"name": "faulty:NanAtPeriod", "at": 3, "robot": 2}
     result = simulate(make_world(small_doc))
     assert result.status == "error"
     assert "non-finite heading (nan) for robot 2 at period 3" in result.error
@@ -52,7 +52,7 @@ def test_non_finite_command_stops_the_run_and_keeps_what_was_computed(small_doc,
 
 
 def test_a_raising_controller_keeps_the_run(small_doc):
-    small_doc["controller"] = {"name": "tests.faulty:RaisesAtPeriod", "at": 4}
+    small_doc["controller"] = {"name": "faulty:RaisesAtPeriod", "at": 4}
     result = simulate(make_world(small_doc))
     assert result.status == "error"
     assert result.error == "RuntimeError at period 4: sensor driver crashed"

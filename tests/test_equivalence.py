@@ -1,6 +1,6 @@
 """The vectorised controllers against plain per-robot references, one robot at a time.
 
-Each reference below is written from the law's statement (ALGORITHMS.md),
+Each reference below is written from the law's statement (docs/algorithms.md),
 for robot i alone, from its own row and its neighbours' rows only. Random
 perceptions include robots with no neighbours and robots at the boundary;
 continuous random data keep clear of branch ties (a neighbour at exactly
@@ -11,6 +11,7 @@ separately at the end of this file.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -24,7 +25,8 @@ T = 1.0
 R_C = 1.5
 SENSOR = BoundarySensor([(0.0, -20.0), (0.0, 20.0)], boundary_range=1.5)
 TASK = TaskInfo(speed=0.3, heading_steps=20, landmarks=((0.0, 0.0), (6.0, 1.0)),
-                boundary_side="right", corridor_axis=((0.0, 3.0), (6.0, 4.0)), corridor_width=6.0)
+                boundary_side="right", corridor_axis=((0.0, 3.0), (6.0, 4.0)), corridor_width=6.0,
+                params={"spacing": 1.0, "sweep_speed": 0.05})
 
 
 def random_perception(seed: int, n: int = 25) -> Perception:
@@ -140,11 +142,11 @@ def test_quantized(rule, bias, mean, seed):
 
 # ---- sweep -----------------------------------------------------------------------------------
 
-D, V0 = 1.0, 0.05
+D, V0 = TASK.params["spacing"], TASK.params["sweep_speed"]
 
 
 def sweep_reference(p: Perception, i: int, weights: str, rule: str) -> tuple[float, float]:
-    """ALGORITHMS.md 4 for robot i, literally."""
+    """docs/algorithms.md, "Sweep", for robot i, literally."""
     s = p.position
     phi = p.heading
     view = p.boundary
@@ -220,8 +222,7 @@ def sweep_reference(p: Perception, i: int, weights: str, rule: str) -> tuple[flo
 def test_sweep(weights, rule, seed):
     p = random_perception(seed)
     assert p.boundary.detected.sum() >= 3  # some robots sense the boundary
-    cmd = command_of("sweep", {"spacing": D, "sweep_speed": V0, "weights": weights,
-                               "boundary_rule": rule}, p)
+    cmd = command_of("sweep", {"weights": weights, "boundary_rule": rule}, p)
     for i in range(p.n):
         speed, heading = sweep_reference(p, i, weights, rule)
         assert cmd.speed[i] == pytest.approx(speed, abs=1e-9), i
@@ -260,7 +261,7 @@ def test_barrier(gain, seed):
 @pytest.mark.parametrize("seed", range(3))
 def test_corridor(seed):
     p = random_perception(seed)
-    cmd = command_of("corridor", {"sweep_speed": V0}, p)
+    cmd = command_of("corridor", {}, p)
     a, b = (np.array(x) for x in TASK.corridor_axis)
     m = (b - a) / np.linalg.norm(b - a)
     normal = np.array([m[1], -m[0]])
@@ -285,14 +286,15 @@ def test_ties_a_neighbour_at_the_same_q_is_on_neither_side_and_zero_speed_keeps_
     alive = np.ones(2, dtype=bool)
     p = Perception(k=0, t=0.0, T=T, position=pos, heading=np.full(2, math.pi / 2),
                    speed=np.zeros(2), alive=alive, neighbours=disk_graph(pos, alive, R_C),
-                   boundary=SENSOR.view(pos, alive), task=TASK)
-    cmd = command_of("sweep", {"spacing": D, "sweep_speed": 0.0}, p)
+                   boundary=SENSOR.view(pos, alive), task=replace(TASK, params={"spacing": D, "sweep_speed": 0.0}))
+    cmd = command_of("sweep", {}, p)
     # q = s . e_L = x for theta = pi/2: equal q, so each has no neighbour on either side (Q = q_i)
     # and C = c_ii + (mean of the along-track coordinates - own): the two move toward each other
     assert cmd.speed == pytest.approx([0.5, 0.5])
     assert cmd.heading == pytest.approx([math.pi / 2, -math.pi / 2])
     still = Perception(k=0, t=0.0, T=T, position=pos[:1], heading=np.array([math.pi / 2]),
                        speed=np.zeros(1), alive=alive[:1], neighbours=disk_graph(pos[:1], alive[:1], R_C),
-                       boundary=SENSOR.view(pos[:1], alive[:1]), task=TASK)
-    lone = command_of("sweep", {"spacing": 3.0, "sweep_speed": 0.0}, still)
+                       boundary=SENSOR.view(pos[:1], alive[:1]),
+                       task=replace(TASK, params={"spacing": 3.0, "sweep_speed": 0.0}))
+    lone = command_of("sweep", {}, still)
     assert lone.speed[0] == 0.0 and lone.heading[0] == math.pi / 2  # v = 0: heading Theta

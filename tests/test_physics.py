@@ -12,9 +12,9 @@ from hypothesis import strategies as st
 from sim2d.robots.diff_drive import DiffDrive
 from sim2d.robots.ideal_unicycle import IdealUnicycle
 from sim2d.robots.limits import saturate, snap_heading
-from sim2d.sim.space import WALL_RADIUS, build_space
+from sim2d.sim.space import build_space
 from sim2d.types import Command, RobotSpec, wrap
-from sim2d.world.geometry import Walls
+from sim2d.world.geometry import WALL_RADIUS, Walls
 
 DT = 1.0 / 60.0
 SPEC = RobotSpec(v_max=0.8, w_max=1.5)

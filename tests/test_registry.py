@@ -1,4 +1,4 @@
-"""Registries and folders stay in sync; names are unique."""
+"""Registries and folders stay in sync; names are unique; every module imports first without a cycle."""
 
 from __future__ import annotations
 
@@ -7,10 +7,12 @@ import inspect
 import pkgutil
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
-from sim2d import controllers, robots
+import sim2d
+from sim2d import controllers, robots, tasks
 from sim2d.types import Registry
 
 
@@ -41,6 +43,12 @@ def test_every_weighting_scheme_is_registered():
     assert classes_with(controllers, "weights") == registered(controllers.SCHEMES)
 
 
+def test_every_task_module_is_registered():
+    found = {cls for cls in classes_with(tasks, "metrics") if cls.__module__.split(".")[-1]
+             not in ("base", "formation")}  # the shared bases are not tasks
+    assert found == registered(tasks.TASKS)
+
+
 def test_duplicate_names_are_errors():
     reg: Registry[type] = Registry("thing")
     reg.register("a")(int)
@@ -50,6 +58,32 @@ def test_duplicate_names_are_errors():
         reg.get("b")
 
 
-@pytest.mark.parametrize("module", ["robots.diff_drive", "robots.limits", "controllers.sweep", "sim2d.types"])
-def test_every_room_imports_first_without_a_cycle(module):
-    subprocess.run([sys.executable, "-c", f"import {module}"], check=True)
+def all_modules() -> list[str]:
+    names = ["sim2d"]
+    for info in pkgutil.walk_packages(sim2d.__path__, "sim2d."):
+        names.append(info.name)
+    return sorted(names)
+
+
+def test_every_module_imports_first_without_a_cycle():
+    """Each module first in a fresh interpreter, then every other one: no partially initialised module."""
+    modules = all_modules()
+    assert {"sim2d.controllers.sweep", "sim2d.robots.diff_drive", "sim2d.sim.simulation",
+            "sim2d.tasks.sweep", "sim2d.cli"} <= set(modules)
+    rest = "; ".join(f"import {m}" for m in modules)
+
+    def first(module: str) -> tuple[str, int, str]:
+        run = subprocess.run([sys.executable, "-c", f"import {module}; {rest}"],
+                             capture_output=True, text=True)
+        return module, run.returncode, run.stderr[-400:]
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        failed = [r for r in pool.map(first, modules) if r[1] != 0]
+    assert not failed, failed
+
+
+def test_the_package_face_and_the_types_load_no_heavy_dependency():
+    code = ("import sys, sim2d, sim2d.types; "
+            "heavy = [m for m in ('pymunk', 'shapely', 'scipy', 'pydantic') if m in sys.modules]; "
+            "assert not heavy, heavy; sim2d.Simulation; assert 'pymunk' in sys.modules")
+    subprocess.run([sys.executable, "-c", code], check=True)

@@ -11,7 +11,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from sim2d.sim.simulation import check_deployment
+from sim2d.sim.simulation import initial_poses, run_rngs
 from sim2d.world.angles import parse_angle
 from sim2d.world.loading import (
     WorldError,
@@ -24,10 +24,15 @@ from sim2d.world.loading import (
 from tests.conftest import WORLDS, make_world, shipped_doc
 
 
+def deployment(world):
+    """The start poses a run of `world` would use."""
+    return initial_poses(world, run_rngs(world)[0])
+
+
 def error_of(doc: dict[str, Any]) -> str:
     with pytest.raises(WorldError) as info:
         w = make_world(doc)
-        check_deployment(w)
+        deployment(w)
     return str(info.value)
 
 
@@ -35,7 +40,7 @@ def error_of(doc: dict[str, Any]) -> str:
 def test_shipped_worlds_load(name):
     world = load_world(name)
     assert world.name == name
-    assert check_deployment(world).shape == (world.team_size, 3)
+    assert deployment(world).shape == (world.team_size, 3)
 
 
 def test_world_by_path_and_by_name_agree():
@@ -106,7 +111,7 @@ def test_explicit_poses_must_match_count(small_doc):
     small_doc["robots"]["count"] = 2
     assert make_world(small_doc).robots.deploy.poses[1][2] == pytest.approx(math.pi / 2)
     small_doc["robots"]["deploy"] = {"poses": [[0, 0], [1, 0, 0.5]], "heading": [1.0, 2.0]}
-    poses = check_deployment(make_world(small_doc))
+    poses = deployment(make_world(small_doc))
     assert 1.0 <= poses[0, 2] <= 2.0 and poses[1, 2] == 0.5  # [x, y] draws a heading
 
 
@@ -162,7 +167,7 @@ keys = st.sampled_from(["run", "robots", "network", "controller", "task", "arena
 def _assert_clean(doc: Any) -> None:
     try:
         world = validate_world(doc, "fuzz.toml")
-        check_deployment(world)
+        deployment(world)
     except WorldError as exc:
         assert str(exc).startswith("fuzz.toml")
 

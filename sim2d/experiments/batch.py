@@ -26,12 +26,11 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
+from sim2d.experiments.stats import percentiles
+from sim2d.tasks import converged_metrics, headline_metrics
 from sim2d.world.loading import WorldError, apply_override, parse_override, resolve_world, validate_world
 
 ROWS = "rows.jsonl"
-CONVERGED = ("iterations_to_consensus", "periods_to_form")
 
 
 def parse_grid(items: list[str]) -> dict[str, list[Any]]:
@@ -51,7 +50,7 @@ def run_key(cell: dict[str, Any], seed: int, overrides: list[str]) -> str:
 
 
 def run_one(text: str, source: str, name: str, overrides: list[str], cell: dict[str, Any],
-            seed: int, keep: str | None) -> dict[str, Any]:
+            seed: int, keep: str | None, plugins: tuple[str, ...] = ()) -> dict[str, Any]:
     """Run one grid cell and seed; the row of the results table (never raises)."""
     from sim2d.output.results import write_run
     from sim2d.sim.simulation import simulate
@@ -66,7 +65,7 @@ def run_one(text: str, source: str, name: str, overrides: list[str], cell: dict[
         for key, value in cell.items():
             apply_override(doc, key, copy.deepcopy(value))
         apply_override(doc, "run.seed", seed)
-        result = simulate(validate_world(doc, source, name))
+        result = simulate(validate_world(doc, source, name, plugins))
         if result.status != "ok":
             row["status"] = result.error
         row |= result.metrics
@@ -94,28 +93,20 @@ def _done_rows(out: Path) -> dict[str, dict[str, Any]]:
     return rows
 
 
-def _percentiles(values: list[float]) -> dict[str, float | None]:
-    if not values:
-        return {"median": None, "p5": None, "p95": None}
-    return {name: float(np.percentile(values, q)) for name, q in (("median", 50), ("p5", 5),
-                                                                  ("p95", 95))}
-
-
 def summarise_cells(rows: list[dict[str, Any]], grid: dict[str, list[Any]]) -> list[dict[str, Any]]:
-    """Per grid cell: runs, failed runs, converged runs, and the spread of the main metrics."""
+    """Per grid cell: runs, failed runs, converged runs, and the spread of the tasks' headline metrics."""
     cells = []
     for values in itertools.product(*grid.values()) if grid else [()]:
         cell = dict(zip(grid, values, strict=True))
         mine = [r for r in rows if all(r.get(f"grid.{k}") == v for k, v in cell.items())]
         ok = [r for r in mine if r["status"] == "ok"]
         entry: dict[str, Any] = {"cell": cell, "runs": len(mine), "failed": len(mine) - len(ok)}
-        for metric in CONVERGED:
+        for metric in headline_metrics():
             if any(metric in r for r in ok):
                 got = [r[metric] for r in ok if r.get(metric) is not None]
-                entry[f"converged ({metric})"] = len(got)
-                entry[metric] = _percentiles(got)
-        if any("formation_error" in r for r in ok):
-            entry["formation_error"] = _percentiles([r["formation_error"] for r in ok])
+                if metric in converged_metrics():
+                    entry[f"converged ({metric})"] = len(got)
+                entry[metric] = percentiles(got)
         cells.append(entry)
     return cells
 
@@ -137,16 +128,20 @@ def run_batch(world: str | Path, seeds: list[int], grid: dict[str, list[Any]] | 
               out: str | Path = "renders/batch", overrides: list[str] = (),
               client: Any = None, workers: int | None = None, csv: bool = False,
               keep_trajectories: bool = False,
-              progress: Callable[[int, int, int], None] | None = None) -> list[dict[str, Any]]:
+              progress: Callable[[int, int, int], None] | None = None,
+              plugins: tuple[str, ...] | list[str] = ()) -> list[dict[str, Any]]:
     """Run every grid cell x seed on Dask; the rows of the results table, in grid-then-seed order.
 
     `client`: a `distributed.Client` (or a scheduler address); None starts a
     local cluster with `workers` single-threaded workers (default: one per
     core). `progress(done, failed, total)` is called as rows arrive.
+    `plugins` are .py files the world may name classes from (each worker
+    loads them).
     """
     from distributed import Client, LocalCluster, as_completed
 
     path = resolve_world(world)
+    plugins = tuple(str(Path(p).resolve()) for p in plugins)
     text = path.read_text(encoding="utf-8")
     grid = dict(grid or {})
     out = Path(out)
@@ -171,7 +166,7 @@ def run_batch(world: str | Path, seeds: list[int], grid: dict[str, list[Any]] | 
     elif isinstance(client, str):
         client = Client(client)
     try:
-        futures = [client.submit(run_one, text, str(path), path.stem, overrides, c, s, keep,
+        futures = [client.submit(run_one, text, str(path), path.stem, overrides, c, s, keep, plugins,
                                  pure=False, retries=2) for c, s in todo]
         with (out / ROWS).open("a", encoding="utf-8") as log:
             for future in as_completed(futures):

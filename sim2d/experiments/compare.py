@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from sim2d.experiments.stats import percentiles
 from sim2d.sim.simulation import simulate
 from sim2d.world.loading import WorldError, load_world
 
@@ -37,11 +38,8 @@ def parse_seeds(text: str) -> list[int]:
 
 def summarise(values: list[float | None]) -> dict[str, Any]:
     """Count, reached, median, p5 and p95 of the runs that reached."""
-    got = np.array([v for v in values if v is not None], dtype=float)
-    stats: dict[str, Any] = {"runs": len(values), "reached": len(got)}
-    for name, q in (("median", 50), ("p5", 5), ("p95", 95)):
-        stats[name] = float(np.percentile(got, q)) if len(got) else None
-    return stats
+    got = [v for v in values if v is not None]
+    return {"runs": len(values), "reached": len(got), **percentiles(got)}
 
 
 def paired(a: list[float | None], b: list[float | None]) -> dict[str, Any]:
@@ -69,9 +67,10 @@ def paired(a: list[float | None], b: list[float | None]) -> dict[str, Any]:
 
 def compare(world_ref: str, a: list[str], b: list[str], seeds: list[int],
             metric: str = "iterations_to_consensus", common: list[str] = (),
-            progress: Callable[[int], None] | None = None) -> dict[str, Any]:
+            progress: Callable[[int], None] | None = None,
+            plugins: tuple[str, ...] | list[str] = ()) -> dict[str, Any]:
     """Run every seed under overrides `common + a` and `common + b`; the comparison as a dict."""
-    worlds = [load_world(world_ref, [*common, *overrides]) for overrides in (a, b)]
+    worlds = [load_world(world_ref, [*common, *overrides], plugins) for overrides in (a, b)]
     values: list[list[float | None]] = [[], []]
     done = 0
     for seed in seeds:

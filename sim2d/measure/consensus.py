@@ -1,10 +1,14 @@
-"""Numbers computed from a recorded trajectory (ALGORITHMS.md 1.4 and 7)."""
+"""Task-independent numbers of a recorded run: spreads, consensus counts, separation, limits reached.
+
+See docs/algorithms.md, "Metrics".
+"""
 
 from __future__ import annotations
 
 import numpy as np
 from scipy.spatial import cKDTree
 
+from sim2d.measure.series import settles_below
 from sim2d.sim.recorder import Trajectory
 
 
@@ -40,11 +44,7 @@ def spread_series(values: np.ndarray, alive: np.ndarray, circular: bool) -> np.n
 def iterations_to_consensus(values: np.ndarray, alive: np.ndarray, tol: float,
                             circular: bool = False) -> int | None:
     """First period k from which the spread stays below `tol` to the end; None if never."""
-    above = np.flatnonzero(spread_series(values, alive, circular) >= tol)
-    if len(above) == 0:
-        return 0
-    k = int(above[-1]) + 1
-    return k if k < len(values) else None
+    return settles_below(spread_series(values, alive, circular), tol)
 
 
 def iterations_round4(values: np.ndarray, alive: np.ndarray) -> int | None:

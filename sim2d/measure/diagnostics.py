@@ -1,4 +1,4 @@
-"""Consensus diagnostics of a linear rule (report chapter 6; ALGORITHMS.md 3).
+"""Consensus diagnostics of a linear rule (report chapter 6; docs/algorithms.md, "Diagnostics").
 
 For the weight matrices W(1), W(2), ... of a run, the product
 P(k) = W(k) ... W(1) tells whether consensus happens: it tends to a rank-one
@@ -15,7 +15,7 @@ of W (SLEM(E W)): consensus over i.i.d. random W with a positive diagonal
 entry holds iff it is below 1 (Tahbaz-Salehi & Jadbabaie 2008).
 
 P is dense: the diagnostics are meant for teams up to a few hundred robots
-(MAX_ROBOTS); a larger world asking for them is an error.
+(`sim2d.world.schema.MAX_DIAGNOSED_ROBOTS`); a larger world asking for them is an error.
 """
 
 from __future__ import annotations
@@ -23,7 +23,6 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.distance import pdist
 
-MAX_ROBOTS = 500
 RANK_TOL = 1e-6
 KAPPA_CONSENSUS = 1e-6
 

@@ -142,14 +142,12 @@ def write_figures(world: World, traj: Trajectory, out: Path, fmt: str = "png",
     return paths
 
 
-BATCH_METRICS = ("iterations_to_consensus", "iterations_round4", "periods_to_form",
-                 "formation_error")
-
-
 def write_batch_figures(batch_dir: Path, out: Path, fmt: str = "png",
                         size: tuple[int, int] = (900, 700)) -> list[Path]:
-    """A box plot per metric over the grid cells of a batch (runs that reached it), plus counts."""
+    """A box plot per headline metric of the tasks over the grid cells of a batch, with counts."""
     import pyarrow.parquet as pq
+
+    from sim2d.tasks import headline_metrics
 
     rows = pq.read_table(Path(batch_dir) / "results.parquet").to_pylist()
     grid_keys = sorted(k for k in rows[0] if k.startswith("grid."))
@@ -159,7 +157,7 @@ def write_batch_figures(batch_dir: Path, out: Path, fmt: str = "png",
         cells.setdefault(label, []).append(r)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    for metric in BATCH_METRICS:
+    for metric in headline_metrics():
         if not any(r.get(metric) is not None for r in rows):
             continue
         data = [[r[metric] for r in group if r["status"] == "ok" and r.get(metric) is not None]
@@ -170,8 +168,7 @@ def write_batch_figures(batch_dir: Path, out: Path, fmt: str = "png",
         ax.set_xticks(range(1, len(cells) + 1), [
             f"{label}\n{len(d)}/{len(group)} reached"
             for label, d, group in zip(cells, data, cells.values(), strict=True)], fontsize=8)
-        unit = " (m)" if metric == "formation_error" else " (control periods)"
-        ax.set_ylabel(metric + unit)
+        ax.set_ylabel(metric)
         ax.set_title(f"{Path(batch_dir).name}: {metric} per grid cell")
         ax.grid(alpha=0.3, axis="y")
         fig.tight_layout()

@@ -7,9 +7,9 @@ stream to imageio's writer one at a time: memory stays flat with run length.
 
 What a frame shows: walls, boundaries, the corridor, landmarks, obstacles;
 each robot as a disc of its true radius with a heading line; fading trails;
-optionally the communication links (the disk graph of R_c, or the fixed
-topology, of the recorded positions: dropped links are not recorded) and
-communication circles; for formation tasks each robot's target point; a
+optionally each period's communication links as the run recorded them
+(after dropout) and communication circles; for formation tasks each alive
+robot's target point as recorded; a
 title with the world, controller, weighting and the clock. Failed robots are
 drawn grey with a cross; robots that have not joined yet are not drawn.
 Frames are looked up by simulated time in the finest states recorded: the
@@ -30,9 +30,7 @@ from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.figure import Figure
 
 from sim2d.output.plots import draw_world
-from sim2d.sim.network import disk_graph, fixed_graph
 from sim2d.sim.recorder import Trajectory
-from sim2d.tasks.formation import targets
 from sim2d.world.events import arrival_periods
 from sim2d.world.schema import World
 
@@ -151,7 +149,7 @@ class RunDrawer:
     """The artists of one run on one axes, created once and updated in place."""
 
     def __init__(self, world: World, traj: Trajectory, options: RenderOptions, ax) -> None:
-        self.world, self.options, self.ax = world, options, ax
+        self.world, self.options, self.ax, self.traj = world, options, ax, traj
         self.samples = Samples.of(traj)
         fig = ax.figure
         box = ax.get_position()
@@ -181,9 +179,6 @@ class RunDrawer:
         if options.ranges:
             ax.add_collection(self.ranges)
         self.title = ax.set_title("", fontsize=max(6.0, min(11.0, fig.bbox.width / 110)))
-        adjacency = world.network.adjacency
-        self.links_fixed = (None if adjacency is None
-                            else np.nonzero(np.triu(np.asarray(adjacency), 1)))
 
     def _label(self, i: int) -> str:
         c = self.world.controller
@@ -196,11 +191,12 @@ class RunDrawer:
         """Move every artist to the last recorded state at or before `time` (s)."""
         samples, opts = self.samples, self.options
         i = samples.row(time)
+        period = i // samples.per_period
         xlim, ylim = self.camera.limits(i)
         self.ax.set_xlim(*xlim)
         self.ax.set_ylim(*ylim)
         pos, alive, heading = samples.position[i], samples.alive[i], samples.heading[i]
-        here = self.arrives <= i // samples.per_period  # robots that have not joined are not drawn
+        here = self.arrives <= period  # robots that have not joined are not drawn
         r = self.world.robots.radius
         colours = np.where(alive[:, None], self.colours, FAILED_COLOUR)
         self.discs.set_offsets(pos)
@@ -221,15 +217,13 @@ class RunDrawer:
             self.trails.set_segments(seg)
             self.trails.set_color(rgba)
         if opts.links:
-            graph = (fixed_graph(self.links_fixed, alive) if self.links_fixed is not None
-                     else disk_graph(pos, alive, self.world.comm_range))
-            rows = np.repeat(np.arange(len(pos)), np.diff(graph.indptr))
-            upper = rows < graph.indices
-            self.links.set_segments(np.stack([pos[rows[upper]], pos[graph.indices[upper]]], axis=1))
+            links = self.traj.period_links(period)
+            self.links.set_segments(np.stack([pos[links[:, 0]], pos[links[:, 1]]], axis=1))
         if opts.ranges:
             self.ranges.set_offsets(pos)
-        if self.world.task.kind != "consensus" and alive.any():
-            self.goals.set_offsets(targets(self.world, pos[alive]))
+        if self.traj.target is not None:
+            goal = self.traj.target[period]
+            self.goals.set_offsets(goal[~np.isnan(goal[:, 0])])
         self.title.set_text(self._label(i))
 
 

@@ -1,4 +1,4 @@
-"""A run directory: `summary.json` and `trajectory.npz` (DESIGN.md, "Results")."""
+"""A run directory: `summary.json` and `trajectory.npz` (docs/architecture.md, "Run folders")."""
 
 from __future__ import annotations
 
@@ -41,6 +41,8 @@ def summary(result: RunResult) -> dict[str, Any]:
         "seed": world.run.seed,
         "controller": {"name": world.controller.name, **world.controller.params},
         "robot_model": world.robots.model,
+        "task": world.task.kind,
+        "plugins": list(world.plugins),
         "robot_count": world.team_size,
         "periods": world.run.periods,
         "control_period": world.run.control_period,
@@ -48,7 +50,7 @@ def summary(result: RunResult) -> dict[str, Any]:
         "wall_time": result.wall_time,
         "versions": versions(),
         "metrics": result.metrics,
-        "world_config": world.model_dump(mode="json", exclude={"name", "source"}),
+        "world_config": world.model_dump(mode="json", exclude={"name", "source", "plugins"}),
     }
 
 
@@ -58,8 +60,9 @@ def _atomic_write(path: Path, write: Any) -> None:
     os.replace(tmp, path)
 
 
-def write_run(result: RunResult, out: Path) -> None:
+def write_run(result: RunResult, out: str | Path) -> None:
     """Write `trajectory.npz` then `summary.json` into `out` (created if needed)."""
+    out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     arrays = result.trajectory.arrays()
 
@@ -72,7 +75,7 @@ def write_run(result: RunResult, out: Path) -> None:
     _atomic_write(out / "summary.json", lambda tmp: tmp.write_text(text + "\n", encoding="utf-8"))
 
 
-def read_trajectory(run_dir: Path) -> Trajectory:
+def read_trajectory(run_dir: str | Path) -> Trajectory:
     """The Trajectory stored in a run directory."""
     with np.load(Path(run_dir) / "trajectory.npz") as data:
         fields = {k: data[k] for k in data.files}
@@ -80,12 +83,17 @@ def read_trajectory(run_dir: Path) -> Trajectory:
     return Trajectory(**{k: fields.get(k) for k in names})
 
 
-def read_world(run_dir: Path) -> World:
-    """The world a run directory was made from, rebuilt and validated from its summary."""
+def read_world(run_dir: str | Path) -> World:
+    """The world a run directory was made from, validated from its summary as data.
+
+    Nothing the world names (controller, robot model, task, plugin files) is
+    loaded or instantiated: a run folder from someone else runs no code.
+    """
     data = read_summary(run_dir)
-    return validate_world(data["world_config"], data.get("source") or str(run_dir), data["world"])
+    return validate_world(data["world_config"], data.get("source") or str(run_dir), data["world"],
+                          resolve_names=False)
 
 
-def read_summary(run_dir: Path) -> dict[str, Any]:
+def read_summary(run_dir: str | Path) -> dict[str, Any]:
     """The summary stored in a run directory."""
     return json.loads((Path(run_dir) / "summary.json").read_text(encoding="utf-8"))

@@ -1,24 +1,34 @@
-"""Recording a run into preallocated arrays, one row per control period."""
+"""Recording a run into preallocated arrays, one row per control period.
+
+Everything a video or a figure needs is recorded here at run time (the
+links of each period's graph as the controllers saw it, each alive robot's
+target point), so that reading a run back never re-derives it.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse import csr_array
 
 from sim2d.types import Command, RobotState
 
 
 @dataclass(frozen=True)
 class Trajectory:
-    """A run's recorded arrays (see DESIGN.md, "Results").
+    """A run's recorded arrays (docs/architecture.md, "Run folders").
 
     State arrays have one row per recorded period 0..K (K + 1 rows), command
     arrays one per executed period (K rows). `coordination` is None when the
     controller exposes none; exactly one of `command_heading` and
     `command_turn_rate` is set. The `product_*` series (rank and ergodicity
     coefficients of the products of weight matrices, see `sim2d.measure.diagnostics`)
-    are present when the world asks for weight-matrix diagnostics.
+    are present when the world asks for weight-matrix diagnostics. The links
+    of period k (the graph after dropout, each undirected link once as
+    i < j) are `links[link_offsets[k]:link_offsets[k + 1]]`. `target` holds
+    each alive robot's target point per period for tasks that have one (NaN
+    for the others).
     """
 
     t: np.ndarray
@@ -32,6 +42,9 @@ class Trajectory:
     command_speed: np.ndarray
     command_heading: np.ndarray | None
     command_turn_rate: np.ndarray | None
+    links: np.ndarray | None = None  # (links, 2) int32, every period's in turn
+    link_offsets: np.ndarray | None = None  # (K + 2,) int64
+    target: np.ndarray | None = None  # (K + 1, n, 2)
     product_rank: np.ndarray | None = None  # (K,) with [diagnostics] weight_matrices
     product_kappa: np.ndarray | None = None
     product_nu: np.ndarray | None = None
@@ -45,6 +58,12 @@ class Trajectory:
     def periods(self) -> int:
         """K, the number of executed control periods."""
         return len(self.command_speed)
+
+    def period_links(self, k: int) -> np.ndarray:
+        """(links, 2) robot pairs i < j linked in period k (none when the run recorded no links)."""
+        if self.links is None:
+            return np.empty((0, 2), dtype=np.int32)
+        return self.links[self.link_offsets[k]:self.link_offsets[k + 1]]
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The arrays that are present, by their file names."""
@@ -69,23 +88,39 @@ class Recorder:
         self.turn_rate = np.zeros((rows, n))
         self.alive = np.zeros((rows, n), dtype=bool)
         self.neighbour_count = np.zeros((rows, n), dtype=np.int32)
+        self.links: list[np.ndarray] = []
+        self.target: np.ndarray | None = None  # allocated with the first period that has targets
         self.coordination = np.zeros((rows, n)) if coordination else None
         self.command_speed = np.zeros((periods, n))
         self.command_angle = np.zeros((periods, n))
         self.command_is_heading: bool | None = None
 
-    def state(self, k: int, t: float, state: RobotState, alive: np.ndarray,
-              neighbour_count: np.ndarray) -> None:
-        """Row k of the state arrays."""
+    def state(self, k: int, t: float, state: RobotState, alive: np.ndarray, graph: csr_array,
+              target: np.ndarray | None = None) -> None:
+        """Row k of the state arrays, the links of the period's graph, the alive robots' targets."""
         self.t[k] = t
         self.position[k] = state.position
         self.heading[k] = state.heading
         self.speed[k] = state.speed
         self.turn_rate[k] = state.turn_rate
         self.alive[k] = alive
-        self.neighbour_count[k] = neighbour_count
+        degree = np.diff(graph.indptr)
+        self.neighbour_count[k] = degree
+        rows = np.repeat(np.arange(len(degree)), degree)
+        upper = rows < graph.indices
+        links = np.column_stack([rows[upper], graph.indices[upper]]).astype(np.int32)
+        self.links.append(links)
+        if target is not None:
+            if self.target is None:
+                self.target = np.full(self.position.shape, np.nan)
+            self.target[k][alive] = target
         if self.samples > 1:
             self.frame(k * self.samples, t, state, alive)
+
+    @property
+    def rows(self) -> int:
+        """State rows recorded so far."""
+        return len(self.links)
 
     def frame(self, row: int, t: float, state: RobotState, alive: np.ndarray) -> None:
         """Row `row` of the frame arrays (period k is row k * samples)."""
@@ -127,6 +162,9 @@ class Recorder:
             command_speed=self.command_speed[cmd].copy(),
             command_heading=self.command_angle[cmd].copy() if heading_cmd else None,
             command_turn_rate=None if heading_cmd else self.command_angle[cmd].copy(),
+            links=np.concatenate(self.links[:periods_done + 1]).reshape(-1, 2),
+            link_offsets=np.concatenate([[0], np.cumsum([len(x) for x in self.links[:periods_done + 1]])]),
+            target=None if self.target is None else self.target[rows].copy(),
             **({} if frames is None else {
                 "frame_t": self.frame_t[frames].copy(),
                 "frame_position": self.frame_position[frames].copy(),

@@ -4,10 +4,7 @@ from __future__ import annotations
 
 import pymunk
 
-from sim2d.world.geometry import Walls
-
-WALL_RADIUS = 0.025
-"""Half-thickness of every wall segment (m): walls with thickness do not let fast discs tunnel."""
+from sim2d.world.geometry import WALL_RADIUS, Walls
 
 COLLISION_SLOP = 1e-3
 """Allowed overlap of shapes (m); pymunk's default of 0.1 is far too loose for robots of 0.15 m."""

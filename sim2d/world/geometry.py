@@ -9,8 +9,41 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 
 from sim2d.world.schema import World
+
+WALL_RADIUS = 0.025
+"""Half-thickness of every wall segment (m): walls with thickness do not let fast discs tunnel."""
+
+
+class Polyline:
+    """A polyline's segments (starts, unit tangents, lengths, directions) and nearest points on it.
+
+    The one description of a boundary's segments, for the boundary sensor and
+    the sweep's formation targets.
+    """
+
+    def __init__(self, points: list[tuple[float, float]]) -> None:
+        p = np.asarray(points, dtype=float)
+        d = np.diff(p, axis=0)
+        self.length = np.hypot(d[:, 0], d[:, 1])
+        self.start = p[:-1]
+        self.tangent = d / self.length[:, None]
+        self.angle = np.arctan2(d[:, 1], d[:, 0])
+        self._arc = np.concatenate([[0.0], np.cumsum(self.length)[:-1]])  # arc length at each start
+        self.line = shapely.LineString(p)
+        shapely.prepare(self.line)
+
+    def nearest(self, position: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The nearest point f on the polyline of every position, and the index of its segment.
+
+        At a vertex the segment is the one ahead (in vertex order).
+        """
+        s = shapely.line_locate_point(self.line, shapely.points(position))
+        f = shapely.get_coordinates(shapely.line_interpolate_point(self.line, s))
+        seg = np.clip(np.searchsorted(self._arc, s, side="right") - 1, 0, len(self._arc) - 1)
+        return f, seg
 
 
 @dataclass(frozen=True)

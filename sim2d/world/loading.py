@@ -1,4 +1,4 @@
-"""Reading world files: lookup by short name, `--set` overrides, one clear error.
+"""Reading world files: lookup by short name, `--set` overrides, the classes a world names, one clear error.
 
 Every failure is a `WorldError` whose message names the file, the key path
 and what was expected, e.g.
@@ -7,17 +7,17 @@ and what was expected, e.g.
 
 from __future__ import annotations
 
-import importlib
 import inspect
 import tomllib
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
 from pydantic import ValidationError
 
-from sim2d import controllers, robots
-from sim2d.types import Registry
-from sim2d.world.schema import World, WorldCheckError, check_world
+from sim2d.plugins import PluginError, load_plugins, resolve
+from sim2d.types import Controller, RobotModel, Task
+from sim2d.world.schema import World, WorldCheckError, check_world, describe_error
 
 
 class WorldError(ValueError):
@@ -87,64 +87,45 @@ def apply_override(doc: dict[str, Any], key: str, value: Any) -> None:
             raise WorldError("--set", where, "is not a table")
 
 
-def _key_path(loc: tuple[Any, ...]) -> str:
-    path = ""
-    for part in loc:
-        if isinstance(part, int):
-            path += f"[{part}]"
-        else:
-            path += f".{part}" if path else str(part)
-    return path
+def _classes():
+    """The shipped registries, imported when a world's names are first resolved."""
+    from sim2d.controllers import CONTROLLERS
+    from sim2d.robots import MODELS
+    from sim2d.tasks import TASKS
+
+    return CONTROLLERS, MODELS, TASKS
 
 
-def _first_error(source: str, err: ValidationError) -> WorldError:
-    errors = err.errors(include_url=False)
-    e = errors[0]
-    # tuple/union branches add type names to the location; drop them
-    loc = tuple(p for p in e["loc"] if isinstance(p, int) or (not p[:1].isupper()
-                and p not in ("function-after", "function-before", "tuple", "list", "none")))
-    if e["type"] == "extra_forbidden":
-        msg = "unknown key"
-    elif e["type"] == "missing":
-        msg = "missing required key"
-    else:
-        got = repr(e.get("input"))
-        msg = e["msg"].removeprefix("Value error, ")
-        if e["type"] != "value_error" and len(got) <= 60:
-            msg += f" (got {got})"
-    more = len(errors) - 1
-    if more:
-        msg += f" (+{more} more error{'s' if more > 1 else ''})"
-    return WorldError(source, _key_path(loc), msg)
+def controller_class(world: World) -> type:
+    """The class `controller.name` names (a KeyError says why not)."""
+    return resolve(world.controller.name, _classes()[0], Controller)
 
 
-def resolve_class(name: str, registry: Registry[type]) -> type:
-    """A registered class, or a user's class named `package.module:Class`."""
-    if ":" not in name:
-        return registry.get(name)
-    module_name, _, attr = name.partition(":")
-    try:
-        cls = getattr(importlib.import_module(module_name), attr)
-    except (ImportError, AttributeError) as exc:
-        raise KeyError(f"cannot load {registry.kind} {name!r}: {exc}") from None
-    if not isinstance(cls, type):
-        raise KeyError(f"{name!r} is not a class")
-    return cls
+def model_class(world: World) -> type:
+    """The class `robots.model` names."""
+    return resolve(world.robots.model, _classes()[1], RobotModel)
 
 
-def build_controller(world: World) -> Any:
+def build_controller(world: World) -> Controller:
     """The world's controller, constructed from its parameters (a fresh instance)."""
-    cls = resolve_class(world.controller.name, controllers.CONTROLLERS)
-    return cls(**world.controller.params)
+    return controller_class(world)(**world.controller.params)
+
+
+def build_task(world: World) -> Task:
+    """The world's task, bound to it (validates the task's own keys)."""
+    return resolve(world.task.kind, _classes()[2], Task)(world)
 
 
 def _check_classes(world: World, source: str) -> None:
+    for key, find in (("robots.model", model_class), ("task.kind", lambda w: build_task(w))):
+        try:
+            find(world)
+        except KeyError as exc:
+            raise WorldError(source, key, exc.args[0]) from None
+        except WorldCheckError as exc:
+            raise WorldError(source, exc.path, exc.message) from None
     try:
-        resolve_class(world.robots.model, robots.MODELS)
-    except KeyError as exc:
-        raise WorldError(source, "robots.model", exc.args[0]) from None
-    try:
-        cls = resolve_class(world.controller.name, controllers.CONTROLLERS)
+        cls = controller_class(world)
     except KeyError as exc:
         raise WorldError(source, "controller.name", exc.args[0]) from None
     sig = inspect.signature(cls.__init__)
@@ -161,27 +142,45 @@ def _check_classes(world: World, source: str) -> None:
         raise WorldError(source, "controller", str(exc.args[0] if exc.args else exc)) from None
 
 
-def validate_world(doc: dict[str, Any], source: str, name: str = "world") -> World:
-    """A World from a raw document, or a WorldError."""
+def validate_world(doc: dict[str, Any], source: str, name: str = "world",
+                   plugins: Iterable[str | Path] = (), resolve_names: bool = True) -> World:
+    """A World from a raw document, or a WorldError.
+
+    With `resolve_names` (the default) the plugin files are loaded and the
+    controller, robot model and task the world names are looked up
+    (`sim2d.plugins`), checked against their protocols, and the controller
+    constructed once from its parameters. Without, the world is checked as
+    data only and nothing it names is loaded: how a run folder is read back.
+    """
     if not isinstance(doc, dict):
         raise WorldError(source, "", "expected a table of sections")
-    for key in ("name", "source"):
+    for key in ("name", "source", "plugins"):
         if key in doc:
             raise WorldError(source, key, "is set by the loader, not the file")
     try:
-        world = World.model_validate({**doc, "name": name, "source": source})
+        loaded = load_plugins(plugins) if resolve_names else ()
+    except PluginError as exc:
+        raise WorldError("--plugin", "", str(exc)) from None
+    try:
+        world = World.model_validate({**doc, "name": name, "source": source, "plugins": loaded})
     except ValidationError as err:
-        raise _first_error(source, err) from None
+        exc = describe_error(err)
+        raise WorldError(source, exc.path, exc.message) from None
     try:
         check_world(world)
     except WorldCheckError as exc:
         raise WorldError(source, exc.path, exc.message) from None
-    _check_classes(world, source)
+    if resolve_names:
+        _check_classes(world, source)
     return world
 
 
-def load_world(ref: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> World:
-    """Load and validate a world file (path or shipped short name), with `key=value` overrides."""
+def load_world(ref: str | Path, overrides: list[str] | tuple[str, ...] = (),
+               plugins: Iterable[str | Path] = ()) -> World:
+    """Load and validate a world file (path or shipped short name), with `key=value` overrides.
+
+    `plugins` are .py files whose classes the world may name as `stem:Class`.
+    """
     path = resolve_world(ref)
     source = str(path)
     try:
@@ -193,4 +192,4 @@ def load_world(ref: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> 
     for text in overrides:
         key, value = parse_override(text)
         apply_override(doc, key, value)
-    return validate_world(doc, source, path.stem)
+    return validate_world(doc, source, path.stem, plugins)

@@ -3,8 +3,11 @@
 Each TOML section is a frozen pydantic model with unknown keys forbidden, so
 a typo is an error, never silently ignored. Checks that span sections (an
 adjacency matrix against the robot count, event indices, room in the
-deployment region) live in `check_world`, which names the key it blames.
-See DESIGN.md, "World files", for an example with every section.
+deployment region) live in `check_world`, which names the key it blames. These are checks of data
+alone: nothing here looks up a controller, a robot model or a task (the
+loader does that, `sim2d.world.loading`), so a world read back from a run
+folder is validated without running any code it names. docs/worlds.md
+describes every section.
 """
 
 from __future__ import annotations
@@ -21,11 +24,11 @@ from pydantic import (
     ConfigDict,
     Field,
     FiniteFloat,
+    ValidationError,
     field_validator,
     model_validator,
 )
 
-from sim2d.measure.diagnostics import MAX_ROBOTS
 from sim2d.types import RobotSpec
 from sim2d.world.angles import parse_angle
 
@@ -35,6 +38,7 @@ Coordinate = Annotated[FiniteFloat, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)
 Point = tuple[Coordinate, Coordinate]
 PositiveFinite = Annotated[FiniteFloat, Field(gt=0)]
 NonNegativeFinite = Annotated[FiniteFloat, Field(ge=0)]
+MAX_DIAGNOSED_ROBOTS = 500  # dense weight-matrix products beyond this team size are refused
 _SPEC = RobotSpec()  # the physical defaults live in one place
 
 
@@ -51,6 +55,39 @@ class WorldCheckError(ValueError):
         super().__init__(message)
         self.path = path
         self.message = message
+
+
+def key_path(loc: tuple[Any, ...]) -> str:
+    """A pydantic error location as a world-file key path, e.g. `robots.deploy.region[2]`."""
+    path = ""
+    for part in loc:
+        if isinstance(part, int):
+            path += f"[{part}]"
+        else:
+            path += f".{part}" if path else str(part)
+    return path
+
+
+def describe_error(err: ValidationError, prefix: str = "") -> WorldCheckError:
+    """The first error of a validation as (key path, message), the path under `prefix`."""
+    errors = err.errors(include_url=False)
+    e = errors[0]
+    # tuple/union branches add type names to the location; drop them
+    loc = tuple(p for p in e["loc"] if isinstance(p, int) or (not p[:1].isupper()
+                and p not in ("function-after", "function-before", "tuple", "list", "none")))
+    if e["type"] == "extra_forbidden":
+        msg = "unknown key"
+    elif e["type"] == "missing":
+        msg = "missing required key"
+    else:
+        got = repr(e.get("input"))
+        msg = e["msg"].removeprefix("Value error, ")
+        if e["type"] != "value_error" and len(got) <= 60:
+            msg += f" (got {got})"
+    more = len(errors) - 1
+    if more:
+        msg += f" (+{more} more error{'s' if more > 1 else ''})"
+    return WorldCheckError(key_path(((prefix,) if prefix else ()) + loc), msg)
 
 
 def _simple_polyline(points: list[Point], what: str) -> list[Point]:
@@ -259,16 +296,28 @@ class ControllerSpec(Section):
         return dict(self.model_extra or {})
 
 
-class Task(Section):
-    """[task]: what is measured, and the tolerances that count as success."""
+class TaskSpec(Section):
+    """[task]: which coverage problem (`kind`), its tolerances and its own parameters.
 
-    kind: Literal["consensus", "sweep", "barrier", "corridor"] = "consensus"
+    The keys beyond the ones below (the sweep's `spacing` and `sweep_speed`,
+    the corridor's `sweep_speed`) belong to the task named by `kind`, which
+    validates them (`sim2d.tasks`).
+    """
+
+    model_config = ConfigDict(extra="allow", frozen=True)
+
+    kind: str = "consensus"
     tolerance: PositiveFinite = Field(0.01, description="formation error counted as formed, m")
     physical_tolerance: PositiveFinite | None = Field(
         None, description="the same for robots in the physics (default: tolerance), m")
     consensus_tolerance: PositiveFinite = Field(
         1e-4, description="spread of coordination variables counted as consensus"
     )
+
+    @property
+    def params(self) -> dict[str, Any]:
+        """The task's own parameters: the table minus the keys above."""
+        return dict(self.model_extra or {})
 
 
 class Diagnostics(Section):
@@ -292,10 +341,11 @@ class Event(Section):
 
 
 class World(Section):
-    """A whole scenario. `name` and `source` are set by the loader."""
+    """A whole scenario. `name`, `source` and `plugins` are set by the loader, never by the file."""
 
     name: str = "world"
     source: str | None = None
+    plugins: tuple[str, ...] = Field((), description="plugin files the user named (--plugin)")
     description: str = ""
     run: RunSettings
     arena: Arena | None = None
@@ -306,7 +356,7 @@ class World(Section):
     robots: Robots
     network: Network = Network()
     controller: ControllerSpec
-    task: Task = Task()
+    task: TaskSpec = TaskSpec()
     diagnostics: Diagnostics = Diagnostics()
     event: list[Event] = []
 
@@ -361,21 +411,9 @@ def check_world(world: World) -> None:
                 f"no room for {n} robots of radius {world.robots.radius} m: the region's area is "
                 f"{area:.3g} m^2, random placement needs at least {needed:.3g} m^2",
             )
-    kind = world.task.kind
-    params = world.controller.params
-    if kind == "sweep" and not world.boundary:
-        raise WorldCheckError("task.kind", "a sweep task needs a [[boundary]]")
-    if kind == "barrier" and len(world.landmark) < 2:
-        raise WorldCheckError("task.kind", "a barrier task needs two [[landmark]]s")
-    if kind == "corridor" and world.corridor is None:
-        raise WorldCheckError("task.kind", "a corridor task needs a [corridor]")
-    for key in {"sweep": ("spacing", "sweep_speed"), "corridor": ("sweep_speed",)}.get(kind, ()):
-        if not isinstance(params.get(key), int | float) or isinstance(params.get(key), bool):
-            raise WorldCheckError(f"controller.{key}",
-                                  f"a {kind} task needs a number here (task knowledge)")
-    if world.diagnostics.weight_matrices and world.team_size > MAX_ROBOTS:
+    if world.diagnostics.weight_matrices and world.team_size > MAX_DIAGNOSED_ROBOTS:
         raise WorldCheckError("diagnostics.weight_matrices",
-                              f"dense weight-matrix products are limited to {MAX_ROBOTS} robots "
+                              f"dense weight-matrix products are limited to {MAX_DIAGNOSED_ROBOTS} robots "
                               f"(team of {world.team_size})")
     team = world.team_size
     for e, event in enumerate(world.event):

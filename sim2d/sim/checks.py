@@ -1,0 +1,210 @@
+"""Checks a plugin author runs on their own classes: `check_controller` and `check_model`.
+
+Each raises `PluginCheckError` with one line saying what is wrong, or
+returns a short description of what it checked:
+
+- the class has the members of its protocol (`sim2d.types`), before it is
+  instantiated;
+- it runs in the given world for a few periods: commands (or states) of
+  shape (n,), finite for every alive robot;
+- it is deterministic: the same seed and inputs give bit-identical outputs;
+- a controller is local: robot i's command does not change when robots
+  that no message can bring to i change (`check_locality`).
+
+`sim2d check WORLD --plugin FILE.py` runs them on the plugin classes a world
+names.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse.csgraph import shortest_path
+
+from sim2d.sim.network import disk_graph
+from sim2d.sim.sensing import BoundarySensor
+from sim2d.sim.simulation import (
+    Simulation,
+    SimulationError,
+    check_command,
+    initial_poses,
+    robot_spec,
+    run_rngs,
+)
+from sim2d.sim.space import build_space
+from sim2d.types import Command, Controller, Perception, RobotModel, RobotState, TaskInfo, missing_members
+from sim2d.world.geometry import world_walls
+from sim2d.world.loading import build_task
+from sim2d.world.schema import World
+
+CHECK_PERIODS = 5
+
+
+class PluginCheckError(ValueError):
+    """A plugin class does not do what its protocol asks."""
+
+
+def _require(cls: type, protocol: type, kind: str) -> None:
+    missing = missing_members(cls, protocol)
+    if missing:
+        raise PluginCheckError(f"{cls.__name__} is not a {kind}: it has no {', '.join(missing)}")
+
+
+def hops(controller: Controller) -> int:
+    """How far a message brings information: 2 when robots send their neighbour lists, else 1."""
+    return 2 if "neighbours" in controller.message else 1
+
+
+def check_locality(cls: type, params: dict, task: TaskInfo, sensor: BoundarySensor | None = None,
+                   comm_range: float = 1.5, n: int = 40, seed: int = 5) -> tuple[int, int]:
+    """Robot i's command ignores robots beyond its message reach; (robots checked, robots reached).
+
+    n robots at random in a square of side 5.3 R_c, the disk graph held
+    fixed. For every robot i with robots out of reach, those robots get new
+    headings, speeds and positions: i's command must not change. As a
+    check that the test has teeth, moving i's neighbours must change it for
+    most robots ("reached").
+    """
+    rng = np.random.default_rng(seed)
+    side = 5.3 * comm_range
+    pos = rng.uniform(0, side, (n, 2))
+    heading = rng.uniform(0, np.pi, n)
+    speed = rng.uniform(0, 0.5, n)
+    alive = np.ones(n, dtype=bool)
+    graph = disk_graph(pos, alive, comm_range)
+    distance = shortest_path(graph, unweighted=True)
+
+    def command(p: np.ndarray, h: np.ndarray, s: np.ndarray) -> Command:
+        controller = cls(**params)
+        controller.reset(n, np.random.default_rng(0))
+        view = None if sensor is None else sensor.view(p, alive)
+        return controller.step(Perception(k=0, t=0.0, T=0.5, position=p, heading=h, speed=s,
+                                          alive=alive, neighbours=graph, boundary=view, task=task))
+
+    limit = hops(cls(**params))
+    before = command(pos, heading, speed)
+    checked = reached = 0
+    for i in range(n):
+        far = np.flatnonzero(distance[i] > limit)
+        if len(far) == 0:
+            continue
+        h2, s2, p2 = heading.copy(), speed.copy(), pos.copy()
+        h2[far] = rng.uniform(0, np.pi, len(far))
+        s2[far] += 1.0
+        p2[far] += rng.normal(0, 0.01, (len(far), 2))
+        after = command(p2, h2, s2)
+        for name in ("speed", "heading", "turn_rate"):
+            a, b = getattr(after, name), getattr(before, name)
+            if a is not None and a[i] != b[i]:
+                raise PluginCheckError(f"{cls.__name__} is not local: robot {i}'s {name} changed when "
+                                       f"robots {limit + 1} or more hops away changed")
+        checked += 1
+        near = np.flatnonzero(distance[i] == 1)
+        if len(near):
+            h3, p3 = heading.copy(), pos.copy()
+            h3[near] += 1.0
+            p3[near] += 0.3
+            moved = command(p3, h3, speed)
+            angle = moved.heading if moved.heading is not None else moved.turn_rate
+            reference = before.heading if before.heading is not None else before.turn_rate
+            reached += bool(angle[i] != reference[i] or moved.speed[i] != before.speed[i])
+    return checked, reached
+
+
+def _commands(cls: type, world: World, periods: int) -> list[Command]:
+    """The controller's commands for the first periods of the world, driving the robots with them."""
+    sim = Simulation(world)
+    obs = sim.reset()
+    controller = cls(**world.controller.params)
+    controller.reset(sim.n, run_rngs(world)[2])
+    out = []
+    for _ in range(min(periods, world.run.periods)):
+        cmd = controller.step(obs.perception)
+        try:
+            check_command(cmd, sim.n, obs.perception.alive, obs.perception.k)
+        except SimulationError as exc:
+            raise PluginCheckError(f"{cls.__name__}: {exc}") from None
+        out.append(cmd)
+        obs = sim.step(cmd)
+        if sim.status != "ok":
+            raise PluginCheckError(f"{cls.__name__}: the run failed: {sim.error}")
+    return out
+
+
+def _same(a: np.ndarray | None, b: np.ndarray | None) -> bool:
+    return (a is None and b is None) or (a is not None and b is not None and a.tobytes() == b.tobytes())
+
+
+def check_controller(cls: type, world: World, periods: int = CHECK_PERIODS) -> str:
+    """Check a controller class in `world` (its `[controller]` parameters); what was checked."""
+    _require(cls, Controller, "controller")
+    controller = cls(**world.controller.params)
+    message = getattr(controller, "message", None)
+    if not isinstance(message, tuple) or not all(isinstance(m, str) for m in message):
+        raise PluginCheckError(f"{cls.__name__} must say what each robot sends its neighbours: "
+                               "message = a tuple of names, e.g. ('coordination', 'position')")
+    first = _commands(cls, world, periods)
+    again = _commands(cls, world, periods)
+    for k, (a, b) in enumerate(zip(first, again, strict=True)):
+        if not all(_same(getattr(a, f), getattr(b, f)) for f in ("speed", "heading", "turn_rate")):
+            raise PluginCheckError(f"{cls.__name__} is not deterministic: period {k} differs between "
+                                   "two runs with the same seed")
+    task = build_task(world).info
+    sensor = BoundarySensor(world.boundary[0].points, world.boundary_range) if world.boundary else None
+    checked, reached = check_locality(cls, world.controller.params, task, sensor, world.comm_range)
+    return (f"controller {cls.__name__}: {len(first)} periods of commands finite and of shape "
+            f"({world.team_size},), deterministic, local within {hops(controller)} hop(s) "
+            f"({checked} robots checked, {reached} reached by their neighbours)")
+
+
+def _states(cls: type, world: World, periods: int) -> list[RobotState]:
+    spec = robot_spec(world)
+    poses = initial_poses(world, run_rngs(world)[0])
+    space = build_space(world_walls(world)) if cls.physical else None
+    model = cls(spec, poses, space)
+    n, run = len(poses), world.run
+    alive = np.ones(n, dtype=bool)
+    model.set_present(alive)
+    states = [model.state()]
+    for k in range(periods):
+        command = Command(np.full(n, 0.5 * spec.wheel_v_max), heading=np.full(n, 0.3 * k))
+        inside = model.advance(command, alive, run.control_period, run.substeps, run.samples)
+        if len(inside) != run.samples - 1:
+            raise PluginCheckError(f"{cls.__name__}.advance returned {len(inside)} states inside the "
+                                   f"period, expected {run.samples - 1} ([run] frame_period)")
+        states += [*inside, model.state()]
+    for j, state in enumerate(states):
+        for name, shape in (("position", (n, 2)), ("heading", (n,)), ("speed", (n,)), ("turn_rate", (n,))):
+            value = np.asarray(getattr(state, name))
+            if value.shape != shape or not np.isfinite(value).all():
+                raise PluginCheckError(f"{cls.__name__}: state {j} has {name} of shape {value.shape} "
+                                       f"(expected {shape}) or non-finite values")
+    return states
+
+
+def check_model(cls: type, world: World, periods: int = CHECK_PERIODS) -> str:
+    """Check a robot-model class on `world`'s team and start poses; what was checked."""
+    _require(cls, RobotModel, "robot model")
+    first, again = _states(cls, world, periods), _states(cls, world, periods)
+    for j, (a, b) in enumerate(zip(first, again, strict=True)):
+        if not all(_same(np.asarray(getattr(a, f)), np.asarray(getattr(b, f)))
+                   for f in ("position", "heading", "speed", "turn_rate")):
+            raise PluginCheckError(f"{cls.__name__} is not deterministic: state {j} differs between "
+                                   "two runs from the same poses and commands")
+    return (f"robot model {cls.__name__}: {periods} periods, states finite and of shape "
+            f"({world.team_size}, ...), deterministic")
+
+
+def check_plugins(world: World) -> list[str]:
+    """Run the checks on every class the world names that sim2d does not ship; what was checked."""
+    from sim2d.controllers import CONTROLLERS
+    from sim2d.robots import MODELS
+    from sim2d.world.loading import controller_class, model_class
+
+    out = []
+    if world.robots.model not in MODELS.names():
+        out.append(check_model(model_class(world), world))
+    if world.controller.name not in CONTROLLERS.names():
+        out.append(check_controller(controller_class(world), world))
+    return out
+
+

@@ -1,0 +1,69 @@
+"""What every shipped task shares: its own `[task]` keys validated, and the knowledge robots are told.
+
+A task of your own subclasses `TaskBase` (or any class satisfying
+`sim2d.types.Task`), declares its parameters as a `Params` model and
+registers itself: `sim2d.tasks.TASKS.register("name")(MyTask)`.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+from pydantic import ValidationError
+
+from sim2d.sim.recorder import Trajectory
+from sim2d.types import TaskInfo
+from sim2d.world.schema import Section, World, describe_error
+
+
+class NoParams(Section):
+    """A task without parameters of its own: any extra `[task]` key is an error."""
+
+
+def task_info(world: World, params: dict[str, Any]) -> TaskInfo:
+    """The task knowledge every robot of `world` is told, with the task's own parameters."""
+    side = world.boundary[0].side if world.boundary else None
+    corridor = world.corridor
+    return TaskInfo(
+        kind=world.task.kind,
+        speed=world.robots.speed,
+        heading_steps=world.robots.heading_steps,
+        landmarks=tuple(tuple(lm.at) for lm in world.landmark),
+        boundary_side=side,
+        corridor_axis=None if corridor is None else corridor.axis,
+        corridor_width=None if corridor is None else corridor.width,
+        params=params,
+    )
+
+
+class TaskBase:
+    """A task bound to one world: `Params` validates its keys, `check` what it needs of the world.
+
+    Subclasses set `Params`, `headline` and `converged`, and override `check`,
+    `targets` and `metrics` where they have something to say.
+    """
+
+    Params: ClassVar[type[Section]] = NoParams
+    headline: ClassVar[tuple[str, ...]] = ()
+    converged: ClassVar[str] = ""
+
+    def __init__(self, world: World) -> None:
+        self.world = world
+        try:
+            self.settings = self.Params.model_validate(world.task.params)
+        except ValidationError as err:
+            raise describe_error(err, "task") from None
+        self.check()
+        self.info = task_info(world, self.settings.model_dump())
+
+    def check(self) -> None:
+        """Raise `WorldCheckError` naming the key when the world lacks what the task needs."""
+
+    def targets(self, position: np.ndarray) -> np.ndarray | None:
+        """No target points."""
+        return None
+
+    def metrics(self, trajectory: Trajectory, physical: bool) -> dict[str, Any]:
+        """No metrics beyond the task-independent ones."""
+        return {}

@@ -1,0 +1,41 @@
+"""Corridor sweep: a barrier across a corridor that moves along it at v_0 (Cheng & Savkin 2011).
+
+Targets (docs/algorithms.md, "Corridor"): robots sorted across the corridor;
+evenly spaced (d1 - d2) / (n + 1) between the walls, at the team's mean
+position along it, in the frame every robot is told (`TaskInfo.corridor_frame`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import Field, FiniteFloat
+
+from sim2d.tasks.formation import FormationTask
+from sim2d.world.schema import Section, WorldCheckError
+
+
+class CorridorParams(Section):
+    """The corridor sweep's own `[task]` key, told to every robot."""
+
+    sweep_speed: FiniteFloat = Field(description="v_0, m/s: the speed along the corridor")
+
+
+class Corridor(FormationTask):
+    """A barrier across the world's [corridor], sweeping along it."""
+
+    Params = CorridorParams
+
+    def check(self) -> None:
+        """A corridor sweep needs a [corridor]."""
+        if self.world.corridor is None:
+            raise WorldCheckError("task.kind", "a corridor task needs a [corridor]")
+
+    def targets(self, position: np.ndarray) -> np.ndarray:
+        """Each robot's target: evenly spaced across the corridor, at the team's mean position along it."""
+        m, normal, d2, d1 = self.info.corridor_frame()
+        order = np.argsort(position @ normal, kind="stable")
+        i = np.arange(1, len(position) + 1)
+        across = d2 + i * (d1 - d2) / (len(position) + 1)
+        out = np.empty_like(position)
+        out[order] = across[:, None] * normal + (position @ m).mean() * m
+        return out

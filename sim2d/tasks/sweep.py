@@ -1,0 +1,116 @@
+"""Sweep coverage: a line of robots perpendicular to a boundary B, spaced d, sweeping along B at v_0.
+
+The targets (Cheng & Savkin 2011; docs/algorithms.md, "Sweep"): the
+boundary segment at the formation's foot (the one nearest the robot closest
+to B) gives the direction phi_b and the normal n_B toward the robots' side;
+robots are ordered by distance from B, z_1 nearest; the foot p_b is the mean
+of s_{z_i} - i d n_B projected on the segment's line; robot z_i's target is
+p_b + i d n_B.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from pydantic import Field, FiniteFloat
+
+from sim2d.sim.recorder import Trajectory
+from sim2d.sim.sensing import BoundarySensor
+from sim2d.tasks.formation import FormationTask, smoothness
+from sim2d.types import wrap
+from sim2d.world.geometry import WALL_RADIUS, Polyline
+from sim2d.world.schema import PositiveFinite, Section, WorldCheckError
+
+CONTACT_GAP = 0.01  # m: a robot's surface this close to a solid boundary counts as pressed on it
+
+
+class SweepParams(Section):
+    """The sweep's own `[task]` keys, told to every robot."""
+
+    spacing: PositiveFinite = Field(description="d, m: the spacing of the line (below min(R_c, R_b))")
+    sweep_speed: FiniteFloat = Field(description="v_0, m/s: the speed along B")
+
+
+@dataclass(frozen=True)
+class SweepFoot:
+    """The boundary segment at the formation's foot: its start, direction phi_b and normal n_B."""
+
+    start: np.ndarray
+    direction: float
+    normal: np.ndarray
+
+
+class Sweep(FormationTask):
+    """The line perpendicular to the first [[boundary]], on its `side`, moving along it."""
+
+    Params = SweepParams
+
+    def check(self) -> None:
+        """A sweep needs a [[boundary]]."""
+        if not self.world.boundary:
+            raise WorldCheckError("task.kind", "a sweep task needs a [[boundary]]")
+        self.boundary = self.world.boundary[0]
+        self.polyline = Polyline(self.boundary.points)
+
+    def foot(self, position: np.ndarray) -> SweepFoot:
+        """The segment nearest the robot closest to B, with n_B toward the robots' side."""
+        line = self.polyline
+        rel = position[:, None, :] - line.start[None]
+        along = np.clip((rel * line.tangent[None]).sum(-1), 0.0, line.length)
+        foot = line.start[None] + along[..., None] * line.tangent[None]
+        dist = np.linalg.norm(position[:, None, :] - foot, axis=-1)  # (robots, segments)
+        seg = int(np.argmin(dist[int(np.argmin(dist.min(axis=1)))]))
+        t = line.tangent[seg]
+        normal = np.array([t[1], -t[0]]) if self.boundary.side == "right" else np.array([-t[1], t[0]])
+        return SweepFoot(line.start[seg], float(line.angle[seg]), normal)
+
+    def targets(self, position: np.ndarray) -> np.ndarray:
+        """Each robot's target p_b + i d n_B (robots ordered by distance from B, z_1 nearest)."""
+        foot = self.foot(position)
+        d = self.settings.spacing
+        t = np.array([np.cos(foot.direction), np.sin(foot.direction)])
+        order = np.argsort((position - foot.start) @ foot.normal, kind="stable")
+        i = np.arange(1, len(position) + 1)[:, None]
+        mean = (position[order] - i * d * foot.normal).mean(axis=0)
+        p_b = foot.start + ((mean - foot.start) @ t) * t
+        out = np.empty_like(position)
+        out[order] = p_b + i * d * foot.normal
+        return out
+
+    def boundary_periods(self, traj: Trajectory) -> dict[str, int]:
+        """Periods with some alive robot on the wrong side of B, and with one pressed against it.
+
+        The side is the boundary sensor's (nearest point, local segment); pressed
+        means the robot's surface within 1 cm of the wall's surface.
+        """
+        sensor = BoundarySensor(self.boundary.points, np.inf)
+        want = 1 if self.boundary.side == "left" else -1
+        reach = self.world.robots.radius + WALL_RADIUS + CONTACT_GAP
+        across = against = 0
+        for pos, alive in zip(traj.position, traj.alive, strict=True):
+            view = sensor.view(pos, alive)
+            across += bool((view.side[alive] == -want).any())
+            against += bool((view.distance[alive] <= reach).any())
+        return {"periods_across_boundary": across, "periods_against_boundary": against}
+
+    def shape_metrics(self, traj: Trajectory, position: np.ndarray, alive: np.ndarray
+                      ) -> dict[str, Any]:
+        """Spacing, heading and sweep-speed errors; turning and retreat; boundary crossings."""
+        foot = self.foot(position)
+        phi_b = foot.direction
+        d = self.settings.spacing
+        t = np.array([np.cos(phi_b), np.sin(phi_b)])
+        dist = np.sort((position - foot.start) @ foot.normal)
+        gaps = np.diff(np.concatenate([[0.0], dist]))
+        metrics: dict[str, Any] = {
+            "spacing_error": float(np.abs(gaps - d).max()),
+            "heading_error": float(np.abs(wrap(traj.heading[-1][alive] - phi_b)).max()),
+        }
+        if len(traj.t) > 1:
+            step = (traj.position[-1] - traj.position[-2])[alive] @ t / (traj.t[-1] - traj.t[-2])
+            metrics["sweep_speed_error"] = float(abs(step.mean() - self.settings.sweep_speed))
+        metrics |= smoothness(traj, float(self.polyline.angle[0]))
+        metrics |= self.boundary_periods(traj)
+        return metrics
