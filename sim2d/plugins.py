@@ -29,7 +29,8 @@ from types import ModuleType
 from sim2d.types import Registry, missing_members
 
 GROUPS = {"controller": "sim2d.controllers", "robot model": "sim2d.robot_models", "task": "sim2d.tasks"}
-_LOADED: dict[str, tuple[Path, ModuleType]] = {}  # plugin file stem -> (resolved path, module)
+_MODULES: dict[Path, ModuleType] = {}  # every plugin file loaded, by resolved path (loaded once)
+_LOADED: dict[str, tuple[Path, ModuleType]] = {}  # stem -> the file last named with that stem
 
 
 class PluginError(ValueError):
@@ -37,33 +38,40 @@ class PluginError(ValueError):
 
 
 def load_plugin(path: str | Path) -> ModuleType:
-    """Load a plugin file once (by its resolved path); its classes are then named `stem:Class`."""
+    """Load a plugin file (once per process: by its resolved path) and name its classes `stem:Class`.
+
+    Naming another file with the same stem later points `stem` at that file;
+    a simulation re-points the stems to the files its world was loaded with.
+    """
     resolved = Path(path).expanduser().resolve()
     if resolved.suffix != ".py" or not resolved.is_file():
         raise PluginError(f"{path}: no such plugin file (expected a .py file)")
     stem = resolved.stem
     if not stem.isidentifier():
         raise PluginError(f"{path}: a plugin file's name must be a Python identifier, got {stem!r}")
-    if stem in _LOADED:
-        known, module = _LOADED[stem]
-        if known != resolved:
-            raise PluginError(f"{path}: a plugin named {stem!r} is already loaded from {known}")
-        return module
-    name = f"sim2d_plugin_{stem}"
-    spec = importlib.util.spec_from_file_location(name, resolved)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    try:
-        spec.loader.exec_module(module)
-    except Exception as exc:
-        del sys.modules[name]
-        raise PluginError(f"{path}: loading the plugin failed: {type(exc).__name__}: {exc}") from None
-    _LOADED[stem] = (resolved, module)
-    return module
+    if resolved not in _MODULES:
+        name = f"sim2d_plugin_{len(_MODULES)}_{stem}"
+        spec = importlib.util.spec_from_file_location(name, resolved)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        try:
+            spec.loader.exec_module(module)
+        except Exception as exc:
+            del sys.modules[name]
+            raise PluginError(f"{path}: loading the plugin failed: {type(exc).__name__}: {exc}") from None
+        _MODULES[resolved] = module
+    _LOADED[stem] = (resolved, _MODULES[resolved])
+    return _MODULES[resolved]
 
 
 def load_plugins(paths: Iterable[str | Path]) -> tuple[str, ...]:
-    """Load every plugin file; their resolved paths, in order."""
+    """Load every plugin file; their resolved paths, in order. Two files with one stem are an error."""
+    resolved = [Path(p).expanduser().resolve() for p in paths]
+    stems = [p.stem for p in resolved]
+    for stem in set(stems):
+        if stems.count(stem) > 1:
+            raise PluginError(f"two plugin files named {stem!r}: "
+                              f"{', '.join(str(p) for p in resolved if p.stem == stem)}")
     return tuple(str(load_plugin(p).__file__) for p in paths)
 
 

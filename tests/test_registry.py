@@ -46,7 +46,8 @@ def test_every_weighting_scheme_is_registered():
 def test_every_task_module_is_registered():
     found = {cls for cls in classes_with(tasks, "metrics") if cls.__module__.split(".")[-1]
              not in ("base", "formation")}  # the shared bases are not tasks
-    assert found == registered(tasks.TASKS)
+    shipped = {cls for cls in registered(tasks.TASKS) if cls.__module__.startswith("sim2d.tasks.")}
+    assert found == shipped  # (a test module may register a toy task of its own)
 
 
 def test_duplicate_names_are_errors():

@@ -1,0 +1,233 @@
+"""A world file or a run folder is data: names resolve only to shipped, installed or user-named classes."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from sim2d import check_controller, check_model, load_world, simulate
+from sim2d.cli import main
+from sim2d.robots import MODELS
+from sim2d.sim.checks import PluginCheckError
+from sim2d.world.loading import WorldError
+
+SIM2D = str(Path(sys.executable).with_name("sim2d"))
+SMALL = ["run.duration=10"]
+CENTROID = '''
+import numpy as np
+from sim2d.types import Command
+
+
+class Centroid:
+    """Each robot heads for the centre of itself and its neighbours, at 0.05 m/s."""
+
+    message = ("position",)
+
+    def reset(self, n, rng):
+        """No state."""
+
+    def step(self, p):
+        """Toward the mean position of the robot and its neighbours."""
+        g = p.neighbours
+        counts = np.diff(g.indptr) + 1.0
+        rows = np.repeat(np.arange(p.n), np.diff(g.indptr))
+        centre = p.position.copy()
+        np.add.at(centre, rows, p.position[g.indices])
+        step = centre / counts[:, None] - p.position
+        return Command(speed=np.full(p.n, 0.05), heading=np.arctan2(step[:, 1], step[:, 0]))
+
+
+class NoReset:
+    message = ()
+
+    def step(self, p):
+        return Command(speed=np.zeros(p.n), heading=np.zeros(p.n))
+
+
+class Dice(Centroid):
+    """Not deterministic: draws from the global generator."""
+
+    def step(self, p):
+        return Command(speed=np.full(p.n, 0.05), heading=np.random.uniform(0, 6, p.n))
+
+
+class Shapeless(Centroid):
+    def step(self, p):
+        return Command(speed=np.zeros(p.n + 1), heading=np.zeros(p.n + 1))
+'''
+
+
+@pytest.fixture
+def mylaw(tmp_path) -> Path:
+    """A plugin file somewhere that is not on any import path."""
+    path = tmp_path / "somewhere" / "mylaw.py"
+    path.parent.mkdir()
+    path.write_text(CENTROID)
+    return path
+
+
+def clean_env() -> dict[str, str]:
+    return {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+
+
+@pytest.mark.parametrize("name", ["subprocess:Popen", "os:system", "this:X", "sim2d.cli:main"])
+def test_a_world_naming_a_module_is_refused_before_any_import(name, tmp_path, capsys):
+    marker = tmp_path / "ran"
+    code = main(["check", "consensus_random_66", "--set",
+                 f"controller={{name = '{name}', args = ['sh', '-c', 'touch {marker}']}}"])
+    err = capsys.readouterr().err
+    assert code == 2 and not marker.exists()
+    assert err.count("\n") == 1
+    assert "controller.name" in err and "not a plugin file you named" in err
+
+
+def test_a_run_folder_naming_such_a_class_renders_without_running_it(tmp_path, capsys):
+    run = tmp_path / "run"
+    assert main(["run", "sweep_line", "--out", str(run), "--quiet", "--no-plot", "--set",
+                 "run.duration=20"]) == 0
+    marker = tmp_path / "ran"
+    summary = json.loads((run / "summary.json").read_text())
+    summary["world_config"]["controller"] = {"name": "subprocess:Popen",
+                                             "args": ["sh", "-c", f"touch {marker}"]}
+    summary["world_config"]["robots"]["model"] = "os:system"
+    summary["plugins"] = [str(tmp_path / "evil.py")]
+    (tmp_path / "evil.py").write_text(f"open({str(marker)!r}, 'w')\n")
+    (run / "summary.json").write_text(json.dumps(summary))
+    assert main(["render", str(run), "--out", str(tmp_path / "v.gif"), "--quiet",
+                 "--width", "320", "--height", "240"]) == 0
+    assert main(["figures", str(run), "--width", "320", "--height", "240"]) == 0
+    assert not marker.exists()
+    assert "evil" not in "".join(sys.modules)
+
+
+def test_a_plugin_file_named_on_the_command_line_runs_renders_and_draws(mylaw, tmp_path):
+    world = tmp_path / "w.toml"
+    world.write_text(textwrap.dedent('''
+        [run]
+        duration = 20.0
+        [robots]
+        count = 6
+        model = "ideal_unicycle"
+        comm_range = 3.0
+        deploy = { region = [[0, 0], [4, 0], [4, 4], [0, 4]] }
+        [controller]
+        name = "mylaw:Centroid"
+    '''))
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    out = elsewhere / "run"
+    env = clean_env()
+    run = subprocess.run([SIM2D, "run", str(world), "--plugin", str(mylaw), "--out", str(out), "--quiet"],
+                         cwd=elsewhere, env=env, capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "ok" and summary["plugins"] == [str(mylaw)]
+    assert summary["metrics"]["heading_spread"] is not None
+    for cmd in (["render", str(out), "--out", str(elsewhere / "v.gif"), "--width", "320", "--height", "240"],
+                ["figures", str(out), "--width", "320", "--height", "240"]):
+        done = subprocess.run([SIM2D, *cmd, "--quiet"] if cmd[0] == "render" else [SIM2D, *cmd],
+                              cwd=elsewhere, env=env, capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr
+    check = subprocess.run([SIM2D, "check", str(world), "--plugin", str(mylaw)], cwd=elsewhere, env=env,
+                           capture_output=True, text=True)
+    assert check.returncode == 0, check.stderr
+    assert "checked controller Centroid" in check.stdout and "deterministic, local within 1 hop" in check.stdout
+    without = subprocess.run([SIM2D, "check", str(world)], cwd=elsewhere, env=env,
+                             capture_output=True, text=True)
+    assert without.returncode == 2 and "--plugin" in without.stderr
+
+
+@pytest.mark.parametrize(("cls", "message"), [
+    ("NoReset", "'mylaw:NoReset' is not a controller: it has no reset"),
+])
+def test_a_class_without_its_protocol_is_refused_before_it_is_made(mylaw, cls, message, capsys):
+    code = main(["check", "consensus_random_66", "--plugin", str(mylaw), "--set", f"controller={{name = 'mylaw:{cls}'}}"])
+    assert code == 2 and message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("cls", "message"), [
+    ("Dice", "Dice is not deterministic: period 0 differs"),
+    ("Shapeless", "Shapeless: controller returned speed of shape (67,), expected (66,) at period 0"),
+])
+def test_the_checker_catches_a_misbehaving_controller(mylaw, cls, message, capsys):
+    code = main(["check", "consensus_random_66", "--plugin", str(mylaw), "--set", f"controller={{name = 'mylaw:{cls}'}}"])
+    assert code == 1 and message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", MODELS.names())
+def test_the_shipped_models_pass_the_model_checker(name):
+    world = load_world("sweep_line", [f"robots.model={name}", "run.frame_period=0.25"])
+    assert "deterministic" in check_model(MODELS.get(name), world)
+
+
+def test_the_shipped_controllers_pass_the_controller_checker():
+    from sim2d.controllers import CONTROLLERS
+
+    for world in ("consensus_random_66", "sweep_line", "barrier_landmarks", "corridor_sweep",
+                  "quantized_random_8"):
+        w = load_world(world, SMALL)
+        assert "local within" in check_controller(CONTROLLERS.get(w.controller.name), w)
+
+
+def test_a_model_with_the_wrong_state_is_caught():
+    class Flat(MODELS.get("ideal_unicycle")):
+        def state(self):
+            s = super().state()
+            return type(s)(s.position[:, 0], s.heading, s.speed, s.turn_rate)
+
+    with pytest.raises(PluginCheckError, match=r"Flat: state 0 has position of shape \(6,\)"):
+        check_model(Flat, load_world("sweep_line", SMALL))
+
+
+def test_plugin_files_with_one_stem_each_serve_their_own_world(mylaw, tmp_path):
+    world = load_world("consensus_random_66", [*SMALL, "controller={name = 'mylaw:Centroid'}"], [mylaw])
+    assert world.plugins == (str(mylaw),)
+    other = tmp_path / "mylaw.py"
+    other.write_text(CENTROID.replace("0.05", "0.01"))
+    slow = load_world("consensus_random_66", [*SMALL, "controller={name = 'mylaw:Centroid'}"], [other])
+    assert simulate(world).metrics["max_speed"] == pytest.approx(0.05)  # its own file, not the last one
+    assert simulate(slow).metrics["max_speed"] == pytest.approx(0.01)
+    with pytest.raises(WorldError, match="two plugin files named 'mylaw'"):
+        load_world("consensus_random_66", SMALL, [mylaw, other])
+    with pytest.raises(WorldError, match="no such plugin file"):
+        load_world("consensus_random_66", SMALL, [tmp_path / "missing.py"])
+
+
+def test_the_python_api_ignores_the_users_own_files(tmp_path):
+    (tmp_path / "controllers.py").write_text("raise RuntimeError('the user file controllers.py ran')\n")
+    (tmp_path / "robots").mkdir()
+    (tmp_path / "robots" / "__init__.py").write_text("raise RuntimeError('the user folder robots ran')\n")
+    (tmp_path / "tasks.py").write_text("raise RuntimeError('the user file tasks.py ran')\n")
+    (tmp_path / "sim2d_plugin_mylaw.py").write_text("raise RuntimeError('sim2d_plugin_mylaw.py ran')\n")
+    code = ("import sim2d; r = sim2d.simulate(sim2d.load_world('sweep_line', ['run.duration=20'])); "
+            "sim2d.write_run(r, 'out'); print(r.status, sim2d.read_trajectory('out').periods)")
+    run = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=clean_env(),
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split() == ["ok", "20"]
+
+
+def test_an_installed_package_registers_a_controller_by_entry_point(tmp_path):
+    site = tmp_path / "site"
+    dist = site / "fancylaws-1.0.dist-info"
+    dist.mkdir(parents=True)
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: fancylaws\nVersion: 1.0\n")
+    (dist / "entry_points.txt").write_text("[sim2d.controllers]\nfancy = fancylaws:Centroid\n")
+    (site / "fancylaws.py").write_text(CENTROID)
+    env = clean_env() | {"PYTHONPATH": str(site)}
+    code = ("import sim2d; w = sim2d.load_world('consensus_random_66', "
+            "['run.duration=5', 'controller={name = \"fancy\"}']); print(sim2d.simulate(w).status)")
+    run = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == "ok"
+    listed = subprocess.run([sys.executable, "-c", "import sim2d; sim2d.load_world('consensus_random_66', "
+                             "['controller.name=nothing'])"], env=env, capture_output=True, text=True)
+    assert "known: barrier, consensus, corridor, quantized, sweep, fancy" in listed.stderr
+
+

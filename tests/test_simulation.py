@@ -1,0 +1,146 @@
+"""The steppable Simulation: stepping by hand equals simulate(), your own commands, tasks as plugins."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydantic import Field
+
+from sim2d import Simulation, SimulationError, list_worlds, load_world, simulate
+from sim2d.controllers import CONTROLLERS
+from sim2d.sim.simulation import run_rngs
+from sim2d.tasks import TASKS
+from sim2d.tasks.formation import FormationTask
+from sim2d.types import Command
+from sim2d.world.loading import WorldError
+from sim2d.world.schema import PositiveFinite, Section
+from tests.conftest import make_world
+
+PHYSICAL_PERIODS = 60  # physical runs of the long worlds are cut to this many periods
+
+
+def world_for(name: str, model: str):
+    sets = [f"robots.model={model}"]
+    world = load_world(name, sets)
+    if model == "diff_drive" and world.run.periods > PHYSICAL_PERIODS:
+        sets.append(f"run.duration={PHYSICAL_PERIODS * world.run.control_period}")
+    return load_world(name, sets)
+
+
+def assert_same(a, b) -> None:
+    arrays_a, arrays_b = a.trajectory.arrays(), b.trajectory.arrays()
+    assert arrays_a.keys() == arrays_b.keys()
+    for key in arrays_a:
+        assert arrays_a[key].tobytes() == arrays_b[key].tobytes(), key
+    assert a.metrics == b.metrics
+    assert (a.status, a.error) == (b.status, b.error)
+
+
+@pytest.mark.parametrize("model", ["ideal_unicycle", "diff_drive"])
+@pytest.mark.parametrize("name", list_worlds())
+def test_stepping_by_hand_equals_simulate(name, model):
+    world = world_for(name, model)
+    sim = Simulation(world)
+    obs = sim.reset()
+    assert obs.perception.k == 0 and not sim.done
+    periods = 0
+    while not sim.done:
+        obs = sim.step()
+        periods += 1
+        assert obs.perception.k == periods
+        assert obs.state.position.shape == (world.team_size, 2)
+    assert periods == world.run.periods
+    assert_same(sim.result(), simulate(world))
+
+
+@pytest.mark.parametrize("name", ["sweep_line", "consensus_random_66", "barrier_landmarks"])
+def test_your_own_commands_drive_the_robots(name):
+    """The controller's commands, computed outside and passed to step(), give the same motion."""
+    world = load_world(name, ["run.duration=30"])
+    reference = simulate(world)
+    sim = Simulation(world)
+    obs = sim.reset()
+    mine = CONTROLLERS.get(world.controller.name)(**world.controller.params)
+    mine.reset(world.team_size, run_rngs(world)[2])
+    while not sim.done:
+        obs = sim.step(mine.step(obs.perception))
+    got = sim.result()
+    for key in ("position", "heading", "command_speed", "command_heading", "links", "target"):
+        a, b = getattr(got.trajectory, key), getattr(reference.trajectory, key)
+        assert (a is None and b is None) or a.tobytes() == b.tobytes(), key
+    assert got.trajectory.coordination is None  # the simulation's own controller never ran
+    assert got.status == "ok"
+
+
+def test_a_bad_command_of_yours_ends_the_run_and_keeps_it(small_doc):
+    sim = Simulation(make_world(small_doc))
+    sim.reset()
+    sim.step()
+    sim.step(Command(speed=np.zeros(3), heading=np.zeros(3)))
+    assert sim.done and sim.result().status == "error"
+    assert "speed of shape (3,), expected (5,) at period 1" in sim.result().error
+    assert sim.result().trajectory.periods == 1
+    with pytest.raises(SimulationError, match="call reset"):
+        sim.step()
+    sim.reset()  # and the same simulation runs again, from the same seed
+    while not sim.done:
+        sim.step()
+    assert_same(sim.result(), simulate(make_world(small_doc)))
+
+
+def test_result_before_reset_says_what_to_do(small_doc):
+    with pytest.raises(SimulationError, match="reset"):
+        Simulation(make_world(small_doc)).result()
+
+
+# ---- a task added by one class and one registration, here in the test module -----------------
+
+class RendezvousParams(Section):
+    """The toy task's own [task] key."""
+
+    gather: PositiveFinite = Field(description="m, the distance from the centre counted as gathered")
+
+
+class Rendezvous(FormationTask):
+    """Every robot's target is the team's centre; `gathered` counts robots within `gather` of it."""
+
+    Params = RendezvousParams
+    headline = ("formation_error", "gathered")
+
+    def targets(self, position):
+        """The centre of the alive robots, for each of them."""
+        return np.repeat(position.mean(axis=0)[None], len(position), axis=0)
+
+    def shape_metrics(self, traj, position, alive):
+        """How many robots are within `gather` of the centre at the end."""
+        centre = position.mean(axis=0)
+        return {"gathered": int((np.linalg.norm(position - centre, axis=1) <= self.settings.gather).sum())}
+
+
+TASKS.register("rendezvous_toy")(Rendezvous)
+
+
+def test_a_task_registered_here_runs_end_to_end(small_doc, tmp_path):
+    from sim2d import read_trajectory, write_run
+    from sim2d.cli import main
+
+    small_doc["task"] = {"kind": "rendezvous_toy", "gather": 0.8, "tolerance": 0.5}
+    result = simulate(make_world(small_doc))
+    pos = result.trajectory.position[-1]
+    dist = np.linalg.norm(pos - pos.mean(axis=0), axis=1)
+    assert result.metrics["formation_error"] == pytest.approx(dist.max(), abs=1e-12)
+    assert result.metrics["gathered"] == int((dist <= 0.8).sum())
+    assert np.allclose(result.trajectory.target[3], result.trajectory.position[3].mean(axis=0))
+    write_run(result, tmp_path / "run")
+    assert read_trajectory(tmp_path / "run").target.shape == (11, 5, 2)
+    assert main(["render", str(tmp_path / "run"), "--out", str(tmp_path / "toy.gif"), "--quiet",
+                 "--width", "320", "--height", "240"]) == 0
+    small_doc["task"]["gathr"] = 1.0
+    with pytest.raises(WorldError, match=r"test.toml: task.gathr: unknown key"):
+        make_world(small_doc)
+
+
+def test_an_unknown_task_lists_the_known_ones(small_doc):
+    small_doc["task"] = {"kind": "blanket"}
+    with pytest.raises(WorldError, match=r"task.kind: unknown task 'blanket' \(known: barrier, consensus"):
+        make_world(small_doc)
