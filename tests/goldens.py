@@ -11,15 +11,10 @@ import json
 import sys
 from pathlib import Path
 
-from sim2d import list_worlds, load_world, simulate
+from sim2d import Simulation, list_worlds, load_world
 from sim2d.world.loading import worlds_dir
 
 GOLDEN_DIR = worlds_dir() / "golden"
-KEYS = ("formation_error", "formation_error_mean", "periods_to_form", "spacing_error",
-        "heading_error", "sweep_speed_error", "turning_mean", "turning_worst",
-        "max_heading_step", "retreat_mean", "retreat_worst", "formation_error_before_event",
-        "periods_to_reform", "min_separation", "periods_across_boundary",
-        "periods_against_boundary")
 
 
 def coverage_worlds() -> list[str]:
@@ -42,12 +37,14 @@ def key(model: str, weights: str | None) -> str:
 
 
 def measure(name: str, model: str, weights: str | None) -> dict[str, float | int | None]:
-    """The golden metrics of one configuration of a world."""
+    """The golden metrics of one configuration of a world: the task's own, and the closest approach."""
     sets = [f"robots.model={model}"] + ([f"controller.weights={weights}"] if weights else [])
-    result = simulate(load_world(name, sets))
+    sim = Simulation(load_world(name, sets))
+    result = sim.run()
     if result.status != "ok":
         raise RuntimeError(f"{name} {key(model, weights)}: {result.error}")
-    return {k: result.metrics[k] for k in KEYS if k in result.metrics}
+    keys = [*sim.task.metrics(result.trajectory, sim.physical), "min_separation"]
+    return {k: result.metrics[k] for k in keys}
 
 
 def load(name: str) -> dict[str, dict]:

@@ -1,4 +1,4 @@
-"""Adjacency matrices the report and ALGORITHMS.md use."""
+"""Adjacency matrices the report and docs/algorithms.md use."""
 
 from __future__ import annotations
 

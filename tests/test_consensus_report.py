@@ -1,4 +1,4 @@
-"""The report's consensus experiments (chapters 5 and 6) against what ALGORITHMS.md measured."""
+"""The report's consensus experiments (chapters 5 and 6) against sim2d's measured numbers (docs/consensus.md)."""
 
 from __future__ import annotations
 

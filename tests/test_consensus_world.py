@@ -15,7 +15,7 @@ def test_linear_rule_reaches_a_common_value(seed):
     m = result.metrics
     assert result.status == "ok"
     assert m["iterations_to_consensus"] is not None
-    assert 5 <= m["iterations_to_consensus"] <= 40  # re-implementation: median 17 (ALGORITHMS 1.4)
+    assert 5 <= m["iterations_to_consensus"] <= 40  # an independent re-implementation: median 17
     phi = result.trajectory.coordination
     assert np.ptp(phi[-1]) < 1e-8
     # a convex combination at every step: the common value lies inside the initial range
@@ -35,5 +35,5 @@ def test_uniform_count_lands_near_the_reference():
     counts = [simulate(load_world("consensus_random_66", [f"run.seed={s}", "run.duration=25"]))
               .metrics["iterations_round4"] for s in range(12)]
     # measured: median 15 over seeds 0-39 with headings U[0, pi) (17.5 with U[0, 2 pi), where an
-    # independent re-implementation found 17; ALGORITHMS.md 1.4)
+    # independent re-implementation found 17; docs/consensus.md)
     assert 13 <= np.median(counts) <= 17

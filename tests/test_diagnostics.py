@@ -1,4 +1,4 @@
-"""Consensus diagnostics on hand-built sequences of W (ALGORITHMS.md 3)."""
+"""Consensus diagnostics on hand-built sequences of W (docs/algorithms.md, "Diagnostics")."""
 
 from __future__ import annotations
 

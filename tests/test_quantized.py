@@ -43,7 +43,7 @@ def test_vector_averaging_cycles_on_the_ring_of_four():
                           [1, 0, 10, 11])
     assert np.array_equal(quantized_update(np.array([1, 0, 10, 11]), ring(4), M, mean="vector"),
                           [0, 1, 11, 10])
-    assert outcome(ring(4), mean="vector") == (M**4 - 2980, 2980, 0)  # ALGORITHMS.md 2
+    assert outcome(ring(4), mean="vector") == (M**4 - 2980, 2980, 0)  # docs/algorithms.md, "Quantized consensus"
 
 
 def test_biased_rule_two_robots_swap_forever():

@@ -67,15 +67,17 @@ def all_modules() -> list[str]:
 
 
 def test_every_module_imports_first_without_a_cycle():
-    """Each module first in a fresh interpreter, then every other one: no partially initialised module."""
+    """Each module first, in a fresh interpreter: a cycle through it would meet it half initialised.
+
+    (Importing a module runs all that it imports, so every cycle through it
+    shows when it comes first.)
+    """
     modules = all_modules()
     assert {"sim2d.controllers.sweep", "sim2d.robots.diff_drive", "sim2d.sim.simulation",
             "sim2d.tasks.sweep", "sim2d.cli"} <= set(modules)
-    rest = "; ".join(f"import {m}" for m in modules)
 
     def first(module: str) -> tuple[str, int, str]:
-        run = subprocess.run([sys.executable, "-c", f"import {module}; {rest}"],
-                             capture_output=True, text=True)
+        run = subprocess.run([sys.executable, "-c", f"import {module}"], capture_output=True, text=True)
         return module, run.returncode, run.stderr[-400:]
 
     with ThreadPoolExecutor(max_workers=2) as pool:

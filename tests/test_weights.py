@@ -1,4 +1,4 @@
-"""Weighting schemes: stochastic, local, and the exact values ALGORITHMS.md 1.3 gives."""
+"""Weighting schemes: stochastic, local, and the exact values of docs/algorithms.md, "Weighting schemes"."""
 
 from __future__ import annotations
 

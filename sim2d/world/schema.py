@@ -3,11 +3,11 @@
 Each TOML section is a frozen pydantic model with unknown keys forbidden, so
 a typo is an error, never silently ignored. Checks that span sections (an
 adjacency matrix against the robot count, event indices, room in the
-deployment region) live in `check_world`, which names the key it blames. These are checks of data
-alone: nothing here looks up a controller, a robot model or a task (the
-loader does that, `sim2d.world.loading`), so a world read back from a run
-folder is validated without running any code it names. docs/worlds.md
-describes every section.
+deployment region) live in `check_world`, which names the key it blames.
+These are checks of data alone: nothing here looks up a controller, a
+robot model or a task (the loader does that, `sim2d.world.loading`), so a
+world read back from a run folder is validated without running any code it
+names. The README's "A world file, in short" shows the sections.
 """
 
 from __future__ import annotations
