@@ -10,7 +10,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from sim2d.sim.simulation import RunResult, simulate
+from sim2d.sim.simulation import RunResult, Simulation
 
 RESULTS = Path(__file__).parent / "results"
 
@@ -34,12 +34,18 @@ def median_times(fns: list[Callable[[], float]], repeats: int = 3) -> list[float
 def timed_run(world) -> tuple[float, int, RunResult]:
     """Wall time (s) of sim2d's run loop over periods 2..K, the periods that covers, and the result.
 
-    Timed through the progress callback, so that set-up (deployment, body
-    creation) and the metrics after the run stay out of the figure.
+    The simulation is stepped by hand: set-up (deployment, body creation,
+    `reset`), the first period (warm caches) and the metrics after the run
+    stay out of the figure.
     """
-    stamps: list[float] = []
-    result = simulate(world, progress=lambda k: stamps.append(time.perf_counter()))
-    return stamps[-1] - stamps[0], len(stamps) - 1, result
+    sim = Simulation(world)
+    sim.reset()
+    sim.step()
+    started = time.perf_counter()
+    while not sim.done:
+        sim.step()
+    seconds = time.perf_counter() - started
+    return seconds, world.run.periods - 1, sim.result()
 
 
 def report(name: str, scenario: str, columns: list[str], rows: list[list[Any]]) -> None:

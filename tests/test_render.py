@@ -190,3 +190,24 @@ def test_weight_product_figure_for_diagnostic_runs(tmp_path):
     assert main(["figures", str(tmp_path), "--format", "svg"]) == 0
     svg = (tmp_path / "figures" / "weight_products.svg").read_text()
     assert "rank of W(k)" in svg
+
+
+def test_links_and_targets_are_drawn_as_the_run_recorded_them(small_doc):
+    small_doc["robots"]["comm_range"] = 10.0  # a complete graph of 10 links ...
+    small_doc["network"] = {"dropout": 0.5}  # ... of which the run drops about half
+    traj = simulate(make_world(small_doc)).trajectory
+    counts = np.diff(traj.link_offsets)
+    assert (counts * 2 == traj.neighbour_count.sum(axis=1)).all()
+    assert counts.min() < 10  # links were dropped, and the video must not draw them
+    frames = Frames([(make_world(small_doc), traj)], SMALL)
+    drawer = frames.drawers[0]
+    for k in range(len(traj.t)):
+        drawer.update(traj.t[k])
+        drawn = {tuple(sorted(map(tuple, np.round(seg, 9)))) for seg in drawer.links.get_segments()}
+        pos = np.round(traj.position[k], 9)
+        assert drawn == {tuple(sorted([tuple(pos[i]), tuple(pos[j])])) for i, j in traj.period_links(k)}
+    barrier = load_world("barrier_landmarks", ["run.duration=10"])
+    traj = simulate(barrier).trajectory
+    drawer = Frames([(barrier, traj)], SMALL).drawers[0]
+    drawer.update(traj.t[5])
+    assert np.array_equal(drawer.goals.get_offsets(), traj.target[5])
