@@ -21,7 +21,6 @@ import numpy as np
 if TYPE_CHECKING:
     from scipy.sparse import csr_array
 
-    from sim2d.sim.recorder import Trajectory
 
 T = TypeVar("T")
 TWO_PI = 2.0 * np.pi
@@ -168,6 +167,61 @@ class Command:
     def __post_init__(self) -> None:
         if (self.heading is None) == (self.turn_rate is None):
             raise ValueError("a Command takes exactly one of heading and turn_rate")
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A run's recorded arrays (docs/architecture.md, "Run folders").
+
+    State arrays have one row per recorded period 0..K (K + 1 rows), command
+    arrays one per executed period (K rows). `coordination` is None when the
+    controller exposes none; exactly one of `command_heading` and
+    `command_turn_rate` is set. The `product_*` series (rank and ergodicity
+    coefficients of the products of weight matrices, see `sim2d.measure.diagnostics`)
+    are present when the world asks for weight-matrix diagnostics. The links
+    of period k (the graph after dropout, each undirected link once as
+    i < j) are `links[link_offsets[k]:link_offsets[k + 1]]`. `target` holds
+    each alive robot's target point per period for tasks that have one (NaN
+    for the others).
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    heading: np.ndarray
+    speed: np.ndarray
+    turn_rate: np.ndarray
+    alive: np.ndarray
+    neighbour_count: np.ndarray
+    coordination: np.ndarray | None
+    command_speed: np.ndarray
+    command_heading: np.ndarray | None
+    command_turn_rate: np.ndarray | None
+    links: np.ndarray | None = None  # (links, 2) int32, every period's in turn
+    link_offsets: np.ndarray | None = None  # (K + 2,) int64
+    target: np.ndarray | None = None  # (K + 1, n, 2)
+    product_rank: np.ndarray | None = None  # (K,) with [diagnostics] weight_matrices
+    product_kappa: np.ndarray | None = None
+    product_nu: np.ndarray | None = None
+    # with [run] frame_period = T / m for m > 1: the states every T / m, (K m + 1) rows
+    frame_t: np.ndarray | None = None
+    frame_position: np.ndarray | None = None
+    frame_heading: np.ndarray | None = None
+    frame_alive: np.ndarray | None = None
+
+    @property
+    def periods(self) -> int:
+        """K, the number of executed control periods."""
+        return len(self.command_speed)
+
+    def period_links(self, k: int) -> np.ndarray:
+        """(links, 2) robot pairs i < j linked in period k (none when the run recorded no links)."""
+        if self.links is None:
+            return np.empty((0, 2), dtype=np.int32)
+        return self.links[self.link_offsets[k]:self.link_offsets[k + 1]]
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The arrays that are present, by their file names."""
+        return {k: v for k, v in self.__dict__.items() if v is not None}
 
 
 class Registry(Generic[T]):

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import inspect
 import pkgutil
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import pytest
 
@@ -90,3 +92,46 @@ def test_the_package_face_and_the_types_load_no_heavy_dependency():
             "heavy = [m for m in ('pymunk', 'shapely', 'scipy', 'pydantic') if m in sys.modules]; "
             "assert not heavy, heavy; sim2d.Simulation; assert 'pymunk' in sys.modules")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+# which rooms each room may import (docs/architecture.md, "Rooms"); names resolve through the loader
+ALLOWED = {
+    "types": set(),
+    "plugins": {"types"},
+    "world": {"types", "world", "plugins"},
+    "controllers": {"types", "controllers"},
+    "robots": {"types", "robots"},
+    "measure": {"types", "measure"},
+    "tasks": {"types", "world", "measure", "tasks"},
+    "sim": {"types", "world", "plugins", "measure", "sim", "controllers", "robots"},
+    "output": {"types", "world", "sim", "tasks", "output"},
+    "experiments": {"types", "world", "sim", "tasks", "output", "experiments"},
+}
+LOADER_REGISTRIES = {"controllers", "robots", "tasks"}  # sim2d.world.loading looks names up in these
+
+
+def room_of(module: str) -> str:
+    return module.split(".")[1] if module.count(".") else "__init__"
+
+
+def test_imports_run_one_way_between_the_rooms():
+    import ast
+
+    bad = []
+    for module in all_modules():
+        room = room_of(module)
+        if room in ("__init__", "cli"):
+            continue
+        source = importlib.util.find_spec(module).origin
+        tree = ast.parse(Path(source).read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            names = ([node.module] if isinstance(node, ast.ImportFrom) and node.module else
+                     [a.name for a in node.names] if isinstance(node, ast.Import) else [])
+            for name in names:
+                if not name.startswith("sim2d."):
+                    continue
+                target = room_of(name.removesuffix(".py"))
+                allowed = ALLOWED[room] | (LOADER_REGISTRIES if module == "sim2d.world.loading" else set())
+                if target not in allowed:
+                    bad.append(f"{module} imports {name}")
+    assert not bad, bad

@@ -9,7 +9,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from sim2d.measure.series import settles_below
-from sim2d.sim.recorder import Trajectory
+from sim2d.types import Trajectory
 
 
 def circular_mean(angles: np.ndarray) -> float:

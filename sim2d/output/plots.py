@@ -8,7 +8,7 @@ import numpy as np
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
-from sim2d.sim.recorder import Trajectory
+from sim2d.types import Trajectory
 from sim2d.world.events import present
 from sim2d.world.geometry import world_walls
 from sim2d.world.schema import World

@@ -30,7 +30,7 @@ from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.figure import Figure
 
 from sim2d.output.plots import draw_world
-from sim2d.sim.recorder import Trajectory
+from sim2d.types import Trajectory
 from sim2d.world.events import arrival_periods
 from sim2d.world.schema import World
 

@@ -11,8 +11,8 @@ from typing import Any
 
 import numpy as np
 
-from sim2d.sim.recorder import Trajectory
 from sim2d.sim.simulation import RunResult
+from sim2d.types import Trajectory
 from sim2d.world.loading import validate_world
 from sim2d.world.schema import World
 

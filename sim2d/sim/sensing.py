@@ -23,11 +23,7 @@ class BoundarySensor:
 
     def view(self, position: np.ndarray, alive: np.ndarray) -> BoundaryView:
         """The detections of this period; robots farther than R_b (or dead) see nothing."""
-        f, seg = self.polyline.nearest(position)
-        rel = position - f
-        dist = np.hypot(rel[:, 0], rel[:, 1])
-        t = self.polyline.tangent[seg]
-        side = np.where(t[:, 0] * rel[:, 1] - t[:, 1] * rel[:, 0] >= 0.0, 1, -1)
+        f, seg, dist, side = self.polyline.locate(position)
         detected = alive & (dist <= self.boundary_range)
         return BoundaryView(
             detected=detected,

@@ -30,12 +30,12 @@ import numpy as np
 from sim2d.measure.consensus import consensus_metrics
 from sim2d.measure.diagnostics import ProductDiagnostics, diagnostics_metrics
 from sim2d.plugins import load_plugins
+from sim2d.sim.deploy import deploy
 from sim2d.sim.network import NetworkModel
 from sim2d.sim.recorder import Recorder, Trajectory
 from sim2d.sim.sensing import BoundarySensor
 from sim2d.sim.space import build_space
 from sim2d.types import Command, Coordinating, Perception, RobotSpec, RobotState, WeightMatrixSource
-from sim2d.world.deploy import deploy
 from sim2d.world.events import arrival_periods, failure_periods, join_poses
 from sim2d.world.geometry import world_walls
 from sim2d.world.loading import WorldError, build_controller, build_task, model_class

@@ -12,8 +12,7 @@ from typing import Any, ClassVar
 import numpy as np
 from pydantic import ValidationError
 
-from sim2d.sim.recorder import Trajectory
-from sim2d.types import TaskInfo
+from sim2d.types import TaskInfo, Trajectory
 from sim2d.world.schema import Section, World, describe_error
 
 

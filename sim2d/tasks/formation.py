@@ -15,9 +15,8 @@ from typing import Any
 import numpy as np
 
 from sim2d.measure.series import settles_below
-from sim2d.sim.recorder import Trajectory
 from sim2d.tasks.base import TaskBase
-from sim2d.types import wrap
+from sim2d.types import Trajectory, wrap
 from sim2d.world.events import event_period
 
 

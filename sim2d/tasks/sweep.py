@@ -16,10 +16,8 @@ from typing import Any
 import numpy as np
 from pydantic import Field, FiniteFloat
 
-from sim2d.sim.recorder import Trajectory
-from sim2d.sim.sensing import BoundarySensor
 from sim2d.tasks.formation import FormationTask, smoothness
-from sim2d.types import wrap
+from sim2d.types import Trajectory, wrap
 from sim2d.world.geometry import WALL_RADIUS, Polyline
 from sim2d.world.schema import PositiveFinite, Section, WorldCheckError
 
@@ -85,14 +83,13 @@ class Sweep(FormationTask):
         The side is the boundary sensor's (nearest point, local segment); pressed
         means the robot's surface within 1 cm of the wall's surface.
         """
-        sensor = BoundarySensor(self.boundary.points, np.inf)
         want = 1 if self.boundary.side == "left" else -1
         reach = self.world.robots.radius + WALL_RADIUS + CONTACT_GAP
         across = against = 0
         for pos, alive in zip(traj.position, traj.alive, strict=True):
-            view = sensor.view(pos, alive)
-            across += bool((view.side[alive] == -want).any())
-            against += bool((view.distance[alive] <= reach).any())
+            _, _, distance, side = self.polyline.locate(pos[alive])
+            across += bool((side == -want).any())
+            against += bool((distance <= reach).any())
         return {"periods_across_boundary": across, "periods_against_boundary": against}
 
     def shape_metrics(self, traj: Trajectory, position: np.ndarray, alive: np.ndarray

@@ -45,6 +45,15 @@ class Polyline:
         seg = np.clip(np.searchsorted(self._arc, s, side="right") - 1, 0, len(self._arc) - 1)
         return f, seg
 
+    def locate(self, position: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(f, segment, distance, side) of every position: the nearest point, its segment, how far,
+        and +1 left of the polyline's direction there, -1 right."""
+        f, seg = self.nearest(position)
+        rel = position - f
+        t = self.tangent[seg]
+        side = np.where(t[:, 0] * rel[:, 1] - t[:, 1] * rel[:, 0] >= 0.0, 1, -1)
+        return f, seg, np.hypot(rel[:, 0], rel[:, 1]), side
+
 
 @dataclass(frozen=True)
 class Walls:
