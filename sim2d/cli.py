@@ -49,7 +49,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     quiet = args.quiet or not sys.stderr.isatty()
     with tqdm(total=world.run.periods, unit="period", desc=world.name, delay=2.0,
               disable=quiet, leave=False) as bar:
-        result = simulate(world, progress=lambda k: bar.update(k - bar.n))
+        try:
+            result = simulate(world, progress=lambda k: bar.update(k - bar.n))
+        except WorldError:
+            raise
+        except Exception as exc:  # a controller or model failing before period 0: nothing to keep
+            print(f"sim2d: {world.source}: the run cannot start: {type(exc).__name__}: {exc}",
+                  file=sys.stderr)
+            return 1
     write_run(result, out)
     print(f"{world.name}: {result.status}, {result.trajectory.periods} periods in "
           f"{result.wall_time:.2f} s -> {out}")
@@ -132,11 +139,16 @@ def cmd_check(args: argparse.Namespace) -> int:
     from sim2d.sim.simulation import Simulation
 
     world = _load(args)
-    Simulation(world).reset()
     try:
+        Simulation(world).reset()
         checked = check_plugins(world)
+    except WorldError:
+        raise
     except PluginCheckError as exc:
         print(f"sim2d: {world.source}: {exc}", file=sys.stderr)
+        return 1
+    except Exception as exc:  # a plugin failing while the first period is built
+        print(f"sim2d: {world.source}: the run cannot start: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 1
     joining = world.team_size - world.robots.count
     team = f"{world.robots.count}" + (f" + {joining} joining" if joining else "")

@@ -324,8 +324,9 @@ class Task(Protocol):
 
     Built as `Task(world)`, which validates the task's own `[task]`
     parameters and what the task needs of the world (raising
-    `sim2d.world.schema.WorldCheckError` naming the key). `params` is what
-    every robot is told (`TaskInfo.params`); `targets(position)` each alive
+    `sim2d.world.schema.WorldCheckError` naming the key). `info` is what
+    every robot is told (its `params` are the task's own keys);
+    `targets(position)` each alive
     robot's target point this period (None for tasks without one);
     `metrics(trajectory, physical)` the task's numbers of a run. `headline`
     names the metrics the command line prints, `converged` the metric that
@@ -334,7 +335,7 @@ class Task(Protocol):
 
     headline: ClassVar[tuple[str, ...]]
     converged: ClassVar[str]
-    params: Mapping[str, Any]
+    info: TaskInfo
 
     def targets(self, position: np.ndarray) -> np.ndarray | None:
         """(m, 2) target points of the m robots at `position`, or None."""

@@ -57,6 +57,11 @@ class Dice(Centroid):
         return Command(speed=np.full(p.n, 0.05), heading=np.random.uniform(0, 6, p.n))
 
 
+class BrokenReset(Centroid):
+    def reset(self, n, rng):
+        raise RuntimeError("no calibration file")
+
+
 class Shapeless(Centroid):
     def step(self, p):
         return Command(speed=np.zeros(p.n + 1), heading=np.zeros(p.n + 1))
@@ -152,6 +157,7 @@ def test_a_class_without_its_protocol_is_refused_before_it_is_made(mylaw, cls, m
 
 
 @pytest.mark.parametrize(("cls", "message"), [
+    ("BrokenReset", "the run cannot start: RuntimeError: no calibration file"),
     ("Dice", "Dice is not deterministic: period 0 differs"),
     ("Shapeless", "Shapeless: controller returned speed of shape (67,), expected (66,) at period 0"),
 ])
@@ -231,3 +237,20 @@ def test_an_installed_package_registers_a_controller_by_entry_point(tmp_path):
     assert "known: barrier, consensus, corridor, quantized, sweep, fancy" in listed.stderr
 
 
+
+
+def test_compare_takes_plugin_files_too(mylaw, tmp_path, capsys):
+    code = main(["compare", "consensus_random_66", "--plugin", str(mylaw), "--quiet", "--seeds", "0:2",
+                 "--both", "run.duration=5", "--set", "controller={name = 'mylaw:Centroid'}",
+                 "--vs", "controller.name=consensus", "--metric", "heading_spread",
+                 "--json", str(tmp_path / "c.json")])
+    assert code == 0, capsys.readouterr().err
+    report = json.loads((tmp_path / "c.json").read_text())
+    assert report["a"]["reached"] == report["b"]["reached"] == 2
+
+
+def test_a_run_whose_controller_fails_to_start_says_so_in_one_line(mylaw, tmp_path, capsys):
+    code = main(["run", "consensus_random_66", "--plugin", str(mylaw), "--quiet", "--out", str(tmp_path / "r"),
+                 "--set", "controller={name = 'mylaw:BrokenReset'}"])
+    err = capsys.readouterr().err
+    assert code == 1 and err.count("\n") == 1 and "no calibration file" in err
