@@ -1,13 +1,15 @@
-"""Decentralized control laws, registered explicitly by name.
+"""Decentralized control laws, registered explicitly by name (installed as `sim2d.controllers`).
 
-A controller is a class: `__init__(**params)` takes its `[controller]` table
-(minus `name`), `reset(n, rng)` is called once before period 0 and
-`step(perception) -> Command` once per period. It may expose `coordination`
-(the (n,) coordination variables after the last step, with `circular = True`
-when they are angles to compare circularly) and `weight_matrix` (the sparse W
-of the last step). `message` names what a robot sends its neighbours
-("neighbours", a neighbour list, makes the law two-hop; the locality test
-reads it). Controllers import numpy, scipy and `sim2d.types` only.
+A controller satisfies `sim2d.types.Controller`: `__init__(**params)` takes
+its `[controller]` table (minus `name`), `reset(n, rng)` is called once
+before period 0 and `step(perception) -> Command` once per period;
+`message` names what a robot sends its neighbours ("neighbours", a
+neighbour list, makes the law two-hop; the locality check reads it). It may
+also be `Coordinating` (`coordination`, the (n,) coordination variables
+after the last step, and `circular`, whether they are angles) and a
+`WeightMatrixSource` (`weight_matrix`, the sparse W of the last step).
+Controllers import numpy, scipy and `sim2d.types` only
+(docs/architecture.md, "Adding a controller").
 """
 
 from sim2d.controllers.barrier import Barrier, CorridorSweep

@@ -1,13 +1,13 @@
-"""Robot models: how a command becomes motion.
+"""Robot models: how a command becomes motion (installed as `sim2d.robots`).
 
-Each model is a class `Model(spec, poses, space)` with a class attribute
-`physical` (whether it lives in a pymunk space), `state() -> RobotState` and
-`advance(command, alive, T, substeps, samples=1) -> list[RobotState]` (the
-states at j T / samples inside the period, 0 < j < samples, which the engine
-records for frames finer than T), and, for worlds where robots join,
-`set_present(mask)` (robots not yet present must touch nothing). Models are
-registered here by name, explicitly; a world may also name a user's class as
-`package.module:Class`.
+Each model satisfies `sim2d.types.RobotModel`: `Model(spec, poses, space)`,
+a class attribute `physical` (whether it lives in a pymunk space),
+`state()`, `advance(command, alive, T, substeps, samples=1)` (returning the
+states inside the period the simulation records for frames finer than T)
+and `set_present(mask)` (robots not yet present touch nothing). Models are
+registered here by name, explicitly; a world may also name one an installed
+package registers, or a class in a plugin file the user names
+(docs/architecture.md, "Adding a robot model").
 """
 
 from sim2d.robots.diff_drive import DiffDrive

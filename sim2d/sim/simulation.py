@@ -158,7 +158,7 @@ class Simulation:
         self.status, self.error = "ok", None
         self.user_commands = False
         self.k = 0
-        self._result: tuple[int, RunResult] | None = None
+        self._result = None
         self.done = False
         self._observe()
         return self.observation
@@ -202,7 +202,10 @@ class Simulation:
             if self.coordinating:
                 self.recorder.coordinate(k + 1, self.controller.coordination)
             if self.diagnostics is not None:
-                if not isinstance(self.controller, WeightMatrixSource) or self.user_commands:
+                if self.user_commands:
+                    raise SimulationError(f"period {k} was driven by step(command): it has no weight "
+                                          "matrix for [diagnostics] weight_matrices")
+                if not isinstance(self.controller, WeightMatrixSource):
                     raise SimulationError(f"controller {world.controller.name!r} exposes no "
                                           "weight_matrix, needed by [diagnostics] weight_matrices")
                 self.diagnostics.add(self.controller.weight_matrix)

@@ -117,7 +117,7 @@ def build_task(world: World) -> Task:
 
 
 def _check_classes(world: World, source: str) -> None:
-    for key, find in (("robots.model", model_class), ("task.kind", lambda w: build_task(w))):
+    for key, find in (("robots.model", model_class), ("task.kind", build_task)):
         try:
             find(world)
         except KeyError as exc:
