@@ -10,22 +10,90 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
+import signal
 import sys
 from pathlib import Path
-
-from tqdm import tqdm
 
 from sim2d import __version__
 from sim2d.experiments.compare import compare, parse_seeds, table
 from sim2d.output.plots import plot_trajectories, write_batch_figures, write_figures
-from sim2d.output.render import RenderError, RenderOptions, render_video, video_times
+from sim2d.output.render import FORMATS, RenderError, RenderOptions, check_size, render_video, video_times
 from sim2d.output.results import read_trajectory, read_world, write_run
+from sim2d.progress import Progress
 from sim2d.sim.simulation import simulate
 from sim2d.world.loading import WorldError, build_task, list_worlds, load_world
 
 
 class ArgumentError(Exception):
     """A bad command-line argument (exit code 2)."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (what `timeout`, schedulers and `kill` send): handled as Ctrl-C is, results kept."""
+
+
+def _terminate(signum, frame) -> None:
+    raise Terminated("terminated by SIGTERM")
+
+
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line (and exit 2), like every other bad input."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: {message} (see {self.prog} --help)\n")
+
+
+def _positive(kind: type, low: float = 1e-300):
+    """An argparse type: a number of `kind` no smaller than `low` (default: above zero)."""
+
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a {kind.__name__}, got {text!r}") from None
+        if not (value >= low and math.isfinite(value)):
+            raise argparse.ArgumentTypeError(f"expected a {'positive' if low > 0 else 'non-negative'} "
+                                             f"{kind.__name__}, got {text}")
+        return value
+
+    return parse
+
+
+def out_folder(path: str | Path, flag: str = "--out") -> Path:
+    """A folder that results can be written into, created now; else an ArgumentError naming it."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ArgumentError(f"{flag} {path}: exists and is not a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ArgumentError(f"{flag} {path}: cannot create the folder: {exc.strerror or exc}") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise ArgumentError(f"{flag} {path}: the folder is not writable")
+    return path
+
+
+def run_folder(path: str | Path) -> Path:
+    """A finished run folder (summary.json and trajectory.npz); else an ArgumentError naming it."""
+    path = Path(path)
+    missing = [f for f in ("summary.json", "trajectory.npz") if not (path / f).is_file()]
+    if missing:
+        what = "no such folder" if not path.is_dir() else f"no {' or '.join(missing)}"
+        raise ArgumentError(f"{path}: not a run folder ({what}; sim2d run writes one)")
+    return path
+
+
+def _read_run(path: str | Path):
+    """(world, trajectory) of a run folder, read as data; a damaged folder is an ArgumentError."""
+    folder = run_folder(path)
+    try:
+        return read_world(folder), read_trajectory(folder)
+    except WorldError:
+        raise
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ArgumentError(f"{folder}: cannot read the run folder: {type(exc).__name__}: {exc}") from None
 
 
 def _overrides(args: argparse.Namespace) -> list[str]:
@@ -45,12 +113,12 @@ def _load(args: argparse.Namespace):
 def cmd_run(args: argparse.Namespace) -> int:
     """Simulate a world headless and write its run directory."""
     world = _load(args)
-    out = Path(args.out) if args.out else Path("renders") / world.name
-    quiet = args.quiet or not sys.stderr.isatty()
-    with tqdm(total=world.run.periods, unit="period", desc=world.name, delay=2.0,
-              disable=quiet, leave=False) as bar:
+    if args.render:
+        _video_path(args)
+    out = out_folder(args.out or Path("renders") / world.name)
+    with Progress(world.name, "period", world.run.periods, args.quiet) as bar:
         try:
-            result = simulate(world, progress=lambda k: bar.update(k - bar.n))
+            result = simulate(world, progress=bar.update)
         except WorldError:
             raise
         except Exception as exc:  # a controller or model failing before period 0: nothing to keep
@@ -91,14 +159,27 @@ def _options(args: argparse.Namespace) -> RenderOptions:
                          frame_period=args.frame_period)
 
 
+def _video_path(args: argparse.Namespace, default: Path | None = None) -> Path:
+    """The video file a command will write: its folder writable, its size fit for the format."""
+    path = Path(getattr(args, "render", None) or args.out or default)
+    if path.suffix.lower() not in FORMATS:
+        raise ArgumentError(f"{path}: unknown video format {path.suffix!r} (expected {' or '.join(FORMATS)})")
+    try:
+        check_size(path, _options(args))
+    except RenderError as exc:
+        raise ArgumentError(str(exc)) from None
+    out_folder(path.parent)
+    return path
+
+
 def _render(runs, path: Path, args: argparse.Namespace, kept: Path | str) -> int:
     """Render with a progress bar; a failure is reported with the results kept (exit 1)."""
-    quiet = getattr(args, "quiet", False) or not sys.stderr.isatty()
+    quiet = getattr(args, "quiet", False)
     try:
         total = len(video_times(runs, args.frame_period))
         path.parent.mkdir(parents=True, exist_ok=True)
-        with tqdm(total=total, unit="frame", desc="render", disable=quiet, leave=False) as bar:
-            frames = render_video(runs, path, _options(args), progress=lambda k: bar.update(k - bar.n))
+        with Progress("render", "frame", total, quiet) as bar:
+            frames = render_video(runs, path, _options(args), progress=bar.update)
     except (RenderError, OSError) as exc:
         print(f"sim2d: render failed: {exc} (results kept in {kept})", file=sys.stderr)
         return 1
@@ -110,20 +191,21 @@ def cmd_render(args: argparse.Namespace) -> int:
     """Render finished run directories again (two: side by side) without simulating."""
     if len(args.runs) > 2:
         raise ArgumentError("render takes one run directory, or two to show side by side")
-    runs = [(read_world(d), read_trajectory(d)) for d in args.runs]
-    out = Path(args.out) if args.out else Path("renders") / f"{runs[0][0].name}.mp4"
+    runs = [_read_run(d) for d in args.runs]
+    out = _video_path(args, Path("renders") / f"{runs[0][0].name}.mp4")
     return _render(runs, out, args, " and ".join(args.runs))
 
 
 def cmd_figures(args: argparse.Namespace) -> int:
     """Write the static figures of a run directory (or the box plots of a batch directory)."""
     run = Path(args.run)
-    out = Path(args.out) if args.out else run / "figures"
     if (run / "results.parquet").is_file():
+        out = out_folder(args.out or run / "figures")
         paths = write_batch_figures(run, out, args.format, (args.width, args.height))
     else:
-        paths = write_figures(read_world(run), read_trajectory(run), out, args.format,
-                              (args.width, args.height))
+        world, trajectory = _read_run(run)
+        out = out_folder(args.out or run / "figures")
+        paths = write_figures(world, trajectory, out, args.format, (args.width, args.height))
     if not paths:
         print(f"sim2d: nothing to draw in {run}: no run reached any of the plotted metrics",
               file=sys.stderr)
@@ -163,11 +245,10 @@ def cmd_check(args: argparse.Namespace) -> int:
 def cmd_compare(args: argparse.Namespace) -> int:
     """Run two configurations of a world over many seeds and print the paired comparison."""
     seeds = parse_seeds(args.seeds)
-    quiet = args.quiet or not sys.stderr.isatty()
-    with tqdm(total=2 * len(seeds), unit="run", desc="compare", disable=quiet, leave=False) as bar:
+    with Progress("compare", "run", 2 * len(seeds), args.quiet) as bar:
         try:
             report = compare(args.world, args.set or [], args.vs or [], seeds, args.metric,
-                             args.both or [], progress=lambda k: bar.update(k - bar.n),
+                             args.both or [], progress=bar.update,
                              plugins=args.plugin or ())
         except RuntimeError as exc:
             print(f"sim2d: compare stopped: {exc}", file=sys.stderr)
@@ -188,12 +269,10 @@ def cmd_batch(args: argparse.Namespace) -> int:
     seeds = parse_seeds(args.seeds)
     grid = parse_grid(args.grid or [])
     load_world(args.world, args.set or [], args.plugin or ())  # a bad world or override fails here, once
-    quiet = args.quiet or not sys.stderr.isatty()
-    with tqdm(unit="run", desc="batch", disable=quiet) as bar:
+    out_folder(args.out)
+    with Progress("batch", "run", quiet=args.quiet) as bar:
         def progress(done: int, failed: int, total: int) -> None:
-            bar.total = total
-            bar.set_postfix(failed=failed)
-            bar.update(done - bar.n)
+            bar.update(done, total, f"{failed} failed")
 
         try:
             rows = run_batch(args.world, seeds, grid, args.out, args.set or [],
@@ -242,7 +321,7 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 def parser() -> argparse.ArgumentParser:
     """The argument parser of `sim2d`."""
-    p = argparse.ArgumentParser(prog="sim2d", description=__doc__.splitlines()[0])
+    p = Parser(prog="sim2d", description=__doc__.splitlines()[0])
     p.add_argument("--version", action="version", version=f"sim2d {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
@@ -257,11 +336,12 @@ def parser() -> argparse.ArgumentParser:
         plugin_arg(sp)
 
     def video_args(sp: argparse.ArgumentParser) -> None:
-        sp.add_argument("--width", type=int, default=1280, help="video width, pixels")
-        sp.add_argument("--height", type=int, default=720, help="video height, pixels")
-        sp.add_argument("--fps", type=float, default=20.0, help="video frames per second")
-        sp.add_argument("--frame-period", type=float, help="simulated seconds per frame")
-        sp.add_argument("--trail", type=int, default=40, help="periods of fading trail (0: none)")
+        sp.add_argument("--width", type=_positive(int), default=1280, help="video width, pixels")
+        sp.add_argument("--height", type=_positive(int), default=720, help="video height, pixels")
+        sp.add_argument("--fps", type=_positive(float), default=20.0, help="video frames per second")
+        sp.add_argument("--frame-period", type=_positive(float), help="simulated seconds per frame")
+        sp.add_argument("--trail", type=_positive(int, 0), default=40,
+                        help="periods of fading trail (0: none)")
         sp.add_argument("--no-links", action="store_true", help="do not draw radio links")
         sp.add_argument("--ranges", action="store_true", help="draw communication circles")
 
@@ -287,8 +367,8 @@ def parser() -> argparse.ArgumentParser:
     fig.add_argument("run", metavar="RUN_DIR", help="a run directory, or a batch directory")
     fig.add_argument("--out", help="folder (default RUN_DIR/figures)")
     fig.add_argument("--format", default="png", choices=["png", "svg", "pdf"])
-    fig.add_argument("--width", type=int, default=900, help="pixels")
-    fig.add_argument("--height", type=int, default=700, help="pixels")
+    fig.add_argument("--width", type=_positive(int), default=900, help="pixels")
+    fig.add_argument("--height", type=_positive(int), default=700, help="pixels")
     fig.set_defaults(func=cmd_figures)
 
     check = sub.add_parser("check", help="validate a world without running it")
@@ -314,7 +394,7 @@ def parser() -> argparse.ArgumentParser:
     bat.add_argument("--grid", action="append", metavar="KEY=V1,V2,...",
                      help="a grid axis; every combination of axes is run for every seed")
     bat.add_argument("--set", action="append", metavar="KEY=VALUE", help="override for all runs")
-    bat.add_argument("--workers", type=int, help="local workers (default: one per core)")
+    bat.add_argument("--workers", type=_positive(int), help="local workers (default: one per core)")
     bat.add_argument("--scheduler", help="address of an existing Dask scheduler, tcp://HOST:PORT")
     bat.add_argument("--out", required=True, help="batch directory")
     bat.add_argument("--csv", action="store_true", help="also write results.csv")
@@ -333,11 +413,21 @@ def parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit code."""
     args = parser().parse_args(argv)
+    previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         return args.func(args)
     except (WorldError, ArgumentError) as exc:
         print(f"sim2d: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt as exc:
+        print(f"sim2d: {exc or 'interrupted'}", file=sys.stderr)
+        return 130
+    except OSError as exc:  # a file that cannot be written or read: the cause, in one line
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"sim2d: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 1
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

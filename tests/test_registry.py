@@ -97,6 +97,7 @@ def test_the_package_face_and_the_types_load_no_heavy_dependency():
 # which rooms each room may import (docs/architecture.md, "Rooms"); names resolve through the loader
 ALLOWED = {
     "types": set(),
+    "progress": set(),
     "plugins": {"types"},
     "world": {"types", "world", "plugins"},
     "controllers": {"types", "controllers"},

@@ -153,16 +153,38 @@ def test_unknown_format_is_a_render_error(barrier, tmp_path):
         render_video([(world, traj)], tmp_path / "v.avi", SMALL)
 
 
-def test_a_failed_render_keeps_the_run_and_exits_non_zero(tmp_path, capsys):
+def test_a_failed_render_keeps_the_run_and_exits_non_zero(tmp_path, capsys, monkeypatch):
+    out = tmp_path / "run"
+    calls = []
+
+    def failing(self, time):
+        calls.append(time)
+        if len(calls) > 3:
+            raise MemoryError("the canvas ran out of memory")
+        return np.zeros((240, 320, 3), dtype=np.uint8)
+
+    monkeypatch.setattr(Frames, "frame", failing)
+    code = main(["run", "barrier_landmarks", "--out", str(out), "--quiet", "--no-plot", "--width", "320",
+                 "--height", "240", "--set", "run.duration=20", "--render", str(tmp_path / "v.mp4")])
+    assert code == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "render failed" in err and "the canvas ran out of memory" in err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "ok" and (out / "trajectory.npz").stat().st_size > 0
+
+
+def test_a_video_that_cannot_be_written_is_refused_before_the_run(tmp_path, capsys):
     out = tmp_path / "run"
     blocked = tmp_path / "blocked"
     blocked.write_text("a file, not a folder")
-    code = main(["run", "barrier_landmarks", "--out", str(out), "--quiet", "--no-plot",
-                 "--set", "run.duration=20", "--render", str(blocked / "v.mp4")])
-    assert code == 1
-    assert "render failed" in capsys.readouterr().err
-    summary = json.loads((out / "summary.json").read_text())
-    assert summary["status"] == "ok" and (out / "trajectory.npz").stat().st_size > 0
+    for video, width, message in ((blocked / "v.mp4", "320", "exists and is not a folder"),
+                                  (tmp_path / "v.mp4", "301", "an MP4 needs an even width and height, got 301 x 200"),
+                                  (tmp_path / "v.avi", "320", "unknown video format '.avi'")):
+        code = main(["run", "barrier_landmarks", "--out", str(out), "--quiet", "--width", width,
+                     "--height", "200", "--render", str(video)])
+        err = capsys.readouterr().err
+        assert code == 2 and err.count("\n") == 1 and message in err, err
+        assert not out.exists()
 
 
 def test_render_and_figures_of_finished_runs(tmp_path, capsys):

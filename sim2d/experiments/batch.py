@@ -19,7 +19,11 @@ from __future__ import annotations
 import copy
 import itertools
 import json
+import logging
 import os
+import re
+import signal
+import threading
 import time
 import tomllib
 from collections.abc import Callable
@@ -31,6 +35,7 @@ from sim2d.tasks import converged_metrics, headline_metrics
 from sim2d.world.loading import WorldError, apply_override, parse_override, resolve_world, validate_world
 
 ROWS = "rows.jsonl"
+CONNECT_SECONDS = 10
 
 
 def parse_grid(items: list[str]) -> dict[str, list[Any]]:
@@ -58,6 +63,7 @@ def run_one(text: str, source: str, name: str, overrides: list[str], cell: dict[
     row: dict[str, Any] = {f"grid.{k}": v for k, v in cell.items()}
     row |= {"seed": seed, "status": "ok"}  # "ok", or the error message
     started = time.perf_counter()
+    result = None
     try:
         doc = tomllib.loads(text)
         for item in overrides:
@@ -69,28 +75,50 @@ def run_one(text: str, source: str, name: str, overrides: list[str], cell: dict[
         if result.status != "ok":
             row["status"] = result.error
         row |= result.metrics
-        if keep is not None:
-            tag = "_".join(f"{k}={v}" for k, v in cell.items())
-            write_run(result, Path(keep) / (f"{tag}_seed{seed}" if tag else f"seed{seed}"))
     except Exception as exc:  # a run that raises is a row, and the batch goes on
         row["status"] = f"{type(exc).__name__}: {exc}"
+        result = None
+    if keep is not None and result is not None:
+        try:
+            write_run(result, Path(keep) / folder_name(cell, seed))
+        except OSError as exc:  # the row stands; the run folder could not be kept
+            row["status"] = f"{row['status']}; could not keep the run folder: {exc.strerror or exc}"
     row["wall_time"] = time.perf_counter() - started
     row["key"] = run_key(cell, seed, overrides)
     return row
 
 
 def _done_rows(out: Path) -> dict[str, dict[str, Any]]:
+    """The finished rows of a batch folder; a last line cut short by a kill is removed (it is redone)."""
     path = out / ROWS
     if not path.exists():
         return {}
+    data = path.read_bytes()
+    if data and not data.endswith(b"\n"):  # torn by a kill mid-write: cut it off, so no row is glued to it
+        data = data[: data.rfind(b"\n") + 1]
+        with path.open("r+b") as fh:
+            fh.truncate(len(data))
     rows = {}
-    for line in path.read_text(encoding="utf-8").splitlines():
+    for line in data.decode("utf-8", errors="replace").splitlines():
         try:
             row = json.loads(line)
-        except json.JSONDecodeError:  # a line cut short when the process was killed
+        except json.JSONDecodeError:  # a damaged line (never one of ours in full): the run is redone
             continue
-        rows[row["key"]] = row
+        if isinstance(row, dict) and "key" in row:
+            rows[row["key"]] = row
     return rows
+
+
+def cell_id(cell: dict[str, Any]) -> str:
+    """A grid cell as text: equal for equal values, NaN included (NaN never equals NaN)."""
+    return json.dumps(cell, sort_keys=True, default=str)
+
+
+def folder_name(cell: dict[str, Any], seed: int) -> str:
+    """The name of a kept run's folder: the grid values made safe for a file name, and the seed."""
+    tag = "_".join(f"{k}={v}" for k, v in cell.items())
+    tag = re.sub(r"[^A-Za-z0-9_.=+-]+", "_", tag).replace("..", "_").strip("._")[:120]
+    return f"{tag}_seed{seed}" if tag else f"seed{seed}"
 
 
 def summarise_cells(rows: list[dict[str, Any]], grid: dict[str, list[Any]]) -> list[dict[str, Any]]:
@@ -98,7 +126,7 @@ def summarise_cells(rows: list[dict[str, Any]], grid: dict[str, list[Any]]) -> l
     cells = []
     for values in itertools.product(*grid.values()) if grid else [()]:
         cell = dict(zip(grid, values, strict=True))
-        mine = [r for r in rows if all(r.get(f"grid.{k}") == v for k, v in cell.items())]
+        mine = [r for r in rows if cell_id({k: r.get(f"grid.{k}") for k in cell}) == cell_id(cell)]
         ok = [r for r in mine if r["status"] == "ok"]
         entry: dict[str, Any] = {"cell": cell, "runs": len(mine), "failed": len(mine) - len(ok)}
         for metric in headline_metrics():
@@ -124,6 +152,25 @@ def write_tables(rows: list[dict[str, Any]], out: Path, csv: bool) -> None:
         pacsv.write_csv(table, out / "results.csv")
 
 
+def _local_cluster(workers: int):
+    """A local cluster of single-threaded worker processes that leave Ctrl-C to this process.
+
+    The workers start with SIGINT ignored (an ignored signal stays ignored in
+    a child), so a Ctrl-C at the terminal interrupts the batch here, once,
+    and the workers print no tracebacks; their logs below ERROR are silenced.
+    """
+    from distributed import LocalCluster
+
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                            dashboard_address=None, silence_logs=logging.ERROR)
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, previous)
+
+
 def run_batch(world: str | Path, seeds: list[int], grid: dict[str, list[Any]] | None = None,
               out: str | Path = "renders/batch", overrides: list[str] = (),
               client: Any = None, workers: int | None = None, csv: bool = False,
@@ -138,7 +185,7 @@ def run_batch(world: str | Path, seeds: list[int], grid: dict[str, list[Any]] | 
     `plugins` are .py files the world may name classes from (each worker
     loads them).
     """
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import Client, as_completed
 
     path = resolve_world(world)
     plugins = tuple(str(Path(p).resolve()) for p in plugins)
@@ -160,11 +207,14 @@ def run_batch(world: str | Path, seeds: list[int], grid: dict[str, list[Any]] | 
     own_cluster = None
     own_client = client is None or isinstance(client, str)  # closed here; a caller's is left open
     if client is None:
-        own_cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                                   processes=True, dashboard_address=None)
+        own_cluster = _local_cluster(workers or os.cpu_count() or 1)
         client = Client(own_cluster)
     elif isinstance(client, str):
-        client = Client(client)
+        try:
+            client = Client(client, timeout=CONNECT_SECONDS)
+        except OSError as exc:
+            raise ConnectionError(f"cannot reach the Dask scheduler at {client} within "
+                                  f"{CONNECT_SECONDS} s ({exc})") from None
     try:
         futures = [client.submit(run_one, text, str(path), path.stem, overrides, c, s, keep, plugins,
                                  pure=False, retries=2) for c, s in todo]

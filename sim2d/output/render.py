@@ -19,7 +19,12 @@ control periods, or the states in between when the run recorded them
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import os
+import re
+import sys
+import tempfile
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -266,27 +271,76 @@ def open_writer(path: Path, fps: float):
     raise RenderError(f"{path}: unknown video format {suffix!r} (expected {' or '.join(FORMATS)})")
 
 
+@contextmanager
+def _stderr_into(log) -> Iterator[None]:
+    """Point file descriptor 2 at `log` for a moment (a subprocess started now writes its errors there)."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    os.dup2(log.fileno(), 2)
+    try:
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
+CAUSES = re.compile(r"Permission denied|No space left on device|not divisible by 2|"
+                    r"No such file or directory|Read-only file system|Disk quota exceeded")
+
+
+def _cause(exc: Exception, log: str) -> str:
+    """The one line that says why a render failed: ffmpeg's own words when it gave them."""
+    lines = [ln.strip() for ln in log.splitlines() if ln.strip()]
+    named = [ln for ln in lines if CAUSES.search(ln)] or [ln for ln in lines if "Error" in ln]
+    if named:
+        return re.sub(r"^\[[^]]*\]\s*", "", named[0])
+    if isinstance(exc, OSError) and exc.strerror and exc.errno != 32:  # 32: the pipe, not the cause
+        return exc.strerror
+    return lines[-1] if lines else f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
+
+
+def check_size(path: Path, options: RenderOptions) -> None:
+    """An MP4 (yuv420p) needs an even width and height: refuse others before rendering."""
+    if path.suffix.lower() == ".mp4" and (options.width % 2 or options.height % 2):
+        raise RenderError(f"{path}: an MP4 needs an even width and height, got {options.width} x "
+                          f"{options.height} (e.g. {options.width + options.width % 2} x "
+                          f"{options.height + options.height % 2})")
+
+
 def render_video(runs: list[tuple[World, Trajectory]], path: Path,
                  options: RenderOptions = RenderOptions(),
                  progress: Callable[[int], None] | None = None) -> int:
     """Write one run, or several side by side, as a video; returns the number of frames.
 
     Frames follow the longest run (a shorter one holds its last frame).
-    Every failure is a RenderError naming the file.
+    Every failure is a RenderError naming the file and its cause in one line
+    (ffmpeg's messages are caught, not printed).
     """
     path = Path(path)
+    check_size(path, options)
     times = video_times(runs, options.frame_period)
-    try:
-        frames = Frames(runs, options)
-        with open_writer(path, options.fps) as writer:
-            for done, time in enumerate(times, 1):
-                writer.append_data(frames.frame(float(time)))
-                if progress is not None:
-                    progress(done)
-    except RenderError:
-        raise
-    except Exception as exc:
-        raise RenderError(f"{path}: {type(exc).__name__}: {exc}") from exc
+    with tempfile.TemporaryFile(mode="w+") as log:
+        try:
+            frames = Frames(runs, options)
+            with open_writer(path, options.fps) as writer:
+                for done, time in enumerate(times, 1):
+                    image = frames.frame(float(time))
+                    if done == 1:  # the encoder starts with the first frame: its messages go to the log
+                        with _stderr_into(log):
+                            writer.append_data(image)
+                    else:
+                        writer.append_data(image)
+                    if progress is not None:
+                        progress(done)
+        except RenderError:
+            raise
+        except Exception as exc:
+            log.seek(0)
+            raise RenderError(f"{path}: {_cause(exc, log.read())}") from exc
+        log.seek(0)
+        said = log.read()
+        if CAUSES.search(said) or "Error" in said:  # the encoder failed as it finished the file
+            raise RenderError(f"{path}: {_cause(RuntimeError('the encoder failed'), said)}")
     return len(times)
 
 

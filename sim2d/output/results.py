@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import platform
 from importlib import metadata
@@ -28,6 +29,17 @@ def versions() -> dict[str, str]:
         except metadata.PackageNotFoundError:
             out[name] = "unknown"
     return out
+
+
+def json_ready(value: Any) -> Any:
+    """`value` with every non-finite float written as the string "nan", "inf" or "-inf" (strict JSON)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    if isinstance(value, dict):
+        return {k: json_ready(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_ready(v) for v in value]
+    return value
 
 
 def summary(result: RunResult) -> dict[str, Any]:
@@ -71,7 +83,7 @@ def write_run(result: RunResult, out: str | Path) -> None:
             np.savez_compressed(fh, **arrays)
 
     _atomic_write(out / "trajectory.npz", save_npz)
-    text = json.dumps(summary(result), indent=2, allow_nan=False)
+    text = json.dumps(json_ready(summary(result)), indent=2, allow_nan=False)
     _atomic_write(out / "summary.json", lambda tmp: tmp.write_text(text + "\n", encoding="utf-8"))
 
 

@@ -8,16 +8,16 @@ position along it, in the frame every robot is told (`TaskInfo.corridor_frame`).
 from __future__ import annotations
 
 import numpy as np
-from pydantic import Field, FiniteFloat
+from pydantic import Field
 
 from sim2d.tasks.formation import FormationTask
-from sim2d.world.schema import Section, WorldCheckError
+from sim2d.world.schema import Finite, Section, WorldCheckError
 
 
 class CorridorParams(Section):
     """The corridor sweep's own `[task]` key, told to every robot."""
 
-    sweep_speed: FiniteFloat = Field(description="v_0, m/s: the speed along the corridor")
+    sweep_speed: Finite = Field(description="v_0, m/s: the speed along the corridor")
 
 
 class Corridor(FormationTask):

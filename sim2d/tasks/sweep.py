@@ -14,12 +14,12 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from pydantic import Field, FiniteFloat
+from pydantic import Field
 
 from sim2d.tasks.formation import FormationTask, smoothness
 from sim2d.types import Trajectory, wrap
 from sim2d.world.geometry import WALL_RADIUS, Polyline
-from sim2d.world.schema import PositiveFinite, Section, WorldCheckError
+from sim2d.world.schema import Finite, Length, Section, WorldCheckError
 
 CONTACT_GAP = 0.01  # m: a robot's surface this close to a solid boundary counts as pressed on it
 
@@ -27,8 +27,8 @@ CONTACT_GAP = 0.01  # m: a robot's surface this close to a solid boundary counts
 class SweepParams(Section):
     """The sweep's own `[task]` keys, told to every robot."""
 
-    spacing: PositiveFinite = Field(description="d, m: the spacing of the line (below min(R_c, R_b))")
-    sweep_speed: FiniteFloat = Field(description="v_0, m/s: the speed along B")
+    spacing: Length = Field(description="d, m: the spacing of the line (below min(R_c, R_b))")
+    sweep_speed: Finite = Field(description="v_0, m/s: the speed along B")
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ from pydantic import ValidationError
 
 from sim2d.plugins import PluginError, load_plugins, resolve
 from sim2d.types import Controller, RobotModel, Task
+from sim2d.world.resources import check_resources
 from sim2d.world.schema import World, WorldCheckError, check_world, describe_error
 
 
@@ -51,6 +52,23 @@ def resolve_world(ref: str | Path) -> Path:
                      f"(shipped: {', '.join(list_worlds())})")
 
 
+MAX_DEPTH = 32  # tables and arrays nested deeper than this are refused
+
+
+def _depth(value: Any) -> int:
+    """How deeply tables and arrays nest in a TOML value (a scalar: 0), iteratively."""
+    deepest, stack = 0, [(value, 1)]
+    while stack:
+        node, depth = stack.pop()
+        children = node.values() if isinstance(node, dict) else node if isinstance(node, list) else None
+        if children is None:
+            continue
+        deepest = max(deepest, depth)
+        if depth <= MAX_DEPTH:
+            stack.extend((child, depth + 1) for child in children)
+    return deepest
+
+
 def parse_override(text: str) -> tuple[str, Any]:
     """`key.path=value` -> (key path, value); the value is read as TOML, else as a string."""
     key, sep, raw = text.partition("=")
@@ -61,6 +79,10 @@ def parse_override(text: str) -> tuple[str, Any]:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
         value = raw.strip()
+    except RecursionError:
+        raise WorldError("--set", key, f"the value is nested more than {MAX_DEPTH} levels deep") from None
+    if _depth(value) > MAX_DEPTH:
+        raise WorldError("--set", key, f"the value is nested more than {MAX_DEPTH} levels deep")
     return key, value
 
 
@@ -119,11 +141,16 @@ def build_task(world: World) -> Task:
 def _check_classes(world: World, source: str) -> None:
     for key, find in (("robots.model", model_class), ("task.kind", build_task)):
         try:
-            find(world)
+            found = find(world)
         except KeyError as exc:
             raise WorldError(source, key, exc.args[0]) from None
         except WorldCheckError as exc:
             raise WorldError(source, exc.path, exc.message) from None
+        if key == "robots.model":
+            try:
+                check_resources(world, bool(found.physical))
+            except WorldCheckError as exc:
+                raise WorldError(source, exc.path, exc.message) from None
     try:
         cls = controller_class(world)
     except KeyError as exc:
@@ -154,6 +181,8 @@ def validate_world(doc: dict[str, Any], source: str, name: str = "world",
     """
     if not isinstance(doc, dict):
         raise WorldError(source, "", "expected a table of sections")
+    if _depth(doc) > MAX_DEPTH:
+        raise WorldError(source, "", f"tables or arrays nested more than {MAX_DEPTH} levels deep")
     for key in ("name", "source", "plugins"):
         if key in doc:
             raise WorldError(source, key, "is set by the loader, not the file")
@@ -187,6 +216,8 @@ def load_world(ref: str | Path, overrides: list[str] | tuple[str, ...] = (),
         doc = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise WorldError(source, "", f"not valid TOML: {exc}") from None
+    except RecursionError:
+        raise WorldError(source, "", f"tables or arrays nested more than {MAX_DEPTH} levels deep") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise WorldError(source, "", f"cannot read: {exc}") from None
     for text in overrides:

@@ -23,7 +23,9 @@ from pydantic import (
     BeforeValidator,
     ConfigDict,
     Field,
-    FiniteFloat,
+    Strict,
+    StrictBool,
+    StrictInt,
     ValidationError,
     field_validator,
     model_validator,
@@ -32,12 +34,19 @@ from pydantic import (
 from sim2d.types import RobotSpec
 from sim2d.world.angles import parse_angle
 
+# Strict types: a boolean or a string is never taken for a number, nor a string for a boolean.
+Finite = Annotated[float, Strict(), Field(allow_inf_nan=False)]
+Int = StrictInt
+Bool = StrictBool
 Angle = Annotated[float, BeforeValidator(parse_angle)]
 MAX_COORDINATE = 1e9  # m: beyond this, squared distances in the neighbour search lose all precision
-Coordinate = Annotated[FiniteFloat, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
+Coordinate = Annotated[Finite, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
 Point = tuple[Coordinate, Coordinate]
-PositiveFinite = Annotated[FiniteFloat, Field(gt=0)]
-NonNegativeFinite = Annotated[FiniteFloat, Field(ge=0)]
+PositiveFinite = Annotated[Finite, Field(gt=0)]
+NonNegativeFinite = Annotated[Finite, Field(ge=0)]
+Length = Annotated[Finite, Field(gt=0, le=MAX_COORDINATE)]  # m
+Range = Annotated[Finite, Field(ge=0, le=MAX_COORDINATE)]  # m
+MAX_PERIODS = 1e12  # control periods of one run
 MAX_DIAGNOSED_ROBOTS = 500  # dense weight-matrix products beyond this team size are refused
 _SPEC = RobotSpec()  # the physical defaults live in one place
 
@@ -114,13 +123,16 @@ class RunSettings(Section):
     frame_period: PositiveFinite | None = Field(
         None, description="render frame period, s; shorter than control_period, the run also records "
         "the states between control periods")
-    seed: int = 0
+    seed: Int = Field(0, ge=0, description="the run's seed (a SeedSequence entropy: 0 or more)")
 
     @model_validator(mode="after")
     def _clocks(self) -> RunSettings:
         if self.physics_dt > self.control_period:
             raise ValueError("physics_dt must not exceed control_period")
         periods = self.duration / self.control_period
+        if periods > MAX_PERIODS:
+            raise ValueError(f"duration / control_period = {periods:.3g} control periods, "
+                             f"more than {MAX_PERIODS:.0e}")
         if abs(periods - round(periods)) > 1e-6 * max(1.0, periods):
             raise ValueError("duration must be a whole number of control periods")
         if self.frame_period is not None and self.frame_period < self.control_period:
@@ -155,7 +167,7 @@ class Arena(Section):
 
     min: Point
     max: Point
-    solid: bool = True
+    solid: Bool = True
 
     @model_validator(mode="after")
     def _ordered(self) -> Arena:
@@ -170,7 +182,7 @@ class Boundary(Section):
     name: str | None = None
     points: list[Point] = Field(min_length=2)
     side: Literal["left", "right"] = "right"
-    solid: bool = True
+    solid: Bool = True
 
     @field_validator("points")
     @classmethod
@@ -182,7 +194,7 @@ class Corridor(Section):
     """[corridor]: two parallel solid walls either side of `axis`, `width` apart."""
 
     axis: tuple[Point, Point]
-    width: PositiveFinite
+    width: Length
 
     @field_validator("axis")
     @classmethod
@@ -218,7 +230,7 @@ class Deploy(Section):
 
     region: list[Point] | None = Field(None, min_length=3)
     heading: tuple[Angle, Angle] = (0.0, 2.0 * math.pi)
-    connected: bool = False
+    connected: Bool = False
     poses: list[tuple[Coordinate, Coordinate, Angle] | tuple[Coordinate, Coordinate]] | None = None
 
     @field_validator("region")
@@ -238,25 +250,25 @@ class Deploy(Section):
 class Robots(Section):
     """[robots]: the team, its physical limits and its sensing ranges."""
 
-    count: int = Field(ge=1)
+    count: Int = Field(ge=1)
     model: str = "diff_drive"
-    radius: PositiveFinite = _SPEC.radius
+    radius: Length = _SPEC.radius
     mass: PositiveFinite = _SPEC.mass
-    wheel_base: PositiveFinite = _SPEC.wheel_base
-    wheel_radius: PositiveFinite = _SPEC.wheel_radius
+    wheel_base: Length = _SPEC.wheel_base
+    wheel_radius: Length = _SPEC.wheel_radius
     wheel_speed_max: PositiveFinite = _SPEC.wheel_speed_max
     v_max: PositiveFinite | None = _SPEC.v_max
     w_max: PositiveFinite | None = _SPEC.w_max
     accel_max: PositiveFinite = _SPEC.accel_max
     angular_accel_max: PositiveFinite = _SPEC.angular_accel_max
     traction: PositiveFinite = _SPEC.traction
-    heading_steps: int = Field(0, ge=0)
-    slow_while_turning: bool = Field(False, description="diff_drive: forward speed times max(0, cos e) "
+    heading_steps: Int = Field(0, ge=0)
+    slow_while_turning: Bool = Field(False, description="diff_drive: forward speed times max(0, cos e) "
                                      "on the heading error e")
-    comm_range: NonNegativeFinite = Field(description="R_c, m")
-    sensing_range: NonNegativeFinite | None = Field(None, description="R_s, m (default R_c)")
-    boundary_range: NonNegativeFinite | None = Field(None, description="R_b, m (default R_c)")
-    speed: FiniteFloat = Field(0.0, description="constant speed for heading-only laws, m/s")
+    comm_range: Range = Field(description="R_c, m")
+    sensing_range: Range | None = Field(None, description="R_s, m (default R_c)")
+    boundary_range: Range | None = Field(None, description="R_b, m (default R_c)")
+    speed: Finite = Field(0.0, description="constant speed for heading-only laws, m/s")
     deploy: Deploy
 
     @field_validator("heading_steps")
@@ -271,8 +283,8 @@ class Network(Section):
     """[network]: the communication graph."""
 
     kind: Literal["disk", "fixed"] = "disk"
-    adjacency: list[list[int]] | None = None
-    dropout: float = Field(0.0, ge=0.0, lt=1.0)
+    adjacency: list[list[Int]] | None = None
+    dropout: Finite = Field(0.0, ge=0.0, lt=1.0)
 
     @model_validator(mode="after")
     def _matrix(self) -> Network:
@@ -323,14 +335,14 @@ class TaskSpec(Section):
 class Diagnostics(Section):
     """[diagnostics]: optional extra recordings."""
 
-    weight_matrices: bool = False
+    weight_matrices: Bool = False
 
 
 class Event(Section):
     """[[event]]: at time `at`, robots fail (team indices) or join (new robots at [x, y, theta])."""
 
     at: NonNegativeFinite
-    fail: list[int] = []
+    fail: list[Int] = []
     join: list[tuple[Coordinate, Coordinate, Angle]] = []
 
     @model_validator(mode="after")
