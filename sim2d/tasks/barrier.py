@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from sim2d.tasks.formation import FormationTask
-from sim2d.world.schema import WorldCheckError
+from sim2d.world.schema import MIN_LENGTH, WorldCheckError, apart
 
 
 class Barrier(FormationTask):
@@ -20,6 +20,9 @@ class Barrier(FormationTask):
         """A barrier needs two landmarks."""
         if len(self.world.landmark) < 2:
             raise WorldCheckError("task.kind", "a barrier task needs two [[landmark]]s")
+        if not apart(self.world.landmark[0].at, self.world.landmark[1].at):
+            raise WorldCheckError("landmark[1].at", f"the barrier's two landmarks must be at least "
+                                  f"{MIN_LENGTH:g} m apart")
 
     def targets(self, position: np.ndarray) -> np.ndarray:
         """Each robot's evenly spaced point h_i between L1 and L2 (ordered along u)."""

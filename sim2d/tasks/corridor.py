@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field
 
-from sim2d.tasks.formation import FormationTask
+from sim2d.tasks.formation import FormationTask, check_sweep_speed
 from sim2d.world.schema import Finite, Section, WorldCheckError
 
 
@@ -29,6 +29,7 @@ class Corridor(FormationTask):
         """A corridor sweep needs a [corridor]."""
         if self.world.corridor is None:
             raise WorldCheckError("task.kind", "a corridor task needs a [corridor]")
+        check_sweep_speed(self.world, self.settings.sweep_speed)
 
     def targets(self, position: np.ndarray) -> np.ndarray:
         """Each robot's target: evenly spaced across the corridor, at the team's mean position along it."""

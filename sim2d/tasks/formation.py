@@ -18,6 +18,7 @@ from sim2d.measure.series import settles_below
 from sim2d.tasks.base import TaskBase
 from sim2d.types import Trajectory, wrap
 from sim2d.world.events import event_period
+from sim2d.world.schema import MAX_COORDINATE, WorldCheckError
 
 
 def error_series(traj: Trajectory) -> np.ndarray:
@@ -41,6 +42,14 @@ def smoothness(traj: Trajectory, sweep_direction: float | None) -> dict[str, flo
         back = np.maximum(0.0, -(np.diff(traj.position, axis=0) @ t0)).sum(axis=0)
         out |= {"retreat_mean": float(back.mean()), "retreat_worst": float(back.max())}
     return out
+
+
+def check_sweep_speed(world, speed: float) -> None:
+    """A sweep speed that keeps the team within the world's coordinate bound over the run."""
+    reach = abs(speed) * world.run.duration
+    if reach > MAX_COORDINATE:
+        raise WorldCheckError("task.sweep_speed", f"|sweep_speed| x run.duration = {reach:.3g} m: the team "
+                              f"would leave the world's {MAX_COORDINATE:.0e} m bound")
 
 
 class FormationTask(TaskBase):

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
-from sim2d.tasks.formation import FormationTask, smoothness
+from sim2d.tasks.formation import FormationTask, check_sweep_speed, smoothness
 from sim2d.types import Trajectory, wrap
 from sim2d.world.geometry import WALL_RADIUS, Polyline
 from sim2d.world.schema import Finite, Length, Section, WorldCheckError
@@ -51,6 +51,7 @@ class Sweep(FormationTask):
             raise WorldCheckError("task.kind", "a sweep task needs a [[boundary]]")
         self.boundary = self.world.boundary[0]
         self.polyline = Polyline(self.boundary.points)
+        check_sweep_speed(self.world, self.settings.sweep_speed)
 
     def foot(self, position: np.ndarray) -> SweepFoot:
         """The segment nearest the robot closest to B, with n_B toward the robots' side."""

@@ -38,7 +38,10 @@ from sim2d.world.angles import parse_angle
 Finite = Annotated[float, Strict(), Field(allow_inf_nan=False)]
 Int = StrictInt
 Bool = StrictBool
-Angle = Annotated[float, BeforeValidator(parse_angle)]
+MAX_ANGLE = 1e6  # rad: an angle is finite and no larger than this
+Angle = Annotated[float, BeforeValidator(parse_angle),
+                  Field(ge=-MAX_ANGLE, le=MAX_ANGLE, allow_inf_nan=False)]
+MIN_LENGTH = 1e-6  # m: boundary segments, the corridor axis and the barrier's span are at least this long
 MAX_COORDINATE = 1e9  # m: beyond this, squared distances in the neighbour search lose all precision
 Coordinate = Annotated[Finite, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
 Point = tuple[Coordinate, Coordinate]
@@ -99,9 +102,14 @@ def describe_error(err: ValidationError, prefix: str = "") -> WorldCheckError:
     return WorldCheckError(key_path(((prefix,) if prefix else ()) + loc), msg)
 
 
+def apart(a: Point, b: Point) -> bool:
+    """Whether two points are at least MIN_LENGTH apart."""
+    return math.hypot(a[0] - b[0], a[1] - b[1]) >= MIN_LENGTH
+
+
 def _simple_polyline(points: list[Point], what: str) -> list[Point]:
-    if any(a == b for a, b in itertools.pairwise(points)):
-        raise ValueError(f"{what} repeats a point")
+    if not all(apart(a, b) for a, b in itertools.pairwise(points)):
+        raise ValueError(f"{what} repeats a point (consecutive points at least {MIN_LENGTH:g} m apart)")
     if not shapely.LineString(points).is_simple:
         raise ValueError(f"{what} crosses itself")
     return points
@@ -199,8 +207,8 @@ class Corridor(Section):
     @field_validator("axis")
     @classmethod
     def _distinct(cls, v: tuple[Point, Point]) -> tuple[Point, Point]:
-        if v[0] == v[1]:
-            raise ValueError("axis needs two distinct points")
+        if not apart(*v):
+            raise ValueError(f"axis needs two points at least {MIN_LENGTH:g} m apart")
         return v
 
 
@@ -423,6 +431,10 @@ def check_world(world: World) -> None:
                 f"no room for {n} robots of radius {world.robots.radius} m: the region's area is "
                 f"{area:.3g} m^2, random placement needs at least {needed:.3g} m^2",
             )
+    reach = abs(world.robots.speed) * world.run.duration
+    if reach > MAX_COORDINATE:
+        raise WorldCheckError("robots.speed", f"|speed| x run.duration = {reach:.3g} m: the robots would "
+                              f"leave the world's {MAX_COORDINATE:.0e} m bound")
     if world.diagnostics.weight_matrices and world.team_size > MAX_DIAGNOSED_ROBOTS:
         raise WorldCheckError("diagnostics.weight_matrices",
                               f"dense weight-matrix products are limited to {MAX_DIAGNOSED_ROBOTS} robots "
