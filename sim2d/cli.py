@@ -420,7 +420,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"sim2d: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:
-        print(f"sim2d: {exc or 'interrupted'}", file=sys.stderr)
+        print(f"sim2d: {str(exc) or 'interrupted'}", file=sys.stderr)
         return 130
     except OSError as exc:  # a file that cannot be written or read: the cause, in one line
         where = f"{exc.filename}: " if exc.filename else ""

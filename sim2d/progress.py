@@ -21,8 +21,9 @@ class Progress:
     """`update(done, total=None, note="")` as work advances; a context manager."""
 
     def __init__(self, desc: str, unit: str, total: int | None = None, quiet: bool = False,
-                 every: float = LOG_SECONDS) -> None:
-        self.desc, self.unit, self.total, self.every = desc, unit, total, every
+                 every: float | None = None) -> None:
+        self.desc, self.unit, self.total = desc, unit, total
+        self.every = LOG_SECONDS if every is None else every
         self.terminal = sys.stderr.isatty()
         self.quiet = quiet
         self.started = self.last = time.monotonic()

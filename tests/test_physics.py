@@ -9,6 +9,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from sim2d import load_world, simulate
 from sim2d.robots.diff_drive import DiffDrive
 from sim2d.robots.ideal_unicycle import IdealUnicycle
 from sim2d.robots.limits import saturate, snap_heading
@@ -202,3 +203,29 @@ def test_slowing_while_turning_keeps_a_reversing_robot_from_driving_off():
     assert reached[False][0] > 0.3  # the plain drive goes the wrong way while it turns
     assert reached[True][0] < 1e-6  # slowed by cos e: no forward motion until |e| < pi / 2
     assert reached[True][1] < -0.1  # and then it goes the commanded way
+
+
+def test_the_limits_bind_the_drive_and_contacts_may_push_the_body_past_them(monkeypatch):
+    """v_max and w_max are the drive's: every velocity it sets is within them, also in a crowd.
+
+    The recorded `speed` and `turn_rate` are the body's measured motion, which
+    other robots can push beyond the limits (documented in docs/reliability.md).
+    """
+    from sim2d.robots import diff_drive
+
+    peaks = []
+    real = diff_drive.saturate
+
+    def spy(v, w, spec):
+        out = real(v, w, spec)
+        peaks.append((np.abs(out[0]).max(), np.abs(out[1]).max()))
+        return out
+
+    monkeypatch.setattr(diff_drive, "saturate", spy)
+    world = load_world("consensus_random_66", ["robots.model=diff_drive", "robots.speed=0.8",
+                                               "robots.v_max=0.8", "robots.w_max=1.5", "run.duration=10"])
+    result = simulate(world)
+    assert result.status == "ok" and len(peaks) == 20 * 30
+    assert max(v for v, _ in peaks) <= 0.8 * (1 + 1e-12) and max(w for _, w in peaks) <= 1.5 * (1 + 1e-12)
+    assert result.metrics["min_separation"] < 0.0  # a crowd: the robots are in contact
+    assert result.metrics["max_turn_rate"] > 1.5  # and pushes turn bodies faster than the drive (1.89 rad/s)

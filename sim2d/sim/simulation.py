@@ -229,7 +229,7 @@ class Simulation:
         if isinstance(exc, SimulationError):
             self.status, self.error = "error", str(exc)
         elif isinstance(exc, KeyboardInterrupt):
-            self.status, self.error = "interrupted", f"{exc or 'interrupted'} at period {self.k}"
+            self.status, self.error = "interrupted", f"{str(exc) or 'interrupted'} at period {self.k}"
         else:  # a user's controller or model failing must not lose the run
             self.status, self.error = "error", f"{type(exc).__name__} at period {self.k}: {exc}"
         self.k = min(self.k, self.recorder.rows - 1)  # a period whose state was not recorded is cut

@@ -1,0 +1,151 @@
+"""Every bad input of the command line is one line and exit 2; faults say their cause; signals keep results.
+
+One case per class of the hardening issue, through `sim2d.cli.main` as a
+user types it (in-process; the signal tests run `sim2d` as a process).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from sim2d import progress
+from sim2d.cli import main
+from sim2d.output.render import _cause
+from tests.conftest import FAULTY
+
+SIM2D = str(Path(sys.executable).with_name("sim2d"))
+BIG_REGION = "robots.deploy.region=[[0, 0], [1e9, 0], [1e9, 1e9], [0, 1e9]]"
+
+CASES = [  # (arguments, what the one line says)
+    (["check", "sweep_line", "--set", "run.seed=-1"], "run.seed: Input should be greater than or equal to 0"),
+    (["run", "sweep_line", "--seed", "-1"], "run.seed: Input should be greater than or equal to 0"),
+    (["check", "sweep_line", "--set", "run.duration=1e300"], "more than 1e+12"),
+    (["check", "sweep_line", "--set", "run.control_period=1e-12", "--set", "run.physics_dt=1e-12"],
+     "control periods, more than 1e+12"),
+    (["check", "sweep_line", "--set", "robots.model=diff_drive", "--set", "run.physics_dt=1e-300"],
+     "run.physics_dt: control_period / physics_dt = 1e+300 physics steps per control period"),
+    (["check", "sweep_line", "--set", "robots.radius=1e308"], "robots.radius: Input should be less than"),
+    (["check", "consensus_random_66", "--set", "robots.count=10000000000", "--set", BIG_REGION],
+     "robots.count: recording this run needs about"),
+    (["check", "sweep_line", "--set", "task.spacing=nan"], "task.spacing: Input should be a finite number"),
+    (["check", "sweep_line", "--set", "task.sweep_speed=inf"], "task.sweep_speed: Input should be a finite"),
+    (["check", "sweep_line", "--set", 'robots.count="6"'], "robots.count: Input should be a valid integer"),
+    (["check", "sweep_line", "--set", "robots.count=true"], "robots.count: Input should be a valid integer"),
+    (["check", "sweep_line", "--set", 'robots.deploy.connected="yes"'], "Input should be a valid boolean"),
+    (["check", "sweep_line", "--set", "robots.radius=true"], "robots.radius: Input should be a valid number"),
+    (["check", "sweep_line", "--set", "robots.speed=1e8"], "robots.speed: |speed| x run.duration"),
+    (["check", "barrier_landmarks", "--set", "landmark.1.at=[1e-300, 0]"], "must be at least 1e-06 m apart"),
+    (["check", "sweep_line", "--set", "robots.deploy.heading=[0, 1e300]"], "robots.deploy.heading"),
+    (["check", "sweep_line", "--set", "x=" + "[" * 40 + "]" * 40], "nested more than 32 levels deep"),
+    (["render", "no_such_run", "--out", "x.mp4"], "no_such_run: not a run folder (no such folder"),
+    (["figures", "no_such_run"], "no_such_run: not a run folder"),
+    (["render", "RUN", "--out", "x.mp4", "--fps", "0"], "argument --fps: expected a positive float, got 0"),
+    (["render", "RUN", "--out", "x.mp4", "--frame-period", "-1"], "expected a positive float, got -1"),
+    (["render", "RUN", "--out", "x.mp4", "--width", "301", "--height", "201"],
+     "an MP4 needs an even width and height, got 301 x 201"),
+    (["run", "sweep_line", "--out", "FILE"], "exists and is not a folder"),
+    (["batch", "sweep_line", "--out", "FILE", "--seeds", "0:2"], "exists and is not a folder"),
+    (["run", "sweep_line", "--out", "FILE/run"], "cannot create the folder: Not a directory"),
+]
+
+
+@pytest.fixture
+def place(tmp_path, monkeypatch):
+    """A working folder with a file FILE, an empty folder EMPTY and a finished run RUN."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "FILE").write_text("not a folder")
+    (tmp_path / "EMPTY").mkdir()
+    assert main(["run", "consensus_complete_12", "--out", "RUN", "--quiet", "--no-plot"]) == 0
+    return tmp_path
+
+
+def exit_code(args: list[str]) -> int:
+    """What `sim2d ARGS` exits with (argument errors end in SystemExit, as from the shell)."""
+    try:
+        return main(args)
+    except SystemExit as exc:
+        return exc.code
+
+
+@pytest.mark.parametrize(("args", "message"), CASES, ids=[" ".join(a)[:60] for a, _ in CASES])
+def test_a_bad_input_is_one_line_and_exit_2(place, capsys, args, message):
+    capsys.readouterr()
+    code = exit_code(args)
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.count("\n") == 1 and message in err, err
+
+
+def test_deeply_nested_toml_is_one_line(tmp_path, capsys):
+    path = tmp_path / "deep.toml"
+    path.write_text("x = " + "[" * 5000 + "]" * 5000 + "\n")
+    assert main(["check", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "nested more than 32 levels deep" in err
+
+
+def test_an_empty_run_folder_is_one_line(place, capsys):
+    assert main(["render", "EMPTY", "--out", "x.gif"]) == 2
+    assert "EMPTY: not a run folder (no summary.json or trajectory.npz" in capsys.readouterr().err
+
+
+def test_an_unreachable_scheduler_is_one_line(tmp_path, capsys):
+    started = time.monotonic()
+    code = main(["batch", "consensus_complete_12", "--out", str(tmp_path / "b"), "--seeds", "0:2",
+                 "--scheduler", "tcp://127.0.0.1:1", "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 1 and err.count("\n") == 1 and "cannot reach the Dask scheduler" in err
+    assert time.monotonic() - started < 30
+
+
+def test_render_faults_name_their_cause(place, capsys):
+    assert main(["render", "RUN", "--out", "/proc/sim2d/x.mp4", "--quiet"]) == 2
+    assert "cannot create the folder" in capsys.readouterr().err
+    ffmpeg = ("[vost#0:0/libx264 @ 0x5] Error submitting a packet to the muxer: No space left on device\n"
+              "    Last message repeated 1 times\n[out#0/mp4 @ 0x5] Error muxing a packet\n")
+    assert _cause(BrokenPipeError(32, "Broken pipe"), ffmpeg) == \
+        "Error submitting a packet to the muxer: No space left on device"
+    assert _cause(BrokenPipeError(32, "Broken pipe"), "[libx264 @ 0x1] width not divisible by 2 (301x201)\n") \
+        == "width not divisible by 2 (301x201)"
+    assert _cause(PermissionError(13, "Permission denied"), "") == "Permission denied"
+
+
+def test_non_finite_numbers_keep_the_summary(tmp_path):
+    """A controller parameter of NaN reaches summary.json as the string "nan", and the folder is whole."""
+    out = tmp_path / "run"
+    code = main(["run", "consensus_complete_12", "--plugin", str(FAULTY), "--quiet", "--no-plot", "--out", str(out),
+                 "--set", "controller={name = 'faulty:FailsForSomeSeeds', gain = nan}"])
+    summary = json.loads((out / "summary.json").read_text())
+    assert code in (0, 1) and summary["controller"]["gain"] == "nan"
+
+
+def test_progress_lines_when_stderr_is_not_a_terminal(capsys, monkeypatch, tmp_path):
+    monkeypatch.setattr(progress, "LOG_SECONDS", 0.0)
+    assert main(["run", "sweep_line", "--out", str(tmp_path / "r"), "--no-plot", "--set", "run.duration=50"]) == 0
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("sweep_line: ")]
+    assert lines[0].startswith("sweep_line: 1/50 periods (2%)") and "sweep_line: 50/50 periods (100%)" in lines[-1]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_signal_keeps_what_was_run(tmp_path, sig):
+    out = tmp_path / "run"
+    run = subprocess.Popen([SIM2D, "run", "sweep_arbitrary", "--set", "robots.model=diff_drive", "--quiet",
+                            "--no-plot", "--out", str(out)], stderr=subprocess.PIPE, text=True)
+    time.sleep(4)
+    run.send_signal(sig)
+    err = run.communicate(timeout=60)[1]
+    summary = json.loads((out / "summary.json").read_text())
+    assert run.returncode == 1 and summary["status"] == "interrupted"
+    reason = "terminated by SIGTERM" if sig == signal.SIGTERM else "interrupted"
+    assert summary["error"].startswith(f"{reason} at period ")
+    assert 0 < summary["metrics"]["periods"] < 2600
+    assert err.strip().splitlines()[-1].startswith("sim2d: run stopped:")
+    assert os.path.getsize(out / "trajectory.npz") > 0
