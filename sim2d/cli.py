@@ -1,9 +1,11 @@
 """The `sim2d` command line: run, check, compare, batch, render, figures, list.
 
-Exit codes: 0 success; 1 a run that stopped on a fault (its results are
-still written), a failed picture or render, or a batch with failed runs; 2 a
-bad world file or argument, with a one-line message; 130 an interrupted
-batch (its finished rows are kept).
+Exit codes: 0 success; 1 a run that stopped on a fault or a signal (its
+results are still written), a failed picture or render, a file that cannot
+be written, or a batch with failed runs; 2 a bad world file or argument,
+with a one-line message; 130 an interrupted batch (its finished rows are
+kept) or other interrupted work. SIGTERM is handled as Ctrl-C is
+(docs/reliability.md).
 """
 
 from __future__ import annotations

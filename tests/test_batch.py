@@ -96,3 +96,22 @@ def test_a_killed_batch_resumes_without_losing_or_redoing_rows(tmp_path):
     assert len(after) == len(set(after)) == 40  # none lost, none run twice
     assert after[: len(before)] == before
     assert len(pq.read_table(tmp_path / "results.parquet")) == 40
+
+
+def test_a_nan_grid_value_is_a_cell_of_its_own(tmp_path):
+    run_batch(WORLD, [0, 1], {"robots.speed": [float("nan"), 0.002]}, tmp_path, SET, workers=1)
+    cells = json.loads((tmp_path / "summary.json").read_text())["cells"]
+    assert [c["runs"] for c in cells] == [2, 2] and [c["failed"] for c in cells] == [2, 0]
+
+
+def test_kept_run_folders_stay_inside_out_and_failures_keep_their_cause(tmp_path):
+    grid = {"description": ["/../../escaped", "plain"], "controller.name": ["faulty:FailsForSomeSeeds"]}
+    rows = run_batch(WORLD, list(range(6)), grid, tmp_path / "b", SET, workers=1, keep_trajectories=True,
+                     plugins=[FAULTY])
+    kept = sorted(p.name for p in (tmp_path / "b" / "runs").iterdir())
+    assert not (tmp_path / "escaped").exists() and all("/" not in k and ".." not in k for k in kept)
+    failed = [r for r in rows if r["status"] != "ok"]
+    assert failed and all(r["status"] == "RuntimeError: this seed fails on purpose" for r in failed)
+    assert len(kept) == len(rows) - len(failed)  # a run that could not start leaves no folder
+    for folder in (tmp_path / "b" / "runs").iterdir():
+        assert {p.name for p in folder.iterdir()} == {"summary.json", "trajectory.npz"}
