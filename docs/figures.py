@@ -27,9 +27,12 @@ def two_cliques_convergence(seed: int = 0) -> Path:
     return path
 
 
-def demo_frame(world_name: str = "sweep_arbitrary", at: float = 0.4) -> Path:
+MAIN_JOB = ("sweep_arbitrary", ["robots.model=diff_drive"])  # the README's main job
+
+
+def demo_frame(at: float = 0.4) -> Path:
     """One frame of the README's main job, a fraction `at` of the way through the run."""
-    world = load_world(world_name)
+    world = load_world(*MAIN_JOB)
     traj = simulate(world).trajectory
     frames = Frames([(world, traj)], RenderOptions(width=960, height=540))
     path = IMG / "demo_frame.png"
