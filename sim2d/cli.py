@@ -22,6 +22,7 @@ from sim2d import __version__
 from sim2d.experiments.compare import compare, parse_seeds, table
 from sim2d.output.plots import plot_trajectories, write_batch_figures, write_figures
 from sim2d.output.render import FORMATS, RenderError, RenderOptions, check_size, render_video, video_times
+from sim2d.output.replay import REPLAY, write_replay
 from sim2d.output.results import read_trajectory, read_world, write_run
 from sim2d.progress import Progress
 from sim2d.sim.simulation import simulate
@@ -164,8 +165,9 @@ def _options(args: argparse.Namespace) -> RenderOptions:
 def _video_path(args: argparse.Namespace, default: Path | None = None) -> Path:
     """The video file a command will write: its folder writable, its size fit for the format."""
     path = Path(getattr(args, "render", None) or args.out or default)
-    if path.suffix.lower() not in FORMATS:
-        raise ArgumentError(f"{path}: unknown video format {path.suffix!r} (expected {' or '.join(FORMATS)})")
+    if path.suffix.lower() not in (*FORMATS, REPLAY):
+        raise ArgumentError(f"{path}: unknown video format {path.suffix!r} (expected "
+                            f"{', '.join(FORMATS)} or {REPLAY} for an interactive replay)")
     try:
         check_size(path, _options(args))
     except RenderError as exc:
@@ -177,6 +179,20 @@ def _video_path(args: argparse.Namespace, default: Path | None = None) -> Path:
 def _render(runs, path: Path, args: argparse.Namespace, kept: Path | str) -> int:
     """Render with a progress bar; a failure is reported with the results kept (exit 1)."""
     quiet = getattr(args, "quiet", False)
+    if path.suffix.lower() == REPLAY:
+        if len(runs) > 1:
+            print("sim2d: an HTML replay shows one run (side by side is for videos)", file=sys.stderr)
+            return 2
+        try:
+            size = write_replay(*runs[0], path)
+        except OSError as exc:
+            print(f"sim2d: replay failed: {path}: {exc.strerror or exc} (results kept in {kept})",
+                  file=sys.stderr)
+            return 1
+        periods, robots = runs[0][1].position.shape[:2]
+        print(f"  replay of {periods} periods x {robots} robots, {size / 1e6:.2f} MB "
+              f"({size / (periods * robots):.1f} bytes per robot-period) -> {path}")
+        return 0
     try:
         total = len(video_times(runs, args.frame_period))
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -353,14 +369,16 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--out", help="run directory (default renders/WORLD)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("--no-plot", action="store_true", help="skip trajectories.png")
-    run.add_argument("--render", metavar="VIDEO", help="also write a video (.mp4 or .gif)")
+    run.add_argument("--render", metavar="VIDEO",
+                     help="also write a video (.mp4 or .gif) or an interactive replay (.html)")
     run.add_argument("--figures", action="store_true", help="also write OUT/figures/*.png")
     video_args(run)
     run.set_defaults(func=cmd_run)
 
     ren = sub.add_parser("render", help="render run directories again (two: side by side)")
     ren.add_argument("runs", nargs="+", metavar="RUN_DIR")
-    ren.add_argument("--out", help="video file, .mp4 or .gif (default renders/WORLD.mp4)")
+    ren.add_argument("--out", help="video file, .mp4 or .gif, or a replay page, .html "
+                     "(default renders/WORLD.mp4)")
     ren.add_argument("--quiet", action="store_true", help="no progress bar")
     video_args(ren)
     ren.set_defaults(func=cmd_render)

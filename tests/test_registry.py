@@ -105,8 +105,8 @@ ALLOWED = {
     "measure": {"types", "measure"},
     "tasks": {"types", "world", "measure", "tasks"},
     "sim": {"types", "world", "plugins", "measure", "sim", "controllers", "robots"},
-    "output": {"types", "world", "sim", "tasks", "output"},
-    "experiments": {"types", "world", "sim", "tasks", "output", "experiments"},
+    "output": {"types", "world", "measure", "sim", "tasks", "output"},
+    "experiments": {"types", "world", "measure", "sim", "tasks", "output", "experiments"},
 }
 LOADER_REGISTRIES = {"controllers", "robots", "tasks"}  # sim2d.world.loading looks names up in these
 
