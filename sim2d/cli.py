@@ -314,6 +314,14 @@ def cmd_batch(args: argparse.Namespace) -> int:
                           if m["median"] is not None else "none")
                 parts.append(f"converged {cell[f'converged ({metric})']}; {metric} {spread}")
         print(f"  {label}: " + "; ".join(parts))
+        for metric, p in cell.get("against_first_cell", {}).items():
+            if p["pairs_both_reached"]:
+                print(f"    against the first cell, {metric}: median ratio {p['median_ratio_a_over_b']:.4g} "
+                      f"(95% CI {p['ratio_ci_low']:.4g}-{p['ratio_ci_high']:.4g}), Wilcoxon p = "
+                      f"{p['wilcoxon_p']:.3g} over {p['pairs_both_reached']} seeds"
+                      if p["ratio_ci_low"] is not None and p["wilcoxon_p"] is not None
+                      else f"    against the first cell, {metric}: no difference over "
+                           f"{p['pairs_both_reached']} seeds")
     return 1 if failed else 0
 
 

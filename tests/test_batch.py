@@ -15,6 +15,7 @@ from distributed import LocalCluster
 
 from sim2d import load_world, simulate
 from sim2d.experiments.batch import run_batch
+from sim2d.experiments.compare import paired
 from tests.conftest import FAULTY
 
 WORLD = "consensus_random_66"
@@ -48,6 +49,10 @@ def test_every_cell_and_seed_is_a_row_equal_to_a_single_run(local_default):
         (rule, s) for rule in GRID["controller.rule"] for s in SEEDS]
     summary = json.loads((out / "summary.json").read_text())
     assert [c["runs"] for c in summary["cells"]] == [20, 20]
+    against = summary["cells"][1]["against_first_cell"]["iterations_to_consensus"]
+    vicsek, linear = ([r["iterations_to_consensus"] for r in rows if r["grid.controller.rule"] == rule]
+                      for rule in GRID["controller.rule"][::-1])
+    assert against == paired(vicsek, linear) and "wilcoxon_p" in against
 
 
 def test_batch_figures_are_box_plots_per_cell(local_default, tmp_path):

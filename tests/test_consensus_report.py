@@ -84,9 +84,12 @@ def test_quantized_worlds_command_grid_headings(name):
 
 
 def test_paired_wins_and_summaries():
-    assert paired([3, 5, None, None, 4], [4, 5, 2, None, None]) == {
+    got = paired([3, 5, None, None, 4], [4, 5, 2, None, None])
+    assert {k: got[k] for k in ("a_wins", "b_wins", "ties", "median_ratio_a_over_b", "pairs_with_ratio",
+                                "pairs_both_reached")} == {
         "a_wins": 0.4, "b_wins": 0.2, "ties": 0.4, "median_ratio_a_over_b": 0.875,
-        "pairs_with_ratio": 2}
+        "pairs_with_ratio": 2, "pairs_both_reached": 2}
+    assert 0.75 <= got["ratio_ci_low"] <= got["ratio_ci_high"] <= 1.0 and got["seeds_needed"] == 17
     s = summarise([1, 2, 3, None])
     assert (s["runs"], s["reached"], s["median"], s["p5"], s["p95"]) == (4, 3, 2.0, 1.1, 2.9)
     assert parse_seeds("3:6") == [3, 4, 5] and parse_seeds("1,5") == [1, 5]
@@ -105,3 +108,21 @@ def test_compare_command_prints_a_table_and_writes_json(tmp_path, capsys):
     assert report["seeds"] == [0, 1, 2, 3] and report["a"]["values"] == [1, 1, 1, 1]
     assert main(["compare", "consensus_complete_12", "--metric", "nope", "--seeds", "0:1",
                  "--quiet", "--json", str(out)]) == 2
+
+
+def test_paired_tests_of_a_comparison():
+    from scipy import stats
+
+    from sim2d.experiments.stats import paired_tests
+
+    rng = np.random.default_rng(4)
+    b = rng.uniform(50, 60, 30)
+    a = 3.0 * b + rng.normal(0, 5, 30)
+    got = paired_tests(list(a), list(b))
+    assert got["wilcoxon_p"] == pytest.approx(stats.wilcoxon(a - b).pvalue) and got["wilcoxon_p"] < 1e-6
+    assert got["ratio_ci_low"] < np.median(a / b) < got["ratio_ci_high"] and got["ratio_ci_high"] - got["ratio_ci_low"] < 0.2
+    assert got["seeds_needed"] == 6  # a difference this large: as few pairs as the test can use
+    noisy = b + rng.normal(0.5, 5, 30)  # a small shift in much noise needs many seeds
+    assert paired_tests(list(noisy), list(b))["seeds_needed"] > 100
+    assert paired_tests([1.0, 2.0], [1.0, 2.0]) == {"wilcoxon_p": None, "ratio_ci_low": 1.0,
+                                                      "ratio_ci_high": 1.0, "seeds_needed": None}

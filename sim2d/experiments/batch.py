@@ -30,6 +30,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from sim2d.experiments.compare import paired
 from sim2d.experiments.stats import percentiles
 from sim2d.tasks import converged_metrics, headline_metrics
 from sim2d.world.loading import WorldError, apply_override, parse_override, resolve_world, validate_world
@@ -122,8 +123,10 @@ def folder_name(cell: dict[str, Any], seed: int) -> str:
 
 
 def summarise_cells(rows: list[dict[str, Any]], grid: dict[str, list[Any]]) -> list[dict[str, Any]]:
-    """Per grid cell: runs, failed runs, converged runs, and the spread of the tasks' headline metrics."""
-    cells = []
+    """Per grid cell: runs, failed runs, converged runs, the spread of the tasks' headline metrics, and
+    for every cell after the first the paired comparison with the first (`compare.paired`, by seed)."""
+    cells: list[dict[str, Any]] = []
+    first: list[dict[str, Any]] = []  # the first cell's finished runs
     for values in itertools.product(*grid.values()) if grid else [()]:
         cell = dict(zip(grid, values, strict=True))
         mine = [r for r in rows if cell_id({k: r.get(f"grid.{k}") for k in cell}) == cell_id(cell)]
@@ -135,8 +138,23 @@ def summarise_cells(rows: list[dict[str, Any]], grid: dict[str, list[Any]]) -> l
                 if metric in converged_metrics():
                     entry[f"converged ({metric})"] = len(got)
                 entry[metric] = percentiles(got)
+        if cells:  # paired with the first cell by seed: wins, ratio and its interval, Wilcoxon
+            pairs = {metric: _by_seed(ok, first, metric) for metric in converged_metrics()
+                     if any(metric in r for r in ok)}
+            entry["against_first_cell"] = {m: paired(*ab) for m, ab in pairs.items() if ab[0]}
+        else:
+            first = ok
         cells.append(entry)
     return cells
+
+
+def _by_seed(rows: list[dict[str, Any]], first: list[dict[str, Any]], metric: str
+             ) -> tuple[list[Any], list[Any]]:
+    """A metric of the seeds both cells ran: (this cell's values, the first cell's values)."""
+    mine = {r["seed"]: r.get(metric) for r in rows}
+    theirs = {r["seed"]: r.get(metric) for r in first}
+    seeds = sorted(mine.keys() & theirs.keys())
+    return [mine[s] for s in seeds], [theirs[s] for s in seeds]
 
 
 def write_tables(rows: list[dict[str, Any]], out: Path, csv: bool) -> None:

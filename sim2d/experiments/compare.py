@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from sim2d.experiments.stats import percentiles
+from sim2d.experiments.stats import paired_tests, percentiles
 from sim2d.sim.simulation import simulate
 from sim2d.world.loading import WorldError, load_world
 
@@ -43,7 +43,8 @@ def summarise(values: list[float | None]) -> dict[str, Any]:
 
 
 def paired(a: list[float | None], b: list[float | None]) -> dict[str, Any]:
-    """Fractions of seeds won by A, won by B and tied, and the median paired ratio A / B."""
+    """Fractions of seeds won by A, won by B and tied, the median paired ratio A / B, and the
+    paired tests over the seeds where both reached (`sim2d.experiments.stats.paired_tests`)."""
     wins_a = wins_b = ties = 0
     ratios = []
     for x, y in zip(a, b, strict=True):
@@ -60,9 +61,11 @@ def paired(a: list[float | None], b: list[float | None]) -> dict[str, Any]:
         else:
             ties += 1
     n = len(a)
+    both = [(x, y) for x, y in zip(a, b, strict=True) if x is not None and y is not None]
     return {"a_wins": wins_a / n, "b_wins": wins_b / n, "ties": ties / n,
             "median_ratio_a_over_b": float(np.median(ratios)) if ratios else None,
-            "pairs_with_ratio": len(ratios)}
+            "pairs_with_ratio": len(ratios), "pairs_both_reached": len(both),
+            **paired_tests([x for x, _ in both], [y for _, y in both])}
 
 
 def compare(world_ref: str, a: list[str], b: list[str], seeds: list[int],
@@ -125,5 +128,8 @@ def table(report: dict[str, Any]) -> str:
                                       for i, (c, w) in enumerate(zip(row, widths, strict=True))))
     p = report["paired"]
     lines.append(f"  ties {100 * p['ties']:.1f}%; median paired ratio A / B = "
-                 f"{_fmt(p['median_ratio_a_over_b'])} over {p['pairs_with_ratio']} pairs")
+                 f"{_fmt(p['median_ratio_a_over_b'])} over {p['pairs_with_ratio']} pairs "
+                 f"(95% bootstrap CI {_fmt(p['ratio_ci_low'])}-{_fmt(p['ratio_ci_high'])})")
+    lines.append(f"  Wilcoxon signed-rank p = {_fmt(p['wilcoxon_p'])} over {p['pairs_both_reached']} pairs "
+                 f"where both reached; seeds for 80% power at alpha 0.05: {_fmt(p['seeds_needed'])}")
     return "\n".join(lines)
