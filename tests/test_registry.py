@@ -107,6 +107,7 @@ ALLOWED = {
     "sim": {"types", "world", "plugins", "measure", "sim", "controllers", "robots"},
     "output": {"types", "world", "measure", "sim", "tasks", "output"},
     "experiments": {"types", "world", "measure", "sim", "tasks", "output", "experiments"},
+    "envs": {"types", "world", "measure", "sim", "robots", "envs"},
 }
 LOADER_REGISTRIES = {"controllers", "robots", "tasks"}  # sim2d.world.loading looks names up in these
 

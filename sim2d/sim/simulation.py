@@ -61,10 +61,12 @@ class RunResult:
 
 @dataclass(frozen=True)
 class Observation:
-    """What a period shows: the perception the controller gets, and the true state of every robot."""
+    """What a period shows: the perception the controller gets, the true state of every robot, and
+    the task's target point of every alive robot ((n, 2), NaN for the others; None without targets)."""
 
     perception: Perception
     state: RobotState
+    target: np.ndarray | None = None
 
 
 def robot_spec(world: World) -> RobotSpec:
@@ -182,7 +184,11 @@ class Simulation:
             boundary=None if self.sensor is None else self.sensor.view(state.position, alive),
             task=self.task.info,
         )
-        self.observation = Observation(perception, state)
+        full = None
+        if target is not None:
+            full = np.full((self.n, 2), np.nan)
+            full[alive] = target
+        self.observation = Observation(perception, state, full)
         if k == world.run.periods:
             self.done = True
 
