@@ -120,7 +120,9 @@ def replay_html(world: World, traj: Trajectory) -> str:
 
 
 def write_replay(world: World, traj: Trajectory, path: str | Path) -> int:
-    """Write the replay page of a run; its size in bytes."""
+    """Write the replay page of a run (its folder created if needed); its size in bytes."""
     text = replay_html(world, traj)
-    Path(path).write_text(text, encoding="utf-8")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text, encoding="utf-8")
     return len(text.encode("utf-8"))
