@@ -26,6 +26,18 @@ def make_world(doc: dict[str, Any], name: str = "test") -> World:
     return validate_world(copy.deepcopy(doc), "test.toml", name, [FAULTY])
 
 
+def key_paths(node: Any, prefix: tuple = ()) -> list[tuple]:
+    """Every key path into a raw document (tables by key, arrays by index), depth first."""
+    out = [prefix] if prefix else []
+    if isinstance(node, dict):
+        for k, v in node.items():
+            out += key_paths(v, (*prefix, k))
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            out += key_paths(v, (*prefix, i))
+    return out
+
+
 SMALL = {
     "run": {"duration": 5.0, "control_period": 0.5},
     "robots": {

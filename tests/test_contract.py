@@ -25,7 +25,7 @@ from hypothesis import strategies as st
 
 from sim2d import list_worlds
 from sim2d.cli import main
-from tests.conftest import shipped_doc
+from tests.conftest import key_paths, shipped_doc
 
 EXAMPLES = int(os.environ.get("SIM2D_CONTRACT_EXAMPLES", "200"))
 CASE_SECONDS = 60
@@ -33,23 +33,12 @@ EXTREMES = [float("nan"), float("inf"), float("-inf"), 0, 0.0, -1, -1e-9, 1e300,
             True, "6", "", [], [[]], [1.0], [1, 2, 3], {"x": 1}]
 
 
-def paths(node, prefix=()):
-    out = [prefix] if prefix else []
-    if isinstance(node, dict):
-        for k, v in node.items():
-            out += paths(v, (*prefix, k))
-    elif isinstance(node, list):
-        for i, v in enumerate(node):
-            out += paths(v, (*prefix, i))
-    return out
-
-
 @st.composite
 def mutated(draw):
     name = draw(st.sampled_from(list_worlds()))
     doc = shipped_doc(name)
     for _ in range(draw(st.integers(1, 3))):
-        path = draw(st.sampled_from(paths(doc)))
+        path = draw(st.sampled_from(key_paths(doc)))
         parent = doc
         for part in path[:-1]:
             parent = parent[part]

@@ -21,7 +21,7 @@ from sim2d.world.loading import (
     parse_override,
     validate_world,
 )
-from tests.conftest import WORLDS, make_world, shipped_doc
+from tests.conftest import WORLDS, key_paths, make_world, shipped_doc
 
 
 def deployment(world):
@@ -178,23 +178,12 @@ def test_fuzz_random_documents_give_clean_errors(doc):
     _assert_clean(doc)
 
 
-def _paths(node: Any, prefix: tuple = ()) -> list[tuple]:
-    out = [prefix] if prefix else []
-    if isinstance(node, dict):
-        for k, v in node.items():
-            out += _paths(v, (*prefix, k))
-    elif isinstance(node, list):
-        for i, v in enumerate(node):
-            out += _paths(v, (*prefix, i))
-    return out
-
-
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.sampled_from(list_worlds()), st.data())
 def test_fuzz_mutated_shipped_worlds_give_clean_errors(name, data):
     doc = shipped_doc(name)
     for _ in range(data.draw(st.integers(1, 3))):
-        paths = _paths(doc)
+        paths = key_paths(doc)
         path = data.draw(st.sampled_from(paths))
         parent = doc
         for part in path[:-1]:
