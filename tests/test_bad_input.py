@@ -139,7 +139,10 @@ def test_a_signal_keeps_what_was_run(tmp_path, sig):
     out = tmp_path / "run"
     run = subprocess.Popen([SIM2D, "run", "sweep_arbitrary", "--set", "robots.model=diff_drive", "--quiet",
                             "--no-plot", "--out", str(out)], stderr=subprocess.PIPE, text=True)
-    time.sleep(4)
+    deadline = time.monotonic() + 60
+    while not out.exists() and time.monotonic() < deadline:  # the folder is made as the run starts
+        time.sleep(0.05)
+    time.sleep(1.0)
     run.send_signal(sig)
     err = run.communicate(timeout=60)[1]
     summary = json.loads((out / "summary.json").read_text())
