@@ -75,3 +75,30 @@ def test_every_reference_to_the_docs_points_into_the_repository():
                 assert s in headings, f"{path}: cites docs/{name}.md, {s!r}"
             cited += 1
     assert cited > 20
+
+
+TOML = re.compile(r"^```toml\n(.*?)^```", re.M | re.S)
+
+
+def test_every_world_file_example_is_a_valid_world():
+    import tomllib
+
+    from sim2d.world.loading import validate_world
+
+    examples = [(p, block) for p in DOCUMENTS for block in TOML.findall(p.read_text(encoding="utf-8"))]
+    assert len(examples) >= 2
+    for path, block in examples:
+        validate_world(tomllib.loads(block), str(path))
+
+
+def test_the_world_reference_names_every_key_of_every_section():
+    from sim2d.tasks import TASKS
+    from sim2d.world.reference import _sections, reference
+
+    text = reference()
+    models = [model for _, model in _sections()] + [TASKS.get(n).Params for n in TASKS.names()]
+    assert len(models) >= 14
+    for model in models:
+        for name in model.model_fields:
+            assert f"| `{name}` |" in text, (model.__name__, name)
+    assert "| `radius` | number | `0.15` | disc radius, m | strict, finite, > 0, <= 1e+09 |" in text

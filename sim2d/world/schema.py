@@ -173,9 +173,9 @@ class RunSettings(Section):
 class Arena(Section):
     """[arena]: an axis-aligned box of solid walls around the world."""
 
-    min: Point
-    max: Point
-    solid: Bool = True
+    min: Point = Field(description="lower-left corner [x, y], m")
+    max: Point = Field(description="upper-right corner [x, y], m")
+    solid: Bool = Field(True, description="walls the robots of diff_drive collide with")
 
     @model_validator(mode="after")
     def _ordered(self) -> Arena:
@@ -187,10 +187,12 @@ class Arena(Section):
 class Boundary(Section):
     """[[boundary]]: a polyline; vertex order is the sweep direction."""
 
-    name: str | None = None
-    points: list[Point] = Field(min_length=2)
-    side: Literal["left", "right"] = "right"
-    solid: Bool = True
+    name: str | None = Field(None, description="a label for figures")
+    points: list[Point] = Field(min_length=2,
+        description="the polyline's vertices [x, y], m, in the sweep direction")
+    side: Literal["left", "right"] = Field("right",
+        description="the side of the direction of travel the team is on")
+    solid: Bool = Field(True, description="a wall for diff_drive robots")
 
     @field_validator("points")
     @classmethod
@@ -201,8 +203,9 @@ class Boundary(Section):
 class Corridor(Section):
     """[corridor]: two parallel solid walls either side of `axis`, `width` apart."""
 
-    axis: tuple[Point, Point]
-    width: Length
+    axis: tuple[Point, Point] = Field(
+        description="two points [x, y] of the centre line, m, in the sweep direction")
+    width: Length = Field(description="distance between the walls, m")
 
     @field_validator("axis")
     @classmethod
@@ -215,14 +218,14 @@ class Corridor(Section):
 class Landmark(Section):
     """[[landmark]]: a named point every robot is told about."""
 
-    name: str
-    at: Point
+    name: str = Field(description="the landmark's name")
+    at: Point = Field(description="its position [x, y], m")
 
 
 class Obstacle(Section):
     """[[obstacle]]: a solid polygon."""
 
-    polygon: list[Point] = Field(min_length=3)
+    polygon: list[Point] = Field(min_length=3, description="the vertices [x, y], m, of a simple polygon")
 
     @field_validator("polygon")
     @classmethod
@@ -236,10 +239,13 @@ class Deploy(Section):
     A pose is [x, y, theta], or [x, y] for a heading drawn from `heading`.
     """
 
-    region: list[Point] | None = Field(None, min_length=3)
-    heading: tuple[Angle, Angle] = (0.0, 2.0 * math.pi)
-    connected: Bool = False
-    poses: list[tuple[Coordinate, Coordinate, Angle] | tuple[Coordinate, Coordinate]] | None = None
+    region: list[Point] | None = Field(None, min_length=3,
+        description="a polygon [x, y], m, to place the robots in at random")
+    heading: tuple[Angle, Angle] = Field((0.0, 2.0 * math.pi),
+        description="range [low, high] of the random headings, rad")
+    connected: Bool = Field(False, description="redraw until the disk graph of R_c is connected")
+    poses: list[tuple[Coordinate, Coordinate, Angle] | tuple[Coordinate, Coordinate]] | None = Field(
+        None, description="explicit poses [x, y, theta] (m, rad), or [x, y] for a drawn heading")
 
     @field_validator("region")
     @classmethod
@@ -258,19 +264,22 @@ class Deploy(Section):
 class Robots(Section):
     """[robots]: the team, its physical limits and its sensing ranges."""
 
-    count: Int = Field(ge=1)
-    model: str = "diff_drive"
-    radius: Length = _SPEC.radius
-    mass: PositiveFinite = _SPEC.mass
-    wheel_base: Length = _SPEC.wheel_base
-    wheel_radius: Length = _SPEC.wheel_radius
-    wheel_speed_max: PositiveFinite = _SPEC.wheel_speed_max
-    v_max: PositiveFinite | None = _SPEC.v_max
-    w_max: PositiveFinite | None = _SPEC.w_max
-    accel_max: PositiveFinite = _SPEC.accel_max
-    angular_accel_max: PositiveFinite = _SPEC.angular_accel_max
-    traction: PositiveFinite = _SPEC.traction
-    heading_steps: Int = Field(0, ge=0)
+    count: Int = Field(ge=1, description="robots deployed at the start")
+    model: str = Field("diff_drive", description="the robot model: diff_drive, ideal_unicycle, or a plugin's")
+    radius: Length = Field(_SPEC.radius, description="disc radius, m")
+    mass: PositiveFinite = Field(_SPEC.mass, description="kg")
+    wheel_base: Length = Field(_SPEC.wheel_base, description="distance between the wheels, m")
+    wheel_radius: Length = Field(_SPEC.wheel_radius, description="m")
+    wheel_speed_max: PositiveFinite = Field(_SPEC.wheel_speed_max,
+        description="wheel angular speed limit, rad/s")
+    v_max: PositiveFinite | None = Field(_SPEC.v_max,
+        description="forward speed cap on the drive, m/s (none: the wheels only)")
+    w_max: PositiveFinite | None = Field(_SPEC.w_max,
+        description="turn-rate cap on the drive, rad/s (none: the wheels only)")
+    accel_max: PositiveFinite = Field(_SPEC.accel_max, description="m/s^2")
+    angular_accel_max: PositiveFinite = Field(_SPEC.angular_accel_max, description="rad/s^2")
+    traction: PositiveFinite = Field(_SPEC.traction, description="grip against sideways slip, m/s^2")
+    heading_steps: Int = Field(0, ge=0, description="M levels of a heading stepper (0: continuous)")
     slow_while_turning: Bool = Field(False, description="diff_drive: forward speed times max(0, cos e) "
                                      "on the heading error e")
     comm_range: Range = Field(description="R_c, m")
@@ -290,9 +299,11 @@ class Robots(Section):
 class Network(Section):
     """[network]: the communication graph."""
 
-    kind: Literal["disk", "fixed"] = "disk"
-    adjacency: list[list[Int]] | None = None
-    dropout: Finite = Field(0.0, ge=0.0, lt=1.0)
+    kind: Literal["disk", "fixed"] = Field("disk", description="disk graph of R_c, or a fixed topology")
+    adjacency: list[list[Int]] | None = Field(None,
+        description="the 0/1 matrix of a fixed topology, robot order")
+    dropout: Finite = Field(0.0, ge=0.0, lt=1.0,
+        description="probability a link is lost, per link and period")
 
     @model_validator(mode="after")
     def _matrix(self) -> Network:
@@ -308,7 +319,8 @@ class ControllerSpec(Section):
 
     model_config = ConfigDict(extra="allow", frozen=True)
 
-    name: str
+    name: str = Field(
+        description="the controller: consensus, quantized, sweep, barrier, corridor, or a plugin's")
 
     @property
     def params(self) -> dict[str, Any]:
@@ -326,7 +338,7 @@ class TaskSpec(Section):
 
     model_config = ConfigDict(extra="allow", frozen=True)
 
-    kind: str = "consensus"
+    kind: str = Field("consensus", description="the task: consensus, sweep, barrier, corridor, or a plugin's")
     tolerance: PositiveFinite = Field(0.01, description="formation error counted as formed, m")
     physical_tolerance: PositiveFinite | None = Field(
         None, description="the same for robots in the physics (default: tolerance), m")
@@ -343,15 +355,16 @@ class TaskSpec(Section):
 class Diagnostics(Section):
     """[diagnostics]: optional extra recordings."""
 
-    weight_matrices: Bool = False
+    weight_matrices: Bool = Field(False, description="record rank, kappa and nu of the products of W")
 
 
 class Event(Section):
     """[[event]]: at time `at`, robots fail (team indices) or join (new robots at [x, y, theta])."""
 
-    at: NonNegativeFinite
-    fail: list[Int] = []
-    join: list[tuple[Coordinate, Coordinate, Angle]] = []
+    at: NonNegativeFinite = Field(description="when, s")
+    fail: list[Int] = Field([], description="team indices of the robots that fail")
+    join: list[tuple[Coordinate, Coordinate, Angle]] = Field([],
+        description="poses [x, y, theta] (m, rad) of robots that join")
 
     @model_validator(mode="after")
     def _something_happens(self) -> Event:
@@ -366,7 +379,7 @@ class World(Section):
     name: str = "world"
     source: str | None = None
     plugins: tuple[str, ...] = Field((), description="plugin files the user named (--plugin)")
-    description: str = ""
+    description: str = Field("", description="what the world shows")
     run: RunSettings
     arena: Arena | None = None
     boundary: list[Boundary] = []

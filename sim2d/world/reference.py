@@ -1,0 +1,124 @@
+"""The world-file reference, generated from the schema itself (so the documentation cannot drift).
+
+`reference()` is Markdown: a table per section with every key, its type, its
+default, what it means (with its unit) and its constraints, then the
+parameters of every registered controller and task. The documentation
+site's `docs/worlds.md` is this text (`docs/hooks.py`).
+"""
+
+from __future__ import annotations
+
+import inspect
+import types
+import typing
+from typing import Any, get_args, get_origin
+
+from pydantic import BaseModel
+from pydantic.fields import FieldInfo
+from pydantic_core import PydanticUndefined
+
+from sim2d.world.schema import Section, World
+
+SYMBOLS = {"Gt": ">", "Ge": ">=", "Lt": "<", "Le": "<="}
+
+
+def type_name(annotation: Any) -> str:
+    """A world-file reader's name for a type: number, integer, boolean, text, [a, b], ..."""
+    origin, args = get_origin(annotation), get_args(annotation)
+    if annotation is float:
+        return "number"
+    if annotation is int:
+        return "integer"
+    if annotation is bool:
+        return "boolean"
+    if annotation is str:
+        return "text"
+    if origin is typing.Literal:
+        return " or ".join(f'"{a}"' for a in args)
+    if origin in (typing.Union, types.UnionType):
+        kept = [a for a in args if a is not type(None)]
+        return " or ".join(type_name(a) for a in kept) + (" (optional)" if len(kept) < len(args) else "")
+    if origin is tuple:
+        return "[" + ", ".join(type_name(a) for a in args) + "]"
+    if origin is list:
+        return f"array of {type_name(args[0])}" if args else "array"
+    if origin is typing.Annotated:
+        return type_name(args[0])
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return f"table [{annotation.__name__}]"
+    return getattr(annotation, "__name__", str(annotation))
+
+
+def constraints(field: FieldInfo) -> str:
+    """The field's bounds and strictness, as text."""
+    out = []
+    for item in field.metadata:
+        kind = type(item).__name__
+        if kind in SYMBOLS:
+            out.append(f"{SYMBOLS[kind]} {getattr(item, kind.lower()):g}")
+        elif kind == "MinLen":
+            out.append(f"at least {item.min_length} items")
+        elif kind == "Strict":
+            out.append("strict")
+        elif getattr(item, "allow_inf_nan", None) is False:
+            out.append("finite")
+    return ", ".join(dict.fromkeys(out))
+
+
+def _default(field: FieldInfo) -> str:
+    if field.default is PydanticUndefined and field.default_factory is None:
+        return "required"
+    value = field.get_default(call_default_factory=True)
+    if isinstance(value, BaseModel):
+        return "(defaults)"
+    return f"`{value!r}`" if value not in ([], None) else ("none" if value is None else "`[]`")
+
+
+def section_table(model: type[Section]) -> str:
+    """The Markdown table of one section's keys."""
+    rows = ["| key | type | default | meaning | constraints |", "|---|---|---|---|---|"]
+    for name, field in model.model_fields.items():
+        meaning = (field.description or "").replace("|", "/")
+        rows.append(f"| `{name}` | {type_name(field.annotation)} | {_default(field)} | {meaning} | "
+                    f"{constraints(field)} |")
+    return "\n".join(rows)
+
+
+def _sections() -> list[tuple[str, type[Section]]]:
+    """Every section of a world file, nested ones (robots.deploy) included, in file order."""
+    out = []
+    for name, field in World.model_fields.items():
+        found = [a for a in (field.annotation, *get_args(field.annotation), *(
+            b for a in get_args(field.annotation) for b in get_args(a)))
+                 if isinstance(a, type) and issubclass(a, Section)]
+        if found:
+            out.append((name, found[0]))
+            for sub, subfield in found[0].model_fields.items():
+                if isinstance(subfield.annotation, type) and issubclass(subfield.annotation, Section):
+                    out.append((f"{name}.{sub}", subfield.annotation))
+    return out
+
+
+def reference() -> str:
+    """The whole world-file reference as Markdown."""
+    from sim2d.controllers import CONTROLLERS
+    from sim2d.tasks import TASKS
+
+    parts = ["## Sections"]
+    for name, model in _sections():
+        field = World.model_fields.get(name)
+        table = f"[[{name}]]" if field is not None and get_origin(field.annotation) is list else f"[{name}]"
+        doc = inspect.getdoc(model) or ""
+        parts += [f"### `{table}`", doc.split("\n\n")[0], section_table(model)]
+    parts.append("## Controller parameters\n\nThe keys of `[controller]` beside `name`, by controller.")
+    for name in CONTROLLERS.names():
+        sig = inspect.signature(CONTROLLERS.get(name).__init__)
+        params = [f"`{p.name} = {p.default!r}`" if p.default is not p.empty else f"`{p.name}` (required)"
+                  for p in sig.parameters.values() if p.name != "self" and p.kind is p.POSITIONAL_OR_KEYWORD]
+        parts.append(f"- `{name}`: {', '.join(params) or 'none'}")
+    parts.append("## Task parameters\n\nThe keys of `[task]` beside the common ones, by `kind`.")
+    for name in TASKS.names():
+        params = TASKS.get(name).Params
+        parts.append(f"### `kind = \"{name}\"`\n\n" + (section_table(params) if params.model_fields
+                                                      else "No parameters of its own."))
+    return "\n\n".join(parts) + "\n"
