@@ -26,6 +26,7 @@ plugins:
 nav:
   - Home: index.md
   - Getting started: getting-started.md
+  - Examples: examples.md
   - World files: worlds.md
   - Controllers and tasks: algorithms.md
   - Architecture: architecture.md

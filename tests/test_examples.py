@@ -25,3 +25,14 @@ def test_every_example_runs(path, tmp_path):
                          timeout=300)
     assert run.returncode == 0, run.stderr[-2000:]
     assert run.stdout.strip()
+
+
+def test_the_documentation_site_shows_every_example():
+    import importlib.util
+
+    hooks = EXAMPLES[0].parent.parent / "docs" / "hooks.py"
+    spec = importlib.util.spec_from_file_location("docs_hooks", hooks)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    page = module.on_page_markdown(module.EXAMPLES, None, None, None)
+    assert all(f"`examples/{p.name}`" in page for p in EXAMPLES)
