@@ -109,8 +109,8 @@ def apply_override(doc: dict[str, Any], key: str, value: Any) -> None:
             raise WorldError("--set", where, "is not a table")
 
 
-def _classes():
-    """The shipped registries, imported when a world's names are first resolved."""
+def registries():
+    """The registries of controllers, robot models and tasks, imported when first needed."""
     from sim2d.controllers import CONTROLLERS
     from sim2d.robots import MODELS
     from sim2d.tasks import TASKS
@@ -120,12 +120,12 @@ def _classes():
 
 def controller_class(world: World) -> type:
     """The class `controller.name` names (a KeyError says why not)."""
-    return resolve(world.controller.name, _classes()[0], Controller)
+    return resolve(world.controller.name, registries()[0], Controller)
 
 
 def model_class(world: World) -> type:
     """The class `robots.model` names."""
-    return resolve(world.robots.model, _classes()[1], RobotModel)
+    return resolve(world.robots.model, registries()[1], RobotModel)
 
 
 def build_controller(world: World) -> Controller:
@@ -135,7 +135,7 @@ def build_controller(world: World) -> Controller:
 
 def build_task(world: World) -> Task:
     """The world's task, bound to it (validates the task's own keys)."""
-    return resolve(world.task.kind, _classes()[2], Task)(world)
+    return resolve(world.task.kind, registries()[2], Task)(world)
 
 
 def _check_classes(world: World, source: str) -> None:

@@ -17,6 +17,7 @@ from pydantic import BaseModel
 from pydantic.fields import FieldInfo
 from pydantic_core import PydanticUndefined
 
+from sim2d.world.loading import registries
 from sim2d.world.schema import Section, World
 
 SYMBOLS = {"Gt": ">", "Ge": ">=", "Lt": "<", "Le": "<="}
@@ -101,9 +102,7 @@ def _sections() -> list[tuple[str, type[Section]]]:
 
 def reference() -> str:
     """The whole world-file reference as Markdown."""
-    from sim2d.controllers import CONTROLLERS
-    from sim2d.tasks import TASKS
-
+    CONTROLLERS, _, TASKS = registries()
     parts = ["## Sections"]
     for name, model in _sections():
         field = World.model_fields.get(name)
