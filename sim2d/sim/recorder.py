@@ -40,7 +40,8 @@ class Recorder:
 
     def state(self, k: int, t: float, state: RobotState, alive: np.ndarray, graph: csr_array,
               target: np.ndarray | None = None) -> None:
-        """Row k of the state arrays, the links of the period's graph, the alive robots' targets."""
+        """Row k of the state arrays, the links of the period's graph, the targets ((n, 2), NaN for
+        robots not alive)."""
         self.t[k] = t
         self.position[k] = state.position
         self.heading[k] = state.heading
@@ -56,7 +57,7 @@ class Recorder:
         if target is not None:
             if self.target is None:
                 self.target = np.full(self.position.shape, np.nan)
-            self.target[k][alive] = target
+            self.target[k] = target
         if self.samples > 1:
             self.frame(k * self.samples, t, state, alive)
 

@@ -174,7 +174,11 @@ class Simulation:
             self.model.set_present(self.arrives <= k)
         state = self.model.state()
         graph = self.network.graph(state.position, alive)
-        target = self.task.targets(state.position[alive]) if alive.any() else None
+        target = None  # every robot's target point, NaN for the robots not alive
+        found = self.task.targets(state.position[alive]) if alive.any() else None
+        if found is not None:
+            target = np.full((self.n, 2), np.nan)
+            target[alive] = found
         self.recorder.state(k, k * T, state, alive, graph, target)
         if k == 0 and self.coordinating:
             self.recorder.coordinate(0, state.heading)
@@ -184,11 +188,7 @@ class Simulation:
             boundary=None if self.sensor is None else self.sensor.view(state.position, alive),
             task=self.task.info,
         )
-        full = None
-        if target is not None:
-            full = np.full((self.n, 2), np.nan)
-            full[alive] = target
-        self.observation = Observation(perception, state, full)
+        self.observation = Observation(perception, state, target)
         if k == world.run.periods:
             self.done = True
 
