@@ -126,6 +126,7 @@ class Sim2dParallelEnv(ParallelEnv, _Team):
     def __init__(self, world: World, action: str = "turn_rate", neighbours: int = NEIGHBOURS) -> None:
         _Team.__init__(self, world, action, neighbours)
         self.possible_agents = [f"robot_{i}" for i in range(world.team_size)]
+        self._index = {agent: i for i, agent in enumerate(self.possible_agents)}
         self.agents: list[str] = []
         self._obs_space = spaces.Box(-np.inf, np.inf, (self.size,), dtype=np.float64)
         self._act_space = spaces.Box(self.low, self.high, dtype=np.float64)
@@ -138,16 +139,15 @@ class Sim2dParallelEnv(ParallelEnv, _Team):
         """Every agent's action: [speed, turn rate] or [speed, heading] within its limits."""
         return self._act_space
 
-    def _split(self, obs: Observation) -> tuple[dict, dict]:
-        rows = observe(obs.perception, self.neighbours)
-        alive = obs.perception.alive
-        self.agents = [a for i, a in enumerate(self.possible_agents) if alive[i]]
-        index = {a: int(a.split("_")[1]) for a in self.agents}
-        return {a: rows[i] for a, i in index.items()}, {a: {} for a in self.agents}
+    def _alive(self, obs: Observation) -> list[str]:
+        return [a for a, here in zip(self.possible_agents, obs.perception.alive, strict=True) if here]
 
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
         """Start the run (with `run.seed = seed` when given); observations and infos of the alive."""
-        return self._split(self.start(seed))
+        obs = self.start(seed)
+        rows = observe(obs.perception, self.neighbours)
+        self.agents = self._alive(obs)
+        return {a: rows[self._index[a]] for a in self.agents}, {a: {} for a in self.agents}
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         """One control period with every agent's action (missing agents stand still)."""
@@ -156,26 +156,19 @@ class Sim2dParallelEnv(ParallelEnv, _Team):
         if self.action == "heading":
             team[:, 1] = self.sim.observation.state.heading
         for agent, act in actions.items():
-            team[int(agent.split("_")[1])] = act
-        before = list(self.agents)
+            team[self._index[agent]] = act
+        before = self.agents
         obs = self.sim.step(self.command(team))
-        reward = rewards(obs)
-        observations, infos = self._split(obs)
         rows = observe(obs.perception, self.neighbours)
-        done = self.sim.done
-        out_obs, out_rew, terminated, truncated, out_info = {}, {}, {}, {}, {}
-        for agent in before:
-            i = int(agent.split("_")[1])
-            out_obs[agent] = observations.get(agent, rows[i])
-            out_rew[agent] = float(reward[i])
-            terminated[agent] = agent not in observations
-            truncated[agent] = done and agent in observations
-            out_info[agent] = infos.get(agent, {})
-        if done:
-            self.agents = []
-        else:
-            self.agents = [a for a in self.agents if not terminated.get(a, False)]
-        return out_obs, out_rew, terminated, truncated, out_info
+        reward = rewards(obs)
+        alive, done = obs.perception.alive, self.sim.done
+        index = {a: self._index[a] for a in before}
+        self.agents = [] if done else self._alive(obs)
+        return ({a: rows[i] for a, i in index.items()},
+                {a: float(reward[i]) for a, i in index.items()},
+                {a: not alive[i] for a, i in index.items()},  # a failed robot is terminated
+                {a: bool(done and alive[i]) for a, i in index.items()},  # the run's end truncates
+                {a: {} for a in before})
 
     def render(self) -> None:
         """No live rendering: write the run and use `sim2d render` (a video or an HTML replay)."""
