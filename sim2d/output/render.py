@@ -116,6 +116,19 @@ def _fit(centre: np.ndarray, size: np.ndarray, aspect: float) -> tuple[tuple, tu
     return (centre[0] - half[0], centre[0] + half[0]), (centre[1] - half[1], centre[1] + half[1])
 
 
+def follow_window(world: World, position: np.ndarray, alive: np.ndarray) -> tuple[np.ndarray, float]:
+    """(window, margin): the (2,) size of a view that follows the team, and the margin it keeps.
+
+    The window holds the team's largest extent over the run plus R_c (or the
+    margin, 8 % of the extent and three robot radii, if larger) on every
+    side, at least 1 m: a boundary or wall the robots sense stays in view.
+    """
+    team = np.array([np.ptp(p[a], axis=0) if a.any() else (0.0, 0.0)
+                     for p, a in zip(position, alive, strict=True)]).max(axis=0)
+    margin = 0.08 * team.max() + 3 * world.robots.radius
+    return np.maximum(team + 2 * max(margin, world.comm_range), 1.0), margin
+
+
 class Camera:
     """Axis limits per frame: a fixed view when the whole run fits, else one following the team.
 
@@ -128,10 +141,7 @@ class Camera:
     def __init__(self, world: World, samples: Samples, aspect: float) -> None:
         self.aspect = aspect
         pos = samples.position
-        team = np.array([np.ptp(p[a], axis=0) if a.any() else (0.0, 0.0)
-                         for p, a in zip(pos, samples.alive, strict=True)]).max(axis=0)
-        margin = 0.08 * team.max() + 3 * world.robots.radius
-        self.window = np.maximum(team + 2 * max(margin, world.comm_range), 1.0)
+        self.window, margin = follow_window(world, pos, samples.alive)
         everything = pos.reshape(-1, 2)
         if world.landmark:
             everything = np.vstack([everything, [lm.at for lm in world.landmark]])

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from sim2d.measure.consensus import circular_spread
+from sim2d.output.render import follow_window
 from sim2d.types import Trajectory
 from sim2d.world.events import present
 from sim2d.world.geometry import world_walls
@@ -83,9 +84,7 @@ def pack(world: World, traj: Trajectory) -> dict:
         return np.where(np.isfinite(q), np.clip(q, 0, LEVELS), NONE).astype("<u2")
 
     n, rows = traj.position.shape[1], len(traj.t)
-    alive = [p[a] for p, a in zip(traj.position, traj.alive, strict=True) if a.any()] or [traj.position[0]]
-    team = max(float(np.ptp(p, axis=0).max()) for p in alive)
-    window = team + 2 * max(3 * world.robots.radius + 0.08 * team, world.comm_range)  # as the video's camera
+    window = float(follow_window(world, traj.position, traj.alive)[0].max())  # as the video's camera
     seen = traj.position[traj.alive] if traj.alive.any() else traj.position[0]
     whole = float(np.ptp(seen, axis=0).max()) + 2 * margin
     state = np.where(traj.alive, 1, np.where(present(world, np.arange(rows)), 2, 0)).astype("u1")
