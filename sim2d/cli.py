@@ -48,16 +48,16 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: {message} (see {self.prog} --help)\n")
 
 
-def _positive(kind: type, low: float = 1e-300):
-    """An argparse type: a number of `kind` no smaller than `low` (default: above zero)."""
+def _positive(kind: type, zero: bool = False):
+    """An argparse type: a finite number of `kind` above zero (or zero and above, with `zero`)."""
 
     def parse(text: str):
         try:
             value = kind(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected a {kind.__name__}, got {text!r}") from None
-        if not (value >= low and math.isfinite(value)):
-            raise argparse.ArgumentTypeError(f"expected a {'positive' if low > 0 else 'non-negative'} "
+        if not (math.isfinite(value) and (value >= 0 if zero else value > 0)):
+            raise argparse.ArgumentTypeError(f"expected a {'non-negative' if zero else 'positive'} "
                                              f"{kind.__name__}, got {text}")
         return value
 
@@ -366,7 +366,7 @@ def parser() -> argparse.ArgumentParser:
         sp.add_argument("--height", type=_positive(int), default=720, help="video height, pixels")
         sp.add_argument("--fps", type=_positive(float), default=20.0, help="video frames per second")
         sp.add_argument("--frame-period", type=_positive(float), help="simulated seconds per frame")
-        sp.add_argument("--trail", type=_positive(int, 0), default=40,
+        sp.add_argument("--trail", type=_positive(int, zero=True), default=40,
                         help="periods of fading trail (0: none)")
         sp.add_argument("--no-links", action="store_true", help="do not draw radio links")
         sp.add_argument("--ranges", action="store_true", help="draw communication circles")

@@ -78,7 +78,6 @@ def run_one(text: str, source: str, name: str, overrides: list[str], cell: dict[
         row |= result.metrics
     except Exception as exc:  # a run that raises is a row, and the batch goes on
         row["status"] = f"{type(exc).__name__}: {exc}"
-        result = None
     if keep is not None and result is not None:
         try:
             write_run(result, Path(keep) / folder_name(cell, seed))
