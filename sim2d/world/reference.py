@@ -85,18 +85,20 @@ def section_table(model: type[Section]) -> str:
     return "\n".join(rows)
 
 
-def _sections() -> list[tuple[str, type[Section]]]:
+def _section_of(annotation: Any) -> type[Section] | None:
+    """The section model a field holds (itself, in a list, or optional), or None."""
+    if isinstance(annotation, type) and issubclass(annotation, Section):
+        return annotation
+    return next((s for s in map(_section_of, get_args(annotation)) if s is not None), None)
+
+
+def _sections(model: type[Section] = World, prefix: str = "") -> list[tuple[str, type[Section]]]:
     """Every section of a world file, nested ones (robots.deploy) included, in file order."""
     out = []
-    for name, field in World.model_fields.items():
-        found = [a for a in (field.annotation, *get_args(field.annotation), *(
-            b for a in get_args(field.annotation) for b in get_args(a)))
-                 if isinstance(a, type) and issubclass(a, Section)]
-        if found:
-            out.append((name, found[0]))
-            for sub, subfield in found[0].model_fields.items():
-                if isinstance(subfield.annotation, type) and issubclass(subfield.annotation, Section):
-                    out.append((f"{name}.{sub}", subfield.annotation))
+    for name, field in model.model_fields.items():
+        section = _section_of(field.annotation)
+        if section is not None:
+            out += [(prefix + name, section), *_sections(section, f"{prefix}{name}.")]
     return out
 
 
