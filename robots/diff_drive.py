@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import ClassVar
 
 import numpy as np
@@ -12,8 +13,7 @@ from sim2d.robots.limits import saturate, snap_heading, turn_rate_cap
 from sim2d.types import Command, RobotSpec, RobotState, wrap
 
 _F = batch.BodyFields
-_MOTION = _F.ANGLE | _F.VELOCITY | _F.ANGULAR_VELOCITY  # what the drive law reads every step
-_STATE = _MOTION | _F.POSITION  # what sensing reads every control period
+_READ = _F.ANGLE | _F.POSITION | _F.VELOCITY | _F.ANGULAR_VELOCITY  # read every physics step
 _WRITE = _F.VELOCITY | _F.ANGULAR_VELOCITY
 ABSENT = pymunk.ShapeFilter(categories=0, mask=0)  # a robot that has not joined yet collides with nothing
 
@@ -29,25 +29,11 @@ def _unit(heading32: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.cos(heading32).astype(np.float64), np.sin(heading32).astype(np.float64)
 
 
-class _Reader:
-    """Bulk reads of some body fields of the first n bodies, one contiguous row per scalar."""
-
-    def __init__(self, space: pymunk.Space, fields: batch.BodyFields, n: int) -> None:
-        layout = batch.get_body_layout(fields)
-        self.space, self.fields, self.n = space, fields, n
-        self.stride = layout.float_stride
-        self.offset = {f: layout[f][0] for f in layout.fields}
-        self.buffer = batch.Buffer()
-
-    def records(self) -> np.ndarray:
-        """Every body's record, (bodies, stride): a view of the buffer, valid until the next read."""
-        self.buffer.clear()
-        batch.get_space_bodies(self.space, self.fields, self.buffer)
-        return np.frombuffer(self.buffer.float_buf(), dtype=np.float64).reshape(-1, self.stride)
-
-    def columns(self) -> np.ndarray:
-        """(stride, n) copy: row `offset[field]` (+1 for y) holds that field of every robot."""
-        return self.records()[: self.n].T.copy()
+def _records(space: pymunk.Space) -> int:
+    """How many floats a read of every body of `space` holds (static bodies included)."""
+    buffer = batch.Buffer()
+    batch.get_space_bodies(space, _READ, buffer)
+    return len(buffer.float_buf()) // 8
 
 
 class DiffDrive:
@@ -79,76 +65,105 @@ class DiffDrive:
 
     Failed robots brake to rest and stay in the space as obstacles.
 
+    ## Worlds in lockstep
+    `space` is one pymunk space, or a list of B spaces holding B independent
+    worlds of n = len(poses) / B robots each (rows b n .. (b + 1) n of every
+    array are world b's). The drive law runs once over all B x n robots; each
+    space is read, written and stepped on its own, so a world moves exactly
+    as it would alone, contacts included (every operation of the law is
+    elementwise).
+
     ## Reference state
-    Robots must be the only non-static bodies of the space and be added
+    Robots must be the only non-static bodies of each space and be added
     first; the batch records are then [robots | static bodies].
     """
 
     physical: ClassVar[bool] = True
+    lockstep: ClassVar[bool] = True
 
-    def __init__(self, spec: RobotSpec, poses: np.ndarray, space: pymunk.Space) -> None:
+    def __init__(self, spec: RobotSpec, poses: np.ndarray,
+                 space: pymunk.Space | Sequence[pymunk.Space]) -> None:
         if space is None:
             raise ValueError("diff_drive needs a pymunk space")
+        self.spaces = [space] if isinstance(space, pymunk.Space) else list(space)
         self.spec = spec
-        self.space = space
-        self.n = len(poses)
+        worlds = len(self.spaces)
+        if worlds == 0 or len(poses) % worlds:
+            raise ValueError(f"diff_drive: {len(poses)} poses do not split into {worlds} worlds")
+        self.n = n = len(poses) // worlds
         moment = pymunk.moment_for_circle(spec.mass, 0.0, spec.radius)
         heading = np.asarray(poses[:, 2], dtype=float)
         if spec.heading_steps:
             heading = snap_heading(heading, spec.heading_steps)
         self._shapes = []
-        for (x, y), angle in zip(poses[:, :2], heading, strict=True):
-            body = pymunk.Body(spec.mass, moment)
-            body.position = (float(x), float(y))
-            body.angle = float(angle)
-            shape = pymunk.Circle(body, spec.radius)
-            shape.friction = 0.3
-            shape.elasticity = 0.0
-            space.add(body, shape)
-            self._shapes.append(shape)
-        self._state_reader = _Reader(space, _STATE, self.n)
-        self._motion_reader = _Reader(space, _MOTION, self.n)
-        records = self._state_reader.records()
-        p = self._state_reader.offset[_F.POSITION]
-        if len(records) < self.n or not np.allclose(records[: self.n, p:p + 2], poses[:, :2]):
-            raise RuntimeError("diff_drive: robots must be the first bodies of the space")
-        wlayout = batch.get_body_layout(_WRITE)
-        self._wvel = wlayout[_F.VELOCITY][0]
-        self._wang = wlayout[_F.ANGULAR_VELOCITY][0]
-        # rows after the robots are static bodies: their zero velocities are written back as read
-        self._write_array = np.zeros((len(records), wlayout.float_stride))
-        self._write_buffer = batch.Buffer()
-        self._write_buffer.set_float_buf(self._write_array.reshape(-1))
+        for b, space_b in enumerate(self.spaces):
+            for (x, y), angle in zip(poses[b * n:(b + 1) * n, :2], heading[b * n:(b + 1) * n], strict=True):
+                body = pymunk.Body(spec.mass, moment)
+                body.position = (float(x), float(y))
+                body.angle = float(angle)
+                shape = pymunk.Circle(body, spec.radius)
+                shape.friction = 0.3
+                shape.elasticity = 0.0
+                space_b.add(body, shape)
+                self._shapes.append(shape)
+        read, write = batch.get_body_layout(_READ), batch.get_body_layout(_WRITE)
+        rows = {_records(space_b) // read.float_stride for space_b in self.spaces}
+        if len(rows) != 1:
+            raise ValueError("diff_drive: the worlds of a lockstep batch must hold the same bodies")
+        rows = rows.pop()
+        self._off = {f: read[f][0] for f in read.fields}
+        # one (worlds, bodies, fields) array for all reads and one for all writes; each space's
+        # batch buffer is bound to its own slab, so a read or a write copies nothing. A read
+        # appends to its buffer and pymunk reallocates a buffer it fills to the last float, which
+        # a slab inside a larger array must never be: each read slab has one spare record
+        self._read = np.zeros((worlds, rows + 1, read.float_stride))
+        self._write = np.zeros((worlds, rows, write.float_stride))
+        self._io = []
+        for space_b, slab_in, slab_out in zip(self.spaces, self._read, self._write, strict=True):
+            reader, writer = batch.Buffer(), batch.Buffer()
+            reader.set_float_buf(slab_in.reshape(-1))
+            writer.set_float_buf(slab_out.reshape(-1))
+            self._io.append((space_b, reader, writer))
+        self._read_bodies()
+        p = self._off[_F.POSITION]
+        if not np.allclose(self._read[:, :n, p:p + 2].reshape(-1, 2), poses[:, :2]):
+            raise RuntimeError("diff_drive: robots must be the first bodies of each space")
+        self._wvel = write[_F.VELOCITY][0]
+        self._wang = write[_F.ANGULAR_VELOCITY][0]
         self._w_cap = turn_rate_cap(spec)
-        self._target_heading = heading.copy()
-        self._target_speed = np.zeros(self.n)
+        self._target_heading = heading.reshape(worlds, n)
+        self._target_speed = np.zeros((worlds, n))
         self._target_turn_rate: np.ndarray | None = None
-        self._turn_cap = np.full(self.n, self._w_cap)
+        self._turn_cap = np.full((worlds, n), self._w_cap)
 
-    def _motion(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Angle, x and y velocity, angular velocity of every robot.
+    def _read_bodies(self) -> None:
+        """Every body of every space into `_read` (pymunk's batch API, one call per space)."""
+        for space_b, reader, _ in self._io:
+            reader.clear()
+            batch.get_space_bodies(space_b, _READ, reader)
 
-        Strided views of the read buffer (no copy: 40 us a step at N = 1000),
-        valid until the next read.
-        """
-        records = self._motion_reader.records()[: self.n]
-        off = self._motion_reader.offset
-        v = off[_F.VELOCITY]
-        return (records[:, off[_F.ANGLE]], records[:, v], records[:, v + 1],
-                records[:, off[_F.ANGULAR_VELOCITY]])
+    def _field(self, field: batch.BodyFields, component: int = 0) -> np.ndarray:
+        """(worlds, n) strided view of one scalar of the robots' last read (valid until the next)."""
+        return self._read[:, : self.n, self._off[field] + component]
 
     def state(self) -> RobotState:
         """Positions, body headings, forward speeds and turn rates, read in bulk."""
-        cols = self._state_reader.columns()
-        off = self._state_reader.offset
-        angle, p, v = cols[off[_F.ANGLE]], off[_F.POSITION], off[_F.VELOCITY]
-        speed = cols[v] * np.cos(angle) + cols[v + 1] * np.sin(angle)
-        return RobotState(cols[p:p + 2].T, angle, speed, cols[off[_F.ANGULAR_VELOCITY]])
+        self._read_bodies()
+
+        def flat(field: batch.BodyFields, component: int = 0) -> np.ndarray:
+            return self._field(field, component).flatten()  # a contiguous copy
+
+        angle = flat(_F.ANGLE)
+        speed = flat(_F.VELOCITY) * np.cos(angle) + flat(_F.VELOCITY, 1) * np.sin(angle)
+        position = np.column_stack([flat(_F.POSITION), flat(_F.POSITION, 1)])
+        return RobotState(position, angle, speed, flat(_F.ANGULAR_VELOCITY))
 
     def lateral_speed(self) -> np.ndarray:
-        """Body speed normal to the heading right now (m/s): slip, or a push."""
-        angle, vx, vy, _ = self._motion()
-        return vy * np.cos(angle) - vx * np.sin(angle)
+        """Body speed normal to the heading right now (m/s), every robot: slip, or a push."""
+        self._read_bodies()
+        angle = self._field(_F.ANGLE)
+        lateral = self._field(_F.VELOCITY, 1) * np.cos(angle) - self._field(_F.VELOCITY) * np.sin(angle)
+        return lateral.reshape(-1)
 
     def set_present(self, present: np.ndarray) -> None:
         """Robots not yet present touch nothing: their discs collide again once they join.
@@ -161,22 +176,25 @@ class DiffDrive:
 
     def set_command(self, command: Command, alive: np.ndarray) -> None:
         """Hold `command` as the drive target until the next call."""
-        alive = np.asarray(alive, dtype=bool)
-        self._target_speed = np.where(alive, command.speed, 0.0)
+        shape = self._turn_cap.shape
+        alive = np.asarray(alive, dtype=bool).reshape(shape)
+        self._target_speed = np.where(alive, np.reshape(command.speed, shape), 0.0)
         self._turn_cap = np.where(alive, self._w_cap, 0.0)  # the failed brake to rest
         if command.heading is not None:
-            heading = command.heading
+            heading = np.reshape(command.heading, shape)
             if self.spec.heading_steps:
                 heading = snap_heading(heading, self.spec.heading_steps)
             self._target_heading = heading
             self._target_turn_rate = None
         else:
-            self._target_turn_rate = np.where(alive, command.turn_rate, 0.0)
+            self._target_turn_rate = np.where(alive, np.reshape(command.turn_rate, shape), 0.0)
 
     def step_physics(self, dt: float) -> None:
-        """Set every robot's drive velocity for one physics step, then step the space."""
+        """Set every robot's drive velocity for one physics step, then step every space."""
         spec = self.spec
-        angle, vx, vy, omega = self._motion()
+        self._read_bodies()
+        angle, omega = self._field(_F.ANGLE), self._field(_F.ANGULAR_VELOCITY)
+        vx, vy = self._field(_F.VELOCITY), self._field(_F.VELOCITY, 1)
         if self._target_turn_rate is None:
             err = wrap(self._target_heading - angle)
             size = np.abs(err)
@@ -205,12 +223,13 @@ class DiffDrive:
         norm = 1.0 / np.sqrt(cm * cm + sm * sm)  # |u| = 1 in float64: the speed cap holds exactly
         cm *= norm
         sm *= norm
-        out = self._write_array[: self.n]
-        out[:, self._wvel] = v * cm - lateral * sm
-        out[:, self._wvel + 1] = v * sm + lateral * cm
-        out[:, self._wang] = w
-        batch.set_space_bodies(self.space, _WRITE, self._write_buffer)
-        self.space.step(dt)
+        out = self._write[:, : self.n]  # the static bodies' rows stay zero, as they read
+        out[..., self._wvel] = v * cm - lateral * sm
+        out[..., self._wvel + 1] = v * sm + lateral * cm
+        out[..., self._wang] = w
+        for space_b, _, writer in self._io:
+            batch.set_space_bodies(space_b, _WRITE, writer)
+            space_b.step(dt)
 
     def advance(self, command: Command, alive: np.ndarray, T: float, substeps: int,
                 samples: int = 1) -> list[RobotState]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from sim2d.robots import IdealUnicycle
 from sim2d.types import Command, Perception
 
 
@@ -52,3 +53,23 @@ class FailsForSomeSeeds:
     def step(self, perception: Perception) -> Command:
         """Heading 0 at speed 0.1."""
         return Command(np.full(perception.n, 0.1), heading=np.zeros(perception.n))
+
+
+class StepFailsForSomeSeeds(FailsForSomeSeeds):
+    """Starts for every seed, then raises at period 2 for about half of them."""
+
+    def reset(self, n: int, rng: np.random.Generator) -> None:
+        """Draws whether this seed fails."""
+        self.fails = rng.random() < 0.5
+
+    def step(self, perception: Perception) -> Command:
+        """As FailsForSomeSeeds, but raising at period 2 where the seed fails."""
+        if self.fails and perception.k == 2:
+            raise RuntimeError("this seed fails on purpose")
+        return super().step(perception)
+
+
+class PerWorldUnicycle(IdealUnicycle):
+    """The ideal unicycle declared unable to drive several worlds at once (a plugin model's default)."""
+
+    lockstep = False

@@ -57,7 +57,7 @@ def test_free_motion_stays_reachable_and_does_not_slip(cmds):
         before = model.state()
         model.step_physics(DT)
         after = model.state()
-        bodies = list(model.space.bodies)
+        bodies = list(model.spaces[0].bodies)
         body_speed = np.array([b.velocity.length for b in bodies])
         assert reachable(body_speed, after.turn_rate, SPEC).all()
         step = after.position - before.position

@@ -14,9 +14,10 @@ from sim2d.tasks.formation import FormationTask
 from sim2d.types import Command
 from sim2d.world.loading import WorldError
 from sim2d.world.schema import PositiveFinite, Section
-from tests.conftest import make_world
+from tests.conftest import make_world, shipped_doc
 
 PHYSICAL_PERIODS = 60  # physical runs of the long worlds are cut to this many periods
+BATCH_PERIODS = 150  # the batch equality test cuts every run to this many periods
 
 
 def world_for(name: str, model: str):
@@ -51,6 +52,61 @@ def test_stepping_by_hand_equals_simulate(name, model):
         assert obs.state.position.shape == (world.team_size, 2)
     assert periods == world.run.periods
     assert_same(sim.result(), simulate(world))
+
+
+@pytest.mark.parametrize("model", ["ideal_unicycle", "diff_drive"])
+@pytest.mark.parametrize("name", list_worlds())
+def test_each_seed_of_a_batch_equals_its_single_run(name, model):
+    """Worlds in lockstep move exactly as alone: `sim2d run WORLD --seed N` reproduces a batch row."""
+    world = world_for(name, model)
+    if world.run.periods > BATCH_PERIODS:
+        world = load_world(name, [f"robots.model={model}",
+                                  f"run.duration={BATCH_PERIODS * world.run.control_period}"])
+    seeds = [world.run.seed + 1, world.run.seed, world.run.seed + 7]
+    batch = Simulation(world, seeds=seeds).run()
+    assert len(batch) == len(seeds)
+    for seed, got in zip(seeds, batch, strict=True):
+        alone = simulate(world.with_seed(seed))
+        assert got.world == alone.world
+        assert_same(got, alone)
+
+
+def test_a_batch_with_contacts_equals_its_single_runs():
+    """Robots pushing each other and the shore: contacts solved per world, exactly as alone."""
+    world = load_world("sweep_line", ["robots.model=diff_drive", "robots.radius=0.45", "run.duration=40"])
+    seeds = list(range(4))
+    batch = Simulation(world, seeds=seeds).run()
+    for seed, got in zip(seeds, batch, strict=True):
+        assert_same(got, simulate(world.with_seed(seed)))
+    assert min(r.metrics["min_separation"] for r in batch) < 0.01  # they did touch
+
+
+def test_a_fault_in_one_world_of_a_batch_leaves_the_others(small_doc):
+    """A controller failing for some seeds ends those worlds only; the others run to the end."""
+    small_doc["controller"] = {"name": "faulty:StepFailsForSomeSeeds"}
+    world = make_world(small_doc)
+    seeds = list(range(6))
+    batch = Simulation(world, seeds=seeds).run()
+    for seed, got in zip(seeds, batch, strict=True):
+        assert_same(got, simulate(world.with_seed(seed)))
+    assert {r.status for r in batch} == {"ok", "error"}
+
+
+@pytest.mark.parametrize("model", ["diff_drive", "faulty:PerWorldUnicycle"])
+def test_a_batch_with_frames_and_joins_equals_its_single_runs(model):
+    """States inside periods ([run] frame_period) and joining robots, on a lockstep model and on a
+    plugin model that drives one world at a time."""
+    doc = shipped_doc("sweep_join")
+    doc["robots"]["model"] = model
+    doc["run"] |= {"duration": 40.0, "frame_period": 0.25}
+    doc["event"][0]["at"] = 20.0
+    world = make_world(doc)
+    seeds = [3, 5]
+    batch = Simulation(world, seeds=seeds).run()
+    for seed, got in zip(seeds, batch, strict=True):
+        assert_same(got, simulate(world.with_seed(seed)))
+    assert batch[0].trajectory.frame_position.shape[0] == 4 * 40 + 1
+    assert not batch[0].trajectory.alive[19, -1] and batch[0].trajectory.alive[-1, -1]  # it joined
 
 
 @pytest.mark.parametrize("name", ["sweep_line", "consensus_random_66", "barrier_landmarks"])

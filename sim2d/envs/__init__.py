@@ -105,7 +105,7 @@ class _Team:
     def start(self, seed: int | None) -> Observation:
         world = self.world
         if seed is not None:
-            world = world.model_copy(update={"run": world.run.model_copy(update={"seed": int(seed)})})
+            world = world.with_seed(seed)
         self.sim = Simulation(world)
         return self.sim.reset()
 

@@ -78,7 +78,7 @@ def compare(world_ref: str, a: list[str], b: list[str], seeds: list[int],
     done = 0
     for seed in seeds:
         for side, base in enumerate(worlds):
-            world = base.model_copy(update={"run": base.run.model_copy(update={"seed": seed})})
+            world = base.with_seed(seed)
             result = simulate(world)
             if result.status != "ok":
                 raise RuntimeError(f"seed {seed}, configuration {'AB'[side]}: {result.error}")

@@ -7,6 +7,13 @@ raising, a non-finite command, Ctrl-C) ends the run early but keeps every
 period recorded so far: `result()` carries its status and error message.
 `simulate(world)` is the loop to the end.
 
+`Simulation(world, seeds=range(64))` runs the world once per seed, all in
+lockstep in one process: the robot model moves every world's robots at
+once (for the shipped models, one drive law over all of them and one pymunk
+space per world), while each world keeps its own generators, network,
+sensors, controller, task, recorder, events and faults. Every seed's
+result equals the single run of that seed bit for bit.
+
     >>> from sim2d import Simulation, load_world
     >>> sim = Simulation(load_world("consensus_random_66", ["run.duration=2"]))
     >>> obs = sim.reset()
@@ -21,7 +28,7 @@ period recorded so far: `result()` carries its status and error message.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
@@ -35,7 +42,7 @@ from sim2d.sim.network import NetworkModel
 from sim2d.sim.recorder import Recorder, Trajectory
 from sim2d.sim.sensing import BoundarySensor
 from sim2d.sim.space import build_space
-from sim2d.types import Command, Coordinating, Perception, RobotSpec, RobotState, WeightMatrixSource
+from sim2d.types import Command, Coordinating, Perception, RobotSpec, RobotState, Task, WeightMatrixSource
 from sim2d.world.events import arrival_periods, failure_periods, join_poses
 from sim2d.world.geometry import world_walls
 from sim2d.world.loading import WorldError, build_controller, build_task, model_class
@@ -110,42 +117,15 @@ def initial_poses(world: World, rng: np.random.Generator) -> np.ndarray:
         raise WorldError(world.source or world.name, exc.path, exc.message) from None
 
 
-class Simulation:
-    """One run of a world, a control period at a time.
+class _Lane:
+    """One world of a run: its seed's generators, team, network, sensors, controller, task and recording."""
 
-    `reset()` deploys the team and builds the space, network, sensors,
-    controller and task, and returns the first `Observation`; `step()` runs
-    one control period and returns the observation after it; `done` is true
-    after the last period or a fault; `result()` is the `RunResult` of the
-    periods so far (metrics computed once per period count).
-    `step(command)` drives the robots with your own `Command` instead of the
-    controller's for that period; a run with such periods records no
-    coordination variables (the metrics then use the headings).
-    """
-
-    def __init__(self, world: World) -> None:
+    def __init__(self, world: World, n: int) -> None:
         self.world = world
-        self.done = True
-        self.observation: Observation | None = None
-        self._result: tuple[int, RunResult] | None = None
-        self._started: float | None = None
-
-    def reset(self) -> Observation:
-        """Start the run afresh from the world's seed; the observation of period 0."""
-        world = self.world
-        self._started = time.perf_counter()
-        load_plugins(world.plugins)
-        rng_deploy, rng_network, rng_controller = run_rngs(world)
-        self.n = world.team_size
-        self.spec = robot_spec(world)
-        poses = initial_poses(world, rng_deploy)
-        cls = model_class(world)
-        self.physical = bool(cls.physical)
-        space = build_space(world_walls(world)) if self.physical else None
-        self.model = cls(self.spec, poses, space)
+        rng_deploy, rng_network, self.rng_controller = run_rngs(world)
+        self.poses = initial_poses(world, rng_deploy)
         self.task = build_task(world)
         self.controller = build_controller(world)
-        self.controller.reset(self.n, rng_controller)
         self.network = NetworkModel(world.network.kind, world.comm_range, world.network.adjacency,
                                     world.network.dropout, rng_network)
         self.sensor = (BoundarySensor(world.boundary[0].points, world.boundary_range)
@@ -154,25 +134,27 @@ class Simulation:
         self.arrives = arrival_periods(world)
         self.joins = set(self.arrives[world.robots.count:].tolist())
         self.coordinating = isinstance(self.controller, Coordinating)
-        self.recorder = Recorder(world.run.periods, self.n, self.coordinating, world.run.samples)
-        self.diagnostics = (ProductDiagnostics(self.n, world.run.periods)
+        self.recorder = Recorder(world.run.periods, n, self.coordinating, world.run.samples)
+        self.diagnostics = (ProductDiagnostics(n, world.run.periods)
                             if world.diagnostics.weight_matrices else None)
+        self.n = n
         self.status, self.error = "ok", None
         self.user_commands = False
         self.k = 0
-        self._result = None
         self.done = False
-        self._observe()
-        return self.observation
+        self.observation: Observation | None = None
+        self.command: Command | None = None
+        self._result: tuple[int, RunResult] | None = None
 
-    def _observe(self) -> None:
-        """Sense period k and record its state row."""
+    def alive(self, k: int) -> np.ndarray:
+        """Which robots take part at period k: joined and not failed."""
+        return (self.arrives <= k) & (self.fails > k)
+
+    def observe(self, state: RobotState) -> None:
+        """Sense period k from the team's `state` and record its state row."""
         world, k = self.world, self.k
         T = world.run.control_period
-        alive = (self.arrives <= k) & (self.fails > k)
-        if self.joins and (k == 0 or k in self.joins):
-            self.model.set_present(self.arrives <= k)
-        state = self.model.state()
+        alive = self.alive(k)
         graph = self.network.graph(state.position, alive)
         target = None  # every robot's target point, NaN for the robots not alive
         found = self.task.targets(state.position[alive]) if alive.any() else None
@@ -192,46 +174,44 @@ class Simulation:
         if k == world.run.periods:
             self.done = True
 
-    def step(self, command: Command | None = None) -> Observation:
-        """One control period: decide (or take `command`), check, record, act, sense the next period."""
-        if self.done:
-            raise SimulationError("the run is over: call reset() to run it again")
+    def decide(self, command: Command | None) -> None:
+        """This period's command (the controller's, or `command`), checked and recorded."""
         world, k = self.world, self.k
         perception = self.observation.perception
-        try:
-            if command is None:
-                command = self.controller.step(perception)
-            else:
-                self.user_commands = True
-            check_command(command, self.n, perception.alive, k)
-            self.recorder.command(k, command)
-            if self.coordinating:
-                self.recorder.coordinate(k + 1, self.controller.coordination)
-            if self.diagnostics is not None:
-                if self.user_commands:
-                    raise SimulationError(f"period {k} was driven by step(command): it has no weight "
-                                          "matrix for [diagnostics] weight_matrices")
-                if not isinstance(self.controller, WeightMatrixSource):
-                    raise SimulationError(f"controller {world.controller.name!r} exposes no "
-                                          "weight_matrix, needed by [diagnostics] weight_matrices")
-                self.diagnostics.add(self.controller.weight_matrix)
-            samples = world.run.samples
-            T = world.run.control_period
-            inside = self.model.advance(command, perception.alive, T, world.run.substeps, samples)
-            if samples > 1:
-                if len(inside) != samples - 1:
-                    raise SimulationError(f"robot model returned {len(inside)} states inside period "
-                                          f"{k}, expected {samples - 1} ([run] frame_period)")
-                for j, between in enumerate(inside, 1):
-                    self.recorder.frame(k * samples + j, (k + j / samples) * T, between, perception.alive)
-            self.k = k + 1
-            self._observe()
-        except (Exception, KeyboardInterrupt) as exc:
-            self._fault(exc)
-        return self.observation
+        if command is None:
+            command = self.controller.step(perception)
+        else:
+            self.user_commands = True
+        check_command(command, self.n, perception.alive, k)
+        self.recorder.command(k, command)
+        if self.coordinating:
+            self.recorder.coordinate(k + 1, self.controller.coordination)
+        if self.diagnostics is not None:
+            if self.user_commands:
+                raise SimulationError(f"period {k} was driven by step(command): it has no weight "
+                                      "matrix for [diagnostics] weight_matrices")
+            if not isinstance(self.controller, WeightMatrixSource):
+                raise SimulationError(f"controller {world.controller.name!r} exposes no "
+                                      "weight_matrix, needed by [diagnostics] weight_matrices")
+            self.diagnostics.add(self.controller.weight_matrix)
+        self.command = command
 
-    def _fault(self, exc: BaseException) -> None:
-        """End the run at the last whole period, keeping its status and message."""
+    def moved(self, inside: list[RobotState]) -> None:
+        """Record the states inside period k ([run] frame_period) and move on to period k + 1."""
+        world, k = self.world, self.k
+        samples = world.run.samples
+        if samples > 1:
+            if len(inside) != samples - 1:
+                raise SimulationError(f"robot model returned {len(inside)} states inside period "
+                                      f"{k}, expected {samples - 1} ([run] frame_period)")
+            T = world.run.control_period
+            alive = self.observation.perception.alive
+            for j, between in enumerate(inside, 1):
+                self.recorder.frame(k * samples + j, (k + j / samples) * T, between, alive)
+        self.k = k + 1
+
+    def fault(self, exc: BaseException) -> None:
+        """End this world's run at its last whole period, keeping its status and message."""
         if isinstance(exc, SimulationError):
             self.status, self.error = "error", str(exc)
         elif isinstance(exc, KeyboardInterrupt):
@@ -241,19 +221,8 @@ class Simulation:
         self.k = min(self.k, self.recorder.rows - 1)  # a period whose state was not recorded is cut
         self.done = True
 
-    def run(self, progress: Callable[[int], None] | None = None) -> RunResult:
-        """Reset, step to the end (or the first fault), and return the result."""
-        self.reset()
-        while not self.done:
-            self.step()
-            if progress is not None and self.status == "ok":
-                progress(self.k)
-        return self.result()
-
-    def result(self) -> RunResult:
+    def result(self, spec: RobotSpec, physical: bool, wall_time: float) -> RunResult:
         """The RunResult of the periods run so far: trajectory, metrics, status."""
-        if self._started is None:
-            raise SimulationError("nothing has run yet: call reset() first")
         if self._result is not None and self._result[0] == self.k:
             return self._result[1]
         world = self.world
@@ -261,8 +230,8 @@ class Simulation:
         if self.user_commands:
             trajectory = replace(trajectory, coordination=None)
         circular = bool(self.coordinating and self.controller.circular)
-        metrics = consensus_metrics(trajectory, self.spec.radius, world.task.consensus_tolerance, circular)
-        metrics.update(self.task.metrics(trajectory, self.physical))
+        metrics = consensus_metrics(trajectory, spec.radius, world.task.consensus_tolerance, circular)
+        metrics.update(self.task.metrics(trajectory, physical))
         if self.diagnostics is not None:
             diag = self.diagnostics
             series = diag.arrays()
@@ -270,12 +239,224 @@ class Simulation:
             mean_w = diag.total / diag.count if diag.count else None
             metrics.update(diagnostics_metrics(series["product_rank"], series["product_kappa"],
                                                series["product_nu"], mean_w))
-        info = {"physics_dt": world.run.control_period / world.run.substeps if self.physical else None,
-                "substeps": world.run.substeps if self.physical else None}
-        result = RunResult(world, trajectory, metrics, time.perf_counter() - self._started,
-                           self.status, self.error, info)
+        info = {"physics_dt": world.run.control_period / world.run.substeps if physical else None,
+                "substeps": world.run.substeps if physical else None}
+        result = RunResult(world, trajectory, metrics, wall_time, self.status, self.error, info)
         self._result = (self.k, result)
         return result
+
+
+class _PerWorld:
+    """A robot model without `lockstep` (a plugin's), driving several worlds: one instance per world."""
+
+    def __init__(self, cls: type, spec: RobotSpec, poses: list[np.ndarray],
+                 spaces: list[Any] | None) -> None:
+        self.models = [cls(spec, p, None if spaces is None else s)
+                       for p, s in zip(poses, spaces or poses, strict=True)]
+        self.n = len(poses[0])
+
+    def _split(self, values: np.ndarray | None) -> list[np.ndarray | None]:
+        n = self.n
+        return [None if values is None else values[b * n:(b + 1) * n] for b in range(len(self.models))]
+
+    def state(self) -> RobotState:
+        return _join_states([m.state() for m in self.models])
+
+    def set_present(self, present: np.ndarray) -> None:
+        for model, mine in zip(self.models, self._split(present), strict=True):
+            model.set_present(mine)
+
+    def advance(self, command: Command, alive: np.ndarray, T: float, substeps: int,
+                samples: int = 1) -> list[RobotState]:
+        parts = zip(self._split(command.speed), self._split(command.heading),
+                    self._split(command.turn_rate), self._split(alive), strict=True)
+        inside = [m.advance(Command(v, heading=h, turn_rate=w), a, T, substeps, samples)
+                  for m, (v, h, w, a) in zip(self.models, parts, strict=True)]
+        return [_join_states(states) for states in zip(*inside, strict=True)]
+
+
+def _join_states(states: Sequence[RobotState]) -> RobotState:
+    """Several worlds' states as one, world after world."""
+    return RobotState(*(np.concatenate([getattr(s, f.name) for s in states]) for f in fields(RobotState)))
+
+
+def _world_state(state: RobotState, b: int, n: int) -> RobotState:
+    """World b's rows of a lockstep state (views)."""
+    rows = slice(b * n, (b + 1) * n)
+    return RobotState(*(getattr(state, f.name)[rows] for f in fields(RobotState)))
+
+
+def _brake(lane: _Lane, heading_kind: bool) -> Command:
+    """The command of a world that has ended while others run on: stand still (its robots count as dead)."""
+    zero = np.zeros(lane.n)
+    if heading_kind:
+        return Command(zero, heading=lane.observation.state.heading)
+    return Command(zero, turn_rate=zero)
+
+
+class Simulation:
+    """One run of a world (or one per seed, in lockstep), a control period at a time.
+
+    `reset()` deploys the team and builds the space, network, sensors,
+    controller and task, and returns the first `Observation`; `step()` runs
+    one control period and returns the observation after it; `done` is true
+    after the last period or a fault; `result()` is the `RunResult` of the
+    periods so far (metrics computed once per period count).
+    `step(command)` drives the robots with your own `Command` instead of the
+    controller's for that period; a run with such periods records no
+    coordination variables (the metrics then use the headings).
+
+    With `seeds`, every world of the batch is the same world file with
+    `[run] seed` set to one seed: `reset()` and `step()` then return one
+    observation per seed, `step(commands)` takes a list (None where the
+    controller decides), `status` and `error` are lists, and `result()`
+    returns one `RunResult` per seed (its `wall_time` is the batch's divided
+    by the number of seeds). A world that faults ends there while the others
+    go on; `done` is true once every world has ended.
+    """
+
+    def __init__(self, world: World, seeds: Iterable[int] | None = None) -> None:
+        self.world = world
+        self.seeds = None if seeds is None else [int(s) for s in seeds]
+        if self.seeds is not None and not self.seeds:
+            raise ValueError("Simulation(seeds=...) needs at least one seed")
+        self.done = True
+        self.lanes: list[_Lane] = []
+        self._started: float | None = None
+
+    def _each(self, values: list[Any]) -> Any:
+        """One value per world: the list for a batch, its only item for a single run."""
+        return values if self.seeds is not None else values[0]
+
+    @property
+    def observation(self) -> Observation | list[Observation] | None:
+        """The observation of the current period (one per seed for a batch)."""
+        return self._each([lane.observation for lane in self.lanes]) if self.lanes else None
+
+    @property
+    def status(self) -> str | list[str]:
+        """"ok", "error" or "interrupted" (one per seed for a batch)."""
+        return self._each([lane.status for lane in self.lanes])
+
+    @property
+    def error(self) -> str | list[str | None] | None:
+        """The message of the fault that ended the run, else None (one per seed for a batch)."""
+        return self._each([lane.error for lane in self.lanes])
+
+    @property
+    def k(self) -> int:
+        """The current period (for a batch, the furthest any world has reached)."""
+        return max(lane.k for lane in self.lanes)
+
+    @property
+    def task(self) -> Task:
+        """The first world's task (every world of a batch has the same)."""
+        return self.lanes[0].task
+
+    def reset(self) -> Observation | list[Observation]:
+        """Start the run afresh from the world's seed (or seeds); the observation of period 0."""
+        world = self.world
+        self._started = time.perf_counter()
+        load_plugins(world.plugins)
+        self.n = world.team_size
+        self.spec = robot_spec(world)
+        worlds = [world] if self.seeds is None else [world.with_seed(s) for s in self.seeds]
+        self.lanes = [_Lane(w, self.n) for w in worlds]
+        cls = model_class(world)
+        self.physical = bool(cls.physical)
+        walls = world_walls(world) if self.physical else None
+        spaces = [build_space(walls) for _ in self.lanes] if self.physical else None
+        poses = [lane.poses for lane in self.lanes]
+        for lane in self.lanes:
+            lane.controller.reset(self.n, lane.rng_controller)
+        if len(poses) == 1:
+            self.model = cls(self.spec, poses[0], None if spaces is None else spaces[0])
+        elif getattr(cls, "lockstep", False):
+            self.model = cls(self.spec, np.vstack(poses), spaces)
+        else:
+            self.model = _PerWorld(cls, self.spec, poses, spaces)
+        self.done = False
+        for lane, state in zip(self.lanes, self._states(0), strict=True):
+            lane.observe(state)
+        return self.observation
+
+    def _states(self, k: int) -> list[RobotState]:
+        """Each world's state at the start of period k (joins applied)."""
+        if k == 0 or any(k in lane.joins for lane in self.lanes if not lane.done):
+            self.model.set_present(np.concatenate([lane.arrives <= k for lane in self.lanes]))
+        state = self.model.state()
+        if len(self.lanes) == 1:
+            return [state]
+        return [_world_state(state, b, self.n) for b in range(len(self.lanes))]
+
+    def step(self, command: Command | list[Command | None] | None = None
+             ) -> Observation | list[Observation]:
+        """One control period: decide (or take `command`), check, record, act, sense the next period."""
+        if self.done:
+            raise SimulationError("the run is over: call reset() to run it again")
+        commands = [command] if self.seeds is None else (command or [None] * len(self.lanes))
+        if len(commands) != len(self.lanes):
+            raise SimulationError(f"step() got {len(commands)} commands for {len(self.lanes)} seeds")
+        world, k = self.world, self.k
+        running = []
+        try:
+            for lane, given in zip(self.lanes, commands, strict=True):
+                if lane.done:
+                    continue
+                try:
+                    lane.decide(given)
+                    running.append(lane)
+                except Exception as exc:
+                    lane.fault(exc)
+            if running:
+                heading_kind = running[0].command.heading is not None
+                for lane in running[1:]:
+                    if (lane.command.heading is not None) != heading_kind:
+                        raise SimulationError(f"period {k}: the worlds of a batch must all be "
+                                              "commanded by heading or all by turn rate")
+                moving = [lane.command if lane in running else _brake(lane, heading_kind)
+                          for lane in self.lanes]
+                alive = [lane.observation.perception.alive if lane in running else np.zeros(self.n, bool)
+                         for lane in self.lanes]
+                command_all = moving[0] if len(moving) == 1 else Command(
+                    np.concatenate([c.speed for c in moving]),
+                    heading=np.concatenate([c.heading for c in moving]) if heading_kind else None,
+                    turn_rate=None if heading_kind else np.concatenate([c.turn_rate for c in moving]))
+                alive_all = alive[0] if len(alive) == 1 else np.concatenate(alive)
+                inside = self.model.advance(command_all, alive_all, world.run.control_period,
+                                            world.run.substeps, world.run.samples)
+                for b, lane in enumerate(self.lanes):
+                    if lane in running:
+                        lane.moved(inside if len(self.lanes) == 1 else
+                                   [_world_state(s, b, self.n) for s in inside])
+                for lane, state in zip(self.lanes, self._states(k + 1), strict=True):
+                    if lane in running:
+                        try:
+                            lane.observe(state)
+                        except Exception as exc:
+                            lane.fault(exc)
+        except (Exception, KeyboardInterrupt) as exc:  # the model, or Ctrl-C: every world still running
+            for lane in self.lanes:
+                if not lane.done:
+                    lane.fault(exc)
+        self.done = all(lane.done for lane in self.lanes)
+        return self.observation
+
+    def run(self, progress: Callable[[int], None] | None = None) -> RunResult | list[RunResult]:
+        """Reset, step to the end (or the first fault), and return the result."""
+        self.reset()
+        while not self.done:
+            self.step()
+            if progress is not None and any(lane.status == "ok" for lane in self.lanes):
+                progress(self.k)
+        return self.result()
+
+    def result(self) -> RunResult | list[RunResult]:
+        """The RunResult of the periods run so far (one per seed for a batch)."""
+        if self._started is None:
+            raise SimulationError("nothing has run yet: call reset() first")
+        wall_time = (time.perf_counter() - self._started) / len(self.lanes)
+        return self._each([lane.result(self.spec, self.physical, wall_time) for lane in self.lanes])
 
 
 def simulate(world: World, progress: Callable[[int], None] | None = None) -> RunResult:

@@ -393,6 +393,10 @@ class World(Section):
     diagnostics: Diagnostics = Diagnostics()
     event: list[Event] = []
 
+    def with_seed(self, seed: int) -> World:
+        """This world with `[run] seed` set to `seed` (a copy)."""
+        return self.model_copy(update={"run": self.run.model_copy(update={"seed": int(seed)})})
+
     @property
     def team_size(self) -> int:
         """Every robot of the run: robots.count plus those the events add."""
