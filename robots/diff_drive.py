@@ -9,6 +9,7 @@ import numpy as np
 import pymunk
 from pymunk import batch
 
+from sim2d.robots.bulk import SpaceIO
 from sim2d.robots.limits import saturate, snap_heading, turn_rate_cap
 from sim2d.types import Command, RobotSpec, RobotState, wrap
 
@@ -118,12 +119,8 @@ class DiffDrive:
         # a slab inside a larger array must never be: each read slab has one spare record
         self._read = np.zeros((worlds, rows + 1, read.float_stride))
         self._write = np.zeros((worlds, rows, write.float_stride))
-        self._io = []
-        for space_b, slab_in, slab_out in zip(self.spaces, self._read, self._write, strict=True):
-            reader, writer = batch.Buffer(), batch.Buffer()
-            reader.set_float_buf(slab_in.reshape(-1))
-            writer.set_float_buf(slab_out.reshape(-1))
-            self._io.append((space_b, reader, writer))
+        self._io = [SpaceIO(space_b, _READ, slab_in, _WRITE, slab_out)
+                    for space_b, slab_in, slab_out in zip(self.spaces, self._read, self._write, strict=True)]
         self._read_bodies()
         p = self._off[_F.POSITION]
         if not np.allclose(self._read[:, :n, p:p + 2].reshape(-1, 2), poses[:, :2]):
@@ -137,10 +134,9 @@ class DiffDrive:
         self._turn_cap = np.full((worlds, n), self._w_cap)
 
     def _read_bodies(self) -> None:
-        """Every body of every space into `_read` (pymunk's batch API, one call per space)."""
-        for space_b, reader, _ in self._io:
-            reader.clear()
-            batch.get_space_bodies(space_b, _READ, reader)
+        """Every body of every space into `_read` (one bulk read per space)."""
+        for io in self._io:
+            io.read()
 
     def _field(self, field: batch.BodyFields, component: int = 0) -> np.ndarray:
         """(worlds, n) strided view of one scalar of the robots' last read (valid until the next)."""
@@ -227,9 +223,8 @@ class DiffDrive:
         out[..., self._wvel] = v * cm - lateral * sm
         out[..., self._wvel + 1] = v * sm + lateral * cm
         out[..., self._wang] = w
-        for space_b, _, writer in self._io:
-            batch.set_space_bodies(space_b, _WRITE, writer)
-            space_b.step(dt)
+        for io in self._io:
+            io.write_and_step(dt)
 
     def advance(self, command: Command, alive: np.ndarray, T: float, substeps: int,
                 samples: int = 1) -> list[RobotState]:

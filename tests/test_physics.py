@@ -6,6 +6,7 @@ import itertools
 from dataclasses import replace
 
 import numpy as np
+import pymunk
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -229,3 +230,48 @@ def test_the_limits_bind_the_drive_and_contacts_may_push_the_body_past_them(monk
     assert max(v for v, _ in peaks) <= 0.8 * (1 + 1e-12) and max(w for _, w in peaks) <= 1.5 * (1 + 1e-12)
     assert result.metrics["min_separation"] < 0.0  # a crowd: the robots are in contact
     assert result.metrics["max_turn_rate"] > 1.5  # and pushes turn bodies faster than the drive (1.89 rad/s)
+
+
+def test_bulk_space_io_moves_bodies_exactly_as_pymunk_public_calls():
+    """SpaceIO's direct C calls read, write and step as pymunk.batch and Space.step do, contacts included."""
+    from pymunk import batch
+
+    from sim2d.robots.bulk import SpaceIO
+
+    fields = batch.BodyFields.POSITION | batch.BodyFields.VELOCITY | batch.BodyFields.ANGLE
+    layout = batch.get_body_layout(fields)
+    spaces = []
+    for _ in range(2):
+        box = np.array([[-1.0, -1.0], [2.5, -1.0], [2.5, 1.5], [-1.0, 1.5], [-1.0, -1.0]])
+        space = build_space(Walls(np.stack([box[:-1], box[1:]], axis=1), ()))
+        for i in range(5):
+            body = pymunk.Body(1.0, 1.0)
+            body.position = (0.3 * i, 0.1 * i)
+            space.add(body, pymunk.Circle(body, 0.2))
+        spaces.append(space)
+    rows = len(spaces[0].bodies) + 1
+    read, write = np.zeros((rows + 1, layout.float_stride)), np.zeros((rows, layout.float_stride))
+    io = SpaceIO(spaces[1], fields, read, fields, write)
+    public_read, public_write = batch.Buffer(), batch.Buffer()
+    public_array = np.zeros((rows, layout.float_stride))
+    public_write.set_float_buf(public_array.reshape(-1))
+    v = layout[batch.BodyFields.VELOCITY][0]
+    contacts = 0
+    for step in range(200):
+        public_read.clear()
+        batch.get_space_bodies(spaces[0], fields, public_read)
+        got = np.frombuffer(public_read.float_buf()).reshape(rows, -1)
+        io.read()
+        assert read[:rows].tobytes() == got.tobytes(), step
+        push = np.zeros((rows, 2))
+        push[:5] = [np.cos(step / 9 + i), np.sin(step / 7 - i)]
+        for array in (public_array, write):
+            array[:] = got
+            array[:, v:v + 2] += push
+        batch.set_space_bodies(spaces[0], fields, public_write)
+        spaces[0].step(1 / 60)
+        io.write_and_step(1 / 60)
+        arbiters = batch.Buffer()
+        batch.get_space_arbiters(spaces[1], batch.ArbiterFields.BODY_A_ID, arbiters)
+        contacts += len(arbiters.int_buf()) > 0
+    assert contacts > 100  # the discs pushed each other and the walls most of the time
