@@ -19,7 +19,7 @@ import sys
 from pathlib import Path
 
 from sim2d import __version__
-from sim2d.experiments.compare import compare, parse_seeds, table
+from sim2d.experiments.compare import CHUNK, compare, parse_seeds, table
 from sim2d.output.plots import plot_trajectories, write_batch_figures, write_figures
 from sim2d.output.render import FORMATS, RenderError, RenderOptions, check_size, render_video, video_times
 from sim2d.output.replay import REPLAY, write_replay
@@ -267,7 +267,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
         try:
             report = compare(args.world, args.set or [], args.vs or [], seeds, args.metric,
                              args.both or [], progress=bar.update,
-                             plugins=args.plugin or ())
+                             plugins=args.plugin or (), chunk=args.chunk)
         except RuntimeError as exc:
             print(f"sim2d: compare stopped: {exc}", file=sys.stderr)
             return 1
@@ -296,7 +296,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
             rows = run_batch(args.world, seeds, grid, args.out, args.set or [],
                              client=args.scheduler, workers=args.workers, csv=args.csv,
                              keep_trajectories=args.keep_trajectories, progress=progress,
-                             plugins=args.plugin or ())
+                             plugins=args.plugin or (), chunk=args.chunk)
         except KeyboardInterrupt:
             print(f"sim2d: batch interrupted; finished rows are kept in {args.out} "
                   "(run the same command again to complete it)", file=sys.stderr)
@@ -412,6 +412,8 @@ def parser() -> argparse.ArgumentParser:
     cmp.add_argument("--metric", default="iterations_to_consensus",
                      help="summary metric to compare (lower wins)")
     cmp.add_argument("--json", help="where to write the table (default renders/compare_WORLD.json)")
+    cmp.add_argument("--chunk", type=_positive(int), default=CHUNK,
+                     help=f"seeds run in lockstep at a time (default {CHUNK})")
     cmp.add_argument("--quiet", action="store_true", help="no progress bar")
     plugin_arg(cmp)
     cmp.set_defaults(func=cmd_compare)
@@ -425,6 +427,8 @@ def parser() -> argparse.ArgumentParser:
     bat.add_argument("--workers", type=_positive(int), help="local workers (default: one per core)")
     bat.add_argument("--scheduler", help="address of an existing Dask scheduler, tcp://HOST:PORT")
     bat.add_argument("--out", required=True, help="batch directory")
+    bat.add_argument("--chunk", type=_positive(int),
+                     help="seeds a worker runs in lockstep per task (default: automatic, at most 32)")
     bat.add_argument("--csv", action="store_true", help="also write results.csv")
     bat.add_argument("--keep-trajectories", action="store_true",
                      help="also keep every run directory under OUT/runs")

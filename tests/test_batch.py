@@ -75,6 +75,33 @@ def test_an_explicit_local_cluster_gives_the_identical_table(local_default, tmp_
     assert table(tmp_path) == table(out)
 
 
+def test_chunks_of_any_size_give_the_table_of_one_run_at_a_time(local_default, tmp_path):
+    out, _ = local_default  # automatic chunks: 3 seeds each
+    run_batch(WORLD, SEEDS, GRID, tmp_path, SET, workers=2, chunk=1)
+    assert table(tmp_path) == table(out)
+
+
+def test_a_physical_batch_in_chunks_gives_the_table_of_one_run_at_a_time(tmp_path):
+    world = ["robots.model=diff_drive", "run.duration=25"]
+    seeds = list(range(6))
+    run_batch("sweep_line", seeds, {"controller.weights": ["uniform", "boundary"]}, tmp_path / "one",
+              world, workers=2, chunk=1)
+    run_batch("sweep_line", seeds, {"controller.weights": ["uniform", "boundary"]}, tmp_path / "four",
+              world, workers=2, chunk=4)
+    assert table(tmp_path / "four") == table(tmp_path / "one")
+
+
+def test_a_chunk_with_a_seed_that_cannot_start_runs_its_seeds_one_at_a_time(tmp_path):
+    rows = run_batch(WORLD, list(range(10)), None, tmp_path,
+                     [*SET, "controller.name=faulty:FailsForSomeSeeds"], workers=2, plugins=[FAULTY],
+                     chunk=5)
+    alone = run_batch(WORLD, list(range(10)), None, tmp_path / "alone",
+                      [*SET, "controller.name=faulty:FailsForSomeSeeds"], workers=2, plugins=[FAULTY],
+                      chunk=1)
+    assert table(tmp_path) == table(tmp_path / "alone")
+    assert 0 < sum(r["status"] == "ok" for r in rows) == sum(r["status"] == "ok" for r in alone) < 10
+
+
 def test_runs_that_raise_are_error_rows_and_the_batch_goes_on(tmp_path):
     rows = run_batch(WORLD, list(range(10)), None, tmp_path,
                      [*SET, "controller.name=faulty:FailsForSomeSeeds"], workers=2, plugins=[FAULTY])

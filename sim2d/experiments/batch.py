@@ -2,10 +2,13 @@
 
 Every combination of grid values times every seed is one run. Runs go to
 Dask workers (a local cluster with one single-threaded worker per core by
-default, or an existing scheduler's address); a worker that dies has its
-runs retried by Dask. Rows are appended to `DIR/rows.jsonl` the moment they
-arrive, so an interrupted batch (Ctrl-C, a killed process) keeps every
-finished row, and running the same command again skips them. At the end
+default, or an existing scheduler's address) in chunks: a chunk is one grid
+cell and up to `chunk` seeds, run in lockstep by one `Simulation(world,
+seeds=...)` (each row equals its single run bit for bit). A worker that dies
+has its chunks retried by Dask. A chunk's rows are appended to
+`DIR/rows.jsonl` the moment it arrives, so an interrupted batch (Ctrl-C, a
+killed process) keeps every finished row, and running the same command again
+skips them. At the end
 (also after Ctrl-C) `DIR/results.parquet` (and `results.csv` on request)
 and `DIR/summary.json` are written from those rows.
 
@@ -37,6 +40,8 @@ from sim2d.world.loading import WorldError, apply_override, parse_override, reso
 
 ROWS = "rows.jsonl"
 CONNECT_SECONDS = 10
+MAX_CHUNK = 32
+"""The largest automatic chunk: lockstep gains little beyond it (benchmarks/small_teams.py)."""
 
 
 def parse_grid(items: list[str]) -> dict[str, list[Any]]:
@@ -55,37 +60,92 @@ def run_key(cell: dict[str, Any], seed: int, overrides: list[str]) -> str:
     return json.dumps({"grid": cell, "seed": seed, "set": list(overrides)}, sort_keys=True)
 
 
-def run_one(text: str, source: str, name: str, overrides: list[str], cell: dict[str, Any],
-            seed: int, keep: str | None, plugins: tuple[str, ...] = ()) -> dict[str, Any]:
-    """Run one grid cell and seed; the row of the results table (never raises)."""
+def auto_chunk(runs_per_cell: int, workers: int) -> int:
+    """Seeds per chunk: enough chunks for every worker to take about four of each cell's runs
+    (so rows keep arriving and the load stays even), at most MAX_CHUNK."""
+    return max(1, min(MAX_CHUNK, -(-runs_per_cell // (4 * workers))))
+
+
+def _cell_world(text: str, source: str, name: str, overrides: list[str], cell: dict[str, Any],
+                seed: int, plugins: tuple[str, ...]):
+    """The world of one grid cell and seed, from the world file's text."""
+    doc = tomllib.loads(text)
+    for item in overrides:
+        apply_override(doc, *parse_override(item))
+    for key, value in cell.items():
+        apply_override(doc, key, copy.deepcopy(value))
+    apply_override(doc, "run.seed", seed)
+    return validate_world(doc, source, name, plugins)
+
+
+def _row(cell: dict[str, Any], seed: int, overrides: list[str], result: Any, error: str | None,
+         keep: str | None, wall_time: float) -> dict[str, Any]:
+    """The results-table row of one run (`error` for a run that raised before it had a result)."""
     from sim2d.output.results import write_run
-    from sim2d.sim.simulation import simulate
 
     row: dict[str, Any] = {f"grid.{k}": v for k, v in cell.items()}
     row |= {"seed": seed, "status": "ok"}  # "ok", or the error message
-    started = time.perf_counter()
-    result = None
-    try:
-        doc = tomllib.loads(text)
-        for item in overrides:
-            apply_override(doc, *parse_override(item))
-        for key, value in cell.items():
-            apply_override(doc, key, copy.deepcopy(value))
-        apply_override(doc, "run.seed", seed)
-        result = simulate(validate_world(doc, source, name, plugins))
+    if error is not None:
+        row["status"] = error
+    else:
         if result.status != "ok":
             row["status"] = result.error
         row |= result.metrics
-    except Exception as exc:  # a run that raises is a row, and the batch goes on
-        row["status"] = f"{type(exc).__name__}: {exc}"
     if keep is not None and result is not None:
         try:
             write_run(result, Path(keep) / folder_name(cell, seed))
         except OSError as exc:  # the row stands; the run folder could not be kept
             row["status"] = f"{row['status']}; could not keep the run folder: {exc.strerror or exc}"
-    row["wall_time"] = time.perf_counter() - started
+    row["wall_time"] = wall_time
     row["key"] = run_key(cell, seed, overrides)
     return row
+
+
+def run_one(text: str, source: str, name: str, overrides: list[str], cell: dict[str, Any],
+            seed: int, keep: str | None, plugins: tuple[str, ...] = ()) -> dict[str, Any]:
+    """Run one grid cell and seed; the row of the results table (never raises)."""
+    from sim2d.sim.simulation import simulate
+
+    started = time.perf_counter()
+    result, error = None, None
+    try:
+        result = simulate(_cell_world(text, source, name, overrides, cell, seed, plugins))
+    except Exception as exc:  # a run that raises is a row, and the batch goes on
+        error = f"{type(exc).__name__}: {exc}"
+    return _row(cell, seed, overrides, result, error, keep, time.perf_counter() - started)
+
+
+def run_chunk(text: str, source: str, name: str, overrides: list[str], cell: dict[str, Any],
+              seeds: list[int], keep: str | None, plugins: tuple[str, ...] = ()) -> list[dict[str, Any]]:
+    """Run one grid cell for several seeds in lockstep; their rows (never raises).
+
+    Each row equals `run_one`'s for its seed apart from `wall_time` (the
+    chunk's, shared out). A chunk that cannot start (a seed whose deployment
+    or controller fails at reset) is run one seed at a time, so that only
+    the failing seeds' rows say so.
+    """
+    from sim2d.sim.simulation import Simulation
+
+    if len(seeds) == 1:
+        return [run_one(text, source, name, overrides, cell, seeds[0], keep, plugins)]
+    started = time.perf_counter()
+    try:
+        world = _cell_world(text, source, name, overrides, cell, seeds[0], plugins)
+        results = Simulation(world, seeds=seeds).run()
+    except Exception:  # some seed cannot start: find which, one at a time
+        return [run_one(text, source, name, overrides, cell, s, keep, plugins) for s in seeds]
+    share = (time.perf_counter() - started) / len(seeds)
+    return [_row(cell, s, overrides, r, None, keep, share) for s, r in zip(seeds, results, strict=True)]
+
+
+def _by_cell(todo: list[tuple[dict[str, Any], int]]) -> list[tuple[dict[str, Any], list[int]]]:
+    """The (cell, seed) runs to do as (cell, seeds), in order."""
+    groups: list[tuple[dict[str, Any], list[int]]] = []
+    for cell, seed in todo:
+        if not groups or cell_id(groups[-1][0]) != cell_id(cell):
+            groups.append((cell, []))
+        groups[-1][1].append(seed)
+    return groups
 
 
 def _done_rows(out: Path) -> dict[str, dict[str, Any]]:
@@ -193,12 +253,14 @@ def run_batch(world: str | Path, seeds: list[int], grid: dict[str, list[Any]] | 
               client: Any = None, workers: int | None = None, csv: bool = False,
               keep_trajectories: bool = False,
               progress: Callable[[int, int, int], None] | None = None,
-              plugins: tuple[str, ...] | list[str] = ()) -> list[dict[str, Any]]:
+              plugins: tuple[str, ...] | list[str] = (), chunk: int | None = None
+              ) -> list[dict[str, Any]]:
     """Run every grid cell x seed on Dask; the rows of the results table, in grid-then-seed order.
 
     `client`: a `distributed.Client` (or a scheduler address); None starts a
     local cluster with `workers` single-threaded workers (default: one per
-    core). `progress(done, failed, total)` is called as rows arrive.
+    core). `chunk`: seeds per task (default `auto_chunk`). `progress(done,
+    failed, total)` is called as rows arrive.
     `plugins` are .py files the world may name classes from (each worker
     loads them).
     """
@@ -233,16 +295,19 @@ def run_batch(world: str | Path, seeds: list[int], grid: dict[str, list[Any]] | 
             raise ConnectionError(f"cannot reach the Dask scheduler at {client} within "
                                   f"{CONNECT_SECONDS} s ({exc})") from None
     try:
-        futures = [client.submit(run_one, text, str(path), path.stem, overrides, c, s, keep, plugins,
-                                 pure=False, retries=2) for c, s in todo]
+        size = chunk or auto_chunk(len(seeds), len(client.scheduler_info()["workers"]) or 1)
+        chunks = [(cell, cell_seeds[i:i + size]) for cell, cell_seeds in _by_cell(todo)
+                  for i in range(0, len(cell_seeds), size)]
+        futures = [client.submit(run_chunk, text, str(path), path.stem, overrides, c, ss, keep,
+                                 plugins, pure=False, retries=2) for c, ss in chunks]
         with (out / ROWS).open("a", encoding="utf-8") as log:
             for future in as_completed(futures):
-                row = future.result()
-                log.write(json.dumps(row, default=float) + "\n")
+                for row in future.result():
+                    log.write(json.dumps(row, default=float) + "\n")
+                    rows[row["key"]] = row
+                    done += 1
+                    failed += row["status"] != "ok"
                 log.flush()
-                rows[row["key"]] = row
-                done += 1
-                failed += row["status"] != "ok"
                 if progress is not None:
                     progress(done, failed, len(wanted))
     finally:

@@ -16,8 +16,11 @@ from typing import Any
 import numpy as np
 
 from sim2d.experiments.stats import paired_tests, percentiles
-from sim2d.sim.simulation import simulate
+from sim2d.sim.simulation import Simulation
 from sim2d.world.loading import WorldError, load_world
+
+CHUNK = 16
+"""Seeds `compare` runs in lockstep at a time."""
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -71,22 +74,26 @@ def paired(a: list[float | None], b: list[float | None]) -> dict[str, Any]:
 def compare(world_ref: str, a: list[str], b: list[str], seeds: list[int],
             metric: str = "iterations_to_consensus", common: list[str] = (),
             progress: Callable[[int], None] | None = None,
-            plugins: tuple[str, ...] | list[str] = ()) -> dict[str, Any]:
-    """Run every seed under overrides `common + a` and `common + b`; the comparison as a dict."""
+            plugins: tuple[str, ...] | list[str] = (), chunk: int = CHUNK) -> dict[str, Any]:
+    """Run every seed under overrides `common + a` and `common + b`; the comparison as a dict.
+
+    Seeds run `chunk` at a time in lockstep (`Simulation(world, seeds=...)`),
+    A's chunk then B's; each run equals its single run bit for bit.
+    """
     worlds = [load_world(world_ref, [*common, *overrides], plugins) for overrides in (a, b)]
     values: list[list[float | None]] = [[], []]
     done = 0
-    for seed in seeds:
-        for side, base in enumerate(worlds):
-            world = base.with_seed(seed)
-            result = simulate(world)
-            if result.status != "ok":
-                raise RuntimeError(f"seed {seed}, configuration {'AB'[side]}: {result.error}")
-            if metric not in result.metrics:
-                known = ", ".join(sorted(result.metrics))
-                raise WorldError("--metric", "", f"unknown metric {metric!r} (known: {known})")
-            values[side].append(result.metrics[metric])
-            done += 1
+    for start in range(0, len(seeds), chunk):
+        some = seeds[start:start + chunk]
+        for side, world in enumerate(worlds):
+            for seed, result in zip(some, Simulation(world, seeds=some).run(), strict=True):
+                if result.status != "ok":
+                    raise RuntimeError(f"seed {seed}, configuration {'AB'[side]}: {result.error}")
+                if metric not in result.metrics:
+                    known = ", ".join(sorted(result.metrics))
+                    raise WorldError("--metric", "", f"unknown metric {metric!r} (known: {known})")
+                values[side].append(result.metrics[metric])
+            done += len(some)
             if progress is not None:
                 progress(done)
     return {
