@@ -10,7 +10,8 @@ import importlib
 import sys
 import time
 
-NAMES = ("physics_step_rate", "scale", "irsim_step_rate", "render_rate", "irsim_render", "batch_rate")
+NAMES = ("physics_step_rate", "small_teams", "scale", "irsim_step_rate", "render_rate", "irsim_render",
+         "batch_rate")
 
 
 def main(names: list[str]) -> None:

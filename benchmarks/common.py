@@ -31,14 +31,15 @@ def median_times(fns: list[Callable[[], float]], repeats: int = 3) -> list[float
     return [statistics.median(t) for t in times]
 
 
-def timed_run(world) -> tuple[float, int, RunResult]:
-    """Wall time (s) of sim2d's run loop over periods 2..K, the periods that covers, and the result.
+def timed_run(world, seeds: list[int] | None = None) -> tuple[float, int, RunResult]:
+    """Wall time (s) of sim2d's run loop over periods 2..K, the periods that covers, and the result
+    (with `seeds`, of that batch in lockstep, and one result per seed).
 
     The simulation is stepped by hand: set-up (deployment, body creation,
     `reset`), the first period (warm caches) and the metrics after the run
     stay out of the figure.
     """
-    sim = Simulation(world)
+    sim = Simulation(world, seeds)
     sim.reset()
     sim.step()
     started = time.perf_counter()

@@ -15,8 +15,12 @@ are constant, so the control period changes only how often the team is
 sensed and commanded: the 60 physics steps a second are the same). Only
 the stepping loops are timed (set-up excluded in both): IR-SIM's `env.step`
 loop, and sim2d's run loop over periods 2..K. Median of 3 interleaved
-rounds after a warm-up. Targets: diff_drive >= 10x IR-SIM at N = 100 and
-300; ideal_unicycle >= 100x. Run: python -m benchmarks.irsim_step_rate
+rounds after a warm-up. At N = 10 also a batch of 64 such worlds run in
+lockstep (`Simulation(world, seeds=range(64))`, diff_drive, T = 1 s), its
+robot-seconds counting every world. Targets: diff_drive >= 10x IR-SIM at
+N = 100 and 300; ideal_unicycle >= 100x; at N = 10, diff_drive T = 1 s
+>= 4x alone and >= 20x as a batch of 64 (issue 12).
+Run: python -m benchmarks.irsim_step_rate
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ from benchmarks.irsim import SPEED, TURN_RATE, irsim_seconds
 from sim2d.world.loading import validate_world
 
 SIZES = (10, 100, 300)
+BATCH = 64  # worlds in lockstep at N = 10
 STEP = 0.1
 STEPS = 200
 
@@ -104,16 +109,25 @@ def main() -> None:
         runs = {"IR-SIM": lambda n=n: (irsim_step_seconds(n, work), STEPS)}
         worlds = {(m, T): world_for(n, m, T) for m, T in CONFIGS}
         runs |= {name: lambda w=w: sim2d_seconds(w) for name, w in worlds.items()}
+        if n == SIZES[0]:
+            batch_world = worlds["diff_drive", 1.0]
+            runs["batch"] = lambda w=batch_world: timed_run(w, list(range(BATCH)))[:2]
         for run in runs.values():  # warm-up (and IR-SIM's venv on first use)
             run()
         rates: dict = {name: [] for name in runs}
         for _ in range(3):
             for name, run in runs.items():
                 seconds, periods = run()
-                period = STEP if name == "IR-SIM" else name[1]
-                rates[name].append(n * periods * period / seconds)
+                period = {"IR-SIM": STEP, "batch": 1.0}.get(name) or name[1]
+                rates[name].append((BATCH if name == "batch" else 1) * n * periods * period / seconds)
         rate = {name: float(np.median(r)) for name, r in rates.items()}
         ir = rate.pop("IR-SIM")
+        if "batch" in rate:
+            batched = rate.pop("batch") / ir
+            alone = rate["diff_drive", 1.0] / ir
+            verdicts.append(f"N = {n}, diff_drive, T = 1 s: {alone:.1f}x IR-SIM alone "
+                            f"({'met' if alone >= 4 else 'NOT met'}, target 4x), {batched:.1f}x as a "
+                            f"batch of {BATCH} ({'met' if batched >= 20 else 'NOT met'}, target 20x)")
         rows.append([n, ir, *rate.values(), *(r / ir for r in rate.values())])
         if n >= 100:
             for (model, T), r in rate.items():

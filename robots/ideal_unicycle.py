@@ -28,6 +28,7 @@ class IdealUnicycle:
     """
 
     physical: ClassVar[bool] = False
+    lockstep: ClassVar[bool] = True  # elementwise: several worlds' robots stacked move as alone
 
     def __init__(self, spec: RobotSpec, poses: np.ndarray, space: object = None) -> None:
         self.spec = spec

@@ -303,6 +303,13 @@ class RobotModel(Protocol):
     command for one control period of `substeps` physics steps and returns
     the states at j T / samples inside it, 0 < j < samples. Robots not yet
     present (`set_present`) must touch nothing.
+
+    Optional: a class variable `lockstep = True` says the model can drive B
+    independent worlds at once, built as `Model(spec, poses, spaces)` with
+    every world's poses stacked and a list of B spaces (None for a model
+    that is not physical), each world moving exactly as it would alone
+    (`Simulation(world, seeds=...)`; see docs/architecture.md,
+    "Seeds in lockstep"). Without it a batch builds one model per world.
     """
 
     physical: ClassVar[bool]

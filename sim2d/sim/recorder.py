@@ -89,30 +89,32 @@ class Recorder:
             self.coordination[k] = values
 
     def trajectory(self, periods_done: int) -> Trajectory:
-        """The arrays of periods 0..periods_done (copies cut to length)."""
+        """The arrays of periods 0..periods_done: views cut to length, of rows no later period
+        writes (so a trajectory taken mid-run stays as it was, and a batch of long runs holds its
+        recording once)."""
         rows = slice(0, periods_done + 1)
         cmd = slice(0, periods_done)
         heading_cmd = self.command_is_heading is not False
         frames = slice(0, periods_done * self.samples + 1) if self.samples > 1 else None
         return Trajectory(
-            t=self.t[rows].copy(),
-            position=self.position[rows].copy(),
-            heading=self.heading[rows].copy(),
-            speed=self.speed[rows].copy(),
-            turn_rate=self.turn_rate[rows].copy(),
-            alive=self.alive[rows].copy(),
-            neighbour_count=self.neighbour_count[rows].copy(),
-            coordination=None if self.coordination is None else self.coordination[rows].copy(),
-            command_speed=self.command_speed[cmd].copy(),
-            command_heading=self.command_angle[cmd].copy() if heading_cmd else None,
-            command_turn_rate=None if heading_cmd else self.command_angle[cmd].copy(),
+            t=self.t[rows],
+            position=self.position[rows],
+            heading=self.heading[rows],
+            speed=self.speed[rows],
+            turn_rate=self.turn_rate[rows],
+            alive=self.alive[rows],
+            neighbour_count=self.neighbour_count[rows],
+            coordination=None if self.coordination is None else self.coordination[rows],
+            command_speed=self.command_speed[cmd],
+            command_heading=self.command_angle[cmd] if heading_cmd else None,
+            command_turn_rate=None if heading_cmd else self.command_angle[cmd],
             links=np.concatenate(self.links[:periods_done + 1]).reshape(-1, 2),
             link_offsets=np.concatenate([[0], np.cumsum([len(x) for x in self.links[:periods_done + 1]])]),
-            target=None if self.target is None else self.target[rows].copy(),
+            target=None if self.target is None else self.target[rows],
             **({} if frames is None else {
-                "frame_t": self.frame_t[frames].copy(),
-                "frame_position": self.frame_position[frames].copy(),
-                "frame_heading": self.frame_heading[frames].copy(),
-                "frame_alive": self.frame_alive[frames].copy(),
+                "frame_t": self.frame_t[frames],
+                "frame_position": self.frame_position[frames],
+                "frame_heading": self.frame_heading[frames],
+                "frame_alive": self.frame_alive[frames],
             }),
         )

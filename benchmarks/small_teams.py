@@ -1,0 +1,77 @@
+"""World-steps per second of small teams: seeds in lockstep against the same seeds one at a time.
+
+Scenario: `sweep_line` on `diff_drive` (6 robots, T = 1 s, dt = 1/60 s, 200
+periods), seeds 0..63. One at a time: `Simulation(world with seed s).run()`
+for each seed. In lockstep: `Simulation(world, seeds=...)` over the same 64
+seeds in chunks of B = 4, 16, 32 and 64. Whole runs are timed (set-up,
+loop and metrics), in one process, in interleaved rounds. A second part
+runs 256 worlds of `sweep_arbitrary` on `diff_drive` in lockstep, to the
+end, in a fresh process and reports its peak RSS.
+Targets: B = 64 >= 10x one at a time (issue 12); 256 worlds < 2 GiB.
+Run: python -m benchmarks.small_teams
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+
+from benchmarks.common import median_times, report
+from sim2d import Simulation, load_world
+
+SEEDS = list(range(64))
+CHUNKS = (4, 16, 32, 64)
+PERIODS = 200
+
+
+def one_at_a_time(world) -> float:
+    started = time.perf_counter()
+    for seed in SEEDS:
+        Simulation(world.with_seed(seed)).run()
+    return time.perf_counter() - started
+
+
+def lockstep(world, chunk: int) -> float:
+    started = time.perf_counter()
+    for i in range(0, len(SEEDS), chunk):
+        Simulation(world, seeds=SEEDS[i:i + chunk]).run()
+    return time.perf_counter() - started
+
+
+def peak_rss_of_256_worlds() -> tuple[float, float]:
+    """Peak RSS (MiB) and wall time (s) of 256 worlds of sweep_arbitrary on diff_drive, to the end."""
+    code = ("import json, resource, time\n"
+            "from sim2d import Simulation, load_world\n"
+            "w = load_world('sweep_arbitrary', ['robots.model=diff_drive'])\n"
+            "t = time.perf_counter()\n"
+            "results = Simulation(w, seeds=range(256)).run()\n"
+            "assert len(results) == 256\n"
+            "print(json.dumps([resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,"
+            " time.perf_counter() - t]))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    rss, seconds = json.loads(out.stdout.strip().splitlines()[-1])
+    return rss, seconds
+
+
+def main() -> None:
+    world = load_world("sweep_line", ["robots.model=diff_drive", f"run.duration={PERIODS}"])
+    steps = len(SEEDS) * PERIODS * world.run.substeps
+    times = median_times([lambda: one_at_a_time(world),
+                          *(lambda c=c: lockstep(world, c) for c in CHUNKS)], repeats=1)
+    rows = [["one at a time", steps / times[0], 1.0]]
+    rows += [[f"lockstep, B = {c}", steps / t, times[0] / t] for c, t in zip(CHUNKS, times[1:], strict=True)]
+    report("small_teams",
+           f"sweep_line on diff_drive (6 robots), {PERIODS} periods of 60 physics steps, seeds "
+           "0..63; whole runs; one round after a warm-up round, interleaved",
+           ["how", "world-steps/s", "ratio"], rows)
+    ratio = rows[-1][2]
+    print(f"target B = 64 >= 10x one at a time: {'met' if ratio >= 10 else 'NOT met'} ({ratio:.1f}x)")
+    rss, seconds = peak_rss_of_256_worlds()
+    print(f"256 worlds of sweep_arbitrary on diff_drive in lockstep: peak RSS {rss:.0f} MiB, "
+          f"{seconds:.0f} s; target < 2048 MiB: {'met' if rss < 2048 else 'NOT met'}")
+
+
+if __name__ == "__main__":
+    main()
