@@ -112,7 +112,7 @@ class DiffDrive:
         if len(rows) != 1:
             raise ValueError("diff_drive: the worlds of a lockstep batch must hold the same bodies")
         rows = rows.pop()
-        self._off = {f: read[f][0] for f in read.fields}
+        off = {f: read[f][0] for f in read.fields}
         # one (worlds, bodies, fields) array for all reads and one for all writes; each space's
         # batch buffer is bound to its own slab, so a read or a write copies nothing. A read
         # appends to its buffer and pymunk reallocates a buffer it fills to the last float, which
@@ -122,11 +122,20 @@ class DiffDrive:
         self._io = [SpaceIO(space_b, _READ, slab_in, _WRITE, slab_out)
                     for space_b, slab_in, slab_out in zip(self.spaces, self._read, self._write, strict=True)]
         self._read_bodies()
-        p = self._off[_F.POSITION]
+        p = off[_F.POSITION]
         if not np.allclose(self._read[:, :n, p:p + 2].reshape(-1, 2), poses[:, :2]):
             raise RuntimeError("diff_drive: robots must be the first bodies of each space")
-        self._wvel = write[_F.VELOCITY][0]
-        self._wang = write[_F.ANGULAR_VELOCITY][0]
+        # (worlds, n) strided views of each scalar the drive law reads and writes: the slabs are
+        # filled in place, so the views stay current
+        wvel = write[_F.VELOCITY][0]
+        robots_in, robots_out = self._read[:, :n], self._write[:, :n]
+        self._angle = robots_in[..., off[_F.ANGLE]]
+        self._x, self._y = robots_in[..., p], robots_in[..., p + 1]
+        v = off[_F.VELOCITY]
+        self._vx, self._vy = robots_in[..., v], robots_in[..., v + 1]
+        self._omega = robots_in[..., off[_F.ANGULAR_VELOCITY]]
+        self._out_vx, self._out_vy = robots_out[..., wvel], robots_out[..., wvel + 1]
+        self._out_w = robots_out[..., write[_F.ANGULAR_VELOCITY][0]]
         self._w_cap = turn_rate_cap(spec)
         self._target_heading = heading.reshape(worlds, n)
         self._target_speed = np.zeros((worlds, n))
@@ -138,27 +147,19 @@ class DiffDrive:
         for io in self._io:
             io.read()
 
-    def _field(self, field: batch.BodyFields, component: int = 0) -> np.ndarray:
-        """(worlds, n) strided view of one scalar of the robots' last read (valid until the next)."""
-        return self._read[:, : self.n, self._off[field] + component]
-
     def state(self) -> RobotState:
-        """Positions, body headings, forward speeds and turn rates, read in bulk."""
+        """Positions, body headings, forward speeds and turn rates, read in bulk (contiguous copies)."""
         self._read_bodies()
-
-        def flat(field: batch.BodyFields, component: int = 0) -> np.ndarray:
-            return self._field(field, component).flatten()  # a contiguous copy
-
-        angle = flat(_F.ANGLE)
-        speed = flat(_F.VELOCITY) * np.cos(angle) + flat(_F.VELOCITY, 1) * np.sin(angle)
-        position = np.column_stack([flat(_F.POSITION), flat(_F.POSITION, 1)])
-        return RobotState(position, angle, speed, flat(_F.ANGULAR_VELOCITY))
+        angle = self._angle.flatten()
+        speed = self._vx.flatten() * np.cos(angle) + self._vy.flatten() * np.sin(angle)
+        position = np.column_stack([self._x.flatten(), self._y.flatten()])
+        return RobotState(position, angle, speed, self._omega.flatten())
 
     def lateral_speed(self) -> np.ndarray:
         """Body speed normal to the heading right now (m/s), every robot: slip, or a push."""
         self._read_bodies()
-        angle = self._field(_F.ANGLE)
-        lateral = self._field(_F.VELOCITY, 1) * np.cos(angle) - self._field(_F.VELOCITY) * np.sin(angle)
+        angle = self._angle
+        lateral = self._vy * np.cos(angle) - self._vx * np.sin(angle)
         return lateral.reshape(-1)
 
     def set_present(self, present: np.ndarray) -> None:
@@ -189,8 +190,7 @@ class DiffDrive:
         """Set every robot's drive velocity for one physics step, then step every space."""
         spec = self.spec
         self._read_bodies()
-        angle, omega = self._field(_F.ANGLE), self._field(_F.ANGULAR_VELOCITY)
-        vx, vy = self._field(_F.VELOCITY), self._field(_F.VELOCITY, 1)
+        angle, omega, vx, vy = self._angle, self._omega, self._vx, self._vy
         if self._target_turn_rate is None:
             err = wrap(self._target_heading - angle)
             size = np.abs(err)
@@ -219,10 +219,9 @@ class DiffDrive:
         norm = 1.0 / np.sqrt(cm * cm + sm * sm)  # |u| = 1 in float64: the speed cap holds exactly
         cm *= norm
         sm *= norm
-        out = self._write[:, : self.n]  # the static bodies' rows stay zero, as they read
-        out[..., self._wvel] = v * cm - lateral * sm
-        out[..., self._wvel + 1] = v * sm + lateral * cm
-        out[..., self._wang] = w
+        np.subtract(v * cm, lateral * sm, out=self._out_vx)  # the static bodies' rows stay zero
+        np.add(v * sm, lateral * cm, out=self._out_vy)
+        self._out_w[...] = w
         for io in self._io:
             io.write_and_step(dt)
 

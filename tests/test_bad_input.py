@@ -53,6 +53,8 @@ CASES = [  # (arguments, what the one line says)
      "an MP4 needs an even width and height, got 301 x 201"),
     (["run", "sweep_line", "--out", "FILE"], "exists and is not a folder"),
     (["batch", "sweep_line", "--out", "FILE", "--seeds", "0:2"], "exists and is not a folder"),
+    (["batch", "sweep_line", "--out", "b", "--chunk", "0"], "argument --chunk: expected a positive int, got 0"),
+    (["compare", "sweep_line", "--chunk", "-3"], "argument --chunk: expected a positive int, got -3"),
     (["run", "sweep_line", "--out", "FILE/run"], "cannot create the folder: Not a directory"),
 ]
 

@@ -71,3 +71,15 @@ def test_a_picture_failure_keeps_results(tmp_path, capsys):
     assert (out / "summary.json").is_file() and (out / "trajectory.npz").is_file()
     assert "could not draw" in capsys.readouterr().err
     assert stat.S_ISDIR((out / "trajectories.png").stat().st_mode)
+
+
+def test_compare_in_chunks_gives_the_same_report_as_one_seed_at_a_time(tmp_path):
+    args = ["compare", "consensus_random_66", "--set", "controller.rule=vicsek", "--vs",
+            "controller.rule=jadbabaie", "--both", "run.duration=10", "--seeds", "0:5", "--quiet"]
+    reports = []
+    for chunk in ("1", "3"):
+        out = tmp_path / f"chunk{chunk}.json"
+        assert main([*args, "--chunk", chunk, "--json", str(out)]) == 0
+        reports.append(json.loads(out.read_text()))
+    assert reports[0] == reports[1]
+    assert len(reports[0]["a"]["values"]) == 5
