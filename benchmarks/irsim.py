@@ -16,6 +16,7 @@ import numpy as np
 from sim2d.types import Command, Perception
 
 VENV = Path(__file__).parent / ".venv-irsim"
+IRSIM_PLUGIN = Path(__file__)  # the plugin file whose `irsim:Constant` the benchmark worlds name
 SPEED, TURN_RATE = 0.5, 0.05  # the scenario's constant commands (m/s, rad/s)
 
 

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.common import report
-from benchmarks.irsim import irsim_seconds
+from benchmarks.irsim import IRSIM_PLUGIN, irsim_seconds
 from sim2d.output.render import RenderOptions, render_video
 from sim2d.sim.simulation import simulate
 from sim2d.world.loading import validate_world
@@ -71,9 +71,9 @@ def sim2d_seconds(work: Path) -> float:
         "arena": {"min": [0, 0], "max": [20, 20]},
         "robots": {"count": 20, "model": "ideal_unicycle", "radius": 0.2, "comm_range": 2.5,
                    "deploy": {"poses": [[x, y, 0.0] for x, y in GRID]}},
-        "controller": {"name": "benchmarks.irsim:Constant"},
+        "controller": {"name": "irsim:Constant"},
     }
-    world = validate_world(doc, "bench-irsim")
+    world = validate_world(doc, "bench-irsim", plugins=[IRSIM_PLUGIN])
     render_video([(world, simulate(world).trajectory)], work / "sim2d.gif",
                  RenderOptions(width=800, height=800, fps=10))
     return time.perf_counter() - start

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.common import report, timed_run
-from benchmarks.irsim import SPEED, TURN_RATE, irsim_seconds
+from benchmarks.irsim import IRSIM_PLUGIN, SPEED, TURN_RATE, irsim_seconds
 from sim2d.world.loading import validate_world
 
 SIZES = (10, 100, 300)
@@ -89,9 +89,9 @@ def world_for(n: int, model: str, control_period: float):
         "arena": {"min": [0.0, 0.0], "max": [100.0, 100.0]},
         "robots": {"count": n, "model": model, "radius": 0.2, "comm_range": 2.0, "v_max": 1.0,
                    "w_max": 1.0, "deploy": {"poses": grid(n)}},
-        "controller": {"name": "benchmarks.irsim:Constant"},
+        "controller": {"name": "irsim:Constant"},
     }
-    return validate_world(doc, f"irsim-steps-{n}")
+    return validate_world(doc, f"irsim-steps-{n}", plugins=[IRSIM_PLUGIN])
 
 
 def sim2d_seconds(world) -> tuple[float, int]:

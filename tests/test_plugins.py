@@ -169,7 +169,19 @@ def test_the_checker_catches_a_misbehaving_controller(mylaw, cls, message, capsy
 @pytest.mark.parametrize("name", MODELS.names())
 def test_the_shipped_models_pass_the_model_checker(name):
     world = load_world("sweep_line", [f"robots.model={name}", "run.frame_period=0.25"])
-    assert "deterministic" in check_model(MODELS.get(name), world)
+    assert "deterministic, in lockstep with 2 other worlds as alone" in check_model(MODELS.get(name), world)
+
+
+def test_a_model_that_declares_lockstep_but_couples_worlds_is_caught():
+    class Crowded(MODELS.get("ideal_unicycle")):
+        """Slower the more robots it drives: wrong for several worlds at once."""
+
+        def advance(self, command, alive, T, substeps, samples=1):
+            slowed = type(command)(command.speed * 6 / len(command.speed), heading=command.heading)
+            return super().advance(slowed, alive, T, substeps, samples)
+
+    with pytest.raises(PluginCheckError, match="Crowded declares lockstep, but state 1 of a world"):
+        check_model(Crowded, load_world("sweep_line", SMALL))
 
 
 def test_the_shipped_controllers_pass_the_controller_checker():

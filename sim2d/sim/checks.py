@@ -156,12 +156,18 @@ def check_controller(cls: type, world: World, periods: int = CHECK_PERIODS) -> s
             f"({checked} robots checked, {reached} reached by their neighbours)")
 
 
-def _states(cls: type, world: World, periods: int) -> list[RobotState]:
+def _states(cls: type, world: World, periods: int, worlds: int = 1) -> list[RobotState]:
+    """The states of a fixed command sequence from the world's start poses (with `worlds` > 1, of
+    that many worlds in lockstep, the seed's first and the next seeds' after it)."""
     spec = robot_spec(world)
-    poses = initial_poses(world, run_rngs(world)[0])
-    space = build_space(world_walls(world)) if cls.physical else None
-    model = cls(spec, poses, space)
-    n, run = len(poses), world.run
+    poses = [initial_poses(w, run_rngs(w)[0]) for w in
+             [world.with_seed(world.run.seed + b) for b in range(worlds)]]
+    spaces = [build_space(world_walls(world)) for _ in poses] if cls.physical else None
+    if worlds == 1:
+        model = cls(spec, poses[0], None if spaces is None else spaces[0])
+    else:
+        model = cls(spec, np.vstack(poses), spaces)
+    n, run = worlds * len(poses[0]), world.run
     alive = np.ones(n, dtype=bool)
     model.set_present(alive)
     states = [model.state()]
@@ -190,8 +196,17 @@ def check_model(cls: type, world: World, periods: int = CHECK_PERIODS) -> str:
                    for f in ("position", "heading", "speed", "turn_rate")):
             raise PluginCheckError(f"{cls.__name__} is not deterministic: state {j} differs between "
                                    "two runs from the same poses and commands")
+    if not getattr(cls, "lockstep", False):
+        return (f"robot model {cls.__name__}: {periods} periods, states finite and of shape "
+                f"({world.team_size}, ...), deterministic")
+    n = world.team_size
+    for j, (a, b) in enumerate(zip(first, _states(cls, world, periods, worlds=3), strict=True)):
+        if not all(_same(np.asarray(getattr(a, f)), np.asarray(getattr(b, f))[:n])
+                   for f in ("position", "heading", "speed", "turn_rate")):
+            raise PluginCheckError(f"{cls.__name__} declares lockstep, but state {j} of a world "
+                                   "driven with two others differs from the same world alone")
     return (f"robot model {cls.__name__}: {periods} periods, states finite and of shape "
-            f"({world.team_size}, ...), deterministic")
+            f"({n}, ...), deterministic, in lockstep with 2 other worlds as alone")
 
 
 def check_plugins(world: World) -> list[str]:
