@@ -256,18 +256,22 @@ class _PerWorld:
         self.n = len(poses[0])
 
     def _split(self, values: np.ndarray | None) -> list[np.ndarray | None]:
+        """Each world's rows of a stacked array (None stays None)."""
         n = self.n
         return [None if values is None else values[b * n:(b + 1) * n] for b in range(len(self.models))]
 
     def state(self) -> RobotState:
+        """Every world's state, stacked."""
         return _join_states([m.state() for m in self.models])
 
     def set_present(self, present: np.ndarray) -> None:
+        """Each world's share of the mask to its own model."""
         for model, mine in zip(self.models, self._split(present), strict=True):
             model.set_present(mine)
 
     def advance(self, command: Command, alive: np.ndarray, T: float, substeps: int,
                 samples: int = 1) -> list[RobotState]:
+        """Each world's share of the command to its own model; the states inside, stacked."""
         parts = zip(self._split(command.speed), self._split(command.heading),
                     self._split(command.turn_rate), self._split(alive), strict=True)
         inside = [m.advance(Command(v, heading=h, turn_rate=w), a, T, substeps, samples)
@@ -409,14 +413,15 @@ class Simulation:
                 except Exception as exc:
                     lane.fault(exc)
             if running:
+                ran = set(running)
                 heading_kind = running[0].command.heading is not None
                 for lane in running[1:]:
                     if (lane.command.heading is not None) != heading_kind:
                         raise SimulationError(f"period {k}: the worlds of a batch must all be "
                                               "commanded by heading or all by turn rate")
-                moving = [lane.command if lane in running else _brake(lane, heading_kind)
+                moving = [lane.command if lane in ran else _brake(lane, heading_kind)
                           for lane in self.lanes]
-                alive = [lane.observation.perception.alive if lane in running else np.zeros(self.n, bool)
+                alive = [lane.observation.perception.alive if lane in ran else np.zeros(self.n, bool)
                          for lane in self.lanes]
                 command_all = moving[0] if len(moving) == 1 else Command(
                     np.concatenate([c.speed for c in moving]),
@@ -426,11 +431,11 @@ class Simulation:
                 inside = self.model.advance(command_all, alive_all, world.run.control_period,
                                             world.run.substeps, world.run.samples)
                 for b, lane in enumerate(self.lanes):
-                    if lane in running:
+                    if lane in ran:
                         lane.moved(inside if len(self.lanes) == 1 else
                                    [_world_state(s, b, self.n) for s in inside])
                 for lane, state in zip(self.lanes, self._states(k + 1), strict=True):
-                    if lane in running:
+                    if lane in ran:
                         try:
                             lane.observe(state)
                         except Exception as exc:
