@@ -42,9 +42,9 @@ class SpaceIO:
     The slabs are (records, stride) float64 arrays the caller owns (views
     into larger arrays are fine); a read fills the first records of
     `read_slab` in pymunk's body order, which needs one spare record (pymunk
-    reallocates a buffer it fills to the last float). The space must not be
-    stepped while bodies are queued to be added (step it once with pymunk
-    first if it was built inside a callback).
+    reallocates a buffer a read fills to the last float). Bodies and shapes
+    must not be added or removed once SpaceIO steps the space: pymunk's own
+    `Space.step` handles such changes, SpaceIO does not.
     """
 
     def __init__(self, space: pymunk.Space, read_fields: batch.BodyFields, read_slab: np.ndarray,

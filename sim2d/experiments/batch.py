@@ -33,15 +33,13 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from sim2d.experiments.compare import paired
+from sim2d.experiments.compare import CHUNK, paired
 from sim2d.experiments.stats import percentiles
 from sim2d.tasks import converged_metrics, headline_metrics
 from sim2d.world.loading import WorldError, apply_override, parse_override, resolve_world, validate_world
 
 ROWS = "rows.jsonl"
 CONNECT_SECONDS = 10
-MAX_CHUNK = 32
-"""The largest automatic chunk: lockstep gains little beyond it (benchmarks/small_teams.py)."""
 
 
 def parse_grid(items: list[str]) -> dict[str, list[Any]]:
@@ -62,8 +60,8 @@ def run_key(cell: dict[str, Any], seed: int, overrides: list[str]) -> str:
 
 def auto_chunk(runs_per_cell: int, workers: int) -> int:
     """Seeds per chunk: enough chunks for every worker to take about four of each cell's runs
-    (so rows keep arriving and the load stays even), at most MAX_CHUNK."""
-    return max(1, min(MAX_CHUNK, -(-runs_per_cell // (4 * workers))))
+    (so rows keep arriving and the load stays even), at most `compare.CHUNK`."""
+    return max(1, min(CHUNK, -(-runs_per_cell // (4 * workers))))
 
 
 def _cell_world(text: str, source: str, name: str, overrides: list[str], cell: dict[str, Any],

@@ -19,8 +19,9 @@ from sim2d.experiments.stats import paired_tests, percentiles
 from sim2d.sim.simulation import Simulation
 from sim2d.world.loading import WorldError, load_world
 
-CHUNK = 16
-"""Seeds `compare` runs in lockstep at a time."""
+CHUNK = 32
+"""Seeds run in lockstep at a time by `compare`, and at most per task by `sim2d batch`: lockstep
+gains little beyond it (benchmarks/small_teams.py)."""
 
 
 def parse_seeds(text: str) -> list[int]:
