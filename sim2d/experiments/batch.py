@@ -8,9 +8,8 @@ seeds=...)` (each row equals its single run bit for bit). A worker that dies
 has its chunks retried by Dask. A chunk's rows are appended to
 `DIR/rows.jsonl` the moment it arrives, so an interrupted batch (Ctrl-C, a
 killed process) keeps every finished row, and running the same command again
-skips them. At the end
-(also after Ctrl-C) `DIR/results.parquet` (and `results.csv` on request)
-and `DIR/summary.json` are written from those rows.
+skips them. At the end (also after Ctrl-C) `DIR/results.parquet` (and
+`results.csv` on request) and `DIR/summary.json` are written from those rows.
 
 A run's row depends only on the world, its grid values and its seed: the
 world file's text travels with each task, so workers on other machines need
