@@ -251,8 +251,7 @@ class _PerWorld:
 
     def __init__(self, cls: type, spec: RobotSpec, poses: list[np.ndarray],
                  spaces: list[Any] | None) -> None:
-        self.models = [cls(spec, p, None if spaces is None else s)
-                       for p, s in zip(poses, spaces or poses, strict=True)]
+        self.models = [cls(spec, p, s) for p, s in zip(poses, spaces or [None] * len(poses), strict=True)]
         self.n = len(poses[0])
 
     def _split(self, values: np.ndarray | None) -> list[np.ndarray | None]:
