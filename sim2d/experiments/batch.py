@@ -135,16 +135,6 @@ def run_chunk(text: str, source: str, name: str, overrides: list[str], cell: dic
     return [_row(cell, s, overrides, r, None, keep, share) for s, r in zip(seeds, results, strict=True)]
 
 
-def _by_cell(todo: list[tuple[dict[str, Any], int]]) -> list[tuple[dict[str, Any], list[int]]]:
-    """The (cell, seed) runs to do as (cell, seeds), in order."""
-    groups: list[tuple[dict[str, Any], list[int]]] = []
-    for cell, seed in todo:
-        if not groups or cell_id(groups[-1][0]) != cell_id(cell):
-            groups.append((cell, []))
-        groups[-1][1].append(seed)
-    return groups
-
-
 def _done_rows(out: Path) -> dict[str, dict[str, Any]]:
     """The finished rows of a batch folder; a last line cut short by a kill is removed (it is redone)."""
     path = out / ROWS
@@ -274,10 +264,10 @@ def run_batch(world: str | Path, seeds: list[int], grid: dict[str, list[Any]] | 
     keys = {(i, s): run_key(cell, s, overrides) for i, cell in enumerate(cells) for s in seeds}
     wanted = [(i, cell, seed) for i, cell in enumerate(cells) for seed in seeds]
     rows = _done_rows(out)
-    todo = [(c, s) for i, c, s in wanted if keys[i, s] not in rows]
+    todo = [(cell, [s for s in seeds if keys[i, s] not in rows]) for i, cell in enumerate(cells)]
     keep = str(out / "runs") if keep_trajectories else None
     failed = sum(rows[keys[i, s]]["status"] != "ok" for i, _, s in wanted if keys[i, s] in rows)
-    done = len(wanted) - len(todo)
+    done = len(wanted) - sum(len(left) for _, left in todo)
     if progress is not None:
         progress(done, failed, len(wanted))
     own_cluster = None
@@ -293,8 +283,7 @@ def run_batch(world: str | Path, seeds: list[int], grid: dict[str, list[Any]] | 
                                   f"{CONNECT_SECONDS} s ({exc})") from None
     try:
         size = chunk or auto_chunk(len(seeds), len(client.scheduler_info()["workers"]) or 1)
-        chunks = [(cell, cell_seeds[i:i + size]) for cell, cell_seeds in _by_cell(todo)
-                  for i in range(0, len(cell_seeds), size)]
+        chunks = [(cell, left[i:i + size]) for cell, left in todo for i in range(0, len(left), size)]
         futures = [client.submit(run_chunk, text, str(path), path.stem, overrides, c, ss, keep,
                                  plugins, pure=False, retries=2) for c, ss in chunks]
         with (out / ROWS).open("a", encoding="utf-8") as log:
