@@ -25,6 +25,7 @@ from sim2d.sim.sensing import BoundarySensor
 from sim2d.sim.simulation import (
     Simulation,
     SimulationError,
+    build_model,
     check_command,
     initial_poses,
     robot_spec,
@@ -163,10 +164,7 @@ def _states(cls: type, world: World, periods: int, worlds: int = 1) -> list[Robo
     poses = [initial_poses(w, run_rngs(w)[0]) for w in
              [world.with_seed(world.run.seed + b) for b in range(worlds)]]
     spaces = [build_space(world_walls(world)) for _ in poses] if cls.physical else None
-    if worlds == 1:
-        model = cls(spec, poses[0], None if spaces is None else spaces[0])
-    else:
-        model = cls(spec, np.vstack(poses), spaces)
+    model = build_model(cls, spec, poses, spaces)
     n, run = worlds * len(poses[0]), world.run
     alive = np.ones(n, dtype=bool)
     model.set_present(alive)

@@ -278,15 +278,25 @@ class _PerWorld:
         return [_join_states(states) for states in zip(*inside, strict=True)]
 
 
+def build_model(cls: type, spec: RobotSpec, poses: list[np.ndarray], spaces: list[Any] | None) -> Any:
+    """The robot model of one world (poses[0], spaces[0]), or of several: one model over them all
+    for a class with `lockstep`, else one per world."""
+    if len(poses) == 1:
+        return cls(spec, poses[0], None if spaces is None else spaces[0])
+    if getattr(cls, "lockstep", False):
+        return cls(spec, np.vstack(poses), spaces)
+    return _PerWorld(cls, spec, poses, spaces)
+
+
 def _join_states(states: Sequence[RobotState]) -> RobotState:
     """Several worlds' states as one, world after world."""
     return RobotState(*(np.concatenate([getattr(s, f.name) for s in states]) for f in fields(RobotState)))
 
 
-def _world_state(state: RobotState, b: int, n: int) -> RobotState:
-    """World b's rows of a lockstep state (views)."""
-    rows = slice(b * n, (b + 1) * n)
-    return RobotState(*(getattr(state, f.name)[rows] for f in fields(RobotState)))
+def _world_states(state: RobotState, worlds: int, n: int) -> list[RobotState]:
+    """Each world's rows of a lockstep state (views)."""
+    return [RobotState(*(getattr(state, f.name)[b * n:(b + 1) * n] for f in fields(RobotState)))
+            for b in range(worlds)]
 
 
 def _brake(lane: _Lane, heading_kind: bool) -> Command:
@@ -372,12 +382,7 @@ class Simulation:
         poses = [lane.poses for lane in self.lanes]
         for lane in self.lanes:
             lane.controller.reset(self.n, lane.rng_controller)
-        if len(poses) == 1:
-            self.model = cls(self.spec, poses[0], None if spaces is None else spaces[0])
-        elif getattr(cls, "lockstep", False):
-            self.model = cls(self.spec, np.vstack(poses), spaces)
-        else:
-            self.model = _PerWorld(cls, self.spec, poses, spaces)
+        self.model = build_model(cls, self.spec, poses, spaces)
         self.done = False
         for lane, state in zip(self.lanes, self._states(0), strict=True):
             lane.observe(state)
@@ -385,12 +390,9 @@ class Simulation:
 
     def _states(self, k: int) -> list[RobotState]:
         """Each world's state at the start of period k (joins applied)."""
-        if k == 0 or any(k in lane.joins for lane in self.lanes if not lane.done):
+        if any(lane.joins and (k == 0 or k in lane.joins) for lane in self.lanes if not lane.done):
             self.model.set_present(np.concatenate([lane.arrives <= k for lane in self.lanes]))
-        state = self.model.state()
-        if len(self.lanes) == 1:
-            return [state]
-        return [_world_state(state, b, self.n) for b in range(len(self.lanes))]
+        return _world_states(self.model.state(), len(self.lanes), self.n)
 
     def step(self, command: Command | list[Command | None] | None = None
              ) -> Observation | list[Observation]:
@@ -422,17 +424,16 @@ class Simulation:
                           for lane in self.lanes]
                 alive = [lane.observation.perception.alive if lane in ran else np.zeros(self.n, bool)
                          for lane in self.lanes]
-                command_all = moving[0] if len(moving) == 1 else Command(
+                command_all = Command(
                     np.concatenate([c.speed for c in moving]),
                     heading=np.concatenate([c.heading for c in moving]) if heading_kind else None,
                     turn_rate=None if heading_kind else np.concatenate([c.turn_rate for c in moving]))
-                alive_all = alive[0] if len(alive) == 1 else np.concatenate(alive)
-                inside = self.model.advance(command_all, alive_all, world.run.control_period,
+                inside = self.model.advance(command_all, np.concatenate(alive), world.run.control_period,
                                             world.run.substeps, world.run.samples)
+                per_world = [_world_states(s, len(self.lanes), self.n) for s in inside]
                 for b, lane in enumerate(self.lanes):
                     if lane in ran:
-                        lane.moved(inside if len(self.lanes) == 1 else
-                                   [_world_state(s, b, self.n) for s in inside])
+                        lane.moved([states[b] for states in per_world])
                 for lane, state in zip(self.lanes, self._states(k + 1), strict=True):
                     if lane in ran:
                         try:
