@@ -147,3 +147,23 @@ def test_kept_run_folders_stay_inside_out_and_failures_keep_their_cause(tmp_path
     assert len(kept) == len(rows) - len(failed)  # a run that could not start leaves no folder
     for folder in (tmp_path / "b" / "runs").iterdir():
         assert {p.name for p in folder.iterdir()} == {"summary.json", "trajectory.npz"}
+
+
+def test_a_batch_beside_another_cluster_says_nothing_of_ports(tmp_path):
+    """Dask warns in four lines when its HTTP port is taken (two batches at once); sim2d stays quiet."""
+    import socket
+
+    holder = socket.socket()
+    try:
+        holder.bind(("", 8787))  # held here, or already held by another cluster: taken either way
+        holder.listen()
+    except OSError:
+        pass
+    try:
+        done = subprocess.run([sys.executable, "-m", "sim2d.cli", "batch", WORLD, "--seeds", "0:2",
+                               "--set", "run.duration=2", "--out", str(tmp_path), "--workers", "1",
+                               "--quiet"], capture_output=True, text=True)
+    finally:
+        holder.close()
+    assert done.returncode == 0, done.stderr
+    assert "already in use" not in done.stderr

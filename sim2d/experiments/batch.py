@@ -28,6 +28,7 @@ import signal
 import threading
 import time
 import tomllib
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -222,14 +223,18 @@ def _local_cluster(workers: int):
     The workers start with SIGINT ignored (an ignored signal stays ignored in
     a child), so a Ctrl-C at the terminal interrupts the batch here, once,
     and the workers print no tracebacks; their logs below ERROR are silenced.
+    Dask's four-line warning that another cluster holds its HTTP port (two
+    batches at once) is silenced too: the cluster simply takes another port.
     """
     from distributed import LocalCluster
 
     main = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
     try:
-        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                            dashboard_address=None, silence_logs=logging.ERROR)
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", r"Port \d+ is already in use", UserWarning)
+            return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                dashboard_address=None, silence_logs=logging.ERROR)
     finally:
         if main:
             signal.signal(signal.SIGINT, previous)
