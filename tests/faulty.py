@@ -1,4 +1,5 @@
-"""Controllers that misbehave on purpose: a plugin file the tests name, its classes `faulty:Class`."""
+"""Plugins for the tests (a file they name, its classes `faulty:Class`): controllers that misbehave
+on purpose, a model without lockstep, and a controller that drives straight ahead."""
 
 from __future__ import annotations
 
@@ -6,6 +7,17 @@ import numpy as np
 
 from sim2d.robots import IdealUnicycle
 from sim2d.types import Command, Perception
+
+
+class Straight:
+    """Every robot at the task's speed along heading 0."""
+
+    def reset(self, n: int, rng: np.random.Generator) -> None:
+        """Nothing to reset."""
+
+    def step(self, perception: Perception) -> Command:
+        """Speed `robots.speed`, heading 0."""
+        return Command(np.full(perception.n, perception.task.speed), heading=np.zeros(perception.n))
 
 
 class NanAtPeriod:

@@ -8,15 +8,17 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from sim2d.sim.network import disk_graph
+from sim2d.world.placement import Placement
 from sim2d.world.schema import World, WorldCheckError
 
 DRAW_TRIES = 200
 POINT_TRIES = 200
 
 
-def _draw_positions(region: shapely.Polygon, n: int, gap: float, rng: np.random.Generator
-                    ) -> np.ndarray | None:
-    """n points inside `region`, pairwise at least `gap` apart (rejection sampling).
+def _draw_positions(region: shapely.Polygon, place: Placement, n: int, gap: float,
+                    rng: np.random.Generator) -> np.ndarray | None:
+    """n points inside `region` where a robot may stand (`place`), pairwise at least `gap` apart
+    (rejection sampling).
 
     Candidates are drawn in batches and taken in draw order, each if it lies
     at least `gap` from every point taken before it; the neighbour searches
@@ -30,6 +32,7 @@ def _draw_positions(region: shapely.Polygon, n: int, gap: float, rng: np.random.
         need = n - len(points)
         cand = rng.uniform((xmin, ymin), (xmax, ymax), size=(4 * need + 8, 2))
         cand = cand[shapely.contains_xy(region, cand[:, 0], cand[:, 1])]
+        cand = cand[place.clear(cand)]
         keep = np.ones(len(cand), dtype=bool)
         if len(points) and len(cand):
             _, nearest = cKDTree(points).query(cand)
@@ -51,7 +54,9 @@ def deploy(world: World, rng: np.random.Generator) -> np.ndarray:
     Explicit poses without a heading get one drawn from the `heading` range.
 
     A random deployment keeps robot discs apart (centres at least 2 radii plus
-    1 mm apart) and, with `connected = true`, redraws until the disk graph of
+    1 mm apart) and where a robot may stand (`sim2d.world.placement`: clear
+    of obstacles and walls, inside the arena and the corridor, on the team's
+    side of solid boundaries) and, with `connected = true`, redraws until the disk graph of
     radius R_c is connected; both with bounded tries and an error naming
     `robots.deploy` when the region cannot hold the team.
     """
@@ -62,14 +67,14 @@ def deploy(world: World, rng: np.random.Generator) -> np.ndarray:
         drawn = np.isnan(poses[:, 2])
         poses[drawn, 2] = rng.uniform(d.heading[0], d.heading[1], size=int(drawn.sum()))
         return poses
-    region = shapely.Polygon(d.region)
+    region, place = shapely.Polygon(d.region), Placement(world)
     for _ in range(DRAW_TRIES):
-        pos = _draw_positions(region, spec.count, 2.0 * spec.radius + 1e-3, rng)
+        pos = _draw_positions(region, place, spec.count, 2.0 * spec.radius + 1e-3, rng)
         if pos is None:
             raise WorldCheckError(
                 "robots.deploy.region",
                 f"could not place {spec.count} non-overlapping robots of radius {spec.radius} m "
-                f"in the region after {POINT_TRIES} rounds of sampling",
+                f"in the region, clear of obstacles and walls, after {POINT_TRIES} rounds of sampling",
             )
         heading = rng.uniform(d.heading[0], d.heading[1], size=spec.count)
         if not d.connected:

@@ -17,7 +17,8 @@ from pydantic import ValidationError
 
 from sim2d.plugins import PluginError, load_plugins, resolve
 from sim2d.types import Controller, RobotModel, Task
-from sim2d.world.resources import check_resources
+from sim2d.world.placement import check_placement
+from sim2d.world.resources import check_resources, check_step_travel
 from sim2d.world.schema import World, WorldCheckError, check_world, describe_error
 
 
@@ -149,6 +150,8 @@ def _check_classes(world: World, source: str) -> None:
         if key == "robots.model":
             try:
                 check_resources(world, bool(found.physical))
+                if found.physical:
+                    check_step_travel(world)
             except WorldCheckError as exc:
                 raise WorldError(source, exc.path, exc.message) from None
     try:
@@ -197,6 +200,7 @@ def validate_world(doc: dict[str, Any], source: str, name: str = "world",
         raise WorldError(source, exc.path, exc.message) from None
     try:
         check_world(world)
+        check_placement(world)
     except WorldCheckError as exc:
         raise WorldError(source, exc.path, exc.message) from None
     if resolve_names:

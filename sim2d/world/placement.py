@@ -1,0 +1,138 @@
+"""Where a robot may stand: clear of obstacles and walls, inside the arena, on the team's side of
+solid boundaries and inside the corridor.
+
+One rule for random deployment (`sim2d.sim.deploy` draws only where it
+holds) and for the poses a world file states (`check_placement`, called by
+the loader, names the key and the robot of a pose that breaks it).
+A robot's disc of radius r is clear of an obstacle when its centre is at
+least r from the polygon, and of a wall when at least r + WALL_RADIUS from
+the segment (walls have that half-thickness in the physics).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from sim2d.world.geometry import WALL_RADIUS, Polyline, corridor_walls, polyline_segments
+from sim2d.world.schema import World, WorldCheckError
+
+CLEAR = 0
+OBSTACLE = 1
+OUTSIDE_ARENA = 2
+WALL = 3
+BEHIND_BOUNDARY = 4
+OUTSIDE_CORRIDOR = 5
+
+
+class Placement:
+    """The static geometry a robot's start pose must respect, prepared for many queries."""
+
+    def __init__(self, world: World) -> None:
+        self.world = world
+        self.radius = world.robots.radius
+        self.obstacles = [shapely.Polygon(o.polygon) for o in world.obstacle]
+        walls: list[tuple[str, np.ndarray]] = []  # (key, segments)
+        arena = world.arena
+        self.arena = None
+        if arena is not None:
+            (x0, y0), (x1, y1) = arena.min, arena.max
+            self.arena = (x0 + self.radius, y0 + self.radius, x1 - self.radius, y1 - self.radius)
+            if arena.solid:
+                walls.append(("arena", polyline_segments([(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)])))
+        self.boundaries: list[tuple[int, Polyline, int]] = []  # (index, polyline, team side +1 left)
+        for i, b in enumerate(world.boundary):
+            if b.solid:
+                walls.append((f"boundary[{i}]", polyline_segments(b.points)))
+                self.boundaries.append((i, Polyline(b.points), 1 if b.side == "left" else -1))
+        if world.corridor is not None:
+            walls.append(("corridor", corridor_walls(world.corridor.axis, world.corridor.width)))
+        self.walls = [(key, shapely.MultiLineString(list(segs))) for key, segs in walls]
+        for geom in self.obstacles + [g for _, g in self.walls]:
+            shapely.prepare(geom)
+
+    def faults(self, xy: np.ndarray) -> np.ndarray:
+        """Per position (m, 2), CLEAR or the first rule the robot's disc there breaks."""
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        code = np.full(len(xy), CLEAR)
+        r = self.radius
+
+        def mark(bad: np.ndarray, rule: int) -> None:
+            code[(code == CLEAR) & bad] = rule
+
+        if self.arena is not None:
+            x0, y0, x1, y1 = self.arena
+            mark(~((xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)),
+                 OUTSIDE_ARENA)
+        points = shapely.points(xy) if len(xy) else np.empty(0, dtype=object)
+        for poly in self.obstacles:
+            mark(shapely.distance(poly, points) < r, OBSTACLE)
+        for _, lines in self.walls:
+            mark(shapely.distance(lines, points) < r + WALL_RADIUS, WALL)
+        for _, line, team_side in self.boundaries:
+            mark(_behind(line, team_side, xy), BEHIND_BOUNDARY)
+        if self.world.corridor is not None:
+            mark(_outside_corridor(self.world, xy), OUTSIDE_CORRIDOR)
+        return code
+
+    def clear(self, xy: np.ndarray) -> np.ndarray:
+        """Per position, whether a robot may stand there."""
+        return self.faults(xy) == CLEAR
+
+    def describe(self, x: float, y: float, rule: int) -> str:
+        """What a robot at (x, y) breaks, naming the world key of the obstacle or wall."""
+        point, r = shapely.Point(x, y), self.radius
+        if rule == OBSTACLE:
+            i = next(i for i, p in enumerate(self.obstacles) if p.distance(point) < r)
+            return f"its disc (radius {r} m) overlaps obstacle[{i}]"
+        if rule == WALL:
+            key = next(k for k, g in self.walls if g.distance(point) < r + WALL_RADIUS)
+            return f"its disc (radius {r} m) overlaps the wall of {key} (half-thickness {WALL_RADIUS} m)"
+        if rule == BEHIND_BOUNDARY:
+            i, _, side = next(b for b in self.boundaries if _behind(b[1], b[2], np.array([[x, y]]))[0])
+            return (f"it is behind the solid boundary[{i}] (the team is on its "
+                    f"{'left' if side > 0 else 'right'})")
+        if rule == OUTSIDE_CORRIDOR:
+            return "it is outside the corridor's walls"
+        return f"its disc (radius {r} m) is not inside the arena"
+
+
+def _behind(line: Polyline, team_side: int, xy: np.ndarray) -> np.ndarray:
+    """Positions on the far side of a boundary from the team, where the boundary separates them
+    (the nearest point is not one of its two ends)."""
+    if not len(xy):
+        return np.zeros(0, dtype=bool)
+    f, _, _, side = line.locate(xy)
+    ends = line.line.coords
+    at_end = np.all(np.isclose(f, ends[0]), axis=1) | np.all(np.isclose(f, ends[-1]), axis=1)
+    return (side != team_side) & ~at_end
+
+
+def _outside_corridor(world: World, xy: np.ndarray) -> np.ndarray:
+    """Positions beside the corridor's length but beyond one of its walls."""
+    a, b = (np.asarray(p, dtype=float) for p in world.corridor.axis)
+    length = float(np.linalg.norm(b - a))
+    m = (b - a) / length
+    rel = xy - a
+    along = rel @ m
+    across = rel @ np.array([-m[1], m[0]])
+    return (along >= 0.0) & (along <= length) & (np.abs(across) > world.corridor.width / 2)
+
+
+def check_placement(world: World) -> None:
+    """Explicit start poses and joins must be placeable (WorldCheckError naming the key and robot)."""
+    place = Placement(world)
+    stated: list[tuple[str, int, float, float]] = []  # (key, team index, x, y)
+    for i, pose in enumerate(world.robots.deploy.poses or []):
+        stated.append((f"robots.deploy.poses[{i}]", i, pose[0], pose[1]))
+    robot = world.robots.count
+    for e, event in enumerate(world.event):
+        for j, pose in enumerate(event.join):
+            stated.append((f"event[{e}].join[{j}]", robot, pose[0], pose[1]))
+            robot += 1
+    if not stated:
+        return
+    faults = place.faults(np.array([(x, y) for _, _, x, y in stated]))
+    for (key, robot, x, y), rule in zip(stated, faults, strict=True):
+        if rule != CLEAR:
+            raise WorldCheckError(key, f"robot {robot} at ({x:g}, {y:g}): {place.describe(x, y, rule)}")

@@ -1,0 +1,164 @@
+"""Start poses respect the world: random deployment and stated poses stay clear of obstacles and
+walls, inside the arena and the corridor, on the team's side of solid boundaries; and a physical
+world whose robots could cross a wall in one physics step is refused."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from sim2d.sim.deploy import deploy
+from sim2d.sim.simulation import simulate
+from sim2d.sim.space import COLLISION_SLOP
+from sim2d.world.geometry import WALL_RADIUS
+from sim2d.world.loading import WorldError
+from sim2d.world.resources import MAX_STEP_TRAVEL
+from sim2d.world.schema import WorldCheckError
+from tests.conftest import SMALL, make_world
+
+SQUARE = [[0.8, 0.8], [1.2, 0.8], [1.2, 1.2], [0.8, 1.2]]
+
+
+def _doc(**sections):
+    doc = copy.deepcopy(SMALL)
+    doc.update(sections)
+    return doc
+
+
+def _posed(poses, **sections):
+    doc = _doc(**sections)
+    doc["robots"]["count"] = len(poses)
+    doc["robots"]["deploy"] = {"poses": poses}
+    return doc
+
+
+@pytest.mark.parametrize(("doc", "key", "says"), [
+    (_posed([[0, 0, 0], [1.1, 1.0, 0]], obstacle=[{"polygon": SQUARE}]),
+     "robots.deploy.poses[1]", "robot 1 at (1.1, 1): its disc (radius 0.15 m) overlaps obstacle[0]"),
+    (_posed([[0, 0, 0], [0.7, 1.0, 0]], obstacle=[{"polygon": SQUARE}]),  # 0.1 m from its face
+     "robots.deploy.poses[1]", "overlaps obstacle[0]"),
+    (_posed([[0, 0, 0], [3, 0.5, 0]], arena={"min": [-1, -1], "max": [2, 2]}),
+     "robots.deploy.poses[1]", "robot 1 at (3, 0.5): its disc (radius 0.15 m) is not inside the arena"),
+    (_posed([[0, 0, 0], [1.9, 0.5, 0]], arena={"min": [-1, -1], "max": [2, 2]}),
+     "robots.deploy.poses[1]", "is not inside the arena"),
+    (_posed([[0.5, 0, 0], [0.1, 0.5, 0]], boundary=[{"points": [[0, -5], [0, 5]], "side": "right"}]),
+     "robots.deploy.poses[1]", "overlaps the wall of boundary[0]"),
+    (_posed([[0.5, 0, 0], [-0.5, 0.5, 0]], boundary=[{"points": [[0, -5], [0, 5]], "side": "right"}]),
+     "robots.deploy.poses[1]", "robot 1 at (-0.5, 0.5): it is behind the solid boundary[0] (the team "
+     "is on its right)"),
+    (_posed([[0.5, 0, 0], [0.5, 3.0, 0]], corridor={"axis": [[-5, 0], [5, 0]], "width": 2.0}),
+     "robots.deploy.poses[1]", "outside the corridor's walls"),
+])
+def test_a_stated_pose_that_breaks_the_world_names_its_key_and_robot(doc, key, says):
+    with pytest.raises(WorldError) as err:
+        make_world(doc)
+    assert err.value.path == key
+    assert says in err.value.message
+
+
+def test_a_join_inside_an_obstacle_or_behind_a_solid_boundary_is_refused():
+    doc = _doc(obstacle=[{"polygon": SQUARE}], boundary=[{"points": [[-1, -5], [-1, 5]]}])
+    doc["event"] = [{"at": 1.0, "join": [[1.5, 1.5, 0]]}, {"at": 2.0, "join": [[0.5, 0.5, 0], [1, 1, 0]]}]
+    with pytest.raises(WorldError) as err:
+        make_world(doc)
+    assert err.value.path == "event[1].join[1]"
+    assert "robot 7 at (1, 1): its disc (radius 0.15 m) overlaps obstacle[0]" in err.value.message
+    doc["event"] = [{"at": 1.0, "join": [[-2, 0, 0]]}]
+    with pytest.raises(WorldError, match=r"event\[0\].join\[0\]: robot 5 at \(-2, 0\): it is behind"):
+        make_world(doc)
+    doc["event"] = [{"at": 1.0, "join": [[-1, 6, 0]]}]  # beyond the boundary's end: nothing to be behind
+    make_world(doc)
+
+
+def test_a_pose_beside_a_boundary_end_is_not_behind_it():
+    make_world(_posed([[0.5, 0, 0], [-0.5, 5.5, 0]], boundary=[{"points": [[0, -5], [0, 5]]}]))
+
+
+def test_deployment_needing_the_obstacles_room_says_so():
+    doc = _doc(obstacle=[{"polygon": [[-0.1, -0.1], [2.1, -0.1], [2.1, 1.9], [-0.1, 1.9]]}])
+    with pytest.raises(WorldCheckError, match="clear of obstacles and walls"):
+        deploy(make_world(doc), np.random.default_rng(0))
+
+
+def _boxes(draw_box):
+    """Axis-aligned obstacle rectangles inside the 2 x 2 m region."""
+    return st.lists(draw_box, min_size=1, max_size=4)
+
+
+BOX = st.tuples(st.floats(0.0, 1.8), st.floats(0.0, 1.8), st.floats(0.05, 0.6), st.floats(0.05, 0.6))
+
+
+@settings(max_examples=60, deadline=None)
+@given(boxes=_boxes(BOX), seed=st.integers(0, 2**32 - 1), solid=st.booleans())
+def test_random_deployment_never_overlaps_an_obstacle_or_leaves_the_arena(boxes, seed, solid):
+    polygons = [[[x, y], [x + w, y], [x + w, y + h], [x, y + h]] for x, y, w, h in boxes]
+    doc = _doc(obstacle=[{"polygon": p} for p in polygons],
+               arena={"min": [-0.2, -0.2], "max": [1.9, 2.2], "solid": solid})
+    doc["robots"]["count"] = 4
+    doc["robots"]["deploy"]["connected"] = False
+    world = make_world(doc)
+    try:
+        poses = deploy(world, np.random.default_rng(seed))
+    except WorldCheckError as exc:  # a layout with no room is an error, never a bad placement
+        assert exc.path == "robots.deploy.region"
+        return
+    r = world.robots.radius
+    points = shapely.points(poses[:, :2])
+    for p in polygons:
+        assert (shapely.distance(shapely.Polygon(p), points) >= r).all()
+    margin = r + (WALL_RADIUS if solid else 0.0)
+    assert (poses[:, 0] >= -0.2 + r).all() and (poses[:, 0] <= 1.9 - margin).all()
+    assert (poses[:, 1] >= -0.2 + r).all() and (poses[:, 1] <= 2.2 - margin).all()
+    gaps = np.hypot(*(poses[:, None, :2] - poses[None, :, :2]).transpose(2, 0, 1))
+    assert (gaps[~np.eye(4, dtype=bool)] >= 2 * r).all()
+
+
+def _dash(speed: float, start_x: float, accel: float = 1000.0, physics_dt: float = 1 / 60) -> dict:
+    """One diff_drive robot driving straight at a solid arena wall (x = 2 m)."""
+    doc = _posed([[start_x, 0.0, 0.0]], arena={"min": [-5, -2], "max": [2, 2]})
+    doc["run"] = {"duration": 4.0, "control_period": 1.0, "physics_dt": physics_dt}
+    doc["robots"].update(model="diff_drive", v_max=speed, speed=speed, wheel_speed_max=1000.0,
+                         accel_max=accel)
+    doc["controller"] = {"name": "faulty:Straight"}
+    return doc
+
+
+FACE = 2.0 - 0.15 - WALL_RADIUS  # where the disc touches the wall
+
+
+def test_a_world_whose_robots_could_cross_a_wall_in_one_step_is_refused():
+    with pytest.raises(WorldError) as err:
+        make_world(_dash(6.0, -3.0))
+    assert err.value.path == "robots.v_max"
+    assert "moves 0.1 m per physics step (run.physics_dt = 0.0167 s)" in err.value.message
+    assert "lower run.physics_dt to at most 0.0125 s" in err.value.message
+    doc = _dash(6.0, -3.0)
+    del doc["robots"]["v_max"]
+    doc["robots"]["wheel_speed_max"] = 120.0  # 6 m/s on 5 cm wheels
+    with pytest.raises(WorldError, match=r"robots\.wheel_speed_max: a robot at its top speed"):
+        make_world(doc)
+    doc["robots"]["model"] = "ideal_unicycle"  # no contacts to miss
+    make_world(doc)
+    with pytest.raises(WorldError) as err:  # 0.067 m per step, but regained at once
+        make_world(_dash(4.0, -3.0))
+    assert err.value.path == "robots.accel_max"
+    assert "holds its disc 0.133 m deep in the wall" in err.value.message
+    assert "lower robots.accel_max to at most 135 m/s^2" in err.value.message
+
+
+@pytest.mark.parametrize("start_x", [-4.0, -4.02, -4.05, -4.1])
+def test_at_the_fastest_allowed_speed_and_push_a_robot_stops_at_the_wall(start_x):
+    fastest = MAX_STEP_TRAVEL * 0.15 * 60  # 4.5 m/s: 0.075 m per step
+    x = simulate(make_world(_dash(fastest, start_x, accel=4.0))).trajectory.position[:, 0, 0]
+    # the contact's bias keeps the overlap beyond the slop at twice the push of one step
+    assert abs(x[-1] - (FACE + COLLISION_SLOP + 2 * (4.0 / 60) / 60)) < 5e-4  # 3.2 mm deep
+    hardest = fastest / 2  # regained at once: 2 v dt = 0.075 m deep
+    x = simulate(make_world(_dash(hardest, start_x))).trajectory.position[:, 0, 0]
+    assert abs(x[-1] - (FACE + COLLISION_SLOP + 2 * hardest / 60)) < 5e-4
+    assert simulate(make_world(_dash(6.0, start_x, physics_dt=1 / 80, accel=4.0))
+                    ).trajectory.position[:, 0, 0].max() < FACE + 0.003  # the remedy the message gives
