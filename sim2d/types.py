@@ -94,6 +94,33 @@ class BoundaryView:
 
 
 @dataclass(frozen=True)
+class ObstacleView:
+    """What each robot's obstacle detector reports this period (sensing range R_s).
+
+    Shape s is `keys[s]` of the world (`obstacle[i]`, `arena`, `boundary[i]`,
+    `corridor`): `point[i, s]` is the nearest point of its surface to robot
+    i and `distance[i, s]` how far that is from the robot's centre (0 inside
+    an obstacle); NaN when the shape is farther than R_s (or robot i is dead).
+    """
+
+    keys: tuple[str, ...]
+    point: np.ndarray  # (n, shapes, 2)
+    distance: np.ndarray  # (n, shapes)
+
+    def nearest(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each robot's nearest detected surface point (n, 2) and its distance (n,) (NaN if none)."""
+        n = len(self.distance)
+        if not self.keys:
+            return np.full((n, 2), np.nan), np.full(n, np.nan)
+        seen = ~np.isnan(self.distance)
+        which = np.argmin(np.where(seen, self.distance, np.inf), axis=1)
+        rows = np.arange(n)
+        found = seen[rows, which]
+        point = np.where(found[:, None], self.point[rows, which], np.nan)
+        return point, np.where(found, self.distance[rows, which], np.nan)
+
+
+@dataclass(frozen=True)
 class TaskInfo:
     """Task knowledge every robot is told (the same for all; no breach of locality).
 
@@ -132,7 +159,11 @@ class Perception:
     Row i of every array is robot i's own measurement; `neighbours` is the 0/1
     communication graph of this period (the dead have no edges). Robot i's
     command may depend only on its own row and on the rows of robots that can
-    reach it by a message.
+    reach it by a message. `boundary` is the boundary detector's view (worlds
+    with a `[[boundary]]`), `obstacles` the obstacle detector's (worlds with
+    obstacles or solid walls), `ranges` the range sensor's distances along
+    each robot's rays (with `[robots.range_sensor]`; NaN rows for the dead);
+    docs/architecture.md, "What each range governs".
     """
 
     k: int
@@ -145,6 +176,8 @@ class Perception:
     neighbours: csr_array
     boundary: BoundaryView | None = None
     task: TaskInfo = field(default_factory=TaskInfo)
+    obstacles: ObstacleView | None = None
+    ranges: np.ndarray | None = None  # (n, rays) m, with [robots.range_sensor]
 
     @property
     def n(self) -> int:
@@ -199,6 +232,13 @@ class Trajectory:
     links: np.ndarray | None = None  # (links, 2) int32, every period's in turn
     link_offsets: np.ndarray | None = None  # (K + 2,) int64
     target: np.ndarray | None = None  # (K + 1, n, 2)
+    ranges: np.ndarray | None = None  # (K + 1, n, rays) float32, with [robots.range_sensor]
+    # robots in the physics, per executed period (K,): the least robot-robot and robot-obstacle/wall
+    # contact distance over its physics steps (inf: no contact) and the robot-steps overlapping an
+    # obstacle or wall by more than sim2d.sim.contacts.VIOLATION_DEPTH
+    contact_separation: np.ndarray | None = None
+    contact_clearance: np.ndarray | None = None
+    contact_violations: np.ndarray | None = None
     product_rank: np.ndarray | None = None  # (K,) with [diagnostics] weight_matrices
     product_kappa: np.ndarray | None = None
     product_nu: np.ndarray | None = None

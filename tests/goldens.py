@@ -37,13 +37,14 @@ def key(model: str, weights: str | None) -> str:
 
 
 def measure(name: str, model: str, weights: str | None) -> dict[str, float | int | None]:
-    """The golden metrics of one configuration of a world: the task's own, and the closest approach."""
+    """The golden metrics of one configuration of a world: the task's own, and the closest approaches."""
     sets = [f"robots.model={model}"] + ([f"controller.weights={weights}"] if weights else [])
     sim = Simulation(load_world(name, sets))
     result = sim.run()
     if result.status != "ok":
         raise RuntimeError(f"{name} {key(model, weights)}: {result.error}")
-    keys = [*sim.task.metrics(result.trajectory, sim.physical), "min_separation"]
+    keys = [*sim.task.metrics(result.trajectory, sim.physical), "min_separation", "min_clearance",
+            "obstacle_violations"]
     return {k: result.metrics[k] for k in keys}
 
 

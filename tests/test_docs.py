@@ -64,7 +64,8 @@ REFERENCE = re.compile(r'docs/(\w+)\.md(?:, "([^"]+)"| \(("[^)]+)\))?')
 def test_every_reference_to_the_docs_points_into_the_repository():
     """A docs file cited anywhere (with a section: `, "Section"`) exists, and so does the heading."""
     files = [p for p in ROOT.rglob("*") if p.suffix in (".py", ".md", ".toml") and p.is_file()
-             and not {".venv", ".git", "renders"} & set(p.relative_to(ROOT).parts)]
+             and not any(part.startswith(".venv") or part in (".git", "renders")
+                         for part in p.relative_to(ROOT).parts)]
     cited = 0
     for path in files:
         for name, section, several in REFERENCE.findall(path.read_text(encoding="utf-8")):

@@ -20,7 +20,7 @@ from sim2d.world.geometry import WALL_RADIUS, Walls
 
 DT = 1.0 / 60.0
 SPEC = RobotSpec(v_max=0.8, w_max=1.5)
-NO_WALLS = Walls(np.empty((0, 2, 2)), ())
+NO_WALLS = Walls(np.empty((0, 2, 2)), (), ())
 
 
 def reachable(v: np.ndarray, w: np.ndarray, spec: RobotSpec, tol: float = 1e-9) -> np.ndarray:
@@ -85,7 +85,7 @@ def test_saturation_keeps_turning_radius(v, w):
 
 
 def test_robot_driven_at_a_wall_stops_at_it():
-    walls = Walls(np.array([[[2.0, -5.0], [2.0, 5.0]]]), ())
+    walls = Walls(np.array([[[2.0, -5.0], [2.0, 5.0]]]), ("wall",), ())
     model = DiffDrive(SPEC, np.array([[0.0, 0.0, 0.0]]), build_space(walls))
     model.set_command(Command(np.array([0.8]), heading=np.array([0.0])), np.array([True]))
     face = 2.0 - WALL_RADIUS - SPEC.radius
@@ -103,7 +103,7 @@ def test_discs_do_not_interpenetrate():
     rng = np.random.default_rng(3)
     n = 12
     square = np.array([[0, 0], [3, 0], [3, 3], [0, 3], [0, 0]], dtype=float)
-    walls = Walls(np.stack([square[:-1], square[1:]], axis=1), ())
+    walls = Walls(np.stack([square[:-1], square[1:]], axis=1), ("arena",) * (len(square) - 1), ())
     grid = np.stack(np.meshgrid(np.linspace(0.5, 2.5, 4), np.linspace(0.7, 2.3, 3)), -1)
     poses = np.column_stack([grid.reshape(-1, 2), rng.uniform(0, 2 * np.pi, n)])
     model = DiffDrive(SPEC, poses, build_space(walls))
@@ -243,7 +243,7 @@ def test_bulk_space_io_moves_bodies_exactly_as_pymunk_public_calls():
     spaces = []
     for _ in range(2):
         box = np.array([[-1.0, -1.0], [2.5, -1.0], [2.5, 1.5], [-1.0, 1.5], [-1.0, -1.0]])
-        space = build_space(Walls(np.stack([box[:-1], box[1:]], axis=1), ()))
+        space = build_space(Walls(np.stack([box[:-1], box[1:]], axis=1), ("arena",) * (len(box) - 1), ()))
         for i in range(5):
             body = pymunk.Body(1.0, 1.0)
             body.position = (0.3 * i, 0.1 * i)

@@ -6,7 +6,6 @@ See docs/algorithms.md, "Metrics".
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from sim2d.measure.series import settles_below
 from sim2d.types import Trajectory
@@ -56,23 +55,6 @@ def iterations_round4(values: np.ndarray, alive: np.ndarray) -> int | None:
     return None
 
 
-DENSE_PAIRS = 4096  # up to this many robot pairs, all distances at once beat a k-d tree
-
-
-def min_separation(position: np.ndarray, radius: float) -> float | None:
-    """Closest approach of any two robot surfaces over the recorded periods (m; < 0: overlap)."""
-    n = position.shape[1]
-    if n < 2:
-        return None
-    if n * n <= DENSE_PAIRS:
-        i, j = np.triu_indices(n, 1)
-        gap = position[:, i] - position[:, j]
-        best = float(np.sqrt((gap**2).sum(axis=-1).min()))
-    else:
-        best = min(float(cKDTree(p).query(p, k=2)[0][:, 1].min()) for p in position)
-    return best - 2.0 * radius
-
-
 SETTLE_PERIODS = 20
 
 
@@ -88,9 +70,8 @@ def _finite_or_none(x: float) -> float | None:
     return float(x) if np.isfinite(x) else None
 
 
-def consensus_metrics(traj: Trajectory, radius: float, tol: float, circular: bool
-                      ) -> dict[str, float | int | bool | None]:
-    """The foundation metrics: spreads, consensus counts, separation and the motion limits seen."""
+def consensus_metrics(traj: Trajectory, tol: float, circular: bool) -> dict[str, float | int | bool | None]:
+    """The foundation metrics: spreads, consensus counts and the motion limits seen."""
     final_alive = traj.alive[-1]
     phi = traj.coordination if traj.coordination is not None else traj.heading
     phi_circular = circular or traj.coordination is None
@@ -104,7 +85,6 @@ def consensus_metrics(traj: Trajectory, radius: float, tol: float, circular: boo
                                       else float(np.ptp(final_phi)) if len(final_phi) else 0.0),
         "final_coordination_mean": (circular_mean(final_phi) if phi_circular
                                     else float(final_phi.mean()) if len(final_phi) else None),
-        "min_separation": min_separation(traj.position, radius),
         "max_speed": _finite_or_none(np.abs(traj.speed).max(initial=0.0)),
         "max_turn_rate": _finite_or_none(np.abs(traj.turn_rate).max(initial=0.0)),
         "alive_final": int(final_alive.sum()),

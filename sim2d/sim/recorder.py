@@ -16,7 +16,8 @@ from sim2d.types import Command, RobotState, Trajectory
 class Recorder:
     """Preallocated (K + 1, n) arrays filled in place; `trajectory(k)` cuts them to k periods."""
 
-    def __init__(self, periods: int, n: int, coordination: bool, samples: int = 1) -> None:
+    def __init__(self, periods: int, n: int, coordination: bool, samples: int = 1, rays: int = 0,
+                 contacts: bool = False) -> None:
         rows = periods + 1
         self.samples = samples
         frames = periods * samples + 1 if samples > 1 else 0
@@ -34,14 +35,17 @@ class Recorder:
         self.links: list[np.ndarray] = []
         self.target: np.ndarray | None = None  # allocated with the first period that has targets
         self.coordination = np.zeros((rows, n)) if coordination else None
+        self.ranges = np.zeros((rows, n, rays), dtype=np.float32) if rays else None
+        self.contacts = (np.full(periods, np.inf), np.full(periods, np.inf),
+                         np.zeros(periods, dtype=np.int64)) if contacts else None
         self.command_speed = np.zeros((periods, n))
         self.command_angle = np.zeros((periods, n))
         self.command_is_heading: bool | None = None
 
     def state(self, k: int, t: float, state: RobotState, alive: np.ndarray, graph: csr_array,
-              target: np.ndarray | None = None) -> None:
+              target: np.ndarray | None = None, ranges: np.ndarray | None = None) -> None:
         """Row k of the state arrays, the links of the period's graph, the targets ((n, 2), NaN for
-        robots not alive)."""
+        robots not alive), the range readings ((n, rays), kept as float32)."""
         self.t[k] = t
         self.position[k] = state.position
         self.heading[k] = state.heading
@@ -58,6 +62,8 @@ class Recorder:
             if self.target is None:
                 self.target = np.full(self.position.shape, np.nan)
             self.target[k] = target
+        if ranges is not None:
+            self.ranges[k] = ranges
         if self.samples > 1:
             self.frame(k * self.samples, t, state, alive)
 
@@ -82,6 +88,11 @@ class Recorder:
             self.command_is_heading = is_heading
         elif self.command_is_heading != is_heading:
             raise ValueError("a controller must not switch between heading and turn-rate commands")
+
+    def contact(self, k: int, separation: float, clearance: float, violations: int) -> None:
+        """Period k's deepest contacts over its physics steps (`sim2d.sim.contacts.ContactWatch`)."""
+        for series, value in zip(self.contacts, (separation, clearance, violations), strict=True):
+            series[k] = value
 
     def coordinate(self, k: int, values: np.ndarray) -> None:
         """Row k of the coordination variables."""
@@ -111,6 +122,10 @@ class Recorder:
             links=np.concatenate(self.links[:periods_done + 1]).reshape(-1, 2),
             link_offsets=np.concatenate([[0], np.cumsum([len(x) for x in self.links[:periods_done + 1]])]),
             target=None if self.target is None else self.target[rows],
+            ranges=None if self.ranges is None else self.ranges[rows],
+            **({} if self.contacts is None else dict(zip(
+                ("contact_separation", "contact_clearance", "contact_violations"),
+                (series[cmd] for series in self.contacts), strict=True))),
             **({} if frames is None else {
                 "frame_t": self.frame_t[frames],
                 "frame_position": self.frame_position[frames],

@@ -1,11 +1,13 @@
-"""What the robots' sensors report: the boundary detector (nearest point, tangent, side)."""
+"""What the robots' sensors report: the boundary detector (nearest point, tangent, side) and the
+obstacle detector (the nearest point of each obstacle and wall in range)."""
 
 from __future__ import annotations
 
 import numpy as np
+import shapely
 
-from sim2d.types import BoundaryView
-from sim2d.world.geometry import Polyline
+from sim2d.types import BoundaryView, ObstacleView
+from sim2d.world.geometry import WALL_RADIUS, Polyline, Walls
 
 
 class BoundarySensor:
@@ -32,3 +34,42 @@ class BoundarySensor:
             distance=np.where(detected, dist, np.nan),
             side=np.where(detected, side, 0),
         )
+
+
+class ObstacleSensor:
+    """Detects each obstacle polygon and each solid wall within R_s of each robot (shapely, vectorised).
+
+    Reports, per robot and shape, the nearest point of the shape's surface
+    (walls have the physics' half-thickness WALL_RADIUS) and its distance
+    from the robot's centre; 0 and the robot's own position for a robot
+    inside an obstacle.
+    """
+
+    def __init__(self, walls: Walls, sensing_range: float) -> None:
+        shapes = [(f"obstacle[{i}]", shapely.Polygon(p), 0.0) for i, p in enumerate(walls.polygons)]
+        shapes += [(key, shapely.MultiLineString(list(segs)), WALL_RADIUS) for key, segs in walls.groups()]
+        self.keys = tuple(key for key, _, _ in shapes)
+        self.shapes = [(geom, thickness) for _, geom, thickness in shapes]
+        for geom, _ in self.shapes:
+            shapely.prepare(geom)
+        self.sensing_range = sensing_range
+
+    def view(self, position: np.ndarray, alive: np.ndarray) -> ObstacleView:
+        """The detections of this period; shapes farther than R_s (and every shape, for the dead)
+        are NaN."""
+        n, m = len(position), len(self.shapes)
+        point = np.full((n, m, 2), np.nan)
+        distance = np.full((n, m), np.nan)
+        robots = shapely.points(position)
+        for s, (geom, thickness) in enumerate(self.shapes):
+            nearest = shapely.get_coordinates(shapely.shortest_line(geom, robots)).reshape(n, 2, 2)[:, 0]
+            gap = position - nearest
+            centre = np.hypot(gap[:, 0], gap[:, 1])
+            surface = np.maximum(centre - thickness, 0.0)
+            seen = alive & (surface <= self.sensing_range)
+            # on a wall's surface: from its centre line toward the robot by the half-thickness
+            toward = np.divide(gap, centre[:, None], out=np.zeros_like(gap), where=centre[:, None] > 0)
+            on_surface = nearest + toward * np.minimum(thickness, centre)[:, None]
+            point[seen, s] = on_surface[seen]
+            distance[seen, s] = surface[seen]
+        return ObstacleView(self.keys, point, distance)

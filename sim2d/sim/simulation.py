@@ -37,10 +37,12 @@ import numpy as np
 from sim2d.measure.consensus import consensus_metrics
 from sim2d.measure.diagnostics import ProductDiagnostics, diagnostics_metrics
 from sim2d.plugins import load_plugins
+from sim2d.sim.contacts import ContactWatch, contact_metrics
 from sim2d.sim.deploy import deploy
 from sim2d.sim.network import NetworkModel
+from sim2d.sim.ranging import RangeSensor
 from sim2d.sim.recorder import Recorder, Trajectory
-from sim2d.sim.sensing import BoundarySensor
+from sim2d.sim.sensing import BoundarySensor, ObstacleSensor
 from sim2d.sim.space import build_space
 from sim2d.types import Command, Coordinating, Perception, RobotSpec, RobotState, Task, WeightMatrixSource
 from sim2d.world.events import arrival_periods, failure_periods, join_poses
@@ -105,8 +107,9 @@ def check_command(command: Command, n: int, alive: np.ndarray, k: int) -> None:
 
 
 def run_rngs(world: World) -> list[np.random.Generator]:
-    """Independent generators for deployment, network and controller, from the run's seed."""
-    return [np.random.default_rng(s) for s in np.random.SeedSequence(world.run.seed).spawn(3)]
+    """Independent generators for deployment, network, controller and sensors, from the run's seed
+    (each SeedSequence child is the same however many are spawned, so adding one changes no other)."""
+    return [np.random.default_rng(s) for s in np.random.SeedSequence(world.run.seed).spawn(4)]
 
 
 def initial_poses(world: World, rng: np.random.Generator) -> np.ndarray:
@@ -120,9 +123,9 @@ def initial_poses(world: World, rng: np.random.Generator) -> np.ndarray:
 class _Lane:
     """One world of a run: its seed's generators, team, network, sensors, controller, task and recording."""
 
-    def __init__(self, world: World, n: int) -> None:
+    def __init__(self, world: World, n: int, physical: bool) -> None:
         self.world = world
-        rng_deploy, rng_network, self.rng_controller = run_rngs(world)
+        rng_deploy, rng_network, self.rng_controller, rng_sensing = run_rngs(world)
         self.poses = initial_poses(world, rng_deploy)
         self.task = build_task(world)
         self.controller = build_controller(world)
@@ -130,11 +133,20 @@ class _Lane:
                                     world.network.dropout, rng_network)
         self.sensor = (BoundarySensor(world.boundary[0].points, world.boundary_range)
                        if world.boundary else None)
+        self.walls = walls = world_walls(world)
+        self.obstacle_sensor = (ObstacleSensor(walls, world.sensing_range)
+                                if walls.polygons or len(walls.segments) else None)
+        spec = world.robots.range_sensor
+        self.range_sensor = (None if spec is None else
+                             RangeSensor(walls, world.robots.radius, spec.rays, spec.fov, spec.max_range,
+                                         spec.noise, rng_sensing))
         self.fails = failure_periods(world)
         self.arrives = arrival_periods(world)
         self.joins = set(self.arrives[world.robots.count:].tolist())
         self.coordinating = isinstance(self.controller, Coordinating)
-        self.recorder = Recorder(world.run.periods, n, self.coordinating, world.run.samples)
+        self.recorder = Recorder(world.run.periods, n, self.coordinating, world.run.samples,
+                                 0 if spec is None else spec.rays, contacts=physical)
+        self.watch: ContactWatch | None = None  # set with the lane's pymunk space
         self.diagnostics = (ProductDiagnostics(n, world.run.periods)
                             if world.diagnostics.weight_matrices else None)
         self.n = n
@@ -161,7 +173,9 @@ class _Lane:
         if found is not None:
             target = np.full((self.n, 2), np.nan)
             target[alive] = found
-        self.recorder.state(k, k * T, state, alive, graph, target)
+        ranges = (None if self.range_sensor is None else
+                  self.range_sensor.read(state.position, state.heading, alive, self.arrives <= k))
+        self.recorder.state(k, k * T, state, alive, graph, target, ranges)
         if k == 0 and self.coordinating:
             self.recorder.coordinate(0, state.heading)
         perception = Perception(
@@ -169,6 +183,9 @@ class _Lane:
             speed=state.speed, alive=alive, neighbours=graph,
             boundary=None if self.sensor is None else self.sensor.view(state.position, alive),
             task=self.task.info,
+            obstacles=(None if self.obstacle_sensor is None else
+                       self.obstacle_sensor.view(state.position, alive)),
+            ranges=ranges,
         )
         self.observation = Observation(perception, state, target)
         if k == world.run.periods:
@@ -200,6 +217,8 @@ class _Lane:
         """Record the states inside period k ([run] frame_period) and move on to period k + 1."""
         world, k = self.world, self.k
         samples = world.run.samples
+        if self.watch is not None:
+            self.recorder.contact(k, *self.watch.take())
         if samples > 1:
             if len(inside) != samples - 1:
                 raise SimulationError(f"robot model returned {len(inside)} states inside period "
@@ -230,7 +249,8 @@ class _Lane:
         if self.user_commands:
             trajectory = replace(trajectory, coordination=None)
         circular = bool(self.coordinating and self.controller.circular)
-        metrics = consensus_metrics(trajectory, spec.radius, world.task.consensus_tolerance, circular)
+        metrics = consensus_metrics(trajectory, world.task.consensus_tolerance, circular)
+        metrics.update(contact_metrics(trajectory, self.walls, spec.radius, physical, world.run.substeps))
         metrics.update(self.task.metrics(trajectory, physical))
         if self.diagnostics is not None:
             diag = self.diagnostics
@@ -374,11 +394,13 @@ class Simulation:
         self.n = world.team_size
         self.spec = robot_spec(world)
         worlds = [world] if self.seeds is None else [world.with_seed(s) for s in self.seeds]
-        self.lanes = [_Lane(w, self.n) for w in worlds]
         cls = model_class(world)
         self.physical = bool(cls.physical)
-        walls = world_walls(world) if self.physical else None
-        spaces = [build_space(walls) for _ in self.lanes] if self.physical else None
+        self.lanes = [_Lane(w, self.n, self.physical) for w in worlds]
+        spaces = [build_space(lane.walls) for lane in self.lanes] if self.physical else None
+        if spaces is not None:
+            for lane, space in zip(self.lanes, spaces, strict=True):
+                lane.watch = ContactWatch(space)
         poses = [lane.poses for lane in self.lanes]
         for lane in self.lanes:
             lane.controller.reset(self.n, lane.rng_controller)

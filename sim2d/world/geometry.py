@@ -57,10 +57,17 @@ class Polyline:
 
 @dataclass(frozen=True)
 class Walls:
-    """Solid segments (m, 2, 2) and polygons of a world."""
+    """Solid segments (m, 2, 2) of a world, the world key each belongs to (`arena`,
+    `boundary[i]`, `corridor`), and its obstacle polygons."""
 
     segments: np.ndarray
+    keys: tuple[str, ...]
     polygons: tuple[np.ndarray, ...]
+
+    def groups(self) -> list[tuple[str, np.ndarray]]:
+        """(key, segments) of each wall, in order."""
+        keys = np.array(self.keys, dtype=object)
+        return [(key, self.segments[keys == key]) for key in dict.fromkeys(self.keys)]
 
 
 def corridor_walls(axis: tuple[tuple[float, float], tuple[float, float]], width: float
@@ -82,15 +89,19 @@ def polyline_segments(points: list[tuple[float, float]]) -> np.ndarray:
 def world_walls(world: World) -> Walls:
     """Every solid segment (arena, solid boundaries, corridor) and obstacle polygon."""
     segs: list[np.ndarray] = []
+    keys: list[str] = []
     if world.arena is not None and world.arena.solid:
         (x0, y0), (x1, y1) = world.arena.min, world.arena.max
         corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]
         segs.append(polyline_segments(corners))
-    for b in world.boundary:
+        keys += ["arena"] * 4
+    for i, b in enumerate(world.boundary):
         if b.solid:
             segs.append(polyline_segments(b.points))
+            keys += [f"boundary[{i}]"] * (len(b.points) - 1)
     if world.corridor is not None:
         segs.append(corridor_walls(world.corridor.axis, world.corridor.width))
+        keys += ["corridor"] * 2
     segments = np.concatenate(segs) if segs else np.empty((0, 2, 2))
     polygons = tuple(np.asarray(o.polygon, dtype=float) for o in world.obstacle)
-    return Walls(segments, polygons)
+    return Walls(segments, tuple(keys), polygons)

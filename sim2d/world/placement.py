@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
-from sim2d.world.geometry import WALL_RADIUS, Polyline, corridor_walls, polyline_segments
+from sim2d.world.geometry import WALL_RADIUS, Polyline, world_walls
 from sim2d.world.schema import World, WorldCheckError
 
 CLEAR = 0
@@ -32,22 +32,14 @@ class Placement:
         self.world = world
         self.radius = world.robots.radius
         self.obstacles = [shapely.Polygon(o.polygon) for o in world.obstacle]
-        walls: list[tuple[str, np.ndarray]] = []  # (key, segments)
         arena = world.arena
         self.arena = None
         if arena is not None:
             (x0, y0), (x1, y1) = arena.min, arena.max
             self.arena = (x0 + self.radius, y0 + self.radius, x1 - self.radius, y1 - self.radius)
-            if arena.solid:
-                walls.append(("arena", polyline_segments([(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)])))
-        self.boundaries: list[tuple[int, Polyline, int]] = []  # (index, polyline, team side +1 left)
-        for i, b in enumerate(world.boundary):
-            if b.solid:
-                walls.append((f"boundary[{i}]", polyline_segments(b.points)))
-                self.boundaries.append((i, Polyline(b.points), 1 if b.side == "left" else -1))
-        if world.corridor is not None:
-            walls.append(("corridor", corridor_walls(world.corridor.axis, world.corridor.width)))
-        self.walls = [(key, shapely.MultiLineString(list(segs))) for key, segs in walls]
+        self.boundaries = [(i, Polyline(b.points), 1 if b.side == "left" else -1)
+                           for i, b in enumerate(world.boundary) if b.solid]  # (index, line, team side)
+        self.walls = [(key, shapely.MultiLineString(list(segs))) for key, segs in world_walls(world).groups()]
         for geom in self.obstacles + [g for _, g in self.walls]:
             shapely.prepare(geom)
 

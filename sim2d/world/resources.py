@@ -48,7 +48,9 @@ def recording_bytes(world: World) -> int:
     """Bytes of the arrays a run records (the links come on top, a few bytes per link and period)."""
     n, periods, samples = world.team_size, world.run.periods, world.run.samples
     frames = periods * samples + 1 if samples > 1 else 0
-    return (periods + 1) * n * BYTES_PER_ROBOT_PERIOD + frames * n * BYTES_PER_ROBOT_FRAME
+    sensor = world.robots.range_sensor
+    per_period = BYTES_PER_ROBOT_PERIOD + (0 if sensor is None else 4 * sensor.rays)  # float32 readings
+    return (periods + 1) * n * per_period + frames * n * BYTES_PER_ROBOT_FRAME
 
 
 def _gib(b: float) -> str:

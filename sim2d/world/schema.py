@@ -261,6 +261,21 @@ class Deploy(Section):
         return self
 
 
+MAX_RAYS = 4096  # rays of one robot's range sensor
+
+
+class RangeSensorSpec(Section):
+    """[robots.range_sensor]: rays from each robot's centre, read every control period."""
+
+    rays: Int = Field(ge=1, le=MAX_RAYS, description="number of rays")
+    fov: Angle = Field(2.0 * math.pi, gt=0.0, le=2.0 * math.pi + 1e-9,
+        description="field of view, rad: a full turn spaces the rays evenly, less spans "
+        "[-fov/2, fov/2] about the heading")
+    max_range: Length = Field(description="reading of a ray that hits nothing nearer, m")
+    noise: NonNegativeFinite = Field(0.0, description="standard deviation of Gaussian noise on each "
+                                     "reading, m (seeded from the run's seed)")
+
+
 class Robots(Section):
     """[robots]: the team, its physical limits and its sensing ranges."""
 
@@ -283,10 +298,13 @@ class Robots(Section):
     slow_while_turning: Bool = Field(False, description="diff_drive: forward speed times max(0, cos e) "
                                      "on the heading error e")
     comm_range: Range = Field(description="R_c, m")
-    sensing_range: Range | None = Field(None, description="R_s, m (default R_c)")
+    sensing_range: Range | None = Field(None, description="R_s, m (default R_c): how far the obstacle "
+                                        "detector sees obstacles and solid walls")
     boundary_range: Range | None = Field(None, description="R_b, m (default R_c)")
     speed: Finite = Field(0.0, description="constant speed for heading-only laws, m/s")
     deploy: Deploy
+    range_sensor: RangeSensorSpec | None = Field(None, description="a range sensor on every robot "
+                                                 "(none: no rays)")
 
     @field_validator("heading_steps")
     @classmethod
@@ -406,6 +424,12 @@ class World(Section):
     def comm_range(self) -> float:
         """R_c, m."""
         return self.robots.comm_range
+
+    @property
+    def sensing_range(self) -> float:
+        """R_s, m (R_c unless set)."""
+        r = self.robots.sensing_range
+        return self.robots.comm_range if r is None else r
 
     @property
     def boundary_range(self) -> float:

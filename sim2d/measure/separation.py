@@ -1,0 +1,62 @@
+"""How close robots came to each other: at the recorded samples, and along straight paths between them.
+
+Robots outside the physics (`ideal_unicycle`) move in a straight line
+within a period, so their closest approach is exact: two robots' relative
+motion is linear, and its nearest point to the origin is that of a
+segment (`swept_separation`). Robots in the physics are also watched at
+every physics step as they touch (`sim2d.sim.contacts`).
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+DENSE_PAIRS = 4096  # up to this many robot pairs, all distances at once beat a k-d tree
+
+
+def _closest(rel: np.ndarray, drift: np.ndarray) -> np.ndarray:
+    """Least |rel + t drift| over t in [0, 1] (arrays of (..., 2))."""
+    speed2 = np.sum(drift * drift, axis=-1)
+    t = np.clip(-np.sum(rel * drift, axis=-1) / np.where(speed2 > 0, speed2, 1.0), 0.0, 1.0)
+    closest = rel + t[..., None] * drift
+    return np.hypot(closest[..., 0], closest[..., 1])
+
+
+def sampled_separation(position: np.ndarray, radius: float) -> float | None:
+    """Closest approach of any two robot surfaces at the recorded positions (m; < 0: overlap)."""
+    n = position.shape[1]
+    if n < 2:
+        return None
+    if n * n <= DENSE_PAIRS:
+        i, j = np.triu_indices(n, 1)
+        gap = position[:, i] - position[:, j]
+        best = float(np.sqrt((gap**2).sum(axis=-1).min()))
+    else:
+        best = min(float(cKDTree(p).query(p, k=2)[0][:, 1].min()) for p in position)
+    return best - 2.0 * radius
+
+
+def swept_separation(position: np.ndarray, radius: float) -> float | None:
+    """Closest approach of any two robot surfaces, each robot moving in a straight line between its
+    recorded positions ((K + 1, n, 2); m, < 0: overlap; None for fewer than two robots)."""
+    n = position.shape[1]
+    if n < 2 or len(position) == 1:
+        return sampled_separation(position, radius)
+    if n * n <= DENSE_PAIRS:
+        i, j = np.triu_indices(n, 1)
+        rel = position[:-1, i] - position[:-1, j]
+        drift = position[1:, i] - position[1:, j] - rel
+        return float(_closest(rel, drift).min() - 2.0 * radius)
+    best = np.inf
+    for start, end in itertools.pairwise(position):
+        travel = np.hypot(*(end - start).T).max()
+        nearest = cKDTree(start).query(start, k=2)[0][:, 1].min()
+        # a pair farther apart than the nearest pair plus both robots' travel cannot come nearer
+        pairs = cKDTree(start).query_pairs(nearest + 2.0 * travel + 1e-12, output_type="ndarray")
+        i, j = pairs[:, 0], pairs[:, 1]
+        rel = start[i] - start[j]
+        best = min(best, float(_closest(rel, end[i] - end[j] - rel).min()))
+    return best - 2.0 * radius

@@ -1,0 +1,95 @@
+"""Contacts are measured as they happen: at every physics step for robots in the physics, along the
+straight paths of ideal robots, never only at the per-period samples."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+
+from sim2d.measure.separation import sampled_separation, swept_separation
+from sim2d.sim.contacts import VIOLATION_DEPTH
+from sim2d.sim.simulation import simulate
+from sim2d.world.loading import load_world
+from tests.conftest import SMALL, make_world
+
+R = 0.15
+
+
+def _posed(poses, **sections):
+    doc = copy.deepcopy(SMALL)
+    doc.update(sections)
+    doc["robots"]["count"] = len(poses)
+    doc["robots"]["deploy"] = {"poses": poses}
+    doc["controller"] = {"name": "faulty:Straight"}
+    return doc
+
+
+def test_ideal_robots_passing_through_each_other_between_samples_are_caught():
+    # two robots 1 m apart swap places within one period: the samples show them 1 m apart
+    position = np.array([[[0.0, 0.0], [1.0, 0.0]], [[1.0, 0.0], [0.0, 0.0]]])
+    assert np.isclose(sampled_separation(position, R), 1.0 - 2 * R)
+    assert np.isclose(swept_separation(position, R), -2 * R)
+    passing = np.array([[[0.0, 0.0], [1.0, 0.5]], [[1.0, 0.0], [0.0, 0.5]]])  # pass 0.5 m apart
+    assert np.isclose(swept_separation(passing, R), 0.5 - 2 * R)
+
+
+def test_swept_separation_of_a_large_team_equals_all_pairs():
+    rng = np.random.default_rng(1)
+    start = rng.uniform(0, 10, size=(80, 2))  # 80 robots: more pairs than the dense path takes
+    position = np.stack([start, start + rng.normal(0, 0.8, (80, 2)), start + rng.normal(0, 1.6, (80, 2))])
+    i, j = np.triu_indices(80, 1)
+    rel = position[:-1, i] - position[:-1, j]
+    drift = position[1:, i] - position[1:, j] - rel
+    t = np.clip(-np.sum(rel * drift, -1) / np.sum(drift * drift, -1), 0, 1)
+    brute = np.hypot(*(rel + t[..., None] * drift).transpose(2, 0, 1)).min() - 2 * R
+    assert np.isclose(swept_separation(position, R), brute, rtol=0, atol=1e-12)
+    assert swept_separation(position, R) < sampled_separation(position, R)
+
+
+def test_an_ideal_robot_driving_through_an_obstacle_counts_its_violations():
+    doc = _posed([[0.0, 0.0, 0.0]], obstacle=[{"polygon": [[1.0, -0.5], [1.4, -0.5], [1.4, 0.5], [1.0, 0.5]]}])
+    doc["robots"].update(speed=0.5)
+    doc["run"] = {"duration": 4.0, "control_period": 1.0, "physics_dt": 0.1}
+    result = simulate(make_world(doc))
+    x = result.trajectory.position[:, 0, 0]
+    assert np.allclose(x, [0, 0.5, 1.0, 1.5, 2.0])  # straight through it: ideal robots touch nothing
+    assert result.metrics["min_clearance"] <= -R  # its centre went in
+    # overlap beyond 1 cm while the disc's front is past x = 1.01 and its back before x = 1.39
+    steps = np.arange(1, 41) * 0.05  # positions after each physics step of 0.1 s
+    assert result.metrics["obstacle_violations"] == int(((steps > 1.0 - R + VIOLATION_DEPTH)
+                                                         & (steps < 1.4 + R - VIOLATION_DEPTH)).sum())
+
+
+def test_physical_overlaps_are_the_deepest_of_every_physics_step():
+    # a crowd pushing together, with a frame recorded after every physics step to compare against
+    world = load_world("consensus_random_66", ["robots.model=diff_drive", "robots.speed=0.8",
+                                               "robots.v_max=0.8", "run.duration=6",
+                                               "run.frame_period=0.016666666666666666"])
+    result = simulate(world)
+    traj = result.trajectory
+    every_step = sampled_separation(traj.frame_position, world.robots.radius)
+    per_period = sampled_separation(traj.position, world.robots.radius)
+    assert every_step < per_period  # the samples miss the deepest moments
+    assert np.isclose(result.metrics["min_separation"], every_step, rtol=0, atol=1e-9)
+    samples = world.run.samples  # each period's deepest contact is its deepest physics step
+    for k, touched in enumerate(traj.contact_separation):
+        steps = traj.frame_position[k * samples + 1:(k + 1) * samples + 1]
+        assert np.isclose(touched, sampled_separation(steps, world.robots.radius), rtol=0, atol=1e-9)
+
+
+def test_a_robot_pushing_a_wall_is_measured_as_deep_as_it_sinks():
+    doc = _posed([[0.0, 0.0, 0.0]], arena={"min": [-5, -2], "max": [2, 2]})
+    doc["run"] = {"duration": 4.0, "control_period": 1.0}
+    doc["robots"].update(model="diff_drive", speed=1.0, v_max=1.0)
+    result = simulate(make_world(doc))
+    depth = 2.0 - R - 0.025 - result.trajectory.position[-1, 0, 0]  # about -3.2 mm: pushed in
+    assert depth < -0.002
+    # deepest at the impact, which the samples never see: at most one step of travel in
+    assert -1.0 / 60 - 1e-3 < result.metrics["min_clearance"] < depth - 0.003
+    assert result.metrics["obstacle_violations"] == 0  # within VIOLATION_DEPTH
+    deep = copy.deepcopy(doc)  # a drive that regains 2.25 m/s each step sinks 7.6 cm deep
+    deep["robots"].update(speed=2.25, v_max=2.25, wheel_speed_max=1000.0, accel_max=1000.0)
+    result = simulate(make_world(deep))
+    assert result.metrics["min_clearance"] < -0.07
+    assert result.metrics["obstacle_violations"] > 60  # every step of pushing, for seconds
