@@ -64,6 +64,10 @@ class DiffDrive:
       vectors are computed in float32 (see `_unit`), the written one
       renormalised in float64.
 
+    With wheel factors (`set_wheel_gains`, the world's `[noise] wheel`) the
+    wheels turn at those multiples of the speeds the drive sets, once the
+    set's limits are applied (a noisy motor may exceed them by its factor).
+
     Failed robots brake to rest and stay in the space as obstacles.
 
     ## Worlds in lockstep
@@ -141,6 +145,7 @@ class DiffDrive:
         self._target_speed = np.zeros((worlds, n))
         self._target_turn_rate: np.ndarray | None = None
         self._turn_cap = np.full((worlds, n), self._w_cap)
+        self._gains: tuple[np.ndarray, np.ndarray] | None = None  # right, left wheel factors
 
     def _read_bodies(self) -> None:
         """Every body of every space into `_read` (one bulk read per space)."""
@@ -170,6 +175,12 @@ class DiffDrive:
         """
         for shape, here in zip(self._shapes, present, strict=True):
             shape.filter = pymunk.ShapeFilter() if here else ABSENT
+
+    def set_wheel_gains(self, gains: np.ndarray) -> None:
+        """Factors (robots, 2) on each robot's right and left wheel speed until the next call: the
+        drive's (v, w) become what the wheels turning that much faster or slower give."""
+        shape = self._turn_cap.shape
+        self._gains = (np.reshape(gains[:, 0], shape), np.reshape(gains[:, 1], shape))
 
     def set_command(self, command: Command, alive: np.ndarray) -> None:
         """Hold `command` as the drive target until the next call."""
@@ -213,6 +224,10 @@ class DiffDrive:
                             np.abs(dw) * (1.0 / (spec.angular_accel_max * dt)))
         np.maximum(excess, 1.0, out=excess)
         v, w = saturate(v_now + dv / excess, omega + dw / excess, spec)
+        if self._gains is not None:  # wheels at g_r (v + w b / 2) / r_w and g_l (v - w b / 2) / r_w
+            right, left = self._gains
+            mean, diff = 0.5 * (right + left), right - left
+            v, w = v * mean + (0.25 * spec.wheel_base) * w * diff, v * diff / spec.wheel_base + w * mean
         grip = spec.traction * dt
         lateral -= np.maximum(np.minimum(lateral, grip), -grip)
         cm, sm = _unit(heading32 + (0.5 * dt * w).astype(np.float32))

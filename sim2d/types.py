@@ -350,6 +350,9 @@ class RobotModel(Protocol):
     that is not physical), each world moving exactly as it would alone
     (`Simulation(world, seeds=...)`; see docs/architecture.md,
     "Seeds in lockstep"). Without it a batch builds one model per world.
+    Optional too: `set_wheel_gains(gains)`, factors (robots, 2) on each
+    robot's right and left wheel speed for the coming period, which a world
+    with `[noise] wheel` needs.
     """
 
     physical: ClassVar[bool]

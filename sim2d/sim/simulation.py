@@ -44,7 +44,16 @@ from sim2d.sim.ranging import RangeSensor
 from sim2d.sim.recorder import Recorder, Trajectory
 from sim2d.sim.sensing import BoundarySensor, ObstacleSensor
 from sim2d.sim.space import build_space
-from sim2d.types import Command, Coordinating, Perception, RobotSpec, RobotState, Task, WeightMatrixSource
+from sim2d.types import (
+    Command,
+    Coordinating,
+    Perception,
+    RobotSpec,
+    RobotState,
+    Task,
+    WeightMatrixSource,
+    wrap,
+)
 from sim2d.world.events import arrival_periods, failure_periods, join_poses
 from sim2d.world.geometry import world_walls
 from sim2d.world.loading import WorldError, build_controller, build_task, model_class
@@ -107,9 +116,10 @@ def check_command(command: Command, n: int, alive: np.ndarray, k: int) -> None:
 
 
 def run_rngs(world: World) -> list[np.random.Generator]:
-    """Independent generators for deployment, network, controller and sensors, from the run's seed
-    (each SeedSequence child is the same however many are spawned, so adding one changes no other)."""
-    return [np.random.default_rng(s) for s in np.random.SeedSequence(world.run.seed).spawn(4)]
+    """Independent generators for deployment, network, controller, sensors and actuators, from the
+    run's seed (each SeedSequence child is the same however many are spawned, so adding one changes
+    no other)."""
+    return [np.random.default_rng(s) for s in np.random.SeedSequence(world.run.seed).spawn(5)]
 
 
 def initial_poses(world: World, rng: np.random.Generator) -> np.ndarray:
@@ -125,7 +135,7 @@ class _Lane:
 
     def __init__(self, world: World, n: int, physical: bool) -> None:
         self.world = world
-        rng_deploy, rng_network, self.rng_controller, rng_sensing = run_rngs(world)
+        rng_deploy, rng_network, self.rng_controller, self.rng_sensing, self.rng_wheels = run_rngs(world)
         self.poses = initial_poses(world, rng_deploy)
         self.task = build_task(world)
         self.controller = build_controller(world)
@@ -139,7 +149,7 @@ class _Lane:
         spec = world.robots.range_sensor
         self.range_sensor = (None if spec is None else
                              RangeSensor(walls, world.robots.radius, spec.rays, spec.fov, spec.max_range,
-                                         spec.noise, rng_sensing))
+                                         spec.noise, self.rng_sensing))
         self.fails = failure_periods(world)
         self.arrives = arrival_periods(world)
         self.joins = set(self.arrives[world.robots.count:].tolist())
@@ -178,8 +188,14 @@ class _Lane:
         self.recorder.state(k, k * T, state, alive, graph, target, ranges)
         if k == 0 and self.coordinating:
             self.recorder.coordinate(0, state.heading)
+        noise = world.noise
+        position, heading = state.position, state.heading
+        if noise.position:
+            position = position + self.rng_sensing.normal(0.0, noise.position, position.shape)
+        if noise.heading:
+            heading = wrap(heading + self.rng_sensing.normal(0.0, noise.heading, heading.shape))
         perception = Perception(
-            k=k, t=k * T, T=T, position=state.position, heading=state.heading,
+            k=k, t=k * T, T=T, position=position, heading=heading,
             speed=state.speed, alive=alive, neighbours=graph,
             boundary=None if self.sensor is None else self.sensor.view(state.position, alive),
             task=self.task.info,
@@ -212,6 +228,10 @@ class _Lane:
                                       "weight_matrix, needed by [diagnostics] weight_matrices")
             self.diagnostics.add(self.controller.weight_matrix)
         self.command = command
+
+    def wheel_gains(self) -> np.ndarray:
+        """(n, 2) factors on the right and left wheel speeds for this period ([noise] wheel)."""
+        return 1.0 + self.rng_wheels.normal(0.0, self.world.noise.wheel, (self.n, 2))
 
     def moved(self, inside: list[RobotState]) -> None:
         """Record the states inside period k ([run] frame_period) and move on to period k + 1."""
@@ -287,6 +307,11 @@ class _PerWorld:
         """Each world's share of the mask to its own model."""
         for model, mine in zip(self.models, self._split(present), strict=True):
             model.set_present(mine)
+
+    def set_wheel_gains(self, gains: np.ndarray) -> None:
+        """Each world's share of the wheel factors to its own model."""
+        for model, mine in zip(self.models, self._split(gains), strict=True):
+            model.set_wheel_gains(mine)
 
     def advance(self, command: Command, alive: np.ndarray, T: float, substeps: int,
                 samples: int = 1) -> list[RobotState]:
@@ -446,6 +471,9 @@ class Simulation:
                           for lane in self.lanes]
                 alive = [lane.observation.perception.alive if lane in ran else np.zeros(self.n, bool)
                          for lane in self.lanes]
+                if world.noise.wheel:
+                    self.model.set_wheel_gains(np.concatenate(
+                        [lane.wheel_gains() if lane in ran else np.ones((self.n, 2)) for lane in self.lanes]))
                 command_all = Command(
                     np.concatenate([c.speed for c in moving]),
                     heading=np.concatenate([c.heading for c in moving]) if heading_kind else None,

@@ -152,6 +152,9 @@ def _check_classes(world: World, source: str) -> None:
                 check_resources(world, bool(found.physical))
                 if found.physical:
                     check_step_travel(world)
+                if world.noise.wheel and not callable(getattr(found, "set_wheel_gains", None)):
+                    raise WorldCheckError("noise.wheel", f"robot model {world.robots.model!r} has no wheels "
+                                          "to make noisy (no set_wheel_gains)")
             except WorldCheckError as exc:
                 raise WorldError(source, exc.path, exc.message) from None
     try:

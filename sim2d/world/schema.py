@@ -370,6 +370,18 @@ class TaskSpec(Section):
         return dict(self.model_extra or {})
 
 
+class Noise(Section):
+    """[noise]: measurement and actuation noise, each drawn from the run's seed (all off by default)."""
+
+    position: NonNegativeFinite = Field(0.0, description="standard deviation of Gaussian noise on each "
+                                        "robot's measured position, per axis and period, m")
+    heading: NonNegativeFinite = Field(0.0, description="standard deviation of Gaussian noise on each "
+                                       "robot's measured heading, per period, rad")
+    wheel: NonNegativeFinite = Field(0.0, description="standard deviation of e in the factor 1 + e on "
+                                     "each wheel's speed, drawn per robot, wheel and period (robot models "
+                                     "with wheels)")
+
+
 class Diagnostics(Section):
     """[diagnostics]: optional extra recordings."""
 
@@ -409,6 +421,7 @@ class World(Section):
     controller: ControllerSpec
     task: TaskSpec = TaskSpec()
     diagnostics: Diagnostics = Diagnostics()
+    noise: Noise = Noise()
     event: list[Event] = []
 
     def with_seed(self, seed: int) -> World:
