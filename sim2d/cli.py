@@ -133,6 +133,11 @@ def cmd_run(args: argparse.Namespace) -> int:
           f"{result.wall_time:.2f} s -> {out}")
     for key in build_task(world).headline:
         print(f"  {key} = {result.metrics.get(key)}")
+    violations = result.metrics.get("obstacle_violations")
+    if violations:
+        print(f"sim2d: robots overlapped obstacles or walls by more than 1 cm in {violations} "
+              f"robot-physics-steps (obstacle_violations; min_clearance = "
+              f"{result.metrics['min_clearance']:.3g} m)", file=sys.stderr)
     code = 0
     if result.error:
         print(f"sim2d: run stopped: {result.error} (results so far kept in {out})", file=sys.stderr)

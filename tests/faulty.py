@@ -10,14 +10,18 @@ from sim2d.types import Command, Perception
 
 
 class Straight:
-    """Every robot at the task's speed along heading 0."""
+    """Every robot at the task's speed (or its own of `speeds`) along heading 0."""
+
+    def __init__(self, speeds: list[float] | None = None) -> None:
+        self.speeds = speeds
 
     def reset(self, n: int, rng: np.random.Generator) -> None:
         """Nothing to reset."""
 
     def step(self, perception: Perception) -> Command:
-        """Speed `robots.speed`, heading 0."""
-        return Command(np.full(perception.n, perception.task.speed), heading=np.zeros(perception.n))
+        """Speed `robots.speed` (or `speeds`), heading 0."""
+        speed = np.full(perception.n, perception.task.speed) if self.speeds is None else np.array(self.speeds)
+        return Command(speed, heading=np.zeros(perception.n))
 
 
 class NanAtPeriod:

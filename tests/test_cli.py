@@ -83,3 +83,16 @@ def test_compare_in_chunks_gives_the_same_report_as_one_seed_at_a_time(tmp_path)
         reports.append(json.loads(out.read_text()))
     assert reports[0] == reports[1]
     assert len(reports[0]["a"]["values"]) == 5
+
+
+def test_run_warns_when_ideal_robots_drive_through_an_obstacle(tmp_path, capsys):
+    world = tmp_path / "through.toml"
+    world.write_text('[run]\nduration = 4.0\n[robots]\ncount = 1\nmodel = "ideal_unicycle"\ncomm_range = 1.0\n'
+                     'speed = 0.5\n[robots.deploy]\nposes = [[0, 0, 0]]\n[controller]\nname = "faulty:Straight"\n'
+                     '[[obstacle]]\npolygon = [[1, -0.5], [1.4, -0.5], [1.4, 0.5], [1, 0.5]]\n')
+    code = main(["run", str(world), "--out", str(tmp_path / "o"), "--quiet", "--no-plot",
+                 "--plugin", str(FAULTY)])
+    assert code == 0  # the run is fine; it says what happened
+    err = capsys.readouterr().err
+    assert "robots overlapped obstacles or walls by more than 1 cm in" in err
+    assert "min_clearance = -0.15 m" in err  # its centre went through: minus its radius

@@ -117,7 +117,6 @@ class RangeSensor:
         ch, sh = np.cos(mine)[:, None], np.sin(mine)[:, None]
         dx, dy = ch * self.cos - sh * self.sin, sh * self.cos + ch * self.sin  # (sensing, rays)
         best = np.full((len(sensing), m), np.inf)
-
         flat = best.reshape(-1)
 
         def discs(rows: np.ndarray, centres: np.ndarray, radius: float) -> None:

@@ -42,6 +42,7 @@ from sim2d.sim.deploy import deploy
 from sim2d.sim.network import NetworkModel
 from sim2d.sim.ranging import RangeSensor
 from sim2d.sim.recorder import Recorder, Trajectory
+from sim2d.sim.safety import SafetyFilter
 from sim2d.sim.sensing import BoundarySensor, ObstacleSensor
 from sim2d.sim.space import build_space
 from sim2d.types import (
@@ -150,6 +151,9 @@ class _Lane:
         self.range_sensor = (None if spec is None else
                              RangeSensor(walls, world.robots.radius, spec.rays, spec.fov, spec.max_range,
                                          spec.noise, self.rng_sensing))
+        self.safety = (None if world.safety is None else
+                       SafetyFilter(world.safety.clearance, world.safety.gain, world.safety.robots,
+                                    world.robots.radius))
         self.fails = failure_periods(world)
         self.arrives = arrival_periods(world)
         self.joins = set(self.arrives[world.robots.count:].tolist())
@@ -186,14 +190,14 @@ class _Lane:
         ranges = (None if self.range_sensor is None else
                   self.range_sensor.read(state.position, state.heading, alive, self.arrives <= k))
         self.recorder.state(k, k * T, state, alive, graph, target, ranges)
-        if k == 0 and self.coordinating:
-            self.recorder.coordinate(0, state.heading)
         noise = world.noise
-        position, heading = state.position, state.heading
+        position, heading = state.position, state.heading  # as the robots measure them
         if noise.position:
             position = position + self.rng_sensing.normal(0.0, noise.position, position.shape)
         if noise.heading:
             heading = wrap(heading + self.rng_sensing.normal(0.0, noise.heading, heading.shape))
+        if k == 0 and self.coordinating:  # the laws start from the measured headings
+            self.recorder.coordinate(0, heading)
         perception = Perception(
             k=k, t=k * T, T=T, position=position, heading=heading,
             speed=state.speed, alive=alive, neighbours=graph,
@@ -216,6 +220,8 @@ class _Lane:
         else:
             self.user_commands = True
         check_command(command, self.n, perception.alive, k)
+        if self.safety is not None:
+            command = self.safety.filter(command, perception)
         self.recorder.command(k, command)
         if self.coordinating:
             self.recorder.coordinate(k + 1, self.controller.coordination)

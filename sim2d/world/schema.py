@@ -382,6 +382,16 @@ class Noise(Section):
                                      "with wheels)")
 
 
+class Safety(Section):
+    """[safety]: the safety layer between the controller and the robots (docs/algorithms.md, "Safety")."""
+
+    clearance: Range = Field(0.05, description="surface distance to keep from obstacles, walls and "
+                             "neighbours, m")
+    gain: Finite = Field(0.5, gt=0.0, le=1.0, description="gamma: the share of the remaining margin a "
+                         "robot may close in one period")
+    robots: Bool = Field(True, description="keep the clearance from neighbours too (by message)")
+
+
 class Diagnostics(Section):
     """[diagnostics]: optional extra recordings."""
 
@@ -422,6 +432,7 @@ class World(Section):
     task: TaskSpec = TaskSpec()
     diagnostics: Diagnostics = Diagnostics()
     noise: Noise = Noise()
+    safety: Safety | None = None
     event: list[Event] = []
 
     def with_seed(self, seed: int) -> World:

@@ -1,0 +1,118 @@
+"""The safety layer (`[safety]`): a command changed as little as possible so that robots keep a clearance.
+
+Between the controller and the robot model, each robot's commanded motion
+for the coming period, the displacement d^ = T v (cos theta, sin theta), is
+replaced by the nearest displacement d that satisfies a discrete-time
+control-barrier condition for everything the robot perceives near it
+(`safe_displacement`). For a surface point o at surface distance s beyond
+the clearance c (s = |p - o| - r - c for an obstacle or a wall, the obstacle
+detector's nearest point of each; |p_i - p_j| - 2r - c for a neighbour j,
+whose position robot i has by message), with the unit normal n pointing
+from o to the robot:
+
+    n . d >= -gamma s          (a neighbour: -gamma s / 2, each robot taking half)
+
+so that the margin shrinks by at most the fraction gamma per period and
+never turns negative along the straight displacement's first-order change
+(the linearised discrete-time barrier of Agrawal & Sreenath 2017, applied
+to the single-integrator displacement as in the safety barrier certificates
+of Wang, Ames & Egerstedt 2017). The nearest d solves a small quadratic
+program per robot, min |d - d^|^2 over those half-planes, solved by
+Hildreth's dual coordinate ascent (exact at convergence; all robots at
+once). The new command heads along d at |d| / T; the speed is further cut
+so that moving along the robot's current heading, which a unicycle keeps
+while it turns, satisfies the same conditions.
+
+Each robot uses only its own position and heading, its obstacle detector's
+view and its neighbours' positions: the layer is as local as the laws.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sim2d.types import Command, Perception
+
+SWEEPS = 50  # Hildreth sweeps over the constraints
+
+
+def safe_displacement(wanted: np.ndarray, normal: np.ndarray, bound: np.ndarray, active: np.ndarray
+                      ) -> np.ndarray:
+    """The d nearest `wanted` (n, 2) with normal[:, k] . d >= bound[:, k] for every active k
+    ((n, K, 2), (n, K), (n, K)); the normals are unit vectors."""
+    d = wanted.copy()
+    lam = np.zeros(bound.shape)
+    for _ in range(SWEEPS):
+        for k in range(bound.shape[1]):
+            a = normal[:, k]
+            step = np.where(active[:, k], bound[:, k] - np.einsum("ij,ij->i", a, d), 0.0)
+            new = np.maximum(lam[:, k] + step, 0.0)
+            d += (new - lam[:, k])[:, None] * a
+            lam[:, k] = new
+    return d
+
+
+class SafetyFilter:
+    """The world's `[safety]` layer for a team of robots of `radius`."""
+
+    def __init__(self, clearance: float, gain: float, robots: bool, radius: float) -> None:
+        self.clearance, self.gain, self.robots, self.radius = clearance, gain, robots, radius
+
+    def constraints(self, p: Perception) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per robot, the (normal, bound, active) of each obstacle, wall and neighbour it perceives."""
+        n, r, c, g = p.n, self.radius, self.clearance, self.gain
+        parts = []
+        if p.obstacles is not None and p.obstacles.keys:
+            gap = p.position[:, None, :] - p.obstacles.point  # (n, shapes, 2)
+            dist = np.hypot(gap[..., 0], gap[..., 1])
+            seen = ~np.isnan(p.obstacles.distance) & (dist > 0)
+            normal = np.divide(gap, dist[..., None], out=np.zeros_like(gap), where=seen[..., None])
+            parts.append((normal, np.where(seen, -g * (p.obstacles.distance - r - c), 0.0), seen))
+        if self.robots:
+            graph = p.neighbours
+            degree = np.diff(graph.indptr)
+            width = int(degree.max(initial=0))
+            if width:
+                rows = np.repeat(np.arange(n), degree)
+                slot = np.arange(len(rows)) - np.repeat(graph.indptr[:-1], degree)
+                cols = np.zeros((n, width), dtype=np.intp)
+                active = np.zeros((n, width), dtype=bool)
+                cols[rows, slot], active[rows, slot] = graph.indices, True
+                gap = p.position[:, None, :] - p.position[cols]
+                dist = np.hypot(gap[..., 0], gap[..., 1])
+                active &= dist > 0
+                normal = np.divide(gap, dist[..., None], out=np.zeros_like(gap), where=active[..., None])
+                parts.append((normal, np.where(active, -0.5 * g * (dist - 2 * r - c), 0.0), active))
+        if not parts:
+            return np.zeros((n, 0, 2)), np.zeros((n, 0)), np.zeros((n, 0), dtype=bool)
+        return tuple(np.concatenate(x, axis=1) for x in zip(*parts, strict=True))
+
+    def filter(self, command: Command, p: Perception) -> Command:
+        """The command each alive robot may execute safely (dead robots' rows unchanged)."""
+        normal, bound, active = self.constraints(p)
+        active &= p.alive[:, None]
+        if not active.any():
+            return command
+        T = p.T
+        if command.heading is not None:
+            direction = command.heading
+        else:  # a turn-rate command moves along the mid-period heading
+            direction = p.heading + 0.5 * T * command.turn_rate
+        wanted = (T * command.speed)[:, None] * np.column_stack([np.cos(direction), np.sin(direction)])
+        d = safe_displacement(wanted, normal, bound, active)
+        length = np.hypot(d[:, 0], d[:, 1])
+        changed = ~np.all(np.isclose(d, wanted, rtol=0.0, atol=1e-12), axis=1) & p.alive
+        speed = np.where(changed, length / T, command.speed)
+        heading = command.heading
+        if heading is not None:
+            moving = changed & (length > 1e-12)
+            heading = np.where(moving, np.arctan2(d[:, 1], d[:, 0]), heading)
+        # while it turns a unicycle moves along its current heading: keep that motion safe too
+        along = np.column_stack([np.cos(p.heading), np.sin(p.heading)])
+        rate = np.einsum("ikj,ij->ik", normal, along) * T  # n . (T e) per unit speed
+        closing = active & (rate < 0)
+        cap = np.where(closing, bound / np.where(closing, rate, -1.0), np.inf).min(axis=1)
+        speed = np.where(p.alive & (speed > 0), np.minimum(speed, np.maximum(cap, 0.0)), speed)
+        if command.heading is not None:
+            return Command(speed, heading=heading)
+        return Command(speed, turn_rate=command.turn_rate)

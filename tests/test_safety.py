@@ -1,0 +1,94 @@
+"""The safety layer: the nearest safe command, robots that keep their clearance, and locality."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+from scipy.sparse import csr_array
+
+from sim2d.sim.safety import SafetyFilter, safe_displacement
+from sim2d.sim.simulation import simulate
+from sim2d.types import Command, Perception
+from tests.conftest import SMALL, make_world
+
+R, CLEARANCE = 0.15, 0.05
+
+
+def test_the_nearest_safe_displacement_is_the_projection():
+    wanted = np.array([[1.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    normal = np.array([[[-1.0, 0.0], [0.0, -1.0]], [[-1.0, 0.0], [0.0, -1.0]], [[-1.0, 0.0], [0.0, -1.0]]])
+    bound = np.array([[-2.0, -2.0], [-0.25, -2.0], [-0.25, -0.5]])
+    active = np.ones((3, 2), dtype=bool)
+    d = safe_displacement(wanted, normal, bound, active)
+    assert np.array_equal(d[0], wanted[0])  # already safe: unchanged, exactly
+    assert np.allclose(d[1], [0.25, 0.0])  # one wall ahead: up to it
+    assert np.allclose(d[2], [0.25, 0.5])  # a corner: both faces
+    inactive = safe_displacement(wanted, normal, bound, np.zeros((3, 2), dtype=bool))
+    assert np.array_equal(inactive, wanted)
+
+
+def _doc(poses, headings_toward=None, safety=True, model="ideal_unicycle", **sections):
+    doc = copy.deepcopy(SMALL)
+    doc.update(sections)
+    doc["robots"].update(model=model, speed=0.5, v_max=0.8, count=len(poses), comm_range=3.0)
+    doc["robots"]["deploy"] = {"poses": poses}
+    doc["controller"] = {"name": "faulty:Straight"}
+    doc["run"] = {"duration": 12.0, "control_period": 1.0}
+    if safety:
+        doc["safety"] = {"clearance": CLEARANCE}
+    return doc
+
+
+BOX = {"obstacle": [{"polygon": [[2, -0.5], [2.4, -0.5], [2.4, 0.5], [2, 0.5]]}]}
+
+
+@pytest.mark.parametrize("model", ["ideal_unicycle", "diff_drive"])
+def test_a_robot_driving_at_an_obstacle_stops_at_its_clearance(model):
+    unsafe = simulate(make_world(_doc([[0, 0.1, 0]], safety=False, model=model, **BOX)))
+    safe = simulate(make_world(_doc([[0, 0.1, 0]], model=model, **BOX)))
+    assert unsafe.metrics["min_clearance"] < 0  # through it, or against it
+    assert CLEARANCE - 1e-9 <= safe.metrics["min_clearance"] < CLEARANCE + 0.01  # stops just short
+    assert safe.metrics["obstacle_violations"] == 0
+
+
+def test_a_robot_driving_at_a_neighbour_keeps_its_clearance():
+    # robot 0 drives at robot 1, which stands still: robot 0 alone keeps the pair apart
+    doc = _doc([[0, 0, 0], [1.0, 0.0, 0]])
+    doc["controller"] = {"name": "faulty:Straight", "speeds": [0.5, 0.0]}
+    safe = simulate(make_world(doc))
+    assert safe.metrics["min_separation"] >= CLEARANCE - 1e-9
+    del doc["safety"]
+    assert simulate(make_world(doc)).metrics["min_separation"] < 0
+
+
+def test_the_layer_leaves_safe_commands_alone():
+    doc = _doc([[0, 0, 0], [0, 2.0, 0]])  # side by side, 2 m apart, driving the same way
+    safe, free = simulate(make_world(doc)), simulate(make_world(_doc([[0, 0, 0], [0, 2.0, 0]], safety=False)))
+    assert np.array_equal(safe.trajectory.position, free.trajectory.position)
+
+
+def test_a_robots_safe_command_depends_only_on_what_it_perceives():
+    rng = np.random.default_rng(0)
+    n = 12
+    position = rng.uniform(0, 4, (n, 2))
+    heading = rng.uniform(-np.pi, np.pi, n)
+    close = np.hypot(*(position[:, None] - position[None]).transpose(2, 0, 1)) < 1.2
+    np.fill_diagonal(close, False)
+    graph = csr_array(close.astype(float))
+
+    def perceive(pos):
+        return Perception(k=0, t=0.0, T=1.0, position=pos, heading=heading, speed=np.zeros(n),
+                          alive=np.ones(n, bool), neighbours=graph)
+
+    layer = SafetyFilter(CLEARANCE, 0.5, True, R)
+    command = Command(np.full(n, 0.6), heading=heading + 0.3)
+    before = layer.filter(command, perceive(position))
+    for j in range(n):  # move robot j; only j and its neighbours may change
+        moved = position.copy()
+        moved[j] += 0.3
+        after = layer.filter(command, perceive(moved))
+        differ = (after.speed != before.speed) | (after.heading != before.heading)
+        reach = close[j] | (np.arange(n) == j)
+        assert not (differ & ~reach).any(), j
