@@ -93,27 +93,36 @@ def _boxes(draw_box):
 BOX = st.tuples(st.floats(0.0, 1.8), st.floats(0.0, 1.8), st.floats(0.05, 0.6), st.floats(0.05, 0.6))
 
 
-@settings(max_examples=60, deadline=None)
-@given(boxes=_boxes(BOX), seed=st.integers(0, 2**32 - 1), solid=st.booleans())
-def test_random_deployment_never_overlaps_an_obstacle_or_leaves_the_arena(boxes, seed, solid):
+@settings(max_examples=200, deadline=None)
+@given(boxes=_boxes(BOX), seed=st.integers(0, 2**32 - 1), solid=st.booleans(),
+       join=st.tuples(st.floats(-0.1, 1.8), st.floats(-0.1, 2.1)))
+def test_random_deployment_and_joins_never_overlap_an_obstacle_or_leave_the_arena(boxes, seed, solid, join):
     polygons = [[[x, y], [x + w, y], [x + w, y + h], [x, y + h]] for x, y, w, h in boxes]
     doc = _doc(obstacle=[{"polygon": p} for p in polygons],
                arena={"min": [-0.2, -0.2], "max": [1.9, 2.2], "solid": solid})
     doc["robots"]["count"] = 4
     doc["robots"]["deploy"]["connected"] = False
-    world = make_world(doc)
+    doc["event"] = [{"at": 1.0, "join": [[*join, 0.0]]}]
+    r = 0.15
+    margin = r + (WALL_RADIUS if solid else 0.0)
+    join_clear = (all(shapely.Polygon(p).distance(shapely.Point(join)) >= r for p in polygons)
+                  and -0.2 + margin <= join[0] <= 1.9 - margin and -0.2 + margin <= join[1] <= 2.2 - margin)
+    try:
+        world = make_world(doc)
+    except WorldError as exc:  # a join that breaks the rule is refused, naming its key
+        assert exc.path == "event[0].join[0]" and not join_clear
+        return
+    assert join_clear
     try:
         poses = deploy(world, np.random.default_rng(seed))
     except WorldCheckError as exc:  # a layout with no room is an error, never a bad placement
         assert exc.path == "robots.deploy.region"
         return
-    r = world.robots.radius
     points = shapely.points(poses[:, :2])
     for p in polygons:
         assert (shapely.distance(shapely.Polygon(p), points) >= r).all()
-    margin = r + (WALL_RADIUS if solid else 0.0)
-    assert (poses[:, 0] >= -0.2 + r).all() and (poses[:, 0] <= 1.9 - margin).all()
-    assert (poses[:, 1] >= -0.2 + r).all() and (poses[:, 1] <= 2.2 - margin).all()
+    assert (poses[:, 0] >= -0.2 + margin).all() and (poses[:, 0] <= 1.9 - margin).all()
+    assert (poses[:, 1] >= -0.2 + margin).all() and (poses[:, 1] <= 2.2 - margin).all()
     gaps = np.hypot(*(poses[:, None, :2] - poses[None, :, :2]).transpose(2, 0, 1))
     assert (gaps[~np.eye(4, dtype=bool)] >= 2 * r).all()
 
