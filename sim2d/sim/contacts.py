@@ -18,8 +18,9 @@ comes nearest an obstacle where the segment does). The metrics:
   solid wall (m; < 0: overlap; None in a world without either); a robot
   outside the physics whose centre enters an obstacle reads -radius or less;
 - `obstacle_violations`: robot-physics-steps overlapping an obstacle or a
-  wall by more than VIOLATION_DEPTH (robots outside the physics: counted at
-  the physics steps of `run.physics_dt` along their straight paths).
+  wall by more than VIOLATION_DEPTH (a robot pressed into two at once counts
+  twice; robots outside the physics: counted at the physics steps of
+  `run.physics_dt` along their straight paths).
 
 Robots in the physics are measured at their contacts and at their
 recorded positions (their paths between samples are not straight, so
