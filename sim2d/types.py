@@ -93,7 +93,6 @@ class BoundaryView:
     side: np.ndarray  # (n,) +1 robot left of the direction of travel, -1 right, 0 none
 
 
-@dataclass(frozen=True)
 class ObstacleView:
     """What each robot's obstacle detector reports this period (sensing range R_s).
 
@@ -101,11 +100,29 @@ class ObstacleView:
     `corridor`): `point[i, s]` is the nearest point of its surface to robot
     i and `distance[i, s]` how far that is from the robot's centre (0 inside
     an obstacle); NaN when the shape is farther than R_s (or robot i is dead).
+    The detections are made when first read (`detect()` returns both), so a
+    law that never looks costs nothing.
     """
 
-    keys: tuple[str, ...]
-    point: np.ndarray  # (n, shapes, 2)
-    distance: np.ndarray  # (n, shapes)
+    def __init__(self, keys: tuple[str, ...], detect: Callable[[], tuple[np.ndarray, np.ndarray]]) -> None:
+        self.keys = keys
+        self._detect = detect
+        self._found: tuple[np.ndarray, np.ndarray] | None = None
+
+    def _detections(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._found is None:
+            self._found = self._detect()
+        return self._found
+
+    @property
+    def point(self) -> np.ndarray:
+        """(n, shapes, 2) nearest surface points (NaN beyond R_s)."""
+        return self._detections()[0]
+
+    @property
+    def distance(self) -> np.ndarray:
+        """(n, shapes) their distances from the robots' centres (NaN beyond R_s)."""
+        return self._detections()[1]
 
     def nearest(self) -> tuple[np.ndarray, np.ndarray]:
         """Each robot's nearest detected surface point (n, 2) and its distance (n,) (NaN if none)."""

@@ -55,8 +55,12 @@ class ObstacleSensor:
         self.sensing_range = sensing_range
 
     def view(self, position: np.ndarray, alive: np.ndarray) -> ObstacleView:
-        """The detections of this period; shapes farther than R_s (and every shape, for the dead)
-        are NaN."""
+        """The detections of this period, made when first read; shapes farther than R_s (and every
+        shape, for the dead) are NaN."""
+        return ObstacleView(self.keys, lambda: self._detect(position.copy(), alive.copy()))
+
+    def _detect(self, position: np.ndarray, alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(point, distance) of every robot and shape."""
         n, m = len(position), len(self.shapes)
         point = np.full((n, m, 2), np.nan)
         distance = np.full((n, m), np.nan)
@@ -72,4 +76,4 @@ class ObstacleSensor:
             on_surface = nearest + toward * np.minimum(thickness, centre)[:, None]
             point[seen, s] = on_surface[seen]
             distance[seen, s] = surface[seen]
-        return ObstacleView(self.keys, point, distance)
+        return point, distance
