@@ -35,7 +35,7 @@ import shapely
 
 from sim2d.measure.separation import sampled_separation, swept_separation
 from sim2d.types import Trajectory
-from sim2d.world.geometry import WALL_RADIUS, Walls
+from sim2d.world.geometry import Walls
 
 VIOLATION_DEPTH = 0.01
 """Overlap with an obstacle or a wall (m) counted as a violation: a drive pushing into a wall at the
@@ -79,11 +79,7 @@ class Clearance:
     """Surface distances of robot discs to a world's obstacles and solid walls."""
 
     def __init__(self, walls: Walls, radius: float) -> None:
-        self.shapes = [(shapely.Polygon(p), 0.0) for p in walls.polygons]
-        if len(walls.segments):
-            self.shapes.append((shapely.MultiLineString(list(walls.segments)), WALL_RADIUS))
-        for geom, _ in self.shapes:
-            shapely.prepare(geom)
+        self.shapes = [(geom, thickness) for _, geom, thickness in walls.shapes()]
         self.radius = radius
 
     def of(self, geometry: np.ndarray) -> np.ndarray:

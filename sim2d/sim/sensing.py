@@ -7,7 +7,7 @@ import numpy as np
 import shapely
 
 from sim2d.types import BoundaryView, ObstacleView
-from sim2d.world.geometry import WALL_RADIUS, Polyline, Walls
+from sim2d.world.geometry import Polyline, Walls
 
 
 class BoundarySensor:
@@ -46,12 +46,9 @@ class ObstacleSensor:
     """
 
     def __init__(self, walls: Walls, sensing_range: float) -> None:
-        shapes = [(f"obstacle[{i}]", shapely.Polygon(p), 0.0) for i, p in enumerate(walls.polygons)]
-        shapes += [(key, shapely.MultiLineString(list(segs)), WALL_RADIUS) for key, segs in walls.groups()]
+        shapes = walls.shapes()
         self.keys = tuple(key for key, _, _ in shapes)
         self.shapes = [(geom, thickness) for _, geom, thickness in shapes]
-        for geom, _ in self.shapes:
-            shapely.prepare(geom)
         self.sensing_range = sensing_range
 
     def view(self, position: np.ndarray, alive: np.ndarray) -> ObstacleView:

@@ -69,6 +69,16 @@ class Walls:
         keys = np.array(self.keys, dtype=object)
         return [(key, self.segments[keys == key]) for key in dict.fromkeys(self.keys)]
 
+    def shapes(self) -> list[tuple[str, shapely.Geometry, float]]:
+        """(key, prepared geometry, half-thickness) of each obstacle (`obstacle[i]`, a polygon, 0)
+        and then each wall (its key, its segments, WALL_RADIUS): the solid geometry as the
+        detectors, the placement rule and the contact measures see it."""
+        shapes = [(f"obstacle[{i}]", shapely.Polygon(p), 0.0) for i, p in enumerate(self.polygons)]
+        shapes += [(key, shapely.MultiLineString(list(segs)), WALL_RADIUS) for key, segs in self.groups()]
+        for _, geom, _ in shapes:
+            shapely.prepare(geom)
+        return shapes
+
 
 def corridor_walls(axis: tuple[tuple[float, float], tuple[float, float]], width: float
                    ) -> np.ndarray:

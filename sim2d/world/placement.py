@@ -31,7 +31,7 @@ class Placement:
     def __init__(self, world: World) -> None:
         self.world = world
         self.radius = world.robots.radius
-        self.obstacles = [shapely.Polygon(o.polygon) for o in world.obstacle]
+        self.shapes = world_walls(world).shapes()  # obstacles first, then walls
         arena = world.arena
         self.arena = None
         if arena is not None:
@@ -39,9 +39,6 @@ class Placement:
             self.arena = (x0 + self.radius, y0 + self.radius, x1 - self.radius, y1 - self.radius)
         self.boundaries = [(i, Polyline(b.points), 1 if b.side == "left" else -1)
                            for i, b in enumerate(world.boundary) if b.solid]  # (index, line, team side)
-        self.walls = [(key, shapely.MultiLineString(list(segs))) for key, segs in world_walls(world).groups()]
-        for geom in self.obstacles + [g for _, g in self.walls]:
-            shapely.prepare(geom)
 
     def faults(self, xy: np.ndarray) -> np.ndarray:
         """Per position (m, 2), CLEAR or the first rule the robot's disc there breaks."""
@@ -57,10 +54,8 @@ class Placement:
             mark(~((xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)),
                  OUTSIDE_ARENA)
         points = shapely.points(xy) if len(xy) else np.empty(0, dtype=object)
-        for poly in self.obstacles:
-            mark(shapely.distance(poly, points) < r, OBSTACLE)
-        for _, lines in self.walls:
-            mark(shapely.distance(lines, points) < r + WALL_RADIUS, WALL)
+        for _, geom, thickness in self.shapes:
+            mark(shapely.distance(geom, points) < r + thickness, WALL if thickness else OBSTACLE)
         for _, line, team_side in self.boundaries:
             mark(_behind(line, team_side, xy), BEHIND_BOUNDARY)
         if self.world.corridor is not None:
@@ -74,11 +69,10 @@ class Placement:
     def describe(self, x: float, y: float, rule: int) -> str:
         """What a robot at (x, y) breaks, naming the world key of the obstacle or wall."""
         point, r = shapely.Point(x, y), self.radius
-        if rule == OBSTACLE:
-            i = next(i for i, p in enumerate(self.obstacles) if p.distance(point) < r)
-            return f"its disc (radius {r} m) overlaps obstacle[{i}]"
-        if rule == WALL:
-            key = next(k for k, g in self.walls if g.distance(point) < r + WALL_RADIUS)
+        if rule in (OBSTACLE, WALL):  # the first shape it overlaps, as `faults` found it
+            key = next(k for k, g, t in self.shapes if g.distance(point) < r + t)
+            if rule == OBSTACLE:
+                return f"its disc (radius {r} m) overlaps {key}"
             return f"its disc (radius {r} m) overlaps the wall of {key} (half-thickness {WALL_RADIUS} m)"
         if rule == BEHIND_BOUNDARY:
             i, _, side = next(b for b in self.boundaries if _behind(b[1], b[2], np.array([[x, y]]))[0])
