@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from sim2d.controllers.lines import nearest_on_each_side
-from sim2d.controllers.weights import SCHEMES
+from sim2d.controllers.weights import SCHEMES, mix
 from sim2d.types import Command, Perception
 
 
@@ -16,14 +16,16 @@ def _toward(position: np.ndarray, target: np.ndarray, T: float) -> Command:
     return Command(speed=speed, heading=np.arctan2(step[:, 1], step[:, 0]))
 
 
-def between_ends(q: np.ndarray, neighbours, low: float, high: float, gain: float) -> np.ndarray:
+def between_ends(q: np.ndarray, sent: np.ndarray, neighbours, low: float, high: float,
+                 gain: float) -> np.ndarray:
     """Q = q + g ((q_l + q_r) / 2 - q), with the ends `low`, `high` as virtual neighbours.
 
-    q_l = low if q <= low, else the nearest neighbour below (or `low`, whichever
+    `q` holds each robot's own value, `sent` the values its neighbours
+    receive. q_l = low if q <= low, else the nearest neighbour below (or `low`, whichever
     is nearer); q_r likewise with `high` (docs/algorithms.md, "Barrier"). g = 0.5 keeps the
     order of the robots; g = 1 (jump to the midpoint) swaps it.
     """
-    left, right = nearest_on_each_side(neighbours.indptr, q, q[neighbours.indices])
+    left, right = nearest_on_each_side(neighbours.indptr, q, sent[neighbours.indices])
     q_l = np.where(q <= low, low, np.fmax(left, low))
     q_r = np.where(q >= high, high, np.fmin(right, high))
     return q + gain * ((q_l + q_r) / 2 - q)
@@ -72,7 +74,8 @@ class Barrier:
         u_perp = np.array([-u[1], u[0]])
         rel = p.position - l1
         q, r = rel @ u, rel @ u_perp
-        big_q = between_ends(q, p.neighbours, 0.0, span, self.gain)
+        sent = q if p.messages is None else (p.sent_position - l1) @ u
+        big_q = between_ends(q, sent, p.neighbours, 0.0, span, self.gain)
         target = l1 + big_q[:, None] * u + ((1 - self.gain) * r)[:, None] * u_perp
         return _toward(p.position, target, p.T)
 
@@ -115,9 +118,10 @@ class CorridorSweep:
         if p.task.corridor_axis is None or "sweep_speed" not in p.task.params:
             raise ValueError("the corridor controller needs a [corridor] and [task] sweep_speed")
         m, normal, d2, d1 = p.task.corridor_frame()
-        q = p.position @ normal
-        across = between_ends(q, p.neighbours, d2, d1, self.gain)
+        q, a = p.position @ normal, p.position @ m
+        sent_q, sent_a = (q, a) if p.messages is None else (p.sent_position @ normal, p.sent_position @ m)
+        across = between_ends(q, sent_q, p.neighbours, d2, d1, self.gain)
         w = self.scheme.weights(p.neighbours)
-        along = w @ np.append(p.position @ m, 0.0) + float(p.task.params["sweep_speed"]) * p.T
+        along = mix(w, a, sent_a) + float(p.task.params["sweep_speed"]) * p.T
         target = across[:, None] * normal + along[:, None] * m
         return _toward(p.position, target, p.T)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim2d.controllers.weights import SCHEMES, square
+from sim2d.controllers.weights import SCHEMES, mix, square
 from sim2d.types import Command, Perception
 
 RULES = ("jadbabaie", "vicsek")
@@ -62,12 +62,14 @@ class Consensus:
     def step(self, perception: Perception) -> Command:
         """One averaging update phi(k+1) = W(k) phi(k) (or its vector form)."""
         phi = perception.heading.copy() if self.coordination is None else self.coordination
-        # the scheme's (n, n + 1) matrix has an empty virtual column: pad with a zero, no copy of W
+        sent = perception.sent_coordination(phi)
         w = self.scheme.weights(perception.neighbours)
         if self.rule == "jadbabaie":
-            phi = w @ np.append(phi, 0.0)
+            phi = mix(w, phi, sent)
         else:
-            phi = np.arctan2(w @ np.append(np.sin(phi), 0.0), w @ np.append(np.cos(phi), 0.0))
+            sin, cos = np.sin(phi), np.cos(phi)
+            sent_sin, sent_cos = (sin, cos) if sent is phi else (np.sin(sent), np.cos(sent))
+            phi = np.arctan2(mix(w, sin, sent_sin), mix(w, cos, sent_cos))
         self.coordination = phi
         self._weights = w
         return Command(speed=np.full(perception.n, perception.task.speed), heading=phi.copy())

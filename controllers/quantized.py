@@ -38,8 +38,11 @@ def _angle_level(angle: np.ndarray, steps: int, bias: str) -> np.ndarray:
 
 
 def quantized_update(levels: np.ndarray, adjacency, steps: int, rule: str = "floor",
-                     bias: str = "floor", mean: str = "raw") -> np.ndarray:
+                     bias: str = "floor", mean: str = "raw", sent: np.ndarray | None = None
+                     ) -> np.ndarray:
     """One synchronous update of every robot's level; `levels` is (..., n) integers.
+
+    `sent` holds the levels the neighbours receive (default: `levels`).
 
     - `rule = "floor"` (Savkin 2008): m_i <- floor of the mean of m_i and its
       neighbours' levels (raw: integer division of the sum; vector: the
@@ -54,6 +57,7 @@ def quantized_update(levels: np.ndarray, adjacency, steps: int, rule: str = "flo
     A leading batch axis lets a test run every start state at once.
     """
     m = np.asarray(levels, dtype=np.int64)
+    heard = m if sent is None else np.asarray(sent, dtype=np.int64)
     rows, cols, summing = _edges(adjacency)
     degree = np.asarray(summing.sum(axis=0)).ravel()
     q = 2 * np.pi / steps
@@ -62,22 +66,22 @@ def quantized_update(levels: np.ndarray, adjacency, steps: int, rule: str = "flo
         return values[..., cols] @ summing
 
     if mean == "raw":
-        floor_rule = (m + neighbour_sum(m)) // (1 + degree)
+        floor_rule = (m + neighbour_sum(heard)) // (1 + degree)
     else:
-        s = np.sin(m * q) + neighbour_sum(np.sin(m * q))
-        c = np.cos(m * q) + neighbour_sum(np.cos(m * q))
+        s = np.sin(m * q) + neighbour_sum(np.sin(heard * q))
+        c = np.cos(m * q) + neighbour_sum(np.cos(heard * q))
         floor_rule = _angle_level(np.arctan2(s, c), steps, "floor")
     if rule == "floor":
         return floor_rule
     if mean == "raw":
-        sums = neighbour_sum(m)
+        sums = neighbour_sum(heard)
         d = degree * m - sums
         safe = np.maximum(degree, 1)
         towards = sums // safe if bias == "floor" else -((-sums) // safe)
     else:
         half = steps // 2
-        d = ((m[..., rows] - m[..., cols] + half) % steps - half) @ summing
-        angle = np.arctan2(neighbour_sum(np.sin(m * q)), neighbour_sum(np.cos(m * q)))
+        d = ((m[..., rows] - heard[..., cols] + half) % steps - half) @ summing
+        angle = np.arctan2(neighbour_sum(np.sin(heard * q)), neighbour_sum(np.cos(heard * q)))
         towards = _angle_level(angle, steps, bias)
     keep = (degree == 0) | (d == 0)
     near = ~keep & (np.abs(d) <= degree)
@@ -135,7 +139,9 @@ class QuantizedHeading:
         q = 2 * np.pi / steps
         if self.levels is None:
             self.levels = np.round(np.mod(perception.heading, 2 * np.pi) / q).astype(np.int64) % steps
+        sent = perception.sent_coordination(self.levels * q)  # the neighbours' levels, as angles
+        heard = np.round(np.mod(sent, 2 * np.pi) / q).astype(np.int64) % steps
         self.levels = quantized_update(self.levels, perception.neighbours, steps, self.rule,
-                                       self.bias, self.mean)
+                                       self.bias, self.mean, heard)
         self.coordination = self.levels * q
         return Command(np.full(perception.n, perception.task.speed), heading=self.coordination.copy())

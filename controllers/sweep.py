@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from sim2d.controllers.lines import nearest_on_each_side, spacing_target
-from sim2d.controllers.weights import SCHEMES, VirtualMember
+from sim2d.controllers.weights import SCHEMES, VirtualMember, mix
 from sim2d.types import Command, Perception
 
 BOUNDARY_RULES = ("corrected", "as_written")
@@ -93,17 +93,19 @@ class Sweep:
         phi0 = np.where(det, view.direction, 0.0)
         phi0 = phi + np.angle(np.exp(1j * (phi0 - phi)))  # within pi of the robot's own
         t = np.column_stack([np.cos(phi0), np.sin(phi0)])
-        virtual = VirtualMember(det, f, np.column_stack([-t[:, 1], t[:, 0]]), p.position)
+        sent = p.sent_position
+        virtual = VirtualMember(det, f, np.column_stack([-t[:, 1], t[:, 0]]), p.position, sent)
         w = self.scheme.weights(p.neighbours, virtual)
         m = self.scheme.track_weights(p.neighbours, virtual) if self.scheme.track_differs else w
         boundary_col = np.zeros(n + 1)
         boundary_col[n] = 1.0
         w_b = w @ boundary_col
-        theta = w @ np.append(phi, 0.0) + w_b * phi0
+        theta = mix(w, phi, p.sent_coordination(phi)) + w_b * phi0
         cos, sin = np.cos(theta), np.sin(theta)
         x, y = p.position[:, 0], p.position[:, 1]
+        sx, sy = (x, y) if sent is p.position else (sent[:, 0], sent[:, 1])
         m_b = m @ boundary_col
-        c_big = (cos * (m @ np.append(x, 0.0)) + sin * (m @ np.append(y, 0.0))
+        c_big = (cos * mix(m, x, sx) + sin * mix(m, y, sy)
                  + m_b * (f[:, 0] * cos + f[:, 1] * sin))
         c_own = x * cos + y * sin
         q_own = x * sin - y * cos
@@ -111,7 +113,7 @@ class Sweep:
         rows = np.repeat(np.arange(n), np.diff(graph.indptr))
         cols = graph.indices
         sigma = 1.0 if p.task.boundary_side != "left" else -1.0
-        q_nb = sigma * (x[cols] * sin[rows] - y[cols] * cos[rows])
+        q_nb = sigma * (sx[cols] * sin[rows] - sy[cols] * cos[rows])
         own = sigma * q_own
         left, right = nearest_on_each_side(graph.indptr, own, q_nb)
         # the boundary as an end neighbour, at b on the line p . e_T = C through B's direction

@@ -42,19 +42,33 @@ class VirtualMember:
     """The boundary B as the report's virtual neighbour "0" of the robots that detect it.
 
     Robot i sees B at `point[i]` with unit normal `normal[i]`; `position` holds
-    the members' positions (its own, and its neighbours' from their
-    messages), so i can tell how far each member is from B as it sees B.
+    each robot's own position and `sent` the positions its neighbours receive
+    (`Perception.sent_position`), so i can tell how far each member is from B
+    as it sees B.
     """
 
     present: np.ndarray  # (n,) bool
     point: np.ndarray  # (n, 2)
     normal: np.ndarray  # (n, 2)
     position: np.ndarray  # (n, 2)
+    sent: np.ndarray  # (n, 2)
 
     def distance(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         """Distance of member cols[k] from B as robot rows[k] sees it (the line through f, normal nu)."""
-        rel = self.position[cols] - self.point[rows]
+        member = np.where((rows == cols)[:, None], self.position[cols], self.sent[cols])
+        rel = member - self.point[rows]
         return np.abs((rel * self.normal[rows]).sum(axis=1))
+
+
+def mix(weights: csr_array, own: np.ndarray, sent: np.ndarray) -> np.ndarray:
+    """sum_j W_ij x_j over a scheme's (n, n + 1) matrix, x_i = own[i] and x_j = sent[j] for the neighbours.
+
+    The virtual column multiplies zero (a law adds its virtual member itself).
+    """
+    total = weights @ np.append(sent, 0.0)
+    if sent is own:
+        return total
+    return total + weights.diagonal() * (own - sent)
 
 
 def members(adjacency: csr_array, virtual: VirtualMember | None = None

@@ -170,6 +170,20 @@ class TaskInfo:
 
 
 @dataclass(frozen=True)
+class Messages:
+    """What each robot's neighbours receive from it this period ([network] delay and bits).
+
+    Row j is robot j's broadcast as it arrives: its measured position and, for
+    a controller with coordination variables, its coordination variable, as j
+    sent them `delay` periods ago (or when it joined, if later), rounded to
+    the grid of `bits` (docs/algorithms.md, "Limited communication").
+    """
+
+    position: np.ndarray
+    coordination: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
 class Perception:
     """Everything a controller may use in one control period.
 
@@ -180,7 +194,10 @@ class Perception:
     with a `[[boundary]]`), `obstacles` the obstacle detector's (worlds with
     obstacles or solid walls), `ranges` the range sensor's distances along
     each robot's rays (with `[robots.range_sensor]`; NaN rows for the dead);
-    docs/architecture.md, "What each range governs".
+    docs/architecture.md, "What each range governs". `messages` is what the
+    neighbours' messages carry when the channel is not exact; None means
+    every message is its sender's current value (read them with
+    `sent_position` and `sent_coordination`).
     """
 
     k: int
@@ -195,11 +212,23 @@ class Perception:
     task: TaskInfo = field(default_factory=TaskInfo)
     obstacles: ObstacleView | None = None
     ranges: np.ndarray | None = None  # (n, rays) m, with [robots.range_sensor]
+    messages: Messages | None = None
 
     @property
     def n(self) -> int:
         """Number of robots, alive and dead."""
         return len(self.heading)
+
+    @property
+    def sent_position(self) -> np.ndarray:
+        """Row j: robot j's position as its neighbours receive it."""
+        return self.position if self.messages is None else self.messages.position
+
+    def sent_coordination(self, own: np.ndarray) -> np.ndarray:
+        """Row j: robot j's coordination variable as its neighbours receive it (`own`: the current ones)."""
+        if self.messages is None or self.messages.coordination is None:
+            return own
+        return self.messages.coordination
 
 
 @dataclass(frozen=True)

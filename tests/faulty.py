@@ -10,18 +10,19 @@ from sim2d.types import Command, Perception
 
 
 class Straight:
-    """Every robot at the task's speed (or its own of `speeds`) along heading 0."""
+    """Every robot at the task's speed (or its own of `speeds`) along heading 0 (or its own of `headings`)."""
 
-    def __init__(self, speeds: list[float] | None = None) -> None:
-        self.speeds = speeds
+    def __init__(self, speeds: list[float] | None = None, headings: list[float] | None = None) -> None:
+        self.speeds, self.headings = speeds, headings
 
     def reset(self, n: int, rng: np.random.Generator) -> None:
         """Nothing to reset."""
 
     def step(self, perception: Perception) -> Command:
-        """Speed `robots.speed` (or `speeds`), heading 0."""
+        """Speed `robots.speed` (or `speeds`), heading 0 (or `headings`)."""
         speed = np.full(perception.n, perception.task.speed) if self.speeds is None else np.array(self.speeds)
-        return Command(speed, heading=np.zeros(perception.n))
+        heading = np.zeros(perception.n) if self.headings is None else np.array(self.headings, dtype=float)
+        return Command(speed, heading=heading)
 
 
 class NanAtPeriod:

@@ -1,8 +1,10 @@
 """The vectorised controllers against plain per-robot references, one robot at a time.
 
 Each reference below is written from the law's statement (docs/algorithms.md),
-for robot i alone, from its own row and its neighbours' rows only. Random
-perceptions include robots with no neighbours and robots at the boundary;
+for robot i alone, from its own row and its neighbours' messages only. Random
+perceptions include robots with no neighbours and robots at the boundary, and
+come with an exact channel or with messages that differ from the senders'
+current values (a delayed or quantised channel, `Perception.messages`);
 continuous random data keep clear of branch ties (a neighbour at exactly
 the robot's q, a speed of exactly 0), which are checked
 separately at the end of this file.
@@ -19,7 +21,7 @@ import pytest
 from sim2d import controllers
 from sim2d.sim.network import disk_graph
 from sim2d.sim.sensing import BoundarySensor
-from sim2d.types import Perception, TaskInfo
+from sim2d.types import Messages, Perception, TaskInfo
 
 T = 1.0
 R_C = 1.5
@@ -29,14 +31,26 @@ TASK = TaskInfo(speed=0.3, heading_steps=20, landmarks=((0.0, 0.0), (6.0, 1.0)),
                 params={"spacing": 1.0, "sweep_speed": 0.05})
 
 
-def random_perception(seed: int, n: int = 25) -> Perception:
+def random_perception(seed: int, n: int = 25, channel: bool = False) -> Perception:
     rng = np.random.default_rng(seed)
     pos = rng.uniform([0.1, 0.0], [4.5, 6.0], (n, 2))
     pos[-1] = [30.0, 30.0]  # a robot with no neighbours, far from everything
+    heading = rng.uniform(0, np.pi, n)
     alive = np.ones(n, dtype=bool)
-    return Perception(k=0, t=0.0, T=T, position=pos, heading=rng.uniform(0, np.pi, n),
+    messages = (Messages(pos + rng.normal(0.0, 0.3, pos.shape), heading + rng.normal(0.0, 0.3, n))
+                if channel else None)
+    return Perception(k=0, t=0.0, T=T, position=pos, heading=heading,
                       speed=np.zeros(n), alive=alive, neighbours=disk_graph(pos, alive, R_C),
-                      boundary=SENSOR.view(pos, alive), task=TASK)
+                      boundary=SENSOR.view(pos, alive), task=TASK, messages=messages)
+
+
+def heard(p: Perception, i: int) -> tuple[np.ndarray, np.ndarray]:
+    """(positions, headings) as robot i knows them: its own row exact, the others' from messages."""
+    if p.messages is None:
+        return p.position, p.heading
+    pos, heading = p.messages.position.copy(), p.messages.coordination.copy()
+    pos[i], heading[i] = p.position[i], p.heading[i]
+    return pos, heading
 
 
 def neighbours_of(p: Perception, i: int) -> list[int]:
@@ -74,7 +88,7 @@ def consensus_reference(p: Perception, i: int, rule: str, weights: str) -> float
         w = {j: 1.0 / len(members) for j in members}
     else:
         w = cosine_weights(p, i)
-    phi = p.heading
+    phi = heard(p, i)[1]
     if rule == "jadbabaie":
         return sum(w[j] * phi[j] for j in w)
     return math.atan2(sum(w[j] * math.sin(phi[j]) for j in w),
@@ -84,8 +98,9 @@ def consensus_reference(p: Perception, i: int, rule: str, weights: str) -> float
 @pytest.mark.parametrize("rule", ["jadbabaie", "vicsek"])
 @pytest.mark.parametrize("weights", ["uniform", "cosine"])
 @pytest.mark.parametrize("seed", range(3))
-def test_consensus(rule, weights, seed):
-    p = random_perception(seed)
+@pytest.mark.parametrize("channel", [False, True])
+def test_consensus(rule, weights, seed, channel):
+    p = random_perception(seed, channel=channel)
     cmd = command_of("consensus", {"rule": rule, "weights": weights}, p)
     for i in range(p.n):
         assert cmd.heading[i] == pytest.approx(consensus_reference(p, i, rule, weights), abs=1e-9)
@@ -97,7 +112,8 @@ def test_consensus(rule, weights, seed):
 def quantized_reference(p: Perception, i: int, rule: str, bias: str, mean: str) -> int:
     m_steps = TASK.heading_steps
     q = 2 * math.pi / m_steps
-    level = {j: round((p.heading[j] % (2 * math.pi)) / q) % m_steps for j in range(p.n)}
+    heading = heard(p, i)[1]
+    level = {j: round((heading[j] % (2 * math.pi)) / q) % m_steps for j in range(p.n)}
     nb = neighbours_of(p, i)
 
     def vector_level(js: list[int], rounding: str) -> int:
@@ -131,8 +147,9 @@ def quantized_reference(p: Perception, i: int, rule: str, bias: str, mean: str) 
     ("floor", "floor", "raw"), ("floor", "floor", "vector"), ("biased", "floor", "raw"),
     ("biased", "ceil", "raw"), ("biased", "floor", "vector"), ("biased", "ceil", "vector")])
 @pytest.mark.parametrize("seed", range(3))
-def test_quantized(rule, bias, mean, seed):
-    p = random_perception(seed)
+@pytest.mark.parametrize("channel", [False, True])
+def test_quantized(rule, bias, mean, seed, channel):
+    p = random_perception(seed, channel=channel)
     cmd = command_of("quantized", {"rule": rule, "bias": bias, "mean": mean}, p)
     q = 2 * math.pi / TASK.heading_steps
     for i in range(p.n):
@@ -147,8 +164,7 @@ D, V0 = TASK.params["spacing"], TASK.params["sweep_speed"]
 
 def sweep_reference(p: Perception, i: int, weights: str, rule: str) -> tuple[float, float]:
     """docs/algorithms.md, "Sweep", for robot i, literally."""
-    s = p.position
-    phi = p.heading
+    s, phi = heard(p, i)
     view = p.boundary
     nb = neighbours_of(p, i)
     det = bool(view.detected[i])
@@ -219,8 +235,9 @@ def sweep_reference(p: Perception, i: int, weights: str, rule: str) -> tuple[flo
 @pytest.mark.parametrize("weights", ["uniform", "boundary"])
 @pytest.mark.parametrize("rule", ["corrected", "as_written"])
 @pytest.mark.parametrize("seed", range(4))
-def test_sweep(weights, rule, seed):
-    p = random_perception(seed)
+@pytest.mark.parametrize("channel", [False, True])
+def test_sweep(weights, rule, seed, channel):
+    p = random_perception(seed, channel=channel)
     assert p.boundary.detected.sum() >= 3  # some robots sense the boundary
     cmd = command_of("sweep", {"weights": weights, "boundary_rule": rule}, p)
     for i in range(p.n):
@@ -241,8 +258,9 @@ def between_reference(q: float, others: list[float], low: float, high: float, g:
 
 @pytest.mark.parametrize("gain", [0.5, 1.0])
 @pytest.mark.parametrize("seed", range(3))
-def test_barrier(gain, seed):
-    p = random_perception(seed)
+@pytest.mark.parametrize("channel", [False, True])
+def test_barrier(gain, seed, channel):
+    p = random_perception(seed, channel=channel)
     cmd = command_of("barrier", {"gain": gain}, p)
     l1, l2 = (np.array(x) for x in TASK.landmarks)
     span = np.linalg.norm(l2 - l1)
@@ -251,7 +269,8 @@ def test_barrier(gain, seed):
     for i in range(p.n):
         q = (p.position[i] - l1) @ u
         r = (p.position[i] - l1) @ u_perp
-        others = [(p.position[j] - l1) @ u for j in neighbours_of(p, i)]
+        s = heard(p, i)[0]
+        others = [(s[j] - l1) @ u for j in neighbours_of(p, i)]
         target = l1 + between_reference(q, others, 0.0, span, gain) * u + (1 - gain) * r * u_perp
         step = target - p.position[i]
         assert cmd.speed[i] == pytest.approx(np.hypot(*step) / T, abs=1e-9)
@@ -259,8 +278,9 @@ def test_barrier(gain, seed):
 
 
 @pytest.mark.parametrize("seed", range(3))
-def test_corridor(seed):
-    p = random_perception(seed)
+@pytest.mark.parametrize("channel", [False, True])
+def test_corridor(seed, channel):
+    p = random_perception(seed, channel=channel)
     cmd = command_of("corridor", {}, p)
     a, b = (np.array(x) for x in TASK.corridor_axis)
     m = (b - a) / np.linalg.norm(b - a)
@@ -268,10 +288,10 @@ def test_corridor(seed):
     centre, half = normal @ a, TASK.corridor_width / 2
     for i in range(p.n):
         nb = neighbours_of(p, i)
-        q = p.position[i] @ normal
-        across = between_reference(q, [p.position[j] @ normal for j in nb], centre - half,
-                                   centre + half, 0.5)
-        along = np.mean([p.position[j] @ m for j in [i, *nb]]) + V0 * T
+        s = heard(p, i)[0]
+        q = s[i] @ normal
+        across = between_reference(q, [s[j] @ normal for j in nb], centre - half, centre + half, 0.5)
+        along = np.mean([s[j] @ m for j in [i, *nb]]) + V0 * T
         step = across * normal + along * m - p.position[i]
         assert cmd.speed[i] == pytest.approx(np.hypot(*step) / T, abs=1e-9)
         assert cmd.heading[i] == pytest.approx(math.atan2(step[1], step[0]), abs=1e-9)

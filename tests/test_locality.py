@@ -30,8 +30,9 @@ def test_every_controller_has_locality_cases():
 
 
 @pytest.mark.parametrize(("name", "params"), [(n, p) for n, ps in CASES.items() for p in ps])
-def test_far_robots_do_not_change_a_command(name, params):
-    checked, reached = check_locality(CONTROLLERS.get(name), params, TASK, SENSOR)
+@pytest.mark.parametrize("channel", [False, True])
+def test_far_robots_do_not_change_a_command(name, params, channel):
+    checked, reached = check_locality(CONTROLLERS.get(name), params, TASK, SENSOR, channel=channel)
     assert checked > 10
     assert reached > checked // 2  # the check has teeth: neighbours' changes do reach robots
 

@@ -82,7 +82,7 @@ def test_a_robots_safe_command_depends_only_on_what_it_perceives():
         return Perception(k=0, t=0.0, T=1.0, position=pos, heading=heading, speed=np.zeros(n),
                           alive=np.ones(n, bool), neighbours=graph)
 
-    layer = SafetyFilter(CLEARANCE, 0.5, True, R)
+    layer = SafetyFilter(CLEARANCE, 0.5, True, 0.0, R)
     command = Command(np.full(n, 0.6), heading=heading + 0.3)
     before = layer.filter(command, perceive(position))
     for j in range(n):  # move robot j; only j and its neighbours may change
@@ -92,3 +92,29 @@ def test_a_robots_safe_command_depends_only_on_what_it_perceives():
         differ = (after.speed != before.speed) | (after.heading != before.heading)
         reach = close[j] | (np.arange(n) == j)
         assert not (differ & ~reach).any(), j
+
+
+@pytest.mark.parametrize("model", ["ideal_unicycle", "diff_drive"])
+def test_circulation_takes_a_robot_driven_head_on_at_an_obstacle_around_it(model):
+    doc = _doc([[0, 0.0, 0]], model=model, **BOX)  # straight at the middle of the box's face
+    plain = simulate(make_world(doc))
+    doc["safety"]["circulation"] = 1.0
+    around = simulate(make_world(doc))
+    assert plain.trajectory.position[-1, 0, 0] < 2.0 - R  # waits in front of it
+    end = around.trajectory.position[-1, 0]
+    assert end[0] > 2.4 + R + CLEARANCE  # past it
+    assert end[1] > 0.5  # clockwise around the box: over its top
+    assert around.metrics["min_clearance"] >= CLEARANCE - 0.005
+    assert around.metrics["obstacle_violations"] == 0
+
+
+def test_circulation_lets_two_robots_driven_at_each_other_pass_keeping_their_clearance():
+    doc = _doc([[0, 0, 0], [4.0, 0.0, "pi"]])
+    doc["controller"] = {"name": "faulty:Straight", "headings": [0.0, np.pi]}
+    plain = simulate(make_world(doc))
+    doc["safety"]["circulation"] = 1.0
+    passing = simulate(make_world(doc))
+    x_plain, x_pass = plain.trajectory.position[-1, :, 0], passing.trajectory.position[-1, :, 0]
+    assert x_plain[0] < x_plain[1]  # the plain layer: they stop face to face
+    assert x_pass[0] > x_pass[1] + 2 * R  # with circulation they have passed each other
+    assert passing.metrics["min_separation"] >= CLEARANCE - 1e-9

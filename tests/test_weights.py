@@ -25,7 +25,7 @@ def boundary_at_x0(pos: np.ndarray, present: np.ndarray) -> VirtualMember:
     """The line x = 0 as every detecting robot sees it."""
     n = len(pos)
     point = np.column_stack([np.zeros(n), pos[:, 1]])
-    return VirtualMember(present, point, np.tile([1.0, 0.0], (n, 1)), pos)
+    return VirtualMember(present, point, np.tile([1.0, 0.0], (n, 1)), pos, pos)
 
 
 @pytest.mark.parametrize("name", controllers.SCHEMES.names())

@@ -32,7 +32,16 @@ from sim2d.sim.simulation import (
     run_rngs,
 )
 from sim2d.sim.space import build_space
-from sim2d.types import Command, Controller, Perception, RobotModel, RobotState, TaskInfo, missing_members
+from sim2d.types import (
+    Command,
+    Controller,
+    Messages,
+    Perception,
+    RobotModel,
+    RobotState,
+    TaskInfo,
+    missing_members,
+)
 from sim2d.world.geometry import world_walls
 from sim2d.world.loading import build_task
 from sim2d.world.schema import World
@@ -56,12 +65,15 @@ def hops(controller: Controller) -> int:
 
 
 def check_locality(cls: type, params: dict, task: TaskInfo, sensor: BoundarySensor | None = None,
-                   comm_range: float = 1.5, n: int = 40, seed: int = 5) -> tuple[int, int]:
+                   comm_range: float = 1.5, n: int = 40, seed: int = 5, channel: bool = False
+                   ) -> tuple[int, int]:
     """Robot i's command ignores robots beyond its message reach; (robots checked, robots reached).
 
     n robots at random in a square of side 5.3 R_c, the disk graph held
-    fixed. For every robot i with robots out of reach, those robots get new
-    headings, speeds and positions: i's command must not change. As a
+    fixed; with `channel`, the messages carry values that differ from the
+    senders' own (as a delayed or quantised channel's do). For every robot i
+    with robots out of reach, those robots get new headings, speeds and
+    positions: i's command must not change. As a
     check that the test has teeth, moving i's neighbours must change it for
     most robots ("reached").
     """
@@ -73,13 +85,17 @@ def check_locality(cls: type, params: dict, task: TaskInfo, sensor: BoundarySens
     alive = np.ones(n, dtype=bool)
     graph = disk_graph(pos, alive, comm_range)
     distance = shortest_path(graph, unweighted=True)
+    garble = np.random.default_rng(seed + 1)  # the channel's difference, apart from the layout's draws
+    shift, turn = garble.normal(0, 0.1, (n, 2)), garble.normal(0, 0.1, n)
 
     def command(p: np.ndarray, h: np.ndarray, s: np.ndarray) -> Command:
         controller = cls(**params)
         controller.reset(n, np.random.default_rng(0))
         view = None if sensor is None else sensor.view(p, alive)
+        messages = Messages(p + shift, h + turn) if channel else None
         return controller.step(Perception(k=0, t=0.0, T=0.5, position=p, heading=h, speed=s,
-                                          alive=alive, neighbours=graph, boundary=view, task=task))
+                                          alive=alive, neighbours=graph, boundary=view, task=task,
+                                          messages=messages))
 
     limit = hops(cls(**params))
     before = command(pos, heading, speed)

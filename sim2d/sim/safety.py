@@ -23,6 +23,14 @@ once). The new command heads along d at |d| / T; the speed is further cut
 so that moving along the robot's current heading, which a unicycle keeps
 while it turns, satisfies the same conditions.
 
+With `circulation` kappa > 0 (an option; the plain layer is kappa = 0) a
+robot whose displacement breaks a bound by b also wants kappa b along the
+tangent t = (n_y, -n_x), clockwise around what blocks it, before the
+projection: a robot driven straight at an obstacle slides around it instead
+of waiting in front of it, and two robots driven at each other pass on
+their left (the circulation of "gyroscopic" avoidance; docs/algorithms.md,
+"Safety", measures both).
+
 Each robot uses only its own position and heading, its obstacle detector's
 view and its neighbours' positions: the layer is as local as the laws.
 """
@@ -33,7 +41,7 @@ import numpy as np
 
 from sim2d.types import Command, Perception
 
-SWEEPS = 50  # Hildreth sweeps over the constraints
+SWEEPS = 50  # Hildreth sweeps over the constraints, at most (it stops at a fixed point)
 
 
 def safe_displacement(wanted: np.ndarray, normal: np.ndarray, bound: np.ndarray, active: np.ndarray
@@ -43,20 +51,28 @@ def safe_displacement(wanted: np.ndarray, normal: np.ndarray, bound: np.ndarray,
     d = wanted.copy()
     lam = np.zeros(bound.shape)
     for _ in range(SWEEPS):
+        moved = False
         for k in range(bound.shape[1]):
             a = normal[:, k]
             step = np.where(active[:, k], bound[:, k] - np.einsum("ij,ij->i", a, d), 0.0)
             new = np.maximum(lam[:, k] + step, 0.0)
-            d += (new - lam[:, k])[:, None] * a
-            lam[:, k] = new
+            change = new - lam[:, k]
+            if change.any():
+                d += change[:, None] * a
+                lam[:, k] = new
+                moved = True
+        if not moved:  # a fixed point: every further sweep would leave d as it is
+            break
     return d
 
 
 class SafetyFilter:
     """The world's `[safety]` layer for a team of robots of `radius`."""
 
-    def __init__(self, clearance: float, gain: float, robots: bool, radius: float) -> None:
+    def __init__(self, clearance: float, gain: float, robots: bool, circulation: float,
+                 radius: float) -> None:
         self.clearance, self.gain, self.robots, self.radius = clearance, gain, robots, radius
+        self.circulation = circulation
 
     def constraints(self, p: Perception) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per robot, the (normal, bound, active) of each obstacle, wall and neighbour it perceives."""
@@ -78,7 +94,7 @@ class SafetyFilter:
                 cols = np.zeros((n, width), dtype=np.intp)
                 active = np.zeros((n, width), dtype=bool)
                 cols[rows, slot], active[rows, slot] = graph.indices, True
-                gap = p.position[:, None, :] - p.position[cols]
+                gap = p.position[:, None, :] - p.sent_position[cols]
                 dist = np.hypot(gap[..., 0], gap[..., 1])
                 active &= dist > 0
                 normal = np.divide(gap, dist[..., None], out=np.zeros_like(gap), where=active[..., None])
@@ -99,7 +115,12 @@ class SafetyFilter:
         else:  # a turn-rate command moves along the mid-period heading
             direction = p.heading + 0.5 * T * command.turn_rate
         wanted = (T * command.speed)[:, None] * np.column_stack([np.cos(direction), np.sin(direction)])
-        d = safe_displacement(wanted, normal, bound, active)
+        aim = wanted
+        if self.circulation:
+            cut = np.where(active, np.maximum(bound - np.einsum("ikj,ij->ik", normal, wanted), 0.0), 0.0)
+            tangent = np.stack([normal[..., 1], -normal[..., 0]], axis=-1)
+            aim = wanted + self.circulation * np.einsum("ik,ikj->ij", cut, tangent)
+        d = safe_displacement(aim, normal, bound, active)
         length = np.hypot(d[:, 0], d[:, 1])
         changed = ~np.all(np.isclose(d, wanted, rtol=0.0, atol=1e-12), axis=1) & p.alive
         speed = np.where(changed, length / T, command.speed)

@@ -37,6 +37,7 @@ import numpy as np
 from sim2d.measure.consensus import consensus_metrics
 from sim2d.measure.diagnostics import ProductDiagnostics, diagnostics_metrics
 from sim2d.plugins import load_plugins
+from sim2d.sim.channel import Channel
 from sim2d.sim.contacts import ContactWatch, contact_metrics
 from sim2d.sim.deploy import deploy
 from sim2d.sim.network import NetworkModel
@@ -153,9 +154,11 @@ class _Lane:
                                          spec.noise, self.rng_sensing))
         self.safety = (None if world.safety is None else
                        SafetyFilter(world.safety.clearance, world.safety.gain, world.safety.robots,
+                                    world.safety.circulation,
                                     world.robots.radius))
         self.fails = failure_periods(world)
         self.arrives = arrival_periods(world)
+        self.channel = Channel(world.network.delay, world.network.bits, world.comm_range, self.arrives)
         self.joins = set(self.arrives[world.robots.count:].tolist())
         self.coordinating = isinstance(self.controller, Coordinating)
         self.recorder = Recorder(world.run.periods, n, self.coordinating, world.run.samples,
@@ -198,6 +201,12 @@ class _Lane:
             heading = wrap(heading + self.rng_sensing.normal(0.0, noise.heading, heading.shape))
         if k == 0 and self.coordinating:  # the laws start from the measured headings
             self.recorder.coordinate(0, heading)
+        messages = None
+        if not self.channel.exact:
+            coordination = self.controller.coordination if self.coordinating else None
+            if self.coordinating and coordination is None:
+                coordination = heading
+            messages = self.channel.deliver(k, position, coordination)
         perception = Perception(
             k=k, t=k * T, T=T, position=position, heading=heading,
             speed=state.speed, alive=alive, neighbours=graph,
@@ -205,7 +214,7 @@ class _Lane:
             task=self.task.info,
             obstacles=(None if self.obstacle_sensor is None else
                        self.obstacle_sensor.view(state.position, alive)),
-            ranges=ranges,
+            ranges=ranges, messages=messages,
         )
         self.observation = Observation(perception, state, target)
         if k == world.run.periods:

@@ -322,6 +322,9 @@ class Network(Section):
         description="the 0/1 matrix of a fixed topology, robot order")
     dropout: Finite = Field(0.0, ge=0.0, lt=1.0,
         description="probability a link is lost, per link and period")
+    delay: Int = Field(0, ge=0, le=1000, description="periods a message takes to arrive (0: the same period)")
+    bits: Int = Field(0, ge=0, le=32, description="bits per number of a message: positions to steps of "
+                      "2 R_c / 2^bits, coordination variables to 2 pi / 2^bits (0: exact)")
 
     @model_validator(mode="after")
     def _matrix(self) -> Network:
@@ -390,6 +393,9 @@ class Safety(Section):
     gain: Finite = Field(0.5, gt=0.0, le=1.0, description="gamma: the share of the remaining margin a "
                          "robot may close in one period")
     robots: Bool = Field(True, description="keep the clearance from neighbours too (by message)")
+    circulation: NonNegativeFinite = Field(0.0, description="kappa: a blocked robot also moves clockwise "
+                                           "around what blocks it, kappa times the part of its command "
+                                           "the bound cuts (0: the plain layer, which stops in front)")
 
 
 class Diagnostics(Section):
