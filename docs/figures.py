@@ -41,11 +41,12 @@ def demo_frame(at: float = 0.4) -> Path:
 
 
 COVERAGE_GIFS = {"sweep_line": 10, "sweep_turn": 25, "sweep_worst_angle": 25, "sweep_arbitrary": 25,
-                 "sweep_failure": 15, "sweep_join": 15, "barrier_landmarks": 8, "corridor_sweep": 6}
+                 "sweep_failure": 15, "sweep_join": 15, "barrier_landmarks": 8, "corridor_sweep": 6,
+                 "sweep_obstacle": 10, "barrier_obstacle": 8, "corridor_obstacles": 6}
 
 
 def coverage_gifs() -> list[Path]:
-    """A small GIF of every coverage world (seed 0, ideal robots), for docs/coverage.md."""
+    """A small GIF of every coverage world (seed 0, as shipped), for docs/coverage.md."""
     paths = []
     for name, frame_period in COVERAGE_GIFS.items():
         world = load_world(name)

@@ -22,6 +22,8 @@ def test_coverage_world_matches_its_goldens(name, model, weights):
     got = goldens.measure(name, model, weights)
     assert got["formation_error"] < tol
     assert got["periods_to_form"] is not None
+    if world.safety is not None:  # the worlds with obstacles in the way: no contact at any physics step
+        assert got["min_clearance"] > 0 and got["obstacle_violations"] == 0
     want = goldens.load(name)[goldens.key(model, weights)]
     assert got.keys() == want.keys()
     for k, v in want.items():

@@ -118,3 +118,19 @@ def test_circulation_lets_two_robots_driven_at_each_other_pass_keeping_their_cle
     assert x_plain[0] < x_plain[1]  # the plain layer: they stop face to face
     assert x_pass[0] > x_pass[1] + 2 * R  # with circulation they have passed each other
     assert passing.metrics["min_separation"] >= CLEARANCE - 1e-9
+
+
+def test_circulation_goes_round_clockwise_even_when_the_command_slants_the_other_way():
+    # driven down-right at the box's left face: the command's part along the face points
+    # counter-clockwise (down); the plain layer slides down and under the box, circulation
+    # drops that part and goes clockwise, over the top
+    doc = _doc([[1.2, 0.3, -np.pi / 4]], **BOX)
+    doc["controller"] = {"name": "faulty:Straight", "headings": [-np.pi / 4]}
+    plain = simulate(make_world(doc)).trajectory.position[:, 0]
+    doc["safety"]["circulation"] = 1.0
+    around = simulate(make_world(doc))
+    path = around.trajectory.position[:, 0]
+    assert plain[:, 1].min() < -0.5 - R and plain[:, 1].max() < 0.5  # under the box
+    assert path[:, 1].max() > 0.5 + R  # over it
+    assert path[-1, 0] > 2.4 + R + CLEARANCE
+    assert around.metrics["min_clearance"] >= CLEARANCE - 1e-9

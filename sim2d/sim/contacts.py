@@ -98,7 +98,7 @@ class Clearance:
         if not len(k):
             return np.inf, 0
         a, b = start[k, i], end[k, i]
-        moved = (a != b).any(axis=1)
+        moved = np.hypot(*(b - a).T) > 1e-9  # GEOS divides by the length: a shorter path is its point
         paths = np.where(moved, shapely.linestrings(np.stack([a, b], axis=1)), shapely.points(a))
         nearest = self.of(paths)
         violations = 0

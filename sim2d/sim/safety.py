@@ -24,12 +24,13 @@ so that moving along the robot's current heading, which a unicycle keeps
 while it turns, satisfies the same conditions.
 
 With `circulation` kappa > 0 (an option; the plain layer is kappa = 0) a
-robot whose displacement breaks a bound by b also wants kappa b along the
-tangent t = (n_y, -n_x), clockwise around what blocks it, before the
-projection: a robot driven straight at an obstacle slides around it instead
-of waiting in front of it, and two robots driven at each other pass on
-their left (the circulation of "gyroscopic" avoidance; docs/algorithms.md,
-"Safety", measures both).
+robot whose displacement breaks a bound, by b at most, for the surface
+with tangent t = (n_y, -n_x) (clockwise around it), drops the part of its
+displacement that runs counter-clockwise along t and adds kappa b along t,
+before the projection: a robot driven straight at an obstacle slides
+around it instead of waiting in front of it, always the same way round, and
+two robots driven at each other pass on their left (the circulation of
+"gyroscopic" avoidance; docs/algorithms.md, "Safety", measures both).
 
 Each robot uses only its own position and heading, its obstacle detector's
 view and its neighbours' positions: the layer is as local as the laws.
@@ -103,6 +104,17 @@ class SafetyFilter:
             return np.zeros((n, 0, 2)), np.zeros((n, 0)), np.zeros((n, 0), dtype=bool)
         return tuple(np.concatenate(x, axis=1) for x in zip(*parts, strict=True))
 
+    def circulate(self, wanted: np.ndarray, normal: np.ndarray, bound: np.ndarray, active: np.ndarray
+                  ) -> np.ndarray:
+        """Each blocked robot's displacement turned clockwise around the surface that blocks it most."""
+        cut = np.where(active, np.maximum(bound - np.einsum("ikj,ij->ik", normal, wanted), 0.0), 0.0)
+        rows = np.arange(len(wanted))
+        worst = np.argmax(cut, axis=1)
+        b = cut[rows, worst]
+        tangent = np.column_stack([normal[rows, worst, 1], -normal[rows, worst, 0]])
+        back = np.minimum(np.einsum("ij,ij->i", tangent, wanted), 0.0)  # its counter-clockwise part
+        return wanted + np.where(b > 0, self.circulation * b - back, 0.0)[:, None] * tangent
+
     def filter(self, command: Command, p: Perception) -> Command:
         """The command each alive robot may execute safely (dead robots' rows unchanged)."""
         normal, bound, active = self.constraints(p)
@@ -117,9 +129,7 @@ class SafetyFilter:
         wanted = (T * command.speed)[:, None] * np.column_stack([np.cos(direction), np.sin(direction)])
         aim = wanted
         if self.circulation:
-            cut = np.where(active, np.maximum(bound - np.einsum("ikj,ij->ik", normal, wanted), 0.0), 0.0)
-            tangent = np.stack([normal[..., 1], -normal[..., 0]], axis=-1)
-            aim = wanted + self.circulation * np.einsum("ik,ikj->ij", cut, tangent)
+            aim = self.circulate(wanted, normal, bound, active)
         d = safe_displacement(aim, normal, bound, active)
         length = np.hypot(d[:, 0], d[:, 1])
         changed = ~np.all(np.isclose(d, wanted, rtol=0.0, atol=1e-12), axis=1) & p.alive
