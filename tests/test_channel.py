@@ -69,12 +69,14 @@ def test_the_exact_channel_gives_the_run_without_the_keys():
     assert np.array_equal(plain.coordination, stated.coordination)
 
 
-def test_a_delayed_sweep_still_forms_and_a_coarse_channel_is_measured_worse():
+def test_a_delayed_or_rounded_channel_keeps_the_sweep_line_off_its_targets():
+    # seed 0, as in docs/algorithms.md, "Limited communication": exact, the line forms to 2e-8 m
     def error(*keys):
         return simulate(load_world("sweep_line", list(keys))).metrics["formation_error"]
 
-    assert error("network.delay=1") < 0.05
-    assert error("network.bits=3") > error()
+    assert error() < 1e-6
+    assert 0.03 < error("network.delay=1") < 0.04
+    assert error("network.bits=12") > 0.02
 
 
 @pytest.mark.parametrize(("key", "expected"), [("network.delay=-1", "greater than or equal to 0"),
