@@ -34,6 +34,7 @@ nav:
   - The report's claims:
       - Consensus: consensus.md
       - Coverage: coverage.md
+      - Blanket coverage: blanket.md
   - Reliability: reliability.md
   - Benchmarks: benchmarks.md
 markdown_extensions:

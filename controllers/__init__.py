@@ -8,12 +8,13 @@ neighbour list, makes the law two-hop; the locality check reads it). It may
 also be `Coordinating` (`coordination`, the (n,) coordination variables
 after the last step, and `circular`, whether they are angles) and a
 `WeightMatrixSource` (`weight_matrix`, the sparse W of the last step).
-Controllers import numpy, scipy and `sim2d.types` only
+Controllers import numpy, scipy, shapely and `sim2d.types` only
 (docs/architecture.md, "Adding a controller").
 """
 
 from sim2d.controllers.barrier import Barrier, CorridorSweep
 from sim2d.controllers.consensus import Consensus
+from sim2d.controllers.lloyd import Lloyd
 from sim2d.controllers.quantized import QuantizedHeading
 from sim2d.controllers.sweep import Sweep
 from sim2d.controllers.weights import SCHEMES
@@ -25,6 +26,7 @@ CONTROLLERS.register("quantized")(QuantizedHeading)
 CONTROLLERS.register("sweep")(Sweep)
 CONTROLLERS.register("barrier")(Barrier)
 CONTROLLERS.register("corridor")(CorridorSweep)
+CONTROLLERS.register("lloyd")(Lloyd)
 
-__all__ = ["CONTROLLERS", "SCHEMES", "Barrier", "Consensus", "CorridorSweep", "QuantizedHeading",
-           "Sweep"]
+__all__ = ["CONTROLLERS", "SCHEMES", "Barrier", "Consensus", "CorridorSweep", "Lloyd",
+           "QuantizedHeading", "Sweep"]

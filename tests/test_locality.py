@@ -18,11 +18,13 @@ CASES = {
     "sweep": [{}, {"weights": "boundary"}, {"weights": "cosine"}, {"boundary_rule": "as_written"}],
     "barrier": [{"gain": 0.5}, {"gain": 1.0}],
     "corridor": [{}, {"weights": "cosine"}],
+    "lloyd": [{}, {"gain": 0.5, "cell_range": 2.0}],
 }
 SENSOR = BoundarySensor([(0.0, -20.0), (0.0, 20.0)], boundary_range=1.5)
 TASK = TaskInfo(speed=0.1, heading_steps=20, landmarks=((0.0, 0.0), (8.0, 0.0)),
                 boundary_side="right", corridor_axis=((0.0, 4.0), (8.0, 4.0)), corridor_width=8.0,
-                params={"spacing": 1.0, "sweep_speed": 0.05})
+                params={"spacing": 1.0, "sweep_speed": 0.05,
+                        "region": [(0.0, 0.0), (8.0, 0.0), (8.0, 8.0), (0.0, 8.0)]})
 
 
 def test_every_controller_has_locality_cases():

@@ -11,6 +11,7 @@ docs/architecture.md, "Adding a task".
 """
 
 from sim2d.tasks.barrier import Barrier
+from sim2d.tasks.blanket import Blanket
 from sim2d.tasks.consensus import Consensus
 from sim2d.tasks.corridor import Corridor
 from sim2d.tasks.sweep import Sweep
@@ -21,6 +22,7 @@ TASKS.register("consensus")(Consensus)
 TASKS.register("sweep")(Sweep)
 TASKS.register("barrier")(Barrier)
 TASKS.register("corridor")(Corridor)
+TASKS.register("blanket")(Blanket)
 
 
 
@@ -34,4 +36,5 @@ def headline_metrics() -> tuple[str, ...]:
     return tuple(dict.fromkeys(m for name in TASKS.names() for m in TASKS.get(name).headline))
 
 
-__all__ = ["TASKS", "Barrier", "Consensus", "Corridor", "Sweep", "converged_metrics", "headline_metrics"]
+__all__ = ["TASKS", "Barrier", "Blanket", "Consensus", "Corridor", "Sweep", "converged_metrics",
+           "headline_metrics"]

@@ -115,7 +115,7 @@ def _simple_polyline(points: list[Point], what: str) -> list[Point]:
     return points
 
 
-def _valid_polygon(points: list[Point], what: str) -> list[Point]:
+def valid_polygon(points: list[Point], what: str) -> list[Point]:
     poly = shapely.Polygon(points)
     if not poly.is_valid or poly.area <= 0.0:
         raise ValueError(f"{what} must be a simple polygon with positive area (no self-intersection)")
@@ -230,7 +230,7 @@ class Obstacle(Section):
     @field_validator("polygon")
     @classmethod
     def _valid(cls, v: list[Point]) -> list[Point]:
-        return _valid_polygon(v, "polygon")
+        return valid_polygon(v, "polygon")
 
 
 class Deploy(Section):
@@ -250,7 +250,7 @@ class Deploy(Section):
     @field_validator("region")
     @classmethod
     def _valid(cls, v: list[Point] | None) -> list[Point] | None:
-        return v if v is None else _valid_polygon(v, "region")
+        return v if v is None else valid_polygon(v, "region")
 
     @model_validator(mode="after")
     def _one_kind(self) -> Deploy:
@@ -359,7 +359,8 @@ class TaskSpec(Section):
 
     model_config = ConfigDict(extra="allow", frozen=True)
 
-    kind: str = Field("consensus", description="the task: consensus, sweep, barrier, corridor, or a plugin's")
+    kind: str = Field("consensus",
+                      description="the task: consensus, sweep, barrier, corridor, blanket, or a plugin's")
     tolerance: PositiveFinite = Field(0.01, description="formation error counted as formed, m")
     physical_tolerance: PositiveFinite | None = Field(
         None, description="the same for robots in the physics (default: tolerance), m")

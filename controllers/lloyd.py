@@ -1,0 +1,96 @@
+"""Voronoi (Lloyd) coverage: each robot moves toward the centroid of its Voronoi cell in the region.
+
+docs/blanket.md, "Voronoi (Lloyd) coverage", states the law and what it was measured to do.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from sim2d.types import Command, Perception
+
+COINCIDENT = 1e-12  # m: a neighbour this close to the robot bounds no cell side
+
+
+def region_of(params) -> shapely.Polygon:
+    """The blanket task's region (`[task] region` and `holes`) as a polygon."""
+    return shapely.Polygon(params["region"], params.get("holes") or [])
+
+
+def half_planes(own: np.ndarray, others: np.ndarray, size: float) -> np.ndarray:
+    """Per row of `others`, the square of side 2 `size` on own's side of the perpendicular bisector."""
+    mid = (own + others) / 2
+    u = others - own
+    u /= np.hypot(u[:, 0], u[:, 1])[:, None]
+    t = np.column_stack([-u[:, 1], u[:, 0]])
+    corners = np.stack([mid + size * t, mid - size * t, mid - size * t - 2 * size * u,
+                        mid + size * t - 2 * size * u], axis=1)
+    return shapely.polygons(corners)
+
+
+class Lloyd:
+    """Robots spread over a region, each toward the centroid of its Voronoi cell (uniform density).
+
+    ## Reference
+    The survey's `V_rn-cntrd` law (Cortes, Martinez, Karatas & Bullo 2004,
+    "Coverage control for mobile sensing networks"): robot i's cell is the
+    part of the region nearer to it than to each of its neighbours, its
+    command the step p_i <- p_i + g (c_i - p_i) toward the cell's centroid
+    c_i; with `cell_range = r`, the cell is cut to the disc of radius r / 2
+    about the robot (the limited-range Voronoi centroid law of Cortes,
+    Martinez & Bullo 2005, "Spatially-distributed coverage optimization and
+    control with limited-range interactions").
+
+    ## Parameters
+    - `gain`: g in (0, 1], default 1 (Lloyd's iteration: each period to the centroid).
+    - `cell_range`: r, m, or None (cells bounded by the neighbours alone).
+
+    ## Task knowledge and messages
+    The blanket task's region (`[task] region`, `holes`) is told to every
+    robot; each robot sends its position. Robot i's cell uses its own
+    position and its neighbours' messages only; a robot with no neighbours
+    takes the whole region (cut to r / 2). The cells are computed one robot
+    at a time (shapely), a cost linear in the team and its links.
+    """
+
+    message = ("position",)
+
+    def __init__(self, gain: float = 1.0, cell_range: float | None = None) -> None:
+        if not 0.0 < gain <= 1.0:
+            raise ValueError(f"gain must be in (0, 1], got {gain}")
+        if cell_range is not None and not cell_range > 0.0:
+            raise ValueError(f"cell_range must be positive, got {cell_range}")
+        self.gain, self.cell_range = float(gain), cell_range
+
+    def reset(self, n: int, rng: np.random.Generator) -> None:
+        """No state."""
+
+    def centroids(self, p: Perception) -> np.ndarray:
+        """Each alive robot's cell centroid from its own position and its neighbours' (NaN: no cell)."""
+        if "region" not in p.task.params:
+            raise ValueError("the lloyd controller needs a blanket task's [task] region")
+        region = region_of(p.task.params)
+        xmin, ymin, xmax, ymax = region.bounds
+        centre, diagonal = np.array([xmin + xmax, ymin + ymax]) / 2, np.hypot(xmax - xmin, ymax - ymin)
+        out = np.full((p.n, 2), np.nan)
+        own, sent, graph = p.position, p.sent_position, p.neighbours
+        for i in np.flatnonzero(p.alive):
+            others = sent[graph.indices[graph.indptr[i]:graph.indptr[i + 1]]]
+            others = others[np.hypot(*(others - own[i]).T) > COINCIDENT]
+            far = np.hypot(*(np.vstack([own[i], others]) - centre).T).max()
+            size = 2 * (diagonal + far)  # every half-plane square then holds the whole region
+            cell = shapely.intersection_all([region, *half_planes(own[i], others, size)])
+            if self.cell_range is not None:
+                cell = cell.intersection(shapely.Point(own[i]).buffer(self.cell_range / 2, quad_segs=64))
+            if not cell.is_empty and cell.area > 0:
+                out[i] = shapely.get_coordinates(cell.centroid)[0]
+        return out
+
+    def step(self, perception: Perception) -> Command:
+        """Each robot toward its cell's centroid by the gain; a robot without a cell stays."""
+        p = perception
+        c = self.centroids(p)
+        step = np.where(np.isnan(c), 0.0, self.gain * (c - p.position))
+        return Command(speed=np.hypot(step[:, 0], step[:, 1]) / p.T,
+                       heading=np.where(np.any(step, axis=1), np.arctan2(step[:, 1], step[:, 0]), p.heading))

@@ -1,0 +1,113 @@
+"""Blanket coverage: the measures against closed forms, the Lloyd law against a per-robot reference,
+and the shipped world reaching a centroidal Voronoi configuration."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+
+from sim2d import load_world, simulate
+from sim2d.controllers import Lloyd
+from sim2d.measure.blanket import (
+    centroids,
+    covered_fraction,
+    largest_hole,
+    locational_cost,
+    second_moment,
+    voronoi_cells,
+)
+from sim2d.sim.network import disk_graph
+from sim2d.types import Messages, Perception, TaskInfo
+from sim2d.world.loading import WorldError
+
+SQUARE = shapely.box(0, 0, 2, 2)
+REGION = [(0.0, 0.0), (6.0, 0.0), (6.0, 2.0), (2.0, 5.0), (0.0, 5.0)]
+TASK = TaskInfo(kind="blanket", params={"region": REGION, "holes": [[(1.0, 1.0), (2.0, 1.0), (1.5, 2.0)]]})
+
+
+def test_second_moments_match_their_closed_forms():
+    assert second_moment(SQUARE, np.array([1.0, 1.0])) == pytest.approx(2 * 2 * (4 + 4) / 12)
+    assert second_moment(SQUARE, np.array([0.0, 0.0])) == pytest.approx(8 / 3 + 4 * 2)  # parallel axes
+    ring = shapely.Polygon([(0, 0), (4, 0), (4, 4), (0, 4)], [[(1, 1), (1, 3), (3, 3), (3, 1)]])
+    assert second_moment(ring, np.array([2.0, 2.0])) == pytest.approx(16 * 32 / 12 - 4 * 8 / 12)
+
+
+def test_two_robots_split_a_square_and_their_discs_cover_what_they_should():
+    pts = np.array([[0.5, 1.0], [1.5, 1.0]])
+    assert [c.bounds for c in voronoi_cells(pts, SQUARE)] == [(0, 0, 1, 2), (1, 0, 2, 2)]
+    assert centroids(pts, SQUARE) == pytest.approx(pts)
+    assert locational_cost(pts, SQUARE) == pytest.approx(2 * (1 * 2 * (1 + 4) / 12))
+    assert covered_fraction(pts, SQUARE, 0.5) == pytest.approx(2 * np.pi * 0.25 / 4, rel=1e-3)
+    # the discs touch at (1, 1): the uncovered part falls apart into a top and a bottom half
+    assert largest_hole(pts, SQUARE, 0.5) == pytest.approx((4 - 2 * np.pi * 0.25) / 2, rel=1e-3)
+    assert largest_hole(pts, SQUARE, 3.0) == 0.0 and covered_fraction(pts, SQUARE, 3.0) == 1.0
+
+
+def _perception(seed: int, channel: bool) -> Perception:
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform([0.2, 0.2], [5.5, 4.5], (14, 2))
+    pos = pos[shapely.contains_xy(shapely.Polygon(REGION), *pos.T)]
+    n = len(pos)
+    alive = np.ones(n, dtype=bool)
+    messages = Messages(pos + rng.normal(0, 0.15, pos.shape)) if channel else None
+    return Perception(k=0, t=0.0, T=1.0, position=pos, heading=np.zeros(n), speed=np.zeros(n), alive=alive,
+                      neighbours=disk_graph(pos, alive, 2.0), task=TASK, messages=messages)
+
+
+def _reference_centroid(p: Perception, i: int, cell_range: float | None, h: float = 0.01) -> np.ndarray:
+    """Robot i's cell sampled on a grid: the points of the region nearer i than each neighbour."""
+    g = p.neighbours
+    nb = p.sent_position[g.indices[g.indptr[i]:g.indptr[i + 1]]]
+    x, y = np.meshgrid(np.arange(h / 2, 6, h), np.arange(h / 2, 5, h))
+    q = np.column_stack([x.ravel(), y.ravel()])
+    region = shapely.Polygon(REGION, TASK.params["holes"])
+    q = q[shapely.contains_xy(region, *q.T)]
+    own = np.sum((q - p.position[i]) ** 2, axis=1)
+    mine = np.all(own[:, None] <= np.sum((q[:, None] - nb[None]) ** 2, axis=2), axis=1)
+    if cell_range is not None:
+        mine &= own <= (cell_range / 2) ** 2
+    return q[mine].mean(axis=0)
+
+
+@pytest.mark.parametrize("channel", [False, True])
+@pytest.mark.parametrize("cell_range", [None, 2.0])
+@pytest.mark.parametrize("seed", range(2))
+def test_lloyd_heads_for_the_centroid_of_the_cell_it_can_compute(seed, cell_range, channel):
+    p = _perception(seed, channel)
+    law = Lloyd(gain=0.5, cell_range=cell_range)
+    command = law.step(p)
+    for i in range(p.n):
+        c = _reference_centroid(p, i, cell_range)
+        step = command.speed[i] * p.T * np.array([np.cos(command.heading[i]), np.sin(command.heading[i])])
+        assert p.position[i] + step / 0.5 == pytest.approx(c, abs=0.01), i
+
+
+def test_at_a_centroidal_configuration_nobody_moves():
+    pts = np.array([[0.5, 0.5], [1.5, 0.5], [0.5, 1.5], [1.5, 1.5]])
+    alive = np.ones(4, dtype=bool)
+    p = Perception(k=0, t=0.0, T=1.0, position=pts, heading=np.zeros(4), speed=np.zeros(4), alive=alive,
+                   neighbours=disk_graph(pts, alive, 5.0),
+                   task=TaskInfo(kind="blanket", params={"region": [(0, 0), (2, 0), (2, 2), (0, 2)]}))
+    assert Lloyd().step(p).speed == pytest.approx(np.zeros(4), abs=1e-12)
+
+
+def test_the_task_s_voronoi_and_the_law_s_agree_when_everyone_hears_everyone():
+    p = _perception(3, False)
+    full = Perception(**{**p.__dict__, "neighbours": disk_graph(p.position, p.alive, 100.0)})
+    region = shapely.Polygon(REGION, TASK.params["holes"])
+    assert Lloyd().centroids(full) == pytest.approx(centroids(p.position, region), abs=1e-9)
+
+
+def test_the_shipped_world_reaches_a_centroidal_voronoi_configuration():
+    result = simulate(load_world("blanket_lloyd"))
+    m, traj = result.metrics, result.trajectory
+    assert m["formation_error"] < 1e-3 and m["periods_to_form"] is not None
+    square = shapely.box(0, 0, 8, 8)
+    assert covered_fraction(traj.position[0], square, 1.5) < 0.5 < m["covered_fraction"]
+    assert locational_cost(traj.position[0], square) > 3 * m["locational_cost"]
+
+
+def test_a_hole_outside_the_region_is_refused_by_name():
+    with pytest.raises(WorldError, match=r"task\.holes\[0\]: a hole must lie inside the region"):
+        load_world("blanket_lloyd", ["task.holes=[[[9, 9], [10, 9], [10, 10]]]"])
