@@ -3,6 +3,8 @@ and the shipped world reaching a centroidal Voronoi configuration."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import shapely
@@ -94,7 +96,7 @@ def test_at_a_centroidal_configuration_nobody_moves():
 
 def test_the_task_s_voronoi_and_the_law_s_agree_when_everyone_hears_everyone():
     p = _perception(3, False)
-    full = Perception(**{**p.__dict__, "neighbours": disk_graph(p.position, p.alive, 100.0)})
+    full = replace(p, neighbours=disk_graph(p.position, p.alive, 100.0))
     region = shapely.Polygon(REGION, TASK.params["holes"])
     assert Lloyd().centroids(full) == pytest.approx(centroids(p.position, region), abs=1e-9)
 
@@ -111,3 +113,9 @@ def test_the_shipped_world_reaches_a_centroidal_voronoi_configuration():
 def test_a_hole_outside_the_region_is_refused_by_name():
     with pytest.raises(WorldError, match=r"task\.holes\[0\]: a hole must lie inside the region"):
         load_world("blanket_lloyd", ["task.holes=[[[9, 9], [10, 9], [10, 10]]]"])
+
+
+def test_robots_on_one_spot_share_their_cell():
+    pts = np.array([[0.5, 1.0], [1.5, 1.0], [0.5, 1.0]])
+    assert centroids(pts, SQUARE) == pytest.approx(pts)
+    assert locational_cost(pts, SQUARE) == pytest.approx(locational_cost(pts[:2], SQUARE))

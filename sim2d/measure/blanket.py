@@ -20,20 +20,27 @@ DISC_SEGMENTS = 64  # per quarter circle, for the sensing discs
 
 
 def voronoi_cells(points: np.ndarray, region: shapely.Geometry) -> list[shapely.Geometry]:
-    """The Voronoi cell of each point within `region`, in the points' order."""
+    """The Voronoi cell of each of the distinct `points` within `region`, in their order."""
     if len(points) == 1:
         return [region]
     cells = shapely.voronoi_polygons(shapely.multipoints(points), extend_to=region, ordered=True)
     return [cell.intersection(region) for cell in shapely.get_parts(cells)]
 
 
+def _distinct(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct points (robots on one spot share a cell) and each point's row among them."""
+    unique, inverse = np.unique(points, axis=0, return_inverse=True)
+    return unique, inverse.ravel()
+
+
 def centroids(points: np.ndarray, region: shapely.Geometry) -> np.ndarray:
     """The centroid of each point's Voronoi cell (NaN for a point whose cell is empty)."""
-    out = np.full(points.shape, np.nan)
-    for i, cell in enumerate(voronoi_cells(points, region)):
+    unique, row = _distinct(points)
+    out = np.full(unique.shape, np.nan)
+    for i, cell in enumerate(voronoi_cells(unique, region)):
         if cell.area > 0:
             out[i] = shapely.get_coordinates(cell.centroid)[0]
-    return out
+    return out[row]
 
 
 def _ring_moment(ring: np.ndarray, about: np.ndarray) -> float:
@@ -57,8 +64,10 @@ def second_moment(area: shapely.Geometry, about: np.ndarray) -> float:
 
 
 def locational_cost(points: np.ndarray, region: shapely.Geometry) -> float:
-    """H of the robots' Voronoi partition of the region (uniform density), m^4."""
-    return sum(second_moment(cell, p) for p, cell in zip(points, voronoi_cells(points, region), strict=True))
+    """H of the robots' Voronoi partition of the region (uniform density), m^4; robots on one spot
+    share a cell."""
+    unique = _distinct(points)[0]
+    return sum(second_moment(cell, p) for p, cell in zip(unique, voronoi_cells(unique, region), strict=True))
 
 
 def _uncovered(points: np.ndarray, region: shapely.Geometry, radius: float) -> shapely.Geometry:
