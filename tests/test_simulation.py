@@ -197,6 +197,6 @@ def test_a_task_registered_here_runs_end_to_end(small_doc, tmp_path):
 
 
 def test_an_unknown_task_lists_the_known_ones(small_doc):
-    small_doc["task"] = {"kind": "blanket"}
-    with pytest.raises(WorldError, match=r"task.kind: unknown task 'blanket' \(known: barrier, consensus"):
+    small_doc["task"] = {"kind": "nonesuch"}
+    with pytest.raises(WorldError, match=r"task.kind: unknown task 'nonesuch' \(known: barrier, blanket, consensus"):
         make_world(small_doc)
