@@ -9,6 +9,7 @@ point of Lloyd's iteration (docs/blanket.md).
 
 from __future__ import annotations
 
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -54,9 +55,9 @@ class Blanket(FormationTask):
         if not self.region.is_valid or self.region.area <= 0:
             raise WorldCheckError("task.holes", "the holes must not overlap or cover the region")
 
-    @property
+    @cached_property
     def region(self) -> shapely.Polygon:
-        """The region to cover, holes cut out."""
+        """The region to cover, holes cut out (built once: the targets read it every period)."""
         return shapely.Polygon(self.settings.region, self.settings.holes)
 
     def targets(self, position: np.ndarray) -> np.ndarray:
