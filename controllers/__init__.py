@@ -8,12 +8,13 @@ neighbour list, makes the law two-hop; the locality check reads it). It may
 also be `Coordinating` (`coordination`, the (n,) coordination variables
 after the last step, and `circular`, whether they are angles) and a
 `WeightMatrixSource` (`weight_matrix`, the sparse W of the last step).
-Controllers import numpy, scipy, shapely and `sim2d.types` only
+Controllers import numpy, scipy, shapely, `sim2d.types` and `sim2d.lattice` only
 (docs/architecture.md, "Adding a controller").
 """
 
 from sim2d.controllers.barrier import Barrier, CorridorSweep
 from sim2d.controllers.consensus import Consensus
+from sim2d.controllers.lattice import TriangularLattice
 from sim2d.controllers.lloyd import Lloyd
 from sim2d.controllers.quantized import QuantizedHeading
 from sim2d.controllers.sweep import Sweep
@@ -27,6 +28,7 @@ CONTROLLERS.register("sweep")(Sweep)
 CONTROLLERS.register("barrier")(Barrier)
 CONTROLLERS.register("corridor")(CorridorSweep)
 CONTROLLERS.register("lloyd")(Lloyd)
+CONTROLLERS.register("lattice")(TriangularLattice)
 
 __all__ = ["CONTROLLERS", "SCHEMES", "Barrier", "Consensus", "CorridorSweep", "Lloyd",
-           "QuantizedHeading", "Sweep"]
+           "QuantizedHeading", "Sweep", "TriangularLattice"]

@@ -153,6 +153,7 @@ class TaskInfo:
     corridor_axis: tuple[tuple[float, float], tuple[float, float]] | None = None
     corridor_width: float | None = None
     params: Mapping[str, Any] = field(default_factory=dict)
+    sensing_range: float | None = None  # R_s, m: how far each robot's own sensors reach
 
     def landmark_frame(self) -> tuple[np.ndarray, np.ndarray, float]:
         """(L1, u, D): the first landmark, the unit vector toward the second, their distance."""

@@ -9,14 +9,23 @@
   2004), in m^4.
 - `largest_hole`: the area of the largest connected part of the region no
   disc covers, m^2.
+- `fit_lattice`, `lattice_error`, `six_connected`: how near the robots are to
+  the triangular lattice of edge sqrt(3) R_s that fits them, and how many of
+  its interior robots link to all six lattice neighbours.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import shapely
+from scipy.sparse import coo_array
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from sim2d import lattice
 
 DISC_SEGMENTS = 64  # per quarter circle, for the sensing discs
+SAME_SPOT = 1e-6  # m: robots nearer than this are on one spot (GEOS's Voronoi diagram needs them merged)
 
 
 def voronoi_cells(points: np.ndarray, region: shapely.Geometry) -> list[shapely.Geometry]:
@@ -28,9 +37,14 @@ def voronoi_cells(points: np.ndarray, region: shapely.Geometry) -> list[shapely.
 
 
 def _distinct(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The distinct points (robots on one spot share a cell) and each point's row among them."""
-    unique, inverse = np.unique(points, axis=0, return_inverse=True)
-    return unique, inverse.ravel()
+    """The distinct points (robots within `SAME_SPOT` of each other share a cell; the first of them
+    stands for all) and each point's row among them."""
+    pairs = cKDTree(points).query_pairs(SAME_SPOT, output_type="ndarray")
+    n = len(points)
+    links = coo_array((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    _, row = connected_components(links, directed=False)  # labelled in the order of first members
+    first = np.unique(row, return_index=True)[1]
+    return points[first], row
 
 
 def centroids(points: np.ndarray, region: shapely.Geometry) -> np.ndarray:
@@ -83,3 +97,54 @@ def covered_fraction(points: np.ndarray, region: shapely.Geometry, radius: float
 def largest_hole(points: np.ndarray, region: shapely.Geometry, radius: float) -> float:
     """Area of the largest connected part of the region farther than `radius` from every point."""
     return max((part.area for part in shapely.get_parts(_uncovered(points, region, radius))), default=0.0)
+
+
+def fit_lattice(points: np.ndarray, spacing: float) -> tuple[np.ndarray, float]:
+    """(origin, angle) of the lattice of edge `spacing` that fits the points.
+
+    The angle is the mean direction, in the lattice's 60 degree symmetry, of
+    the pairs of points between 0.8 and 1.2 edges apart (0 without such
+    pairs); the origin, per lattice coordinate, the circular mean of the
+    points' coordinates modulo 1. Points on one lattice give that lattice.
+    """
+    gap = points[:, None, :] - points[None, :, :]
+    length = np.hypot(gap[..., 0], gap[..., 1])
+    pair = np.triu((length > 0.8 * spacing) & (length < 1.2 * spacing), 1)
+    turn = np.exp(6j * np.arctan2(gap[..., 1], gap[..., 0])[pair]).sum()
+    angle = float(np.angle(turn) / 6.0 % lattice.SIXTY) if abs(turn) > 0 else 0.0
+    phase = np.exp(2j * np.pi * lattice.coordinates(points, np.zeros(2), angle, spacing)).sum(axis=0)
+    return lattice.position(np.angle(phase) / (2 * np.pi), np.zeros(2), angle, spacing), angle
+
+
+def lattice_targets(points: np.ndarray, spacing: float) -> np.ndarray:
+    """Each point's nearest vertex of the lattice that fits the points."""
+    origin, angle = fit_lattice(points, spacing)
+    return lattice.position(lattice.nearest(points, origin, angle, spacing), origin, angle, spacing)
+
+
+def lattice_error(points: np.ndarray, spacing: float) -> np.ndarray:
+    """Each point's distance to its nearest vertex of the lattice that fits the points, m."""
+    return np.hypot(*(points - lattice_targets(points, spacing)).T)
+
+
+def six_connected(points: np.ndarray, region: shapely.Geometry, radius: float, comm_range: float
+                  ) -> float | None:
+    """Share of the interior robots linked to a robot on each of their six lattice neighbours.
+
+    On the lattice of edge sqrt(3) `radius` that fits the points, a robot is
+    interior when all six neighbours of its vertex lie in the region's
+    covering set (within `radius` of it); a neighbour vertex counts when a
+    robot nearest to it is within `comm_range`. None without interior robots.
+    """
+    spacing = np.sqrt(3.0) * radius
+    origin, angle = fit_lattice(points, spacing)
+    index = lattice.nearest(points, origin, angle, spacing)
+    cover = {tuple(v) for v in lattice.covering_set(region, origin, angle, spacing, radius)}
+    linked = []
+    for i, vertex in enumerate(index):
+        around = vertex + lattice.NEIGHBOURS
+        if not all(tuple(w) in cover for w in around):
+            continue
+        near = np.hypot(*(points - points[i]).T) <= comm_range
+        linked.append(all(np.any(near & np.all(index == w, axis=1)) for w in around))
+    return float(np.mean(linked)) if linked else None

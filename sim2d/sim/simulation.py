@@ -286,7 +286,11 @@ class _Lane:
         circular = bool(self.coordinating and self.controller.circular)
         metrics = consensus_metrics(trajectory, world.task.consensus_tolerance, circular)
         metrics.update(contact_metrics(trajectory, self.walls, spec.radius, physical, world.run.substeps))
-        metrics.update(self.task.metrics(trajectory, physical))
+        status, error = self.status, self.error
+        try:
+            metrics.update(self.task.metrics(trajectory, physical))
+        except Exception as exc:  # a task's measure failing keeps the run and says so
+            status, error = "error", error or f"the task's metrics failed: {type(exc).__name__}: {exc}"
         if self.diagnostics is not None:
             diag = self.diagnostics
             series = diag.arrays()
@@ -296,7 +300,7 @@ class _Lane:
                                                series["product_nu"], mean_w))
         info = {"physics_dt": world.run.control_period / world.run.substeps if physical else None,
                 "substeps": world.run.substeps if physical else None}
-        result = RunResult(world, trajectory, metrics, wall_time, self.status, self.error, info)
+        result = RunResult(world, trajectory, metrics, wall_time, status, error, info)
         self._result = (self.k, result)
         return result
 

@@ -33,6 +33,7 @@ def task_info(world: World, params: dict[str, Any]) -> TaskInfo:
         corridor_axis=None if corridor is None else corridor.axis,
         corridor_width=None if corridor is None else corridor.width,
         params=params,
+        sensing_range=world.sensing_range,
     )
 
 

@@ -1,22 +1,34 @@
 """Blanket coverage: robots spread over a region so that their sensing discs cover it.
 
-The targets: each alive robot's target is the centroid of its cell in the
-Voronoi partition of the region by all alive robots (`sim2d.measure.blanket`),
-so the formation error is the largest distance of a robot from its cell's
-centroid: zero exactly at a centroidal Voronoi configuration, the fixed
-point of Lloyd's iteration (docs/blanket.md).
+The targets (`[task] target`): with "centroid" (the default) each alive
+robot's target is the centroid of its cell in the Voronoi partition of the
+region by all alive robots (`sim2d.measure.blanket`), so the formation error
+is the largest distance of a robot from its cell's centroid: zero exactly
+at a centroidal Voronoi configuration, the fixed point of Lloyd's iteration.
+With "lattice" it is the robot's nearest vertex of the triangular lattice
+of edge sqrt(3) R_s that fits the team, so the formation error is the
+lattice error (docs/blanket.md).
 """
 
 from __future__ import annotations
 
 from functools import cached_property
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import shapely
 from pydantic import Field, field_validator
 
-from sim2d.measure.blanket import centroids, covered_fraction, largest_hole, locational_cost
+from sim2d.measure.blanket import (
+    centroids,
+    covered_fraction,
+    largest_hole,
+    lattice_error,
+    lattice_targets,
+    locational_cost,
+    six_connected,
+)
+from sim2d.measure.series import settles_below
 from sim2d.tasks.formation import FormationTask, smoothness
 from sim2d.types import Trajectory
 from sim2d.world.schema import Point, Section, WorldCheckError, valid_polygon
@@ -27,6 +39,11 @@ class BlanketParams(Section):
 
     region: list[Point] = Field(min_length=3, description="the region to cover, a polygon [[x, y], ...], m")
     holes: list[list[Point]] = Field(default_factory=list, description="polygons cut out of the region")
+    target: Literal["centroid", "lattice"] = Field(
+        "centroid", description="each robot's target: its Voronoi cell's centroid, or its nearest vertex "
+                                "of the triangular lattice (edge sqrt(3) R_s) that fits the team")
+    coverage_tolerance: float = Field(1e-3, gt=0, lt=1, description="the region counts as covered when "
+                                      "at most this share of it is outside every sensing disc")
 
     @field_validator("region")
     @classmethod
@@ -43,8 +60,8 @@ class Blanket(FormationTask):
     """Cover `[task] region` (minus `holes`) with the robots' sensing discs of radius R_s."""
 
     Params = BlanketParams
-    headline = ("covered_fraction", "formation_error", "periods_to_form", "locational_cost",
-                "largest_hole")
+    headline = ("covered_fraction", "periods_to_cover", "formation_error", "periods_to_form",
+                "locational_cost", "largest_hole", "lattice_error", "six_connected")
 
     def check(self) -> None:
         """The holes lie inside the region and leave some of it."""
@@ -61,14 +78,33 @@ class Blanket(FormationTask):
         return shapely.Polygon(self.settings.region, self.settings.holes)
 
     def targets(self, position: np.ndarray) -> np.ndarray:
-        """Each robot's Voronoi cell centroid within the region (NaN for a robot whose cell is empty)."""
+        """Each robot's Voronoi cell centroid within the region (NaN for a robot whose cell is empty),
+        or its nearest vertex of the lattice that fits the team."""
+        if self.settings.target == "lattice":
+            return lattice_targets(position, np.sqrt(3.0) * self.world.sensing_range)
         return centroids(position, self.region)
 
+    def coverage(self, traj: Trajectory) -> np.ndarray:
+        """Per recorded period, the covered fraction of the region by the alive robots' discs (a period
+        in which no robot moved repeats the one before)."""
+        out = np.zeros(len(traj.t))
+        for k, (p, alive) in enumerate(zip(traj.position, traj.alive, strict=True)):
+            if k and np.array_equal(p, traj.position[k - 1]) and np.array_equal(alive, traj.alive[k - 1]):
+                out[k] = out[k - 1]
+            elif alive.any():
+                out[k] = covered_fraction(p[alive], self.region, self.world.sensing_range)
+        return out
+
     def shape_metrics(self, traj: Trajectory, position: np.ndarray, alive: np.ndarray) -> dict[str, Any]:
-        """Covered fraction, locational cost H and largest hole of the final positions (R_s discs)."""
-        region, radius = self.region, self.world.sensing_range
+        """Coverage (final, and the periods until it stays full), H, the largest hole, the lattice error
+        and six-connectivity of the final positions (R_s discs)."""
+        region, radius, world = self.region, self.world.sensing_range, self.world
+        coverage = self.coverage(traj)
         return smoothness(traj, None) | {
-            "covered_fraction": covered_fraction(position, region, radius),
+            "covered_fraction": float(coverage[-1]),
+            "periods_to_cover": settles_below(1.0 - coverage, self.settings.coverage_tolerance),
             "locational_cost": locational_cost(position, region),
             "largest_hole": largest_hole(position, region, radius),
+            "lattice_error": float(lattice_error(position, np.sqrt(3.0) * radius).max()),
+            "six_connected": six_connected(position, region, radius, world.comm_range),
         }

@@ -1,0 +1,190 @@
+"""Triangular-lattice blanket coverage: the randomized two-stage algorithm (Savkin et al. 2012).
+
+docs/blanket.md, "Triangular-lattice coverage", states the law, the choices
+the survey leaves open, and what it was measured to do.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+from scipy.sparse import csr_array
+
+from sim2d import lattice
+from sim2d.controllers.lloyd import region_of
+from sim2d.types import Command, Perception
+
+SQRT3 = np.sqrt(3.0)
+STAGE_B = ("as_written", "walk")
+
+
+def grid_distance(angle: np.ndarray, other: np.ndarray) -> np.ndarray:
+    """How far apart two lattice angles are, given the lattice's 60 degree symmetry (rad)."""
+    turn = 6.0 * (angle - other)
+    return np.abs(turn - 2.0 * np.pi * np.rint(turn / (2.0 * np.pi))) / 6.0
+
+
+class TriangularLattice:
+    """Robots take up the vertices of a common triangular lattice, then fill its covering set.
+
+    ## Reference
+    The randomized algorithm the survey cites as `savkin2012optimal` (Savkin,
+    Javed & Matveev 2012, "Optimal distributed blanket coverage self-deployment
+    of mobile wireless sensor networks"). Every robot keeps a lattice angle
+    theta_i and a lattice origin q_i. Stage A: robot i moves to the vertex of
+    its covering set V[q_i, theta_i] nearest to it (the vertices within R_s of
+    the region, edge sqrt(3) R_s), and averages theta_i and q_i with its
+    neighbours' by the nearest-neighbour rule (uniform weights over itself and
+    its neighbours; the angles as 6 theta on the circle, because the lattice
+    repeats every 60 degrees). Stage B: from its vertex v, a robot moves to v
+    or to one of v's unoccupied lattice neighbours in the covering set, each
+    with equal probability.
+
+    ## Parameters
+    - `hold`: False (as the survey states it): in Stage A a robot moves to
+      its nearest vertex every period. It then sits at the vertex of its
+      lattice nearest to where it was, so it follows its own q_i as the
+      origins are averaged, and the team gathers where they agree
+      (docs/blanket.md measures it). True: a robot holds its position in
+      Stage A until its lattice agrees with its neighbours', then moves.
+    - `stage_b`: "as_written": the survey's random move. A robot that moves
+      into a free vertex frees its own, so the holes only wander until a
+      robot that shares a vertex fills one, and the stage can take
+      thousands of periods (docs/blanket.md). "walk": of the robots on one
+      vertex the nearest to it (then the lowest index) stays, every other
+      moves to a free lattice neighbour, or to any lattice neighbour in the
+      covering set when none is free; a robot alone at its vertex stays.
+    - `agreement`: a robot enters Stage B when its theta and q differ from
+      every neighbour's by at most this (rad and m) and it is at its vertex;
+      default 0.01. Every robot goes on averaging theta and q in Stage B (and
+      follows its vertex as the lattice settles).
+    - `arrival`: how close to a vertex counts as at it, m; default 0.05.
+
+    ## Task knowledge and messages
+    The blanket task's region (`[task] region`, `holes`) and the robot's own
+    R_s are told to every robot. Each robot sends its position and its
+    theta_i and q_i; a vertex is occupied when a neighbour's position is
+    nearest to it. The lattice variables arrive exact and current: `[network]
+    delay` and `bits` apply to the positions only. Stage B moves on one
+    uniform draw per robot and period (robot i's draw is the i-th of each
+    period's n, whatever the others do).
+    """
+
+    message = ("position",)
+
+    def __init__(self, hold: bool = False, stage_b: str = "as_written", agreement: float = 1e-2,
+                 arrival: float = 0.05) -> None:
+        if stage_b not in STAGE_B:
+            raise ValueError(f"stage_b must be one of {', '.join(STAGE_B)}, got {stage_b!r}")
+        self.hold, self.stage_b = bool(hold), stage_b
+        if not agreement > 0.0:
+            raise ValueError(f"agreement must be positive, got {agreement}")
+        if not arrival > 0.0:
+            raise ValueError(f"arrival must be positive, got {arrival}")
+        self.agreement, self.arrival = float(agreement), float(arrival)
+
+    def reset(self, n: int, rng: np.random.Generator) -> None:
+        """Forget the lattices; each robot's starts from its first measured heading and position."""
+        self.rng = rng
+        self.started = np.zeros(n, dtype=bool)
+        self.angle = np.zeros(n)
+        self.origin = np.zeros((n, 2))
+        self.settled = np.zeros(n, dtype=bool)  # in Stage B
+        self.goal = np.zeros((n, 2), dtype=np.int64)  # Stage B: the vertex it is going to
+        self.cover: list[set[tuple[int, int]]] = [set() for _ in range(n)]
+
+    def _spacing(self, p: Perception) -> float:
+        if "region" not in p.task.params or p.task.sensing_range is None:
+            raise ValueError("the lattice controller needs a blanket task's [task] region and R_s")
+        return SQRT3 * p.task.sensing_range
+
+    def _agreed(self, graph: csr_array) -> np.ndarray:
+        """Per robot: every neighbour's lattice angle and origin within `agreement` of its own."""
+        rows = np.repeat(np.arange(len(self.angle)), np.diff(graph.indptr))
+        cols = graph.indices
+        far = ((grid_distance(self.angle[rows], self.angle[cols]) > self.agreement)
+               | (np.hypot(*(self.origin[rows] - self.origin[cols]).T) > self.agreement))
+        return np.bincount(rows[far], minlength=len(self.angle)) == 0
+
+    def _average(self, graph: csr_array, moving: np.ndarray) -> None:
+        """The nearest-neighbour rule on theta (as 6 theta) and q, for the `moving` robots."""
+        count = np.diff(graph.indptr) + 1.0
+        turn = np.exp(6j * self.angle)
+        total = graph @ turn + turn
+        angle = np.where(np.abs(total) > 0, np.angle(total) / 6.0, self.angle) % lattice.SIXTY
+        origin = (graph @ self.origin + self.origin) / count[:, None]
+        self.angle = np.where(moving, angle, self.angle)
+        self.origin = np.where(moving[:, None], origin, self.origin)
+
+    def _stage_a(self, p: Perception, spacing: float, region, agreed: np.ndarray) -> np.ndarray:
+        """Each Stage A robot's nearest vertex of its covering set; robots there and agreed settle."""
+        own, target = p.position, p.position.copy()
+        moving = np.flatnonzero(p.alive & ~self.settled)
+        radius = p.task.sensing_range
+        index = lattice.nearest(own[moving], self.origin[moving], self.angle[moving], spacing)
+        vertex = lattice.position(index, self.origin[moving], self.angle[moving], spacing)
+        inside = shapely.dwithin(shapely.points(vertex), region, radius)
+        for row, i in enumerate(moving):
+            settle = agreed[i] and inside[row] and np.hypot(*(vertex[row] - own[i])) <= self.arrival
+            if not inside[row] or settle:  # the nearest vertex of the lattice is not in the covering set
+                cover = lattice.covering_set(region, self.origin[i], self.angle[i], spacing, radius)
+                where = lattice.position(cover, self.origin[i], self.angle[i], spacing)
+                nearest = int(np.argmin(np.hypot(*(where - own[i]).T)))
+                index[row], vertex[row] = cover[nearest], where[nearest]
+                settle = agreed[i] and np.hypot(*(vertex[row] - own[i])) <= self.arrival
+            if settle:
+                self.settled[i] = True
+                self.goal[i] = index[row]
+                self.cover[i] = {tuple(v) for v in cover}
+        go = agreed[moving] | (not self.hold)
+        target[moving[go]] = vertex[go]
+        return target
+
+    def _stage_b(self, p: Perception, spacing: float, draws: np.ndarray) -> np.ndarray:
+        """Each Stage B robot keeps going, or draws its next vertex among v and v's free neighbours."""
+        graph, own = p.neighbours, p.position
+        rows = np.repeat(np.arange(p.n), np.diff(graph.indptr))
+        sent = p.sent_position[graph.indices]
+        seen = lattice.nearest(sent, self.origin[rows], self.angle[rows], spacing)  # j's vertex, on i's lattice
+        at = lattice.position(self.goal, self.origin, self.angle, spacing)
+        away = np.hypot(*(own - at).T)
+        taken_by = np.all(seen == self.goal[rows], axis=1) & (np.hypot(*(sent - at[rows]).T) < away[rows])
+        taken = np.bincount(rows[taken_by], minlength=p.n) > 0
+        for i in np.flatnonzero(p.alive & self.settled & ((away <= self.arrival) | taken)):
+            vertex = self.goal[i]
+            if taken[i]:
+                here = lattice.nearest(own[i], self.origin[i], self.angle[i], spacing)
+                vertex = here if tuple(here) in self.cover[i] else vertex
+            lo, hi = graph.indptr[i], graph.indptr[i + 1]
+            occupied = {tuple(v) for v in seen[lo:hi]}
+            around = [w for w in vertex + lattice.NEIGHBOURS if tuple(w) in self.cover[i]]
+            free = [w for w in around if tuple(w) not in occupied]
+            if self.stage_b == "as_written":
+                options = [vertex, *free]
+            else:  # walk: of the robots on one vertex the nearest stays, the others step off
+                spot = lattice.position(vertex, self.origin[i], self.angle[i], spacing)
+                theirs, mine = np.hypot(*(sent[lo:hi] - spot).T), np.hypot(*(own[i] - spot))
+                first = (theirs < mine) | ((theirs == mine) & (graph.indices[lo:hi] < i))
+                yields = bool(np.any(np.all(seen[lo:hi] == vertex, axis=1) & first))
+                options = (free or around or [vertex]) if yields else [vertex]
+            self.goal[i] = options[int(draws[i] * len(options))]
+        return lattice.position(self.goal, self.origin, self.angle, spacing)
+
+    def step(self, perception: Perception) -> Command:
+        """Stage A for robots still agreeing on a lattice, Stage B for those at a vertex of a common one."""
+        p = perception
+        spacing = self._spacing(p)
+        region = region_of(p.task.params)
+        draws = self.rng.random(p.n)
+        new = p.alive & ~self.started
+        self.angle[new] = p.heading[new] % lattice.SIXTY
+        self.origin[new] = p.position[new]
+        self.started |= new
+        agreed = self._agreed(p.neighbours)
+        target = self._stage_a(p, spacing, region, agreed)
+        self._average(p.neighbours, p.alive)
+        settled = p.alive & self.settled
+        target[settled] = self._stage_b(p, spacing, draws)[settled]
+        step = np.where(p.alive[:, None], target - p.position, 0.0)
+        return Command(speed=np.hypot(step[:, 0], step[:, 1]) / p.T,
+                       heading=np.where(np.any(step, axis=1), np.arctan2(step[:, 1], step[:, 0]), p.heading))
