@@ -16,6 +16,7 @@ from sim2d.types import Command, Perception
 
 SQRT3 = np.sqrt(3.0)
 STAGE_B = ("as_written", "walk")
+TIE = 1e-6  # m: two robots this near in their distances to a vertex are equally near (their lattices differ)
 
 
 def grid_distance(angle: np.ndarray, other: np.ndarray) -> np.ndarray:
@@ -51,9 +52,10 @@ class TriangularLattice:
       into a free vertex frees its own, so the holes only wander until a
       robot that shares a vertex fills one, and the stage can take
       thousands of periods (docs/blanket.md). "walk": of the robots on one
-      vertex the nearest to it (then the lowest index) stays, every other
-      moves to a free lattice neighbour, or to any lattice neighbour in the
-      covering set when none is free; a robot alone at its vertex stays.
+      vertex the nearest to it (within 1e-6 m, then the lowest index)
+      stays, every other moves to a free lattice neighbour, or to any
+      lattice neighbour in the covering set when none is free; a robot alone
+      at its vertex stays.
     - `agreement`: a robot enters Stage B when its theta and q differ from
       every neighbour's by at most this (rad and m) and it is at its vertex;
       default 0.01. Every robot goes on averaging theta and q in Stage B (and
@@ -106,15 +108,15 @@ class TriangularLattice:
                | (np.hypot(*(self.origin[rows] - self.origin[cols]).T) > self.agreement))
         return np.bincount(rows[far], minlength=len(self.angle)) == 0
 
-    def _average(self, graph: csr_array, moving: np.ndarray) -> None:
-        """The nearest-neighbour rule on theta (as 6 theta) and q, for the `moving` robots."""
+    def _average(self, graph: csr_array, alive: np.ndarray) -> None:
+        """The nearest-neighbour rule on theta (as 6 theta) and q, for the alive robots."""
         count = np.diff(graph.indptr) + 1.0
         turn = np.exp(6j * self.angle)
         total = graph @ turn + turn
         angle = np.where(np.abs(total) > 0, np.angle(total) / 6.0, self.angle) % lattice.SIXTY
         origin = (graph @ self.origin + self.origin) / count[:, None]
-        self.angle = np.where(moving, angle, self.angle)
-        self.origin = np.where(moving[:, None], origin, self.origin)
+        self.angle = np.where(alive, angle, self.angle)
+        self.origin = np.where(alive[:, None], origin, self.origin)
 
     def _stage_a(self, p: Perception, spacing: float, region, agreed: np.ndarray) -> np.ndarray:
         """Each Stage A robot's nearest vertex of its covering set; robots there and agreed settle."""
@@ -145,7 +147,7 @@ class TriangularLattice:
         graph, own = p.neighbours, p.position
         rows = np.repeat(np.arange(p.n), np.diff(graph.indptr))
         sent = p.sent_position[graph.indices]
-        seen = lattice.nearest(sent, self.origin[rows], self.angle[rows], spacing)  # j's vertex, on i's lattice
+        seen = lattice.nearest(sent, self.origin[rows], self.angle[rows], spacing)  # on the hearer's lattice
         at = lattice.position(self.goal, self.origin, self.angle, spacing)
         away = np.hypot(*(own - at).T)
         taken_by = np.all(seen == self.goal[rows], axis=1) & (np.hypot(*(sent - at[rows]).T) < away[rows])
@@ -164,7 +166,7 @@ class TriangularLattice:
             else:  # walk: of the robots on one vertex the nearest stays, the others step off
                 spot = lattice.position(vertex, self.origin[i], self.angle[i], spacing)
                 theirs, mine = np.hypot(*(sent[lo:hi] - spot).T), np.hypot(*(own[i] - spot))
-                first = (theirs < mine) | ((theirs == mine) & (graph.indices[lo:hi] < i))
+                first = (theirs < mine - TIE) | ((np.abs(theirs - mine) <= TIE) & (graph.indices[lo:hi] < i))
                 yields = bool(np.any(np.all(seen[lo:hi] == vertex, axis=1) & first))
                 options = (free or around or [vertex]) if yields else [vertex]
             self.goal[i] = options[int(draws[i] * len(options))]

@@ -27,7 +27,7 @@ _CORNERS = np.array([[0, 0], [1, 0], [0, 1], [1, 1]])
 def basis(angle: np.ndarray, spacing: float) -> np.ndarray:
     """(..., 2, 2): columns a e1 and a e2 of the lattice turned by `angle`."""
     angle = np.asarray(angle, dtype=float)
-    out = np.empty(angle.shape + (2, 2))
+    out = np.empty((*angle.shape, 2, 2))
     out[..., 0, 0], out[..., 1, 0] = np.cos(angle), np.sin(angle)
     out[..., 0, 1], out[..., 1, 1] = np.cos(angle + SIXTY), np.sin(angle + SIXTY)
     return spacing * out
@@ -69,7 +69,7 @@ def covering_set(region: shapely.Geometry, origin: np.ndarray, angle: float, spa
     box = box + radius * np.array([[-1, -1], [1, -1], [-1, 1], [1, 1]])
     corner = coordinates(box, origin, angle, spacing)
     low, high = np.floor(corner.min(axis=0)).astype(int), np.ceil(corner.max(axis=0)).astype(int)
-    m, l = np.meshgrid(np.arange(low[0], high[0] + 1), np.arange(low[1], high[1] + 1), indexing="ij")
-    index = np.column_stack([m.ravel(), l.ravel()])
+    first, second = np.meshgrid(np.arange(low[0], high[0] + 1), np.arange(low[1], high[1] + 1), indexing="ij")
+    index = np.column_stack([first.ravel(), second.ravel()])
     where = position(index, origin, angle, spacing)
     return index[shapely.dwithin(shapely.points(where), region, radius)]

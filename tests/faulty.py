@@ -1,11 +1,13 @@
 """Plugins for the tests (a file they name, its classes `faulty:Class`): controllers that misbehave
-on purpose, a model without lockstep, and a controller that drives straight ahead."""
+on purpose, a model without lockstep, a controller that drives straight ahead, and a task whose
+measures fail."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from sim2d.robots import IdealUnicycle
+from sim2d.tasks import Blanket
 from sim2d.types import Command, Perception
 
 
@@ -90,3 +92,11 @@ class PerWorldUnicycle(IdealUnicycle):
     """The ideal unicycle declared unable to drive several worlds at once (a plugin model's default)."""
 
     lockstep = False
+
+
+class BlanketMeasureFails(Blanket):
+    """The blanket task, whose measures of a finished run fail."""
+
+    def metrics(self, trajectory, physical):
+        """Fails, as a plugin task's measure might."""
+        raise RuntimeError("no measure today")

@@ -19,8 +19,10 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 
+from sim2d.cli import main
 from sim2d.experiments.batch import run_batch
 from sim2d.output.results import read_trajectory
+from tests.conftest import FAULTY
 
 SIM2D = str(Path(sys.executable).with_name("sim2d"))
 WORLD = "consensus_random_66"
@@ -90,3 +92,13 @@ def test_a_killed_run_leaves_the_last_whole_run_folder_and_reruns_to_the_same(tm
     again = read_trajectory(out).arrays()
     assert again.keys() == reference.keys()
     assert all(again[k].tobytes() == reference[k].tobytes() for k in again)
+
+
+def test_a_task_whose_measures_fail_keeps_the_run_and_says_so(tmp_path):
+    out = tmp_path / "run"
+    code = main(["run", "blanket_lloyd", "--plugin", str(FAULTY), "--out", str(out), "--quiet",
+                 "--set", "task.kind=faulty:BlanketMeasureFails", "--set", "run.duration=5"])
+    summary = json.loads((out / "summary.json").read_text())
+    assert code == 1 and summary["status"] == "error" and "the task's metrics failed: RuntimeError: no measure today" \
+        in summary["error"]
+    assert np.load(out / "trajectory.npz")["position"].shape == (6, 12, 2)

@@ -36,7 +36,7 @@ def voronoi_cells(points: np.ndarray, region: shapely.Geometry) -> list[shapely.
     return [cell.intersection(region) for cell in shapely.get_parts(cells)]
 
 
-def _distinct(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def distinct_points(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The distinct points (robots within `SAME_SPOT` of each other share a cell; the first of them
     stands for all) and each point's row among them."""
     pairs = cKDTree(points).query_pairs(SAME_SPOT, output_type="ndarray")
@@ -49,7 +49,7 @@ def _distinct(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def centroids(points: np.ndarray, region: shapely.Geometry) -> np.ndarray:
     """The centroid of each point's Voronoi cell (NaN for a point whose cell is empty)."""
-    unique, row = _distinct(points)
+    unique, row = distinct_points(points)
     out = np.full(unique.shape, np.nan)
     for i, cell in enumerate(voronoi_cells(unique, region)):
         if cell.area > 0:
@@ -80,7 +80,7 @@ def second_moment(area: shapely.Geometry, about: np.ndarray) -> float:
 def locational_cost(points: np.ndarray, region: shapely.Geometry) -> float:
     """H of the robots' Voronoi partition of the region (uniform density), m^4; robots on one spot
     share a cell."""
-    unique = _distinct(points)[0]
+    unique = distinct_points(points)[0]
     return sum(second_moment(cell, p) for p, cell in zip(unique, voronoi_cells(unique, region), strict=True))
 
 

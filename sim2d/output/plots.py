@@ -5,18 +5,31 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import shapely
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
 from sim2d.types import Trajectory
 from sim2d.world.events import present
 from sim2d.world.geometry import world_walls
+from sim2d.world.loading import build_task
 from sim2d.world.schema import World
+
+
+def task_region(world: World):
+    """The polygon a task covers (`[task] region` minus `holes`), or None for a task without one."""
+    region = world.task.params.get("region")
+    return None if region is None else shapely.Polygon(region, world.task.params.get("holes") or [])
 
 
 def draw_world(ax, world: World) -> None:
     """The static geometry: walls (arena, corridor, solid boundaries), boundaries as polylines
-    (dashed when not solid), obstacles and named landmarks."""
+    (dashed when not solid), obstacles, named landmarks and a task's region (dotted)."""
+    region = task_region(world)
+    if region is not None:
+        for ring in (region.exterior, *region.interiors):
+            xs, ys = ring.xy
+            ax.plot(xs, ys, color="#1b7837", lw=1.5, ls=":", zorder=1)
     walls = world_walls(world)
     if len(walls.segments):
         ax.add_collection(LineCollection(walls.segments, colors="0.25", linewidths=2.5, zorder=1))
@@ -103,7 +116,8 @@ def _deployment(world: World, traj: Trajectory, k: int, path: Path, size: tuple[
 
 def write_figures(world: World, traj: Trajectory, out: Path, fmt: str = "png",
                   size: tuple[int, int] = (900, 700)) -> list[Path]:
-    """The report's figures of a run: deployments, trajectories, coordination, diagnostics."""
+    """The report's figures of a run: deployments, trajectories, the task's series (the blanket task's
+    covered fraction), coordination, diagnostics."""
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     path = out / f"deployment_initial.{fmt}"
@@ -115,6 +129,19 @@ def write_figures(world: World, traj: Trajectory, out: Path, fmt: str = "png",
     path = out / f"deployment_final.{fmt}"
     _deployment(world, traj, len(traj.t) - 1, path, size)
     paths.append(path)
+    series = getattr(build_task(world), "series", None)  # a plugin task may have none
+    for name, values in (series(traj) if series else {}).items():
+        fig = Figure(figsize=(size[0] / 100, size[1] / 100), dpi=100)
+        ax = fig.subplots()
+        ax.plot(traj.t, values, color="tab:blue")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel(name.replace("_", " "))
+        ax.set_title(f"{world.name}: {name.replace('_', ' ')}")
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        path = out / f"{name}.{fmt}"
+        fig.savefig(path)
+        paths.append(path)
     fig = Figure(figsize=(size[0] / 100, size[1] / 100), dpi=100)
     draw_coordination(fig.subplots(), traj, f"{world.name}: coordination variables")
     fig.tight_layout()

@@ -30,11 +30,13 @@ from pathlib import Path
 
 import imageio.v2 as imageio
 import numpy as np
+import shapely
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.figure import Figure
 
-from sim2d.output.plots import draw_world
+from sim2d.measure.blanket import distinct_points, voronoi_cells
+from sim2d.output.plots import draw_world, task_region
 from sim2d.types import Trajectory
 from sim2d.world.events import arrival_periods
 from sim2d.world.schema import World
@@ -43,6 +45,7 @@ ROBOT_COLOURS = np.array([[0.12, 0.47, 0.71], [1.0, 0.50, 0.05], [0.17, 0.63, 0.
                           [0.84, 0.15, 0.16], [0.58, 0.40, 0.74], [0.55, 0.34, 0.29],
                           [0.89, 0.47, 0.76], [0.74, 0.74, 0.13], [0.09, 0.75, 0.81]])
 FAILED_COLOUR = np.array([0.6, 0.6, 0.6])
+SENSING_COLOUR = np.array([0.1, 0.5, 0.2])  # a covering task's sensing discs
 FORMATS = (".mp4", ".gif")
 
 
@@ -189,8 +192,16 @@ class RunDrawer:
         self.arrows = LineCollection([], colors="black", linewidths=1.2, zorder=5)
         self.failed = ax.scatter([], [], marker="x", s=40, color="black", zorder=6)
         self.goals = ax.scatter([], [], marker="+", s=60, color=(0.2, 0.2, 0.2), zorder=3)
+        self.region = task_region(world)  # a covering task: its sensing discs and Voronoi cells too
+        sensing = np.full(n, 2 * world.sensing_range)
+        self.sensing = EllipseCollection(sensing, sensing, np.zeros(n), units="xy", offsets=traj.position[0],
+                                         offset_transform=ax.transData, linewidths=0.5, zorder=1)
+        self.cells = LineCollection([], colors=[(0.45, 0.2, 0.6, 0.6)], linewidths=0.8, zorder=1)
         for artist in (self.trails, self.links, self.discs, self.arrows):
             ax.add_collection(artist)
+        if self.region is not None:
+            ax.add_collection(self.sensing)
+            ax.add_collection(self.cells)
         if options.ranges:
             ax.add_collection(self.ranges)
         self.title = ax.set_title("", fontsize=max(6.0, min(11.0, fig.bbox.width / 110)))
@@ -236,10 +247,26 @@ class RunDrawer:
             self.links.set_segments(np.stack([pos[links[:, 0]], pos[links[:, 1]]], axis=1))
         if opts.ranges:
             self.ranges.set_offsets(pos)
+        if self.region is not None:
+            self._cover(pos, here & alive)
         if self.traj.target is not None:
             goal = self.traj.target[period]
             self.goals.set_offsets(goal[~np.isnan(goal[:, 0])])
         self.title.set_text(self._label(i))
+
+    def _cover(self, pos: np.ndarray, shown: np.ndarray) -> None:
+        """The shown robots' sensing discs and the edges of their Voronoi cells in the task's region."""
+        green = np.tile(SENSING_COLOUR, (len(pos), 1))
+        self.sensing.set_offsets(pos)
+        self.sensing.set_facecolor(np.column_stack([green, 0.12 * shown]))
+        self.sensing.set_edgecolor(np.column_stack([green, 0.35 * shown]))
+        if shown.sum() < 2:
+            self.cells.set_segments([])
+            return
+        points = distinct_points(pos[shown])[0]
+        rings = [ring for cell in voronoi_cells(points, self.region) for part in shapely.get_parts(cell)
+                 if isinstance(part, shapely.Polygon) for ring in (part.exterior, *part.interiors)]
+        self.cells.set_segments([np.asarray(ring.coords) for ring in rings])
 
 
 

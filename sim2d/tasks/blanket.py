@@ -95,6 +95,10 @@ class Blanket(FormationTask):
                 out[k] = covered_fraction(p[alive], self.region, self.world.sensing_range)
         return out
 
+    def series(self, trajectory: Trajectory) -> dict[str, np.ndarray]:
+        """The covered fraction per recorded period."""
+        return {"covered_fraction": self.coverage(trajectory)}
+
     def shape_metrics(self, traj: Trajectory, position: np.ndarray, alive: np.ndarray) -> dict[str, Any]:
         """Coverage (final, and the periods until it stays full), H, the largest hole, the lattice error
         and six-connectivity of the final positions (R_s discs)."""
