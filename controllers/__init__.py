@@ -14,6 +14,7 @@ Controllers import numpy, scipy, shapely, `sim2d.types` and `sim2d.lattice` only
 
 from sim2d.controllers.barrier import Barrier, CorridorSweep
 from sim2d.controllers.consensus import Consensus
+from sim2d.controllers.forces import VirtualForces
 from sim2d.controllers.lattice import TriangularLattice
 from sim2d.controllers.lloyd import Lloyd
 from sim2d.controllers.quantized import QuantizedHeading
@@ -29,6 +30,7 @@ CONTROLLERS.register("barrier")(Barrier)
 CONTROLLERS.register("corridor")(CorridorSweep)
 CONTROLLERS.register("lloyd")(Lloyd)
 CONTROLLERS.register("lattice")(TriangularLattice)
+CONTROLLERS.register("forces")(VirtualForces)
 
 __all__ = ["CONTROLLERS", "SCHEMES", "Barrier", "Consensus", "CorridorSweep", "Lloyd",
-           "QuantizedHeading", "Sweep", "TriangularLattice"]
+           "QuantizedHeading", "Sweep", "TriangularLattice", "VirtualForces"]

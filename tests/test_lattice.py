@@ -202,3 +202,4 @@ def test_the_lattice_law_needs_a_region_and_r_s():
         c.step(Perception(**{**p.__dict__, "task": TaskInfo(kind="blanket")}))
     with pytest.raises(ValueError, match="stage_b must be one of as_written, walk"):
         TriangularLattice(stage_b="teleport")
+

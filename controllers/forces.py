@@ -1,0 +1,101 @@
+"""Virtual-force deployment: neighbours pull and push each other toward a spacing; the region's
+edges and obstacles push.
+
+docs/blanket.md, "Virtual-force deployment", states the law and what it was measured to do.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from sim2d.controllers.lloyd import region_of
+from sim2d.types import Command, Perception
+
+
+class VirtualForces:
+    """Robots spread by virtual forces: springs to their neighbours, and pushes off edges and obstacles.
+
+    ## Reference
+    The virtual-force deployment the survey compares against (Zou &
+    Chakrabarty 2003, "Sensor deployment and target localization based on
+    virtual forces"; Howard, Mataric & Sukhatme 2002, "Mobile sensor network
+    deployment using potential fields"), with linear forces: a neighbour j
+    at distance d along the unit vector u pulls robot i by w_a (d - d_th) u
+    when d > d_th and pushes it by w_r (d_th - d) u when d < d_th. An edge of
+    the region (or of one of its holes) nearer than d_th / 2 pushes the robot
+    inward by w_w (d_th / 2 - delta), and a robot outside the region is
+    pulled back by w_w (d_th / 2 + delta); a detected obstacle nearer than
+    d_th / 2 pushes by w_w (d_th / 2 - delta) away from its nearest point. The
+    robot moves by the total force times the gain: p_i <- p_i + g F_i.
+
+    ## Parameters
+    - `spacing`: d_th, m; default sqrt(3) R_s (the lattice edge of a
+      triangular covering).
+    - `attraction`, `repulsion`, `wall`: w_a, w_r and w_w, default 1.
+    - `gain`: g, m per unit force, default 0.1 (with 0.5 the team of
+      `blanket_vff`, six neighbours each, overshoots and never settles).
+
+    ## Task knowledge and messages
+    The blanket task's region and R_s are told to every robot; each robot
+    sends its position. The obstacle pushes come from the robot's own
+    obstacle detector (worlds with obstacles).
+    """
+
+    message = ("position",)
+
+    def __init__(self, spacing: float | None = None, attraction: float = 1.0, repulsion: float = 1.0,
+                 wall: float = 1.0, gain: float = 0.1) -> None:
+        for name, value in (("attraction", attraction), ("repulsion", repulsion), ("wall", wall),
+                            ("gain", gain)):
+            if not value >= 0.0:
+                raise ValueError(f"{name} must be >= 0, got {value}")
+        if spacing is not None and not spacing > 0.0:
+            raise ValueError(f"spacing must be positive, got {spacing}")
+        self.spacing, self.gain = spacing, float(gain)
+        self.attraction, self.repulsion, self.wall = float(attraction), float(repulsion), float(wall)
+
+    def reset(self, n: int, rng: np.random.Generator) -> None:
+        """No state."""
+
+    def _edges(self, p: Perception, reach: float) -> np.ndarray:
+        """Per robot, the push of the region's edges (inward) within `reach`, and the pull back in."""
+        region = region_of(p.task.params)
+        points = shapely.points(p.position)
+        line = shapely.shortest_line(points, region.boundary)
+        nearest = shapely.get_coordinates(line).reshape(-1, 2, 2)[:, 1]
+        away = p.position - nearest
+        delta = np.hypot(away[:, 0], away[:, 1])
+        unit = np.divide(away, delta[:, None], out=np.zeros_like(away), where=delta[:, None] > 0)
+        inside = shapely.contains(region, points)
+        push = np.where(inside, np.maximum(0.0, reach - delta), -(reach + delta))
+        return self.wall * push[:, None] * unit
+
+    def _obstacles(self, p: Perception, reach: float) -> np.ndarray:
+        """Per robot, the push away from its nearest detected obstacle within `reach`."""
+        if p.obstacles is None or not p.obstacles.keys:
+            return np.zeros((p.n, 2))
+        point, distance = p.obstacles.nearest()
+        away = p.position - point
+        seen = ~np.isnan(distance) & (distance < reach) & (distance > 0)
+        unit = np.divide(away, distance[:, None], out=np.zeros_like(away), where=seen[:, None])
+        return self.wall * np.where(seen, reach - distance, 0.0)[:, None] * unit
+
+    def step(self, perception: Perception) -> Command:
+        """Each robot by the gain times its total virtual force."""
+        p = perception
+        if "region" not in p.task.params or p.task.sensing_range is None:
+            raise ValueError("the forces controller needs a blanket task's [task] region and R_s")
+        spacing = np.sqrt(3.0) * p.task.sensing_range if self.spacing is None else self.spacing
+        graph = p.neighbours
+        rows = np.repeat(np.arange(p.n), np.diff(graph.indptr))
+        gap = p.sent_position[graph.indices] - p.position[rows]
+        d = np.hypot(gap[:, 0], gap[:, 1])
+        unit = np.divide(gap, d[:, None], out=np.zeros_like(gap), where=d[:, None] > 0)
+        pull = np.where(d > spacing, self.attraction * (d - spacing), -self.repulsion * (spacing - d))
+        force = np.zeros((p.n, 2))
+        np.add.at(force, rows, pull[:, None] * unit)
+        force += self._edges(p, spacing / 2) + self._obstacles(p, spacing / 2)
+        step = np.where(p.alive[:, None], self.gain * force, 0.0)
+        return Command(speed=np.hypot(step[:, 0], step[:, 1]) / p.T,
+                       heading=np.where(np.any(step, axis=1), np.arctan2(step[:, 1], step[:, 0]), p.heading))
