@@ -12,6 +12,9 @@ import shapely
 from sim2d.controllers.lloyd import region_of
 from sim2d.types import Command, Perception
 
+PUSHES = ("inverse", "linear")
+EPS = 1e-9  # m: robots on one spot push each other along no direction
+
 
 class VirtualForces:
     """Robots spread by virtual forces: springs to their neighbours, and pushes off edges and obstacles.
@@ -20,21 +23,27 @@ class VirtualForces:
     The virtual-force deployment the survey compares against (Zou &
     Chakrabarty 2003, "Sensor deployment and target localization based on
     virtual forces"; Howard, Mataric & Sukhatme 2002, "Mobile sensor network
-    deployment using potential fields"), with linear forces: a neighbour j
-    at distance d along the unit vector u pulls robot i by w_a (d - d_th) u
-    when d > d_th and pushes it by w_r (d_th - d) u when d < d_th. An edge of
-    the region (or of one of its holes) nearer than d_th / 2 pushes the robot
-    inward by w_w (d_th / 2 - delta), and a robot outside the region is
-    pulled back by w_w (d_th / 2 + delta); a detected obstacle nearer than
-    d_th / 2 pushes by w_w (d_th / 2 - delta) away from its nearest point. The
-    robot moves by the total force times the gain: p_i <- p_i + g F_i.
+    deployment using potential fields"), as the survey states Zou &
+    Chakrabarty's forces (eq. total_force_polar): a neighbour j at distance
+    d along the unit vector u pulls robot i by w_a (d - d_th) u when d >
+    d_th, and pushes it by w_r / d against u when d < d_th. An edge of the
+    region (or of one of its holes) nearer than d_th / 2 pushes the robot
+    inward by w_w / delta, and a robot outside the region is pulled back by
+    w_w (d_th / 2 + delta); a detected obstacle nearer than d_th / 2 pushes
+    by w_w / delta away from its nearest point (the edges and obstacles are
+    sim2d's choice). The robot moves by the total force times the gain:
+    p_i <- p_i + g F_i.
 
     ## Parameters
+    - `push`: "inverse" (as the survey states it): pushes of w / distance.
+      They jump from w / d_th to nothing at d_th, and the team never comes
+      to rest (the survey notes the instability at the threshold distance;
+      docs/blanket.md measures it). "linear": pushes of w (d_th - d) and w
+      (d_th / 2 - delta), continuous at the threshold.
     - `spacing`: d_th, m; default sqrt(3) R_s (the lattice edge of a
       triangular covering).
     - `attraction`, `repulsion`, `wall`: w_a, w_r and w_w, default 1.
-    - `gain`: g, m per unit force, default 0.1 (with 0.5 the team of
-      `blanket_vff`, six neighbours each, overshoots and never settles).
+    - `gain`: g, m per unit force, default 0.05.
 
     ## Task knowledge and messages
     The blanket task's region and R_s are told to every robot; each robot
@@ -44,8 +53,11 @@ class VirtualForces:
 
     message = ("position",)
 
-    def __init__(self, spacing: float | None = None, attraction: float = 1.0, repulsion: float = 1.0,
-                 wall: float = 1.0, gain: float = 0.1) -> None:
+    def __init__(self, push: str = "inverse", spacing: float | None = None, attraction: float = 1.0,
+                 repulsion: float = 1.0, wall: float = 1.0, gain: float = 0.05) -> None:
+        if push not in PUSHES:
+            raise ValueError(f"push must be one of {', '.join(PUSHES)}, got {push!r}")
+        self.push = push
         for name, value in (("attraction", attraction), ("repulsion", repulsion), ("wall", wall),
                             ("gain", gain)):
             if not value >= 0.0:
@@ -58,6 +70,12 @@ class VirtualForces:
     def reset(self, n: int, rng: np.random.Generator) -> None:
         """No state."""
 
+    def _push(self, distance: np.ndarray, reach: float) -> np.ndarray:
+        """The size of a push from `distance` (0 from `reach` on): 1 / distance, or reach - distance."""
+        if self.push == "inverse":
+            return np.where(distance < reach, 1.0 / np.maximum(distance, EPS), 0.0)
+        return np.maximum(0.0, reach - distance)
+
     def _edges(self, p: Perception, reach: float) -> np.ndarray:
         """Per robot, the push of the region's edges (inward) within `reach`, and the pull back in."""
         region = region_of(p.task.params)
@@ -68,7 +86,7 @@ class VirtualForces:
         delta = np.hypot(away[:, 0], away[:, 1])
         unit = np.divide(away, delta[:, None], out=np.zeros_like(away), where=delta[:, None] > 0)
         inside = shapely.contains(region, points)
-        push = np.where(inside, np.maximum(0.0, reach - delta), -(reach + delta))
+        push = np.where(inside, self._push(delta, reach), -(reach + delta))
         return self.wall * push[:, None] * unit
 
     def _obstacles(self, p: Perception, reach: float) -> np.ndarray:
@@ -79,7 +97,7 @@ class VirtualForces:
         away = p.position - point
         seen = ~np.isnan(distance) & (distance < reach) & (distance > 0)
         unit = np.divide(away, distance[:, None], out=np.zeros_like(away), where=seen[:, None])
-        return self.wall * np.where(seen, reach - distance, 0.0)[:, None] * unit
+        return self.wall * np.where(seen, self._push(distance, reach), 0.0)[:, None] * unit
 
     def step(self, perception: Perception) -> Command:
         """Each robot by the gain times its total virtual force."""
@@ -92,7 +110,7 @@ class VirtualForces:
         gap = p.sent_position[graph.indices] - p.position[rows]
         d = np.hypot(gap[:, 0], gap[:, 1])
         unit = np.divide(gap, d[:, None], out=np.zeros_like(gap), where=d[:, None] > 0)
-        pull = np.where(d > spacing, self.attraction * (d - spacing), -self.repulsion * (spacing - d))
+        pull = np.where(d > spacing, self.attraction * (d - spacing), -self.repulsion * self._push(d, spacing))
         force = np.zeros((p.n, 2))
         np.add.at(force, rows, pull[:, None] * unit)
         force += self._edges(p, spacing / 2) + self._obstacles(p, spacing / 2)

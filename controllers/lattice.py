@@ -72,7 +72,7 @@ class TriangularLattice:
     period's n, whatever the others do).
     """
 
-    message = ("position",)
+    message = ("position", "lattice")
 
     def __init__(self, hold: bool = False, stage_b: str = "as_written", agreement: float = 1e-2,
                  arrival: float = 0.05) -> None:

@@ -19,7 +19,7 @@ CASES = {
     "barrier": [{"gain": 0.5}, {"gain": 1.0}],
     "corridor": [{}, {"weights": "cosine"}],
     "lloyd": [{}, {"gain": 0.5, "cell_range": 2.0}],
-    "forces": [{}, {"spacing": 1.0, "gain": 0.3}],
+    "forces": [{}, {"push": "linear", "spacing": 1.0, "gain": 0.3}],
     "lattice": [{"agreement": 10.0}, {"agreement": 10.0, "hold": True, "stage_b": "walk"}],  # Stage B at once
 }
 SENSOR = BoundarySensor([(0.0, -20.0), (0.0, 20.0)], boundary_range=1.5)
