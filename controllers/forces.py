@@ -110,7 +110,8 @@ class VirtualForces:
         gap = p.sent_position[graph.indices] - p.position[rows]
         d = np.hypot(gap[:, 0], gap[:, 1])
         unit = np.divide(gap, d[:, None], out=np.zeros_like(gap), where=d[:, None] > 0)
-        pull = np.where(d > spacing, self.attraction * (d - spacing), -self.repulsion * self._push(d, spacing))
+        push = self.repulsion * self._push(d, spacing)
+        pull = np.where(d > spacing, self.attraction * (d - spacing), -push)
         force = np.zeros((p.n, 2))
         np.add.at(force, rows, pull[:, None] * unit)
         force += self._edges(p, spacing / 2) + self._obstacles(p, spacing / 2)
