@@ -8,13 +8,14 @@ neighbour list, makes the law two-hop; the locality check reads it). It may
 also be `Coordinating` (`coordination`, the (n,) coordination variables
 after the last step, and `circular`, whether they are angles) and a
 `WeightMatrixSource` (`weight_matrix`, the sparse W of the last step).
-Controllers import numpy, scipy, shapely, `sim2d.types` and `sim2d.lattice` only
+Controllers import numpy, scipy, shapely, `sim2d.types`, `sim2d.lattice` and `sim2d.shapes` only
 (docs/architecture.md, "Adding a controller").
 """
 
 from sim2d.controllers.barrier import Barrier, CorridorSweep
 from sim2d.controllers.consensus import Consensus
 from sim2d.controllers.forces import VirtualForces
+from sim2d.controllers.formation import FormationBuilding
 from sim2d.controllers.lattice import TriangularLattice
 from sim2d.controllers.lloyd import Lloyd
 from sim2d.controllers.quantized import QuantizedHeading
@@ -31,6 +32,7 @@ CONTROLLERS.register("corridor")(CorridorSweep)
 CONTROLLERS.register("lloyd")(Lloyd)
 CONTROLLERS.register("lattice")(TriangularLattice)
 CONTROLLERS.register("forces")(VirtualForces)
+CONTROLLERS.register("formation")(FormationBuilding)
 
-__all__ = ["CONTROLLERS", "SCHEMES", "Barrier", "Consensus", "CorridorSweep", "Lloyd",
+__all__ = ["CONTROLLERS", "SCHEMES", "Barrier", "Consensus", "CorridorSweep", "FormationBuilding", "Lloyd",
            "QuantizedHeading", "Sweep", "TriangularLattice", "VirtualForces"]

@@ -19,13 +19,14 @@ CASES = {
     "barrier": [{"gain": 0.5}, {"gain": 1.0}],
     "corridor": [{}, {"weights": "cosine"}],
     "lloyd": [{}, {"gain": 0.5, "cell_range": 2.0}],
+    "formation": [{}, {"leader": True}],
     "forces": [{}, {"push": "linear", "spacing": 1.0, "gain": 0.3}],
     "lattice": [{"agreement": 10.0}, {"agreement": 10.0, "hold": True, "stage_b": "walk"}],  # Stage B at once
 }
 SENSOR = BoundarySensor([(0.0, -20.0), (0.0, 20.0)], boundary_range=1.5)
 TASK = TaskInfo(speed=0.1, heading_steps=20, landmarks=((0.0, 0.0), (8.0, 0.0)),
                 boundary_side="right", corridor_axis=((0.0, 4.0), (8.0, 4.0)), corridor_width=8.0,
-                params={"spacing": 1.0, "sweep_speed": 0.05,
+                params={"spacing": 1.0, "sweep_speed": 0.05, "shape": "wedge",
                         "region": [(0.0, 0.0), (8.0, 0.0), (8.0, 8.0), (0.0, 8.0)]},
                 sensing_range=0.8)
 

@@ -14,6 +14,7 @@ from sim2d.tasks.barrier import Barrier
 from sim2d.tasks.blanket import Blanket
 from sim2d.tasks.consensus import Consensus
 from sim2d.tasks.corridor import Corridor
+from sim2d.tasks.shape import ShapeTask
 from sim2d.tasks.sweep import Sweep
 from sim2d.types import Registry
 
@@ -23,6 +24,7 @@ TASKS.register("sweep")(Sweep)
 TASKS.register("barrier")(Barrier)
 TASKS.register("corridor")(Corridor)
 TASKS.register("blanket")(Blanket)
+TASKS.register("formation")(ShapeTask)
 
 
 
@@ -36,5 +38,5 @@ def headline_metrics() -> tuple[str, ...]:
     return tuple(dict.fromkeys(m for name in TASKS.names() for m in TASKS.get(name).headline))
 
 
-__all__ = ["TASKS", "Barrier", "Blanket", "Consensus", "Corridor", "Sweep", "converged_metrics",
+__all__ = ["TASKS", "Barrier", "Blanket", "Consensus", "Corridor", "ShapeTask", "Sweep", "converged_metrics",
            "headline_metrics"]
