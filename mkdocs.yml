@@ -34,7 +34,7 @@ nav:
   - The report's claims:
       - Consensus: consensus.md
       - Coverage: coverage.md
-      - Blanket coverage: blanket.md
+      - Blanket coverage and formations: blanket.md
   - Reliability: reliability.md
   - Benchmarks: benchmarks.md
 markdown_extensions:
