@@ -10,12 +10,17 @@ package registers, or a class in a plugin file the user names
 (docs/architecture.md, "Adding a robot model").
 """
 
+from sim2d.robots.bicycle import Bicycle, IdealBicycle
 from sim2d.robots.diff_drive import DiffDrive
+from sim2d.robots.holonomic import Holonomic
 from sim2d.robots.ideal_unicycle import IdealUnicycle
 from sim2d.types import Registry
 
 MODELS: Registry[type] = Registry("robot model")
 MODELS.register("diff_drive")(DiffDrive)
 MODELS.register("ideal_unicycle")(IdealUnicycle)
+MODELS.register("holonomic")(Holonomic)
+MODELS.register("bicycle")(Bicycle)
+MODELS.register("ideal_bicycle")(IdealBicycle)
 
-__all__ = ["MODELS", "DiffDrive", "IdealUnicycle"]
+__all__ = ["MODELS", "Bicycle", "DiffDrive", "Holonomic", "IdealBicycle", "IdealUnicycle"]

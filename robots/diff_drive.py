@@ -197,33 +197,42 @@ class DiffDrive:
         else:
             self._target_turn_rate = np.where(alive, np.reshape(command.turn_rate, shape), 0.0)
 
-    def step_physics(self, dt: float) -> None:
-        """Set every robot's drive velocity for one physics step, then step every space."""
+    def _reachable(self, v: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(v, w) scaled into the wheel-speed diamond and the caps, keeping the turning radius."""
+        return saturate(v, w, self.spec)
+
+    def _wanted(self, angle: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """The (v, w) the drive aims for: the commanded speed, and the heading feedback (or the
+        commanded turn rate)."""
         spec = self.spec
-        self._read_bodies()
+        if self._target_turn_rate is not None:
+            return self._target_speed, self._target_turn_rate
+        err = wrap(self._target_heading - angle)
+        size = np.abs(err)
+        mag = np.minimum(size * (1.0 / dt), np.sqrt(size * (2.0 * spec.angular_accel_max)))
+        w_want = np.copysign(np.minimum(mag, self._turn_cap), err)
+        v_want = (self._target_speed * np.maximum(np.cos(err), 0.0) if spec.slow_while_turning
+                  else self._target_speed)
+        return v_want, w_want
+
+    def _drive(self, dt: float) -> None:
+        """Every robot's drive velocity for one physics step, into the write slab."""
+        spec = self.spec
         angle, omega, vx, vy = self._angle, self._omega, self._vx, self._vy
-        if self._target_turn_rate is None:
-            err = wrap(self._target_heading - angle)
-            size = np.abs(err)
-            mag = np.minimum(size * (1.0 / dt), np.sqrt(size * (2.0 * spec.angular_accel_max)))
-            w_want = np.copysign(np.minimum(mag, self._turn_cap), err)
-            v_want = (self._target_speed * np.maximum(np.cos(err), 0.0) if spec.slow_while_turning
-                      else self._target_speed)
-        else:
-            w_want, v_want = self._target_turn_rate, self._target_speed
+        v_want, w_want = self._wanted(angle, dt)
         heading32 = wrap(angle).astype(np.float32)
         cos, sin = _unit(heading32)
         v_now = vx * cos + vy * sin
         lateral = vy * cos - vx * sin
         # step toward the wanted (v, w) by at most the acceleration limits (both components by
         # the same fraction), then scale into the reachable set: from a reachable start this
-        # converges to saturate(wanted), keeping the turning radius, and a body pushed outside
-        # the set is brought back at once
+        # converges to the reachable wanted pair, keeping the turning radius, and a body pushed
+        # outside the set is brought back at once
         dv, dw = v_want - v_now, w_want - omega
         excess = np.maximum(np.abs(dv) * (1.0 / (spec.accel_max * dt)),
                             np.abs(dw) * (1.0 / (spec.angular_accel_max * dt)))
         np.maximum(excess, 1.0, out=excess)
-        v, w = saturate(v_now + dv / excess, omega + dw / excess, spec)
+        v, w = self._reachable(v_now + dv / excess, omega + dw / excess)
         if self._gains is not None:  # wheels at g_r (v + w b / 2) / r_w and g_l (v - w b / 2) / r_w
             right, left = self._gains
             mean, diff = 0.5 * (right + left), right - left
@@ -237,6 +246,11 @@ class DiffDrive:
         np.subtract(v * cm, lateral * sm, out=self._out_vx)  # the static bodies' rows stay zero
         np.add(v * sm, lateral * cm, out=self._out_vy)
         self._out_w[...] = w
+
+    def step_physics(self, dt: float) -> None:
+        """Set every robot's drive velocity for one physics step, then step every space."""
+        self._read_bodies()
+        self._drive(dt)
         for io in self._io:
             io.write_and_step(dt)
 

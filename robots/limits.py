@@ -19,6 +19,12 @@ def turn_rate_cap(spec: RobotSpec) -> float:
     return min(cap, spec.w_max) if spec.w_max is not None else cap
 
 
+def speed_cap(spec: RobotSpec) -> float:
+    """Largest forward speed: the wheels' top speed, and at most `v_max` (m/s)."""
+    cap = spec.wheel_v_max
+    return min(cap, spec.v_max) if spec.v_max is not None else cap
+
+
 def saturate(v: np.ndarray, w: np.ndarray, spec: RobotSpec) -> tuple[np.ndarray, np.ndarray]:
     """Scale each (v, w) pair into the reachable set, keeping the turning radius.
 

@@ -42,6 +42,7 @@ class RobotSpec:
     `slow_while_turning` makes a physical drive scale the commanded forward
     speed by max(0, cos e) on its heading error e (an option; off, the drive
     goes at the commanded speed while it turns, as the laws assume).
+    `min_turn_radius` bounds a bicycle model's turn rate by |v| / R_min.
     """
 
     radius: float = 0.15
@@ -56,6 +57,7 @@ class RobotSpec:
     traction: float = 8.0
     heading_steps: int = 0
     slow_while_turning: bool = False
+    min_turn_radius: float = 0.5
 
     @property
     def wheel_v_max(self) -> float:

@@ -280,7 +280,8 @@ class Robots(Section):
     """[robots]: the team, its physical limits and its sensing ranges."""
 
     count: Int = Field(ge=1, description="robots deployed at the start")
-    model: str = Field("diff_drive", description="the robot model: diff_drive, ideal_unicycle, or a plugin's")
+    model: str = Field("diff_drive", description="the robot model: diff_drive, ideal_unicycle, holonomic, "
+                       "bicycle, ideal_bicycle, or a plugin's")
     radius: Length = Field(_SPEC.radius, description="disc radius, m")
     mass: PositiveFinite = Field(_SPEC.mass, description="kg")
     wheel_base: Length = Field(_SPEC.wheel_base, description="distance between the wheels, m")
@@ -297,6 +298,8 @@ class Robots(Section):
     heading_steps: Int = Field(0, ge=0, description="M levels of a heading stepper (0: continuous)")
     slow_while_turning: Bool = Field(False, description="diff_drive: forward speed times max(0, cos e) "
                                      "on the heading error e")
+    min_turn_radius: PositiveFinite = Field(_SPEC.min_turn_radius, description="bicycle models: the "
+                                            "least turning radius R_min, m (turn rate at most |v| / R_min)")
     comm_range: Range = Field(description="R_c, m")
     sensing_range: Range | None = Field(None, description="R_s, m (default R_c): how far the obstacle "
                                         "detector sees obstacles and solid walls")

@@ -1,0 +1,77 @@
+"""Front-wheel-steered robots: a turn rate bounded by the speed over the least turning radius."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sim2d.robots.diff_drive import DiffDrive
+from sim2d.robots.ideal_unicycle import IdealUnicycle
+from sim2d.robots.limits import snap_heading, speed_cap
+from sim2d.types import Command, RobotSpec, RobotState, wrap
+
+
+def turn_limit(v: np.ndarray, spec: RobotSpec) -> np.ndarray:
+    """The largest turn rate at forward speed v: |v| / R_min, and at most `w_max` (rad/s)."""
+    limit = np.abs(v) / spec.min_turn_radius
+    return limit if spec.w_max is None else np.minimum(limit, spec.w_max)
+
+
+class Bicycle(DiffDrive):
+    """A bicycle (front-wheel steering) on a pymunk disc body.
+
+    ## Model
+    The survey's third kinematics ("Implementation Robots"): x' = v cos
+    theta, y' = v sin theta, theta' = w with |w| <= |v| / R_min
+    (`robots.min_turn_radius`; a steering angle limit delta_max on a
+    wheel base L gives R_min = L / tan delta_max) and |v| at most `v_max`
+    (or the wheels' top speed). It cannot turn on the spot: a robot that
+    must turn round drives an arc of radius R_min or more. Everything else
+    is `diff_drive`'s: acceleration limits, the grip against sideways slip,
+    contacts, failures, worlds in lockstep. (`slow_while_turning` would hold
+    a bicycle that faces away from its goal still: leave it off.)
+    """
+
+    def _reachable(self, v: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """v capped; w capped by |v| / R_min (and `w_max`)."""
+        cap = speed_cap(self.spec)
+        v = np.clip(v, -cap, cap)
+        limit = turn_limit(v, self.spec)
+        return v, np.clip(w, -limit, limit)
+
+
+class IdealBicycle(IdealUnicycle):
+    """The ideal bicycle: the ideal unicycle's discrete steps with the heading's turn bounded.
+
+    ## Model
+    Per period the heading turns toward the command by at most T |v| / R_min
+    (and T `w_max`), turn-rate commands are capped at |v| / R_min, and the
+    robot moves T v along the mid-period heading; |v| is capped at `v_max`,
+    as the ideal unicycle's. No contacts.
+    """
+
+    def advance(self, command: Command, alive: np.ndarray, T: float, substeps: int,
+                samples: int = 1) -> list[RobotState]:
+        """One control period: the heading turned toward the command within the limit, then T v."""
+        spec = self.spec
+        v = np.where(alive, command.speed, 0.0)
+        if spec.v_max is not None:
+            v = np.clip(v, -spec.v_max, spec.v_max)
+        limit = T * turn_limit(v, spec)
+        old = self._heading
+        if command.heading is not None:
+            turn = np.clip(wrap(np.where(alive, command.heading, old) - old), -limit, limit)
+        else:
+            turn = np.clip(T * np.where(alive, command.turn_rate, 0.0), -limit, limit)
+        new = old + turn
+        if spec.heading_steps:
+            new = snap_heading(new, spec.heading_steps)
+            turn = wrap(new - old)
+        travel = old + 0.5 * turn
+        step = (T * v)[:, None] * np.column_stack((np.cos(travel), np.sin(travel)))
+        inside = [RobotState(self._position + (j / samples) * step, old + (j / samples) * turn, v, turn / T)
+                  for j in range(1, samples)]
+        self._position = self._position + step
+        self._turn_rate = turn / T
+        self._heading = new
+        self._speed = v
+        return inside
