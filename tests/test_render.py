@@ -233,3 +233,20 @@ def test_links_and_targets_are_drawn_as_the_run_recorded_them(small_doc):
     drawer = Frames([(barrier, traj)], SMALL).drawers[0]
     drawer.update(traj.t[5])
     assert np.array_equal(drawer.goals.get_offsets(), traj.target[5])
+
+
+def test_a_covering_task_s_video_draws_the_sensing_discs_and_the_voronoi_cells():
+    from sim2d.measure.blanket import voronoi_cells
+    from sim2d.output.plots import task_region
+
+    world = load_world("blanket_lloyd", ["run.duration=5"])
+    traj = simulate(world).trajectory
+    drawer = Frames([(world, traj)], SMALL).drawers[0]
+    drawer.update(traj.t[-1])
+    assert np.array_equal(drawer.sensing.get_offsets(), traj.position[-1])
+    assert (drawer.sensing.get_facecolor()[:, 3] > 0).all()
+    cells = voronoi_cells(traj.position[-1], task_region(world))
+    assert len(drawer.cells.get_segments()) == sum(1 + len(c.interiors) for c in cells)
+    barrier = load_world("barrier_landmarks", ["run.duration=2"])
+    other = Frames([(barrier, simulate(barrier).trajectory)], SMALL).drawers[0]
+    assert other.sensing not in other.ax.collections and other.cells not in other.ax.collections
