@@ -8,7 +8,8 @@ neighbour list, makes the law two-hop; the locality check reads it). It may
 also be `Coordinating` (`coordination`, the (n,) coordination variables
 after the last step, and `circular`, whether they are angles) and a
 `WeightMatrixSource` (`weight_matrix`, the sparse W of the last step).
-Controllers import numpy, scipy, shapely, `sim2d.types`, `sim2d.lattice` and `sim2d.shapes` only
+Controllers import numpy, scipy, shapely, `sim2d.types` and the leaf
+modules `sim2d.lattice`, `sim2d.shapes` and `sim2d.density` only
 (docs/architecture.md, "Adding a controller").
 """
 

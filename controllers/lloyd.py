@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from sim2d.density import Density, mass_centroid
 from sim2d.types import Command, Perception
 
 COINCIDENT = 1e-12  # m: a neighbour this close to the robot bounds no cell side
@@ -30,14 +31,15 @@ def half_planes(own: np.ndarray, others: np.ndarray, size: float) -> np.ndarray:
 
 
 class Lloyd:
-    """Robots spread over a region, each toward the centroid of its Voronoi cell (uniform density).
+    """Robots spread over a region, each toward the centroid of its Voronoi cell (under a density).
 
     ## Reference
     The survey's `V_rn-cntrd` law (Cortes, Martinez, Karatas & Bullo 2004,
     "Coverage control for mobile sensing networks"): robot i's cell is the
     part of the region nearer to it than to each of its neighbours, its
     command the step p_i <- p_i + g (c_i - p_i) toward the cell's centroid
-    c_i; with `cell_range = r`, the cell is cut to the disc of radius r / 2
+    c_i (its centre of mass under the task's density phi, `[task] density`,
+    the uniform density without one); with `cell_range = r`, the cell is cut to the disc of radius r / 2
     about the robot (the limited-range Voronoi centroid law of Cortes,
     Martinez & Bullo 2005, "Spatially-distributed coverage optimization and
     control with limited-range interactions").
@@ -47,7 +49,7 @@ class Lloyd:
     - `cell_range`: r, m, or None (cells bounded by the neighbours alone).
 
     ## Task knowledge and messages
-    The blanket task's region (`[task] region`, `holes`) is told to every
+    The blanket task's region (`[task] region`, `holes`) and density are told to every
     robot; each robot sends its position. Robot i's cell uses its own
     position and its neighbours' messages only; a robot with no neighbours
     takes the whole region (cut to r / 2). The cells are computed one robot
@@ -71,6 +73,7 @@ class Lloyd:
         if "region" not in p.task.params:
             raise ValueError("the lloyd controller needs a blanket task's [task] region")
         region = region_of(p.task.params)
+        density = Density.of(p.task.params.get("density") or [])
         xmin, ymin, xmax, ymax = region.bounds
         centre, diagonal = np.array([xmin + xmax, ymin + ymax]) / 2, np.hypot(xmax - xmin, ymax - ymin)
         out = np.full((p.n, 2), np.nan)
@@ -84,7 +87,8 @@ class Lloyd:
             if self.cell_range is not None:
                 cell = cell.intersection(shapely.Point(own[i]).buffer(self.cell_range / 2, quad_segs=64))
             if not cell.is_empty and cell.area > 0:
-                out[i] = shapely.get_coordinates(cell.centroid)[0]
+                out[i] = (shapely.get_coordinates(cell.centroid)[0] if density.uniform
+                          else mass_centroid(cell, density)[1])
         return out
 
     def step(self, perception: Perception) -> Command:

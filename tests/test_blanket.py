@@ -11,6 +11,7 @@ import shapely
 
 from sim2d import load_world, simulate
 from sim2d.controllers import Lloyd
+from sim2d.density import Density, mass_centroid, moment
 from sim2d.measure.blanket import (
     centroids,
     covered_fraction,
@@ -58,7 +59,8 @@ def _perception(seed: int, channel: bool) -> Perception:
 
 
 def _reference_centroid(p: Perception, i: int, cell_range: float | None, h: float = 0.01) -> np.ndarray:
-    """Robot i's cell sampled on a grid: the points of the region nearer i than each neighbour."""
+    """Robot i's cell sampled on a grid: the points of the region nearer i than each neighbour,
+    weighed by the task's density (one Gaussian bump, if the task has it)."""
     g = p.neighbours
     nb = p.sent_position[g.indices[g.indptr[i]:g.indptr[i + 1]]]
     x, y = np.meshgrid(np.arange(h / 2, 6, h), np.arange(h / 2, 5, h))
@@ -69,14 +71,21 @@ def _reference_centroid(p: Perception, i: int, cell_range: float | None, h: floa
     mine = np.all(own[:, None] <= np.sum((q[:, None] - nb[None]) ** 2, axis=2), axis=1)
     if cell_range is not None:
         mine &= own <= (cell_range / 2) ** 2
-    return q[mine].mean(axis=0)
+    weight = np.ones(len(q))
+    for bump in p.task.params.get("density", []):
+        weight += bump["weight"] * np.exp(-np.sum((q - bump["at"]) ** 2, axis=1) / (2 * bump["sigma"] ** 2))
+    return (weight[mine] @ q[mine]) / weight[mine].sum()
 
 
+@pytest.mark.parametrize("density", [False, True])
 @pytest.mark.parametrize("channel", [False, True])
 @pytest.mark.parametrize("cell_range", [None, 2.0])
 @pytest.mark.parametrize("seed", range(2))
-def test_lloyd_heads_for_the_centroid_of_the_cell_it_can_compute(seed, cell_range, channel):
+def test_lloyd_heads_for_the_centroid_of_the_cell_it_can_compute(seed, cell_range, channel, density):
     p = _perception(seed, channel)
+    if density:
+        bump = {"at": (4.0, 1.5), "sigma": 0.7, "weight": 6.0}
+        p = replace(p, task=replace(TASK, params={**TASK.params, "density": [bump]}))
     law = Lloyd(gain=0.5, cell_range=cell_range)
     command = law.step(p)
     for i in range(p.n):
@@ -99,6 +108,34 @@ def test_the_task_s_voronoi_and_the_law_s_agree_when_everyone_hears_everyone():
     full = replace(p, neighbours=disk_graph(p.position, p.alive, 100.0))
     region = shapely.Polygon(REGION, TASK.params["holes"])
     assert Lloyd().centroids(full) == pytest.approx(centroids(p.position, region), abs=1e-9)
+    bump = {"at": (1.0, 4.0), "sigma": 0.5, "weight": 3.0}
+    dense = replace(full, task=replace(TASK, params={**TASK.params, "density": [bump]}))
+    assert Lloyd().centroids(dense) == pytest.approx(centroids(p.position, region, Density.of([bump])), abs=1e-6)
+
+
+def test_integrals_under_a_density_match_a_fine_grid_and_the_flat_ones_are_exact():
+    square = shapely.box(0, 0, 8, 8)
+    density = Density.of([{"at": (6.0, 6.0), "sigma": 0.8, "weight": 5.0},
+                          {"at": (1.0, 2.0), "sigma": 1.5, "weight": 1.0}])
+    h = 0.005
+    x, y = np.meshgrid(np.arange(h / 2, 8, h), np.arange(h / 2, 8, h))
+    phi = density(np.stack([x, y], axis=-1))
+    mass, centre = mass_centroid(square, density)
+    assert mass == pytest.approx(phi.sum() * h * h, rel=1e-6)
+    assert centre == pytest.approx([(phi * x).sum() / phi.sum(), (phi * y).sum() / phi.sum()], abs=1e-5)
+    gap = (x - 3.0) ** 2 + (y - 5.0) ** 2
+    assert moment(square, np.array([3.0, 5.0]), density) == pytest.approx((phi * gap).sum() * h * h, rel=1e-6)
+    ring = shapely.Polygon([(0, 0), (4, 0), (4, 4), (0, 4)], [[(1, 1), (1, 3), (3, 3), (3, 1)]])
+    flat = Density.of([{"at": (0.0, 0.0), "sigma": 100.0, "weight": 1e-12}])  # quadrature, nearly 1
+    assert moment(ring, np.array([2.0, 2.0]), flat) == pytest.approx(second_moment(ring, np.array([2.0, 2.0])))
+
+
+def test_a_bump_in_the_density_draws_the_team_toward_it():
+    bump = "task.density=[{at = [6.0, 6.0], sigma = 1.0, weight = 8.0}]"
+    runs = [simulate(load_world("blanket_lloyd", extra)) for extra in ([], [bump])]
+    near = [np.median(np.hypot(*(r.trajectory.position[-1] - 6.0).T)) for r in runs]
+    assert near[1] < near[0] - 0.5  # measured: 4.30 m without, 3.18 m with
+    assert runs[1].metrics["periods_to_form"] is not None
 
 
 def test_the_shipped_world_reaches_a_centroidal_voronoi_configuration():

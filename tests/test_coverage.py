@@ -20,8 +20,11 @@ def test_coverage_world_matches_its_goldens(name, model, weights):
     physical = model == "diff_drive"
     tol = world.task.physical_tolerance if physical else world.task.tolerance
     got = goldens.measure(name, model, weights)
-    assert got["formation_error"] < tol
-    assert got["periods_to_form"] is not None
+    if world.task.params.get("target") == "lattice":  # the blanket worlds shown by what they cover;
+        assert got["periods_to_cover"] is not None  # their lattice error is measured (docs/blanket.md)
+    else:
+        assert got["formation_error"] < tol
+        assert got["periods_to_form"] is not None
     if world.safety is not None:  # the worlds with obstacles in the way: no contact at any physics step
         assert got["min_clearance"] > 0 and got["obstacle_violations"] == 0
     want = goldens.load(name)[goldens.key(model, weights)]

@@ -4,9 +4,9 @@
   (GEOS's Voronoi diagram, clipped to the region), one cell per robot.
 - `covered_fraction`: area of the region inside the union of the robots'
   sensing discs, over the region's area.
-- `locational_cost`: H = sum_i int_{V_i} |q - p_i|^2 dq over the Voronoi
-  cells (uniform density), the cost Lloyd's iteration decreases (Cortes et al.
-  2004), in m^4.
+- `locational_cost`: H = sum_i int_{V_i} |q - p_i|^2 phi(q) dq over the
+  Voronoi cells (phi: the uniform density, or `sim2d.density`'s), the cost
+  Lloyd's iteration decreases (Cortes et al. 2004), in m^4.
 - `largest_hole`: the area of the largest connected part of the region no
   disc covers, m^2.
 - `fit_lattice`, `lattice_error`, `six_connected`: how near the robots are to
@@ -23,6 +23,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from sim2d import lattice
+from sim2d.density import Density, mass_centroid, moment
 
 DISC_SEGMENTS = 64  # per quarter circle, for the sensing discs
 SAME_SPOT = 1e-6  # m: robots nearer than this are on one spot (GEOS's Voronoi diagram needs them merged)
@@ -47,14 +48,21 @@ def distinct_points(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return points[first], row
 
 
-def centroids(points: np.ndarray, region: shapely.Geometry) -> np.ndarray:
-    """The centroid of each point's Voronoi cell (NaN for a point whose cell is empty)."""
+def centroids(points: np.ndarray, region: shapely.Geometry, density: Density | None = None) -> np.ndarray:
+    """The centroid of each point's Voronoi cell, under `density` if given (NaN for an empty cell)."""
     unique, row = distinct_points(points)
     out = np.full(unique.shape, np.nan)
     for i, cell in enumerate(voronoi_cells(unique, region)):
         if cell.area > 0:
-            out[i] = shapely.get_coordinates(cell.centroid)[0]
+            out[i] = cell_centroid(cell, density)
     return out[row]
+
+
+def cell_centroid(cell: shapely.Geometry, density: Density | None) -> np.ndarray:
+    """A cell's centroid: its area's (exact), or its mass's under a density with bumps."""
+    if density is None or density.uniform:
+        return shapely.get_coordinates(cell.centroid)[0]
+    return mass_centroid(cell, density)[1]
 
 
 def _ring_moment(ring: np.ndarray, about: np.ndarray) -> float:
@@ -77,11 +85,14 @@ def second_moment(area: shapely.Geometry, about: np.ndarray) -> float:
     return total
 
 
-def locational_cost(points: np.ndarray, region: shapely.Geometry) -> float:
-    """H of the robots' Voronoi partition of the region (uniform density), m^4; robots on one spot
-    share a cell."""
+def locational_cost(points: np.ndarray, region: shapely.Geometry, density: Density | None = None) -> float:
+    """H of the robots' Voronoi partition of the region (under `density` if given), m^4; robots on
+    one spot share a cell."""
     unique = distinct_points(points)[0]
-    return sum(second_moment(cell, p) for p, cell in zip(unique, voronoi_cells(unique, region), strict=True))
+    cells = voronoi_cells(unique, region)
+    if density is None or density.uniform:
+        return sum(second_moment(cell, p) for p, cell in zip(unique, cells, strict=True))
+    return sum(moment(cell, p, density) for p, cell in zip(unique, cells, strict=True))
 
 
 def _uncovered(points: np.ndarray, region: shapely.Geometry, radius: float) -> shapely.Geometry:

@@ -19,6 +19,7 @@ import numpy as np
 import shapely
 from pydantic import Field, field_validator
 
+from sim2d.density import Density
 from sim2d.measure.blanket import (
     centroids,
     covered_fraction,
@@ -34,11 +35,21 @@ from sim2d.types import Trajectory
 from sim2d.world.schema import Point, Section, WorldCheckError, valid_polygon
 
 
+class Bump(Section):
+    """One Gaussian bump of the density: weight w exp(-|q - at|^2 / (2 sigma^2)) on top of 1."""
+
+    at: Point = Field(description="the bump's centre [x, y], m")
+    sigma: float = Field(gt=0, allow_inf_nan=False, description="its width, m")
+    weight: float = Field(gt=0, allow_inf_nan=False, description="its height over the uniform density 1")
+
+
 class BlanketParams(Section):
     """The blanket task's own `[task]` keys, told to every robot."""
 
     region: list[Point] = Field(min_length=3, description="the region to cover, a polygon [[x, y], ...], m")
     holes: list[list[Point]] = Field(default_factory=list, description="polygons cut out of the region")
+    density: list[Bump] = Field(default_factory=list, description="bumps on the uniform density (the "
+                                "Voronoi cells' centroids and H weigh the region by it)")
     target: Literal["centroid", "lattice"] = Field(
         "centroid", description="each robot's target: its Voronoi cell's centroid, or its nearest vertex "
                                 "of the triangular lattice (edge sqrt(3) R_s) that fits the team")
@@ -73,6 +84,11 @@ class Blanket(FormationTask):
             raise WorldCheckError("task.holes", "the holes must not overlap or cover the region")
 
     @cached_property
+    def density(self) -> Density:
+        """The density phi the cells are weighed by (uniform without `[task] density`)."""
+        return Density.of(b.model_dump() for b in self.settings.density)
+
+    @cached_property
     def region(self) -> shapely.Polygon:
         """The region to cover, holes cut out (built once: the targets read it every period)."""
         return shapely.Polygon(self.settings.region, self.settings.holes)
@@ -82,7 +98,7 @@ class Blanket(FormationTask):
         or its nearest vertex of the lattice that fits the team."""
         if self.settings.target == "lattice":
             return lattice_targets(position, np.sqrt(3.0) * self.world.sensing_range)
-        return centroids(position, self.region)
+        return centroids(position, self.region, self.density)
 
     def coverage(self, traj: Trajectory) -> np.ndarray:
         """Per recorded period, the covered fraction of the region by the alive robots' discs (a period
@@ -107,7 +123,7 @@ class Blanket(FormationTask):
         return smoothness(traj, None) | {
             "covered_fraction": float(coverage[-1]),
             "periods_to_cover": settles_below(1.0 - coverage, self.settings.coverage_tolerance),
-            "locational_cost": locational_cost(position, region),
+            "locational_cost": locational_cost(position, region, self.density),
             "largest_hole": largest_hole(position, region, radius),
             "lattice_error": float(lattice_error(position, np.sqrt(3.0) * radius).max()),
             "six_connected": six_connected(position, region, radius, world.comm_range),
