@@ -156,3 +156,23 @@ def test_robots_on_one_spot_share_their_cell():
     pts = np.array([[0.5, 1.0], [1.5, 1.0], [0.5, 1.0]])
     assert centroids(pts, SQUARE) == pytest.approx(pts)
     assert locational_cost(pts, SQUARE) == pytest.approx(locational_cost(pts[:2], SQUARE))
+
+
+# the 13 spots of a team gathered on one lattice (blanket_lattice_square as written, seed 1, period
+# 154): nearly cocircular, GEOS's Voronoi diagram of these exact points has broken cells
+GATHERED = np.array([
+    [1.0299286583972311, 1.707352015073225], [4.540211479587436, 5.538528663996757],
+    [3.891035503776838, 2.609608973662049], [5.061129777506909, 3.8866678566365565],
+    [1.1581863362883582, 6.288132512768131], [1.679104634207829, 4.636271705407933],
+    [-0.661083913252309, 2.0821539394589137], [2.2000229321272986, 2.984410898047736],
+    [6.752142349156447, 3.51186593225087], [5.582048075426377, 2.2348070492763616],
+    [5.710305753317508, 6.815587546971264], [-0.5328262353611817, 6.662934437153818],
+    [2.72094123004677, 1.3325500906875383]])
+
+
+def test_the_cells_of_a_team_on_a_lattice_partition_the_region():
+    region = shapely.box(0, 0, 6, 6)
+    cells = voronoi_cells(GATHERED, region)
+    assert sum(c.area for c in cells) == pytest.approx(36.0, abs=1e-9)
+    assert all(c.is_valid for c in cells)
+    assert np.isfinite(locational_cost(GATHERED, region))

@@ -33,7 +33,10 @@ def voronoi_cells(points: np.ndarray, region: shapely.Geometry) -> list[shapely.
     """The Voronoi cell of each of the distinct `points` within `region`, in their order."""
     if len(points) == 1:
         return [region]
-    cells = shapely.voronoi_polygons(shapely.multipoints(points), extend_to=region, ordered=True)
+    # GEOS builds broken cells (zero-length edges, overlaps) for points nearly on one circle, as a
+    # team on a lattice is; on the points rounded to 1e-9 m it does not (measured: 0 of 3,606
+    # frames of gathered lattice teams fail, against 2,591 unrounded)
+    cells = shapely.voronoi_polygons(shapely.multipoints(np.round(points, 9)), extend_to=region, ordered=True)
     return [cell.intersection(region) for cell in shapely.get_parts(cells)]
 
 
