@@ -106,7 +106,7 @@ ALLOWED = {
     "controllers": {"types", "lattice", "shapes", "density", "controllers"},
     "robots": {"types", "robots"},
     "measure": {"types", "lattice", "density", "measure"},
-    "tasks": {"types", "shapes", "world", "measure", "tasks"},
+    "tasks": {"types", "shapes", "density", "world", "measure", "tasks"},
     "sim": {"types", "world", "plugins", "measure", "sim", "controllers", "robots"},
     "output": {"types", "world", "measure", "sim", "tasks", "output"},
     "experiments": {"types", "world", "measure", "sim", "tasks", "output", "experiments"},
