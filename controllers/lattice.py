@@ -50,12 +50,12 @@ class TriangularLattice:
       Stage A until its lattice agrees with its neighbours', then moves.
     - `stage_b`: "as_written": the survey's random move. A robot that moves
       into a free vertex frees its own, so the holes only wander until a
-      robot that shares a vertex fills one, and the stage can take
-      thousands of periods (docs/blanket.md). "walk": of the robots on one
+      robot that shares a vertex fills one (docs/blanket.md: 1 of 10 teams
+      covers the square in 1,500 periods). "walk": of the robots on one
       vertex the nearest to it (within 1e-6 m, then the lowest index)
       stays, every other moves to a free lattice neighbour, or to any
-      lattice neighbour in the covering set when none is free; a robot alone
-      at its vertex stays.
+      lattice neighbour in the covering set when none is free; a robot
+      alone at its vertex stays.
     - `agreement`: a robot enters Stage B when its theta and q differ from
       every neighbour's by at most this (rad and m) and it is at its vertex;
       default 0.01. Every robot goes on averaging theta and q in Stage B (and
