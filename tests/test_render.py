@@ -250,3 +250,13 @@ def test_a_covering_task_s_video_draws_the_sensing_discs_and_the_voronoi_cells()
     barrier = load_world("barrier_landmarks", ["run.duration=2"])
     other = Frames([(barrier, simulate(barrier).trajectory)], SMALL).drawers[0]
     assert other.sensing not in other.ax.collections and other.cells not in other.ax.collections
+
+
+def test_the_figures_of_a_covering_run_plot_its_covered_fraction_over_time(tmp_path):
+    run = tmp_path / "run"
+    result = simulate(load_world("blanket_lloyd", ["run.duration=10"]))
+    write_run(result, run)
+    assert main(["figures", str(run), "--width", "500", "--height", "400"]) == 0
+    written = sorted(p.stem for p in Path(run / "figures").glob("*.png"))
+    assert "covered_fraction" in written and len(written) == 5
+    assert Image.open(run / "figures" / "covered_fraction.png").size == (500, 400)

@@ -9,10 +9,10 @@ import shapely
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
+from sim2d.measure.blanket import coverage_series
 from sim2d.types import Trajectory
 from sim2d.world.events import present
 from sim2d.world.geometry import world_walls
-from sim2d.world.loading import build_task
 from sim2d.world.schema import World
 
 
@@ -116,8 +116,8 @@ def _deployment(world: World, traj: Trajectory, k: int, path: Path, size: tuple[
 
 def write_figures(world: World, traj: Trajectory, out: Path, fmt: str = "png",
                   size: tuple[int, int] = (900, 700)) -> list[Path]:
-    """The report's figures of a run: deployments, trajectories, the task's series (the blanket task's
-    covered fraction), coordination, diagnostics."""
+    """The report's figures of a run: deployments, trajectories, a covering task's covered fraction
+    over time, coordination, diagnostics."""
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     path = out / f"deployment_initial.{fmt}"
@@ -129,17 +129,17 @@ def write_figures(world: World, traj: Trajectory, out: Path, fmt: str = "png",
     path = out / f"deployment_final.{fmt}"
     _deployment(world, traj, len(traj.t) - 1, path, size)
     paths.append(path)
-    series = getattr(build_task(world), "series", None)  # a plugin task may have none
-    for name, values in (series(traj) if series else {}).items():
+    region = task_region(world)
+    if region is not None:  # a covering task: its covered fraction over time
         fig = Figure(figsize=(size[0] / 100, size[1] / 100), dpi=100)
         ax = fig.subplots()
-        ax.plot(traj.t, values, color="tab:blue")
+        ax.plot(traj.t, coverage_series(traj.position, traj.alive, region, world.sensing_range))
         ax.set_xlabel("t (s)")
-        ax.set_ylabel(name.replace("_", " "))
-        ax.set_title(f"{world.name}: {name.replace('_', ' ')}")
+        ax.set_ylabel("covered fraction of the region")
+        ax.set_title(f"{world.name}: coverage by the sensing discs (R_s = {world.sensing_range:g} m)")
         ax.grid(alpha=0.3)
         fig.tight_layout()
-        path = out / f"{name}.{fmt}"
+        path = out / f"covered_fraction.{fmt}"
         fig.savefig(path)
         paths.append(path)
     fig = Figure(figsize=(size[0] / 100, size[1] / 100), dpi=100)

@@ -67,7 +67,3 @@ class TaskBase:
     def metrics(self, trajectory: Trajectory, physical: bool) -> dict[str, Any]:
         """No metrics beyond the task-independent ones."""
         return {}
-
-    def series(self, trajectory: Trajectory) -> dict[str, np.ndarray]:
-        """Per-period values the figures draw, by name (one per recorded period); none."""
-        return {}

@@ -22,7 +22,7 @@ from pydantic import Field, field_validator
 from sim2d.density import Density
 from sim2d.measure.blanket import (
     centroids,
-    covered_fraction,
+    coverage_series,
     largest_hole,
     lattice_error,
     lattice_targets,
@@ -100,26 +100,11 @@ class Blanket(FormationTask):
             return lattice_targets(position, np.sqrt(3.0) * self.world.sensing_range)
         return centroids(position, self.region, self.density)
 
-    def coverage(self, traj: Trajectory) -> np.ndarray:
-        """Per recorded period, the covered fraction of the region by the alive robots' discs (a period
-        in which no robot moved repeats the one before)."""
-        out = np.zeros(len(traj.t))
-        for k, (p, alive) in enumerate(zip(traj.position, traj.alive, strict=True)):
-            if k and np.array_equal(p, traj.position[k - 1]) and np.array_equal(alive, traj.alive[k - 1]):
-                out[k] = out[k - 1]
-            elif alive.any():
-                out[k] = covered_fraction(p[alive], self.region, self.world.sensing_range)
-        return out
-
-    def series(self, trajectory: Trajectory) -> dict[str, np.ndarray]:
-        """The covered fraction per recorded period."""
-        return {"covered_fraction": self.coverage(trajectory)}
-
     def shape_metrics(self, traj: Trajectory, position: np.ndarray, alive: np.ndarray) -> dict[str, Any]:
         """Coverage (final, and the periods until it stays full), H, the largest hole, the lattice error
         and six-connectivity of the final positions (R_s discs)."""
         region, radius, world = self.region, self.world.sensing_range, self.world
-        coverage = self.coverage(traj)
+        coverage = coverage_series(traj.position, traj.alive, region, radius)
         return smoothness(traj, None) | {
             "covered_fraction": float(coverage[-1]),
             "periods_to_cover": settles_below(1.0 - coverage, self.settings.coverage_tolerance),
