@@ -1,5 +1,6 @@
 """Physics invariants of the holonomic and bicycle models: limits held, no slip beyond the model's,
-nothing through walls or each other, worlds in lockstep as alone, and the ideal bicycle's turns."""
+worlds in lockstep as alone, and the ideal bicycle's turns (walls and contacts: tests/test_physics.py,
+for every pymunk model)."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from sim2d.robots import MODELS, Bicycle, Holonomic, IdealBicycle
 from sim2d.robots.limits import speed_cap
 from sim2d.sim.space import build_space
 from sim2d.types import Command, RobotSpec, wrap
-from sim2d.world.geometry import WALL_RADIUS, Walls
+from sim2d.world.geometry import Walls
 
 DT = 1.0 / 60.0
 SPEC = RobotSpec(v_max=0.8, w_max=1.5, min_turn_radius=0.6)
@@ -72,43 +73,6 @@ def test_a_holonomic_robot_drives_sideways_without_turning_first():
     x, y = model.state().position[0]
     ramp = 0.5 ** 2 / (2 * SPEC.accel_max)  # the distance lost speeding up, to half a step of travel
     assert abs(x) < 1e-9 and y == pytest.approx(0.5 - ramp, abs=0.5 * DT * 0.5)
-
-
-@pytest.mark.parametrize("model_class", [Bicycle, Holonomic])
-def test_a_robot_driven_at_a_wall_stops_at_it(model_class):
-    walls = Walls(np.array([[[2.0, -5.0], [2.0, 5.0]]]), ("wall",), ())
-    model = model_class(SPEC, np.array([[0.0, 0.0, 0.0]]), build_space(walls))
-    model.set_command(Command(np.array([0.8]), heading=np.array([0.0])), np.array([True]))
-    face = 2.0 - WALL_RADIUS - SPEC.radius
-    deepest = -np.inf
-    for _ in range(600):
-        model.step_physics(DT)
-        deepest = max(deepest, model.state().position[0, 0] - face)
-    assert deepest <= SPEC.v_max * DT
-    assert abs(model.state().position[0, 0] - face) < 0.005
-
-
-@pytest.mark.parametrize("model_class", [Bicycle, Holonomic])
-def test_discs_do_not_interpenetrate(model_class):
-    rng = np.random.default_rng(3)
-    n = 12
-    square = np.array([[0, 0], [3, 0], [3, 3], [0, 3], [0, 0]], dtype=float)
-    walls = Walls(np.stack([square[:-1], square[1:]], axis=1), ("arena",) * 4, ())
-    grid = np.stack(np.meshgrid(np.linspace(0.5, 2.5, 4), np.linspace(0.7, 2.3, 3)), -1)
-    model = model_class(SPEC, np.column_stack([grid.reshape(-1, 2), rng.uniform(0, 2 * np.pi, n)]),
-                        build_space(walls))
-    worst = 0.0
-    for k in range(20):
-        if k % 5 == 0:
-            goal = np.full((n, 2), 1.5) if k == 0 else rng.uniform(0.3, 2.7, (n, 2))
-            d = goal - model.state().position
-            cmd = Command(np.full(n, 0.8), heading=np.arctan2(d[:, 1], d[:, 0]))
-        model.advance(cmd, np.ones(n, dtype=bool), 0.5, 30)
-        p = model.state().position
-        gap = np.hypot(*(p[:, None] - p[None]).transpose(2, 0, 1)) + np.eye(n) * 9
-        worst = max(worst, 2 * SPEC.radius - gap.min())
-        assert (np.abs(p - 1.5) <= 1.5 - WALL_RADIUS - SPEC.radius + 0.02).all()  # inside the arena
-    assert worst < SPEC.v_max * DT + 0.005
 
 
 def test_the_ideal_bicycle_turns_round_on_an_arc_no_tighter_than_its_radius():

@@ -7,10 +7,12 @@ from dataclasses import replace
 
 import numpy as np
 import pymunk
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sim2d import load_world, simulate
+from sim2d.robots import Bicycle, Holonomic
 from sim2d.robots.diff_drive import DiffDrive
 from sim2d.robots.ideal_unicycle import IdealUnicycle
 from sim2d.robots.limits import saturate, snap_heading
@@ -84,9 +86,10 @@ def test_saturation_keeps_turning_radius(v, w):
         assert sv[0] == v and sw[0] == w
 
 
-def test_robot_driven_at_a_wall_stops_at_it():
+@pytest.mark.parametrize("model_class", [DiffDrive, Bicycle, Holonomic])
+def test_robot_driven_at_a_wall_stops_at_it(model_class):
     walls = Walls(np.array([[[2.0, -5.0], [2.0, 5.0]]]), ("wall",), ())
-    model = DiffDrive(SPEC, np.array([[0.0, 0.0, 0.0]]), build_space(walls))
+    model = model_class(SPEC, np.array([[0.0, 0.0, 0.0]]), build_space(walls))
     model.set_command(Command(np.array([0.8]), heading=np.array([0.0])), np.array([True]))
     face = 2.0 - WALL_RADIUS - SPEC.radius
     deepest = -np.inf
@@ -99,14 +102,15 @@ def test_robot_driven_at_a_wall_stops_at_it():
     assert abs(state.speed[0]) < 1e-6
 
 
-def test_discs_do_not_interpenetrate():
+@pytest.mark.parametrize("model_class", [DiffDrive, Bicycle, Holonomic])
+def test_discs_do_not_interpenetrate(model_class):
     rng = np.random.default_rng(3)
     n = 12
     square = np.array([[0, 0], [3, 0], [3, 3], [0, 3], [0, 0]], dtype=float)
     walls = Walls(np.stack([square[:-1], square[1:]], axis=1), ("arena",) * (len(square) - 1), ())
     grid = np.stack(np.meshgrid(np.linspace(0.5, 2.5, 4), np.linspace(0.7, 2.3, 3)), -1)
     poses = np.column_stack([grid.reshape(-1, 2), rng.uniform(0, 2 * np.pi, n)])
-    model = DiffDrive(SPEC, poses, build_space(walls))
+    model = model_class(SPEC, poses, build_space(walls))
     worst = 0.0
     for k in range(20):  # everyone heads for the centre, then somewhere random
         if k % 5 == 0:
@@ -117,6 +121,7 @@ def test_discs_do_not_interpenetrate():
         p = model.state().position
         gap = np.hypot(*(p[:, None] - p[None]).transpose(2, 0, 1)) + np.eye(n) * 9
         worst = max(worst, 2 * SPEC.radius - gap.min())
+        assert (np.abs(p - 1.5) <= 1.5 - WALL_RADIUS - SPEC.radius + 0.02).all()  # inside the arena
     assert worst < SPEC.v_max * DT + 0.005
 
 
