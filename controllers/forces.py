@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
-from sim2d.controllers.lloyd import region_of
+from sim2d.controllers.lloyd import region_of, step_command
 from sim2d.types import Command, Perception
 
 PUSHES = ("inverse", "linear")
@@ -116,5 +116,4 @@ class VirtualForces:
         np.add.at(force, rows, pull[:, None] * unit)
         force += self._edges(p, spacing / 2) + self._obstacles(p, spacing / 2)
         step = np.where(p.alive[:, None], self.gain * force, 0.0)
-        return Command(speed=np.hypot(step[:, 0], step[:, 1]) / p.T,
-                       heading=np.where(np.any(step, axis=1), np.arctan2(step[:, 1], step[:, 0]), p.heading))
+        return step_command(step, p)

@@ -11,7 +11,7 @@ import shapely
 from scipy.sparse import csr_array
 
 from sim2d import lattice
-from sim2d.controllers.lloyd import region_of
+from sim2d.controllers.lloyd import region_of, step_command
 from sim2d.types import Command, Perception
 
 SQRT3 = np.sqrt(3.0)
@@ -188,5 +188,4 @@ class TriangularLattice:
         settled = p.alive & self.settled
         target[settled] = self._stage_b(p, spacing, draws)[settled]
         step = np.where(p.alive[:, None], target - p.position, 0.0)
-        return Command(speed=np.hypot(step[:, 0], step[:, 1]) / p.T,
-                       heading=np.where(np.any(step, axis=1), np.arctan2(step[:, 1], step[:, 0]), p.heading))
+        return step_command(step, p)

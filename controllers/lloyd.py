@@ -19,6 +19,13 @@ def region_of(params) -> shapely.Polygon:
     return shapely.Polygon(params["region"], params.get("holes") or [])
 
 
+def step_command(step: np.ndarray, p: Perception) -> Command:
+    """The command that moves each robot by `step` (n, 2) in one period; a robot not moving keeps
+    its heading."""
+    return Command(speed=np.hypot(step[:, 0], step[:, 1]) / p.T,
+                   heading=np.where(np.any(step, axis=1), np.arctan2(step[:, 1], step[:, 0]), p.heading))
+
+
 def half_planes(own: np.ndarray, others: np.ndarray, size: float) -> np.ndarray:
     """Per row of `others`, the square of side 2 `size` on own's side of the perpendicular bisector."""
     mid = (own + others) / 2
@@ -96,5 +103,4 @@ class Lloyd:
         p = perception
         c = self.centroids(p)
         step = np.where(np.isnan(c), 0.0, self.gain * (c - p.position))
-        return Command(speed=np.hypot(step[:, 0], step[:, 1]) / p.T,
-                       heading=np.where(np.any(step, axis=1), np.arctan2(step[:, 1], step[:, 0]), p.heading))
+        return step_command(step, p)
