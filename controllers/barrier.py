@@ -58,6 +58,7 @@ class Barrier:
     """
 
     message = ("position",)
+    lockstep = True  # row-local, no draws: run once over a batch's worlds (sim2d.sim.lockstep)
 
     def __init__(self, gain: float = 0.5) -> None:
         self.gain = _check_gain(gain)
@@ -101,6 +102,7 @@ class CorridorSweep:
     """
 
     message = ("position",)
+    lockstep = True  # row-local, no draws: run once over a batch's worlds (sim2d.sim.lockstep)
 
     def __init__(self, gain: float = 0.5, weights: str = "uniform", laziness: float = 0.0) -> None:
         self.gain = _check_gain(gain)

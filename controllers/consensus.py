@@ -36,6 +36,8 @@ class Consensus:
     the speed is the world's constant speed.
     """
 
+    lockstep = True  # row-local, no draws: run once over a batch's worlds (sim2d.sim.lockstep)
+
     def __init__(self, rule: str = "jadbabaie", weights: str = "uniform",
                  laziness: float = 0.0) -> None:
         if rule not in RULES:

@@ -63,6 +63,7 @@ class Sweep:
 
     circular = False
     message = ("coordination", "position")
+    lockstep = True  # row-local, no draws: run once over a batch's worlds (sim2d.sim.lockstep)
 
     def __init__(self, weights: str = "uniform", laziness: float = 0.0,
                  boundary_rule: str = "corrected") -> None:

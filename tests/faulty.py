@@ -1,5 +1,5 @@
 """Plugins for the tests (a file they name, its classes `faulty:Class`): controllers that misbehave
-on purpose, a model without lockstep, a controller that drives straight ahead, and a task whose
+on purpose (one of them declared lockstep), a model without lockstep, a controller that drives straight ahead, and a task whose
 measures fail."""
 
 from __future__ import annotations
@@ -86,6 +86,25 @@ class StepFailsForSomeSeeds(FailsForSomeSeeds):
         if self.fails and perception.k == 2:
             raise RuntimeError("this seed fails on purpose")
         return super().step(perception)
+
+
+class NanBeyond(Straight):
+    """Straight on, declared lockstep; from period 2, NaN speed for every robot beyond x = `beyond`
+    (robot by robot, so it faults the seeds that have such a robot and no others)."""
+
+    lockstep = True
+
+    def __init__(self, beyond: float = 1.7) -> None:
+        super().__init__()
+        self.beyond = beyond
+
+    def step(self, perception: Perception) -> Command:
+        """Straight on, NaN where the robot is beyond the line."""
+        command = super().step(perception)
+        if perception.k < 2:
+            return command
+        return Command(np.where(perception.position[:, 0] > self.beyond, np.nan, command.speed),
+                       heading=command.heading)
 
 
 class PerWorldUnicycle(IdealUnicycle):

@@ -190,7 +190,25 @@ def test_the_shipped_controllers_pass_the_controller_checker():
     for world in ("consensus_random_66", "sweep_line", "barrier_landmarks", "corridor_sweep",
                   "quantized_random_8"):
         w = load_world(world, SMALL)
-        assert "local within" in check_controller(CONTROLLERS.get(w.controller.name), w)
+        cls = CONTROLLERS.get(w.controller.name)
+        said = check_controller(cls, w)
+        assert "local within" in said
+        assert ("once over 3 worlds as alone" in said) == getattr(cls, "lockstep", False)
+
+
+def test_a_controller_that_declares_lockstep_but_couples_worlds_is_caught():
+    from sim2d.controllers import CONTROLLERS
+
+    class Crowded(CONTROLLERS.get("barrier")):
+        """Slower the more robots it steers: wrong for several worlds at once."""
+
+        def step(self, perception):
+            command = super().step(perception)
+            return type(command)(command.speed * 6 / perception.n, heading=command.heading)
+
+    with pytest.raises(PluginCheckError, match="Crowded declares lockstep, but at period 0 its commands "
+                                               "for world 0 of 3 differ"):
+        check_controller(Crowded, load_world("barrier_landmarks", SMALL))
 
 
 def test_a_model_with_the_wrong_state_is_caught():

@@ -92,6 +92,40 @@ def test_a_fault_in_one_world_of_a_batch_leaves_the_others(small_doc):
     assert {r.status for r in batch} == {"ok", "error"}
 
 
+def test_a_lockstep_law_runs_once_for_the_batch_and_its_faults_stay_per_world(small_doc):
+    """One controller over every world (the class declares lockstep); a NaN command ends only the
+    worlds it was given to."""
+    small_doc["controller"] = {"name": "faulty:NanBeyond"}
+    world = make_world(small_doc)
+    seeds = list(range(6))
+    sim = Simulation(world, seeds=seeds)
+    batch = sim.run()
+    assert sim.shared is not None
+    for seed, got in zip(seeds, batch, strict=True):
+        assert_same(got, simulate(world.with_seed(seed)))
+    assert {r.status for r in batch} == {"ok", "error"}
+    assert all("non-finite speed" in r.error for r in batch if r.status == "error")
+
+
+@pytest.mark.parametrize("name", ["sweep_line", "barrier_landmarks"])
+def test_a_batch_with_a_lockstep_law_takes_commands_for_every_world_or_none(name):
+    world = load_world(name, ["run.duration=10"])
+    seeds = [0, 1]
+    sim = Simulation(world, seeds=seeds)
+    obs = sim.reset()
+    assert sim.shared is not None
+    mine = [CONTROLLERS.get(world.controller.name)(**world.controller.params) for _ in seeds]
+    for law, seed in zip(mine, seeds, strict=True):
+        law.reset(world.team_size, run_rngs(world.with_seed(seed))[2])
+    with pytest.raises(SimulationError, match="runs once over every world of this batch"):
+        sim.step([Command(np.zeros(world.team_size), heading=np.zeros(world.team_size)), None])
+    while not sim.done:
+        obs = sim.step([law.step(o.perception) for law, o in zip(mine, obs, strict=True)])
+    for seed, got in zip(seeds, sim.result(), strict=True):
+        alone = simulate(world.with_seed(seed))
+        assert got.trajectory.position.tobytes() == alone.trajectory.position.tobytes()
+
+
 @pytest.mark.parametrize("model", ["diff_drive", "faulty:PerWorldUnicycle"])
 def test_a_batch_with_frames_and_joins_equals_its_single_runs(model):
     """States inside periods ([run] frame_period) and joining robots, on a lockstep model and on a

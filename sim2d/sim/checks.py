@@ -9,7 +9,9 @@ returns a short description of what it checked:
   shape (n,), finite for every alive robot;
 - it is deterministic: the same seed and inputs give bit-identical outputs;
 - a controller is local: robot i's command does not change when robots
-  that no message can bring to i change (`check_locality`).
+  that no message can bring to i change (`check_locality`);
+- a class that declares `lockstep` (a controller or a model) moves or
+  commands each of 3 worlds run together exactly as that world alone.
 
 `sim2d check WORLD --plugin FILE.py` runs them on the plugin classes a world
 names.
@@ -20,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.sparse.csgraph import shortest_path
 
+from sim2d.sim.lockstep import SharedController
 from sim2d.sim.network import disk_graph
 from sim2d.sim.sensing import BoundarySensor
 from sim2d.sim.simulation import (
@@ -168,9 +171,35 @@ def check_controller(cls: type, world: World, periods: int = CHECK_PERIODS) -> s
     task = build_task(world).info
     sensor = BoundarySensor(world.boundary[0].points, world.boundary_range) if world.boundary else None
     checked, reached = check_locality(cls, world.controller.params, task, sensor, world.comm_range)
+    together = ""
+    if getattr(cls, "lockstep", False):
+        _check_lockstep(cls, world, periods)
+        together = ", once over 3 worlds as alone"
     return (f"controller {cls.__name__}: {len(first)} periods of commands finite and of shape "
             f"({world.team_size},), deterministic, local within {hops(controller)} hop(s) "
-            f"({checked} robots checked, {reached} reached by their neighbours)")
+            f"({checked} robots checked, {reached} reached by their neighbours){together}")
+
+
+def _check_lockstep(cls: type, world: World, periods: int, worlds: int = 3) -> None:
+    """A controller that declares lockstep, stepped once over `worlds` seeds' perceptions side by side,
+    must command each world's robots exactly as it does that world alone."""
+    seeds = [world.with_seed(world.run.seed + b) for b in range(worlds)]
+    sims = [Simulation(w) for w in seeds]
+    observations = [sim.reset() for sim in sims]
+    alone = [cls(**world.controller.params) for _ in seeds]
+    for controller, w in zip(alone, seeds, strict=True):
+        controller.reset(world.team_size, run_rngs(w)[2])
+    shared = SharedController(cls(**world.controller.params), worlds, world.team_size)
+    shared.reset(run_rngs(seeds[0])[2])
+    for k in range(min(periods, world.run.periods)):
+        shared.decide([obs.perception for obs in observations])
+        for b, (sim, controller) in enumerate(zip(sims, alone, strict=True)):
+            own = controller.step(observations[b].perception)
+            joined = shared.share(b).step(observations[b].perception)
+            if not all(_same(getattr(own, f), getattr(joined, f)) for f in ("speed", "heading", "turn_rate")):
+                raise PluginCheckError(f"{cls.__name__} declares lockstep, but at period {k} its commands "
+                                       f"for world {b} of {worlds} differ from that world's alone")
+            observations[b] = sim.step(own)
 
 
 def _states(cls: type, world: World, periods: int, worlds: int = 1) -> list[RobotState]:

@@ -40,6 +40,7 @@ from sim2d.plugins import load_plugins
 from sim2d.sim.channel import Channel
 from sim2d.sim.contacts import ContactWatch, contact_metrics
 from sim2d.sim.deploy import deploy
+from sim2d.sim.lockstep import SharedController
 from sim2d.sim.network import NetworkModel
 from sim2d.sim.ranging import RangeSensor
 from sim2d.sim.recorder import Recorder, Trajectory
@@ -47,6 +48,7 @@ from sim2d.sim.safety import SafetyFilter
 from sim2d.sim.sensing import BoundarySensor, ObstacleSensor
 from sim2d.sim.space import build_space
 from sim2d.types import (
+    BoundaryView,
     Command,
     Coordinating,
     Perception,
@@ -143,8 +145,6 @@ class _Lane:
         self.controller = build_controller(world)
         self.network = NetworkModel(world.network.kind, world.comm_range, world.network.adjacency,
                                     world.network.dropout, rng_network)
-        self.sensor = (BoundarySensor(world.boundary[0].points, world.boundary_range)
-                       if world.boundary else None)
         self.walls = walls = world_walls(world)
         self.obstacle_sensor = (ObstacleSensor(walls, world.sensing_range)
                                 if walls.polygons or len(walls.segments) else None)
@@ -179,8 +179,9 @@ class _Lane:
         """Which robots take part at period k: joined and not failed."""
         return (self.arrives <= k) & (self.fails > k)
 
-    def observe(self, state: RobotState) -> None:
-        """Sense period k from the team's `state` and record its state row."""
+    def observe(self, state: RobotState, boundary: BoundaryView | None) -> None:
+        """Sense period k from the team's `state` (and the boundary detector's view of it) and record
+        its state row."""
         world, k = self.world, self.k
         T = world.run.control_period
         alive = self.alive(k)
@@ -210,7 +211,7 @@ class _Lane:
         perception = Perception(
             k=k, t=k * T, T=T, position=position, heading=heading,
             speed=state.speed, alive=alive, neighbours=graph,
-            boundary=None if self.sensor is None else self.sensor.view(state.position, alive),
+            boundary=boundary,
             task=self.task.info,
             obstacles=(None if self.obstacle_sensor is None else
                        self.obstacle_sensor.view(state.position, alive)),
@@ -399,6 +400,7 @@ class Simulation:
             raise ValueError("Simulation(seeds=...) needs at least one seed")
         self.done = True
         self.lanes: list[_Lane] = []
+        self.shared: SharedController | None = None
         self._started: float | None = None
 
     def _each(self, values: list[Any]) -> Any:
@@ -441,18 +443,48 @@ class Simulation:
         cls = model_class(world)
         self.physical = bool(cls.physical)
         self.lanes = [_Lane(w, self.n, self.physical) for w in worlds]
+        self.sensor = (BoundarySensor(world.boundary[0].points, world.boundary_range)
+                       if world.boundary else None)
         spaces = [build_space(lane.walls) for lane in self.lanes] if self.physical else None
         if spaces is not None:
             for lane, space in zip(self.lanes, spaces, strict=True):
                 lane.watch = ContactWatch(space)
         poses = [lane.poses for lane in self.lanes]
+        self.shared = self._shared_controller()
         for lane in self.lanes:
             lane.controller.reset(self.n, lane.rng_controller)
         self.model = build_model(cls, self.spec, poses, spaces)
         self.done = False
-        for lane, state in zip(self.lanes, self._states(0), strict=True):
-            lane.observe(state)
+        states = self._states(0)
+        views = self._boundary_views(self.lanes, states)
+        for lane, state, view in zip(self.lanes, states, views, strict=True):
+            lane.observe(state, view)
         return self.observation
+
+    def _boundary_views(self, lanes: list[_Lane], states: list[RobotState]) -> list[BoundaryView | None]:
+        """The boundary detector's view of each lane's state at its period, made once over them all
+        (every seed has the same boundary, and each robot's detection is its own)."""
+        if self.sensor is None or not lanes:
+            return [None] * len(lanes)
+        view = self.sensor.view(np.concatenate([state.position for state in states]),
+                           np.concatenate([lane.alive(lane.k) for lane in lanes]))
+        n = self.n
+        return [BoundaryView(*(getattr(view, f.name)[b * n:(b + 1) * n] for f in fields(BoundaryView)))
+                for b in range(len(lanes))]
+
+    def _shared_controller(self) -> SharedController | None:
+        """For a batch whose controller class declares `lockstep`, one instance over every world,
+        each lane holding its share; else None (every lane steps its own)."""
+        lanes = self.lanes
+        first = lanes[0].controller
+        if (len(lanes) == 1 or not getattr(type(first), "lockstep", False)
+                or any(lane.diagnostics is not None for lane in lanes)):
+            return None
+        shared = SharedController(first, len(lanes), self.n)
+        shared.reset(lanes[0].rng_controller)
+        for b, lane in enumerate(lanes):
+            lane.controller = shared.share(b)
+        return shared
 
     def _states(self, k: int) -> list[RobotState]:
         """Each world's state at the start of period k (joins applied)."""
@@ -470,7 +502,20 @@ class Simulation:
             raise SimulationError(f"step() got {len(commands)} commands for {len(self.lanes)} seeds")
         world, k = self.world, self.k
         running = []
+        if self.shared is not None:
+            by_law = {c is None for lane, c in zip(self.lanes, commands, strict=True) if not lane.done}
+            if len(by_law) > 1:
+                raise SimulationError(f"the controller {world.controller.name!r} runs once over every "
+                                      "world of this batch: step() takes commands for every world or "
+                                      "for none")
         try:
+            if self.shared is not None and by_law == {True}:
+                try:
+                    self.shared.decide([lane.observation.perception for lane in self.lanes])
+                except Exception as exc:  # the law failed for the world: every world still running
+                    for lane in self.lanes:
+                        if not lane.done:
+                            lane.fault(exc)
             for lane, given in zip(self.lanes, commands, strict=True):
                 if lane.done:
                     continue
@@ -503,12 +548,14 @@ class Simulation:
                 for b, lane in enumerate(self.lanes):
                     if lane in ran:
                         lane.moved([states[b] for states in per_world])
-                for lane, state in zip(self.lanes, self._states(k + 1), strict=True):
-                    if lane in ran:
-                        try:
-                            lane.observe(state)
-                        except Exception as exc:
-                            lane.fault(exc)
+                states = [state for lane, state in zip(self.lanes, self._states(k + 1), strict=True)
+                          if lane in ran]
+                for lane, state, view in zip(running, states, self._boundary_views(running, states),
+                                             strict=True):
+                    try:
+                        lane.observe(state, view)
+                    except Exception as exc:
+                        lane.fault(exc)
         except (Exception, KeyboardInterrupt) as exc:  # the model, or Ctrl-C: every world still running
             for lane in self.lanes:
                 if not lane.done:

@@ -1,0 +1,109 @@
+"""One controller over every world of a batch, for a controller class that declares `lockstep = True`.
+
+Such a law is called once per period over all B worlds' robots (rows
+b n .. (b + 1) n are world b's) with the worlds' perceptions side by side and
+their graphs block by block, so no message crosses from one world to
+another. Its class promises what makes that equal to B separate calls, bit
+for bit: robot i's command is arithmetic on its own row and its
+neighbours' only (no sums, extremes or draws over the team), its state is
+per-robot arrays, and it raises only for the world (a missing boundary or
+task key), never for one team's state. `sim2d.check_controller` tests the
+promise (docs/architecture.md, "Seeds in lockstep").
+"""
+
+from __future__ import annotations
+
+from dataclasses import fields
+
+import numpy as np
+from scipy.sparse import csr_array
+
+from sim2d.types import BoundaryView, Command, Controller, Messages, ObstacleView, Perception
+
+
+def block_diagonal(graphs: list[csr_array]) -> csr_array:
+    """B teams' graphs of n robots each as one (B n, B n) graph; team b's robots are rows b n .. (b + 1) n."""
+    n = graphs[0].shape[0]
+    starts = np.cumsum([0] + [g.indptr[-1] for g in graphs[:-1]])
+    indptr = np.concatenate([[0], *(g.indptr[1:] + start for g, start in zip(graphs, starts, strict=True))])
+    indices = np.concatenate([g.indices + b * n for b, g in enumerate(graphs)])
+    data = np.concatenate([g.data for g in graphs])
+    return csr_array((data, indices, indptr), shape=(len(graphs) * n, len(graphs) * n))
+
+
+def _stacked(parts: list[np.ndarray | None]) -> np.ndarray | None:
+    return None if parts[0] is None else np.concatenate(parts)
+
+
+def join_perceptions(perceptions: list[Perception]) -> Perception:
+    """B worlds' perceptions as one of B n robots (period, time and task knowledge of the latest)."""
+    latest = max(perceptions, key=lambda p: p.k)
+    boundary = None if latest.boundary is None else BoundaryView(
+        *(np.concatenate([getattr(p.boundary, f.name) for p in perceptions]) for f in fields(BoundaryView)))
+    obstacles = None if latest.obstacles is None else ObstacleView(
+        latest.obstacles.keys,
+        lambda: (np.concatenate([p.obstacles.point for p in perceptions]),
+                 np.concatenate([p.obstacles.distance for p in perceptions])))
+    messages = None if latest.messages is None else Messages(
+        np.concatenate([p.messages.position for p in perceptions]),
+        _stacked([p.messages.coordination for p in perceptions]))
+    return Perception(
+        k=latest.k, t=latest.t, T=latest.T,
+        position=np.concatenate([p.position for p in perceptions]),
+        heading=np.concatenate([p.heading for p in perceptions]),
+        speed=np.concatenate([p.speed for p in perceptions]),
+        alive=np.concatenate([p.alive for p in perceptions]),
+        neighbours=block_diagonal([p.neighbours for p in perceptions]),
+        boundary=boundary, task=latest.task, obstacles=obstacles,
+        ranges=_stacked([p.ranges for p in perceptions]), messages=messages,
+    )
+
+
+class SharedController:
+    """A lockstep controller over B worlds of n robots: `decide` steps it once for them all."""
+
+    def __init__(self, controller: Controller, worlds: int, n: int) -> None:
+        self.controller = controller
+        self.worlds, self.n = worlds, n
+        self.command: Command | None = None
+
+    def reset(self, rng: np.random.Generator) -> None:
+        """Reset the law for all B n robots (a lockstep law draws nothing from `rng`)."""
+        self.controller.reset(self.worlds * self.n, rng)
+
+    def decide(self, perceptions: list[Perception]) -> None:
+        """This period's commands of every world's robots, from their perceptions (one per world)."""
+        self.command = self.controller.step(join_perceptions(perceptions))
+
+    def share(self, b: int) -> LaneShare:
+        """World b's part, to stand in for its own controller."""
+        return LaneShare(self, slice(b * self.n, (b + 1) * self.n))
+
+
+class LaneShare:
+    """One world's rows of a SharedController, in place of that world's own controller: `step`
+    returns its rows of the command decided for the batch, `coordination` its rows of the state."""
+
+    def __init__(self, shared: SharedController, rows: slice) -> None:
+        self.shared, self.rows = shared, rows
+
+    @property
+    def circular(self) -> bool:
+        """Whether the coordination variables are angles."""
+        return self.shared.controller.circular
+
+    @property
+    def coordination(self) -> np.ndarray | None:
+        """This world's coordination variables after the last step."""
+        values = self.shared.controller.coordination
+        return None if values is None else values[self.rows]
+
+    def reset(self, n: int, rng: np.random.Generator) -> None:
+        """Nothing: the shared law is reset once for the batch."""
+
+    def step(self, perception: Perception) -> Command:
+        """This world's rows of the batch's command for the period."""
+        c = self.shared.command
+        return Command(c.speed[self.rows],
+                       heading=None if c.heading is None else c.heading[self.rows],
+                       turn_rate=None if c.turn_rate is None else c.turn_rate[self.rows])
