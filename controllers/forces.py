@@ -52,6 +52,7 @@ class VirtualForces:
     """
 
     message = ("position",)
+    lockstep = True  # row-local, no draws: run once over a batch's worlds (sim2d.sim.lockstep)
 
     def __init__(self, push: str = "inverse", spacing: float | None = None, attraction: float = 1.0,
                  repulsion: float = 1.0, wall: float = 1.0, gain: float = 0.05) -> None:

@@ -64,6 +64,7 @@ class Lloyd:
     """
 
     message = ("position",)
+    lockstep = True  # row-local, no draws: run once over a batch's worlds (sim2d.sim.lockstep)
 
     def __init__(self, gain: float = 1.0, cell_range: float | None = None) -> None:
         if not 0.0 < gain <= 1.0:

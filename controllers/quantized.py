@@ -116,6 +116,7 @@ class QuantizedHeading:
 
     circular = True
     message = ("level",)
+    lockstep = True  # row-local, no draws: run once over a batch's worlds (sim2d.sim.lockstep)
 
     def __init__(self, rule: str = "floor", bias: str = "floor", mean: str = "raw") -> None:
         for name, value, allowed in (("rule", rule, RULES), ("bias", bias, BIASES),

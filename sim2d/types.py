@@ -354,6 +354,8 @@ class Controller(Protocol):
     command may depend only on row i of the perception and on the rows of the
     robots that reach i by a message. `message` names what each robot sends
     its neighbours; "neighbours" (its neighbour list) makes the law two-hop.
+    An optional class variable `lockstep = True` lets a batch of seeds step
+    one instance over all its worlds (`sim2d.sim.lockstep` states the promise).
     """
 
     message: tuple[str, ...]

@@ -200,6 +200,8 @@ def _check_lockstep(cls: type, world: World, periods: int, worlds: int = 3) -> N
                 raise PluginCheckError(f"{cls.__name__} declares lockstep, but at period {k} its commands "
                                        f"for world {b} of {worlds} differ from that world's alone")
             observations[b] = sim.step(own)
+            if sim.status != "ok":
+                raise PluginCheckError(f"{cls.__name__}: the run failed: {sim.error}")
 
 
 def _states(cls: type, world: World, periods: int, worlds: int = 1) -> list[RobotState]:

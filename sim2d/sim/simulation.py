@@ -10,9 +10,11 @@ period recorded so far: `result()` carries its status and error message.
 `Simulation(world, seeds=range(64))` runs the world once per seed, all in
 lockstep in one process: the robot model moves every world's robots at
 once (for the shipped models, one drive law over all of them and one pymunk
-space per world), while each world keeps its own generators, network,
-sensors, controller, task, recorder, events and faults. Every seed's
-result equals the single run of that seed bit for bit.
+space per world), a controller that declares `lockstep` is stepped once
+over every world (`sim2d.sim.lockstep`) and the boundary detector reads
+them all at once, while each world keeps its own generators, network,
+other sensors, task, recorder, events and faults. Every seed's result
+equals the single run of that seed bit for bit.
 
     >>> from sim2d import Simulation, load_world
     >>> sim = Simulation(load_world("consensus_random_66", ["run.duration=2"]))
@@ -390,7 +392,8 @@ class Simulation:
     controller decides), `status` and `error` are lists, and `result()`
     returns one `RunResult` per seed (its `wall_time` is the batch's divided
     by the number of seeds). A world that faults ends there while the others
-    go on; `done` is true once every world has ended.
+    go on; `done` is true once every world has ended. When the controller
+    declares `lockstep`, a period takes commands for every world or for none.
     """
 
     def __init__(self, world: World, seeds: Iterable[int] | None = None) -> None:
