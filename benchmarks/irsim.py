@@ -39,6 +39,8 @@ def irsim_seconds(script: str, work: Path) -> float:
 class Constant:
     """Constant commands v = 0.5 m/s, w = 0.05 rad/s for every robot (the scenario's)."""
 
+    lockstep = True  # the same command for every robot: one call serves a batch's worlds
+
     def reset(self, n: int, rng: np.random.Generator) -> None:
         """No state."""
 

@@ -7,6 +7,9 @@ seeds in chunks of B = 4, 16, 32 and 64. Whole runs are timed (set-up,
 loop and metrics), in one process, in interleaved rounds. A second part
 runs 256 worlds of `sweep_arbitrary` on `diff_drive` in lockstep, to the
 end, in a fresh process and reports its peak RSS.
+It also times pymunk's own calls per world and physics step (read, write,
+step of each space, nothing else), which bounds what any lockstep of
+separate spaces can gain.
 Targets: B = 64 >= 10x one at a time (issue 12); 256 worlds < 2 GiB.
 Run: python -m benchmarks.small_teams
 """
@@ -40,6 +43,23 @@ def lockstep(world, chunk: int) -> float:
     return time.perf_counter() - started
 
 
+def pymunk_floor(world) -> float:
+    """Seconds per world-step of the pymunk calls alone that lockstep makes for each of 64 worlds
+    (bulk read, bulk write, step), with no drive law and no control period: what no batch of
+    separate spaces can go below."""
+    sim = Simulation(world, seeds=SEEDS)
+    sim.reset()
+    spaces = sim.model._io
+    dt = world.run.control_period / world.run.substeps
+    steps = 600
+    started = time.perf_counter()
+    for _ in range(steps):
+        for io in spaces:
+            io.read()
+            io.write_and_step(dt)
+    return (time.perf_counter() - started) / (steps * len(spaces))
+
+
 def peak_rss_of_256_worlds() -> tuple[float, float]:
     """Peak RSS (MiB) and wall time (s) of 256 worlds of sweep_arbitrary on diff_drive, to the end."""
     code = ("import json, resource, time\n"
@@ -68,6 +88,11 @@ def main() -> None:
            ["how", "world-steps/s", "ratio"], rows)
     ratio = rows[-1][2]
     print(f"target B = 64 >= 10x one at a time: {'met' if ratio >= 10 else 'NOT met'} ({ratio:.1f}x)")
+    floor = pymunk_floor(world)
+    alone = times[0] / steps
+    print(f"pymunk's own calls per world and physics step: {floor * 1e6:.1f} us; one at a time, a "
+          f"world-step costs {alone * 1e6:.1f} us in all: no lockstep of separate spaces passes "
+          f"{alone / floor:.1f}x")
     rss, seconds = peak_rss_of_256_worlds()
     print(f"256 worlds of sweep_arbitrary on diff_drive in lockstep: peak RSS {rss:.0f} MiB, "
           f"{seconds:.0f} s; target < 2048 MiB: {'met' if rss < 2048 else 'NOT met'}")
