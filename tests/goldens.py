@@ -1,12 +1,17 @@
 """Golden metrics of the coverage worlds: what the suite checks a controller against.
 
 Regenerate after a change that alters results on purpose (and say why in the
-commit): `.venv/bin/python -m tests.goldens [WORLD...]`. Files: worlds/golden/WORLD.json,
+commit): `.venv/bin/python -m tests.goldens [WORLD...]`. Each file records the
+environment it was measured in (`environment()`): on another CPU's SIMD level
+or other numeric libraries the chaotic worlds (lattice, Lloyd, virtual forces,
+contacts with obstacles) differ from the sixth digit on, and a failing
+comparison names both environments. Files: worlds/golden/WORLD.json,
 one entry per "model/weights" configuration.
 """
 
 from __future__ import annotations
 
+import importlib.metadata
 import json
 import sys
 from pathlib import Path
@@ -48,8 +53,19 @@ def measure(name: str, model: str, weights: str | None) -> dict[str, float | int
     return {k: result.metrics[k] for k in keys}
 
 
+def environment() -> dict[str, str]:
+    """What the last digits of a run depend on beyond the code: the numeric libraries' versions and
+    the SIMD level numpy dispatches to on this CPU (its sin, cos and exp differ in the last bit
+    between levels, and the long chaotic runs of some worlds grow that into the sixth digit)."""
+    from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+
+    versions = {name: importlib.metadata.version(name) for name in ("numpy", "scipy", "shapely", "pymunk")}
+    return versions | {"numpy_simd": " ".join(t for t in __cpu_dispatch__ if __cpu_features__.get(t)) or "baseline"}
+
+
 def load(name: str) -> dict[str, dict]:
-    """The stored goldens of a world."""
+    """The stored goldens of a world: one entry per configuration, and the `environment` they were
+    measured in."""
     return json.loads((GOLDEN_DIR / f"{name}.json").read_text())
 
 
@@ -58,6 +74,7 @@ def main(names: list[str]) -> None:
     GOLDEN_DIR.mkdir(exist_ok=True)
     for name in names or coverage_worlds():
         entries = {key(m, w): measure(name, m, w) for m, w in configurations(name)}
+        entries["environment"] = environment()
         path = Path(GOLDEN_DIR / f"{name}.json")
         path.write_text(json.dumps(entries, indent=2, sort_keys=True) + "\n")
         print(path)

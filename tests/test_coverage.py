@@ -27,13 +27,15 @@ def test_coverage_world_matches_its_goldens(name, model, weights):
         assert got["periods_to_form"] is not None
     if world.safety is not None:  # the worlds with obstacles in the way: no contact at any physics step
         assert got["min_clearance"] > 0 and got["obstacle_violations"] == 0
-    want = goldens.load(name)[goldens.key(model, weights)]
+    stored = goldens.load(name)
+    want = stored[goldens.key(model, weights)]
+    where = f"goldens measured in {stored.get('environment')}, this run in {goldens.environment()}"
     assert got.keys() == want.keys()
     for k, v in want.items():
         if v is None or isinstance(v, int):
-            assert got[k] == v, k
+            assert got[k] == v, f"{k} ({where})"
         else:
-            assert got[k] == pytest.approx(v, rel=1e-6, abs=1e-9), k
+            assert got[k] == pytest.approx(v, rel=1e-6, abs=1e-9), f"{k} ({where})"
 
 
 @pytest.mark.parametrize("weights", ["uniform", "boundary"])

@@ -18,16 +18,51 @@ def _symmetric(i: np.ndarray, j: np.ndarray, n: int) -> csr_array:
     return csr_array((np.ones(len(rows)), cols[order], indptr), shape=(n, n))
 
 
+DENSE_TEAM = 32  # teams up to this size compare every pair (one array operation for a whole batch)
+
+
 def disk_graph(position: np.ndarray, alive: np.ndarray, radius: float) -> csr_array:
-    """Edges between alive robots at most `radius` apart (cKDTree pair search)."""
+    """Edges between alive robots at most `radius` apart."""
+    return disk_graphs(position[None], alive[None], radius)[0]
+
+
+def disk_graphs(position: np.ndarray, alive: np.ndarray, radius: float) -> list[csr_array]:
+    """The disk graph of each of B teams ((B, n, 2) positions, (B, n) alive).
+
+    Teams of up to DENSE_TEAM robots compare every pair, all teams at once:
+    a pair is linked when dx^2 + dy^2 <= radius^2, the test cKDTree makes for
+    its pairs, so both searches give the same graph. Larger teams are searched
+    one at a time with cKDTree.
+    """
+    worlds, n = alive.shape
+    if n < 2 or radius <= 0.0:
+        return [csr_array((n, n)) for _ in range(worlds)]
+    if n > DENSE_TEAM:
+        return [_tree_graph(p, a, radius) for p, a in zip(position, alive, strict=True)]
+    gap = position[:, :, None, :] - position[:, None, :, :]
+    linked = gap[..., 0] * gap[..., 0] + gap[..., 1] * gap[..., 1] <= radius * radius
+    linked &= alive[:, :, None] & alive[:, None, :]
+    linked[:, np.arange(n), np.arange(n)] = False
+    degree = linked.sum(axis=2)
+    cols = np.nonzero(linked)[2]  # in C order: world, then row, then column (a CSR's order)
+    ends = np.cumsum(degree.sum(axis=1))
+    starts = np.concatenate([[0], ends[:-1]])
+    graphs = []
+    for b in range(worlds):
+        indptr = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(degree[b], out=indptr[1:])
+        graphs.append(csr_array((np.ones(indptr[-1]), cols[starts[b]:ends[b]], indptr), shape=(n, n)))
+    return graphs
+
+
+def _tree_graph(position: np.ndarray, alive: np.ndarray, radius: float) -> csr_array:
+    """The disk graph of one team by a cKDTree pair search."""
     n = len(position)
     if alive.all():  # the usual case: no re-indexing
-        if n < 2 or radius <= 0.0:
-            return csr_array((n, n))
         pairs = cKDTree(position).query_pairs(radius, output_type="ndarray")
         return _symmetric(pairs[:, 0], pairs[:, 1], n)
     idx = np.flatnonzero(alive)
-    if len(idx) < 2 or radius <= 0.0:
+    if len(idx) < 2:
         return csr_array((n, n))
     pairs = cKDTree(position[idx]).query_pairs(radius, output_type="ndarray")
     return _symmetric(idx[pairs[:, 0]], idx[pairs[:, 1]], n)
@@ -62,10 +97,11 @@ class NetworkModel:
         self._fixed: csr_array | None = None
         self._fixed_alive: np.ndarray | None = None
 
-    def graph(self, position: np.ndarray, alive: np.ndarray) -> csr_array:
-        """This period's 0/1 graph; the dead have no edges. Treat it as read-only."""
+    def graph(self, disk: csr_array | None, alive: np.ndarray) -> csr_array:
+        """This period's 0/1 graph from the team's disk graph (`disk_graphs`, None for a fixed
+        network); the dead have no edges. Treat it as read-only."""
         if self.kind == "disk":
-            g = disk_graph(position, alive, self.comm_range)
+            g = disk
         else:  # a fixed topology changes only when a robot fails
             if self._fixed is None or not np.array_equal(self._fixed_alive, alive):
                 self._fixed, self._fixed_alive = fixed_graph(self.links, alive), alive.copy()

@@ -11,10 +11,10 @@ period recorded so far: `result()` carries its status and error message.
 lockstep in one process: the robot model moves every world's robots at
 once (for the shipped models, one drive law over all of them and one pymunk
 space per world), a controller that declares `lockstep` is stepped once
-over every world (`sim2d.sim.lockstep`) and the boundary detector reads
-them all at once, while each world keeps its own generators, network,
-other sensors, task, recorder, events and faults. Every seed's result
-equals the single run of that seed bit for bit.
+over every world (`sim2d.sim.lockstep`), and the disk graphs and the
+boundary detector are computed once over them all, while each world keeps
+its own generators, dropout, other sensors, task, recorder, events and
+faults. Every seed's result equals the single run of that seed bit for bit.
 
     >>> from sim2d import Simulation, load_world
     >>> sim = Simulation(load_world("consensus_random_66", ["run.duration=2"]))
@@ -35,6 +35,7 @@ from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
+from scipy.sparse import csr_array
 
 from sim2d.measure.consensus import consensus_metrics
 from sim2d.measure.diagnostics import ProductDiagnostics, diagnostics_metrics
@@ -43,7 +44,7 @@ from sim2d.sim.channel import Channel
 from sim2d.sim.contacts import ContactWatch, contact_metrics
 from sim2d.sim.deploy import deploy
 from sim2d.sim.lockstep import SharedController
-from sim2d.sim.network import NetworkModel
+from sim2d.sim.network import NetworkModel, disk_graphs
 from sim2d.sim.ranging import RangeSensor
 from sim2d.sim.recorder import Recorder, Trajectory
 from sim2d.sim.safety import SafetyFilter
@@ -181,13 +182,13 @@ class _Lane:
         """Which robots take part at period k: joined and not failed."""
         return (self.arrives <= k) & (self.fails > k)
 
-    def observe(self, state: RobotState, boundary: BoundaryView | None) -> None:
-        """Sense period k from the team's `state` (and the boundary detector's view of it) and record
-        its state row."""
+    def observe(self, state: RobotState, disk: csr_array | None, boundary: BoundaryView | None) -> None:
+        """Sense period k from the team's `state`, its disk graph (None for a fixed network) and the
+        boundary detector's view, and record its state row."""
         world, k = self.world, self.k
         T = world.run.control_period
         alive = self.alive(k)
-        graph = self.network.graph(state.position, alive)
+        graph = self.network.graph(disk, alive)
         target = None  # every robot's target point, NaN for the robots not alive
         found = self.task.targets(state.position[alive]) if alive.any() else None
         if found is not None:
@@ -459,21 +460,26 @@ class Simulation:
         self.model = build_model(cls, self.spec, poses, spaces)
         self.done = False
         states = self._states(0)
-        views = self._boundary_views(self.lanes, states)
-        for lane, state, view in zip(self.lanes, states, views, strict=True):
-            lane.observe(state, view)
+        for lane, state, *sensed in zip(self.lanes, states, *self._sense(self.lanes, states), strict=True):
+            lane.observe(state, *sensed)
         return self.observation
 
-    def _boundary_views(self, lanes: list[_Lane], states: list[RobotState]) -> list[BoundaryView | None]:
-        """The boundary detector's view of each lane's state at its period, made once over them all
-        (every seed has the same boundary, and each robot's detection is its own)."""
-        if self.sensor is None or not lanes:
-            return [None] * len(lanes)
-        view = self.sensor.view(np.concatenate([state.position for state in states]),
-                           np.concatenate([lane.alive(lane.k) for lane in lanes]))
+    def _sense(self, lanes: list[_Lane], states: list[RobotState]
+               ) -> tuple[list[csr_array | None], list[BoundaryView | None]]:
+        """Each lane's disk graph and boundary view at its period, made once over them all (every
+        seed has the same comm range and boundary, and each robot's detections are its own)."""
+        if not lanes:
+            return [], []
+        alive = np.stack([lane.alive(lane.k) for lane in lanes])
+        position = np.stack([state.position for state in states])
+        disks = ([None] * len(lanes) if self.world.network.kind != "disk" else
+                 disk_graphs(position, alive, self.world.comm_range))
+        if self.sensor is None:
+            return disks, [None] * len(lanes)
+        view = self.sensor.view(position.reshape(-1, 2), alive.reshape(-1))
         n = self.n
-        return [BoundaryView(*(getattr(view, f.name)[b * n:(b + 1) * n] for f in fields(BoundaryView)))
-                for b in range(len(lanes))]
+        return disks, [BoundaryView(*(getattr(view, f.name)[b * n:(b + 1) * n] for f in fields(BoundaryView)))
+                       for b in range(len(lanes))]
 
     def _shared_controller(self) -> SharedController | None:
         """For a batch whose controller class declares `lockstep`, one instance over every world,
@@ -553,10 +559,9 @@ class Simulation:
                         lane.moved([states[b] for states in per_world])
                 states = [state for lane, state in zip(self.lanes, self._states(k + 1), strict=True)
                           if lane in ran]
-                for lane, state, view in zip(running, states, self._boundary_views(running, states),
-                                             strict=True):
+                for lane, state, *sensed in zip(running, states, *self._sense(running, states), strict=True):
                     try:
-                        lane.observe(state, view)
+                        lane.observe(state, *sensed)
                     except Exception as exc:
                         lane.fault(exc)
         except (Exception, KeyboardInterrupt) as exc:  # the model, or Ctrl-C: every world still running

@@ -1,0 +1,50 @@
+"""The disk graph: every pair compared for small teams (a batch at once), cKDTree for large ones."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from sim2d.sim.network import DENSE_TEAM, disk_graph, disk_graphs
+
+
+def tree_links(position: np.ndarray, alive: np.ndarray, radius: float) -> set[tuple[int, int]]:
+    """Both directions of every link cKDTree's pair search finds among the alive robots."""
+    idx = np.flatnonzero(alive)
+    pairs = cKDTree(position[idx]).query_pairs(radius) if len(idx) > 1 else set()
+    return {(int(idx[i]), int(idx[j])) for i, j in pairs} | {(int(idx[j]), int(idx[i])) for i, j in pairs}
+
+
+def links(graph) -> set[tuple[int, int]]:
+    rows = np.repeat(np.arange(graph.shape[0]), np.diff(graph.indptr))
+    return set(zip(rows.tolist(), graph.indices.tolist(), strict=True))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_each_team_of_a_batch_gets_the_graph_a_tree_search_finds(seed):
+    """Random teams, some robots dead, some on a grid where pairs sit exactly at the radius."""
+    rng = np.random.default_rng(seed)
+    for trial in range(200):
+        n = int(rng.integers(2, DENSE_TEAM + 1))
+        worlds = int(rng.integers(1, 5))
+        position = rng.uniform(0.0, 4.0, (worlds, n, 2))
+        if trial % 2:
+            position = np.round(position * 2) / 2  # distances of exactly 1, 1.5, 2 m occur
+        alive = rng.random((worlds, n)) > 0.1
+        radius = float(rng.choice([0.7, 1.0, 1.5, 2.0]))
+        for b, graph in enumerate(disk_graphs(position, alive, radius)):
+            assert graph.shape == (n, n)
+            assert links(graph) == tree_links(position[b], alive[b], radius)
+            assert np.all(np.diff(graph.indices[graph.indptr[0]:graph.indptr[1]]) > 0)  # sorted rows
+            assert np.all(graph.data == 1.0)
+
+
+def test_large_teams_and_degenerate_cases():
+    rng = np.random.default_rng(7)
+    position = rng.uniform(0.0, 20.0, (DENSE_TEAM + 10, 2))
+    alive = rng.random(len(position)) > 0.2
+    assert links(disk_graph(position, alive, 3.0)) == tree_links(position, alive, 3.0)
+    assert disk_graph(position[:1], alive[:1], 3.0).nnz == 0
+    assert disk_graph(position[:5], alive[:5], 0.0).nnz == 0
+    assert disk_graph(position[:5], np.zeros(5, bool), 30.0).nnz == 0
