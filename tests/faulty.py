@@ -1,6 +1,6 @@
 """Plugins for the tests (a file they name, its classes `faulty:Class`): controllers that misbehave
-on purpose (one of them declared lockstep), a model without lockstep, a controller that drives straight ahead, and a task whose
-measures fail."""
+on purpose (one of them declared lockstep), a model without lockstep, a controller that drives
+straight ahead, and a task whose measures fail."""
 
 from __future__ import annotations
 
