@@ -55,8 +55,9 @@ def measure(name: str, model: str, weights: str | None) -> dict[str, float | int
 
 def environment() -> dict[str, str]:
     """What the last digits of a run depend on beyond the code: the numeric libraries' versions and
-    the SIMD level numpy dispatches to on this CPU (its sin, cos and exp differ in the last bit
-    between levels, and the long chaotic runs of some worlds grow that into the sixth digit)."""
+    the SIMD level numpy dispatches to on this CPU (its vectorised functions may round differently
+    from one level or version to another, and the long chaotic runs of some worlds grow a last-bit
+    difference into the sixth digit)."""
     from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
 
     versions = {name: importlib.metadata.version(name) for name in ("numpy", "scipy", "shapely", "pymunk")}
