@@ -130,8 +130,9 @@ def check_locality(cls: type, params: dict, task: TaskInfo, sensor: BoundarySens
     return checked, reached
 
 
-def _commands(cls: type, world: World, periods: int) -> list[Command]:
-    """The controller's commands for the first periods of the world, driving the robots with them."""
+def _commands(cls: type, world: World, periods: int) -> list[tuple[Perception, Command]]:
+    """The controller's commands for the first periods of the world, driving the robots with them,
+    each with the perception it answered."""
     sim = Simulation(world)
     obs = sim.reset()
     controller = cls(**world.controller.params)
@@ -143,7 +144,7 @@ def _commands(cls: type, world: World, periods: int) -> list[Command]:
             check_command(cmd, sim.n, obs.perception.alive, obs.perception.k)
         except SimulationError as exc:
             raise PluginCheckError(f"{cls.__name__}: {exc}") from None
-        out.append(cmd)
+        out.append((obs.perception, cmd))
         obs = sim.step(cmd)
         if sim.status != "ok":
             raise PluginCheckError(f"{cls.__name__}: the run failed: {sim.error}")
@@ -152,6 +153,10 @@ def _commands(cls: type, world: World, periods: int) -> list[Command]:
 
 def _same(a: np.ndarray | None, b: np.ndarray | None) -> bool:
     return (a is None and b is None) or (a is not None and b is not None and a.tobytes() == b.tobytes())
+
+
+def _same_command(a: Command, b: Command) -> bool:
+    return all(_same(getattr(a, f), getattr(b, f)) for f in ("speed", "heading", "turn_rate"))
 
 
 def check_controller(cls: type, world: World, periods: int = CHECK_PERIODS) -> str:
@@ -164,8 +169,8 @@ def check_controller(cls: type, world: World, periods: int = CHECK_PERIODS) -> s
                                "message = a tuple of names, e.g. ('coordination', 'position')")
     first = _commands(cls, world, periods)
     again = _commands(cls, world, periods)
-    for k, (a, b) in enumerate(zip(first, again, strict=True)):
-        if not all(_same(getattr(a, f), getattr(b, f)) for f in ("speed", "heading", "turn_rate")):
+    for k, ((_, a), (_, b)) in enumerate(zip(first, again, strict=True)):
+        if not _same_command(a, b):
             raise PluginCheckError(f"{cls.__name__} is not deterministic: period {k} differs between "
                                    "two runs with the same seed")
     task = build_task(world).info
@@ -183,25 +188,15 @@ def check_controller(cls: type, world: World, periods: int = CHECK_PERIODS) -> s
 def _check_lockstep(cls: type, world: World, periods: int, worlds: int = 3) -> None:
     """A controller that declares lockstep, stepped once over `worlds` seeds' perceptions side by side,
     must command each world's robots exactly as it does that world alone."""
-    seeds = [world.with_seed(world.run.seed + b) for b in range(worlds)]
-    sims = [Simulation(w) for w in seeds]
-    observations = [sim.reset() for sim in sims]
-    alone = [cls(**world.controller.params) for _ in seeds]
-    for controller, w in zip(alone, seeds, strict=True):
-        controller.reset(world.team_size, run_rngs(w)[2])
+    runs = [_commands(cls, world.with_seed(world.run.seed + b), periods) for b in range(worlds)]
     shared = SharedController(cls(**world.controller.params), worlds, world.team_size)
-    shared.reset(run_rngs(seeds[0])[2])
-    for k in range(min(periods, world.run.periods)):
-        shared.decide([obs.perception for obs in observations])
-        for b, (sim, controller) in enumerate(zip(sims, alone, strict=True)):
-            own = controller.step(observations[b].perception)
-            joined = shared.share(b).step(observations[b].perception)
-            if not all(_same(getattr(own, f), getattr(joined, f)) for f in ("speed", "heading", "turn_rate")):
+    shared.reset(run_rngs(world)[2])
+    for k, period in enumerate(zip(*runs, strict=True)):
+        shared.decide([perception for perception, _ in period])
+        for b, (perception, own) in enumerate(period):
+            if not _same_command(own, shared.share(b).step(perception)):
                 raise PluginCheckError(f"{cls.__name__} declares lockstep, but at period {k} its commands "
                                        f"for world {b} of {worlds} differ from that world's alone")
-            observations[b] = sim.step(own)
-            if sim.status != "ok":
-                raise PluginCheckError(f"{cls.__name__}: the run failed: {sim.error}")
 
 
 def _states(cls: type, world: World, periods: int, worlds: int = 1) -> list[RobotState]:
