@@ -9,7 +9,9 @@ runs 256 worlds of `sweep_arbitrary` on `diff_drive` in lockstep, to the
 end, in a fresh process and reports its peak RSS.
 It also times pymunk's own calls per world and physics step (read, write,
 step of each space, nothing else), which bounds what any lockstep of
-separate spaces can gain.
+separate spaces can gain, and one world's physics step alone with the
+drive law one robot at a time (what a single run of 6 robots uses) and in
+numpy (issue 12, item 4).
 Targets: B = 64 >= 10x one at a time (issue 12); 256 worlds < 2 GiB.
 Run: python -m benchmarks.small_teams
 """
@@ -60,6 +62,32 @@ def pymunk_floor(world) -> float:
     return (time.perf_counter() - started) / (steps * len(spaces))
 
 
+def physics_step_alone(world) -> dict[str, float]:
+    """Seconds per physics step of one world alone: `step_physics` with the drive law one robot at
+    a time and in numpy (best of 15 rounds of 200 steps, interleaved), and pymunk's own calls."""
+    sim = Simulation(world)
+    sim.reset()
+    model = sim.model
+    dt = world.run.control_period / world.run.substeps
+    io = model._io[0]
+    forms = {"per robot": model.per_robot_up_to, "numpy": 0}
+
+    def pymunk_calls(dt: float) -> None:
+        io.read()
+        io.write_and_step(dt)
+
+    best = dict.fromkeys([*forms, "pymunk's calls"], float("inf"))
+    for _ in range(15):
+        for name in best:
+            step = model.step_physics if name in forms else pymunk_calls
+            model.per_robot_up_to = forms.get(name, 0)
+            started = time.perf_counter()
+            for _ in range(200):
+                step(dt)
+            best[name] = min(best[name], (time.perf_counter() - started) / 200)
+    return best
+
+
 def peak_rss_of_256_worlds() -> tuple[float, float]:
     """Peak RSS (MiB) and wall time (s) of 256 worlds of sweep_arbitrary on diff_drive, to the end."""
     code = ("import json, resource, time\n"
@@ -93,6 +121,9 @@ def main() -> None:
     print(f"pymunk's own calls per world and physics step: {floor * 1e6:.1f} us; one at a time, a "
           f"world-step costs {alone * 1e6:.1f} us in all: no lockstep of separate spaces passes "
           f"{alone / floor:.1f}x")
+    alone = physics_step_alone(world)
+    print("one world alone, per physics step: " + ", ".join(
+        f"{name} {seconds * 1e6:.1f} us" for name, seconds in alone.items()))
     rss, seconds = peak_rss_of_256_worlds()
     print(f"256 worlds of sweep_arbitrary on diff_drive in lockstep: peak RSS {rss:.0f} MiB, "
           f"{seconds:.0f} s; target < 2048 MiB: {'met' if rss < 2048 else 'NOT met'}")

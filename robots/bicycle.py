@@ -28,8 +28,12 @@ class Bicycle(DiffDrive):
     must turn round drives an arc of radius R_min or more. Everything else
     is `diff_drive`'s: acceleration limits, the grip against sideways slip,
     contacts, failures, worlds in lockstep. (`slow_while_turning` would hold
-    a bicycle that faces away from its goal still: leave it off.)
+    a bicycle that faces away from its goal still: leave it off.) Its drive
+    law always runs in numpy (`_drive_all`): the reachable set has no
+    per-robot form here.
     """
+
+    per_robot_up_to = 0
 
     def _reachable(self, v: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """v capped; w capped by |v| / R_min (and `w_max`)."""

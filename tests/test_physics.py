@@ -86,6 +86,54 @@ def test_saturation_keeps_turning_radius(v, w):
         assert sv[0] == v and sw[0] == w
 
 
+def edged(bound: float, *edges: float):
+    """Floats in [-bound, bound], often exactly one of `edges` (signed zeros always among them)."""
+    return st.one_of(st.floats(-bound, bound), st.sampled_from([0.0, -0.0, *edges]))
+
+
+angles = edged(40, np.pi, -np.pi, 3 * np.pi, 1e-300)
+robot_states = st.lists(st.tuples(angles, edged(1), edged(1), edged(2), angles, edged(1),
+                                  st.booleans(), st.floats(0.5, 1.5)),
+                        min_size=1, max_size=DiffDrive.per_robot_up_to)
+
+
+@settings(max_examples=60, deadline=None)
+@given(robot_states, st.sampled_from(["heading", "turn_rate"]), st.booleans(), st.booleans(), st.booleans())
+def test_the_drive_law_one_robot_at_a_time_equals_it_in_numpy_bit_for_bit(robots, mode, slow, capped, wheels):
+    """A small team drives one robot at a time (`_drive_each`), a large batch in numpy
+    (`_drive_all`): both must set every velocity to the same bits, or a batch row would not
+    reproduce its single run."""
+    spec = replace(SPEC if capped else RobotSpec(), slow_while_turning=slow)
+    n = len(robots)
+    model = DiffDrive(spec, spread_out(n), build_space(NO_WALLS))
+    for body, (angle, vx, vy, omega, *_) in zip(model.spaces[0].bodies, robots, strict=False):
+        body.angle, body.velocity, body.angular_velocity = angle, (vx, vy), omega
+    _, _, _, _, target, speed, alive, gain = zip(*robots, strict=True)
+    command = (Command(np.array(speed), heading=np.array(target)) if mode == "heading"
+               else Command(np.array(speed), turn_rate=np.array(target)))
+    model.set_command(command, np.array(alive))
+    if wheels:
+        model.set_wheel_gains(np.column_stack([gain, gain[::-1]]))
+    model._read_bodies()
+    model._drive_all(DT)
+    numpy_law = model._write.tobytes()
+    model._write[...] = 0.0
+    model._drive_each(DT)
+    assert model._write.tobytes() == numpy_law
+
+
+def test_a_small_team_moves_the_same_driven_either_way(monkeypatch):
+    """Whole runs, contacts, a failure, wheel noise and slowing while turning included."""
+    world = load_world("sweep_failure", ["robots.model=diff_drive", "robots.radius=0.45", "noise.wheel=0.05",
+                                         "robots.slow_while_turning=true", "run.duration=60"])
+    each = simulate(world)
+    monkeypatch.setattr(DiffDrive, "per_robot_up_to", 0)
+    vector = simulate(world)
+    for key, array in each.trajectory.arrays().items():
+        assert array.tobytes() == vector.trajectory.arrays()[key].tobytes(), key
+    assert each.metrics == vector.metrics and each.metrics["min_separation"] < 0.0
+
+
 @pytest.mark.parametrize("model_class", [DiffDrive, Bicycle, Holonomic])
 def test_robot_driven_at_a_wall_stops_at_it(model_class):
     walls = Walls(np.array([[[2.0, -5.0], [2.0, 5.0]]]), ("wall",), ())
