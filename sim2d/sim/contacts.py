@@ -32,11 +32,13 @@ from __future__ import annotations
 import numpy as np
 import pymunk
 import shapely
+from pymunk._chipmunk import ffi, lib
 
 from sim2d.measure.separation import sampled_separation, swept_separation
 from sim2d.types import Trajectory
 from sim2d.world.geometry import Walls
 
+_STATIC = lib.CP_BODY_TYPE_STATIC
 VIOLATION_DEPTH = 0.01
 """Overlap with an obstacle or a wall (m) counted as a violation: a drive pushing into a wall at the
 default acceleration settles about 3 mm deep (`sim2d.world.resources`), a disc entering it deeper."""
@@ -54,15 +56,22 @@ class ContactWatch:
 
     def __init__(self, space: pymunk.Space) -> None:
         self.separation, self.clearance, self.violations = np.inf, np.inf, 0
+        self._bodies = ffi.new("cpBody *[2]")
         space.on_collision(pre_solve=self._contact)
 
     def _contact(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
-        points = arbiter.contact_point_set.points
-        if not points:
+        # Chipmunk's own calls, not pymunk's wrappers: `arbiter.contact_point_set` is the same
+        # C function's result (the same bits) wrapped in Python objects, which a crowd pays for
+        # at every contact of every physics step (benchmarks/README.md, 2026-12-17)
+        contacts = lib.cpArbiterGetContactPointSet(arbiter._arbiter)
+        if contacts.count == 0:
             return
-        depth = min(p.distance for p in points)
-        a, b = arbiter.shapes
-        if a.body.body_type == pymunk.Body.STATIC or b.body.body_type == pymunk.Body.STATIC:
+        depth = contacts.points[0].distance
+        if contacts.count == 2:
+            depth = min(depth, contacts.points[1].distance)
+        lib.cpArbiterGetBodies(arbiter._arbiter, self._bodies, self._bodies + 1)
+        a, b = self._bodies
+        if lib.cpBodyGetType(a) == _STATIC or lib.cpBodyGetType(b) == _STATIC:
             self.clearance = min(self.clearance, depth)
             self.violations += depth < -VIOLATION_DEPTH
         else:
