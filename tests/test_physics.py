@@ -19,6 +19,7 @@ from sim2d.robots.limits import saturate, snap_heading
 from sim2d.sim.space import build_space
 from sim2d.types import Command, RobotSpec, wrap
 from sim2d.world.geometry import WALL_RADIUS, Walls
+from tests.conftest import make_world, shipped_doc
 
 DT = 1.0 / 60.0
 SPEC = RobotSpec(v_max=0.8, w_max=1.5)
@@ -124,9 +125,14 @@ def test_the_drive_law_one_robot_at_a_time_equals_it_in_numpy_bit_for_bit(robots
 
 def test_a_small_team_moves_the_same_driven_either_way(monkeypatch):
     """Whole runs, contacts, a failure, wheel noise and slowing while turning included."""
-    world = load_world("sweep_failure", ["robots.model=diff_drive", "robots.radius=0.45", "noise.wheel=0.05",
-                                         "robots.slow_while_turning=true", "run.duration=60"])
+    doc = shipped_doc("sweep_failure")
+    doc["event"][0]["at"] = 30.0
+    doc["run"]["duration"] = 60.0
+    doc["robots"] |= {"model": "diff_drive", "radius": 0.45, "slow_while_turning": True}
+    doc["noise"] = {"wheel": 0.05}
+    world = make_world(doc)
     each = simulate(world)
+    assert each.trajectory.alive[-1].sum() == world.team_size - 1
     monkeypatch.setattr(DiffDrive, "per_robot_up_to", 0)
     vector = simulate(world)
     for key, array in each.trajectory.arrays().items():
