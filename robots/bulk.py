@@ -13,7 +13,9 @@ call (pymunk 7.4's `pmSpaceBodyGetIteratorFuncBatched`,
 It relies on pymunk internals (`Space._space`, `Buffer._float_arr`),
 pinned by the version range in pyproject.toml, and on what the robot
 models guarantee: no body or shape is added or removed once the run has
-started, there are no collision callbacks and the space is not threaded.
+started, collision callbacks only read (as `sim2d.sim.contacts.ContactWatch`
+does: nothing is added, removed or scheduled after the step) and the space
+is not threaded.
 tests/test_physics.py checks it against pymunk's public calls.
 """
 

@@ -62,7 +62,8 @@ class ContactWatch:
     def _contact(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
         # Chipmunk's own calls, not pymunk's wrappers: `arbiter.contact_point_set` is the same
         # C function's result (the same bits) wrapped in Python objects, which a crowd pays for
-        # at every contact of every physics step (benchmarks/README.md, 2026-12-17)
+        # at every contact of every physics step (benchmarks/README.md, 2026-12-17). It relies on
+        # pymunk's `Arbiter._arbiter`, pinned by pyproject.toml's pymunk range as robots/bulk.py is
         contacts = lib.cpArbiterGetContactPointSet(arbiter._arbiter)
         if contacts.count == 0:
             return
