@@ -121,9 +121,9 @@ def main() -> None:
     print(f"pymunk's own calls per world and physics step: {floor * 1e6:.1f} us; one at a time, a "
           f"world-step costs {alone * 1e6:.1f} us in all: no lockstep of separate spaces passes "
           f"{alone / floor:.1f}x")
-    alone = physics_step_alone(world)
+    step_alone = physics_step_alone(world)
     print("one world alone, per physics step: " + ", ".join(
-        f"{name} {seconds * 1e6:.1f} us" for name, seconds in alone.items()))
+        f"{name} {seconds * 1e6:.1f} us" for name, seconds in step_alone.items()))
     rss, seconds = peak_rss_of_256_worlds()
     print(f"256 worlds of sweep_arbitrary on diff_drive in lockstep: peak RSS {rss:.0f} MiB, "
           f"{seconds:.0f} s; target < 2048 MiB: {'met' if rss < 2048 else 'NOT met'}")
