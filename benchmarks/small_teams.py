@@ -10,8 +10,7 @@ end, in a fresh process and reports its peak RSS.
 It also times pymunk's own calls per world and physics step (read, write,
 step of each space, nothing else), which bounds what any lockstep of
 separate spaces can gain, and one world's physics step alone with the
-drive law one robot at a time (what a single run of 6 robots uses) and in
-numpy (issue 12, item 4).
+drive law compiled and in numpy (issue 12, item 4).
 Targets: B = 64 >= 10x one at a time (issue 12); 256 worlds < 2 GiB.
 Run: python -m benchmarks.small_teams
 """
@@ -25,6 +24,7 @@ import time
 
 from benchmarks.common import median_times, report
 from sim2d import Simulation, load_world
+from tests.drive_reference import numpy_drive
 
 SEEDS = list(range(64))
 CHUNKS = (4, 16, 32, 64)
@@ -63,24 +63,28 @@ def pymunk_floor(world) -> float:
 
 
 def physics_step_alone(world) -> dict[str, float]:
-    """Seconds per physics step of one world alone: `step_physics` with the drive law one robot at
-    a time and in numpy (best of 15 rounds of 200 steps, interleaved), and pymunk's own calls."""
+    """Seconds per physics step of one world alone (best of 15 rounds of 200 steps, interleaved):
+    `step_physics` with the compiled drive law, the same with the law in numpy
+    (tests/drive_reference.py, as it ran before it was compiled), and pymunk's own calls."""
     sim = Simulation(world)
     sim.reset()
     model = sim.model
     dt = world.run.control_period / world.run.substeps
     io = model._io[0]
-    forms = {"per robot": model.per_robot_up_to, "numpy": 0}
+
+    def in_numpy(dt: float) -> None:
+        model._read_bodies()
+        model._write[...] = numpy_drive(model, dt)
+        io.write_and_step(dt)
 
     def pymunk_calls(dt: float) -> None:
         io.read()
         io.write_and_step(dt)
 
-    best = dict.fromkeys([*forms, "pymunk's calls"], float("inf"))
+    steps = {"compiled": model.step_physics, "numpy": in_numpy, "pymunk's calls": pymunk_calls}
+    best = dict.fromkeys(steps, float("inf"))
     for _ in range(15):
-        for name in best:
-            step = model.step_physics if name in forms else pymunk_calls
-            model.per_robot_up_to = forms.get(name, 0)
+        for name, step in steps.items():
             started = time.perf_counter()
             for _ in range(200):
                 step(dt)

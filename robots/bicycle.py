@@ -6,7 +6,7 @@ import numpy as np
 
 from sim2d.robots.diff_drive import DiffDrive
 from sim2d.robots.ideal_unicycle import IdealUnicycle
-from sim2d.robots.limits import snap_heading, speed_cap
+from sim2d.robots.limits import snap_heading
 from sim2d.types import Command, RobotSpec, RobotState, wrap
 
 
@@ -28,19 +28,12 @@ class Bicycle(DiffDrive):
     must turn round drives an arc of radius R_min or more. Everything else
     is `diff_drive`'s: acceleration limits, the grip against sideways slip,
     contacts, failures, worlds in lockstep. (`slow_while_turning` would hold
-    a bicycle that faces away from its goal still: leave it off.) Its drive
-    law always runs in numpy (`_drive_all`): the reachable set has no
-    per-robot form here.
+    a bicycle that faces away from its goal still: leave it off.) In the
+    drive law (`sim2d.robots.drive_law`) v is clipped to its cap and then w
+    to the turn limit at that v, in place of the wheel-speed diamond.
     """
 
-    per_robot_up_to = 0
-
-    def _reachable(self, v: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """v capped; w capped by |v| / R_min (and `w_max`)."""
-        cap = speed_cap(self.spec)
-        v = np.clip(v, -cap, cap)
-        limit = turn_limit(v, self.spec)
-        return v, np.clip(w, -limit, limit)
+    steered = True
 
 
 class IdealBicycle(IdealUnicycle):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from typing import ClassVar
 
@@ -10,34 +9,15 @@ import numpy as np
 import pymunk
 from pymunk import batch
 
+from sim2d.robots import drive_law
 from sim2d.robots.bulk import SpaceIO
-from sim2d.robots.limits import saturate, snap_heading, turn_rate_cap
-from sim2d.types import TWO_PI, Command, RobotSpec, RobotState, wrap
+from sim2d.robots.limits import snap_heading, speed_cap, turn_rate_cap
+from sim2d.types import Command, RobotSpec, RobotState
 
 _F = batch.BodyFields
 _READ = _F.ANGLE | _F.POSITION | _F.VELOCITY | _F.ANGULAR_VELOCITY  # read every physics step
 _WRITE = _F.VELOCITY | _F.ANGULAR_VELOCITY
 ABSENT = pymunk.ShapeFilter(categories=0, mask=0)  # a robot that has not joined yet collides with nothing
-
-
-def _unit(heading32: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """cos and sin of float32 headings in [-pi, pi], returned as float64.
-
-    numpy vectorises float32 trigonometry (5x faster than float64 here); a
-    direction good to 1e-7 rad is far below anything the physics resolves
-    (pymunk's collision slop here is 1 mm), and every other quantity of the
-    drive law stays float64.
-    """
-    return np.cos(heading32).astype(np.float64), np.sin(heading32).astype(np.float64)
-
-
-def _wrap1(angle: float) -> float:
-    """`wrap` of one angle, bit for bit (np.rint keeps the sign of a zero turn: a - (+-0))."""
-    try:
-        turns = round(angle / TWO_PI)
-    except (ValueError, OverflowError):  # not finite: not a number, as wrap gives
-        return angle - angle
-    return angle - TWO_PI * turns if turns else angle + 0.0
 
 
 def _records(space: pymunk.Space) -> int:
@@ -71,8 +51,14 @@ class DiffDrive:
     - the forward velocity is set along the mid-step heading theta + w dt / 2,
       so each step's displacement lies along that heading (a second-order
       approximation of the arc): no sideways slip in free motion. The unit
-      vectors are computed in float32 (see `_unit`), the written one
-      renormalised in float64.
+      vectors are computed in float32 (numpy vectorises float32
+      trigonometry, 5x faster than float64 here, and a direction good to
+      1e-7 rad is far below anything the physics resolves: pymunk's
+      collision slop here is 1 mm), the written one renormalised in
+      float64; every other quantity of the law stays float64.
+
+    The law is compiled (`sim2d.robots.drive_law`) and runs over every
+    robot of every world in one call.
 
     With wheel factors (`set_wheel_gains`, the world's `[noise] wheel`) the
     wheels turn at those multiples of the speeds the drive sets, once the
@@ -95,7 +81,7 @@ class DiffDrive:
 
     physical: ClassVar[bool] = True
     lockstep: ClassVar[bool] = True
-    per_robot_up_to: ClassVar[int] = 16  # a batch of at most this many robots in all drives one at a time
+    steered: ClassVar[bool] = False  # the reachable set: the wheel-speed diamond (a bicycle's: steered)
 
     def __init__(self, spec: RobotSpec, poses: np.ndarray,
                  space: pymunk.Space | Sequence[pymunk.Space]) -> None:
@@ -145,22 +131,35 @@ class DiffDrive:
         wvel = write[_F.VELOCITY][0]
         if (wvel, write[_F.ANGULAR_VELOCITY][0]) != (0, 2):
             raise RuntimeError("diff_drive: pymunk's batch layout is not (velocity, angular velocity)")
-        robots_in, robots_out = self._read[:, :n], self._write[:, :n]
+        robots_in = self._read[:, :n]
         self._angle = robots_in[..., off[_F.ANGLE]]
         self._x, self._y = robots_in[..., p], robots_in[..., p + 1]
         v = off[_F.VELOCITY]
         self._vx, self._vy = robots_in[..., v], robots_in[..., v + 1]
         self._omega = robots_in[..., off[_F.ANGULAR_VELOCITY]]
-        self._fields = (off[_F.ANGLE], off[_F.ANGULAR_VELOCITY], v, v + 1)  # for _drive_each
-        self._out_vx, self._out_vy = robots_out[..., wvel], robots_out[..., wvel + 1]
-        self._out_w = robots_out[..., write[_F.ANGULAR_VELOCITY][0]]
+        # the kernels' inputs: field offsets, the held command (drive_law's rows), the spec, modes
+        self._fields = np.array([off[_F.ANGLE], off[_F.ANGULAR_VELOCITY], v, v + 1])
+        self._at_write_v, self._at_write_w = wvel, write[_F.ANGULAR_VELOCITY][0]
         self._w_cap = turn_rate_cap(spec)
-        self._target_heading = heading.reshape(worlds, n)
-        self._target_speed = np.zeros((worlds, n))
-        self._target_turn_rate: np.ndarray | None = None
-        self._turn_cap = np.full((worlds, n), self._w_cap)
-        self._gains: tuple[np.ndarray, np.ndarray] | None = None  # right, left wheel factors
-        self._each: tuple | None = None  # the held command as lists, for _drive_each
+        self._targets = np.zeros((6, worlds, n))
+        self._targets[drive_law.HEADING] = heading.reshape(worlds, n)
+        self._targets[drive_law.TURN_CAP] = self._w_cap
+        law = drive_law
+        self._params = np.zeros(11)
+        self._params[[law.ACCEL_MAX, law.ANGULAR_ACCEL_MAX, law.WHEEL_V_MAX, law.WHEEL_W_MAX,
+                      law.WHEEL_BASE, law.TRACTION, law.SPEED_CAP, law.MIN_TURN_RADIUS]] = [
+            spec.accel_max, spec.angular_accel_max, spec.wheel_v_max, spec.wheel_w_max, spec.wheel_base,
+            spec.traction, speed_cap(spec), spec.min_turn_radius]
+        self._params[law.V_MAX] = np.inf if spec.v_max is None else spec.v_max
+        self._params[law.W_MAX] = np.inf if spec.w_max is None else spec.w_max
+        self._modes = np.zeros(6, dtype=np.int64)
+        self._modes[[law.BY_HEADING, law.SLOW_WHILE_TURNING, law.STEERED, law.HAS_V_MAX, law.HAS_W_MAX]] = [
+            True, spec.slow_while_turning, self.steered, spec.v_max is not None, spec.w_max is not None]
+        # scratch: float32 headings, their cosines and sines, mid-step headings; heading errors,
+        # their cosines, and the driven (v, w, lateral)
+        self._scratch = (*(np.zeros((worlds, n), dtype=np.float32) for _ in range(4)), np.zeros((worlds, n)))
+        self._cos_err = np.zeros((worlds, n))
+        self._driven = np.zeros((3, worlds, n))
 
     def _read_bodies(self) -> None:
         """Every body of every space into `_read` (one bulk read per space)."""
@@ -194,170 +193,44 @@ class DiffDrive:
     def set_wheel_gains(self, gains: np.ndarray) -> None:
         """Factors (robots, 2) on each robot's right and left wheel speed until the next call: the
         drive's (v, w) become what the wheels turning that much faster or slower give."""
-        shape = self._turn_cap.shape
-        self._gains = (np.reshape(gains[:, 0], shape), np.reshape(gains[:, 1], shape))
-        self._each = None
+        shape = self._driven.shape[1:]
+        self._targets[drive_law.GAIN_RIGHT] = np.reshape(gains[:, 0], shape)
+        self._targets[drive_law.GAIN_LEFT] = np.reshape(gains[:, 1], shape)
+        self._modes[drive_law.WITH_GAINS] = True
 
     def set_command(self, command: Command, alive: np.ndarray) -> None:
         """Hold `command` as the drive target until the next call."""
-        shape = self._turn_cap.shape
+        law, targets = drive_law, self._targets
+        shape = self._driven.shape[1:]
         alive = np.asarray(alive, dtype=bool).reshape(shape)
-        self._each = None
-        self._target_speed = np.where(alive, np.reshape(command.speed, shape), 0.0)
-        self._turn_cap = np.where(alive, self._w_cap, 0.0)  # the failed brake to rest
+        targets[law.SPEED] = np.where(alive, np.reshape(command.speed, shape), 0.0)
+        targets[law.TURN_CAP] = np.where(alive, self._w_cap, 0.0)  # the failed brake to rest
+        self._modes[law.BY_HEADING] = command.heading is not None
         if command.heading is not None:
             heading = np.reshape(command.heading, shape)
             if self.spec.heading_steps:
                 heading = snap_heading(heading, self.spec.heading_steps)
-            self._target_heading = heading
-            self._target_turn_rate = None
+            targets[law.HEADING] = heading
         else:
-            self._target_turn_rate = np.where(alive, np.reshape(command.turn_rate, shape), 0.0)
-
-    def _reachable(self, v: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(v, w) scaled into the wheel-speed diamond and the caps, keeping the turning radius."""
-        return saturate(v, w, self.spec)
-
-    def _wanted(self, angle: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """The (v, w) the drive aims for: the commanded speed, and the heading feedback (or the
-        commanded turn rate)."""
-        spec = self.spec
-        if self._target_turn_rate is not None:
-            return self._target_speed, self._target_turn_rate
-        err = wrap(self._target_heading - angle)
-        size = np.abs(err)
-        mag = np.minimum(size * (1.0 / dt), np.sqrt(size * (2.0 * spec.angular_accel_max)))
-        w_want = np.copysign(np.minimum(mag, self._turn_cap), err)
-        v_want = (self._target_speed * np.maximum(np.cos(err), 0.0) if spec.slow_while_turning
-                  else self._target_speed)
-        return v_want, w_want
+            targets[law.TURN_RATE] = np.where(alive, np.reshape(command.turn_rate, shape), 0.0)
 
     def _drive(self, dt: float) -> None:
-        """Every robot's drive velocity for one physics step, into the write slab."""
-        if self._turn_cap.size <= self.per_robot_up_to:
-            self._drive_each(dt)
-        else:
-            self._drive_all(dt)
-
-    def _drive_all(self, dt: float) -> None:
-        """The drive law in numpy, once over all robots of all worlds."""
-        spec = self.spec
-        angle, omega, vx, vy = self._angle, self._omega, self._vx, self._vy
-        v_want, w_want = self._wanted(angle, dt)
-        heading32 = wrap(angle).astype(np.float32)
-        cos, sin = _unit(heading32)
-        v_now = vx * cos + vy * sin
-        lateral = vy * cos - vx * sin
-        # step toward the wanted (v, w) by at most the acceleration limits (both components by
-        # the same fraction), then scale into the reachable set: from a reachable start this
-        # converges to the reachable wanted pair, keeping the turning radius, and a body pushed
-        # outside the set is brought back at once
-        dv, dw = v_want - v_now, w_want - omega
-        excess = np.maximum(np.abs(dv) * (1.0 / (spec.accel_max * dt)),
-                            np.abs(dw) * (1.0 / (spec.angular_accel_max * dt)))
-        np.maximum(excess, 1.0, out=excess)
-        v, w = self._reachable(v_now + dv / excess, omega + dw / excess)
-        if self._gains is not None:  # wheels at g_r (v + w b / 2) / r_w and g_l (v - w b / 2) / r_w
-            right, left = self._gains
-            mean, diff = 0.5 * (right + left), right - left
-            v, w = v * mean + (0.25 * spec.wheel_base) * w * diff, v * diff / spec.wheel_base + w * mean
-        grip = spec.traction * dt
-        lateral -= np.maximum(np.minimum(lateral, grip), -grip)
-        cm, sm = _unit(heading32 + (0.5 * dt * w).astype(np.float32))
-        norm = 1.0 / np.sqrt(cm * cm + sm * sm)  # |u| = 1 in float64: the speed cap holds exactly
-        cm *= norm
-        sm *= norm
-        np.subtract(v * cm, lateral * sm, out=self._out_vx)  # the static bodies' rows stay zero
-        np.add(v * sm, lateral * cm, out=self._out_vy)
-        self._out_w[...] = w
-
-    def _drive_each(self, dt: float) -> None:
-        """The drive law one robot at a time in Python floats: `_drive_all`, bit for bit, at half
-        its cost for a few robots (a numpy call on a handful of numbers costs about what the
-        arithmetic of one robot does in Python).
-
-        Every step is the same IEEE operation in the same order as in `_drive_all` (+, -, *, /,
-        sqrt, abs, min, max and copysign round alike in numpy and in Python); the float32 headings
-        and every cosine and sine are still computed by numpy, on the whole team at once.
-        """
-        spec = self.spec
-        if self._each is None:
-            self._each = self._per_robot_targets()
-        speed, turn_rate, heading, turn_cap, gains = self._each
-        at_angle, at_omega, at_vx, at_vy = self._fields
-        robots = self._read[:, :self.n].reshape(-1, self._read.shape[2]).tolist()
-        wrapped = [_wrap1(row[at_angle]) for row in robots]
-        heading32 = np.array(wrapped, dtype=np.float32)
-        cos, sin = np.cos(heading32).tolist(), np.sin(heading32).tolist()
-        if turn_rate is None:
-            err = [_wrap1(target - row[at_angle]) for target, row in zip(heading, robots, strict=True)]
-            if spec.slow_while_turning:
-                slow = [c if c > 0.0 else 0.0 for c in np.cos(np.array(err)).tolist()]
-        per_dt, brake = 1.0 / dt, 2.0 * spec.angular_accel_max
-        to_v, to_w = 1.0 / (spec.accel_max * dt), 1.0 / (spec.angular_accel_max * dt)
-        per_wheel_v, per_wheel_w = 1.0 / spec.wheel_v_max, 1.0 / spec.wheel_w_max
-        per_v_max = None if spec.v_max is None else 1.0 / spec.v_max
-        per_w_max = None if spec.w_max is None else 1.0 / spec.w_max
-        quarter_base, grip = 0.25 * spec.wheel_base, spec.traction * dt
-        driven = []  # (v, w, lateral) per robot
-        for i, row in enumerate(robots):
-            if turn_rate is None:  # _wanted's heading feedback
-                e = err[i]
-                size = abs(e)
-                fast, braked = size * per_dt, math.sqrt(size * brake)
-                mag = fast if fast < braked else braked
-                cap = turn_cap[i]
-                v_want, w_want = speed[i], math.copysign(mag if mag < cap else cap, e)
-                if spec.slow_while_turning:
-                    v_want *= slow[i]
-            else:
-                v_want, w_want = speed[i], turn_rate[i]
-            c, s, omega, vx, vy = cos[i], sin[i], row[at_omega], row[at_vx], row[at_vy]
-            v_now = vx * c + vy * s
-            lateral = vy * c - vx * s
-            dv, dw = v_want - v_now, w_want - omega
-            ev, ew = abs(dv) * to_v, abs(dw) * to_w
-            excess = ev if ev > ew else ew
-            if excess < 1.0:
-                excess = 1.0
-            v, w = v_now + dv / excess, omega + dw / excess
-            av, aw = abs(v), abs(w)  # saturate
-            load = av * per_wheel_v + aw * per_wheel_w
-            if per_v_max is not None and av * per_v_max > load:
-                load = av * per_v_max
-            if per_w_max is not None and aw * per_w_max > load:
-                load = aw * per_w_max
-            if load < 1.0:
-                load = 1.0
-            v, w = v / load, w / load
-            if gains is not None:
-                right, left = gains[0][i], gains[1][i]
-                mean, diff = 0.5 * (right + left), right - left
-                v, w = v * mean + quarter_base * w * diff, v * diff / spec.wheel_base + w * mean
-            held = lateral if lateral < grip else grip
-            lateral -= held if held > -grip else -grip
-            driven.append((v, w, lateral))
-        half = 0.5 * dt
-        mid32 = heading32 + np.array([half * w for _, w, _ in driven], dtype=np.float32)
-        out = []  # (vx, vy, w) per robot: the write layout's order
-        for (v, w, lateral), cm, sm in zip(driven, np.cos(mid32).tolist(), np.sin(mid32).tolist(),
-                                           strict=True):
-            norm = 1.0 / math.sqrt(cm * cm + sm * sm)
-            cm *= norm
-            sm *= norm
-            out.append((v * cm - lateral * sm, v * sm + lateral * cm, w))
-        n = self.n
-        for b in range(len(self._io)):
-            self._write[b, :n] = out[b * n:(b + 1) * n]
-
-    def _per_robot_targets(self) -> tuple:
-        """The held command as lists for `_drive_each`: speeds, turn rates (or None), headings,
-        turn caps, and the wheel factors (or None)."""
-        turn_rate = None if self._target_turn_rate is None else self._target_turn_rate.ravel().tolist()
-        gains = None if self._gains is None else (self._gains[0].ravel().tolist(),
-                                                  self._gains[1].ravel().tolist())
-        return (self._target_speed.ravel().tolist(), turn_rate, self._target_heading.ravel().tolist(),
-                self._turn_cap.ravel().tolist(), gains)
+        """Every robot's drive velocity for one physics step, into the write slab (the kernels of
+        `sim2d.robots.drive_law`, with numpy's float32 cosines and sines between them)."""
+        h32, c32, s32, mid32, err = self._scratch
+        modes = self._modes
+        drive_law.headings(self._read, self._fields[0], self._targets, bool(modes[drive_law.BY_HEADING]),
+                           h32, err)
+        np.cos(h32, out=c32)
+        np.sin(h32, out=s32)
+        if modes[drive_law.BY_HEADING] and modes[drive_law.SLOW_WHILE_TURNING]:
+            np.cos(err, out=self._cos_err)
+        self._params[drive_law.DT] = dt
+        drive_law.drive(self._read, self._fields, self._targets, self._params, modes, h32, c32, s32,
+                        err, self._cos_err, self._driven, mid32)
+        np.cos(mid32, out=c32)
+        np.sin(mid32, out=s32)
+        drive_law.write(self._driven, c32, s32, self._write, self._at_write_v, self._at_write_w)
 
     def step_physics(self, dt: float) -> None:
         """Set every robot's drive velocity for one physics step, then step every space."""

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from sim2d.robots import drive_law
 from sim2d.robots.diff_drive import DiffDrive
 from sim2d.robots.limits import speed_cap
+from sim2d.types import wrap
 
 
 class Holonomic(DiffDrive):
@@ -29,18 +31,33 @@ class Holonomic(DiffDrive):
     discrete-time kinematics exactly.
     """
 
+    def _wanted(self, angle: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """The (v, w) the drive aims for: the commanded speed, and `diff_drive`'s heading feedback
+        (or the commanded turn rate)."""
+        spec, targets = self.spec, self._targets
+        if not self._modes[drive_law.BY_HEADING]:
+            return targets[drive_law.SPEED], targets[drive_law.TURN_RATE]
+        err = wrap(targets[drive_law.HEADING] - angle)
+        size = np.abs(err)
+        mag = np.minimum(size * (1.0 / dt), np.sqrt(size * (2.0 * spec.angular_accel_max)))
+        w_want = np.copysign(np.minimum(mag, targets[drive_law.TURN_CAP]), err)
+        v_want = (targets[drive_law.SPEED] * np.maximum(np.cos(err), 0.0) if spec.slow_while_turning
+                  else targets[drive_law.SPEED])
+        return v_want, w_want
+
     def _drive(self, dt: float) -> None:
         """Every robot's velocity toward v u(heading) within the acceleration and speed limits."""
         spec = self.spec
         angle, omega, vx, vy = self._angle, self._omega, self._vx, self._vy
         v_want, w_want = self._wanted(angle, dt)
-        direction = angle if self._target_turn_rate is not None else self._target_heading
+        direction = self._targets[drive_law.HEADING] if self._modes[drive_law.BY_HEADING] else angle
         dvx, dvy = v_want * np.cos(direction) - vx, v_want * np.sin(direction) - vy
         excess = np.maximum(np.hypot(dvx, dvy) * (1.0 / (spec.accel_max * dt)), 1.0)
         ux, uy = vx + dvx / excess, vy + dvy / excess
         over = np.maximum(np.hypot(ux, uy) * (1.0 / speed_cap(spec)), 1.0)
         dw = w_want - omega
         w = omega + dw / np.maximum(np.abs(dw) * (1.0 / (spec.angular_accel_max * dt)), 1.0)
-        np.divide(ux, over, out=self._out_vx)
-        np.divide(uy, over, out=self._out_vy)
-        self._out_w[...] = w
+        out = self._write[:, :self.n]
+        np.divide(ux, over, out=out[..., self._at_write_v])
+        np.divide(uy, over, out=out[..., self._at_write_v + 1])
+        out[..., self._at_write_w] = w

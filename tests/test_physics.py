@@ -20,6 +20,7 @@ from sim2d.sim.space import build_space
 from sim2d.types import Command, RobotSpec, wrap
 from sim2d.world.geometry import WALL_RADIUS, Walls
 from tests.conftest import make_world, shipped_doc
+from tests.drive_reference import numpy_drive
 
 DT = 1.0 / 60.0
 SPEC = RobotSpec(v_max=0.8, w_max=1.5)
@@ -95,19 +96,24 @@ def edged(bound: float, *edges: float):
 angles = edged(40, np.pi, -np.pi, 3 * np.pi, 1e-300)
 robot_states = st.lists(st.tuples(angles, edged(1), edged(1), edged(2), angles, edged(1),
                                   st.booleans(), st.floats(0.5, 1.5)),
-                        min_size=1, max_size=DiffDrive.per_robot_up_to)
+                        min_size=1, max_size=24)
 
 
-@settings(max_examples=60, deadline=None)
-@given(robot_states, st.sampled_from(["heading", "turn_rate"]), st.booleans(), st.booleans(), st.booleans())
-def test_the_drive_law_one_robot_at_a_time_equals_it_in_numpy_bit_for_bit(robots, mode, slow, capped, wheels):
-    """A small team drives one robot at a time (`_drive_each`), a large batch in numpy
-    (`_drive_all`): both must set every velocity to the same bits, or a batch row would not
-    reproduce its single run."""
-    spec = replace(SPEC if capped else RobotSpec(), slow_while_turning=slow)
+@settings(max_examples=80, deadline=None)
+@given(robot_states, st.sampled_from(["heading", "turn_rate"]), st.booleans(), st.booleans(), st.booleans(),
+       st.sampled_from([DiffDrive, Bicycle]), st.sampled_from([1, 2, 3]))
+def test_the_compiled_drive_law_equals_it_in_numpy_bit_for_bit(robots, mode, slow, capped, wheels, model_class,
+                                                               worlds):
+    """The drive law's kernels (`sim2d.robots.drive_law`) set every velocity to the bits of the
+    law written in numpy over the whole team (tests/drive_reference.py), in lockstep batches too:
+    the goldens and a batch row's equality with its single run rest on it."""
+    spec = replace(SPEC if capped else RobotSpec(wheel_base=0.3), slow_while_turning=slow)  # 0.25 / 4 is exact
+    robots = robots * worlds
     n = len(robots)
-    model = DiffDrive(spec, spread_out(n), build_space(NO_WALLS))
-    for body, (angle, vx, vy, omega, *_) in zip(model.spaces[0].bodies, robots, strict=False):
+    spaces = [build_space(NO_WALLS) for _ in range(worlds)]
+    model = model_class(spec, spread_out(n), spaces)
+    bodies = [body for space in spaces for body in space.bodies]
+    for body, (angle, vx, vy, omega, *_) in zip(bodies, robots, strict=True):
         body.angle, body.velocity, body.angular_velocity = angle, (vx, vy), omega
     _, _, _, _, target, speed, alive, gain = zip(*robots, strict=True)
     command = (Command(np.array(speed), heading=np.array(target)) if mode == "heading"
@@ -116,14 +122,11 @@ def test_the_drive_law_one_robot_at_a_time_equals_it_in_numpy_bit_for_bit(robots
     if wheels:
         model.set_wheel_gains(np.column_stack([gain, gain[::-1]]))
     model._read_bodies()
-    model._drive_all(DT)
-    numpy_law = model._write.tobytes()
-    model._write[...] = 0.0
-    model._drive_each(DT)
-    assert model._write.tobytes() == numpy_law
+    model._drive(DT)
+    assert model._write.tobytes() == numpy_drive(model, DT).tobytes()
 
 
-def test_a_small_team_moves_the_same_driven_either_way(monkeypatch):
+def test_whole_runs_move_the_same_driven_by_the_law_in_numpy(monkeypatch):
     """Whole runs, contacts, a failure, wheel noise and slowing while turning included."""
     doc = shipped_doc("sweep_failure")
     doc["event"][0]["at"] = 30.0
@@ -131,13 +134,17 @@ def test_a_small_team_moves_the_same_driven_either_way(monkeypatch):
     doc["robots"] |= {"model": "diff_drive", "radius": 0.45, "slow_while_turning": True}
     doc["noise"] = {"wheel": 0.05}
     world = make_world(doc)
-    each = simulate(world)
-    assert each.trajectory.alive[-1].sum() == world.team_size - 1
-    monkeypatch.setattr(DiffDrive, "per_robot_up_to", 0)
-    vector = simulate(world)
-    for key, array in each.trajectory.arrays().items():
-        assert array.tobytes() == vector.trajectory.arrays()[key].tobytes(), key
-    assert each.metrics == vector.metrics and each.metrics["min_separation"] < 0.0
+    compiled = simulate(world)
+    assert compiled.trajectory.alive[-1].sum() == world.team_size - 1
+
+    def in_numpy(model, dt):
+        model._write[...] = numpy_drive(model, dt)
+
+    monkeypatch.setattr(DiffDrive, "_drive", in_numpy)
+    reference = simulate(world)
+    for key, array in compiled.trajectory.arrays().items():
+        assert array.tobytes() == reference.trajectory.arrays()[key].tobytes(), key
+    assert compiled.metrics == reference.metrics and compiled.metrics["min_separation"] < 0.0
 
 
 @pytest.mark.parametrize("model_class", [DiffDrive, Bicycle, Holonomic])
@@ -271,17 +278,15 @@ def test_the_limits_bind_the_drive_and_contacts_may_push_the_body_past_them(monk
     The recorded `speed` and `turn_rate` are the body's measured motion, which
     other robots can push beyond the limits (documented in docs/reliability.md).
     """
-    from sim2d.robots import diff_drive
-
     peaks = []
-    real = diff_drive.saturate
+    real = DiffDrive._drive
 
-    def spy(v, w, spec):
-        out = real(v, w, spec)
-        peaks.append((np.abs(out[0]).max(), np.abs(out[1]).max()))
-        return out
+    def spy(model, dt):
+        real(model, dt)
+        v, w = model._driven[0], model._driven[1]
+        peaks.append((np.abs(v).max(), np.abs(w).max()))
 
-    monkeypatch.setattr(diff_drive, "saturate", spy)
+    monkeypatch.setattr(DiffDrive, "_drive", spy)
     world = load_world("consensus_random_66", ["robots.model=diff_drive", "robots.speed=0.8",
                                                "robots.v_max=0.8", "robots.w_max=1.5", "run.duration=10"])
     result = simulate(world)

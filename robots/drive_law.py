@@ -1,0 +1,146 @@
+"""The drive law of `diff_drive` and `bicycle` robots, compiled: one physics step of every robot.
+
+Three numba kernels, with numpy's float32 cosines and sines between them
+(`sim2d.robots.diff_drive.DiffDrive._drive` calls them in turn):
+
+1. `headings`: each body's heading wrapped and rounded to float32, and its
+   heading error to the commanded heading;
+2. `drive`: the wanted (v, w), the acceleration step toward it, the
+   reachable set, the wheel factors and the grip, giving each robot's
+   driven (v, w, lateral) and its float32 mid-step heading;
+3. `write`: the body velocities along the mid-step heading, into the write
+   slab.
+
+Every kernel makes the IEEE operations (+, -, *, /, sqrt, abs, comparisons,
+copysign, rint) of the law as stated in `DiffDrive`'s docstring, in a fixed
+order, and numba compiles them without fast-math (no reassociation, no
+fused multiply-add), so a robot's velocities do not depend on how many
+robots, or worlds, share the call. The transcendental functions stay in
+numpy, once over the whole team: numpy's vectorised float32 trigonometry
+is what the goldens of the shipped worlds were recorded with.
+tests/test_physics.py checks the kernels against the law written in numpy.
+
+The arrays are (worlds, robots) float64 unless said otherwise; `robots` is
+the (worlds, bodies, fields) read slab of `DiffDrive`, `FIELDS` lists the
+offsets into its last axis.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from sim2d.types import TWO_PI
+
+# rows of `targets`, the held command (set once per control period)
+SPEED, TURN_RATE, HEADING, TURN_CAP, GAIN_RIGHT, GAIN_LEFT = range(6)
+# entries of `params`: the spec and the physics step
+(DT, ACCEL_MAX, ANGULAR_ACCEL_MAX, WHEEL_V_MAX, WHEEL_W_MAX, V_MAX, W_MAX, WHEEL_BASE, TRACTION,
+ SPEED_CAP, MIN_TURN_RADIUS) = range(11)
+# entries of `modes`
+BY_HEADING, SLOW_WHILE_TURNING, WITH_GAINS, STEERED, HAS_V_MAX, HAS_W_MAX = range(6)
+
+
+@njit(cache=True)
+def _wrap(angle: float) -> float:
+    return angle - TWO_PI * np.rint(angle / TWO_PI)
+
+
+@njit(cache=True)
+def headings(robots: np.ndarray, at_angle: int, targets: np.ndarray, by_heading: bool,
+             heading32: np.ndarray, err: np.ndarray) -> None:
+    """heading32 = float32(wrap(angle)); err = wrap(commanded heading - angle) (heading commands)."""
+    worlds, n = heading32.shape
+    for b in range(worlds):
+        for i in range(n):
+            angle = robots[b, i, at_angle]
+            heading32[b, i] = np.float32(_wrap(angle))
+            if by_heading:
+                err[b, i] = _wrap(targets[HEADING, b, i] - angle)
+
+
+@njit(cache=True)
+def drive(robots: np.ndarray, fields: np.ndarray, targets: np.ndarray, params: np.ndarray,
+          modes: np.ndarray, heading32: np.ndarray, cos32: np.ndarray, sin32: np.ndarray,
+          err: np.ndarray, cos_err: np.ndarray, driven: np.ndarray, mid32: np.ndarray) -> None:
+    """Each robot's driven (v, w, lateral) into `driven` (3, worlds, robots) and its float32
+    mid-step heading into `mid32`. `cos_err` is cos(err) (read with slow_while_turning)."""
+    at_omega, at_vx, at_vy = fields[1], fields[2], fields[3]
+    dt = params[DT]
+    per_dt, brake = 1.0 / dt, 2.0 * params[ANGULAR_ACCEL_MAX]
+    to_v, to_w = 1.0 / (params[ACCEL_MAX] * dt), 1.0 / (params[ANGULAR_ACCEL_MAX] * dt)
+    per_wheel_v, per_wheel_w = 1.0 / params[WHEEL_V_MAX], 1.0 / params[WHEEL_W_MAX]
+    per_v_max, per_w_max = 1.0 / params[V_MAX], 1.0 / params[W_MAX]
+    quarter_base, wheel_base = 0.25 * params[WHEEL_BASE], params[WHEEL_BASE]
+    grip, half = params[TRACTION] * dt, 0.5 * dt
+    cap, turn_radius = params[SPEED_CAP], params[MIN_TURN_RADIUS]
+    worlds, n = heading32.shape
+    for b in range(worlds):
+        for i in range(n):
+            v_want = targets[SPEED, b, i]
+            if modes[BY_HEADING]:  # saturated heading feedback
+                e = err[b, i]
+                size = abs(e)
+                fast, braked = size * per_dt, np.sqrt(size * brake)
+                mag = fast if fast < braked else braked
+                turn_cap = targets[TURN_CAP, b, i]
+                w_want = np.copysign(mag if mag < turn_cap else turn_cap, e)
+                if modes[SLOW_WHILE_TURNING]:
+                    c = cos_err[b, i]
+                    v_want = v_want * (c if c > 0.0 else 0.0)
+            else:
+                w_want = targets[TURN_RATE, b, i]
+            c, s = np.float64(cos32[b, i]), np.float64(sin32[b, i])
+            omega, vx, vy = robots[b, i, at_omega], robots[b, i, at_vx], robots[b, i, at_vy]
+            v_now = vx * c + vy * s
+            lateral = vy * c - vx * s
+            dv, dw = v_want - v_now, w_want - omega
+            ev, ew = abs(dv) * to_v, abs(dw) * to_w
+            excess = ev if ev > ew else ew
+            if excess < 1.0:
+                excess = 1.0
+            v, w = v_now + dv / excess, omega + dw / excess
+            if modes[STEERED]:  # np.clip(v, -cap, cap), then |w| <= |v| / R_min (and w_max)
+                v = v if v > -cap else -cap
+                v = v if v < cap else cap
+                limit = abs(v) / turn_radius
+                if modes[HAS_W_MAX]:
+                    limit = limit if limit < params[W_MAX] else params[W_MAX]
+                w = w if w > -limit else -limit
+                w = w if w < limit else limit
+            else:  # scaled into the wheel-speed diamond and the caps
+                av, aw = abs(v), abs(w)
+                load = av * per_wheel_v + aw * per_wheel_w
+                if modes[HAS_V_MAX] and av * per_v_max > load:
+                    load = av * per_v_max
+                if modes[HAS_W_MAX] and aw * per_w_max > load:
+                    load = aw * per_w_max
+                if load < 1.0:
+                    load = 1.0
+                v, w = v / load, w / load
+            if modes[WITH_GAINS]:
+                right, left = targets[GAIN_RIGHT, b, i], targets[GAIN_LEFT, b, i]
+                mean, diff = 0.5 * (right + left), right - left
+                v, w = v * mean + quarter_base * w * diff, v * diff / wheel_base + w * mean
+            held = lateral if lateral < grip else grip
+            lateral -= held if held > -grip else -grip
+            driven[0, b, i], driven[1, b, i], driven[2, b, i] = v, w, lateral
+            mid32[b, i] = heading32[b, i] + np.float32(half * w)
+
+
+@njit(cache=True)
+def write(driven: np.ndarray, cos32: np.ndarray, sin32: np.ndarray, out: np.ndarray, at_vx: int,
+          at_w: int) -> None:
+    """Body velocity v u + lateral u_perp along the unit vector u of the mid-step heading (cos32,
+    sin32 renormalised in float64, so that the speed cap holds exactly), and w, into `out`."""
+    worlds, n = cos32.shape
+    for b in range(worlds):
+        for i in range(n):
+            cm, sm = np.float64(cos32[b, i]), np.float64(sin32[b, i])
+            norm = 1.0 / np.sqrt(cm * cm + sm * sm)
+            cm *= norm
+            sm *= norm
+            v, lateral = driven[0, b, i], driven[2, b, i]
+            out[b, i, at_vx] = v * cm - lateral * sm
+            out[b, i, at_vx + 1] = v * sm + lateral * cm
+            out[b, i, at_w] = driven[1, b, i]
