@@ -10,7 +10,7 @@ mechanism (body velocities set in bulk with pymunk's batch API, then
 `space.step`) replaying the commands sim2d recorded, with no sensing,
 controller, drive law or recording: the limit.
 Both are timed over periods 2..K, set-up and post-run metrics excluded.
-Targets: ratio >= 0.5 at N = 1000 (issue 2) and at N = 5000 (issue 7).
+Targets: ratio >= 0.5 at N = 1000 (issue 2), at N = 5000 (issue 7) and at N = 100 (issue 12).
 Run: python -m benchmarks.physics_step_rate
 """
 
@@ -105,7 +105,7 @@ def main() -> None:
            f"diff_drive Vicsek consensus, T = 0.5 s, dt = 1/60 s, {PERIODS} periods, bare loop "
            "replaying sim2d's commands; median of 5 interleaved rounds after a warm-up",
            ["N", "sim2d robot-steps/s", "bare robot-steps/s", "ratio"], rows)
-    for n, *_, ratio in rows[1:]:
+    for n, *_, ratio in rows:
         print(f"target ratio >= 0.5 at N = {n}: {'met' if ratio >= 0.5 else 'NOT met'} ({ratio:.2f})")
 
 

@@ -29,6 +29,8 @@ nothing is interpolated).
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 import pymunk
 import shapely
@@ -39,6 +41,8 @@ from sim2d.types import Trajectory
 from sim2d.world.geometry import Walls
 
 _STATIC = lib.CP_BODY_TYPE_STATIC
+_ANY = int(ffi.cast("uintptr_t", ~0))  # Chipmunk's wildcard collision type
+_WATCHES: weakref.WeakKeyDictionary[pymunk.Space, ContactWatch] = weakref.WeakKeyDictionary()
 VIOLATION_DEPTH = 0.01
 """Overlap with an obstacle or a wall (m) counted as a violation: a drive pushing into a wall at the
 default acceleration settles about 3 mm deep (`sim2d.world.resources`), a disc entering it deeper."""
@@ -52,31 +56,44 @@ class ContactWatch:
     obstacles and solid walls, `violations` the robot-steps whose overlap
     with an obstacle or wall exceeded VIOLATION_DEPTH. `take()` returns the
     three and starts the next period.
+
+    The watch is a C callback of its own on the space's handler for any two
+    collision types, which is what pymunk's `Space.on_collision()` with no
+    types installs, without the Python objects (an `Arbiter`, a handler
+    lookup) pymunk builds around every contact before its callback runs: a
+    crowd meets about 80 contacts per physics step at N = 1000
+    (benchmarks/README.md, 2026-12-17). It calls Chipmunk's own functions:
+    `cpArbiterGetContactPointSet` is what `Arbiter.contact_point_set` wraps
+    (the same bits). It relies on pymunk's `Space._space` and its cffi
+    declarations of `cpArbiter` and `cpCollisionHandler`, pinned by
+    pyproject.toml's pymunk range as robots/bulk.py is. The space keeps the
+    watch, and so its callback, alive.
     """
 
     def __init__(self, space: pymunk.Space) -> None:
         self.separation, self.clearance, self.violations = np.inf, np.inf, 0
-        self._bodies = ffi.new("cpBody *[2]")
-        space.on_collision(pre_solve=self._contact)
+        self._callback = ffi.callback("cpCollisionPreSolveFunc", self._contact)
+        handler = lib.cpSpaceAddCollisionHandler(space._space, _ANY, _ANY)
+        handler.preSolveFunc = self._callback
+        _WATCHES[space] = self
 
-    def _contact(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
-        # Chipmunk's own calls, not pymunk's wrappers: `arbiter.contact_point_set` is the same
-        # C function's result (the same bits) wrapped in Python objects, which a crowd pays for
-        # at every contact of every physics step (benchmarks/README.md, 2026-12-17). It relies on
-        # pymunk's `Arbiter._arbiter`, pinned by pyproject.toml's pymunk range as robots/bulk.py is
-        contacts = lib.cpArbiterGetContactPointSet(arbiter._arbiter)
-        if contacts.count == 0:
+    def _contact(self, arbiter, space, data) -> None:
+        contacts = lib.cpArbiterGetContactPointSet(arbiter)
+        count = contacts.count
+        if count == 0:
             return
-        depth = contacts.points[0].distance
-        if contacts.count == 2:
-            depth = min(depth, contacts.points[1].distance)
-        lib.cpArbiterGetBodies(arbiter._arbiter, self._bodies, self._bodies + 1)
-        a, b = self._bodies
-        if lib.cpBodyGetType(a) == _STATIC or lib.cpBodyGetType(b) == _STATIC:
-            self.clearance = min(self.clearance, depth)
+        points = contacts.points
+        depth = points[0].distance
+        if count == 2:
+            other = points[1].distance
+            if other < depth:
+                depth = other
+        if lib.cpBodyGetType(arbiter.body_a) == _STATIC or lib.cpBodyGetType(arbiter.body_b) == _STATIC:
+            if depth < self.clearance:
+                self.clearance = depth
             self.violations += depth < -VIOLATION_DEPTH
-        else:
-            self.separation = min(self.separation, depth)
+        elif depth < self.separation:
+            self.separation = depth
 
     def take(self) -> tuple[float, float, int]:
         """(separation, clearance, violations) of the period now ended; the watch starts afresh."""
