@@ -86,12 +86,10 @@ class Sweep(FormationTask):
         """
         want = 1 if self.boundary.side == "left" else -1
         reach = self.world.robots.radius + WALL_RADIUS + CONTACT_GAP
-        across = against = 0
-        for pos, alive in zip(traj.position, traj.alive, strict=True):
-            _, _, distance, side = self.polyline.locate(pos[alive])
-            across += bool((side == -want).any())
-            against += bool((distance <= reach).any())
-        return {"periods_across_boundary": across, "periods_against_boundary": against}
+        period, robot = np.nonzero(traj.alive)  # every alive robot of every period, located at once
+        _, _, distance, side = self.polyline.locate(traj.position[period, robot])
+        return {"periods_across_boundary": len(np.unique(period[side == -want])),
+                "periods_against_boundary": len(np.unique(period[distance <= reach]))}
 
     def shape_metrics(self, traj: Trajectory, position: np.ndarray, alive: np.ndarray
                       ) -> dict[str, Any]:
