@@ -126,8 +126,8 @@ class DiffDrive:
         p = off[_F.POSITION]
         if not np.allclose(self._read[:, :n, p:p + 2].reshape(-1, 2), poses[:, :2]):
             raise RuntimeError("diff_drive: robots must be the first bodies of each space")
-        # (worlds, n) strided views of each scalar the drive law reads and writes: the slabs are
-        # filled in place, so the views stay current
+        # (worlds, n) strided views of each scalar a read fills (for `state`, and for the drives
+        # written in numpy): the slabs are filled in place, so the views stay current
         wvel = write[_F.VELOCITY][0]
         if (wvel, write[_F.ANGULAR_VELOCITY][0]) != (0, 2):
             raise RuntimeError("diff_drive: pymunk's batch layout is not (velocity, angular velocity)")
@@ -142,9 +142,9 @@ class DiffDrive:
         self._at_write_v, self._at_write_w = wvel, write[_F.ANGULAR_VELOCITY][0]
         self._w_cap = turn_rate_cap(spec)
         self._targets = np.zeros((6, worlds, n))
-        self._targets[drive_law.HEADING] = heading.reshape(worlds, n)
-        self._targets[drive_law.TURN_CAP] = self._w_cap
         law = drive_law
+        self._targets[law.HEADING] = heading.reshape(worlds, n)
+        self._targets[law.TURN_CAP] = self._w_cap
         self._params = np.zeros(11)
         self._params[[law.ACCEL_MAX, law.ANGULAR_ACCEL_MAX, law.WHEEL_V_MAX, law.WHEEL_W_MAX,
                       law.WHEEL_BASE, law.TRACTION, law.SPEED_CAP, law.MIN_TURN_RADIUS]] = [
