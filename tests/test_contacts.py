@@ -4,12 +4,19 @@ straight paths of ideal robots, never only at the per-period samples."""
 from __future__ import annotations
 
 import copy
+import gc
+import weakref
 
 import numpy as np
+import pymunk
 
 from sim2d.measure.separation import sampled_separation, swept_separation
-from sim2d.sim.contacts import VIOLATION_DEPTH
+from sim2d.robots.diff_drive import DiffDrive
+from sim2d.sim.contacts import VIOLATION_DEPTH, ContactWatch
 from sim2d.sim.simulation import simulate
+from sim2d.sim.space import build_space
+from sim2d.types import Command, RobotSpec
+from sim2d.world.geometry import Walls
 from sim2d.world.loading import load_world
 from tests.conftest import SMALL, make_world
 
@@ -93,3 +100,52 @@ def test_a_robot_pushing_a_wall_is_measured_as_deep_as_it_sinks():
     result = simulate(make_world(deep))
     assert result.metrics["min_clearance"] < -0.07
     assert result.metrics["obstacle_violations"] > 60  # every step of pushing, for seconds
+
+
+def test_the_contact_watch_sees_what_pymunk_s_public_callback_sees_and_lives_with_its_space():
+    """ContactWatch installs its own C callback (sim2d/sim/contacts.py): every physics step it must
+    report what pymunk's public `on_collision` pre-solve callback computes from
+    `Arbiter.contact_point_set` on the same crowd pressed into a wall, and the space, not the
+    caller, keeps it alive."""
+    box = np.array([[[-1.0, -1.0], [1.0, -1.0]], [[1.0, -1.0], [1.0, 1.0]],
+                    [[1.0, 1.0], [-1.0, 1.0]], [[-1.0, 1.0], [-1.0, -1.0]]])
+    walls = Walls(box, ("arena",) * 4, ())
+    poses = np.array([[x, y, 0.0] for x in (-0.5, -0.2, 0.1, 0.4, 0.7) for y in (-0.3, 0.0, 0.3)])
+    spec = RobotSpec(radius=R, v_max=1.0)
+    command = Command(np.full(len(poses), 1.0), heading=np.zeros(len(poses)))
+    seen = []
+    for watched in (True, False):
+        space = build_space(walls)
+        model = DiffDrive(spec, poses, space)
+        model.set_command(command, np.ones(len(poses), dtype=bool))
+        if watched:
+            watch = weakref.ref(ContactWatch(space))
+            gc.collect()
+            assert watch() is not None
+        else:
+            deepest = [np.inf, np.inf, 0]
+
+            def public(arbiter, space, data, deepest=deepest):
+                points = arbiter.contact_point_set.points
+                if not points:
+                    return
+                depth = min(p.distance for p in points)
+                if any(s.body.body_type == pymunk.Body.STATIC for s in arbiter.shapes):
+                    deepest[1] = min(deepest[1], depth)
+                    deepest[2] += depth < -VIOLATION_DEPTH
+                else:
+                    deepest[0] = min(deepest[0], depth)
+
+            space.on_collision(pre_solve=public)
+        steps = []
+        for _ in range(90):
+            model.step_physics(1 / 60)
+            if watched:
+                steps.append(watch().take())
+            else:
+                steps.append(tuple(deepest))
+                deepest[:] = [np.inf, np.inf, 0]
+        seen.append(steps)
+    assert seen[0] == seen[1]
+    separation, clearance, _ = zip(*seen[0], strict=True)
+    assert max(separation) < 0.0 and min(clearance) < 0.0  # touching all along, and at the wall
