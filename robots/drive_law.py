@@ -21,8 +21,9 @@ is what the goldens of the shipped worlds were recorded with.
 tests/test_physics.py checks the kernels against the law written in numpy.
 
 The arrays are (worlds, robots) float64 unless said otherwise; `robots` is
-the (worlds, bodies, fields) read slab of `DiffDrive`, `FIELDS` lists the
-offsets into its last axis.
+the (worlds, bodies, fields) read slab of `DiffDrive`, and `fields` holds
+the offsets of the angle, the angular velocity and the velocity into its
+last axis.
 """
 
 from __future__ import annotations
@@ -94,6 +95,10 @@ def drive(robots: np.ndarray, fields: np.ndarray, targets: np.ndarray, params: n
             omega, vx, vy = robots[b, i, at_omega], robots[b, i, at_vx], robots[b, i, at_vy]
             v_now = vx * c + vy * s
             lateral = vy * c - vx * s
+            # a step toward the wanted (v, w) by at most the acceleration limits (both components
+            # by the same fraction), then into the reachable set: from a reachable start this
+            # converges to the reachable wanted pair, keeping the turning radius, and a body pushed
+            # outside the set is brought back at once
             dv, dw = v_want - v_now, w_want - omega
             ev, ew = abs(dv) * to_v, abs(dw) * to_w
             excess = ev if ev > ew else ew

@@ -1,8 +1,8 @@
 """The drive law of `DiffDrive` and `Bicycle` written in numpy, over the whole team at once: the
 reference `sim2d.robots.drive_law`'s kernels must match bit for bit (tests/test_physics.py).
 
-This is the form the law had before it was compiled, and the form the goldens were first recorded
-with; it reads the model's held command and state and returns the write slab it would set.
+This is the form the law had before it was compiled, the form the goldens were recorded with; it
+reads the model's held command and state and returns the write slab it would set.
 """
 
 from __future__ import annotations

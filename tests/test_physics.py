@@ -107,7 +107,8 @@ def test_the_compiled_drive_law_equals_it_in_numpy_bit_for_bit(robots, mode, slo
     """The drive law's kernels (`sim2d.robots.drive_law`) set every velocity to the bits of the
     law written in numpy over the whole team (tests/drive_reference.py), in lockstep batches too:
     the goldens and a batch row's equality with its single run rest on it."""
-    spec = replace(SPEC if capped else RobotSpec(wheel_base=0.3), slow_while_turning=slow)  # 0.25 / 4 is exact
+    # a wheel base of 0.3 m: a quarter of it is not exact, as a quarter of the default 0.25 m is
+    spec = replace(SPEC if capped else RobotSpec(wheel_base=0.3), slow_while_turning=slow)
     robots = robots * worlds
     n = len(robots)
     spaces = [build_space(NO_WALLS) for _ in range(worlds)]
