@@ -222,7 +222,10 @@ def _local_cluster(workers: int):
 
     The workers start with SIGINT ignored (an ignored signal stays ignored in
     a child), so a Ctrl-C at the terminal interrupts the batch here, once,
-    and the workers print no tracebacks; their logs below ERROR are silenced.
+    and the workers print no tracebacks; their logs below CRITICAL are
+    silenced (a worker still busy when the scheduler closes logs a failed
+    heartbeat at ERROR, seen once in a full test run under load; a run that
+    fails reaches its row and the client anyway).
     Dask's four-line warning that another cluster holds its HTTP port (two
     batches at once) is silenced too: the cluster simply takes another port.
     """
@@ -234,7 +237,7 @@ def _local_cluster(workers: int):
         with warnings.catch_warnings():
             warnings.filterwarnings("ignore", r"Port \d+ is already in use", UserWarning)
             return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                dashboard_address=None, silence_logs=logging.ERROR)
+                                dashboard_address=None, silence_logs=logging.CRITICAL)
     finally:
         if main:
             signal.signal(signal.SIGINT, previous)
