@@ -149,3 +149,26 @@ def test_the_contact_watch_sees_what_pymunk_s_public_callback_sees_and_lives_wit
     assert seen[0] == seen[1]
     separation, clearance, _ = zip(*seen[0], strict=True)
     assert max(separation) < 0.0 and min(clearance) < 0.0  # touching all along, and at the wall
+
+
+def test_where_cffi_cannot_make_a_callback_the_watch_goes_through_pymunk_and_measures_the_same(monkeypatch):
+    """Some hardened systems refuse the memory `ffi.callback` needs (MemoryError): a physical run
+    then measures its contacts through pymunk's own callback, to the same bits."""
+    from sim2d.sim import contacts
+
+    world = load_world("consensus_random_66", ["robots.model=diff_drive", "robots.speed=0.8",
+                                               "run.duration=4"])
+    direct = simulate(world)
+
+    asked = []
+
+    def refused(*args):
+        asked.append(args)
+        raise MemoryError("Cannot allocate write+execute memory for ffi.callback()")
+
+    monkeypatch.setattr(contacts, "_c_callback", refused)
+    through_pymunk = simulate(world)
+    assert len(asked) == 1  # the one space's watch was refused its callback
+    assert direct.metrics["min_separation"] < 0.0
+    assert direct.metrics == through_pymunk.metrics
+    assert direct.trajectory.contact_separation.tobytes() == through_pymunk.trajectory.contact_separation.tobytes()

@@ -43,6 +43,7 @@ from sim2d.world.geometry import Walls
 _STATIC = lib.CP_BODY_TYPE_STATIC
 _ANY = int(ffi.cast("uintptr_t", ~0))  # Chipmunk's wildcard collision type
 _WATCHES: weakref.WeakKeyDictionary[pymunk.Space, ContactWatch] = weakref.WeakKeyDictionary()
+_c_callback = ffi.callback  # a C function pointer to a Python callable, made at run time
 VIOLATION_DEPTH = 0.01
 """Overlap with an obstacle or a wall (m) counted as a violation: a drive pushing into a wall at the
 default acceleration settles about 3 mm deep (`sim2d.world.resources`), a disc entering it deeper."""
@@ -67,17 +68,24 @@ class ContactWatch:
     (the same bits). It relies on pymunk's `Space._space` and its cffi
     declarations of `cpArbiter` and `cpCollisionHandler`, pinned by
     pyproject.toml's pymunk range as robots/bulk.py is. The space keeps the
-    watch, and so its callback, alive.
+    watch, and so its callback, alive. Where the system refuses cffi the
+    writable and executable memory a callback made at run time needs (cffi
+    raises MemoryError: some hardened systems do), the watch goes through
+    pymunk's `on_collision` instead, with the same measurements.
     """
 
     def __init__(self, space: pymunk.Space) -> None:
         self.separation, self.clearance, self.violations = np.inf, np.inf, 0
-        self._callback = ffi.callback("cpCollisionPreSolveFunc", self._contact)
+        _WATCHES[space] = self
+        try:
+            self._callback = _c_callback("cpCollisionPreSolveFunc", self._contact)
+        except MemoryError:
+            space.on_collision(pre_solve=lambda arbiter, space, data: self._contact(arbiter._arbiter))
+            return
         handler = lib.cpSpaceAddCollisionHandler(space._space, _ANY, _ANY)
         handler.preSolveFunc = self._callback
-        _WATCHES[space] = self
 
-    def _contact(self, arbiter, space, data) -> None:
+    def _contact(self, arbiter, space=None, data=None) -> None:
         contacts = lib.cpArbiterGetContactPointSet(arbiter)
         count = contacts.count
         if count == 0:
