@@ -65,9 +65,10 @@ class ContactWatch:
     crowd meets about 80 contacts per physics step at N = 1000
     (benchmarks/README.md, 2026-12-17). It calls Chipmunk's own functions:
     `cpArbiterGetContactPointSet` is what `Arbiter.contact_point_set` wraps
-    (the same bits). It relies on pymunk's `Space._space` and its cffi
-    declarations of `cpArbiter` and `cpCollisionHandler`, pinned by
-    pyproject.toml's pymunk range as robots/bulk.py is. The space keeps the
+    (the same bits). It relies on pymunk's `Space._space` (and on
+    `Arbiter._arbiter` in the fallback below) and its cffi declarations of
+    `cpArbiter` and `cpCollisionHandler`, pinned by pyproject.toml's pymunk
+    range as robots/bulk.py is. The space keeps the
     watch, and so its callback, alive. Where the system refuses cffi the
     writable and executable memory a callback made at run time needs (cffi
     raises MemoryError: some hardened systems do), the watch goes through
