@@ -219,8 +219,7 @@ class DiffDrive:
         `sim2d.robots.drive_law`, with numpy's float32 cosines and sines between them)."""
         h32, c32, s32, mid32, err = self._scratch
         modes = self._modes
-        drive_law.headings(self._read, self._fields[0], self._targets, bool(modes[drive_law.BY_HEADING]),
-                           h32, err)
+        drive_law.headings(self._read, self._fields[0], self._targets, modes, h32, err)
         np.cos(h32, out=c32)
         np.sin(h32, out=s32)
         if modes[drive_law.BY_HEADING] and modes[drive_law.SLOW_WHILE_TURNING]:

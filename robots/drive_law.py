@@ -19,6 +19,8 @@ robots, or worlds, share the call. The transcendental functions stay in
 numpy, once over the whole team: numpy's vectorised float32 trigonometry
 is what the goldens of the shipped worlds were recorded with.
 tests/test_physics.py checks the kernels against the law written in numpy.
+`wanted` is the law's first part (the wanted v and w) in numpy, for the
+drives written in numpy (`holonomic`) and for that reference.
 
 The arrays are (worlds, robots) float64 unless said otherwise; `robots` is
 the (worlds, bodies, fields) read slab of `DiffDrive`, and `fields` holds
@@ -31,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from sim2d.types import TWO_PI
+from sim2d.types import TWO_PI, RobotSpec, wrap
 
 # rows of `targets`, the held command (set once per control period)
 SPEED, TURN_RATE, HEADING, TURN_CAP, GAIN_RIGHT, GAIN_LEFT = range(6)
@@ -42,13 +44,27 @@ SPEED, TURN_RATE, HEADING, TURN_CAP, GAIN_RIGHT, GAIN_LEFT = range(6)
 BY_HEADING, SLOW_WHILE_TURNING, WITH_GAINS, STEERED, HAS_V_MAX, HAS_W_MAX = range(6)
 
 
+def wanted(spec: RobotSpec, targets: np.ndarray, by_heading: bool, angle: np.ndarray, dt: float
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """The (v, w) a drive aims for, in numpy, for the drives written in numpy (`holonomic`): the
+    commanded speed, and the saturated heading feedback `drive` makes (or the commanded turn rate)."""
+    if not by_heading:
+        return targets[SPEED], targets[TURN_RATE]
+    err = wrap(targets[HEADING] - angle)
+    size = np.abs(err)
+    mag = np.minimum(size * (1.0 / dt), np.sqrt(size * (2.0 * spec.angular_accel_max)))
+    w_want = np.copysign(np.minimum(mag, targets[TURN_CAP]), err)
+    v_want = targets[SPEED] * np.maximum(np.cos(err), 0.0) if spec.slow_while_turning else targets[SPEED]
+    return v_want, w_want
+
+
 @njit(cache=True)
 def _wrap(angle: float) -> float:
     return angle - TWO_PI * np.rint(angle / TWO_PI)
 
 
 @njit(cache=True)
-def headings(robots: np.ndarray, at_angle: int, targets: np.ndarray, by_heading: bool,
+def headings(robots: np.ndarray, at_angle: int, targets: np.ndarray, modes: np.ndarray,
              heading32: np.ndarray, err: np.ndarray) -> None:
     """heading32 = float32(wrap(angle)); err = wrap(commanded heading - angle) (heading commands)."""
     worlds, n = heading32.shape
@@ -56,7 +72,7 @@ def headings(robots: np.ndarray, at_angle: int, targets: np.ndarray, by_heading:
         for i in range(n):
             angle = robots[b, i, at_angle]
             heading32[b, i] = np.float32(_wrap(angle))
-            if by_heading:
+            if modes[BY_HEADING]:
                 err[b, i] = _wrap(targets[HEADING, b, i] - angle)
 
 

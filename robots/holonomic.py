@@ -7,7 +7,6 @@ import numpy as np
 from sim2d.robots import drive_law
 from sim2d.robots.diff_drive import DiffDrive
 from sim2d.robots.limits import speed_cap
-from sim2d.types import wrap
 
 
 class Holonomic(DiffDrive):
@@ -31,26 +30,13 @@ class Holonomic(DiffDrive):
     discrete-time kinematics exactly.
     """
 
-    def _wanted(self, angle: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """The (v, w) the drive aims for: the commanded speed, and `diff_drive`'s heading feedback
-        (or the commanded turn rate)."""
-        spec, targets = self.spec, self._targets
-        if not self._modes[drive_law.BY_HEADING]:
-            return targets[drive_law.SPEED], targets[drive_law.TURN_RATE]
-        err = wrap(targets[drive_law.HEADING] - angle)
-        size = np.abs(err)
-        mag = np.minimum(size * (1.0 / dt), np.sqrt(size * (2.0 * spec.angular_accel_max)))
-        w_want = np.copysign(np.minimum(mag, targets[drive_law.TURN_CAP]), err)
-        v_want = (targets[drive_law.SPEED] * np.maximum(np.cos(err), 0.0) if spec.slow_while_turning
-                  else targets[drive_law.SPEED])
-        return v_want, w_want
-
     def _drive(self, dt: float) -> None:
         """Every robot's velocity toward v u(heading) within the acceleration and speed limits."""
         spec = self.spec
         angle, omega, vx, vy = self._angle, self._omega, self._vx, self._vy
-        v_want, w_want = self._wanted(angle, dt)
-        direction = self._targets[drive_law.HEADING] if self._modes[drive_law.BY_HEADING] else angle
+        by_heading = bool(self._modes[drive_law.BY_HEADING])
+        v_want, w_want = drive_law.wanted(spec, self._targets, by_heading, angle, dt)
+        direction = self._targets[drive_law.HEADING] if by_heading else angle
         dvx, dvy = v_want * np.cos(direction) - vx, v_want * np.sin(direction) - vy
         excess = np.maximum(np.hypot(dvx, dvy) * (1.0 / (spec.accel_max * dt)), 1.0)
         ux, uy = vx + dvx / excess, vy + dvy / excess

@@ -24,15 +24,7 @@ def numpy_drive(model: DiffDrive, dt: float) -> np.ndarray:
     """The write slab the law sets for one physics step of `model`'s current state and command."""
     spec, targets = model.spec, model._targets
     angle, omega, vx, vy = model._angle, model._omega, model._vx, model._vy
-    speed = targets[law.SPEED]
-    if model._modes[law.BY_HEADING]:
-        err = wrap(targets[law.HEADING] - angle)
-        size = np.abs(err)
-        mag = np.minimum(size * (1.0 / dt), np.sqrt(size * (2.0 * spec.angular_accel_max)))
-        w_want = np.copysign(np.minimum(mag, targets[law.TURN_CAP]), err)
-        v_want = speed * np.maximum(np.cos(err), 0.0) if spec.slow_while_turning else speed
-    else:
-        v_want, w_want = speed, targets[law.TURN_RATE]
+    v_want, w_want = law.wanted(spec, targets, bool(model._modes[law.BY_HEADING]), angle, dt)
     heading32 = wrap(angle).astype(np.float32)
     cos, sin = _unit(heading32)
     v_now = vx * cos + vy * sin

@@ -68,11 +68,11 @@ class ContactWatch:
     (the same bits). It relies on pymunk's `Space._space` (and on
     `Arbiter._arbiter` in the fallback below) and its cffi declarations of
     `cpArbiter` and `cpCollisionHandler`, pinned by pyproject.toml's pymunk
-    range as robots/bulk.py is. The space keeps the
-    watch, and so its callback, alive. Where the system refuses cffi the
-    writable and executable memory a callback made at run time needs (cffi
-    raises MemoryError: some hardened systems do), the watch goes through
-    pymunk's `on_collision` instead, with the same measurements.
+    range as robots/bulk.py is. The space keeps the watch, and so its
+    callback, alive. Where the system refuses cffi the writable and
+    executable memory a callback made at run time needs (cffi raises
+    MemoryError: some hardened systems do), the watch goes through pymunk's
+    `on_collision` instead, with the same measurements.
     """
 
     def __init__(self, space: pymunk.Space) -> None:
