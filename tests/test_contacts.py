@@ -9,6 +9,7 @@ import weakref
 
 import numpy as np
 import pymunk
+from pymunk import batch
 
 from sim2d.measure.separation import sampled_separation, swept_separation
 from sim2d.robots.diff_drive import DiffDrive
@@ -102,23 +103,42 @@ def test_a_robot_pushing_a_wall_is_measured_as_deep_as_it_sinks():
     assert result.metrics["obstacle_violations"] > 60  # every step of pushing, for seconds
 
 
-def test_the_contact_watch_sees_what_pymunk_s_public_callback_sees_and_lives_with_its_space():
-    """ContactWatch installs its own C callback (sim2d/sim/contacts.py): every physics step it must
-    report what pymunk's public `on_collision` pre-solve callback computes from
-    `Arbiter.contact_point_set` on the same crowd pressed into a wall, and the space, not the
-    caller, keeps it alive."""
+def _batch_api_deepest(space: pymunk.Space) -> tuple[float, float, int]:
+    """(separation, clearance, violations) of the step just made, from pymunk's batch API: the
+    arbiters touching now (a count above 0) and their depths (`cpArbiterGetDepth`, as the watch)."""
+    fields = (batch.ArbiterFields.BODY_A_ID | batch.ArbiterFields.BODY_B_ID
+              | batch.ArbiterFields.CONTACT_COUNT | batch.ArbiterFields.DISTANCE_1
+              | batch.ArbiterFields.DISTANCE_2)
+    buffer = batch.Buffer()
+    batch.get_space_arbiters(space, fields, buffer)
+    ids = np.frombuffer(buffer.int_buf(), dtype=np.uintp).reshape(-1, 3)
+    distance = np.frombuffer(buffer.float_buf(), dtype=np.float64).reshape(-1, 2)
+    touching = ids[:, 2] > 0
+    depth = np.where(ids[:, 2] == 2, distance.min(axis=1), distance[:, 0])[touching]
+    static = space.static_body.id
+    walled = ((ids[:, 0] == static) | (ids[:, 1] == static))[touching]
+    return (float(depth[~walled].min()) if (~walled).any() else np.inf,
+            float(depth[walled].min()) if walled.any() else np.inf,
+            int((depth[walled] < -VIOLATION_DEPTH).sum()))
+
+
+def test_the_contact_watch_sees_every_step_what_pymunk_reports_and_lives_with_its_space():
+    """ContactWatch is a compiled callback of its own (sim2d/sim/contacts.py): on a crowd pressed
+    into a wall, every physics step it must report, to the bit, what pymunk's batch API gives for
+    the step's arbiters, and to 1e-12 m what pymunk's public `on_collision` pre-solve callback
+    computes from `Arbiter.contact_point_set`; the space, not the caller, keeps it alive."""
     box = np.array([[[-1.0, -1.0], [1.0, -1.0]], [[1.0, -1.0], [1.0, 1.0]],
                     [[1.0, 1.0], [-1.0, 1.0]], [[-1.0, 1.0], [-1.0, -1.0]]])
     walls = Walls(box, ("arena",) * 4, ())
     poses = np.array([[x, y, 0.0] for x in (-0.5, -0.2, 0.1, 0.4, 0.7) for y in (-0.3, 0.0, 0.3)])
     spec = RobotSpec(radius=R, v_max=1.0)
     command = Command(np.full(len(poses), 1.0), heading=np.zeros(len(poses)))
-    seen = []
-    for watched in (True, False):
+    watched, reported, public_seen = [], [], []
+    for watching in (True, False):
         space = build_space(walls)
         model = DiffDrive(spec, poses, space)
         model.set_command(command, np.ones(len(poses), dtype=bool))
-        if watched:
+        if watching:
             watch = weakref.ref(ContactWatch(space))
             gc.collect()
             assert watch() is not None
@@ -137,38 +157,15 @@ def test_the_contact_watch_sees_what_pymunk_s_public_callback_sees_and_lives_wit
                     deepest[0] = min(deepest[0], depth)
 
             space.on_collision(pre_solve=public)
-        steps = []
         for _ in range(90):
             model.step_physics(1 / 60)
-            if watched:
-                steps.append(watch().take())
+            if watching:
+                watched.append(watch().take())
+                reported.append(_batch_api_deepest(space))
             else:
-                steps.append(tuple(deepest))
+                public_seen.append(tuple(deepest))
                 deepest[:] = [np.inf, np.inf, 0]
-        seen.append(steps)
-    assert seen[0] == seen[1]
-    separation, clearance, _ = zip(*seen[0], strict=True)
+    assert watched == reported
+    assert np.allclose(np.array(watched), np.array(public_seen), rtol=0.0, atol=1e-12)
+    separation, clearance, _ = zip(*watched, strict=True)
     assert max(separation) < 0.0 and min(clearance) < 0.0  # touching all along, and at the wall
-
-
-def test_where_cffi_cannot_make_a_callback_the_watch_goes_through_pymunk_and_measures_the_same(monkeypatch):
-    """Some hardened systems refuse the memory `ffi.callback` needs (MemoryError): a physical run
-    then measures its contacts through pymunk's own callback, to the same bits."""
-    from sim2d.sim import contacts
-
-    world = load_world("consensus_random_66", ["robots.model=diff_drive", "robots.speed=0.8",
-                                               "run.duration=4"])
-    direct = simulate(world)
-
-    asked = []
-
-    def refused(*args):
-        asked.append(args)
-        raise MemoryError("Cannot allocate write+execute memory for ffi.callback()")
-
-    monkeypatch.setattr(contacts, "_c_callback", refused)
-    through_pymunk = simulate(world)
-    assert len(asked) == 1  # the one space's watch was refused its callback
-    assert direct.metrics["min_separation"] < 0.0
-    assert direct.metrics == through_pymunk.metrics
-    assert direct.trajectory.contact_separation.tobytes() == through_pymunk.trajectory.contact_separation.tobytes()

@@ -34,6 +34,9 @@ import weakref
 import numpy as np
 import pymunk
 import shapely
+from llvmlite import ir
+from numba import carray, cfunc, types
+from numba.extending import intrinsic
 from pymunk._chipmunk import ffi, lib
 
 from sim2d.measure.separation import sampled_separation, swept_separation
@@ -43,10 +46,92 @@ from sim2d.world.geometry import Walls
 _STATIC = lib.CP_BODY_TYPE_STATIC
 _ANY = int(ffi.cast("uintptr_t", ~0))  # Chipmunk's wildcard collision type
 _WATCHES: weakref.WeakKeyDictionary[pymunk.Space, ContactWatch] = weakref.WeakKeyDictionary()
-_c_callback = ffi.callback  # a C function pointer to a Python callable, made at run time
 VIOLATION_DEPTH = 0.01
 """Overlap with an obstacle or a wall (m) counted as a violation: a drive pushing into a wall at the
 default acceleration settles about 3 mm deep (`sim2d.world.resources`), a disc entering it deeper."""
+
+# the words of a watch's state, which the callback gets as its user data: Chipmunk's functions and
+# where cpArbiter holds its bodies (known only at run time), then the period's deepest contacts
+(_COUNT_FN, _DEPTH_FN, _TYPE_FN, _BODY_A, _BODY_B, _SEPARATION, _CLEARANCE, _VIOLATIONS) = range(8)
+
+
+def _address(name: str) -> int:
+    return int(ffi.cast("uintptr_t", ffi.addressof(lib, name)))
+
+
+_BYTE = ir.IntType(8)
+
+
+def _pointer(builder, address, kind=_BYTE):
+    """An address as a pointer to `kind` (LLVM IR)."""
+    return builder.inttoptr(address, kind.as_pointer())
+
+
+@intrinsic
+def _as_int(typingctx, pointer):
+    """A pointer's address."""
+    def codegen(context, builder, sig, args):
+        return builder.ptrtoint(args[0], context.get_value_type(types.intp))
+    return types.intp(types.voidptr), codegen
+
+
+@intrinsic
+def _words(typingctx, address):
+    """The machine words at an address."""
+    def codegen(context, builder, sig, args):
+        return _pointer(builder, args[0], context.get_value_type(types.intp))
+    return types.CPointer(types.intp)(types.intp), codegen
+
+
+@intrinsic
+def _as_doubles(typingctx, words):
+    """The same memory as float64."""
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], context.get_value_type(sig.return_type))
+    return types.CPointer(types.float64)(types.CPointer(types.intp)), codegen
+
+
+@intrinsic
+def _call_int(typingctx, function, address):
+    """`int function(void *)` at the address `function`."""
+    def codegen(context, builder, sig, args):
+        kind = ir.FunctionType(ir.IntType(32), [_BYTE.as_pointer()])
+        return builder.call(_pointer(builder, args[0], kind), [_pointer(builder, args[1])])
+    return types.int32(types.intp, types.intp), codegen
+
+
+@intrinsic
+def _call_double(typingctx, function, address, i):
+    """`double function(void *, int)` at the address `function`."""
+    def codegen(context, builder, sig, args):
+        kind = ir.FunctionType(ir.DoubleType(), [_BYTE.as_pointer(), ir.IntType(32)])
+        return builder.call(_pointer(builder, args[0], kind), [_pointer(builder, args[1]), args[2]])
+    return types.float64(types.intp, types.intp, types.int32), codegen
+
+
+@cfunc(types.void(types.voidptr, types.voidptr, types.CPointer(types.intp)), cache=True)
+def _pre_solve(arbiter, space, state):
+    """Chipmunk's pre-solve callback: one contact into the watch's state."""
+    words = carray(state, (8,))
+    arb = _as_int(arbiter)
+    count = _call_int(words[_COUNT_FN], arb)
+    if count == 0:
+        return
+    depth = _call_double(words[_DEPTH_FN], arb, 0)
+    if count == 2:
+        other = _call_double(words[_DEPTH_FN], arb, 1)
+        if other < depth:
+            depth = other
+    bodies = carray(_words(arb), (words[_BODY_B] + 1,))
+    deepest = carray(_as_doubles(state), (8,))
+    if (_call_int(words[_TYPE_FN], bodies[words[_BODY_A]]) == _STATIC
+            or _call_int(words[_TYPE_FN], bodies[words[_BODY_B]]) == _STATIC):
+        if depth < deepest[_CLEARANCE]:
+            deepest[_CLEARANCE] = depth
+        if depth < -VIOLATION_DEPTH:
+            words[_VIOLATIONS] += 1
+    elif depth < deepest[_SEPARATION]:
+        deepest[_SEPARATION] = depth
 
 
 class ContactWatch:
@@ -58,56 +143,44 @@ class ContactWatch:
     with an obstacle or wall exceeded VIOLATION_DEPTH. `take()` returns the
     three and starts the next period.
 
-    The watch is a C callback of its own on the space's handler for any two
-    collision types, which is what pymunk's `Space.on_collision()` with no
-    types installs, without the Python objects (an `Arbiter`, a handler
-    lookup) pymunk builds around every contact before its callback runs: a
-    crowd meets about 80 contacts per physics step at N = 1000
-    (benchmarks/README.md, 2026-12-17). It calls Chipmunk's own functions:
-    `cpArbiterGetContactPointSet` is what `Arbiter.contact_point_set` wraps
-    (the same bits). It relies on pymunk's `Space._space` (and on
-    `Arbiter._arbiter` in the fallback below) and its cffi declarations of
-    `cpArbiter` and `cpCollisionHandler`, pinned by pyproject.toml's pymunk
-    range as robots/bulk.py is. The space keeps the watch, and so its
-    callback, alive. Where the system refuses cffi the writable and
-    executable memory a callback made at run time needs (cffi raises
-    MemoryError: some hardened systems do), the watch goes through pymunk's
-    `on_collision` instead, with the same measurements.
+    The watch is a compiled callback (a numba `cfunc`, cached like the
+    drive law's kernels) on the space's handler for any two collision
+    types, which is what pymunk's `Space.on_collision()` with no types
+    installs, without the Python pymunk runs around every contact (an
+    `Arbiter`, a handler lookup, the callback itself): a crowd meets about
+    80 contacts per physics step at N = 1000 (benchmarks/README.md,
+    2026-12-17). It calls Chipmunk's own functions through their addresses:
+    `cpArbiterGetCount`, `cpArbiterGetDepth` (the depth pymunk's batch API
+    reports as DISTANCE_1 and DISTANCE_2; `Arbiter.contact_point_set`
+    computes the same distance with another rounding, equal to about
+    1e-15 m) and `cpBodyGetType`. It relies on pymunk's `Space._space` and
+    its cffi declarations of `cpArbiter` and `cpCollisionHandler`, pinned by
+    pyproject.toml's pymunk range as robots/bulk.py is. The watch's state
+    (those addresses, where cpArbiter keeps its bodies, and the deepest
+    contacts) is one array of machine words the callback gets as its user
+    data; the space keeps the watch, and so that array, alive.
     """
 
     def __init__(self, space: pymunk.Space) -> None:
-        self.separation, self.clearance, self.violations = np.inf, np.inf, 0
+        self._state = np.zeros(8, dtype=np.intp)
+        self._state[[_COUNT_FN, _DEPTH_FN, _TYPE_FN]] = [
+            _address("cpArbiterGetCount"), _address("cpArbiterGetDepth"), _address("cpBodyGetType")]
+        word = self._state.itemsize
+        self._state[[_BODY_A, _BODY_B]] = [ffi.offsetof("cpArbiter", "body_a") // word,
+                                           ffi.offsetof("cpArbiter", "body_b") // word]
+        self._deepest = self._state.view(np.float64)
+        self.take()
         _WATCHES[space] = self
-        try:
-            self._callback = _c_callback("cpCollisionPreSolveFunc", self._contact)
-        except MemoryError:
-            space.on_collision(pre_solve=lambda arbiter, space, data: self._contact(arbiter._arbiter))
-            return
         handler = lib.cpSpaceAddCollisionHandler(space._space, _ANY, _ANY)
-        handler.preSolveFunc = self._callback
-
-    def _contact(self, arbiter, space=None, data=None) -> None:
-        contacts = lib.cpArbiterGetContactPointSet(arbiter)
-        count = contacts.count
-        if count == 0:
-            return
-        points = contacts.points
-        depth = points[0].distance
-        if count == 2:
-            other = points[1].distance
-            if other < depth:
-                depth = other
-        if lib.cpBodyGetType(arbiter.body_a) == _STATIC or lib.cpBodyGetType(arbiter.body_b) == _STATIC:
-            if depth < self.clearance:
-                self.clearance = depth
-            self.violations += depth < -VIOLATION_DEPTH
-        elif depth < self.separation:
-            self.separation = depth
+        handler.preSolveFunc = ffi.cast("cpCollisionPreSolveFunc", _pre_solve.address)
+        handler.userData = ffi.cast("void *", self._state.ctypes.data)
 
     def take(self) -> tuple[float, float, int]:
         """(separation, clearance, violations) of the period now ended; the watch starts afresh."""
-        seen = (self.separation, self.clearance, self.violations)
-        self.separation, self.clearance, self.violations = np.inf, np.inf, 0
+        state, deepest = self._state, self._deepest
+        seen = (float(deepest[_SEPARATION]), float(deepest[_CLEARANCE]), int(state[_VIOLATIONS]))
+        deepest[_SEPARATION] = deepest[_CLEARANCE] = np.inf
+        state[_VIOLATIONS] = 0
         return seen
 
 
