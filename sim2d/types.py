@@ -429,7 +429,11 @@ class Task(Protocol):
     every robot is told (its `params` are the task's own keys);
     `targets(position)` each alive
     robot's target point this period (None for tasks without one);
-    `metrics(trajectory, physical)` the task's numbers of a run. `headline`
+    `metrics(trajectory, physical)` the task's numbers of a run. A task may
+    also have `team_targets(position, alive)`: the targets of B teams at once
+    ((B, n, 2) positions and (B, n) alive, NaN for the robots not alive),
+    each team's equal to what `targets` gives it alone, which a lockstep
+    batch then calls once per period (docs/architecture.md). `headline`
     names the metrics the command line prints, `converged` the metric that
     counts a run as converged (None when the run never converges).
     """

@@ -148,3 +148,22 @@ def test_slowing_while_turning_forms_where_the_plain_drive_does_not():
     slowed = simulate(load_world("sweep_line", [*sets, "robots.slow_while_turning=true"])).metrics
     assert plain["periods_to_form"] is None and plain["formation_error"] > 0.1
     assert slowed["periods_to_form"] is not None and slowed["formation_error"] < 0.02
+
+
+@pytest.mark.parametrize("name", ["sweep_line", "sweep_arbitrary"])
+def test_sweep_targets_of_many_teams_are_each_team_s_own_bit_for_bit(name):
+    """`Sweep.team_targets` (one call over a lockstep batch's worlds) gives every team exactly what
+    `targets` gives it alone, whatever the other teams and whichever robots are down; teams of 11
+    robots, where numpy's pairwise sums would group a mean differently from a shorter array's."""
+    task = build_task(load_world(name))
+    rng = np.random.default_rng(5)
+    lo, hi = np.min(task.polyline.start, axis=0) - 3.0, np.max(task.polyline.start, axis=0) + 3.0
+    for _ in range(20):
+        position = rng.uniform(lo, hi, (6, 11, 2))
+        alive = rng.random((6, 11)) < 0.8
+        alive[np.arange(6), rng.integers(0, 11, 6)] = True
+        together = task.team_targets(position, alive)
+        for b in range(6):
+            alone = task.targets(position[b][alive[b]])
+            assert together[b][alive[b]].tobytes() == alone.tobytes()
+            assert np.isnan(together[b][~alive[b]]).all()

@@ -137,6 +137,25 @@ def initial_poses(world: World, rng: np.random.Generator) -> np.ndarray:
         raise WorldError(world.source or world.name, exc.path, exc.message) from None
 
 
+def _targets(lanes: list[_Lane], position: np.ndarray, alive: np.ndarray) -> list[np.ndarray | None]:
+    """Each lane's targets ((n, 2), NaN for the robots not alive), None for a lane whose task has
+    none or whose robots are all down: by the task's `team_targets` once over the lanes where the
+    task has it (every lane's task is the same world's), else by each lane's `targets`."""
+    out: list[np.ndarray | None] = [None] * len(lanes)
+    some = np.flatnonzero(alive.any(axis=1))
+    team_targets = getattr(lanes[0].task, "team_targets", None)
+    if team_targets is not None and len(some):
+        for b, target in zip(some, team_targets(position[some], alive[some]), strict=True):
+            out[b] = target
+        return out
+    for b in some:
+        found = lanes[b].task.targets(position[b][alive[b]])
+        if found is not None:
+            out[b] = np.full(position[b].shape, np.nan)
+            out[b][alive[b]] = found
+    return out
+
+
 class _Lane:
     """One world of a run: its seed's generators, team, network, sensors, controller, task and recording."""
 
@@ -182,18 +201,15 @@ class _Lane:
         """Which robots take part at period k: joined and not failed."""
         return (self.arrives <= k) & (self.fails > k)
 
-    def observe(self, state: RobotState, disk: csr_array | None, boundary: BoundaryView | None) -> None:
-        """Sense period k from the team's `state`, its disk graph (None for a fixed network) and the
-        boundary detector's view, and record its state row."""
+    def observe(self, state: RobotState, disk: csr_array | None, boundary: BoundaryView | None,
+                target: np.ndarray | None) -> None:
+        """Sense period k from the team's `state`, its disk graph (None for a fixed network), the
+        boundary detector's view and the task's targets ((n, 2), NaN for the robots not alive;
+        None: no target), and record its state row."""
         world, k = self.world, self.k
         T = world.run.control_period
         alive = self.alive(k)
         graph = self.network.graph(disk, alive)
-        target = None  # every robot's target point, NaN for the robots not alive
-        found = self.task.targets(state.position[alive]) if alive.any() else None
-        if found is not None:
-            target = np.full((self.n, 2), np.nan)
-            target[alive] = found
         ranges = (None if self.range_sensor is None else
                   self.range_sensor.read(state.position, state.heading, alive, self.arrives <= k))
         self.recorder.state(k, k * T, state, alive, graph, target, ranges)
@@ -465,21 +481,23 @@ class Simulation:
         return self.observation
 
     def _sense(self, lanes: list[_Lane], states: list[RobotState]
-               ) -> tuple[list[csr_array | None], list[BoundaryView | None]]:
-        """Each lane's disk graph and boundary view at its period, made once over them all (every
-        seed has the same comm range and boundary, and each robot's detections are its own)."""
+               ) -> tuple[list[csr_array | None], list[BoundaryView | None], list[np.ndarray | None]]:
+        """Each lane's disk graph, boundary view and targets at its period, made once over them all
+        (every seed has the same comm range, boundary and task, and each robot's detections are
+        its own)."""
         if not lanes:
-            return [], []
+            return [], [], []
         alive = np.stack([lane.alive(lane.k) for lane in lanes])
         position = np.stack([state.position for state in states])
         disks = ([None] * len(lanes) if self.world.network.kind != "disk" else
                  disk_graphs(position, alive, self.world.comm_range))
+        targets = _targets(lanes, position, alive)
         if self.sensor is None:
-            return disks, [None] * len(lanes)
+            return disks, [None] * len(lanes), targets
         view = self.sensor.view(position.reshape(-1, 2), alive.reshape(-1))
         n = self.n
         return disks, [BoundaryView(*(getattr(view, f.name)[b * n:(b + 1) * n] for f in fields(BoundaryView)))
-                       for b in range(len(lanes))]
+                       for b in range(len(lanes))], targets
 
     def _shared_controller(self) -> SharedController | None:
         """For a batch whose controller class declares `lockstep`, one instance over every world,

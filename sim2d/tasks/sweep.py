@@ -33,15 +33,21 @@ class SweepParams(Section):
 
 @dataclass(frozen=True)
 class SweepFoot:
-    """The boundary segment at the formation's foot: its start, direction phi_b and normal n_B."""
+    """The boundary segment at each team's foot: its start (B, 2), direction phi_b (B,) and
+    normal n_B (B, 2)."""
 
     start: np.ndarray
-    direction: float
+    direction: np.ndarray
     normal: np.ndarray
 
 
 class Sweep(FormationTask):
-    """The line perpendicular to the first [[boundary]], on its `side`, moving along it."""
+    """The line perpendicular to the first [[boundary]], on its `side`, moving along it.
+
+    `team_targets` computes the targets of B teams (a lockstep batch's
+    worlds) at once; each team's are what it alone would get, bit for bit
+    (element-wise arithmetic, and sums made in order by `np.cumsum`).
+    """
 
     Params = SweepParams
 
@@ -53,29 +59,45 @@ class Sweep(FormationTask):
         self.polyline = Polyline(self.boundary.points)
         check_sweep_speed(self.world, self.settings.sweep_speed)
 
-    def foot(self, position: np.ndarray) -> SweepFoot:
-        """The segment nearest the robot closest to B, with n_B toward the robots' side."""
+    def feet(self, position: np.ndarray, alive: np.ndarray) -> SweepFoot:
+        """Each team's segment nearest its alive robot closest to B, with n_B toward the robots'
+        side ((B, n, 2) positions, (B, n) alive; every team has an alive robot)."""
         line = self.polyline
-        rel = position[:, None, :] - line.start[None]
-        along = np.clip((rel * line.tangent[None]).sum(-1), 0.0, line.length)
-        foot = line.start[None] + along[..., None] * line.tangent[None]
-        dist = np.linalg.norm(position[:, None, :] - foot, axis=-1)  # (robots, segments)
-        seg = int(np.argmin(dist[int(np.argmin(dist.min(axis=1)))]))
+        rel = position[:, :, None, :] - line.start
+        along = np.clip((rel * line.tangent).sum(-1), 0.0, line.length)
+        foot = line.start + along[..., None] * line.tangent
+        dist = np.linalg.norm(position[:, :, None, :] - foot, axis=-1)  # (teams, robots, segments)
+        closest = np.where(alive, dist.min(axis=2), np.inf).argmin(axis=1)
+        seg = dist[np.arange(len(dist)), closest].argmin(axis=1)
         t = line.tangent[seg]
-        normal = np.array([t[1], -t[0]]) if self.boundary.side == "right" else np.array([-t[1], t[0]])
-        return SweepFoot(line.start[seg], float(line.angle[seg]), normal)
+        normal = (np.column_stack([t[:, 1], -t[:, 0]]) if self.boundary.side == "right"
+                  else np.column_stack([-t[:, 1], t[:, 0]]))
+        return SweepFoot(line.start[seg], line.angle[seg], normal)
 
     def targets(self, position: np.ndarray) -> np.ndarray:
         """Each robot's target p_b + i d n_B (robots ordered by distance from B, z_1 nearest)."""
-        foot = self.foot(position)
+        return self.team_targets(position[None], np.ones((1, len(position)), dtype=bool))[0]
+
+    def team_targets(self, position: np.ndarray, alive: np.ndarray) -> np.ndarray:
+        """`targets` of the alive robots of B teams ((B, n, 2) positions, (B, n) alive; every team
+        has an alive robot), NaN for the others."""
+        foot = self.feet(position, alive)
         d = self.settings.spacing
-        t = np.array([np.cos(foot.direction), np.sin(foot.direction)])
-        order = np.argsort((position - foot.start) @ foot.normal, kind="stable")
-        i = np.arange(1, len(position) + 1)[:, None]
-        mean = (position[order] - i * d * foot.normal).mean(axis=0)
-        p_b = foot.start + ((mean - foot.start) @ t) * t
-        out = np.empty_like(position)
-        out[order] = p_b + i * d * foot.normal
+        teams, n = alive.shape
+        t = np.column_stack([np.cos(foot.direction), np.sin(foot.direction)])
+        normal = foot.normal[:, None, :]
+        rel = position - foot.start[:, None, :]
+        key = np.where(alive, rel[..., 0] * normal[..., 0] + rel[..., 1] * normal[..., 1], np.inf)
+        order = np.argsort(key, axis=1, kind="stable")  # the alive robots first, z_1 nearest
+        i = np.arange(1, n + 1)[:, None]
+        placed = np.take_along_axis(position, order[..., None], axis=1) - i * d * normal
+        count = alive.sum(axis=1)
+        mean = np.cumsum(placed, axis=1)[np.arange(teams), count - 1] / count[:, None]
+        offset = mean - foot.start
+        p_b = foot.start + (offset[:, 0] * t[:, 0] + offset[:, 1] * t[:, 1])[:, None] * t
+        team, rank = np.nonzero(i[:, 0] <= count[:, None])
+        out = np.full(position.shape, np.nan)
+        out[team, order[team, rank]] = p_b[team] + i[rank] * d * foot.normal[team]
         return out
 
     def boundary_periods(self, traj: Trajectory) -> dict[str, int]:
@@ -94,11 +116,12 @@ class Sweep(FormationTask):
     def shape_metrics(self, traj: Trajectory, position: np.ndarray, alive: np.ndarray
                       ) -> dict[str, Any]:
         """Spacing, heading and sweep-speed errors; turning and retreat; boundary crossings."""
-        foot = self.foot(position)
-        phi_b = foot.direction
+        foot = self.feet(position[None], np.ones((1, len(position)), dtype=bool))
+        phi_b = float(foot.direction[0])
+        start, normal = foot.start[0], foot.normal[0]
         d = self.settings.spacing
         t = np.array([np.cos(phi_b), np.sin(phi_b)])
-        dist = np.sort((position - foot.start) @ foot.normal)
+        dist = np.sort((position - start) @ normal)
         gaps = np.diff(np.concatenate([[0.0], dist]))
         metrics: dict[str, Any] = {
             "spacing_error": float(np.abs(gaps - d).max()),
