@@ -153,8 +153,8 @@ def test_slowing_while_turning_forms_where_the_plain_drive_does_not():
 @pytest.mark.parametrize("name", ["sweep_line", "sweep_arbitrary"])
 def test_sweep_targets_of_many_teams_are_each_team_s_own_bit_for_bit(name):
     """`Sweep.team_targets` (one call over a lockstep batch's worlds) gives every team exactly what
-    `targets` gives it alone, whatever the other teams and whichever robots are down; teams of 11
-    robots, where numpy's pairwise sums would group a mean differently from a shorter array's."""
+    `targets` gives it alone, whatever the other teams and whichever robots are down (teams of 11
+    robots, some of them down)."""
     task = build_task(load_world(name))
     rng = np.random.default_rng(5)
     lo, hi = np.min(task.polyline.start, axis=0) - 3.0, np.max(task.polyline.start, axis=0) + 3.0

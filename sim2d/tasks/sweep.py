@@ -46,7 +46,8 @@ class Sweep(FormationTask):
 
     `team_targets` computes the targets of B teams (a lockstep batch's
     worlds) at once; each team's are what it alone would get, bit for bit
-    (element-wise arithmetic, and sums made in order by `np.cumsum`).
+    (element-wise arithmetic, and the mean summed robot after robot by
+    `np.cumsum`).
     """
 
     Params = SweepParams
