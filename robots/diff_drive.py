@@ -137,12 +137,11 @@ class DiffDrive:
         v = off[_F.VELOCITY]
         self._vx, self._vy = robots_in[..., v], robots_in[..., v + 1]
         self._omega = robots_in[..., off[_F.ANGULAR_VELOCITY]]
-        # the kernels' inputs: field offsets, the held command (drive_law's rows), the spec, modes
-        self._fields = np.array([off[_F.ANGLE], off[_F.ANGULAR_VELOCITY], v, v + 1])
-        self._at_write_v, self._at_write_w = wvel, write[_F.ANGULAR_VELOCITY][0]
+        # the kernels' inputs (sim2d.robots.drive_law): the held command, the spec, the switches
+        # and field offsets, and the law's float32 and float64 rows
+        law = drive_law
         self._w_cap = turn_rate_cap(spec)
         self._targets = np.zeros((6, worlds, n))
-        law = drive_law
         self._targets[law.HEADING] = heading.reshape(worlds, n)
         self._targets[law.TURN_CAP] = self._w_cap
         self._params = np.zeros(11)
@@ -152,14 +151,16 @@ class DiffDrive:
             spec.traction, speed_cap(spec), spec.min_turn_radius]
         self._params[law.V_MAX] = np.inf if spec.v_max is None else spec.v_max
         self._params[law.W_MAX] = np.inf if spec.w_max is None else spec.w_max
-        self._modes = np.zeros(6, dtype=np.int64)
-        self._modes[[law.BY_HEADING, law.SLOW_WHILE_TURNING, law.STEERED, law.HAS_V_MAX, law.HAS_W_MAX]] = [
-            True, spec.slow_while_turning, self.steered, spec.v_max is not None, spec.w_max is not None]
-        # scratch: float32 headings, their cosines and sines, mid-step headings; heading errors,
-        # their cosines, and the driven (v, w, lateral)
-        self._scratch = (*(np.zeros((worlds, n), dtype=np.float32) for _ in range(4)), np.zeros((worlds, n)))
-        self._cos_err = np.zeros((worlds, n))
-        self._driven = np.zeros((3, worlds, n))
+        self._modes = np.zeros(12, dtype=np.int64)
+        self._modes[[law.BY_HEADING, law.SLOW_WHILE_TURNING, law.STEERED, law.HAS_V_MAX, law.HAS_W_MAX,
+                     law.AT_ANGLE, law.AT_OMEGA, law.AT_VX, law.AT_VY, law.AT_WRITE_V, law.AT_WRITE_W]] = [
+            True, spec.slow_while_turning, self.steered, spec.v_max is not None, spec.w_max is not None,
+            off[_F.ANGLE], off[_F.ANGULAR_VELOCITY], v, v + 1, wvel, write[_F.ANGULAR_VELOCITY][0]]
+        self._at_write_v, self._at_write_w = wvel, write[_F.ANGULAR_VELOCITY][0]
+        self._trig = np.zeros((4, worlds, n), dtype=np.float32)
+        self._work = np.zeros((5, worlds, n))
+        self._driven = self._work[:law.ERR]  # (v, w, lateral) of the last physics step
+        self._rows = (*self._trig, self._work[law.ERR], self._work[law.COS_ERR])  # views, made once
 
     def _read_bodies(self) -> None:
         """Every body of every space into `_read` (one bulk read per space)."""
@@ -217,19 +218,18 @@ class DiffDrive:
     def _drive(self, dt: float) -> None:
         """Every robot's drive velocity for one physics step, into the write slab (the kernels of
         `sim2d.robots.drive_law`, with numpy's float32 cosines and sines between them)."""
-        h32, c32, s32, mid32, err = self._scratch
-        modes = self._modes
-        drive_law.headings(self._read, self._fields[0], self._targets, modes, h32, err)
-        np.cos(h32, out=c32)
-        np.sin(h32, out=s32)
-        if modes[drive_law.BY_HEADING] and modes[drive_law.SLOW_WHILE_TURNING]:
-            np.cos(err, out=self._cos_err)
-        self._params[drive_law.DT] = dt
-        drive_law.drive(self._read, self._fields, self._targets, self._params, modes, h32, c32, s32,
-                        err, self._cos_err, self._driven, mid32)
-        np.cos(mid32, out=c32)
-        np.sin(mid32, out=s32)
-        drive_law.write(self._driven, c32, s32, self._write, self._at_write_v, self._at_write_w)
+        law, trig, work, modes = drive_law, self._trig, self._work, self._modes
+        heading32, cos32, sin32, mid32, err, cos_err = self._rows
+        law.headings(self._read, modes, self._targets, trig, work)
+        np.cos(heading32, out=cos32)
+        np.sin(heading32, out=sin32)
+        if self.spec.slow_while_turning and modes[law.BY_HEADING]:
+            np.cos(err, out=cos_err)
+        self._params[law.DT] = dt
+        law.drive(self._read, modes, self._targets, self._params, trig, work)
+        np.cos(mid32, out=cos32)
+        np.sin(mid32, out=sin32)
+        law.write(work, trig, self._write, modes)
 
     def step_physics(self, dt: float) -> None:
         """Set every robot's drive velocity for one physics step, then step every space."""

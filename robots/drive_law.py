@@ -22,10 +22,14 @@ tests/test_physics.py checks the kernels against the law written in numpy.
 `wanted` is the law's first part (the wanted v and w) in numpy, for the
 drives written in numpy (`holonomic`) and for that reference.
 
-The arrays are (worlds, robots) float64 unless said otherwise; `robots` is
-the (worlds, bodies, fields) read slab of `DiffDrive`, and `fields` holds
-the offsets of the angle, the angular velocity and the velocity into its
-last axis.
+The kernels take few arrays, each holding several rows, because numba's
+call costs about 75 ns per argument (half the drive law's time at six
+robots, when each kernel took its rows one by one): `robots` is the
+(worlds, bodies, fields) read slab of `DiffDrive` and `out` its write slab;
+`modes` (int64) holds the law's switches and where the slabs keep each
+field; `targets` (rows SPEED..GAIN_LEFT), `trig` (float32, rows
+HEADING32..MID32) and `work` (float64, rows DRIVEN_V..COS_ERR) are
+(rows, worlds, robots); `params` holds the spec and the physics step.
 """
 
 from __future__ import annotations
@@ -40,8 +44,13 @@ SPEED, TURN_RATE, HEADING, TURN_CAP, GAIN_RIGHT, GAIN_LEFT = range(6)
 # entries of `params`: the spec and the physics step
 (DT, ACCEL_MAX, ANGULAR_ACCEL_MAX, WHEEL_V_MAX, WHEEL_W_MAX, V_MAX, W_MAX, WHEEL_BASE, TRACTION,
  SPEED_CAP, MIN_TURN_RADIUS) = range(11)
-# entries of `modes`
-BY_HEADING, SLOW_WHILE_TURNING, WITH_GAINS, STEERED, HAS_V_MAX, HAS_W_MAX = range(6)
+# entries of `modes`: the law's switches, then where the slabs hold each field (fixed at build)
+(BY_HEADING, SLOW_WHILE_TURNING, WITH_GAINS, STEERED, HAS_V_MAX, HAS_W_MAX,
+ AT_ANGLE, AT_OMEGA, AT_VX, AT_VY, AT_WRITE_V, AT_WRITE_W) = range(12)
+# rows of `trig` (float32): the heading, its cosine and sine, the mid-step heading
+HEADING32, COS32, SIN32, MID32 = range(4)
+# rows of `work` (float64): the driven (v, w, lateral), the heading error and its cosine
+DRIVEN_V, DRIVEN_W, LATERAL, ERR, COS_ERR = range(5)
 
 
 def wanted(spec: RobotSpec, targets: np.ndarray, by_heading: bool, angle: np.ndarray, dt: float
@@ -64,25 +73,25 @@ def _wrap(angle: float) -> float:
 
 
 @njit(cache=True)
-def headings(robots: np.ndarray, at_angle: int, targets: np.ndarray, modes: np.ndarray,
-             heading32: np.ndarray, err: np.ndarray) -> None:
-    """heading32 = float32(wrap(angle)); err = wrap(commanded heading - angle) (heading commands)."""
-    worlds, n = heading32.shape
+def headings(robots: np.ndarray, modes: np.ndarray, targets: np.ndarray, trig: np.ndarray,
+             work: np.ndarray) -> None:
+    """HEADING32 = float32(wrap(angle)); ERR = wrap(commanded heading - angle) (heading commands)."""
+    _, worlds, n = trig.shape
+    at_angle = modes[AT_ANGLE]
     for b in range(worlds):
         for i in range(n):
             angle = robots[b, i, at_angle]
-            heading32[b, i] = np.float32(_wrap(angle))
+            trig[HEADING32, b, i] = np.float32(_wrap(angle))
             if modes[BY_HEADING]:
-                err[b, i] = _wrap(targets[HEADING, b, i] - angle)
+                work[ERR, b, i] = _wrap(targets[HEADING, b, i] - angle)
 
 
 @njit(cache=True)
-def drive(robots: np.ndarray, fields: np.ndarray, targets: np.ndarray, params: np.ndarray,
-          modes: np.ndarray, heading32: np.ndarray, cos32: np.ndarray, sin32: np.ndarray,
-          err: np.ndarray, cos_err: np.ndarray, driven: np.ndarray, mid32: np.ndarray) -> None:
-    """Each robot's driven (v, w, lateral) into `driven` (3, worlds, robots) and its float32
-    mid-step heading into `mid32`. `cos_err` is cos(err) (read with slow_while_turning)."""
-    at_omega, at_vx, at_vy = fields[1], fields[2], fields[3]
+def drive(robots: np.ndarray, modes: np.ndarray, targets: np.ndarray, params: np.ndarray,
+          trig: np.ndarray, work: np.ndarray) -> None:
+    """Each robot's driven (v, w, lateral) into `work` and its float32 mid-step heading into
+    MID32, from HEADING32, COS32, SIN32, ERR and COS_ERR (read with slow_while_turning)."""
+    at_omega, at_vx, at_vy = modes[AT_OMEGA], modes[AT_VX], modes[AT_VY]
     dt = params[DT]
     per_dt, brake = 1.0 / dt, 2.0 * params[ANGULAR_ACCEL_MAX]
     to_v, to_w = 1.0 / (params[ACCEL_MAX] * dt), 1.0 / (params[ANGULAR_ACCEL_MAX] * dt)
@@ -91,23 +100,23 @@ def drive(robots: np.ndarray, fields: np.ndarray, targets: np.ndarray, params: n
     quarter_base, wheel_base = 0.25 * params[WHEEL_BASE], params[WHEEL_BASE]
     grip, half = params[TRACTION] * dt, 0.5 * dt
     cap, turn_radius = params[SPEED_CAP], params[MIN_TURN_RADIUS]
-    worlds, n = heading32.shape
+    _, worlds, n = trig.shape
     for b in range(worlds):
         for i in range(n):
             v_want = targets[SPEED, b, i]
             if modes[BY_HEADING]:  # saturated heading feedback
-                e = err[b, i]
+                e = work[ERR, b, i]
                 size = abs(e)
                 fast, braked = size * per_dt, np.sqrt(size * brake)
                 mag = fast if fast < braked else braked
                 turn_cap = targets[TURN_CAP, b, i]
                 w_want = np.copysign(mag if mag < turn_cap else turn_cap, e)
                 if modes[SLOW_WHILE_TURNING]:
-                    c = cos_err[b, i]
+                    c = work[COS_ERR, b, i]
                     v_want = v_want * (c if c > 0.0 else 0.0)
             else:
                 w_want = targets[TURN_RATE, b, i]
-            c, s = np.float64(cos32[b, i]), np.float64(sin32[b, i])
+            c, s = np.float64(trig[COS32, b, i]), np.float64(trig[SIN32, b, i])
             omega, vx, vy = robots[b, i, at_omega], robots[b, i, at_vx], robots[b, i, at_vy]
             v_now = vx * c + vy * s
             lateral = vy * c - vx * s
@@ -145,23 +154,24 @@ def drive(robots: np.ndarray, fields: np.ndarray, targets: np.ndarray, params: n
                 v, w = v * mean + quarter_base * w * diff, v * diff / wheel_base + w * mean
             held = lateral if lateral < grip else grip
             lateral -= held if held > -grip else -grip
-            driven[0, b, i], driven[1, b, i], driven[2, b, i] = v, w, lateral
-            mid32[b, i] = heading32[b, i] + np.float32(half * w)
+            work[DRIVEN_V, b, i], work[DRIVEN_W, b, i], work[LATERAL, b, i] = v, w, lateral
+            trig[MID32, b, i] = trig[HEADING32, b, i] + np.float32(half * w)
 
 
 @njit(cache=True)
-def write(driven: np.ndarray, cos32: np.ndarray, sin32: np.ndarray, out: np.ndarray, at_vx: int,
-          at_w: int) -> None:
-    """Body velocity v u + lateral u_perp along the unit vector u of the mid-step heading (cos32,
-    sin32 renormalised in float64, so that the speed cap holds exactly), and w, into `out`."""
-    worlds, n = cos32.shape
+def write(work: np.ndarray, trig: np.ndarray, out: np.ndarray, modes: np.ndarray) -> None:
+    """Body velocity v u + lateral u_perp along the unit vector u of the mid-step heading (COS32
+    and SIN32, now of MID32, renormalised in float64, so that the speed cap holds exactly), and
+    w, into `out`."""
+    _, worlds, n = trig.shape
+    at_vx, at_w = modes[AT_WRITE_V], modes[AT_WRITE_W]
     for b in range(worlds):
         for i in range(n):
-            cm, sm = np.float64(cos32[b, i]), np.float64(sin32[b, i])
+            cm, sm = np.float64(trig[COS32, b, i]), np.float64(trig[SIN32, b, i])
             norm = 1.0 / np.sqrt(cm * cm + sm * sm)
             cm *= norm
             sm *= norm
-            v, lateral = driven[0, b, i], driven[2, b, i]
+            v, lateral = work[DRIVEN_V, b, i], work[LATERAL, b, i]
             out[b, i, at_vx] = v * cm - lateral * sm
             out[b, i, at_vx + 1] = v * sm + lateral * cm
-            out[b, i, at_w] = driven[1, b, i]
+            out[b, i, at_w] = work[DRIVEN_W, b, i]
