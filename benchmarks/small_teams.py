@@ -9,8 +9,9 @@ runs 256 worlds of `sweep_arbitrary` on `diff_drive` in lockstep, to the
 end, in a fresh process and reports its peak RSS.
 It also times pymunk's own calls per world and physics step (read, write,
 step of each space, nothing else), which bounds what any lockstep of
-separate spaces can gain, and one world's physics step alone with the
-drive law compiled and in numpy (issue 12, item 4).
+separate spaces can gain, the lockstep's physics alone (the drive law and
+those calls, no control period), and one world's physics step alone with
+the drive law compiled and in numpy (issue 12, item 4).
 Targets: B = 64 >= 10x one at a time (issue 12); 256 worlds < 2 GiB.
 Run: python -m benchmarks.small_teams
 """
@@ -60,6 +61,20 @@ def pymunk_floor(world) -> float:
             io.read()
             io.write_and_step(dt)
     return (time.perf_counter() - started) / (steps * len(spaces))
+
+
+def lockstep_physics(world) -> float:
+    """Seconds per world-step of the 64 worlds' physics in lockstep alone (the drive law once over
+    all robots, then each space's read, write and step; no control period): the batch's cost if
+    everything a period does besides moving the robots were free."""
+    sim = Simulation(world, seeds=SEEDS)
+    sim.reset()
+    dt = world.run.control_period / world.run.substeps
+    steps = 600
+    started = time.perf_counter()
+    for _ in range(steps):
+        sim.model.step_physics(dt)
+    return (time.perf_counter() - started) / (steps * len(SEEDS))
 
 
 def physics_step_alone(world) -> dict[str, float]:
@@ -122,9 +137,11 @@ def main() -> None:
     print(f"target B = 64 >= 10x one at a time: {'met' if ratio >= 10 else 'NOT met'} ({ratio:.1f}x)")
     floor = pymunk_floor(world)
     alone = times[0] / steps
-    print(f"pymunk's own calls per world and physics step: {floor * 1e6:.1f} us; one at a time, a "
-          f"world-step costs {alone * 1e6:.1f} us in all: no lockstep of separate spaces passes "
-          f"{alone / floor:.1f}x")
+    physics = lockstep_physics(world)
+    print(f"pymunk's own calls per world and physics step: {floor * 1e6:.1f} us; the lockstep's "
+          f"physics alone (drive law and pymunk): {physics * 1e6:.1f} us; one at a time, a world-step "
+          f"costs {alone * 1e6:.1f} us in all: no lockstep of separate spaces passes "
+          f"{alone / floor:.1f}x, nor this one {alone / physics:.1f}x with its control periods free")
     step_alone = physics_step_alone(world)
     print("one world alone, per physics step: " + ", ".join(
         f"{name} {seconds * 1e6:.1f} us" for name, seconds in step_alone.items()))
