@@ -29,6 +29,7 @@ nothing is interpolated).
 
 from __future__ import annotations
 
+import functools
 import weakref
 
 import numpy as np
@@ -109,9 +110,9 @@ def _call_double(typingctx, function, address, i):
     return types.float64(types.intp, types.intp, types.int32), codegen
 
 
-@cfunc(types.void(types.voidptr, types.voidptr, types.CPointer(types.intp)), cache=True)
 def _pre_solve(arbiter, space, state):
-    """Chipmunk's pre-solve callback: one contact into the watch's state."""
+    """Chipmunk's pre-solve callback: one contact into the watch's state (compiled by
+    `_pre_solve_address`)."""
     words = carray(state, (8,))
     arb = _as_int(arbiter)
     count = _call_int(words[_COUNT_FN], arb)
@@ -132,6 +133,14 @@ def _pre_solve(arbiter, space, state):
             words[_VIOLATIONS] += 1
     elif depth < deepest[_SEPARATION]:
         deepest[_SEPARATION] = depth
+
+
+@functools.cache
+def _pre_solve_address() -> int:
+    """The compiled callback's address, compiled (or loaded from numba's cache) at the first
+    physical run of the process, not at import."""
+    return cfunc(types.void(types.voidptr, types.voidptr, types.CPointer(types.intp)),
+                 cache=True)(_pre_solve).address
 
 
 class ContactWatch:
@@ -172,7 +181,7 @@ class ContactWatch:
         self.take()
         _WATCHES[space] = self
         handler = lib.cpSpaceAddCollisionHandler(space._space, _ANY, _ANY)
-        handler.preSolveFunc = ffi.cast("cpCollisionPreSolveFunc", _pre_solve.address)
+        handler.preSolveFunc = ffi.cast("cpCollisionPreSolveFunc", _pre_solve_address())
         handler.userData = ffi.cast("void *", self._state.ctypes.data)
 
     def take(self) -> tuple[float, float, int]:
