@@ -1,7 +1,7 @@
 """Runs per second of a batch with 1 and with 2 local Dask workers; the batch machinery's overhead.
 
-Scenario: `sweep_line` (ideal robots, 800 periods: about 0.7 s a run), seeds
-0..199, through `run_batch` with a fresh local cluster (start-up included)
+Scenario: `sweep_line` (ideal robots, 800 periods: about 0.8 s a run alone,
+0.16 s in lockstep chunks of 50 since 2026-12-17), seeds 0..199, through `run_batch` with a fresh local cluster (start-up included)
 and its automatic chunks (seeds run in lockstep per task). Overhead per
 run = 1 - (sum of the runs' own wall times) / (elapsed x workers): the share
 of worker time not spent simulating. Targets: 2 workers >= 1.8x of 1 worker
@@ -33,7 +33,7 @@ def measure(workers: int, runs: int) -> tuple[float, float]:
 def main(runs: int = 200) -> None:
     one = measure(1, runs)
     two = measure(2, runs)
-    report("batch_rate", f"sweep_line, ideal robots, {runs} runs of about 0.7 s in automatic chunks, "
+    report("batch_rate", f"sweep_line, ideal robots, {runs} runs (0.8 s alone, 0.16 s in lockstep) in automatic chunks, "
            "local cluster start-up included; one batch each (each is minutes long)",
            ["workers", "runs/s", "overhead per run"],
            [[1, one[0], f"{100 * one[1]:.1f}%"], [2, two[0], f"{100 * two[1]:.1f}%"]])
