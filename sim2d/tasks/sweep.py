@@ -65,15 +65,13 @@ class Sweep(FormationTask):
         side ((B, n, 2) positions, (B, n) alive; every team has an alive robot)."""
         line = self.polyline
         rel = position[:, :, None, :] - line.start
-        along = np.clip((rel * line.tangent).sum(-1), 0.0, line.length)
-        foot = line.start + along[..., None] * line.tangent
-        dist = np.linalg.norm(position[:, :, None, :] - foot, axis=-1)  # (teams, robots, segments)
+        along = np.minimum(np.maximum((rel * line.tangent).sum(-1), 0.0), line.length)
+        gap = position[:, :, None, :] - (line.start + along[..., None] * line.tangent)
+        dist = np.sqrt((gap * gap).sum(-1))  # (teams, robots, segments), as np.linalg.norm makes it
         closest = np.where(alive, dist.min(axis=2), np.inf).argmin(axis=1)
         seg = dist[np.arange(len(dist)), closest].argmin(axis=1)
-        t = line.tangent[seg]
-        normal = (np.column_stack([t[:, 1], -t[:, 0]]) if self.boundary.side == "right"
-                  else np.column_stack([-t[:, 1], t[:, 0]]))
-        return SweepFoot(line.start[seg], line.angle[seg], normal)
+        side = (1.0, -1.0) if self.boundary.side == "right" else (-1.0, 1.0)  # n_B = side * (t_y, t_x)
+        return SweepFoot(line.start[seg], line.angle[seg], line.tangent[seg][:, ::-1] * side)
 
     def targets(self, position: np.ndarray) -> np.ndarray:
         """Each robot's target p_b + i d n_B (robots ordered by distance from B, z_1 nearest)."""
@@ -83,22 +81,21 @@ class Sweep(FormationTask):
         """`targets` of the alive robots of B teams ((B, n, 2) positions, (B, n) alive; every team
         has an alive robot), NaN for the others."""
         foot = self.feet(position, alive)
-        d = self.settings.spacing
         teams, n = alive.shape
-        t = np.column_stack([np.cos(foot.direction), np.sin(foot.direction)])
+        team = np.arange(teams)[:, None]
+        t = np.stack([np.cos(foot.direction), np.sin(foot.direction)], axis=-1)
         normal = foot.normal[:, None, :]
         rel = position - foot.start[:, None, :]
         key = np.where(alive, rel[..., 0] * normal[..., 0] + rel[..., 1] * normal[..., 1], np.inf)
         order = np.argsort(key, axis=1, kind="stable")  # the alive robots first, z_1 nearest
-        i = np.arange(1, n + 1)[:, None]
-        placed = np.take_along_axis(position, order[..., None], axis=1) - i * d * normal
+        step = np.arange(1, n + 1)[:, None] * self.settings.spacing * normal  # i d n_B
         count = alive.sum(axis=1)
-        mean = np.cumsum(placed, axis=1)[np.arange(teams), count - 1] / count[:, None]
-        offset = mean - foot.start
+        placed = np.cumsum(position[team, order] - step, axis=1)[team[:, 0], count - 1]
+        offset = placed / count[:, None] - foot.start  # the mean of s_{z_i} - i d n_B, from the foot
         p_b = foot.start + (offset[:, 0] * t[:, 0] + offset[:, 1] * t[:, 1])[:, None] * t
-        team, rank = np.nonzero(i[:, 0] <= count[:, None])
-        out = np.full(position.shape, np.nan)
-        out[team, order[team, rank]] = p_b[team] + i[rank] * d * foot.normal[team]
+        out = np.empty_like(position)
+        out[team, order] = p_b[:, None, :] + step
+        out[~alive] = np.nan
         return out
 
     def boundary_periods(self, traj: Trajectory) -> dict[str, int]:
