@@ -161,8 +161,8 @@ class ContactWatch:
     2026-12-17). It calls Chipmunk's own functions through their addresses:
     `cpArbiterGetCount`, `cpArbiterGetDepth` (the depth pymunk's batch API
     reports as DISTANCE_1 and DISTANCE_2; `Arbiter.contact_point_set`
-    computes the same distance with another rounding, equal to about
-    1e-15 m) and `cpBodyGetType`. It relies on pymunk's `Space._space` and
+    computes the same distance in another order, which rounds differently
+    by about 1e-15 m) and `cpBodyGetType`. It relies on pymunk's `Space._space` and
     its cffi declarations of `cpArbiter` and `cpCollisionHandler`, pinned by
     pyproject.toml's pymunk range as robots/bulk.py is. The watch's state
     (those addresses, where cpArbiter keeps its bodies, and the deepest
