@@ -230,6 +230,34 @@ def test_a_task_registered_here_runs_end_to_end(small_doc, tmp_path):
         make_world(small_doc)
 
 
+class TargetsFailForSomeTeams(Rendezvous):
+    """The toy task, whose targets raise at the third period for the teams whose first robot then
+    stands at an odd micrometre (about half the seeds)."""
+
+    def targets(self, position):
+        """The centre, or a ValueError."""
+        self.asked = getattr(self, "asked", 0) + 1
+        if self.asked == 3 and int(abs(position[0, 0]) * 1e6) % 2:
+            raise ValueError("no target for this team")
+        return super().targets(position)
+
+
+TASKS.register("targets_fail_toy")(TargetsFailForSomeTeams)
+
+
+def test_a_task_failing_for_one_world_of_a_batch_ends_that_world_only(small_doc):
+    """A task without `team_targets` is asked a lane at a time: its error ends that world, at its
+    last whole period, as in its single run, and the other worlds run to the end."""
+    small_doc["task"] = {"kind": "targets_fail_toy", "gather": 0.8, "tolerance": 0.5}
+    world = make_world(small_doc)
+    seeds = list(range(8))
+    batch = Simulation(world, seeds=seeds).run()
+    for seed, got in zip(seeds, batch, strict=True):
+        assert_same(got, simulate(world.with_seed(seed)))
+    assert {r.status for r in batch} == {"ok", "error"}
+    assert all("no target for this team" in r.error for r in batch if r.status == "error")
+
+
 def test_an_unknown_task_lists_the_known_ones(small_doc):
     small_doc["task"] = {"kind": "nonesuch"}
     with pytest.raises(WorldError, match=r"task.kind: unknown task 'nonesuch' \(known: barrier, blanket, consensus"):

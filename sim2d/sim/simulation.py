@@ -137,22 +137,18 @@ def initial_poses(world: World, rng: np.random.Generator) -> np.ndarray:
         raise WorldError(world.source or world.name, exc.path, exc.message) from None
 
 
-def _targets(lanes: list[_Lane], position: np.ndarray, alive: np.ndarray) -> list[np.ndarray | None]:
-    """Each lane's targets ((n, 2), NaN for the robots not alive), None for a lane whose task has
-    none or whose robots are all down: by the task's `team_targets` once over the lanes where the
-    task has it (every lane's task is the same world's), else by each lane's `targets`."""
+def _team_targets(lanes: list[_Lane], position: np.ndarray, alive: np.ndarray
+                  ) -> list[np.ndarray | None]:
+    """Each lane's targets ((n, 2), NaN for the robots not alive) by the task's `team_targets`,
+    once over the lanes (every lane's task is the same world's); None for a lane whose robots are
+    all down, and for every lane when the task has no `team_targets` (each lane then asks its own
+    task, `_Lane.observe`)."""
     out: list[np.ndarray | None] = [None] * len(lanes)
-    some = np.flatnonzero(alive.any(axis=1))
     team_targets = getattr(lanes[0].task, "team_targets", None)
+    some = np.flatnonzero(alive.any(axis=1))
     if team_targets is not None and len(some):
         for b, target in zip(some, team_targets(position[some], alive[some]), strict=True):
             out[b] = target
-        return out
-    for b in some:
-        found = lanes[b].task.targets(position[b][alive[b]])
-        if found is not None:
-            out[b] = np.full(position[b].shape, np.nan)
-            out[b][alive[b]] = found
     return out
 
 
@@ -204,12 +200,18 @@ class _Lane:
     def observe(self, state: RobotState, disk: csr_array | None, boundary: BoundaryView | None,
                 target: np.ndarray | None) -> None:
         """Sense period k from the team's `state`, its disk graph (None for a fixed network), the
-        boundary detector's view and the task's targets ((n, 2), NaN for the robots not alive;
-        None: no target), and record its state row."""
+        boundary detector's view and the targets a task with `team_targets` gave for the batch
+        ((n, 2), NaN for the robots not alive; a task without it is asked here), and record its
+        state row."""
         world, k = self.world, self.k
         T = world.run.control_period
         alive = self.alive(k)
         graph = self.network.graph(disk, alive)
+        if not hasattr(self.task, "team_targets"):
+            found = self.task.targets(state.position[alive]) if alive.any() else None
+            if found is not None:
+                target = np.full((self.n, 2), np.nan)
+                target[alive] = found
         ranges = (None if self.range_sensor is None else
                   self.range_sensor.read(state.position, state.heading, alive, self.arrives <= k))
         self.recorder.state(k, k * T, state, alive, graph, target, ranges)
@@ -491,7 +493,7 @@ class Simulation:
         position = np.stack([state.position for state in states])
         disks = ([None] * len(lanes) if self.world.network.kind != "disk" else
                  disk_graphs(position, alive, self.world.comm_range))
-        targets = _targets(lanes, position, alive)
+        targets = _team_targets(lanes, position, alive)
         if self.sensor is None:
             return disks, [None] * len(lanes), targets
         view = self.sensor.view(position.reshape(-1, 2), alive.reshape(-1))
