@@ -23,8 +23,8 @@ tests/test_physics.py checks the kernels against the law written in numpy.
 drives written in numpy (`holonomic`) and for that reference.
 
 The kernels take few arrays, each holding several rows, because numba's
-call costs about 75 ns per argument (half the drive law's time at six
-robots, when each kernel took its rows one by one): `robots` is the
+call costs about 75 ns per argument (over a third of the drive law's time
+at six robots, when each kernel took its rows one by one): `robots` is the
 (worlds, bodies, fields) read slab of `DiffDrive` and `out` its write slab;
 `modes` (int64) holds the law's switches and where the slabs keep each
 field; `targets` (rows SPEED..GAIN_LEFT), `trig` (float32, rows
