@@ -28,8 +28,5 @@ def nearest_on_each_side(indptr: np.ndarray, own: np.ndarray, other: np.ndarray
 def spacing_target(p: np.ndarray, left: np.ndarray, right: np.ndarray, d: float) -> np.ndarray:
     """Q: the midpoint of the two nearest neighbours, or a spacing d beyond the one there is."""
     has_l, has_r = ~np.isnan(left), ~np.isnan(right)
-    return np.select(
-        [has_l & has_r, has_l, has_r],
-        [(left + right) / 2, (left + p + d) / 2, (right + p - d) / 2],
-        default=p,
-    )
+    one_side = np.where(has_l, (left + p + d) / 2, np.where(has_r, (right + p - d) / 2, p))
+    return np.where(has_l & has_r, (left + right) / 2, one_side)
