@@ -156,7 +156,6 @@ class DiffDrive:
                      law.AT_ANGLE, law.AT_OMEGA, law.AT_VX, law.AT_VY, law.AT_WRITE_V, law.AT_WRITE_W]] = [
             True, spec.slow_while_turning, self.steered, spec.v_max is not None, spec.w_max is not None,
             off[_F.ANGLE], off[_F.ANGULAR_VELOCITY], v, v + 1, wvel, write[_F.ANGULAR_VELOCITY][0]]
-        self._at_write_v, self._at_write_w = wvel, write[_F.ANGULAR_VELOCITY][0]
         self._trig = np.zeros((4, worlds, n), dtype=np.float32)
         self._work = np.zeros((5, worlds, n))
         self._driven = self._work[:law.ERR]  # (v, w, lateral) of the last physics step

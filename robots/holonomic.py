@@ -44,6 +44,7 @@ class Holonomic(DiffDrive):
         dw = w_want - omega
         w = omega + dw / np.maximum(np.abs(dw) * (1.0 / (spec.angular_accel_max * dt)), 1.0)
         out = self._write[:, :self.n]
-        np.divide(ux, over, out=out[..., self._at_write_v])
-        np.divide(uy, over, out=out[..., self._at_write_v + 1])
-        out[..., self._at_write_w] = w
+        at_v, at_w = self._modes[drive_law.AT_WRITE_V], self._modes[drive_law.AT_WRITE_W]
+        np.divide(ux, over, out=out[..., at_v])
+        np.divide(uy, over, out=out[..., at_v + 1])
+        out[..., at_w] = w

@@ -53,7 +53,8 @@ def numpy_drive(model: DiffDrive, dt: float) -> np.ndarray:
     sm *= norm
     out = np.zeros_like(model._write)
     n = model.n
-    out[:, :n, model._at_write_v] = v * cm - lateral * sm
-    out[:, :n, model._at_write_v + 1] = v * sm + lateral * cm
-    out[:, :n, model._at_write_w] = w
+    at_v, at_w = model._modes[law.AT_WRITE_V], model._modes[law.AT_WRITE_W]
+    out[:, :n, at_v] = v * cm - lateral * sm
+    out[:, :n, at_v + 1] = v * sm + lateral * cm
+    out[:, :n, at_w] = w
     return out
