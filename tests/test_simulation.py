@@ -37,6 +37,13 @@ def assert_same(a, b) -> None:
     assert (a.status, a.error) == (b.status, b.error)
 
 
+def assert_rows_are_single_runs(world, seeds, batch) -> None:
+    """Each row of a batch over `seeds` equals the single run of its seed, bit for bit."""
+    assert len(batch) == len(seeds)
+    for seed, got in zip(seeds, batch, strict=True):
+        assert_same(got, simulate(world.with_seed(seed)))
+
+
 @pytest.mark.parametrize("model", ["ideal_unicycle", "diff_drive"])
 @pytest.mark.parametrize("name", list_worlds())
 def test_stepping_by_hand_equals_simulate(name, model):
@@ -76,8 +83,7 @@ def test_a_batch_with_contacts_equals_its_single_runs():
     world = load_world("sweep_line", ["robots.model=diff_drive", "robots.radius=0.45", "run.duration=40"])
     seeds = list(range(4))
     batch = Simulation(world, seeds=seeds).run()
-    for seed, got in zip(seeds, batch, strict=True):
-        assert_same(got, simulate(world.with_seed(seed)))
+    assert_rows_are_single_runs(world, seeds, batch)
     assert min(r.metrics["min_separation"] for r in batch) < 0.01  # they did touch
 
 
@@ -87,8 +93,7 @@ def test_a_fault_in_one_world_of_a_batch_leaves_the_others(small_doc):
     world = make_world(small_doc)
     seeds = list(range(6))
     batch = Simulation(world, seeds=seeds).run()
-    for seed, got in zip(seeds, batch, strict=True):
-        assert_same(got, simulate(world.with_seed(seed)))
+    assert_rows_are_single_runs(world, seeds, batch)
     assert {r.status for r in batch} == {"ok", "error"}
 
 
@@ -101,8 +106,7 @@ def test_a_lockstep_law_runs_once_for_the_batch_and_its_faults_stay_per_world(sm
     sim = Simulation(world, seeds=seeds)
     batch = sim.run()
     assert sim.shared is not None
-    for seed, got in zip(seeds, batch, strict=True):
-        assert_same(got, simulate(world.with_seed(seed)))
+    assert_rows_are_single_runs(world, seeds, batch)
     assert {r.status for r in batch} == {"ok", "error"}
     assert all("non-finite speed" in r.error for r in batch if r.status == "error")
 
@@ -137,8 +141,7 @@ def test_a_batch_with_frames_and_joins_equals_its_single_runs(model):
     world = make_world(doc)
     seeds = [3, 5]
     batch = Simulation(world, seeds=seeds).run()
-    for seed, got in zip(seeds, batch, strict=True):
-        assert_same(got, simulate(world.with_seed(seed)))
+    assert_rows_are_single_runs(world, seeds, batch)
     assert batch[0].trajectory.frame_position.shape[0] == 4 * 40 + 1
     assert not batch[0].trajectory.alive[19, -1] and batch[0].trajectory.alive[-1, -1]  # it joined
 
@@ -252,8 +255,7 @@ def test_a_task_failing_for_one_world_of_a_batch_ends_that_world_only(small_doc)
     world = make_world(small_doc)
     seeds = list(range(8))
     batch = Simulation(world, seeds=seeds).run()
-    for seed, got in zip(seeds, batch, strict=True):
-        assert_same(got, simulate(world.with_seed(seed)))
+    assert_rows_are_single_runs(world, seeds, batch)
     assert {r.status for r in batch} == {"ok", "error"}
     assert all("no target for this team" in r.error for r in batch if r.status == "error")
 
