@@ -16,6 +16,7 @@ from sim2d.types import Command, Perception
 
 SQRT3 = np.sqrt(3.0)
 STAGE_B = ("as_written", "walk")
+MEANS = ("linear", "circular")
 TIE = 1e-6  # m: two robots this near in their distances to a vertex are equally near (their lattices differ)
 
 
@@ -52,12 +53,19 @@ class TriangularLattice:
       into a free vertex frees its own, so the holes only wander until a
       robot that shares a vertex fills one (docs/blanket.md: 1 of 10 teams
       covers the square in 1,500 periods). "walk": of the robots on one
-      vertex the nearest to it (within 1e-6 m, then the lowest index)
-      stays, every other moves to a free lattice neighbour, or to any
-      lattice neighbour in the covering set when none is free; a robot
-      alone at its vertex stays.
+      vertex one stays: among those within 1e-6 m of the nearest one's
+      distance to it, the lowest index. Every other moves to a free lattice
+      neighbour, or to any lattice neighbour in the covering set when none
+      is free; a robot alone at its vertex stays.
+    - `mean`: how theta is averaged. "linear" (as the survey states the
+      rule): the plain mean of the neighbours' theta, real numbers in
+      [0, 60) degrees. "circular": the mean of exp(6 i theta) on the
+      circle, divided by 6, so that theta and theta + 60 degrees count as
+      one; it has stable twisted states round a cycle of the graph, in
+      which the team never agrees (docs/blanket.md measures both).
     - `agreement`: a robot enters Stage B when its theta and q differ from
-      every neighbour's by at most this (rad and m) and it is at its vertex;
+      every neighbour's by at most this (rad and m; theta's difference as
+      the mean takes it: plain, or modulo 60 degrees) and it is at its vertex;
       default 0.01. Every robot goes on averaging theta and q in Stage B (and
       follows its vertex as the lattice settles).
     - `arrival`: how close to a vertex counts as at it, m; default 0.05.
@@ -74,11 +82,13 @@ class TriangularLattice:
 
     message = ("position", "lattice")
 
-    def __init__(self, hold: bool = False, stage_b: str = "as_written", agreement: float = 1e-2,
-                 arrival: float = 0.05) -> None:
+    def __init__(self, hold: bool = False, stage_b: str = "as_written", mean: str = "linear",
+                 agreement: float = 1e-2, arrival: float = 0.05) -> None:
         if stage_b not in STAGE_B:
             raise ValueError(f"stage_b must be one of {', '.join(STAGE_B)}, got {stage_b!r}")
-        self.hold, self.stage_b = bool(hold), stage_b
+        if mean not in MEANS:
+            raise ValueError(f"mean must be one of {', '.join(MEANS)}, got {mean!r}")
+        self.hold, self.stage_b, self.mean = bool(hold), stage_b, mean
         if not agreement > 0.0:
             raise ValueError(f"agreement must be positive, got {agreement}")
         if not arrival > 0.0:
@@ -104,16 +114,22 @@ class TriangularLattice:
         """Per robot: every neighbour's lattice angle and origin within `agreement` of its own."""
         rows = np.repeat(np.arange(len(self.angle)), np.diff(graph.indptr))
         cols = graph.indices
-        far = ((grid_distance(self.angle[rows], self.angle[cols]) > self.agreement)
+        apart = (np.abs(self.angle[rows] - self.angle[cols]) if self.mean == "linear"
+                 else grid_distance(self.angle[rows], self.angle[cols]))
+        far = ((apart > self.agreement)
                | (np.hypot(*(self.origin[rows] - self.origin[cols]).T) > self.agreement))
         return np.bincount(rows[far], minlength=len(self.angle)) == 0
 
     def _average(self, graph: csr_array, alive: np.ndarray) -> None:
-        """The nearest-neighbour rule on theta (as 6 theta) and q, for the alive robots."""
+        """The nearest-neighbour rule on theta (plainly, or as 6 theta on the circle) and q, for the
+        alive robots."""
         count = np.diff(graph.indptr) + 1.0
-        turn = np.exp(6j * self.angle)
-        total = graph @ turn + turn
-        angle = np.where(np.abs(total) > 0, np.angle(total) / 6.0, self.angle) % lattice.SIXTY
+        if self.mean == "linear":
+            angle = (graph @ self.angle + self.angle) / count
+        else:
+            turn = np.exp(6j * self.angle)
+            total = graph @ turn + turn
+            angle = np.where(np.abs(total) > 0, np.angle(total) / 6.0, self.angle) % lattice.SIXTY
         origin = (graph @ self.origin + self.origin) / count[:, None]
         self.angle = np.where(alive, angle, self.angle)
         self.origin = np.where(alive[:, None], origin, self.origin)
@@ -163,14 +179,28 @@ class TriangularLattice:
             free = [w for w in around if tuple(w) not in occupied]
             if self.stage_b == "as_written":
                 options = [vertex, *free]
-            else:  # walk: of the robots on one vertex the nearest stays, the others step off
-                spot = lattice.position(vertex, self.origin[i], self.angle[i], spacing)
-                theirs, mine = np.hypot(*(sent[lo:hi] - spot).T), np.hypot(*(own[i] - spot))
-                first = (theirs < mine - TIE) | ((np.abs(theirs - mine) <= TIE) & (graph.indices[lo:hi] < i))
-                yields = bool(np.any(np.all(seen[lo:hi] == vertex, axis=1) & first))
-                options = (free or around or [vertex]) if yields else [vertex]
+            else:  # walk: of the robots on one vertex one stays, the others step off
+                options = (free or around or [vertex]) if self._yields(i, vertex, p, seen[lo:hi],
+                                                                       spacing) else [vertex]
             self.goal[i] = options[int(draws[i] * len(options))]
         return lattice.position(self.goal, self.origin, self.angle, spacing)
+
+    def _yields(self, i: int, vertex: np.ndarray, p: Perception, seen: np.ndarray, spacing: float) -> bool:
+        """Whether robot i, at `vertex` with the neighbours whose vertices it sees as `seen`, steps
+        off: the robots there within TIE of the nearest one's distance are equally near, and of
+        those the lowest index stays (one rule for every robot, so exactly one of those who hear
+        each other stays)."""
+        lo, hi = p.neighbours.indptr[i], p.neighbours.indptr[i + 1]
+        here = np.all(seen == vertex, axis=1)
+        if not here.any():
+            return False
+        spot = lattice.position(vertex, self.origin[i], self.angle[i], spacing)
+        theirs = np.hypot(*(p.sent_position[p.neighbours.indices[lo:hi][here]] - spot).T)
+        mine = np.hypot(*(p.position[i] - spot))
+        nearest = min(mine, theirs.min())
+        if mine > nearest + TIE:
+            return True
+        return bool(np.any((theirs <= nearest + TIE) & (p.neighbours.indices[lo:hi][here] < i)))
 
     def step(self, perception: Perception) -> Command:
         """Stage A for robots still agreeing on a lattice, Stage B for those at a vertex of a common one."""

@@ -71,22 +71,25 @@ def _team(seed: int, n: int = 24) -> Perception:
                       speed=np.zeros(n), alive=alive, neighbours=disk_graph(pos, alive, 2.0), task=TASK)
 
 
-def _reference_stage_a(c: TriangularLattice, p: Perception, i: int):
+def _reference_stage_a(c: TriangularLattice, p: Perception, i: int, mean: str):
     """Robot i's nearest covering vertex and its averaged lattice variables, one robot at a time."""
     region = shapely.Polygon(SQUARE)
     where = [lattice.position(v, c.origin[i], c.angle[i], A) for v in INDICES
              if shapely.distance(shapely.Point(lattice.position(v, c.origin[i], c.angle[i], A)), region) <= 1.0]
     target = min(where, key=lambda w: np.hypot(*(w - p.position[i])))
     heard = [i, *p.neighbours.indices[p.neighbours.indptr[i]:p.neighbours.indptr[i + 1]]]
-    turn = sum(np.exp(6j * c.angle[j]) for j in heard)
     origin = sum(c.origin[j] for j in heard) / len(heard)
+    if mean == "linear":
+        return target, sum(c.angle[j] for j in heard) / len(heard), origin
+    turn = sum(np.exp(6j * c.angle[j]) for j in heard)
     return target, np.angle(turn) / 6 % (np.pi / 3), origin
 
 
+@pytest.mark.parametrize("mean", ["linear", "circular"])
 @pytest.mark.parametrize("seed", [0, 1])
-def test_stage_a_matches_a_per_robot_reference(seed):
+def test_stage_a_matches_a_per_robot_reference(seed, mean):
     p = _team(seed)
-    c = TriangularLattice()
+    c = TriangularLattice(mean=mean)
     c.reset(p.n, np.random.default_rng(0))
     for k in range(3):  # the third step starts from lattices averaged twice
         before = TriangularLattice()
@@ -95,7 +98,7 @@ def test_stage_a_matches_a_per_robot_reference(seed):
             before.angle, before.origin = p.heading % (np.pi / 3), p.position.copy()
         command = c.step(p)
         for i in range(p.n):
-            target, angle, origin = _reference_stage_a(before, p, i)
+            target, angle, origin = _reference_stage_a(before, p, i, mean)
             assert p.position[i] + command.speed[i] * p.T * np.array(
                 [np.cos(command.heading[i]), np.sin(command.heading[i])]) == pytest.approx(target, abs=1e-9)
             assert c.angle[i] == pytest.approx(angle, abs=1e-12)
@@ -147,6 +150,42 @@ def test_stage_b_draws_among_the_choices_of_a_per_robot_reference(rule, seed):
         assert end == pytest.approx(lattice.position(np.array(want), c.origin[i], c.angle[i], A), abs=1e-9)
     if rule == "walk":
         assert {len(o) for o in options} != {1}  # some robots share a vertex and step off
+
+
+def _tied(distances: dict[int, float]) -> tuple[TriangularLattice, Perception, tuple[int, int]]:
+    """A settled team of 16 on one lattice, each robot alone at its vertex but those of `distances`
+    (robot: distance in m), which stand that far from one vertex, in directions apart."""
+    c, p = _settled("walk", 2)
+    cover, origin, angle = sorted(c.cover[0]), c.origin[0].copy(), c.angle[0]
+    shared = cover[len(cover) // 2]
+    spots = [v for v in cover if v != shared][:16]
+    pos = lattice.position(np.array(spots), origin, angle, A)
+    centre = lattice.position(np.array(shared), origin, angle, A)
+    for a, (i, d) in enumerate(distances.items()):
+        pos[i] = centre + d * np.array([np.cos(2.1 * a), np.sin(2.1 * a)])
+    alive = np.ones(16, dtype=bool)
+    p = Perception(k=5, t=5.0, T=1.0, position=pos, heading=np.zeros(16), speed=np.zeros(16), alive=alive,
+                   neighbours=disk_graph(pos, alive, 2.0), task=TASK)
+    c.reset(16, np.random.default_rng(0))
+    c.started[:], c.settled[:] = True, True
+    c.angle[:], c.origin[:] = angle, origin
+    c.goal[:] = lattice.nearest(pos, c.origin, c.angle, A)
+    c.cover = [set(cover)] * 16
+    return c, p, shared
+
+
+@pytest.mark.parametrize("distances", [
+    {14: 2.5e-6, 11: 3.4e-6, 2: 4.1e-6},  # 14 ties 11, 11 ties 2, 2 does not tie 14: 11 stays
+    {3: 0.0, 2: 0.9e-6, 1: 1.8e-6, 0: 2.7e-6},  # a chain of ties: 2 ties the nearest (3), so 2 stays
+    {5: 0.0, 9: 0.4e-6, 7: 3e-6},  # 5 and 9 tie, 7 is farther: 5 stays
+])
+def test_of_the_robots_on_one_vertex_exactly_one_stays_among_ties_with_the_nearest(distances):
+    c, p, shared = _tied(distances)
+    nearest = min(distances.values())
+    stays = min(i for i, d in distances.items() if d <= nearest + 1e-6)
+    c.step(p)
+    kept = [i for i in distances if tuple(c.goal[i]) == shared]
+    assert kept == [stays]
 
 
 def test_over_several_periods_a_command_depends_on_robots_within_as_many_hops():
@@ -202,4 +241,6 @@ def test_the_lattice_law_needs_a_region_and_r_s():
         c.step(Perception(**{**p.__dict__, "task": TaskInfo(kind="blanket")}))
     with pytest.raises(ValueError, match="stage_b must be one of as_written, walk"):
         TriangularLattice(stage_b="teleport")
+    with pytest.raises(ValueError, match="mean must be one of linear, circular"):
+        TriangularLattice(mean="median")
 
