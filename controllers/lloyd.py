@@ -12,6 +12,7 @@ from sim2d.density import Density, mass_centroid
 from sim2d.types import Command, Perception
 
 COINCIDENT = 1e-12  # m: a neighbour this close to the robot bounds no cell side
+CELLS = ("voronoi", "limited", "heard")
 
 
 def region_of(params) -> shapely.Polygon:
@@ -38,40 +39,61 @@ def half_planes(own: np.ndarray, others: np.ndarray, size: float) -> np.ndarray:
 
 
 class Lloyd:
-    """Robots spread over a region, each toward the centroid of its Voronoi cell (under a density).
+    """Robots spread over a region, each toward the centroid of its cell (under a density).
 
     ## Reference
     The survey's `V_rn-cntrd` law (Cortes, Martinez, Karatas & Bullo 2004,
-    "Coverage control for mobile sensing networks"): robot i's cell is the
-    part of the region nearer to it than to each of its neighbours, its
+    "Coverage control for mobile sensing networks"): robot i's cell V_i is
+    the part of the region nearer to it than to any other robot, its
     command the step p_i <- p_i + g (c_i - p_i) toward the cell's centroid
     c_i (its centre of mass under the task's density phi, `[task] density`,
-    the uniform density without one); with `cell_range = r`, the cell is cut to the disc of radius r / 2
-    about the robot (the limited-range Voronoi centroid law of Cortes,
-    Martinez & Bullo 2005, "Spatially-distributed coverage optimization and
-    control with limited-range interactions").
+    the uniform density without one). The paper's robots hear their Voronoi
+    neighbours (the Delaunay graph), which bound V_i; the law then decreases
+    the locational cost H = sum_i int_{V_i} |q - p_i|^2 phi(q) dq.
 
     ## Parameters
     - `gain`: g in (0, 1], default 1 (Lloyd's iteration: each period to the centroid).
-    - `cell_range`: r, m, or None (cells bounded by the neighbours alone).
+    - `cells`: which cell a robot moves in (docs/blanket.md measures each):
+      - "voronoi" (the paper's): its Voronoi cell. Each robot hears its
+        Voronoi neighbours as well as the robots within R_c; where a Voronoi
+        neighbour is farther than R_c, the run counts the link-periods
+        beyond R_c (`links_beyond_range`) and says so.
+      - "limited": the r-limited cell V_i ∩ B(p_i, r / 2) of Cortes,
+        Martinez & Bullo 2005 ("Spatially-distributed coverage optimization
+        and control with limited-range interactions"), r = `cell_range`
+        (default R_c, at most R_c): robots within r bound it exactly, so the
+        radio suffices. The law decreases their limited-range cost
+        H_{r/2} = sum_i [int_{V_i ∩ B} |q - p_i|^2 phi + (r/2)^2 int_{V_i \\ B} phi].
+      - "heard": the cell cut by the robots within R_c only (sim2d's law
+        before the paper's cells): where a Voronoi neighbour is out of range
+        the cell is larger than V_i, and no cost is known to decrease (H
+        rises in some runs).
+    - `cell_range`: r of "limited", m (None: R_c).
 
     ## Task knowledge and messages
     The blanket task's region (`[task] region`, `holes`) and density are told to every
-    robot; each robot sends its position. Robot i's cell uses its own
-    position and its neighbours' messages only; a robot with no neighbours
-    takes the whole region (cut to r / 2). The cells are computed one robot
-    at a time (shapely), a cost linear in the team and its links.
+    robot, and so is its own R_c; each robot sends its position. Robot i's
+    cell uses its own position and its neighbours' messages only; a robot
+    with no neighbours takes the whole region (cut to r / 2). The cells are
+    computed one robot at a time (shapely), a cost linear in the team and
+    its links.
     """
 
     message = ("position",)
     lockstep = True  # row-local, no draws: run once over a batch's worlds (sim2d.sim.lockstep)
 
-    def __init__(self, gain: float = 1.0, cell_range: float | None = None) -> None:
+    def __init__(self, gain: float = 1.0, cells: str = "voronoi", cell_range: float | None = None) -> None:
         if not 0.0 < gain <= 1.0:
             raise ValueError(f"gain must be in (0, 1], got {gain}")
+        if cells not in CELLS:
+            raise ValueError(f"cells must be one of {', '.join(CELLS)}, got {cells!r}")
+        if cell_range is not None and cells != "limited":
+            raise ValueError(f"cell_range is the r of cells = \"limited\" (cells is {cells!r})")
         if cell_range is not None and not cell_range > 0.0:
             raise ValueError(f"cell_range must be positive, got {cell_range}")
-        self.gain, self.cell_range = float(gain), cell_range
+        self.gain, self.cells, self.cell_range = float(gain), cells, cell_range
+        # the links a robot hears on: the radio's (R_c), or also its Voronoi neighbours' (the paper's)
+        self.neighbourhood = "voronoi" if cells == "voronoi" else "radio"
 
     def reset(self, n: int, rng: np.random.Generator) -> None:
         """No state."""
@@ -82,6 +104,7 @@ class Lloyd:
             raise ValueError("the lloyd controller needs a blanket task's [task] region")
         region = region_of(p.task.params)
         density = Density.of(p.task.params.get("density") or [])
+        reach = self._reach(p)
         xmin, ymin, xmax, ymax = region.bounds
         centre, diagonal = np.array([xmin + xmax, ymin + ymax]) / 2, np.hypot(xmax - xmin, ymax - ymin)
         out = np.full((p.n, 2), np.nan)
@@ -92,12 +115,26 @@ class Lloyd:
             far = np.hypot(*(np.vstack([own[i], others]) - centre).T).max()
             size = 2 * (diagonal + far)  # every half-plane square then holds the whole region
             cell = shapely.intersection_all([region, *half_planes(own[i], others, size)])
-            if self.cell_range is not None:
-                cell = cell.intersection(shapely.Point(own[i]).buffer(self.cell_range / 2, quad_segs=64))
+            if reach is not None:
+                cell = cell.intersection(shapely.Point(own[i]).buffer(reach / 2, quad_segs=64))
             if not cell.is_empty and cell.area > 0:
                 out[i] = (shapely.get_coordinates(cell.centroid)[0] if density.uniform
                           else mass_centroid(cell, density)[1])
         return out
+
+    def _reach(self, p: Perception) -> float | None:
+        """r of the limited cells (None for the others)."""
+        if self.cells != "limited":
+            return None
+        radio = p.task.comm_range
+        if self.cell_range is None:
+            if radio is None:
+                raise ValueError("cells = \"limited\" needs cell_range or the robots' R_c")
+            return radio
+        if radio is not None and self.cell_range > radio:
+            raise ValueError(f"cell_range {self.cell_range} m exceeds R_c = {radio} m: the robots "
+                             "within r would not all be heard")
+        return self.cell_range
 
     def step(self, perception: Perception) -> Command:
         """Each robot toward its cell's centroid by the gain; a robot without a cell stays."""

@@ -133,6 +133,12 @@ def cmd_run(args: argparse.Namespace) -> int:
           f"{result.wall_time:.2f} s -> {out}")
     for key in build_task(world).headline:
         print(f"  {key} = {result.metrics.get(key)}")
+    beyond = result.metrics.get("links_beyond_range")
+    if beyond:
+        print(f"sim2d: {beyond} link-periods joined robots farther apart than R_c = {world.comm_range:g} m "
+              f"(links_beyond_range): controller {world.controller.name!r} hears its Voronoi "
+              f"neighbours wherever they are, as Cortes et al. 2004 assume; raise robots.comm_range, "
+              f"or use controller.cells = \"limited\", which needs R_c alone", file=sys.stderr)
     violations = result.metrics.get("obstacle_violations")
     if violations:
         print(f"sim2d: robots overlapped obstacles or walls by more than 1 cm in {violations} "

@@ -156,6 +156,7 @@ class TaskInfo:
     corridor_width: float | None = None
     params: Mapping[str, Any] = field(default_factory=dict)
     sensing_range: float | None = None  # R_s, m: how far each robot's own sensors reach
+    comm_range: float | None = None  # R_c, m: how far each robot's messages reach
 
     def landmark_frame(self) -> tuple[np.ndarray, np.ndarray, float]:
         """(L1, u, D): the first landmark, the unit vector toward the second, their distance."""
@@ -356,6 +357,10 @@ class Controller(Protocol):
     its neighbours; "neighbours" (its neighbour list) makes the law two-hop.
     An optional class variable `lockstep = True` lets a batch of seeds step
     one instance over all its worlds (`sim2d.sim.lockstep` states the promise).
+    An optional `neighbourhood = "voronoi"` makes each robot hear its Voronoi
+    neighbours (the Delaunay graph of the alive robots) besides the robots
+    within R_c, as Cortes et al. 2004 assume for Lloyd's law; the default,
+    "radio", is R_c alone.
     """
 
     message: tuple[str, ...]

@@ -16,6 +16,7 @@ from sim2d.measure.blanket import (
     centroids,
     covered_fraction,
     largest_hole,
+    limited_cost,
     locational_cost,
     second_moment,
     voronoi_cells,
@@ -86,7 +87,7 @@ def test_lloyd_heads_for_the_centroid_of_the_cell_it_can_compute(seed, cell_rang
     if density:
         bump = {"at": (4.0, 1.5), "sigma": 0.7, "weight": 6.0}
         p = replace(p, task=replace(TASK, params={**TASK.params, "density": [bump]}))
-    law = Lloyd(gain=0.5, cell_range=cell_range)
+    law = Lloyd(gain=0.5, cells="heard" if cell_range is None else "limited", cell_range=cell_range)
     command = law.step(p)
     for i in range(p.n):
         c = _reference_centroid(p, i, cell_range)
@@ -145,6 +146,51 @@ def test_the_shipped_world_reaches_a_centroidal_voronoi_configuration():
     square = shapely.box(0, 0, 8, 8)
     assert covered_fraction(traj.position[0], square, 1.5) < 0.5 < m["covered_fraction"]
     assert locational_cost(traj.position[0], square) > 3 * m["locational_cost"]
+
+
+def _costs(cells: str, seed: int) -> tuple[np.ndarray, np.ndarray, dict]:
+    """H and H_{r/2} (r = R_c = 4 m) per period of 30 periods of blanket_lloyd with R_c = 4 m, and
+    the run's metrics."""
+    world = load_world("blanket_lloyd", [f"controller.cells={cells}", f"run.seed={seed}",
+                                         "robots.comm_range=4", "run.duration=30"])
+    result = simulate(world)
+    square = shapely.box(0, 0, 8, 8)
+    positions = result.trajectory.position
+    return (np.array([locational_cost(p, square) for p in positions]),
+            np.array([limited_cost(p, square, 4.0) for p in positions]), result.metrics)
+
+
+@pytest.mark.parametrize("seed", [2, 6])
+def test_each_kind_of_cell_decreases_its_own_cost(seed):
+    # measured over 100 seeds in docs/blanket.md; seeds 2 and 6 are two where the heard cells raise H
+    heard, _, _ = _costs("heard", seed)
+    assert np.diff(heard).max() > 1.0  # by 1.24 and 1.36 m^4 in one period
+    voronoi, _, m = _costs("voronoi", seed)
+    assert np.diff(voronoi).max() < 1e-9
+    assert m["links_beyond_range"] > 0  # Voronoi neighbours beyond R_c = 4 m were heard
+    _, limited, m = _costs("limited", seed)
+    assert np.diff(limited).max() < 1e-9
+    assert "links_beyond_range" not in m
+
+
+def test_the_limited_cost_is_h_where_every_cell_fits_in_its_disc_and_counts_the_rest_flat():
+    pts = np.array([[0.5, 1.0], [1.5, 1.0]])
+    assert limited_cost(pts, SQUARE, 10.0) == pytest.approx(locational_cost(pts, SQUARE))
+    tiny = 1e-3  # discs of 0.5 mm: all the mass outside, at (r/2)^2 each
+    assert limited_cost(pts, SQUARE, tiny) == pytest.approx((tiny / 2) ** 2 * SQUARE.area, rel=1e-3)
+
+
+def test_the_shipped_lloyd_world_hears_every_voronoi_neighbour_by_radio():
+    assert simulate(load_world("blanket_lloyd", ["run.duration=40"])).metrics["links_beyond_range"] == 0
+
+
+def test_a_limited_cell_wider_than_the_radio_is_refused():
+    world = load_world("blanket_lloyd", ["controller.cells=limited", "controller.cell_range=5",
+                                         "robots.comm_range=4", "run.duration=2"])
+    result = simulate(world)
+    assert result.status == "error" and "cell_range 5" in result.error and "exceeds R_c = 4" in result.error
+    with pytest.raises(WorldError, match="cell_range is the r of cells"):
+        load_world("blanket_lloyd", ["controller.cell_range=2"])
 
 
 def test_a_hole_outside_the_region_is_refused_by_name():

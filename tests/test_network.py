@@ -48,3 +48,31 @@ def test_large_teams_and_degenerate_cases():
     assert disk_graph(position[:1], alive[:1], 3.0).nnz == 0
     assert disk_graph(position[:5], alive[:5], 0.0).nnz == 0
     assert disk_graph(position[:5], np.zeros(5, bool), 30.0).nnz == 0
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_voronoi_graph_links_exactly_the_robots_whose_cells_share_an_edge(seed):
+    import shapely
+
+    from sim2d.sim.network import voronoi_graph
+
+    rng = np.random.default_rng(seed)
+    position = rng.uniform(0, 10, (30, 2))
+    alive = rng.random(30) > 0.2
+    idx = np.flatnonzero(alive)
+    far = shapely.box(-1e4, -1e4, 1e4, 1e4)  # the hull's cells share edges far out
+    cells = shapely.get_parts(shapely.voronoi_polygons(shapely.multipoints(position[idx]), extend_to=far,
+                                                       ordered=True))
+    want = set()
+    for a, b in zip(*np.triu_indices(len(idx), 1), strict=True):
+        if shapely.intersection(cells[a].boundary, cells[b].boundary).length > 1e-9:
+            want |= {(int(idx[a]), int(idx[b])), (int(idx[b]), int(idx[a]))}
+    assert links(voronoi_graph(position, alive)) == want
+
+
+def test_robots_on_one_line_link_to_the_next_along_it():
+    from sim2d.sim.network import voronoi_graph
+
+    position = np.array([[3.0, 3.0], [0.0, 0.0], [2.0, 2.0], [1.0, 1.0]])
+    assert links(voronoi_graph(position, np.ones(4, bool))) == {(1, 3), (3, 1), (3, 2), (2, 3), (2, 0), (0, 2)}
+    assert links(voronoi_graph(position[:2], np.ones(2, bool))) == {(0, 1), (1, 0)}

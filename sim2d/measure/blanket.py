@@ -7,6 +7,9 @@
 - `locational_cost`: H = sum_i int_{V_i} |q - p_i|^2 phi(q) dq over the
   Voronoi cells (phi: the uniform density, or `sim2d.density`'s), the cost
   Lloyd's iteration decreases (Cortes et al. 2004), in m^4.
+- `limited_cost`: H_{r/2} of Cortes, Martinez & Bullo 2005, the cost the
+  r-limited Lloyd law decreases: inside each robot's disc of radius r / 2 the
+  cell's second moment about the robot, outside it (r / 2)^2 per unit mass.
 - `largest_hole`: the area of the largest connected part of the region no
   disc covers, m^2.
 - `fit_lattice`, `lattice_error`, `six_connected`: how near the robots are to
@@ -96,6 +99,22 @@ def locational_cost(points: np.ndarray, region: shapely.Geometry, density: Densi
     if density is None or density.uniform:
         return sum(second_moment(cell, p) for p, cell in zip(unique, cells, strict=True))
     return sum(moment(cell, p, density) for p, cell in zip(unique, cells, strict=True))
+
+
+def limited_cost(points: np.ndarray, region: shapely.Geometry, reach: float,
+                 density: Density | None = None) -> float:
+    """H_{r/2} of the robots' Voronoi partition of the region, r = `reach` (the discs drawn as the
+    Lloyd law draws them), m^4; robots on one spot share a cell."""
+    unique = distinct_points(points)[0]
+    total = 0.0
+    for p, cell in zip(unique, voronoi_cells(unique, region), strict=True):
+        disc = shapely.Point(p).buffer(reach / 2, quad_segs=DISC_SEGMENTS)
+        near, far = cell.intersection(disc), cell.difference(disc)
+        if density is None or density.uniform:
+            total += second_moment(near, p) + (reach / 2) ** 2 * far.area
+        else:
+            total += moment(near, p, density) + (reach / 2) ** 2 * mass_centroid(far, density)[0]
+    return total
 
 
 def _uncovered(points: np.ndarray, region: shapely.Geometry, radius: float) -> shapely.Geometry:

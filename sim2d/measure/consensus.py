@@ -91,3 +91,13 @@ def consensus_metrics(traj: Trajectory, tol: float, circular: bool) -> dict[str,
         "headings_settled": settled(phi, traj.alive),
     }
     return metrics
+
+
+def links_beyond_range(traj: Trajectory, radius: float) -> int:
+    """How many recorded link-periods joined robots farther apart than `radius` (R_c): links a
+    law heard beyond the radio (a Voronoi neighbour's, `Controller.neighbourhood`)."""
+    if traj.links is None or not len(traj.links):
+        return 0
+    period = np.repeat(np.arange(len(traj.link_offsets) - 1), np.diff(traj.link_offsets))
+    gap = traj.position[period, traj.links[:, 0]] - traj.position[period, traj.links[:, 1]]
+    return int(np.count_nonzero(gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1] > radius * radius))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import sparse
 from scipy.sparse import csr_array
-from scipy.spatial import cKDTree
+from scipy.spatial import Delaunay, QhullError, cKDTree
 
 
 def _symmetric(i: np.ndarray, j: np.ndarray, n: int) -> csr_array:
@@ -68,6 +68,32 @@ def _tree_graph(position: np.ndarray, alive: np.ndarray, radius: float) -> csr_a
     return _symmetric(idx[pairs[:, 0]], idx[pairs[:, 1]], n)
 
 
+def voronoi_graph(position: np.ndarray, alive: np.ndarray) -> csr_array:
+    """Edges between alive robots whose Voronoi cells in the plane share an edge: the Delaunay
+    graph (Qhull's; robots on one line link to the next along it, and robots on one spot are left
+    to the radio graph: they share no edge)."""
+    n = len(position)
+    idx = np.flatnonzero(alive)
+    if len(idx) < 2:
+        return csr_array((n, n))
+    points = position[idx]
+    try:
+        simplices = Delaunay(points).simplices
+        pairs = np.vstack([simplices[:, [0, 1]], simplices[:, [1, 2]], simplices[:, [0, 2]]])
+    except (QhullError, ValueError):  # fewer than three robots, or all on one line
+        direction = points[np.argmax(np.hypot(*(points - points[0]).T))] - points[0]
+        order = np.argsort(points @ direction, kind="stable")
+        pairs = np.column_stack([order[:-1], order[1:]])
+    pairs = np.unique(np.sort(pairs, axis=1), axis=0)
+    return _symmetric(idx[pairs[:, 0]], idx[pairs[:, 1]], n)
+
+
+def joined(a: csr_array, b: csr_array) -> csr_array:
+    """The 0/1 graph of the links of either."""
+    upper = sparse.triu(a + b, 1).tocoo()
+    return _symmetric(upper.row, upper.col, a.shape[0])
+
+
 def fixed_graph(links: tuple[np.ndarray, np.ndarray], alive: np.ndarray) -> csr_array:
     """A fixed topology, given by its undirected links (i < j), without the dead robots' links."""
     i, j = links
@@ -97,13 +123,18 @@ class NetworkModel:
         self._fixed: csr_array | None = None
         self._fixed_alive: np.ndarray | None = None
 
-    def graph(self, disk: csr_array | None, alive: np.ndarray) -> csr_array:
+    def graph(self, disk: csr_array | None, alive: np.ndarray, voronoi: np.ndarray | None = None
+              ) -> csr_array:
         """This period's 0/1 graph from the team's disk graph (`disk_graphs`, None for a fixed
-        network); the dead have no edges. Treat it as read-only."""
+        network), joined by the Voronoi neighbours of the robots at `voronoi` (positions, for a
+        controller that hears them, `Controller.neighbourhood`), then dropout; the dead have no
+        edges. Treat it as read-only."""
         if self.kind == "disk":
             g = disk
         else:  # a fixed topology changes only when a robot fails
             if self._fixed is None or not np.array_equal(self._fixed_alive, alive):
                 self._fixed, self._fixed_alive = fixed_graph(self.links, alive), alive.copy()
             g = self._fixed
+        if voronoi is not None:
+            g = joined(g, voronoi_graph(voronoi, alive))
         return drop_links(g, self.dropout, self.rng)

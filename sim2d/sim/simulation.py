@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 from scipy.sparse import csr_array
 
-from sim2d.measure.consensus import consensus_metrics
+from sim2d.measure.consensus import consensus_metrics, links_beyond_range
 from sim2d.measure.diagnostics import ProductDiagnostics, diagnostics_metrics
 from sim2d.plugins import load_plugins
 from sim2d.sim.channel import Channel
@@ -179,6 +179,8 @@ class _Lane:
         self.channel = Channel(world.network.delay, world.network.bits, world.comm_range, self.arrives)
         self.joins = set(self.arrives[world.robots.count:].tolist())
         self.coordinating = isinstance(self.controller, Coordinating)
+        # a law that hears its Voronoi neighbours beyond R_c too (the paper's Lloyd cells)
+        self.voronoi = getattr(self.controller, "neighbourhood", "radio") == "voronoi"
         self.recorder = Recorder(world.run.periods, n, self.coordinating, world.run.samples,
                                  0 if spec is None else spec.rays, contacts=physical)
         self.watch: ContactWatch | None = None  # set with the lane's pymunk space
@@ -206,7 +208,7 @@ class _Lane:
         world, k = self.world, self.k
         T = world.run.control_period
         alive = self.alive(k)
-        graph = self.network.graph(disk, alive)
+        graph = self.network.graph(disk, alive, state.position if self.voronoi else None)
         if not hasattr(self.task, "team_targets"):
             found = self.task.targets(state.position[alive]) if alive.any() else None
             if found is not None:
@@ -308,6 +310,8 @@ class _Lane:
         circular = bool(self.coordinating and self.controller.circular)
         metrics = consensus_metrics(trajectory, world.task.consensus_tolerance, circular)
         metrics.update(contact_metrics(trajectory, self.walls, spec.radius, physical, world.run.substeps))
+        if self.voronoi:
+            metrics["links_beyond_range"] = links_beyond_range(trajectory, world.comm_range)
         status, error = self.status, self.error
         try:
             metrics.update(self.task.metrics(trajectory, physical))

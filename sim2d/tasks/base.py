@@ -34,6 +34,7 @@ def task_info(world: World, params: dict[str, Any]) -> TaskInfo:
         corridor_width=None if corridor is None else corridor.width,
         params=params,
         sensing_range=world.sensing_range,
+        comm_range=world.comm_range,
     )
 
 
