@@ -5,7 +5,7 @@ results are still written), a failed picture or render, a file that cannot
 be written, or a batch with failed runs; 2 a bad world file or argument,
 with a one-line message; 130 an interrupted batch (its finished rows are
 kept) or other interrupted work. SIGTERM is handled as Ctrl-C is
-(docs/reliability.md).
+(`sim2d.interrupts`, docs/reliability.md).
 """
 
 from __future__ import annotations
@@ -18,27 +18,20 @@ import signal
 import sys
 from pathlib import Path
 
-from sim2d import __version__
+from sim2d import __version__, interrupts
+from sim2d.experiments.batch import BatchFolderError, parse_grid, run_batch
 from sim2d.experiments.compare import CHUNK, compare, parse_seeds, table
 from sim2d.output.plots import plot_trajectories, write_batch_figures, write_figures
 from sim2d.output.render import FORMATS, RenderError, RenderOptions, check_size, render_video, video_times
 from sim2d.output.replay import REPLAY, write_replay
 from sim2d.output.results import read_trajectory, read_world, write_run
 from sim2d.progress import Progress
-from sim2d.sim.simulation import simulate
+from sim2d.sim.simulation import Simulation
 from sim2d.world.loading import WorldError, build_task, list_worlds, load_world
 
 
 class ArgumentError(Exception):
     """A bad command-line argument (exit code 2)."""
-
-
-class Terminated(KeyboardInterrupt):
-    """SIGTERM (what `timeout`, schedulers and `kill` send): handled as Ctrl-C is, results kept."""
-
-
-def _terminate(signum, frame) -> None:
-    raise Terminated("terminated by SIGTERM")
 
 
 class Parser(argparse.ArgumentParser):
@@ -114,40 +107,81 @@ def _load(args: argparse.Namespace):
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    """Simulate a world headless and write its run directory."""
+    """Simulate a world headless and write its run directory.
+
+    A signal while the run is built waits for its first period, and one while
+    its results are computed and written waits for the folder to be whole:
+    either way the folder holds every period run.
+    """
     world = _load(args)
     if args.render:
         _video_path(args)
     out = out_folder(args.out or Path("renders") / world.name)
+    sim = Simulation(world)
     with Progress(world.name, "period", world.run.periods, args.quiet) as bar:
         try:
-            result = simulate(world, progress=bar.update)
+            with interrupts.held():
+                sim.reset()
+        except KeyboardInterrupt as exc:  # came while the run was built: it stops at period 0
+            sim.interrupt(exc)
         except WorldError:
             raise
         except Exception as exc:  # a controller or model failing before period 0: nothing to keep
             print(f"sim2d: {world.source}: the run cannot start: {type(exc).__name__}: {exc}",
                   file=sys.stderr)
             return 1
-    write_run(result, out)
+        try:
+            while not sim.done:
+                sim.step()
+                bar.update(sim.k)
+        except KeyboardInterrupt as exc:  # between two periods (inside one, step itself stops the run)
+            sim.interrupt(exc)
+    try:
+        with interrupts.held():
+            result = sim.result()
+            write_run(result, out)
+    except KeyboardInterrupt as exc:
+        print(f"sim2d: {str(exc) or 'interrupted'} after the run: its folder is whole, no pictures drawn "
+              f"-> {out}", file=sys.stderr)
+        return 1
     print(f"{world.name}: {result.status}, {result.trajectory.periods} periods in "
           f"{result.wall_time:.2f} s -> {out}")
     for key in build_task(world).headline:
         print(f"  {key} = {result.metrics.get(key)}")
-    beyond = result.metrics.get("links_beyond_range")
-    if beyond:
-        print(f"sim2d: {beyond} link-periods joined robots farther apart than R_c = {world.comm_range:g} m "
-              f"(links_beyond_range): controller {world.controller.name!r} hears its Voronoi "
-              f"neighbours wherever they are, as Cortes et al. 2004 assume; raise robots.comm_range, "
-              f"or use controller.cells = \"limited\", which needs R_c alone", file=sys.stderr)
-    violations = result.metrics.get("obstacle_violations")
-    if violations:
-        print(f"sim2d: robots overlapped obstacles or walls by more than 1 cm in {violations} "
-              f"robot-physics-steps (obstacle_violations; min_clearance = "
-              f"{result.metrics['min_clearance']:.3g} m)", file=sys.stderr)
+    for line in warnings(world, result.metrics):
+        print(f"sim2d: {line}", file=sys.stderr)
     code = 0
     if result.error:
         print(f"sim2d: run stopped: {result.error} (results so far kept in {out})", file=sys.stderr)
         code = 1
+    try:
+        code = max(code, _pictures(world, result, out, args))
+    except KeyboardInterrupt as exc:  # the results are written: stop drawing, keep them
+        print(f"sim2d: {str(exc) or 'interrupted'} while drawing (results kept in {out})", file=sys.stderr)
+        code = 1
+    return code
+
+
+def warnings(world, metrics: dict) -> list[str]:
+    """What a finished run's numbers say the user should know (each one line)."""
+    out = []
+    beyond = metrics.get("links_beyond_range")
+    if beyond:
+        out.append(f"{beyond} link-periods joined robots farther apart than R_c = {world.comm_range:g} m "
+                   f"(links_beyond_range): controller {world.controller.name!r} hears its Voronoi "
+                   f"neighbours wherever they are, as Cortes et al. 2004 assume; raise robots.comm_range, "
+                   f"or use controller.cells = \"limited\", which needs R_c alone")
+    violations = metrics.get("obstacle_violations")
+    if violations:
+        out.append(f"robots overlapped obstacles or walls by more than 1 cm in {violations} "
+                   f"robot-physics-steps (obstacle_violations; min_clearance = "
+                   f"{metrics['min_clearance']:.3g} m)")
+    return out
+
+
+def _pictures(world, result, out: Path, args: argparse.Namespace) -> int:
+    """trajectories.png, the figures and the video a run asked for; 1 if one failed (reported)."""
+    code = 0
     if not args.no_plot:
         try:
             plot_trajectories(world, result.trajectory, out / "trajectories.png")
@@ -292,12 +326,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def cmd_batch(args: argparse.Namespace) -> int:
     """Every grid cell x seed of a world on Dask; rows as they arrive, a summary at the end."""
-    from sim2d.experiments.batch import parse_grid, run_batch  # Dask is imported only for batches
-    from sim2d.tasks import converged_metrics
-
     seeds = parse_seeds(args.seeds)
     grid = parse_grid(args.grid or [])
-    load_world(args.world, args.set or [], args.plugin or ())  # a bad world or override fails here, once
+    world = load_world(args.world, args.set or [], args.plugin or ())  # a bad world or override fails here
     out_folder(args.out)
     with Progress("batch", "run", quiet=args.quiet) as bar:
         def progress(done: int, failed: int, total: int) -> None:
@@ -307,32 +338,32 @@ def cmd_batch(args: argparse.Namespace) -> int:
             rows = run_batch(args.world, seeds, grid, args.out, args.set or [],
                              client=args.scheduler, workers=args.workers, csv=args.csv,
                              keep_trajectories=args.keep_trajectories, progress=progress,
-                             plugins=args.plugin or (), chunk=args.chunk)
-        except KeyboardInterrupt:
-            print(f"sim2d: batch interrupted; finished rows are kept in {args.out} "
+                             plugins=args.plugin or (), chunk=args.chunk, fresh=args.fresh)
+        except KeyboardInterrupt as exc:
+            print(f"sim2d: batch {str(exc) or 'interrupted'}; finished rows are kept in {args.out} "
                   "(run the same command again to complete it)", file=sys.stderr)
             return 130
     summary = json.loads((Path(args.out) / "summary.json").read_text())
     failed = sum(r["status"] != "ok" for r in rows)
     print(f"{summary['world']}: {len(rows)} runs, {failed} failed -> {args.out}/results.parquet")
+    metric = build_task(world).converged
     for cell in summary["cells"]:
         label = " ".join(f"{k}={v}" for k, v in cell["cell"].items()) or "(world as is)"
         parts = [f"{cell['runs']} runs"]
-        for metric in converged_metrics():
-            if metric in cell:
-                m = cell[metric]
-                spread = (f"median {m['median']:.4g} (p5-p95 {m['p5']:.4g}-{m['p95']:.4g})"
-                          if m["median"] is not None else "none")
-                parts.append(f"converged {cell[f'converged ({metric})']}; {metric} {spread}")
+        if metric and metric in cell:
+            m = cell[metric]
+            spread = (f": median {m['median']:.4g} (p5-p95 {m['p5']:.4g}-{m['p95']:.4g})"
+                      if m["median"] is not None else "")
+            parts.append(f"{metric} reached in {cell[f'converged ({metric})']}{spread}")
         print(f"  {label}: " + "; ".join(parts))
-        for metric, p in cell.get("against_first_cell", {}).items():
-            if p["pairs_both_reached"]:
-                print(f"    against the first cell, {metric}: median ratio {p['median_ratio_a_over_b']:.4g} "
-                      f"(95% CI {p['ratio_ci_low']:.4g}-{p['ratio_ci_high']:.4g}), Wilcoxon p = "
-                      f"{p['wilcoxon_p']:.3g} over {p['pairs_both_reached']} seeds"
-                      if p["ratio_ci_low"] is not None and p["wilcoxon_p"] is not None
-                      else f"    against the first cell, {metric}: no difference over "
-                           f"{p['pairs_both_reached']} seeds")
+        p = cell.get("against_first_cell", {}).get(metric)
+        if p and p["pairs_both_reached"]:
+            print(f"    against the first cell, {metric}: median ratio {p['median_ratio_a_over_b']:.4g} "
+                  f"(95% CI {p['ratio_ci_low']:.4g}-{p['ratio_ci_high']:.4g}), Wilcoxon p = "
+                  f"{p['wilcoxon_p']:.3g} over {p['pairs_both_reached']} seeds"
+                  if p["ratio_ci_low"] is not None and p["wilcoxon_p"] is not None
+                  else f"    against the first cell, {metric}: no difference over "
+                       f"{p['pairs_both_reached']} seeds")
     return 1 if failed else 0
 
 
@@ -441,6 +472,8 @@ def parser() -> argparse.ArgumentParser:
     bat.add_argument("--chunk", type=_positive(int),
                      help="seeds a worker runs in lockstep per task (default: automatic, at most 32)")
     bat.add_argument("--csv", action="store_true", help="also write results.csv")
+    bat.add_argument("--fresh", action="store_true",
+                     help="start OUT again (its rows are deleted), e.g. when it holds another world's")
     bat.add_argument("--keep-trajectories", action="store_true",
                      help="also keep every run directory under OUT/runs")
     bat.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -456,10 +489,11 @@ def parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit code."""
     args = parser().parse_args(argv)
-    previous = signal.signal(signal.SIGTERM, _terminate)
+    previous = signal.getsignal(signal.SIGTERM)
+    interrupts.install()
     try:
         return args.func(args)
-    except (WorldError, ArgumentError) as exc:
+    except (WorldError, ArgumentError, BatchFolderError) as exc:
         print(f"sim2d: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:

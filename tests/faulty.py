@@ -1,14 +1,19 @@
 """Plugins for the tests (a file they name, its classes `faulty:Class`): controllers that misbehave
 on purpose (one of them declared lockstep), a model without lockstep, a controller that drives
-straight ahead, and a task whose measures fail."""
+straight ahead, a controller and a task that take their time (for signals), and a task whose measures
+fail."""
 
 from __future__ import annotations
+
+import time
+from pathlib import Path
 
 import numpy as np
 
 from sim2d.robots import IdealUnicycle
-from sim2d.tasks import Blanket
+from sim2d.tasks import Blanket, Consensus
 from sim2d.types import Command, Perception
+from sim2d.world.schema import Section
 
 
 class Straight:
@@ -119,3 +124,37 @@ class BlanketMeasureFails(Blanket):
     def metrics(self, trajectory, physical):
         """Fails, as a plugin task's measure might."""
         raise RuntimeError("no measure today")
+
+
+class SlowStart(Straight):
+    """Straight on; its reset writes the file `marker`, then takes `seconds` (a run still being built)."""
+
+    message = ("nothing",)
+
+    def __init__(self, marker: str = "", seconds: float = 0.0) -> None:
+        super().__init__()
+        self.marker, self.seconds = marker, seconds
+
+    def reset(self, n: int, rng: np.random.Generator) -> None:
+        """Marks the file, then waits."""
+        Path(self.marker).write_text("building")
+        time.sleep(self.seconds)
+
+
+class SlowParams(Section):
+    """The file to mark and how long the measures then take."""
+
+    marker: str
+    seconds: float
+
+
+class SlowMeasures(Consensus):
+    """The consensus task, whose measures of a finished run write the file `marker`, then take `seconds`."""
+
+    Params = SlowParams
+
+    def metrics(self, trajectory, physical):
+        """Marks the file, waits, then measures as the consensus task does."""
+        Path(self.settings.marker).write_text("measuring")
+        time.sleep(self.settings.seconds)
+        return super().metrics(trajectory, physical)

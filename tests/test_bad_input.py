@@ -56,6 +56,15 @@ CASES = [  # (arguments, what the one line says)
     (["batch", "sweep_line", "--out", "b", "--chunk", "0"], "argument --chunk: expected a positive int, got 0"),
     (["compare", "sweep_line", "--chunk", "-3"], "argument --chunk: expected a positive int, got -3"),
     (["run", "sweep_line", "--out", "FILE/run"], "cannot create the folder: Not a directory"),
+    (["batch", "sweep_line", "--out", "b", "--seeds=-3:2"], "--seeds: seeds are 0 or more"),
+    (["batch", "sweep_line", "--out", "b", "--seeds", "0:1000000000"],
+     "0:1000000000 holds 1,000,000,000 seeds, more than 1,000,000"),
+    (["batch", "sweep_line", "--out", "b", "--seeds", "0:2", "--grid", "controller.bogus=1,2"],
+     "--grid controller.bogus=1: controller.bogus: unknown parameter of 'sweep'"),
+    (["batch", "sweep_line", "--out", "b", "--seeds", "0:2", "--grid", "robots.speed=fast,0.1"],
+     "--grid robots.speed=fast: robots.speed: Input should be a valid number"),
+    (["compare", "sweep_line", "--seeds=-1:3"], "--seeds: seeds are 0 or more"),
+    (["compare", "sweep_line", "--seeds", "5,-2"], "--seeds: seeds are 0 or more"),
 ]
 
 
@@ -134,6 +143,65 @@ def test_progress_lines_when_stderr_is_not_a_terminal(capsys, monkeypatch, tmp_p
     assert main(["run", "sweep_line", "--out", str(tmp_path / "r"), "--no-plot", "--set", "run.duration=50"]) == 0
     lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("sweep_line: ")]
     assert lines[0].startswith("sweep_line: 1/50 periods (2%)") and "sweep_line: 50/50 periods (100%)" in lines[-1]
+
+
+def _signal_at(marker: Path, args: list[str], sig: int) -> tuple[int, str]:
+    """Run `sim2d ARGS`, send `sig` as soon as the file `marker` appears; (exit code, stderr)."""
+    run = subprocess.Popen([SIM2D, *args], stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not marker.exists() and time.monotonic() < deadline:
+        time.sleep(0.02)
+    run.send_signal(sig)
+    return run.wait(timeout=120), run.communicate()[1]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_signal_while_the_run_is_built_waits_for_its_first_period(tmp_path, sig):
+    out, marker = tmp_path / "run", tmp_path / "building"
+    code, err = _signal_at(marker, ["run", "consensus_complete_12", "--plugin", str(FAULTY), "--quiet",
+                                    "--no-plot", "--out", str(out), "--set",
+                                    f"controller={{name = 'faulty:SlowStart', marker = '{marker}', seconds = 2.0}}"],
+                           sig)
+    summary = json.loads((out / "summary.json").read_text())
+    assert code == 1 and summary["status"] == "interrupted" and summary["error"].endswith("at period 0")
+    assert summary["metrics"]["periods"] == 0 and sorted(os.listdir(out)) == ["summary.json", "trajectory.npz"]
+    assert "Traceback" not in err and err.strip().splitlines()[-1].startswith("sim2d: run stopped:")
+
+
+def test_a_signal_while_the_results_are_written_keeps_the_finished_run(tmp_path):
+    out, marker = tmp_path / "run", tmp_path / "measuring"
+    code, err = _signal_at(marker, ["run", "consensus_complete_12", "--plugin", str(FAULTY), "--quiet",
+                                    "--out", str(out), "--set",
+                                    f"task={{kind = 'faulty:SlowMeasures', marker = '{marker}', seconds = 1.0}}"],
+                           signal.SIGTERM)
+    summary = json.loads((out / "summary.json").read_text())
+    assert code == 1 and summary["status"] == "ok" and summary["metrics"]["periods"] == summary["periods"] == 20
+    assert sorted(os.listdir(out)) == ["summary.json", "trajectory.npz"]  # whole, no temporaries, no picture
+    assert err.strip().splitlines()[-1].startswith("sim2d: terminated by SIGTERM after the run: its folder is whole")
+
+
+def test_ctrl_c_while_drawing_keeps_the_results_and_exits_1(tmp_path):
+    out = tmp_path / "run"
+    code, err = _signal_at(out / "summary.json", ["run", "sweep_line", "--quiet", "--out", str(out), "--figures",
+                                                  "--render", str(tmp_path / "v.mp4")], signal.SIGINT)
+    assert code == 1 and json.loads((out / "summary.json").read_text())["status"] == "ok"
+    assert "Traceback" not in err and err.strip().splitlines()[-1].startswith("sim2d: interrupted while drawing")
+
+
+def _catches(pid: int, sig: int) -> bool:
+    """Whether process `pid` has a handler for `sig` (its SigCgt mask, Linux)."""
+    status = Path(f"/proc/{pid}/status").read_text()
+    caught = int(next(line for line in status.splitlines() if line.startswith("SigCgt:")).split()[1], 16)
+    return bool(caught >> (sig - 1) & 1)
+
+
+def test_a_signal_before_anything_ran_is_one_line():
+    run = subprocess.Popen([SIM2D, "list"], stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    while not _catches(run.pid, signal.SIGTERM):  # the entry point has started: the command line is
+        time.sleep(0.001)  # still being imported (for about a second)
+    run.send_signal(signal.SIGTERM)
+    err = run.communicate(timeout=60)[1]
+    assert (run.returncode, err.strip()) == (130, "sim2d: terminated by SIGTERM before anything ran")
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])

@@ -16,6 +16,7 @@ from distributed import LocalCluster
 from sim2d import load_world, simulate
 from sim2d.experiments.batch import run_batch
 from sim2d.experiments.compare import paired
+from sim2d.world.loading import WorldError
 from tests.conftest import FAULTY
 
 WORLD = "consensus_random_66"
@@ -26,8 +27,8 @@ SEEDS = list(range(20))
 
 def table(path) -> list[dict]:
     rows = pq.read_table(path / "results.parquet").to_pylist()
-    for r in rows:
-        r.pop("wall_time")
+    for r in rows:  # how long a run took, and how many runs shared that time, are not results
+        r.pop("wall_time"), r.pop("chunk_runs")
     return rows
 
 
@@ -130,10 +131,10 @@ def test_a_killed_batch_resumes_without_losing_or_redoing_rows(tmp_path):
     assert len(pq.read_table(tmp_path / "results.parquet")) == 40
 
 
-def test_a_nan_grid_value_is_a_cell_of_its_own(tmp_path):
-    run_batch(WORLD, [0, 1], {"robots.speed": [float("nan"), 0.002]}, tmp_path, SET, workers=1)
-    cells = json.loads((tmp_path / "summary.json").read_text())["cells"]
-    assert [c["runs"] for c in cells] == [2, 2] and [c["failed"] for c in cells] == [2, 0]
+def test_a_bad_grid_value_is_refused_before_anything_runs(tmp_path):
+    with pytest.raises(WorldError, match=r"^--grid robots.speed=nan: robots.speed: Input should be a finite"):
+        run_batch(WORLD, [0, 1], {"robots.speed": [float("nan"), 0.002]}, tmp_path, SET, workers=1)
+    assert not (tmp_path / "rows.jsonl").exists()
 
 
 def test_kept_run_folders_stay_inside_out_and_failures_keep_their_cause(tmp_path):
@@ -167,3 +168,55 @@ def test_a_batch_beside_another_cluster_says_nothing_of_ports(tmp_path):
         holder.close()
     assert done.returncode == 0, done.stderr
     assert "already in use" not in done.stderr
+
+
+def test_a_folder_of_another_world_is_refused_in_one_line_and_fresh_starts_it_again(tmp_path, capsys):
+    from sim2d.cli import main
+
+    out = str(tmp_path / "b")
+    common = ["--seeds", "0:2", "--set", "run.duration=5", "--workers", "1", "--quiet", "--out", out]
+    assert main(["batch", "sweep_line", *common]) == 0
+    capsys.readouterr()
+    assert main(["batch", "barrier_landmarks", *common]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "holds a batch of 'sweep_line'" in err and "--fresh" in err
+    assert main(["batch", "barrier_landmarks", *common, "--fresh"]) == 0
+    rows = pq.read_table(tmp_path / "b" / "results.parquet").to_pylist()
+    assert len(rows) == 2 and "formation_error" in rows[0]  # barrier_landmarks' own rows, and only them
+
+
+def test_an_edited_world_file_is_not_answered_with_the_old_rows(tmp_path, capsys):
+    from sim2d.cli import main
+    from sim2d.world.loading import resolve_world
+
+    world = tmp_path / "mine.toml"
+    world.write_text(resolve_world("consensus_complete_12").read_text())
+    common = ["--seeds", "0:2", "--workers", "1", "--quiet", "--out", str(tmp_path / "b")]
+    assert main(["batch", str(world), *common]) == 0
+    world.write_text(world.read_text().replace("seed = 0", "seed = 0\nframe_period = 0.5"))
+    capsys.readouterr()
+    assert main(["batch", str(world), *common]) == 2
+    assert "made from another world or another version of it" in capsys.readouterr().err
+
+
+def test_a_second_batch_in_a_folder_in_use_is_refused(tmp_path, capsys):
+    import fcntl
+
+    from sim2d.cli import main
+
+    out = tmp_path / "b"
+    out.mkdir()
+    with (out / ".lock").open("w") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)  # as a running batch holds it
+        assert main(["batch", "consensus_complete_12", "--seeds", "0:2", "--quiet", "--out", str(out)]) == 2
+    assert "another batch is running in this folder" in capsys.readouterr().err
+    assert not (out / "rows.jsonl").exists()
+
+
+def test_rows_are_keyed_by_the_resolved_world_not_by_how_it_was_typed(tmp_path):
+    """The same grid value typed two ways is one run; a changed world is another."""
+    first = run_batch(WORLD, [0, 1], {"robots.speed": [0.002]}, tmp_path, SET, workers=1)
+    again = run_batch(WORLD, [0, 1], {"robots.speed": [2e-3]}, tmp_path, SET, workers=1)
+    assert [r["key"] for r in first] == [r["key"] for r in again]
+    other = run_batch(WORLD, [0, 1], {"robots.speed": [0.003]}, tmp_path, SET, workers=1)
+    assert not {r["key"] for r in other} & {r["key"] for r in first}

@@ -36,8 +36,8 @@ def rows_in(log: Path) -> list[str]:
 
 def table(path: Path) -> list[dict]:
     rows = pq.read_table(path / "results.parquet").to_pylist()
-    for r in rows:
-        r.pop("wall_time")
+    for r in rows:  # how long a run took, and how many runs shared that time, are not results
+        r.pop("wall_time"), r.pop("chunk_runs")
     return rows
 
 
@@ -102,3 +102,26 @@ def test_a_task_whose_measures_fail_keeps_the_run_and_says_so(tmp_path):
     assert code == 1 and summary["status"] == "error" and "the task's metrics failed: RuntimeError: no measure today" \
         in summary["error"]
     assert np.load(out / "trajectory.npz")["position"].shape == (6, 12, 2)
+
+
+def test_a_signal_while_the_cluster_starts_is_one_line_and_is_obeyed(tmp_path):
+    """Ctrl-C (to the group, as a terminal sends it) or SIGTERM (to the batch) as soon as the folder is
+    taken, while Dask's workers start: the batch stops (it used to run to the end on Ctrl-C, and print
+    28-47 lines of traceback on SIGTERM), in one line, and leaves no worker behind."""
+    for sig, group in ((signal.SIGINT, True), (signal.SIGTERM, False)):
+        out = tmp_path / f"b{sig}"
+        proc = subprocess.Popen([SIM2D, "batch", WORLD, "--seeds", "0:8", "--set", "run.duration=100",
+                                 "--out", str(out), "--quiet", "--workers", "2"], start_new_session=True,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 60
+        while not (out / "batch.json").exists() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        (os.killpg if group else os.kill)(proc.pid, sig)
+        err = proc.communicate(timeout=120)[1]
+        assert proc.returncode == 130, err
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("sim2d: batch "), err
+        assert not (out / "rows.jsonl").exists() or len(rows_in(out / "rows.jsonl")) < 8
+        time.sleep(1.0)
+        left = subprocess.run(["pgrep", "-s", str(proc.pid)], capture_output=True, text=True).stdout.split()
+        assert not left, f"processes of the batch's session still running: {left}"

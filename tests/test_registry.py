@@ -98,6 +98,8 @@ def test_the_package_face_and_the_types_load_no_heavy_dependency():
 ALLOWED = {
     "types": set(),
     "progress": set(),
+    "interrupts": set(),
+    "entry": {"interrupts", "cli"},
     "lattice": set(),
     "shapes": set(),
     "density": set(),
@@ -109,7 +111,7 @@ ALLOWED = {
     "tasks": {"types", "shapes", "density", "world", "measure", "tasks"},
     "sim": {"types", "world", "plugins", "measure", "sim", "controllers", "robots"},
     "output": {"types", "world", "measure", "sim", "tasks", "output"},
-    "experiments": {"types", "world", "measure", "sim", "tasks", "output", "experiments"},
+    "experiments": {"types", "world", "measure", "sim", "tasks", "output", "experiments", "interrupts"},
     "envs": {"types", "world", "measure", "sim", "robots", "envs"},
 }
 LOADER_REGISTRIES = {"controllers", "robots", "tasks"}  # sim2d.world.loading looks names up in these
@@ -123,15 +125,19 @@ def test_imports_run_one_way_between_the_rooms():
     import ast
 
     bad = []
-    for module in all_modules():
+    modules = set(all_modules())
+    for module in sorted(modules):
         room = room_of(module)
         if room in ("__init__", "cli"):
             continue
         source = importlib.util.find_spec(module).origin
         tree = ast.parse(Path(source).read_text(encoding="utf-8"))
         for node in ast.walk(tree):
-            names = ([node.module] if isinstance(node, ast.ImportFrom) and node.module else
+            names = ([node.module] if isinstance(node, ast.ImportFrom) and node.module != "sim2d" else
+                     [f"sim2d.{a.name}" for a in node.names if f"sim2d.{a.name}" in modules]
+                     if isinstance(node, ast.ImportFrom) else
                      [a.name for a in node.names] if isinstance(node, ast.Import) else [])
+            names = [n for n in names if n]
             for name in names:
                 if not name.startswith("sim2d."):
                     continue

@@ -11,35 +11,55 @@ killed process) keeps every finished row, and running the same command again
 skips them. At the end (also after Ctrl-C) `DIR/results.parquet` (and
 `results.csv` on request) and `DIR/summary.json` are written from those rows.
 
-A run's row depends only on the world, its grid values and its seed: the
-world file's text travels with each task, so workers on other machines need
-no shared files.
+A run's row depends only on the resolved world of its grid cell (the world
+file with the overrides and grid values applied, validated), its seed, the
+plugin files it loads and sim2d's version: its key is a hash of those
+(`cell_key`), so a row is reused only for the same run. `DIR/batch.json`
+records the hash of the batch's world; a folder made from another world (or
+an edited one) is refused in one line, and `fresh` starts it again. A lock
+on `DIR/.lock` keeps a second batch out of a folder while one runs. The world
+file's text travels with each task, so workers on other machines need no
+shared files.
 """
 
 from __future__ import annotations
 
 import copy
+import fcntl
+import hashlib
 import itertools
 import json
 import logging
+import multiprocessing
 import os
 import re
-import signal
-import threading
+import shlex
+import shutil
+import sys
+import tempfile
 import time
 import tomllib
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import Any
 
+from sim2d import __version__, interrupts
 from sim2d.experiments.compare import CHUNK, paired
 from sim2d.experiments.stats import percentiles
 from sim2d.tasks import converged_metrics, headline_metrics
 from sim2d.world.loading import WorldError, apply_override, parse_override, resolve_world, validate_world
+from sim2d.world.schema import World
 
 ROWS = "rows.jsonl"
+IDENTITY = "batch.json"  # which world the folder's rows are of
+LOCK = ".lock"
 CONNECT_SECONDS = 10
+
+
+class BatchFolderError(ValueError):
+    """A batch folder that holds another world's rows, or one another batch is writing (exit 2)."""
 
 
 def parse_grid(items: list[str]) -> dict[str, list[Any]]:
@@ -53,9 +73,20 @@ def parse_grid(items: list[str]) -> dict[str, list[Any]]:
     return grid
 
 
-def run_key(cell: dict[str, Any], seed: int, overrides: list[str]) -> str:
-    """The identity of one run in a batch: its grid values, seed and the batch's overrides."""
-    return json.dumps({"grid": cell, "seed": seed, "set": list(overrides)}, sort_keys=True)
+def world_key(world: World) -> str:
+    """A hash of what a world's runs depend on but the seed: the resolved world, the contents of the
+    plugin files it loads and sim2d's version."""
+    data = world.model_dump(mode="json", exclude={"name": True, "source": True, "plugins": True,
+                                                  "run": {"seed"}})
+    digest = hashlib.sha256(json.dumps([data, __version__], sort_keys=True, default=str).encode())
+    for plugin in world.plugins:
+        digest.update(Path(plugin).read_bytes())
+    return digest.hexdigest()[:20]
+
+
+def run_key(cell_key: str, seed: int) -> str:
+    """The identity of one run in a batch: its cell's `world_key` and its seed."""
+    return f"{cell_key}:{seed}"
 
 
 def auto_chunk(runs_per_cell: int, workers: int) -> int:
@@ -76,9 +107,10 @@ def _cell_world(text: str, source: str, name: str, overrides: list[str], cell: d
     return validate_world(doc, source, name, plugins)
 
 
-def _row(cell: dict[str, Any], seed: int, overrides: list[str], result: Any, error: str | None,
-         keep: str | None, wall_time: float) -> dict[str, Any]:
-    """The results-table row of one run (`error` for a run that raised before it had a result)."""
+def _row(cell: dict[str, Any], seed: int, cell_key: str, result: Any, error: str | None,
+         keep: str | None, wall_time: float, runs: int = 1) -> dict[str, Any]:
+    """The results-table row of one run (`error` for a run that raised before it had a result):
+    `wall_time` is its share of the wall time of the `runs` runs (`chunk_runs`) that ran together."""
     from sim2d.output.results import write_run
 
     row: dict[str, Any] = {f"grid.{k}": v for k, v in cell.items()}
@@ -94,13 +126,13 @@ def _row(cell: dict[str, Any], seed: int, overrides: list[str], result: Any, err
             write_run(result, Path(keep) / folder_name(cell, seed))
         except OSError as exc:  # the row stands; the run folder could not be kept
             row["status"] = f"{row['status']}; could not keep the run folder: {exc.strerror or exc}"
-    row["wall_time"] = wall_time
-    row["key"] = run_key(cell, seed, overrides)
+    row["wall_time"], row["chunk_runs"] = wall_time, runs
+    row["key"] = run_key(cell_key, seed)
     return row
 
 
 def run_one(text: str, source: str, name: str, overrides: list[str], cell: dict[str, Any],
-            seed: int, keep: str | None, plugins: tuple[str, ...] = ()) -> dict[str, Any]:
+            seed: int, keep: str | None, plugins: tuple[str, ...], cell_key: str) -> dict[str, Any]:
     """Run one grid cell and seed; the row of the results table (never raises)."""
     from sim2d.sim.simulation import simulate
 
@@ -110,30 +142,33 @@ def run_one(text: str, source: str, name: str, overrides: list[str], cell: dict[
         result = simulate(_cell_world(text, source, name, overrides, cell, seed, plugins))
     except Exception as exc:  # a run that raises is a row, and the batch goes on
         error = f"{type(exc).__name__}: {exc}"
-    return _row(cell, seed, overrides, result, error, keep, time.perf_counter() - started)
+    return _row(cell, seed, cell_key, result, error, keep, time.perf_counter() - started)
 
 
 def run_chunk(text: str, source: str, name: str, overrides: list[str], cell: dict[str, Any],
-              seeds: list[int], keep: str | None, plugins: tuple[str, ...] = ()) -> list[dict[str, Any]]:
+              seeds: list[int], keep: str | None, plugins: tuple[str, ...], cell_key: str
+              ) -> list[dict[str, Any]]:
     """Run one grid cell for several seeds in lockstep; their rows (never raises).
 
-    Each row equals `run_one`'s for its seed apart from `wall_time` (the
-    chunk's, shared out). A chunk that cannot start (a seed whose deployment
-    or controller fails at reset) is run one seed at a time, so that only
-    the failing seeds' rows say so.
+    Each row equals `run_one`'s for its seed apart from `wall_time`: the
+    chunk's wall time divided by its seeds (the runs of a chunk share every
+    period, so no run has a time of its own). A chunk that cannot start (a
+    seed whose deployment or controller fails at reset) is run one seed at
+    a time, so that only the failing seeds' rows say so.
     """
     from sim2d.sim.simulation import Simulation
 
     if len(seeds) == 1:
-        return [run_one(text, source, name, overrides, cell, seeds[0], keep, plugins)]
+        return [run_one(text, source, name, overrides, cell, seeds[0], keep, plugins, cell_key)]
     started = time.perf_counter()
     try:
         world = _cell_world(text, source, name, overrides, cell, seeds[0], plugins)
         results = Simulation(world, seeds=seeds).run()
     except Exception:  # some seed cannot start: find which, one at a time
-        return [run_one(text, source, name, overrides, cell, s, keep, plugins) for s in seeds]
+        return [run_one(text, source, name, overrides, cell, s, keep, plugins, cell_key) for s in seeds]
     share = (time.perf_counter() - started) / len(seeds)
-    return [_row(cell, s, overrides, r, None, keep, share) for s, r in zip(seeds, results, strict=True)]
+    return [_row(cell, s, cell_key, r, None, keep, share, len(seeds))
+            for s, r in zip(seeds, results, strict=True)]
 
 
 def _done_rows(out: Path) -> dict[str, dict[str, Any]]:
@@ -205,42 +240,96 @@ def _by_seed(rows: list[dict[str, Any]], first: list[dict[str, Any]], metric: st
 
 
 def write_tables(rows: list[dict[str, Any]], out: Path, csv: bool) -> None:
-    """results.parquet (and results.csv) from the rows, one column per key."""
+    """results.parquet (and results.csv) from the rows, one column per key, each written whole
+    (to a temporary name, then renamed)."""
     import pyarrow as pa
     import pyarrow.csv as pacsv
     import pyarrow.parquet as pq
 
+    from sim2d.output.results import atomic_write
+
     columns = sorted({k for r in rows for k in r} - {"key"})
     table = pa.Table.from_pylist([{c: r.get(c) for c in columns} for r in rows])
-    pq.write_table(table, out / "results.parquet")
+    atomic_write(out / "results.parquet", lambda tmp: pq.write_table(table, tmp))
     if csv:
-        pacsv.write_csv(table, out / "results.csv")
+        atomic_write(out / "results.csv", lambda tmp: pacsv.write_csv(table, tmp))
 
 
-def _local_cluster(workers: int):
-    """A local cluster of single-threaded worker processes that leave Ctrl-C to this process.
+@contextmanager
+def _workers_ignore_ctrl_c() -> Iterator[None]:
+    """Worker processes spawned meanwhile start Python with Ctrl-C ignored, by a launcher script
+    (`trap "" INT`: an ignored signal stays ignored across exec, and Python then installs no
+    KeyboardInterrupt), so that a Ctrl-C at the terminal, which reaches every process of the
+    group, is handled by the batch process alone, once: the workers print no tracebacks (they used
+    to print 70 lines). The batch process itself handles it throughout."""
+    with tempfile.TemporaryDirectory(prefix="sim2d-workers-") as folder:
+        launcher = Path(folder) / "python"
+        launcher.write_text(f'#!/bin/sh\ntrap "" INT\nexec {shlex.quote(sys.executable)} "$@"\n')
+        launcher.chmod(0o700)
+        previous = multiprocessing.spawn.get_executable()
+        multiprocessing.set_executable(str(launcher))
+        try:
+            yield
+        finally:
+            multiprocessing.set_executable(previous)
 
-    The workers start with SIGINT ignored (an ignored signal stays ignored in
-    a child), so a Ctrl-C at the terminal interrupts the batch here, once,
-    and the workers print no tracebacks; their logs below CRITICAL are
-    silenced (a worker still busy when the scheduler closes logs a failed
-    heartbeat at ERROR, seen once in a full test run under load; a run that
-    fails reaches its row and the client anyway).
-    Dask's four-line warning that another cluster holds its HTTP port (two
-    batches at once) is silenced too: the cluster simply takes another port.
+
+@contextmanager
+def _local_cluster(workers: int) -> Iterator[Any]:
+    """A local cluster of single-threaded worker processes that leave Ctrl-C to this process, closed
+    at the end.
+
+    A Ctrl-C or SIGTERM while it starts waits until it has started (so that it
+    can be closed whole: a half-started cluster printed 28-47 lines of
+    traceback as Python exited) and is raised then. The workers' logs below
+    CRITICAL are silenced (a worker still busy when the scheduler closes logs
+    a failed heartbeat at ERROR, seen once in a full test run under load; a
+    run that fails reaches its row and the client anyway). Dask's four-line
+    warning that another cluster holds its HTTP port (two batches at once)
+    is silenced too: the cluster simply takes another port.
     """
     from distributed import LocalCluster
 
-    main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
-    try:
-        with warnings.catch_warnings():
-            warnings.filterwarnings("ignore", r"Port \d+ is already in use", UserWarning)
-            return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                dashboard_address=None, silence_logs=logging.CRITICAL)
-    finally:
-        if main:
-            signal.signal(signal.SIGINT, previous)
+    cluster = None
+    with _workers_ignore_ctrl_c():
+        try:
+            with interrupts.held(), warnings.catch_warnings():
+                warnings.filterwarnings("ignore", r"Port \d+ is already in use", UserWarning)
+                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                       dashboard_address=None, silence_logs=logging.CRITICAL)
+            yield cluster
+        finally:
+            if cluster is not None:
+                with interrupts.held():
+                    cluster.close()
+
+
+@contextmanager
+def _folder(out: Path, key: str, name: str, fresh: bool) -> Iterator[None]:
+    """Hold the batch folder `out` for a batch of world `name` (hash `key`): lock it against a second
+    batch, refuse it when it holds another world's rows (unless `fresh`, which clears it first),
+    and record the world it is for."""
+    out.mkdir(parents=True, exist_ok=True)
+    with (out / LOCK).open("w") as lock:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise BatchFolderError(f"{out}: another batch is running in this folder (wait for it, or "
+                                   "use another --out)") from None
+        identity = out / IDENTITY
+        made = json.loads(identity.read_text()) if identity.is_file() else None
+        has_rows = (out / ROWS).is_file() and (out / ROWS).stat().st_size > 0
+        if fresh:
+            for old in (ROWS, "results.parquet", "results.csv", "summary.json"):
+                (out / old).unlink(missing_ok=True)
+            shutil.rmtree(out / "runs", ignore_errors=True)
+        elif has_rows and (made is None or made.get("key") != key):
+            what = (f"a batch of {made.get('world')!r} made from another world or another version of "
+                    "it" if made else "rows of an older sim2d")
+            raise BatchFolderError(f"{out}: holds {what} (this batch is {name!r}); use another --out, "
+                                   "or --fresh to start this folder again")
+        identity.write_text(json.dumps({"world": name, "key": key, "sim2d": __version__}, indent=2) + "\n")
+        yield
 
 
 def run_batch(world: str | Path, seeds: list[int], grid: dict[str, list[Any]] | None = None,
@@ -248,8 +337,8 @@ def run_batch(world: str | Path, seeds: list[int], grid: dict[str, list[Any]] | 
               client: Any = None, workers: int | None = None, csv: bool = False,
               keep_trajectories: bool = False,
               progress: Callable[[int, int, int], None] | None = None,
-              plugins: tuple[str, ...] | list[str] = (), chunk: int | None = None
-              ) -> list[dict[str, Any]]:
+              plugins: tuple[str, ...] | list[str] = (), chunk: int | None = None,
+              fresh: bool = False) -> list[dict[str, Any]]:
     """Run every grid cell x seed on Dask; the rows of the results table, in grid-then-seed order.
 
     `client`: a `distributed.Client` (or a scheduler address); None starts a
@@ -257,43 +346,65 @@ def run_batch(world: str | Path, seeds: list[int], grid: dict[str, list[Any]] | 
     core). `chunk`: seeds per task (default `auto_chunk`). `progress(done,
     failed, total)` is called as rows arrive.
     `plugins` are .py files the world may name classes from (each worker
-    loads them).
+    loads them). Every cell's world is validated before anything runs (a
+    WorldError names the cell); a folder holding another world's rows is a
+    BatchFolderError, unless `fresh`.
     """
-    from distributed import Client, as_completed
-
     path = resolve_world(world)
     plugins = tuple(str(Path(p).resolve()) for p in plugins)
     text = path.read_text(encoding="utf-8")
     grid = dict(grid or {})
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     cells = [dict(zip(grid, v, strict=True)) for v in itertools.product(*grid.values())] or [{}]
     overrides = list(overrides)
-    keys = {(i, s): run_key(cell, s, overrides) for i, cell in enumerate(cells) for s in seeds}
+    base = _cell_world(text, str(path), path.stem, overrides, {}, 0, plugins)
+    cell_keys = [_checked_cell(text, str(path), path.stem, overrides, cell, plugins) for cell in cells]
+    with _folder(out, world_key(base), path.stem, fresh), ExitStack() as stack:
+        return _run(stack, path, text, seeds, grid, cells, cell_keys, out, overrides, client, workers, csv,
+                    keep_trajectories, progress, plugins, chunk)
+
+
+def _checked_cell(text: str, source: str, name: str, overrides: list[str], cell: dict[str, Any],
+                  plugins: tuple[str, ...]) -> str:
+    """The `world_key` of a grid cell's world, validated; a WorldError names the cell's values."""
+    try:
+        return world_key(_cell_world(text, source, name, overrides, cell, 0, plugins))
+    except WorldError as exc:
+        label = " ".join(f"{k}={v}" for k, v in cell.items())
+        raise WorldError(f"--grid {label}", exc.path, exc.message) from None
+
+
+def _run(stack: ExitStack, path: Path, text: str, seeds: list[int], grid: dict[str, list[Any]],
+         cells: list[dict[str, Any]], cell_keys: list[str], out: Path, overrides: list[str], client: Any,
+         workers: int | None, csv: bool, keep_trajectories: bool,
+         progress: Callable[[int, int, int], None] | None, plugins: tuple[str, ...], chunk: int | None
+         ) -> list[dict[str, Any]]:
+    """`run_batch` in a held folder: the rows it has, the runs it lacks on Dask, the tables."""
+    from distributed import Client, as_completed
+
+    keys = {(i, s): run_key(cell_keys[i], s) for i in range(len(cells)) for s in seeds}
     wanted = [(i, cell, seed) for i, cell in enumerate(cells) for seed in seeds]
     rows = _done_rows(out)
-    todo = [(cell, [s for s in seeds if keys[i, s] not in rows]) for i, cell in enumerate(cells)]
+    todo = [(i, cell, [s for s in seeds if keys[i, s] not in rows]) for i, cell in enumerate(cells)]
     keep = str(out / "runs") if keep_trajectories else None
     failed = sum(rows[keys[i, s]]["status"] != "ok" for i, _, s in wanted if keys[i, s] in rows)
-    done = len(wanted) - sum(len(left) for _, left in todo)
+    done = len(wanted) - sum(len(left) for _, _, left in todo)
     if progress is not None:
         progress(done, failed, len(wanted))
-    own_cluster = None
-    own_client = client is None or isinstance(client, str)  # closed here; a caller's is left open
-    if client is None:
-        own_cluster = _local_cluster(workers or os.cpu_count() or 1)
-        client = Client(own_cluster)
-    elif isinstance(client, str):
-        try:
-            client = Client(client, timeout=CONNECT_SECONDS)
-        except OSError as exc:
-            raise ConnectionError(f"cannot reach the Dask scheduler at {client} within "
-                                  f"{CONNECT_SECONDS} s ({exc})") from None
     try:
+        if client is None:
+            cluster = stack.enter_context(_local_cluster(workers or os.cpu_count() or 1))
+            client = stack.enter_context(Client(cluster))
+        elif isinstance(client, str):  # closed here; a caller's client is left open
+            try:
+                client = stack.enter_context(Client(client, timeout=CONNECT_SECONDS))
+            except OSError as exc:
+                raise ConnectionError(f"cannot reach the Dask scheduler at {client} within "
+                                      f"{CONNECT_SECONDS} s ({exc})") from None
         size = chunk or auto_chunk(len(seeds), len(client.scheduler_info()["workers"]) or 1)
-        chunks = [(cell, left[i:i + size]) for cell, left in todo for i in range(0, len(left), size)]
-        futures = [client.submit(run_chunk, text, str(path), path.stem, overrides, c, ss, keep,
-                                 plugins, pure=False, retries=2) for c, ss in chunks]
+        chunks = [(i, cell, left[j:j + size]) for i, cell, left in todo for j in range(0, len(left), size)]
+        futures = [client.submit(run_chunk, text, str(path), path.stem, overrides, c, ss, keep, plugins,
+                                 cell_keys[i], pure=False, retries=2) for i, c, ss in chunks]
         with (out / ROWS).open("a", encoding="utf-8") as log:
             for future in as_completed(futures):
                 for row in future.result():
@@ -307,13 +418,10 @@ def run_batch(world: str | Path, seeds: list[int], grid: dict[str, list[Any]] | 
     finally:
         ordered = [rows[keys[i, s]] for i, _, s in wanted if keys[i, s] in rows]
         if ordered:
-            write_tables(ordered, out, csv)
-            summary = {"world": path.stem, "seeds": list(seeds), "grid": grid,
-                       "overrides": overrides, "rows": len(ordered),
-                       "cells": summarise_cells(ordered, grid)}
-            (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
-        if own_client:
-            client.close()
-        if own_cluster is not None:
-            own_cluster.close()
+            with interrupts.held():
+                write_tables(ordered, out, csv)
+                summary = {"world": path.stem, "seeds": list(seeds), "grid": grid,
+                           "overrides": overrides, "rows": len(ordered),
+                           "cells": summarise_cells(ordered, grid)}
+                (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
     return ordered

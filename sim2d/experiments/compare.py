@@ -24,20 +24,33 @@ CHUNK = 32
 gains little beyond it (benchmarks/small_teams.py)."""
 
 
+MAX_SEEDS = 1_000_000  # seeds one command runs
+
+
 def parse_seeds(text: str) -> list[int]:
-    """Seeds from "a:b" (a, a + 1, ..., b - 1) or a comma list "1,5,9"."""
+    """Seeds from "a:b" (a, a + 1, ..., b - 1) or a comma list "1,5,9": each 0 or more (a seed is a
+    SeedSequence entropy, as `[run] seed` is), at most MAX_SEEDS of them."""
     try:
         if ":" in text:
             start, _, stop = text.partition(":")
-            seeds = list(range(int(start), int(stop)))
+            first, last = int(start), int(stop)
         else:
-            seeds = [int(s) for s in text.split(",")]
+            listed = [int(s) for s in text.split(",")]
     except ValueError:
         raise WorldError("--seeds", "", f"expected a:b or a comma list of integers, got {text!r}"
                          ) from None
-    if not seeds:
+    if ":" in text:
+        if last - first > MAX_SEEDS:
+            raise WorldError("--seeds", "", f"{text} holds {last - first:,} seeds, more than "
+                             f"{MAX_SEEDS:,} in one command (split it into several batches)")
+        listed = list(range(first, last))
+    if not listed:
         raise WorldError("--seeds", "", f"no seeds in {text!r}")
-    return seeds
+    if min(listed) < 0:
+        raise WorldError("--seeds", "", f"seeds are 0 or more (as run.seed is), got {min(listed)}")
+    if len(listed) > MAX_SEEDS:
+        raise WorldError("--seeds", "", f"{len(listed):,} seeds, more than {MAX_SEEDS:,} in one command")
+    return listed
 
 
 def summarise(values: list[float | None]) -> dict[str, Any]:

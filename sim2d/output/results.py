@@ -66,10 +66,18 @@ def summary(result: RunResult) -> dict[str, Any]:
     }
 
 
-def _atomic_write(path: Path, write: Any) -> None:
+def atomic_write(path: Path, write: Any) -> None:
+    """`write(tmp)` to a temporary name beside `path`, then rename it to `path`: the file is whole or
+    absent. On any failure the temporary is removed, and an OSError names `path`."""
     tmp = path.with_name(path.name + ".tmp")
-    write(tmp)
-    os.replace(tmp, path)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException as exc:
+        tmp.unlink(missing_ok=True)
+        if isinstance(exc, OSError) and exc.filename is None:  # a write to an open file names none
+            raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from exc
+        raise
 
 
 def write_run(result: RunResult, out: str | Path) -> None:
@@ -82,9 +90,9 @@ def write_run(result: RunResult, out: str | Path) -> None:
         with tmp.open("wb") as fh:
             np.savez_compressed(fh, **arrays)
 
-    _atomic_write(out / "trajectory.npz", save_npz)
+    atomic_write(out / "trajectory.npz", save_npz)
     text = json.dumps(json_ready(summary(result)), indent=2, allow_nan=False)
-    _atomic_write(out / "summary.json", lambda tmp: tmp.write_text(text + "\n", encoding="utf-8"))
+    atomic_write(out / "summary.json", lambda tmp: tmp.write_text(text + "\n", encoding="utf-8"))
 
 
 def read_trajectory(run_dir: str | Path) -> Trajectory:

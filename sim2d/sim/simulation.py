@@ -595,6 +595,13 @@ class Simulation:
         self.done = all(lane.done for lane in self.lanes)
         return self.observation
 
+    def interrupt(self, exc: KeyboardInterrupt) -> None:
+        """End every world still running at its last whole period, as Ctrl-C does inside `step`."""
+        for lane in self.lanes:
+            if not lane.done:
+                lane.fault(exc)
+        self.done = True
+
     def run(self, progress: Callable[[int], None] | None = None) -> RunResult | list[RunResult]:
         """Reset, step to the end (or the first fault), and return the result."""
         self.reset()
