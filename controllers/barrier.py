@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+from typing import Annotated, Any, ClassVar
+
 import numpy as np
+from pydantic import Field
 
 from sim2d.controllers.lines import nearest_on_each_side
-from sim2d.controllers.weights import SCHEMES, mix
+from sim2d.controllers.weights import SCHEMES, Laziness, mix
+from sim2d.params import Finite, Parameters
 from sim2d.types import Command, Perception
 
 
@@ -31,10 +35,22 @@ def between_ends(q: np.ndarray, sent: np.ndarray, neighbours, low: float, high: 
     return q + gain * ((q_l + q_r) / 2 - q)
 
 
-def _check_gain(gain: float) -> float:
-    if not 0.0 < gain <= 1.0:
-        raise ValueError(f"gain must be in (0, 1], got {gain}")
-    return float(gain)
+BarrierGain = Annotated[Finite, Field(gt=0.0, le=1.0, description="g of the barrier rule, in (0, 1]: 0.5 "
+                                     "is order-preserving, 1 jumps to the midpoint (and swaps the order)")]
+
+
+class BarrierParams(Parameters):
+    """The `[controller]` keys of `barrier`."""
+
+    gain: BarrierGain = 0.5
+
+
+class CorridorParams(Parameters):
+    """The `[controller]` keys of `corridor`."""
+
+    gain: BarrierGain = 0.5
+    weights: str = Field("uniform", description="the weighting scheme of the along-corridor mean")
+    laziness: Laziness = 0.0
 
 
 class Barrier:
@@ -60,8 +76,10 @@ class Barrier:
     message = ("position",)
     lockstep = True  # row-local, no draws: run once over a batch's worlds (sim2d.sim.lockstep)
 
-    def __init__(self, gain: float = 0.5) -> None:
-        self.gain = _check_gain(gain)
+    Params: ClassVar[type[Parameters]] = BarrierParams
+
+    def __init__(self, **params: Any) -> None:
+        self.gain = BarrierParams.model_validate(params).gain
 
     def reset(self, n: int, rng: np.random.Generator) -> None:
         """No state."""
@@ -104,11 +122,14 @@ class CorridorSweep:
     message = ("position",)
     lockstep = True  # row-local, no draws: run once over a batch's worlds (sim2d.sim.lockstep)
 
-    def __init__(self, gain: float = 0.5, weights: str = "uniform", laziness: float = 0.0) -> None:
-        self.gain = _check_gain(gain)
-        self.scheme = SCHEMES.get(weights)(laziness=laziness)
+    Params: ClassVar[type[Parameters]] = CorridorParams
+
+    def __init__(self, **params: Any) -> None:
+        p = CorridorParams.model_validate(params)
+        self.gain = p.gain
+        self.scheme = SCHEMES.get(p.weights)(laziness=p.laziness)
         if self.scheme.needs_boundary:
-            raise ValueError(f"weights {weights!r} need a boundary; the corridor has none")
+            raise ValueError(f"weights {p.weights!r} need a boundary; the corridor has none")
         self.message = ("position", *self.scheme.message)
 
     def reset(self, n: int, rng: np.random.Generator) -> None:

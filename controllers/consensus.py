@@ -2,12 +2,24 @@
 
 from __future__ import annotations
 
-import numpy as np
+from typing import Any, ClassVar, Literal
 
-from sim2d.controllers.weights import SCHEMES, mix, square
+import numpy as np
+from pydantic import Field
+
+from sim2d.controllers.weights import SCHEMES, Laziness, mix, square
+from sim2d.params import Parameters
 from sim2d.types import Command, Perception
 
-RULES = ("jadbabaie", "vicsek")
+
+class ConsensusParams(Parameters):
+    """The `[controller]` keys of `consensus`."""
+
+    rule: Literal["jadbabaie", "vicsek"] = Field(
+        "jadbabaie", description="the linear average of the coordination variables, or Vicsek's vector "
+                                 "average")
+    weights: str = Field("uniform", description="the weighting scheme (`sim2d list schemes`)")
+    laziness: Laziness = 0.0
 
 
 class Consensus:
@@ -37,17 +49,16 @@ class Consensus:
     """
 
     lockstep = True  # row-local, no draws: run once over a batch's worlds (sim2d.sim.lockstep)
+    Params: ClassVar[type[Parameters]] = ConsensusParams
 
-    def __init__(self, rule: str = "jadbabaie", weights: str = "uniform",
-                 laziness: float = 0.0) -> None:
-        if rule not in RULES:
-            raise ValueError(f"rule must be one of {', '.join(RULES)}, got {rule!r}")
-        self.rule = rule
-        self.scheme = SCHEMES.get(weights)(laziness=laziness)
+    def __init__(self, **params: Any) -> None:
+        p = ConsensusParams.model_validate(params)
+        self.rule = p.rule
+        self.scheme = SCHEMES.get(p.weights)(laziness=p.laziness)
         if self.scheme.needs_boundary:
-            raise ValueError(f"weights {weights!r} need a boundary; consensus has none")
+            raise ValueError(f"weights {p.weights!r} need a boundary; consensus has none")
         self.message = ("coordination", *self.scheme.message)
-        self.circular = rule == "vicsek"
+        self.circular = p.rule == "vicsek"
         self.coordination: np.ndarray | None = None
         self._weights = None
 

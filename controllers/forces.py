@@ -6,14 +6,30 @@ docs/blanket.md, "Virtual-force deployment", states the law and what it was meas
 
 from __future__ import annotations
 
+from typing import Any, ClassVar, Literal
+
 import numpy as np
 import shapely
+from pydantic import Field
 
 from sim2d.controllers.lloyd import region_of, step_command
+from sim2d.params import Gain, Length, Parameters
 from sim2d.types import Command, Perception
 
-PUSHES = ("inverse", "linear")
 EPS = 1e-9  # m: robots on one spot push each other along no direction
+
+
+class ForcesParams(Parameters):
+    """The `[controller]` keys of `forces`."""
+
+    push: Literal["inverse", "linear"] = Field(
+        "inverse", description="pushes of w / distance (as the survey states them), or linear ones, "
+                               "continuous at the threshold")
+    spacing: Length | None = Field(None, description="d_th, m (none: sqrt(3) R_s, the lattice edge)")
+    attraction: Gain = Field(1.0, description="w_a of the neighbours' pull")
+    repulsion: Gain = Field(1.0, description="w_r of the neighbours' push")
+    wall: Gain = Field(1.0, description="w_w of the edges' and obstacles' push")
+    gain: Gain = Field(0.05, description="g, m per unit force: the step is g times the total force")
 
 
 class VirtualForces:
@@ -54,19 +70,12 @@ class VirtualForces:
     message = ("position",)
     lockstep = True  # row-local, no draws: run once over a batch's worlds (sim2d.sim.lockstep)
 
-    def __init__(self, push: str = "inverse", spacing: float | None = None, attraction: float = 1.0,
-                 repulsion: float = 1.0, wall: float = 1.0, gain: float = 0.05) -> None:
-        if push not in PUSHES:
-            raise ValueError(f"push must be one of {', '.join(PUSHES)}, got {push!r}")
-        self.push = push
-        for name, value in (("attraction", attraction), ("repulsion", repulsion), ("wall", wall),
-                            ("gain", gain)):
-            if not value >= 0.0:
-                raise ValueError(f"{name} must be >= 0, got {value}")
-        if spacing is not None and not spacing > 0.0:
-            raise ValueError(f"spacing must be positive, got {spacing}")
-        self.spacing, self.gain = spacing, float(gain)
-        self.attraction, self.repulsion, self.wall = float(attraction), float(repulsion), float(wall)
+    Params: ClassVar[type[Parameters]] = ForcesParams
+
+    def __init__(self, **params: Any) -> None:
+        p = ForcesParams.model_validate(params)
+        self.push, self.spacing, self.gain = p.push, p.spacing, p.gain
+        self.attraction, self.repulsion, self.wall = p.attraction, p.repulsion, p.wall
 
     def reset(self, n: int, rng: np.random.Generator) -> None:
         """No state."""

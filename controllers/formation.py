@@ -5,10 +5,20 @@ docs/blanket.md, "Formation building", states the law and what it was measured t
 
 from __future__ import annotations
 
+from typing import Any, ClassVar
+
 import numpy as np
+from pydantic import Field
 
 from sim2d import shapes
+from sim2d.params import Bool, Parameters
 from sim2d.types import Command, Perception
+
+
+class FormationParams(Parameters):
+    """The `[controller]` keys of `formation`."""
+
+    leader: Bool = Field(False, description="robot 0 leads (keeps its heading and centre), or leaderless")
 
 
 class FormationBuilding:
@@ -40,9 +50,10 @@ class FormationBuilding:
     """
 
     message = ("heading", "centre")
+    Params: ClassVar[type[Parameters]] = FormationParams
 
-    def __init__(self, leader: bool = False) -> None:
-        self.leader = bool(leader)
+    def __init__(self, **params: Any) -> None:
+        self.leader = FormationParams.model_validate(params).leader
 
     def reset(self, n: int, rng: np.random.Generator) -> None:
         """Forget the headings and centres; each robot's start from its first measurements."""

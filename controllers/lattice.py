@@ -6,17 +6,19 @@ the survey leaves open, and what it was measured to do.
 
 from __future__ import annotations
 
+from typing import Any, ClassVar, Literal
+
 import numpy as np
 import shapely
+from pydantic import Field
 from scipy.sparse import csr_array
 
 from sim2d import lattice
 from sim2d.controllers.lloyd import region_of, step_command
+from sim2d.params import Bool, Length, Parameters
 from sim2d.types import Command, Perception
 
 SQRT3 = np.sqrt(3.0)
-STAGE_B = ("as_written", "walk")
-MEANS = ("linear", "circular")
 TIE = 1e-6  # m: two robots this near in their distances to a vertex are equally near (their lattices differ)
 
 
@@ -24,6 +26,22 @@ def grid_distance(angle: np.ndarray, other: np.ndarray) -> np.ndarray:
     """How far apart two lattice angles are, given the lattice's 60 degree symmetry (rad)."""
     turn = 6.0 * (angle - other)
     return np.abs(turn - 2.0 * np.pi * np.rint(turn / (2.0 * np.pi))) / 6.0
+
+
+class LatticeParams(Parameters):
+    """The `[controller]` keys of `lattice`."""
+
+    hold: Bool = Field(False, description="Stage A: hold still until the lattice agrees (false: to the "
+                       "nearest vertex every period, as the survey states it)")
+    stage_b: Literal["as_written", "walk"] = Field(
+        "as_written", description="the survey's random move, or the walk: of the robots on one vertex one "
+                                  "stays, the others step off")
+    mean: Literal["linear", "circular"] = Field(
+        "linear", description="theta averaged plainly (as the survey prints the rule), or as 6 theta on "
+                              "the circle")
+    agreement: Length = Field(1e-2, description="theta (rad) and q (m) within this of every neighbour's "
+                              "count as agreed")
+    arrival: Length = Field(0.05, description="how near a vertex counts as at it, m")
 
 
 class TriangularLattice:
@@ -81,19 +99,12 @@ class TriangularLattice:
     """
 
     message = ("position", "lattice")
+    Params: ClassVar[type[Parameters]] = LatticeParams
 
-    def __init__(self, hold: bool = False, stage_b: str = "as_written", mean: str = "linear",
-                 agreement: float = 1e-2, arrival: float = 0.05) -> None:
-        if stage_b not in STAGE_B:
-            raise ValueError(f"stage_b must be one of {', '.join(STAGE_B)}, got {stage_b!r}")
-        if mean not in MEANS:
-            raise ValueError(f"mean must be one of {', '.join(MEANS)}, got {mean!r}")
-        self.hold, self.stage_b, self.mean = bool(hold), stage_b, mean
-        if not agreement > 0.0:
-            raise ValueError(f"agreement must be positive, got {agreement}")
-        if not arrival > 0.0:
-            raise ValueError(f"arrival must be positive, got {arrival}")
-        self.agreement, self.arrival = float(agreement), float(arrival)
+    def __init__(self, **params: Any) -> None:
+        p = LatticeParams.model_validate(params)
+        self.hold, self.stage_b, self.mean = p.hold, p.stage_b, p.mean
+        self.agreement, self.arrival = p.agreement, p.arrival
 
     def reset(self, n: int, rng: np.random.Generator) -> None:
         """Forget the lattices; each robot's starts from its first measured heading and position."""

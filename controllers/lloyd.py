@@ -5,14 +5,35 @@ docs/blanket.md, "Voronoi (Lloyd) coverage", states the law and what it was meas
 
 from __future__ import annotations
 
+from typing import Any, ClassVar, Literal
+
 import numpy as np
 import shapely
+from pydantic import Field, model_validator
 
 from sim2d.density import Density, mass_centroid
+from sim2d.params import Finite, Length, Parameters
 from sim2d.types import Command, Perception
 
 COINCIDENT = 1e-12  # m: a neighbour this close to the robot bounds no cell side
-CELLS = ("voronoi", "limited", "heard")
+
+
+class LloydParams(Parameters):
+    """The `[controller]` keys of `lloyd`."""
+
+    gain: Finite = Field(1.0, gt=0.0, le=1.0, description="g in (0, 1]: each period the robot moves g of "
+                         "the way to its cell's centroid (1: Lloyd's iteration)")
+    cells: Literal["voronoi", "limited", "heard"] = Field(
+        "voronoi", description="the Voronoi cell (each robot hears its Voronoi neighbours), the r-limited "
+                               "cell, or the cell cut by the robots within R_c only")
+    cell_range: Length | None = Field(None, description="r of the limited cells, m, at most R_c "
+                                      "(none: R_c); only with cells = \"limited\"")
+
+    @model_validator(mode="after")
+    def _range_for_limited(self) -> LloydParams:
+        if self.cell_range is not None and self.cells != "limited":
+            raise ValueError(f"cell_range is the r of cells = \"limited\" (cells is {self.cells!r})")
+        return self
 
 
 def region_of(params) -> shapely.Polygon:
@@ -81,19 +102,13 @@ class Lloyd:
 
     message = ("position",)
     lockstep = True  # row-local, no draws: run once over a batch's worlds (sim2d.sim.lockstep)
+    Params: ClassVar[type[Parameters]] = LloydParams
 
-    def __init__(self, gain: float = 1.0, cells: str = "voronoi", cell_range: float | None = None) -> None:
-        if not 0.0 < gain <= 1.0:
-            raise ValueError(f"gain must be in (0, 1], got {gain}")
-        if cells not in CELLS:
-            raise ValueError(f"cells must be one of {', '.join(CELLS)}, got {cells!r}")
-        if cell_range is not None and cells != "limited":
-            raise ValueError(f"cell_range is the r of cells = \"limited\" (cells is {cells!r})")
-        if cell_range is not None and not cell_range > 0.0:
-            raise ValueError(f"cell_range must be positive, got {cell_range}")
-        self.gain, self.cells, self.cell_range = float(gain), cells, cell_range
+    def __init__(self, **params: Any) -> None:
+        p = LloydParams.model_validate(params)
+        self.gain, self.cells, self.cell_range = p.gain, p.cells, p.cell_range
         # the links a robot hears on: the radio's (R_c), or also its Voronoi neighbours' (the paper's)
-        self.neighbourhood = "voronoi" if cells == "voronoi" else "radio"
+        self.neighbourhood = "voronoi" if p.cells == "voronoi" else "radio"
 
     def reset(self, n: int, rng: np.random.Generator) -> None:
         """No state."""

@@ -8,15 +8,27 @@ exactly 11 levels comes out as 10.999999999999998 and floors to 10).
 
 from __future__ import annotations
 
+from typing import Any, ClassVar, Literal
+
 import numpy as np
+from pydantic import Field
 from scipy.sparse import csr_array
 
+from sim2d.params import Parameters
 from sim2d.types import Command, Perception
 
-RULES = ("floor", "biased")
-BIASES = ("floor", "ceil")
-MEANS = ("raw", "vector")
 SNAP = 1e-9
+
+
+class QuantizedParams(Parameters):
+    """The `[controller]` keys of `quantized`."""
+
+    rule: Literal["floor", "biased"] = Field("floor", description="Savkin's floor rule, or the report's "
+                                             "biased strategy")
+    bias: Literal["floor", "ceil"] = Field("floor", description="the neighbour-biased rounding of the "
+                                           "biased rule")
+    mean: Literal["raw", "vector"] = Field("raw", description="average the level numbers, or the levels' "
+                                           "unit vectors")
 
 
 def _edges(adjacency) -> tuple[np.ndarray, np.ndarray, csr_array]:
@@ -118,12 +130,11 @@ class QuantizedHeading:
     message = ("level",)
     lockstep = True  # row-local, no draws: run once over a batch's worlds (sim2d.sim.lockstep)
 
-    def __init__(self, rule: str = "floor", bias: str = "floor", mean: str = "raw") -> None:
-        for name, value, allowed in (("rule", rule, RULES), ("bias", bias, BIASES),
-                                     ("mean", mean, MEANS)):
-            if value not in allowed:
-                raise ValueError(f"{name} must be one of {', '.join(allowed)}, got {value!r}")
-        self.rule, self.bias, self.mean = rule, bias, mean
+    Params: ClassVar[type[Parameters]] = QuantizedParams
+
+    def __init__(self, **params: Any) -> None:
+        p = QuantizedParams.model_validate(params)
+        self.rule, self.bias, self.mean = p.rule, p.bias, p.mean
         self.levels: np.ndarray | None = None
         self.coordination: np.ndarray | None = None
 

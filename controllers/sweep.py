@@ -5,15 +5,28 @@ docs/algorithms.md, "Sweep", states the law with its corrections.
 
 from __future__ import annotations
 
+from typing import Any, ClassVar, Literal
+
 import numpy as np
+from pydantic import Field
 
 from sim2d.controllers.lines import nearest_on_each_side, spacing_target
-from sim2d.controllers.weights import SCHEMES, VirtualMember, mix
+from sim2d.controllers.weights import SCHEMES, Laziness, VirtualMember, mix
+from sim2d.params import Parameters
 from sim2d.types import Command, Perception
 
-BOUNDARY_RULES = ("corrected", "as_written")
 PARALLEL = 1e-6  # |t . e_T| below this: the boundary runs along the line, take b = f
 STILL = 1e-12  # speeds below this count as v = 0: the heading stays Theta
+
+
+class SweepParams(Parameters):
+    """The `[controller]` keys of `sweep`."""
+
+    weights: str = Field("uniform", description="the weighting scheme (`sim2d list schemes`)")
+    laziness: Laziness = 0.0
+    boundary_rule: Literal["corrected", "as_written"] = Field(
+        "corrected", description="the boundary as an end neighbour: the corrected rule, or the report's "
+                                 "printed one (swapped; it crosses the boundary)")
 
 
 class Sweep:
@@ -65,14 +78,13 @@ class Sweep:
     message = ("coordination", "position")
     lockstep = True  # row-local, no draws: run once over a batch's worlds (sim2d.sim.lockstep)
 
-    def __init__(self, weights: str = "uniform", laziness: float = 0.0,
-                 boundary_rule: str = "corrected") -> None:
-        if boundary_rule not in BOUNDARY_RULES:
-            raise ValueError(f"boundary_rule must be one of {', '.join(BOUNDARY_RULES)}, "
-                             f"got {boundary_rule!r}")
-        self.scheme = SCHEMES.get(weights)(laziness=laziness)
+    Params: ClassVar[type[Parameters]] = SweepParams
+
+    def __init__(self, **params: Any) -> None:
+        p = SweepParams.model_validate(params)
+        self.scheme = SCHEMES.get(p.weights)(laziness=p.laziness)
         self.message = ("coordination", "position", *self.scheme.message)
-        self.boundary_rule = boundary_rule
+        self.boundary_rule = p.boundary_rule
         self.coordination: np.ndarray | None = None
 
     def reset(self, n: int, rng: np.random.Generator) -> None:

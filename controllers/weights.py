@@ -10,14 +10,19 @@ empty and the first n columns are the weight matrix W of the report.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Annotated
 
 import numpy as np
+from pydantic import Field
 from scipy import sparse
 from scipy.sparse import csr_array
 
+from sim2d.params import Finite
 from sim2d.types import Registry
 
 SCHEMES: Registry[type] = Registry("weighting scheme")
+Laziness = Annotated[Finite, Field(ge=0.0, lt=1.0, description="alpha of every scheme: W' = (1 - alpha) W "
+                                   "+ alpha I (0: the scheme as written)")]
 
 
 def lazy(weights: csr_array, laziness: float) -> csr_array:

@@ -1,6 +1,6 @@
-"""The Lloyd law's three kinds of cell measured on blanket_lloyd (docs/blanket.md, "Which cost each
-kind of cell decreases"): per kind, over seeds 0-99, the runs in which H (and H_{r/2}, r = R_c)
-rose in some period, the largest rise, the periods to a centroidal configuration and the final H.
+"""The Lloyd law's three kinds of cell measured on blanket_lloyd: per kind, over seeds 0-99, the runs
+in which H (and H_{r/2}, r = R_c) rose in some period, the largest rise, the periods to a
+centroidal configuration and the final H (docs/blanket.md, "Which cost each cell decreases").
 
     .venv/bin/python docs/lloyd_cells.py [SEEDS]   # 100 by default; both cores
 """

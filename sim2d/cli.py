@@ -57,6 +57,17 @@ def _positive(kind: type, zero: bool = False):
     return parse
 
 
+MAX_PIXELS = 8192  # on each side of a video frame or a figure (one frame of 8192 x 8192 is 200 MB)
+
+
+def _pixels(text: str) -> int:
+    """An argparse type: a picture's side, a positive int of at most MAX_PIXELS."""
+    value = _positive(int)(text)
+    if value > MAX_PIXELS:
+        raise argparse.ArgumentTypeError(f"expected at most {MAX_PIXELS} pixels, got {value}")
+    return value
+
+
 def out_folder(path: str | Path, flag: str = "--out") -> Path:
     """A folder that results can be written into, created now; else an ArgumentError naming it."""
     path = Path(path)
@@ -404,8 +415,8 @@ def parser() -> argparse.ArgumentParser:
         plugin_arg(sp)
 
     def video_args(sp: argparse.ArgumentParser) -> None:
-        sp.add_argument("--width", type=_positive(int), default=1280, help="video width, pixels")
-        sp.add_argument("--height", type=_positive(int), default=720, help="video height, pixels")
+        sp.add_argument("--width", type=_pixels, default=1280, help="video width, pixels")
+        sp.add_argument("--height", type=_pixels, default=720, help="video height, pixels")
         sp.add_argument("--fps", type=_positive(float), default=20.0, help="video frames per second")
         sp.add_argument("--frame-period", type=_positive(float), help="simulated seconds per frame")
         sp.add_argument("--trail", type=_positive(int, zero=True), default=40,
@@ -437,8 +448,8 @@ def parser() -> argparse.ArgumentParser:
     fig.add_argument("run", metavar="RUN_DIR", help="a run directory, or a batch directory")
     fig.add_argument("--out", help="folder (default RUN_DIR/figures)")
     fig.add_argument("--format", default="png", choices=["png", "svg", "pdf"])
-    fig.add_argument("--width", type=_positive(int), default=900, help="pixels")
-    fig.add_argument("--height", type=_positive(int), default=700, help="pixels")
+    fig.add_argument("--width", type=_pixels, default=900, help="pixels")
+    fig.add_argument("--height", type=_pixels, default=700, help="pixels")
     fig.set_defaults(func=cmd_figures)
 
     check = sub.add_parser("check", help="validate a world without running it")

@@ -10,10 +10,10 @@ from pathlib import Path
 
 import numpy as np
 
+from sim2d.params import Finite, Parameters
 from sim2d.robots import IdealUnicycle
 from sim2d.tasks import Blanket, Consensus
 from sim2d.types import Command, Perception
-from sim2d.world.schema import Section
 
 
 class Straight:
@@ -141,11 +141,11 @@ class SlowStart(Straight):
         time.sleep(self.seconds)
 
 
-class SlowParams(Section):
+class SlowParams(Parameters):
     """The file to mark and how long the measures then take."""
 
     marker: str
-    seconds: float
+    seconds: Finite
 
 
 class SlowMeasures(Consensus):

@@ -51,6 +51,9 @@ CASES = [  # (arguments, what the one line says)
     (["render", "RUN", "--out", "x.mp4", "--frame-period", "-1"], "expected a positive float, got -1"),
     (["render", "RUN", "--out", "x.mp4", "--width", "301", "--height", "201"],
      "an MP4 needs an even width and height, got 301 x 201"),
+    (["render", "RUN", "--out", "x.mp4", "--width", "100000", "--height", "100000"],
+     "argument --width: expected at most 8192 pixels, got 100000"),
+    (["figures", "RUN", "--height", "9000"], "argument --height: expected at most 8192 pixels, got 9000"),
     (["run", "sweep_line", "--out", "FILE"], "exists and is not a folder"),
     (["batch", "sweep_line", "--out", "FILE", "--seeds", "0:2"], "exists and is not a folder"),
     (["batch", "sweep_line", "--out", "b", "--chunk", "0"], "argument --chunk: expected a positive int, got 0"),
@@ -64,6 +67,27 @@ CASES = [  # (arguments, what the one line says)
     (["batch", "sweep_line", "--out", "b", "--seeds", "0:2", "--grid", "robots.speed=fast,0.1"],
      "--grid robots.speed=fast: robots.speed: Input should be a valid number"),
     (["compare", "sweep_line", "--seeds=-1:3"], "--seeds: seeds are 0 or more"),
+    # every law's and task's own parameters, as strictly as the world schema
+    (["check", "blanket_lloyd", "--set", 'task.density=[{at = [1, 1], sigma = "1", weight = 1}]'],
+     "task.density[0].sigma: Input should be a valid number (got '1')"),
+    (["check", "blanket_lloyd", "--set", "task.density=[{at = [1, 1], sigma = 1e300, weight = 1}]"],
+     "task.density[0].sigma: Input should be less than or equal to 1000000000"),
+    (["check", "blanket_lloyd", "--set", "task.coverage_tolerance=true"],
+     "task.coverage_tolerance: Input should be a valid number (got True)"),
+    (["check", "formation_wedge", "--set", "task.spacing=inf"], "task.spacing: Input should be a finite number"),
+    (["check", "formation_wedge", "--set", 'controller.leader="false"'],
+     "controller.leader: Input should be a valid boolean (got 'false')"),
+    (["check", "blanket_lattice_square", "--set", 'controller.hold="no"'],
+     "controller.hold: Input should be a valid boolean (got 'no')"),
+    (["check", "blanket_vff", "--set", "controller.attraction=1e300"],
+     "controller.attraction: Input should be less than or equal to 1000000"),
+    (["check", "blanket_lloyd", "--set", "controller.cells=limited", "--set", "controller.cell_range=inf"],
+     "controller.cell_range: Input should be a finite number"),
+    (["check", "barrier_landmarks", "--set", 'controller.gain="0.5"'],
+     "controller.gain: Input should be a valid number (got '0.5')"),
+    (["check", "blanket_lattice_square", "--set", "controller.hold=1", "--set", "controller.arrival=-1"],
+     "controller.hold: Input should be a valid boolean (got 1) (and 1 more: controller.arrival: Input "
+     "should be greater than 0"),
     (["compare", "sweep_line", "--seeds", "5,-2"], "--seeds: seeds are 0 or more"),
 ]
 
@@ -193,6 +217,23 @@ def _catches(pid: int, sig: int) -> bool:
     status = Path(f"/proc/{pid}/status").read_text()
     caught = int(next(line for line in status.splitlines() if line.startswith("SigCgt:")).split()[1], 16)
     return bool(caught >> (sig - 1) & 1)
+
+
+def test_a_file_that_cannot_be_written_is_named_and_leaves_no_temporary(tmp_path):
+    """A write that fails part-way (here a file-size limit, as a full disk fails it): one line naming the
+    file, exit 1, and no temporary left behind."""
+    import resource
+
+    out = tmp_path / "run"
+
+    def small_files() -> None:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (20_000, 20_000))
+
+    run = subprocess.run([SIM2D, "run", "consensus_random_66", "--quiet", "--no-plot", "--out", str(out)],
+                         capture_output=True, text=True, preexec_fn=small_files, timeout=120)
+    assert run.returncode == 1
+    assert run.stderr.strip() == f"sim2d: {out / 'trajectory.npz'}: File too large", run.stderr
+    assert os.listdir(out) == []
 
 
 def test_a_signal_before_anything_ran_is_one_line():

@@ -239,8 +239,8 @@ def test_the_lattice_law_needs_a_region_and_r_s():
     c.reset(p.n, np.random.default_rng(0))
     with pytest.raises(ValueError, match="needs a blanket task's"):
         c.step(Perception(**{**p.__dict__, "task": TaskInfo(kind="blanket")}))
-    with pytest.raises(ValueError, match="stage_b must be one of as_written, walk"):
+    with pytest.raises(ValueError, match=r"stage_b\n  Input should be 'as_written' or 'walk'"):
         TriangularLattice(stage_b="teleport")
-    with pytest.raises(ValueError, match="mean must be one of linear, circular"):
+    with pytest.raises(ValueError, match=r"mean\n  Input should be 'linear' or 'circular'"):
         TriangularLattice(mean="median")
 

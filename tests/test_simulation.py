@@ -8,12 +8,12 @@ from pydantic import Field
 
 from sim2d import Simulation, SimulationError, list_worlds, load_world, simulate
 from sim2d.controllers import CONTROLLERS
+from sim2d.params import Parameters, PositiveFinite
 from sim2d.sim.simulation import run_rngs
 from sim2d.tasks import TASKS
 from sim2d.tasks.formation import FormationTask
 from sim2d.types import Command
 from sim2d.world.loading import WorldError
-from sim2d.world.schema import PositiveFinite, Section
 from tests.conftest import make_world, shipped_doc
 
 PHYSICAL_PERIODS = 60  # physical runs of the long worlds are cut to this many periods
@@ -188,7 +188,7 @@ def test_result_before_reset_says_what_to_do(small_doc):
 
 # ---- a task added by one class and one registration, here in the test module -----------------
 
-class RendezvousParams(Section):
+class RendezvousParams(Parameters):
     """The toy task's own [task] key."""
 
     gather: PositiveFinite = Field(description="m, the distance from the centre counted as gathered")

@@ -12,11 +12,12 @@ from typing import Any, ClassVar
 import numpy as np
 from pydantic import ValidationError
 
+from sim2d.params import Parameters, describe_error
 from sim2d.types import TaskInfo, Trajectory
-from sim2d.world.schema import Section, World, describe_error
+from sim2d.world.schema import World, WorldCheckError
 
 
-class NoParams(Section):
+class NoParams(Parameters):
     """A task without parameters of its own: any extra `[task]` key is an error."""
 
 
@@ -45,7 +46,7 @@ class TaskBase:
     `targets` and `metrics` where they have something to say.
     """
 
-    Params: ClassVar[type[Section]] = NoParams
+    Params: ClassVar[type[Parameters]] = NoParams
     headline: ClassVar[tuple[str, ...]] = ()
     converged: ClassVar[str] = ""
 
@@ -54,7 +55,7 @@ class TaskBase:
         try:
             self.settings = self.Params.model_validate(world.task.params)
         except ValidationError as err:
-            raise describe_error(err, "task") from None
+            raise WorldCheckError(*describe_error(err, "task")) from None
         self.check()
         self.info = task_info(world, self.settings.model_dump())
 

@@ -30,20 +30,21 @@ from sim2d.measure.blanket import (
     six_connected,
 )
 from sim2d.measure.series import settles_below
+from sim2d.params import MAX_GAIN, Finite, Length, Parameters, Point
 from sim2d.tasks.formation import FormationTask, smoothness
 from sim2d.types import Trajectory
-from sim2d.world.schema import Point, Section, WorldCheckError, valid_polygon
+from sim2d.world.schema import WorldCheckError, valid_polygon
 
 
-class Bump(Section):
+class Bump(Parameters):
     """One Gaussian bump of the density: weight w exp(-|q - at|^2 / (2 sigma^2)) on top of 1."""
 
     at: Point = Field(description="the bump's centre [x, y], m")
-    sigma: float = Field(gt=0, allow_inf_nan=False, description="its width, m")
-    weight: float = Field(gt=0, allow_inf_nan=False, description="its height over the uniform density 1")
+    sigma: Length = Field(description="its width, m")
+    weight: Finite = Field(gt=0, le=MAX_GAIN, description="its height over the uniform density 1")
 
 
-class BlanketParams(Section):
+class BlanketParams(Parameters):
     """The blanket task's own `[task]` keys, told to every robot."""
 
     region: list[Point] = Field(min_length=3, description="the region to cover, a polygon [[x, y], ...], m")
@@ -53,7 +54,7 @@ class BlanketParams(Section):
     target: Literal["centroid", "lattice"] = Field(
         "centroid", description="each robot's target: its Voronoi cell's centroid, or its nearest vertex "
                                 "of the triangular lattice (edge sqrt(3) R_s) that fits the team")
-    coverage_tolerance: float = Field(1e-3, gt=0, lt=1, description="the region counts as covered when "
+    coverage_tolerance: Finite = Field(1e-3, gt=0, lt=1, description="the region counts as covered when "
                                       "at most this share of it is outside every sensing disc")
 
     @field_validator("region")

@@ -10,11 +10,12 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field
 
+from sim2d.params import Finite, Parameters
 from sim2d.tasks.formation import FormationTask, check_sweep_speed
-from sim2d.world.schema import Finite, Section, WorldCheckError
+from sim2d.world.schema import WorldCheckError
 
 
-class CorridorParams(Section):
+class CorridorParams(Parameters):
     """The corridor sweep's own `[task]` key, told to every robot."""
 
     sweep_speed: Finite = Field(description="v_0, m/s: the speed along the corridor")

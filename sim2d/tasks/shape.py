@@ -15,16 +15,16 @@ import numpy as np
 from pydantic import Field
 
 from sim2d import shapes
+from sim2d.params import Length, Parameters
 from sim2d.tasks.formation import FormationTask, smoothness
 from sim2d.types import Trajectory, wrap
-from sim2d.world.schema import Section
 
 
-class ShapeParams(Section):
+class ShapeParams(Parameters):
     """The formation task's own `[task]` keys, told to every robot."""
 
     shape: Literal["line", "wedge", "square"] = Field(description="the formation's shape")
-    spacing: float = Field(gt=0, description="distance between neighbouring slots, m")
+    spacing: Length = Field(description="distance between neighbouring slots, m")
 
 
 class ShapeTask(FormationTask):

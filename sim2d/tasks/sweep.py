@@ -16,15 +16,16 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
+from sim2d.params import Finite, Length, Parameters
 from sim2d.tasks.formation import FormationTask, check_sweep_speed, smoothness
 from sim2d.types import Trajectory, wrap
 from sim2d.world.geometry import WALL_RADIUS, Polyline
-from sim2d.world.schema import Finite, Length, Section, WorldCheckError
+from sim2d.world.schema import WorldCheckError
 
 CONTACT_GAP = 0.01  # m: a robot's surface this close to a solid boundary counts as pressed on it
 
 
-class SweepParams(Section):
+class SweepParams(Parameters):
     """The sweep's own `[task]` keys, told to every robot."""
 
     spacing: Length = Field(description="d, m: the spacing of the line (below min(R_c, R_b))")

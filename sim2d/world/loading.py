@@ -15,11 +15,12 @@ from typing import Any
 
 from pydantic import ValidationError
 
+from sim2d.params import describe_error
 from sim2d.plugins import PluginError, load_plugins, resolve
 from sim2d.types import Controller, RobotModel, Task
 from sim2d.world.placement import check_placement
 from sim2d.world.resources import check_resources, check_step_travel
-from sim2d.world.schema import World, WorldCheckError, check_world, describe_error
+from sim2d.world.schema import World, WorldCheckError, check_world
 
 
 class WorldError(ValueError):
@@ -171,6 +172,13 @@ def _check_classes(world: World, source: str) -> None:
                              f"(accepts: {', '.join(accepted) or 'none'})")
     try:
         cls(**world.controller.params)
+    except ValidationError as err:  # a law that validates its parameters as a Parameters table
+        path, message = describe_error(err, "controller")
+        if message.startswith("unknown key"):
+            accepts = ", ".join(cls.Params.model_fields) if hasattr(cls, "Params") else "none"
+            message = message.replace("unknown key", f"unknown parameter of {world.controller.name!r} "
+                                                     f"(accepts: {accepts})", 1)
+        raise WorldError(source, path, message) from None
     except (TypeError, ValueError, KeyError) as exc:
         raise WorldError(source, "controller", str(exc.args[0] if exc.args else exc)) from None
 
@@ -199,8 +207,7 @@ def validate_world(doc: dict[str, Any], source: str, name: str = "world",
     try:
         world = World.model_validate({**doc, "name": name, "source": source, "plugins": loaded})
     except ValidationError as err:
-        exc = describe_error(err)
-        raise WorldError(source, exc.path, exc.message) from None
+        raise WorldError(source, *describe_error(err)) from None
     try:
         check_world(world)
         check_placement(world)

@@ -17,6 +17,7 @@ from pydantic import BaseModel
 from pydantic.fields import FieldInfo
 from pydantic_core import PydanticUndefined
 
+from sim2d.params import Parameters
 from sim2d.world.loading import registries
 from sim2d.world.schema import Section, World
 
@@ -75,8 +76,8 @@ def _default(field: FieldInfo) -> str:
     return f"`{value!r}`" if value not in ([], None) else ("none" if value is None else "`[]`")
 
 
-def section_table(model: type[Section]) -> str:
-    """The Markdown table of one section's keys."""
+def section_table(model: type[Parameters]) -> str:
+    """The Markdown table of one section's (or parameter table's) keys."""
     rows = ["| key | type | default | meaning | constraints |", "|---|---|---|---|---|"]
     for name, field in model.model_fields.items():
         meaning = (field.description or "").replace("|", "/")
@@ -111,12 +112,12 @@ def reference() -> str:
         table = f"[[{name}]]" if field is not None and get_origin(field.annotation) is list else f"[{name}]"
         doc = inspect.getdoc(model) or ""
         parts += [f"### `{table}`", doc.split("\n\n")[0], section_table(model)]
-    parts.append("## Controller parameters\n\nThe keys of `[controller]` beside `name`, by controller.")
+    parts.append("## Controller parameters\n\nThe keys of `[controller]` beside `name`, by controller. "
+                 "Each law validates them as strictly as the sections above (its `Params`).")
     for name in CONTROLLERS.names():
-        sig = inspect.signature(CONTROLLERS.get(name).__init__)
-        params = [f"`{p.name} = {p.default!r}`" if p.default is not p.empty else f"`{p.name}` (required)"
-                  for p in sig.parameters.values() if p.name != "self" and p.kind is p.POSITIONAL_OR_KEYWORD]
-        parts.append(f"- `{name}`: {', '.join(params) or 'none'}")
+        params = CONTROLLERS.get(name).Params
+        parts.append(f"### `name = \"{name}\"`\n\n" + (section_table(params) if params.model_fields
+                                                       else "No parameters of its own."))
     parts.append("## Task parameters\n\nThe keys of `[task]` beside the common ones, by `kind`.")
     for name in TASKS.names():
         params = TASKS.get(name).Params

@@ -18,46 +18,35 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 import shapely
-from pydantic import (
-    BaseModel,
-    BeforeValidator,
-    ConfigDict,
-    Field,
-    Strict,
-    StrictBool,
-    StrictInt,
-    ValidationError,
-    field_validator,
-    model_validator,
-)
+from pydantic import BeforeValidator, ConfigDict, Field, field_validator, model_validator
 
+from sim2d.params import (
+    MAX_COORDINATE,
+    Bool,
+    Coordinate,
+    Finite,
+    Int,
+    Length,
+    NonNegativeFinite,
+    Parameters,
+    Point,
+    PositiveFinite,
+    Range,
+)
 from sim2d.types import RobotSpec
 from sim2d.world.angles import parse_angle
 
-# Strict types: a boolean or a string is never taken for a number, nor a string for a boolean.
-Finite = Annotated[float, Strict(), Field(allow_inf_nan=False)]
-Int = StrictInt
-Bool = StrictBool
 MAX_ANGLE = 1e6  # rad: an angle is finite and no larger than this
 Angle = Annotated[float, BeforeValidator(parse_angle),
                   Field(ge=-MAX_ANGLE, le=MAX_ANGLE, allow_inf_nan=False)]
 MIN_LENGTH = 1e-6  # m: boundary segments, the corridor axis and the barrier's span are at least this long
-MAX_COORDINATE = 1e9  # m: beyond this, squared distances in the neighbour search lose all precision
-Coordinate = Annotated[Finite, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
-Point = tuple[Coordinate, Coordinate]
-PositiveFinite = Annotated[Finite, Field(gt=0)]
-NonNegativeFinite = Annotated[Finite, Field(ge=0)]
-Length = Annotated[Finite, Field(gt=0, le=MAX_COORDINATE)]  # m
-Range = Annotated[Finite, Field(ge=0, le=MAX_COORDINATE)]  # m
 MAX_PERIODS = 1e12  # control periods of one run
 MAX_DIAGNOSED_ROBOTS = 500  # dense weight-matrix products beyond this team size are refused
 _SPEC = RobotSpec()  # the physical defaults live in one place
 
 
-class Section(BaseModel):
+class Section(Parameters):
     """A world-file table: frozen, unknown keys forbidden."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
 
 class WorldCheckError(ValueError):
@@ -67,39 +56,6 @@ class WorldCheckError(ValueError):
         super().__init__(message)
         self.path = path
         self.message = message
-
-
-def key_path(loc: tuple[Any, ...]) -> str:
-    """A pydantic error location as a world-file key path, e.g. `robots.deploy.region[2]`."""
-    path = ""
-    for part in loc:
-        if isinstance(part, int):
-            path += f"[{part}]"
-        else:
-            path += f".{part}" if path else str(part)
-    return path
-
-
-def describe_error(err: ValidationError, prefix: str = "") -> WorldCheckError:
-    """The first error of a validation as (key path, message), the path under `prefix`."""
-    errors = err.errors(include_url=False)
-    e = errors[0]
-    # tuple/union branches add type names to the location; drop them
-    loc = tuple(p for p in e["loc"] if isinstance(p, int) or (not p[:1].isupper()
-                and p not in ("function-after", "function-before", "tuple", "list", "none")))
-    if e["type"] == "extra_forbidden":
-        msg = "unknown key"
-    elif e["type"] == "missing":
-        msg = "missing required key"
-    else:
-        got = repr(e.get("input"))
-        msg = e["msg"].removeprefix("Value error, ")
-        if e["type"] != "value_error" and len(got) <= 60:
-            msg += f" (got {got})"
-    more = len(errors) - 1
-    if more:
-        msg += f" (+{more} more error{'s' if more > 1 else ''})"
-    return WorldCheckError(key_path(((prefix,) if prefix else ()) + loc), msg)
 
 
 def apart(a: Point, b: Point) -> bool:
@@ -432,10 +388,10 @@ class World(Section):
     description: str = Field("", description="what the world shows")
     run: RunSettings
     arena: Arena | None = None
-    boundary: list[Boundary] = []
+    boundary: list[Boundary] = Field(default_factory=list)
     corridor: Corridor | None = None
-    landmark: list[Landmark] = []
-    obstacle: list[Obstacle] = []
+    landmark: list[Landmark] = Field(default_factory=list)
+    obstacle: list[Obstacle] = Field(default_factory=list)
     robots: Robots
     network: Network = Network()
     controller: ControllerSpec
@@ -443,7 +399,7 @@ class World(Section):
     diagnostics: Diagnostics = Diagnostics()
     noise: Noise = Noise()
     safety: Safety | None = None
-    event: list[Event] = []
+    event: list[Event] = Field(default_factory=list)
 
     def with_seed(self, seed: int) -> World:
         """This world with `[run] seed` set to `seed` (a copy)."""
