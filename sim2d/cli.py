@@ -24,7 +24,7 @@ from sim2d.experiments.compare import CHUNK, compare, parse_seeds, table
 from sim2d.output.plots import plot_trajectories, write_batch_figures, write_figures
 from sim2d.output.render import FORMATS, RenderError, RenderOptions, check_size, render_video, video_times
 from sim2d.output.replay import REPLAY, write_replay
-from sim2d.output.results import read_trajectory, read_world, write_run
+from sim2d.output.results import RunFolderError, read_trajectory, read_world, write_run
 from sim2d.progress import Progress
 from sim2d.sim.simulation import Simulation
 from sim2d.world.loading import WorldError, build_task, list_worlds, load_world
@@ -97,7 +97,7 @@ def _read_run(path: str | Path):
     folder = run_folder(path)
     try:
         return read_world(folder), read_trajectory(folder)
-    except WorldError:
+    except (WorldError, RunFolderError):
         raise
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise ArgumentError(f"{folder}: cannot read the run folder: {type(exc).__name__}: {exc}") from None
@@ -504,7 +504,7 @@ def main(argv: list[str] | None = None) -> int:
     interrupts.install()
     try:
         return args.func(args)
-    except (WorldError, ArgumentError, BatchFolderError) as exc:
+    except (WorldError, ArgumentError, BatchFolderError, RunFolderError) as exc:
         print(f"sim2d: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:

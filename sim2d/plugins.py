@@ -56,6 +56,10 @@ def load_plugin(path: str | Path) -> ModuleType:
         sys.modules[name] = module
         try:
             spec.loader.exec_module(module)
+        except SystemExit as exc:  # a plugin must not end the process that loads it
+            del sys.modules[name]
+            raise PluginError(f"{path}: loading the plugin failed: it called sys.exit({exc.code!r}) "
+                              "at import") from None
         except Exception as exc:
             del sys.modules[name]
             raise PluginError(f"{path}: loading the plugin failed: {type(exc).__name__}: {exc}") from None
@@ -73,6 +77,15 @@ def load_plugins(paths: Iterable[str | Path]) -> tuple[str, ...]:
             raise PluginError(f"two plugin files named {stem!r}: "
                               f"{', '.join(str(p) for p in resolved if p.stem == stem)}")
     return tuple(str(load_plugin(p).__file__) for p in paths)
+
+
+def origin(cls: type) -> str | None:
+    """The plugin file a class was loaded from, or None for a class sim2d or a package ships."""
+    module = sys.modules.get(cls.__module__)
+    for path, loaded in _MODULES.items():
+        if loaded is module:
+            return str(path)
+    return None
 
 
 def _entry_points(kind: str) -> dict[str, metadata.EntryPoint]:

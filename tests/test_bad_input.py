@@ -14,6 +14,9 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
 
 from sim2d import progress
@@ -263,3 +266,73 @@ def test_a_signal_keeps_what_was_run(tmp_path, sig):
     assert 0 < summary["metrics"]["periods"] < 2600
     assert err.strip().splitlines()[-1].startswith("sim2d: run stopped:")
     assert os.path.getsize(out / "trajectory.npz") > 0
+
+
+def _rewrite(npz: Path, **change) -> None:
+    """The run's arrays again, with `change` (None drops an array)."""
+    with np.load(npz) as data:
+        arrays = {k: data[k] for k in data.files}
+    for key, value in change.items():
+        if value is None:
+            arrays.pop(key)
+        else:
+            arrays[key] = value
+    np.savez(npz, **arrays)
+
+
+def _claims_a_trillion_periods(npz: Path) -> None:
+    """A position.npy whose header says 10^12 periods, in front of a few bytes."""
+    import zipfile
+
+    header = {"descr": "<f8", "fortran_order": False, "shape": (10**12, 12, 2)}
+    with zipfile.ZipFile(npz, "a") as archive, archive.open("position.npy", "w", force_zip64=True) as fh:
+        np.lib.format.write_array_header_1_0(fh, header)
+        fh.write(b"\0" * 64)
+
+
+DAMAGES = {  # how a run folder's trajectory.npz is damaged: what the one line says
+    "truncated": (lambda f: f.write_bytes(f.read_bytes()[: f.stat().st_size // 2]), "not a readable trajectory"),
+    "not a zip": (lambda f: f.write_bytes(os.urandom(5000)), "not a readable trajectory archive"),
+    "no position": (lambda f: _rewrite(f, position=None), "no position (not a sim2d trajectory"),
+    "misshapen": (lambda f: _rewrite(f, position=np.zeros((21, 12, 3))),
+                  "position has shape (21, 12, 3), expected (periods + 1, robots, 2)"),
+    "short heading": (lambda f: _rewrite(f, heading=np.zeros((5, 12))),
+                      "heading has shape (5, 12), expected (21, 12) for 20 periods of 12 robots"),
+    "NaN position": (lambda f: _rewrite(f, position=np.full((21, 12, 2), float("nan"))),
+                     "the position of robot 0, alive, is not finite at period 0"),
+    "a trillion periods": (lambda f: (_rewrite(f, position=None), _claims_a_trillion_periods(f)),
+                           "position.npy is damaged: its header claims 192,000,000,000,000 bytes"),
+}
+
+
+@pytest.mark.parametrize("damage", DAMAGES)
+def test_a_damaged_run_folder_is_one_line_naming_the_file(place, capsys, damage):
+    import shutil
+
+    shutil.copytree(place / "RUN", place / "BAD")
+    spoil, message = DAMAGES[damage]
+    spoil(place / "BAD" / "trajectory.npz")
+    for args in (["render", "BAD", "--out", "x.gif", "--quiet"], ["figures", "BAD"]):
+        capsys.readouterr()
+        assert exit_code(args) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "BAD/trajectory.npz: " in err and message in err, err
+
+
+PARQUET_DAMAGES = {
+    "truncated": (lambda f: f.write_bytes(f.read_bytes()[:100]), "not a readable Parquet table"),
+    "random": (lambda f: f.write_bytes(os.urandom(3000)), "not a readable Parquet table"),
+    "no rows": (lambda f: pq.write_table(pa.table({"status": pa.array([], "string")}), f), "holds no rows"),
+    "no status": (lambda f: pq.write_table(pa.table({"seed": [0, 1]}), f), "no status column (not a sim2d batch"),
+}
+
+
+@pytest.mark.parametrize("damage", PARQUET_DAMAGES)
+def test_a_damaged_batch_table_is_one_line_naming_the_file(tmp_path, capsys, damage):
+    table = tmp_path / "results.parquet"
+    pq.write_table(pa.table({"seed": [0, 1], "status": ["ok", "ok"], "periods_to_form": [3, 4]}), table)
+    spoil, message = PARQUET_DAMAGES[damage]
+    spoil(table)
+    assert exit_code(["figures", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{table}: {message}" in err, err

@@ -12,6 +12,7 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from sim2d import load_world
 from sim2d.sim.deploy import deploy
 from sim2d.sim.simulation import simulate
 from sim2d.sim.space import COLLISION_SLOP
@@ -171,3 +172,25 @@ def test_at_the_fastest_allowed_speed_and_push_a_robot_stops_at_the_wall(start_x
     assert abs(x[-1] - (FACE + COLLISION_SLOP + 2 * hardest / 60)) < 5e-4
     assert simulate(make_world(_dash(6.0, start_x, physics_dt=1 / 80, accel=4.0))
                     ).trajectory.position[:, 0, 0].max() < FACE + 0.003  # the remedy the message gives
+
+
+def test_start_poses_whose_discs_overlap_are_refused_by_name():
+    with pytest.raises(WorldError, match=r"robots.deploy.poses\[2\]: robot 2 at \(1.1, 0\): its disc \(radius 0.15 m\) "
+                                         r"overlaps robot 0's at \(1, 0\)"):
+        load_world("sweep_line", ["robots.count=3", "robots.model=diff_drive",
+                                  "robots.deploy={poses = [[1, 0], [3, 1], [1.1, 0]]}"])
+    with pytest.raises(WorldError, match=r"event\[0\].join\[1\]: robot 7 at \(5, 5.2\): its disc .* overlaps robot 6's"):
+        load_world("sweep_join", ["event.0.join=[[5, 5, 0], [5, 5.2, 0]]"])
+
+
+def test_a_robot_joining_the_physics_on_another_stops_the_run_in_one_line(tmp_path):
+    """sweep_join's seventh robot joins at period 500; placed where robot 0 stands then, the run ends
+    there with the event named, every period before kept."""
+    world = load_world("sweep_join", ["robots.model=diff_drive", "run.duration=510"])
+    where = simulate(load_world("sweep_join", ["robots.model=diff_drive", "run.duration=499"])).trajectory.position[-1, 0]
+    landing = load_world("sweep_join", ["robots.model=diff_drive", "run.duration=510",
+                                        f"event.0.join=[[{where[0]}, {where[1]}, 0]]"])
+    result = simulate(landing)
+    assert result.status == "error" and result.error.startswith("event[0].join[0]: robot 6 joins at")
+    assert "on robot 0" in result.error and result.trajectory.periods == 499
+    assert simulate(world).status == "ok"  # the shipped join lands clear of the team

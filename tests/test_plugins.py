@@ -62,6 +62,11 @@ class BrokenReset(Centroid):
         raise RuntimeError("no calibration file")
 
 
+class BrokenInit(Centroid):
+    def __init__(self):
+        raise RuntimeError("no port /dev/ttyUSB0")
+
+
 class Shapeless(Centroid):
     def step(self, p):
         return Command(speed=np.zeros(p.n + 1), heading=np.zeros(p.n + 1))
@@ -285,3 +290,29 @@ def test_a_run_whose_controller_fails_to_start_says_so_in_one_line(mylaw, tmp_pa
                  "--set", "controller={name = 'mylaw:BrokenReset'}"])
     err = capsys.readouterr().err
     assert code == 1 and err.count("\n") == 1 and "no calibration file" in err
+
+
+def test_a_plugin_controller_whose_init_raises_is_one_line_naming_its_file(mylaw, capsys):
+    code = main(["check", "consensus_random_66", "--plugin", str(mylaw), "--set",
+                 "controller={name = 'mylaw:BrokenInit'}"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1, err
+    assert err.startswith(f"sim2d: {mylaw}: controller: BrokenInit.__init__ raised RuntimeError: no port /dev/ttyUSB0")
+
+
+@pytest.mark.parametrize("code", ["0", "3", "'bye'"])
+def test_a_plugin_that_exits_at_import_is_refused_in_one_line(tmp_path, capsys, code):
+    plugin = tmp_path / "quits.py"
+    plugin.write_text(f"import sys\nsys.exit({code})\n")
+    assert main(["check", "sweep_line", "--plugin", str(plugin)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{plugin}: loading the plugin failed: it called sys.exit({code})" in err
+
+
+def test_a_plugin_task_whose_init_raises_is_one_line_naming_its_file(tmp_path, capsys):
+    plugin = tmp_path / "mytask.py"
+    plugin.write_text("from sim2d.tasks import Consensus\n\n\nclass Picky(Consensus):\n"
+                      "    def __init__(self, world):\n        raise OSError('no map file')\n")
+    assert main(["check", "consensus_complete_12", "--plugin", str(plugin), "--set", "task.kind=mytask:Picky"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{plugin}: task.kind: Picky.__init__ raised OSError: no map file" in err

@@ -131,3 +131,19 @@ def test_the_page_plays_in_a_browser(sweep, tmp_path):
     assert moved["period"] == "300" and moved["robot0"] != first["robot0"]
     later = screenshot(url.replace("#", "#k=300&"), tmp_path / "k300.png")
     assert np.abs(later - image).sum() > 0
+
+
+HOSTILE = ["<!--<script>", "</script><script>document.body.dataset.pwned = 1</script>", "-->", "<![CDATA[&amp;"]
+
+
+def test_a_world_s_strings_cannot_break_or_script_the_page(tmp_path):
+    world = load_world("barrier_landmarks", ["run.duration=20", f"landmark.0.name={json.dumps(HOSTILE[0])}",
+                                             f"landmark.1.name={json.dumps(HOSTILE[1] + HOSTILE[2] + HOSTILE[3])}"])
+    path = tmp_path / "hostile.html"
+    write_replay(world, simulate(world).trajectory, path)
+    text = path.read_text()
+    element = re.search(r'<script id="run" type="application/json">(.*?)</script>', text, re.S)[1]
+    assert "<" not in element and ">" not in element and "&" not in element
+    assert [lm["name"] for lm in embedded(path)["landmarks"]] == [HOSTILE[0], "".join(HOSTILE[1:])]
+    page = body(f"file://{path}#size=600x400")  # and it plays: the player ran, nothing else did
+    assert page.get("ready") == "yes" and "error" not in page and "pwned" not in page, page

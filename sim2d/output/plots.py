@@ -172,11 +172,10 @@ def write_figures(world: World, traj: Trajectory, out: Path, fmt: str = "png",
 def write_batch_figures(batch_dir: Path, out: Path, fmt: str = "png",
                         size: tuple[int, int] = (900, 700)) -> list[Path]:
     """A box plot per headline metric of the tasks over the grid cells of a batch, with counts."""
-    import pyarrow.parquet as pq
-
+    from sim2d.output.results import read_results
     from sim2d.tasks import headline_metrics
 
-    rows = pq.read_table(Path(batch_dir) / "results.parquet").to_pylist()
+    rows = read_results(batch_dir)
     grid_keys = sorted(k for k in rows[0] if k.startswith("grid."))
     cells: dict[str, list[dict]] = {}
     for r in rows:

@@ -111,9 +111,15 @@ def pack(world: World, traj: Trajectory) -> dict:
     }
 
 
+# no character of a world's strings may end or re-enter the page's script element: "<", ">" and "&"
+# reach the JSON as \u escapes, which JSON.parse turns back (a "<!--" or "</script" would otherwise
+# change how the browser reads the element, and a landmark's name could stop the player)
+SAFE = str.maketrans({"<": "\\u003c", ">": "\\u003e", "&": "\\u0026"})
+
+
 def replay_html(world: World, traj: Trajectory) -> str:
-    """The page: the packed run as JSON and the player, in one string."""
-    data = json.dumps(pack(world, traj), separators=(",", ":")).replace("</", "<\\/")
+    """The page: the packed run as JSON inside a non-executable script element, and the player."""
+    data = json.dumps(pack(world, traj), separators=(",", ":")).translate(SAFE)
     page = (Path(__file__).with_name("replay.html")).read_text(encoding="utf-8")
     return page.replace("__TITLE__", html.escape(world.name)).replace("__DATA__", data)
 

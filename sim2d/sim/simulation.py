@@ -178,6 +178,9 @@ class _Lane:
         self.arrives = arrival_periods(world)
         self.channel = Channel(world.network.delay, world.network.bits, world.comm_range, self.arrives)
         self.joins = set(self.arrives[world.robots.count:].tolist())
+        self.join_keys = [f"event[{e}].join[{j}]" for e, event in enumerate(world.event)
+                          for j in range(len(event.join))]
+        self.physical = physical
         self.coordinating = isinstance(self.controller, Coordinating)
         # a law that hears its Voronoi neighbours beyond R_c too (the paper's Lloyd cells)
         self.voronoi = getattr(self.controller, "neighbourhood", "radio") == "voronoi"
@@ -208,6 +211,8 @@ class _Lane:
         world, k = self.world, self.k
         T = world.run.control_period
         alive = self.alive(k)
+        if self.physical and k in self.joins:
+            self._check_joins(state.position, k)
         graph = self.network.graph(disk, alive, state.position if self.voronoi else None)
         if not hasattr(self.task, "team_targets"):
             found = self.task.targets(state.position[alive]) if alive.any() else None
@@ -243,6 +248,23 @@ class _Lane:
         self.observation = Observation(perception, state, target)
         if k == world.run.periods:
             self.done = True
+
+    def _check_joins(self, position: np.ndarray, k: int) -> None:
+        """A robot joining the physics at period k must not land on a robot already there (pymunk would
+        throw the two apart): a SimulationError naming the event."""
+        index = np.arange(self.n)
+        joining = (self.arrives == k) & (index >= self.world.robots.count)
+        there = (self.arrives <= k) & ~joining
+        radius = self.world.robots.radius
+        for i in np.flatnonzero(joining):
+            gap = np.hypot(*(position[there] - position[i]).T) - 2 * radius
+            if len(gap) and gap.min() < 0:
+                j = int(index[there][np.argmin(gap)])
+                x, y = position[i]
+                raise SimulationError(f"{self.join_keys[i - self.world.robots.count]}: robot {i} joins at "
+                                      f"({x:g}, {y:g}) on robot {j}, their discs overlapping by "
+                                      f"{-gap.min():.3g} m, at period {k} (a robot in the physics cannot "
+                                      "stand in another)")
 
     def decide(self, command: Command | None) -> None:
         """This period's command (the controller's, or `command`), checked and recorded."""

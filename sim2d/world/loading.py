@@ -16,7 +16,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from sim2d.params import describe_error
-from sim2d.plugins import PluginError, load_plugins, resolve
+from sim2d.plugins import PluginError, load_plugins, origin, resolve
 from sim2d.types import Controller, RobotModel, Task
 from sim2d.world.placement import check_placement
 from sim2d.world.resources import check_resources, check_step_travel
@@ -140,6 +140,13 @@ def build_task(world: World) -> Task:
     return resolve(world.task.kind, registries()[2], Task)(world)
 
 
+def _raised(cls: type, source: str, key: str, exc: Exception) -> WorldError:
+    """The one line for a class that raised while it was built: naming its plugin file, if it has one."""
+    where = origin(cls)
+    return WorldError(where or source, key, f"{cls.__name__}.__init__ raised {type(exc).__name__}: {exc}"
+                      + (f" (the world {source} names it)" if where else ""))
+
+
 def _check_classes(world: World, source: str) -> None:
     for key, find in (("robots.model", model_class), ("task.kind", build_task)):
         try:
@@ -148,6 +155,8 @@ def _check_classes(world: World, source: str) -> None:
             raise WorldError(source, key, exc.args[0]) from None
         except WorldCheckError as exc:
             raise WorldError(source, exc.path, exc.message) from None
+        except Exception as exc:  # a plugin task failing as it is built
+            raise _raised(resolve(world.task.kind, registries()[2], Task), source, key, exc) from None
         if key == "robots.model":
             try:
                 check_resources(world, bool(found.physical))
@@ -180,7 +189,11 @@ def _check_classes(world: World, source: str) -> None:
                                                      f"(accepts: {accepts})", 1)
         raise WorldError(source, path, message) from None
     except (TypeError, ValueError, KeyError) as exc:
+        if origin(cls):
+            raise _raised(cls, source, "controller", exc) from None
         raise WorldError(source, "controller", str(exc.args[0] if exc.args else exc)) from None
+    except Exception as exc:  # a plugin controller failing as it is built
+        raise _raised(cls, source, "controller", exc) from None
 
 
 def validate_world(doc: dict[str, Any], source: str, name: str = "world",

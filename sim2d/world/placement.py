@@ -106,19 +106,31 @@ def _outside_corridor(world: World, xy: np.ndarray) -> np.ndarray:
 
 
 def check_placement(world: World) -> None:
-    """Explicit start poses and joins must be placeable (WorldCheckError naming the key and robot)."""
+    """Explicit start poses and joins must be placeable, and robots that stand at once must not overlap
+    (WorldCheckError naming the key and robot): a random deployment keeps the same rules."""
     place = Placement(world)
-    stated: list[tuple[str, int, float, float]] = []  # (key, team index, x, y)
+    stated: list[tuple[str, int, float, float, float]] = []  # (key, team index, x, y, when)
     for i, pose in enumerate(world.robots.deploy.poses or []):
-        stated.append((f"robots.deploy.poses[{i}]", i, pose[0], pose[1]))
+        stated.append((f"robots.deploy.poses[{i}]", i, pose[0], pose[1], 0.0))
     robot = world.robots.count
     for e, event in enumerate(world.event):
         for j, pose in enumerate(event.join):
-            stated.append((f"event[{e}].join[{j}]", robot, pose[0], pose[1]))
+            stated.append((f"event[{e}].join[{j}]", robot, pose[0], pose[1], event.at))
             robot += 1
     if not stated:
         return
-    faults = place.faults(np.array([(x, y) for _, _, x, y in stated]))
-    for (key, robot, x, y), rule in zip(stated, faults, strict=True):
+    xy = np.array([(x, y) for _, _, x, y, _ in stated])
+    faults = place.faults(xy)
+    for (key, robot, x, y, _), rule in zip(stated, faults, strict=True):
         if rule != CLEAR:
             raise WorldCheckError(key, f"robot {robot} at ({x:g}, {y:g}): {place.describe(x, y, rule)}")
+    # robots placed at one time (the start, or one event's joins) before any of them moves
+    when = np.array([t for *_, t in stated])
+    gap = np.hypot(*(xy[:, None] - xy[None]).transpose(2, 0, 1))
+    clash = (gap < 2 * place.radius) & (when[:, None] == when[None]) & np.triu(np.ones_like(gap, bool), 1)
+    if clash.any():
+        first, second = (int(v) for v in np.argwhere(clash)[np.argmin(np.argwhere(clash)[:, 1])])
+        key, robot, x, y, _ = stated[second]
+        raise WorldCheckError(key, f"robot {robot} at ({x:g}, {y:g}): its disc (radius {place.radius} m) "
+                                   f"overlaps robot {stated[first][1]}'s at ({stated[first][2]:g}, "
+                                   f"{stated[first][3]:g})")
