@@ -91,3 +91,14 @@ def test_a_batch_with_noise_equals_its_single_runs():
 def test_wheel_noise_needs_wheels():
     with pytest.raises(WorldError, match=r"noise\.wheel: robot model 'ideal_unicycle' has no wheels"):
         load_world("consensus_random_66", ["noise.wheel=0.1"])
+
+
+def test_wheel_noise_is_bounded_in_the_world_and_in_every_draw():
+    with pytest.raises(WorldError, match=r"noise\.wheel: Input should be less than or equal to 0.5 \(got 1000000.0\)"):
+        load_world("sweep_line", ["robots.model=diff_drive", "noise.wheel=1e6"])
+    world = make_world(_straight(wheel=0.5))
+    sim = Simulation(world)
+    sim.reset()
+    gains = np.concatenate([sim.lanes[0].wheel_gains() for _ in range(50_000)])  # 300,000 draws
+    assert gains.min() == 0.0 and gains.max() == 3.0  # within 1 +- 4 sigma, never backwards
+    assert np.mean(gains == 0.0) == pytest.approx(0.0228, abs=0.002)  # e below -2 sigma stops the wheel

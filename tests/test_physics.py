@@ -340,3 +340,55 @@ def test_bulk_space_io_moves_bodies_exactly_as_pymunk_public_calls():
         batch.get_space_arbiters(spaces[1], batch.ArbiterFields.BODY_A_ID, arbiters)
         contacts += len(arbiters.int_buf()) > 0
     assert contacts > 100  # the discs pushed each other and the walls most of the time
+
+
+CONCAVE = {  # U (cavity 1 m wide and deep), L, and a bar with a V notch in its top face
+    "U": np.array([(0, 0), (3, 0), (3, 2), (2, 2), (2, 1), (1, 1), (1, 2), (0, 2)], float),
+    "L": np.array([(0, 0), (2, 0), (2, 0.5), (0.5, 0.5), (0.5, 2), (0, 2)], float),
+    "notch": np.array([(0, 0), (4, 0), (4, 1), (2.4, 1), (2, 0.4), (1.6, 1), (0, 1)], float),
+}
+
+
+@pytest.mark.parametrize("name", CONCAVE)
+def test_a_concave_obstacle_is_convex_pieces_whose_union_is_exactly_it(name):
+    import shapely
+
+    from sim2d.sim.space import convex_pieces
+
+    polygon = shapely.Polygon(CONCAVE[name])
+    pieces = [shapely.Polygon(p) for p in convex_pieces(CONCAVE[name])]
+    assert len(pieces) > 1 and all(p.equals(p.convex_hull) for p in pieces)
+    assert shapely.union_all(pieces).symmetric_difference(polygon).area < 1e-12
+    assert sum(p.area for p in pieces) == pytest.approx(polygon.area)  # no piece overlaps another
+
+
+def test_a_robot_in_the_cavity_of_a_u_stays_there_and_drives_to_its_true_face():
+    """Given to pymunk whole, the U was its hull: a robot placed legally in the cavity was thrown out at
+    34.6 m/s, and one driven into it stopped at the hull's face."""
+    walls = Walls(np.empty((0, 2, 2)), (), (CONCAVE["U"],))
+    model = DiffDrive(SPEC, np.array([[1.5, 1.6, -np.pi / 2]]), build_space(walls))
+    model.set_command(Command(np.array([0.0]), heading=np.array([-np.pi / 2])), np.array([True]))
+    for _ in range(60):
+        model.step_physics(DT)
+    assert np.hypot(*(model.state().position[0] - [1.5, 1.6])) < 1e-9
+    model.set_command(Command(np.array([0.5]), heading=np.array([-np.pi / 2])), np.array([True]))
+    for _ in range(300):
+        model.step_physics(DT)
+    state = model.state()  # at the cavity's floor, y = 1: the disc rests on it
+    assert state.position[0, 1] - SPEC.radius - 1.0 == pytest.approx(0.0, abs=0.005)
+    assert abs(state.speed[0]) < 1e-6
+
+
+@pytest.mark.parametrize("name", ["L", "notch"])
+def test_a_robot_driven_into_a_concave_corner_reaches_the_true_faces(name):
+    import shapely
+
+    polygon = shapely.Polygon(CONCAVE[name])
+    start, heading = {"L": ((1.5, 1.5), -3 * np.pi / 4), "notch": ((2.0, 2.0), -np.pi / 2)}[name]
+    walls = Walls(np.empty((0, 2, 2)), (), (CONCAVE[name],))
+    model = DiffDrive(SPEC, np.array([[*start, heading]]), build_space(walls))
+    model.set_command(Command(np.array([0.5]), heading=np.array([heading])), np.array([True]))
+    for _ in range(600):
+        model.step_physics(DT)
+    gap = polygon.distance(shapely.Point(model.state().position[0])) - SPEC.radius
+    assert abs(gap) < 0.005  # at the polygon itself, neither short of it nor in it

@@ -15,10 +15,9 @@ from hypothesis import strategies as st
 from sim2d import load_world
 from sim2d.sim.deploy import deploy
 from sim2d.sim.simulation import simulate
-from sim2d.sim.space import COLLISION_SLOP
 from sim2d.world.geometry import WALL_RADIUS
 from sim2d.world.loading import WorldError
-from sim2d.world.resources import MAX_STEP_TRAVEL
+from sim2d.world.resources import COLLISION_SLOP, MAX_STEP_TRAVEL, contact_depth
 from sim2d.world.schema import WorldCheckError
 from tests.conftest import SMALL, make_world
 
@@ -157,21 +156,45 @@ def test_a_world_whose_robots_could_cross_a_wall_in_one_step_is_refused():
     with pytest.raises(WorldError) as err:  # 0.067 m per step, but regained at once
         make_world(_dash(4.0, -3.0))
     assert err.value.path == "robots.accel_max"
-    assert "holds its disc 0.133 m deep in the wall" in err.value.message
-    assert "lower robots.accel_max to at most 135 m/s^2" in err.value.message
+    assert "the contact taking back 50% of the overlap a step, holds its disc 0.134 m deep" in err.value.message
+    assert "lower robots.accel_max to at most 133 m/s^2" in err.value.message
+    with pytest.raises(WorldError) as err:  # a finer step corrects less of the overlap each step
+        make_world(_dash(12.0, -3.0, accel=940.0, physics_dt=0.00625))
+    assert "taking back 23% of the overlap a step, holds its disc 0.161 m deep" in err.value.message
+    doc = _dash(1.0, -3.0, accel=4.0)
+    doc["noise"] = {"wheel": 0.3}  # wheels up to 1 + 4 sigma = 2.2 times as fast: 2.2 m/s on 0.05 m wheels
+    doc["robots"].update(v_max=None, wheel_speed_max=44.0)
+    with pytest.raises(WorldError, match=r"robots.wheel_speed_max: a robot at its top speed \(4.84 m/s, "
+                                         r"robots.wheel_speed_max with \[noise\] wheel = 0.3\) moves 0.0807 m"):
+        make_world(doc)
 
 
 @pytest.mark.parametrize("start_x", [-4.0, -4.02, -4.05, -4.1])
-def test_at_the_fastest_allowed_speed_and_push_a_robot_stops_at_the_wall(start_x):
+def test_at_the_fastest_allowed_speed_and_push_a_disc_goes_as_deep_as_the_model_says(start_x):
     fastest = MAX_STEP_TRAVEL * 0.15 * 60  # 4.5 m/s: 0.075 m per step
     x = simulate(make_world(_dash(fastest, start_x, accel=4.0))).trajectory.position[:, 0, 0]
-    # the contact's bias keeps the overlap beyond the slop at twice the push of one step
-    assert abs(x[-1] - (FACE + COLLISION_SLOP + 2 * (4.0 / 60) / 60)) < 5e-4  # 3.2 mm deep
-    hardest = fastest / 2  # regained at once: 2 v dt = 0.075 m deep
+    # the contact's bias takes back half the overlap beyond the slop each step: the push of two steps
+    assert abs(x[-1] - (FACE + contact_depth(fastest, 4.0, 1 / 60)[1])) < 5e-4  # 3.2 mm deep
+    assert contact_depth(fastest, 4.0, 1 / 60)[1] == pytest.approx(COLLISION_SLOP + 2 * (4.0 / 60) / 60)
+    hardest = (MAX_STEP_TRAVEL * 0.15 - COLLISION_SLOP) / 2 * 60  # regained at once: 0.075 m deep
     x = simulate(make_world(_dash(hardest, start_x))).trajectory.position[:, 0, 0]
-    assert abs(x[-1] - (FACE + COLLISION_SLOP + 2 * hardest / 60)) < 5e-4
+    assert abs(x[-1] - (FACE + MAX_STEP_TRAVEL * 0.15)) < 5e-4
     assert simulate(make_world(_dash(6.0, start_x, physics_dt=1 / 80, accel=4.0))
                     ).trajectory.position[:, 0, 0].max() < FACE + 0.003  # the remedy the message gives
+
+
+@pytest.mark.parametrize(("speed", "physics_dt"), [(12.0, 0.00625), (6.0, 0.004)])
+def test_at_a_fine_step_the_largest_allowed_push_holds_the_disc_half_its_radius_deep(speed, physics_dt):
+    """The check's model (docs/algorithms.md, "Contacts") is what pymunk does: at the largest
+    acceleration it allows, the disc settles at the limit, not past it (with the model of a half taken
+    back per step, 12 m/s at 1/160 s sat 0.161 m deep)."""
+    from sim2d.world.resources import COLLISION_BIAS
+
+    share = 1 - COLLISION_BIAS**physics_dt
+    accel = (MAX_STEP_TRAVEL * 0.15 - COLLISION_SLOP) * share / physics_dt**2 * (1 - 1e-9)
+    x = simulate(make_world(_dash(speed, -4.0, accel=accel, physics_dt=physics_dt))).trajectory.position[:, 0, 0]
+    assert x.max() - FACE <= MAX_STEP_TRAVEL * 0.15 + 1e-4
+    assert x[-1] - FACE == pytest.approx(MAX_STEP_TRAVEL * 0.15, abs=5e-4)
 
 
 def test_start_poses_whose_discs_overlap_are_refused_by_name():
@@ -183,7 +206,7 @@ def test_start_poses_whose_discs_overlap_are_refused_by_name():
         load_world("sweep_join", ["event.0.join=[[5, 5, 0], [5, 5.2, 0]]"])
 
 
-def test_a_robot_joining_the_physics_on_another_stops_the_run_in_one_line(tmp_path):
+def test_a_robot_joining_the_physics_on_another_stops_the_run_in_one_line():
     """sweep_join's seventh robot joins at period 500; placed where robot 0 stands then, the run ends
     there with the event named, every period before kept."""
     world = load_world("sweep_join", ["robots.model=diff_drive", "run.duration=510"])

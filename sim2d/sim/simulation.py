@@ -64,6 +64,7 @@ from sim2d.types import (
 from sim2d.world.events import arrival_periods, failure_periods, join_poses
 from sim2d.world.geometry import world_walls
 from sim2d.world.loading import WorldError, build_controller, build_task, model_class
+from sim2d.world.resources import WHEEL_SIGMAS
 from sim2d.world.schema import World, WorldCheckError
 
 
@@ -291,8 +292,13 @@ class _Lane:
         self.command = command
 
     def wheel_gains(self) -> np.ndarray:
-        """(n, 2) factors on the right and left wheel speeds for this period ([noise] wheel)."""
-        return 1.0 + self.rng_wheels.normal(0.0, self.world.noise.wheel, (self.n, 2))
+        """(n, 2) factors 1 + e on the right and left wheel speeds for this period ([noise] wheel), e
+        Gaussian, kept within WHEEL_SIGMAS standard deviations (so the step-travel check can bound the
+        speed they give) and the factor at least 0 (a wheel does not turn backwards by noise)."""
+        sigma = self.world.noise.wheel
+        bound = WHEEL_SIGMAS * sigma
+        e = np.clip(self.rng_wheels.normal(0.0, sigma, (self.n, 2)), -bound, bound)
+        return np.maximum(1.0 + e, 0.0)
 
     def moved(self, inside: list[RobotState]) -> None:
         """Record the states inside period k ([run] frame_period) and move on to period k + 1."""

@@ -2,21 +2,30 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pymunk
+import shapely
+from pymunk.autogeometry import convex_decomposition
 
 from sim2d.world.geometry import WALL_RADIUS, Walls
+from sim2d.world.resources import COLLISION_BIAS, COLLISION_SLOP
 
-COLLISION_SLOP = 1e-3
-"""Allowed overlap of shapes (m); pymunk's default of 0.1 is far too loose for robots of 0.15 m."""
 
-COLLISION_BIAS = 0.5**60
-"""Fraction of an overlap left after one second: half of it is corrected every 1/60 s.
-
-pymunk moves bodies before it finds new contacts, so a disc hitting a wall
-overlaps it by up to one step of travel (v dt) before the contact pushes it
-out; pymunk's default (10 % per 1/60 s) lets a robot driving into a wall
-settle 1.2 cm deep, this bias 3 mm.
-"""
+def convex_pieces(polygon: np.ndarray) -> list[np.ndarray]:
+    """A polygon as convex pieces whose union is exactly it: itself when convex, else pymunk's convex
+    decomposition (at zero tolerance), or a constrained Delaunay triangulation where that does not
+    give back the polygon. `pymunk.Poly` takes the convex hull of its points, so a concave
+    obstacle given to it whole would be solid where it is hollow."""
+    shape = shapely.Polygon(polygon)
+    if shape.convex_hull.area - shape.area <= 1e-12 * shape.area:
+        return [np.asarray(polygon, dtype=float)]
+    ring = [tuple(p) for p in shapely.geometry.polygon.orient(shape, 1.0).exterior.coords]  # closed, ccw
+    pieces = [np.asarray(piece, dtype=float)[:-1] for piece in convex_decomposition(ring, 0.0)]
+    union = shapely.union_all([shapely.Polygon(piece) for piece in pieces])
+    if union.symmetric_difference(shape).area > 1e-9 * shape.area:
+        triangles = shapely.get_parts(shapely.constrained_delaunay_triangles(shape))
+        pieces = [np.asarray(t.exterior.coords)[:-1] for t in triangles]
+    return pieces
 
 
 def build_space(walls: Walls) -> pymunk.Space:
@@ -31,7 +40,7 @@ def build_space(walls: Walls) -> pymunk.Space:
         seg = pymunk.Segment(static, tuple(a), tuple(b), WALL_RADIUS)
         shapes.append(seg)
     for poly in walls.polygons:
-        shapes.append(pymunk.Poly(static, [tuple(p) for p in poly]))
+        shapes += [pymunk.Poly(static, [tuple(p) for p in piece]) for piece in convex_pieces(poly)]
     for s in shapes:
         s.friction = 0.3
         s.elasticity = 0.0

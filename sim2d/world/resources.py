@@ -6,22 +6,24 @@ refused up front with a line that says how much it would need and which
 keys drive it (`check_resources`, called by the loader). So is a physical
 world whose robots could cross a wall (`check_step_travel`). pymunk finds
 contacts after it moves the bodies, and a disc whose centre has crossed a
-wall's centre line is pushed out on the far side. Two things take it
-there, both measured with one `diff_drive` robot driving at a solid wall:
+wall's centre line is pushed out on the far side. How deep a disc goes
+(`contact_depth`), measured with one `diff_drive` robot driving at a solid
+wall at top speed over a grid of speeds (0.8 to 12 m/s), accelerations (4
+to 1000 m/s^2) and physics steps (1/60 to 1/250 s), within 10 % (the
+measurements: docs/algorithms.md, "Contacts"):
 
-- the step of travel at top speed, v dt: a robot of radius 0.15 m hitting
-  the wall at 20 m/s (0.33 m per step) went through for some start
-  positions and not others;
-- a drive pushing on against the wall: each physics step the contact
-  stops the disc, the drive regains min(v, accel_max dt) of speed and
-  moves the disc that much times dt deeper, and the contact's bias takes
-  back half the overlap, so the disc settles 2 min(v, accel_max dt) dt deep
-  (0.151 m measured for 0.150 m predicted at 4.5 m/s, accel_max =
-  1000 m/s^2, dt = 1/60 s). With the default accel_max (4 m/s^2) that is
-  2 mm; a drive of 6 m/s that regains its speed at once went through a
-  wall at r = 0.15 m, one of 2.5 m/s at r = 0.05 m.
+- at impact, the step of travel at top speed, v dt;
+- pushing on against the wall: each physics step the contact stops the
+  disc, the drive regains u = min(v, accel_max dt) of speed and moves the
+  disc u dt deeper, and the contact's bias takes back the share
+  f = 1 - COLLISION_BIAS^dt of the overlap (a half at dt = 1/60 s, a
+  quarter at 1/160 s), so the disc settles u dt / f deep, plus the slop
+  the solver leaves alone (COLLISION_SLOP).
 
-Both are kept to `MAX_STEP_TRAVEL` of the radius.
+The deeper of the two is kept within `MAX_STEP_TRAVEL` of the radius. Two
+robots driving at each other overlap by twice as much (each pushes), so
+within the radius. `[noise] wheel` multiplies each wheel's speed by a
+factor within 1 +- 4 sigma (`WHEEL_SIGMAS`), and the top speed counts it.
 """
 
 from __future__ import annotations
@@ -30,7 +32,13 @@ import os
 
 from sim2d.world.schema import World, WorldCheckError
 
-MAX_STEP_TRAVEL = 0.5  # a robot at top speed moves at most this fraction of its radius per physics step
+MAX_STEP_TRAVEL = 0.5  # a robot's disc goes at most this fraction of its radius into a wall
+COLLISION_SLOP = 1e-3
+"""Allowed overlap of shapes (m); pymunk's default of 0.1 is far too loose for robots of 0.15 m."""
+COLLISION_BIAS = 0.5**60
+"""Fraction of an overlap left after one second: half of it is corrected every 1/60 s (pymunk's
+default, 10 % per 1/60 s, let a robot driving into a wall settle 1.2 cm deep, this bias 3 mm)."""
+WHEEL_SIGMAS = 4.0  # [noise] wheel: each wheel's factor 1 + e is kept within 1 +- this many sigma
 MAX_SUBSTEPS = 100_000  # physics steps per control period (control_period / physics_dt)
 RECORD_SHARE = 0.8  # the recording may take at most this share of the machine's memory
 # bytes recorded per robot and period: position 16, heading, speed, turn rate, coordination 8 each,
@@ -73,30 +81,47 @@ def check_resources(world: World, physical: bool) -> None:
                               f"{frames}), more than {_gib(have)} of this machine's memory")
 
 
-def check_step_travel(world: World) -> None:
-    """Refuse a physical world whose robots could cross a wall (WorldCheckError naming the speed or
-    acceleration key and run.physics_dt): the step of travel at top speed and the depth a drive
-    pushing into a wall holds must each stay within MAX_STEP_TRAVEL of the radius."""
-    robots, run = world.robots, world.run
+def contact_depth(speed: float, accel: float, dt: float) -> tuple[float, float]:
+    """How deep a disc driving at a wall at `speed` (m/s) goes in (m), at impact (the step of travel)
+    and pushing on with `accel` (m/s^2), at physics step `dt` (s)."""
+    regained = min(speed, accel * dt)
+    return speed * dt, regained * dt / (1.0 - COLLISION_BIAS**dt) + COLLISION_SLOP
+
+
+def top_speed(world: World) -> tuple[str, float]:
+    """The key that caps a robot's speed and the speed its wheels can reach with `[noise] wheel`."""
+    robots = world.robots
     wheels = robots.wheel_radius * robots.wheel_speed_max
     if robots.v_max is not None and robots.v_max <= wheels:
         key, top = "robots.v_max", robots.v_max
     else:
         key, top = "robots.wheel_speed_max", wheels
+    return key, top * (1.0 + WHEEL_SIGMAS * world.noise.wheel)
+
+
+def check_step_travel(world: World) -> None:
+    """Refuse a physical world whose robots could cross a wall (WorldCheckError naming the speed or
+    acceleration key and run.physics_dt): the depth a disc goes into a wall, at impact and pushing on
+    (`contact_depth`), must stay within MAX_STEP_TRAVEL of the radius."""
+    robots, run = world.robots, world.run
+    key, top = top_speed(world)
+    noisy = f" with [noise] wheel = {world.noise.wheel:g}" if world.noise.wheel else ""
     dt = run.control_period / run.substeps
     allowed = MAX_STEP_TRAVEL * robots.radius
     over = allowed * (1.0 + 1e-9)  # a limit the message suggests is accepted despite rounding
     limit = f"more than {MAX_STEP_TRAVEL:g} x its radius (robots.radius = {robots.radius:g} m)"
-    travel = top * dt
+    travel, pushed = contact_depth(top, robots.accel_max, dt)
     if travel > over:
-        raise WorldCheckError(key, f"a robot at its top speed ({top:g} m/s, {key}) moves {travel:.3g} m per "
-                              f"physics step (run.physics_dt = {dt:.3g} s), {limit}: it could pass through "
-                              f"a wall; lower run.physics_dt to at most {allowed / top:.3g} s or the speed")
-    regained = min(top, robots.accel_max * dt)
-    depth = 2.0 * regained * dt
-    if depth > over:
+        raise WorldCheckError(key, f"a robot at its top speed ({top:.3g} m/s, {key}{noisy}) moves "
+                              f"{travel:.3g} m per physics step (run.physics_dt = {dt:.3g} s), {limit}: it "
+                              "could pass through a wall; lower run.physics_dt to at most "
+                              f"{allowed / top:.3g} s or the speed")
+    if pushed > over:
+        regained = min(top, robots.accel_max * dt)
+        share = 1.0 - COLLISION_BIAS**dt
         raise WorldCheckError("robots.accel_max", f"a drive pushing into a wall regains {regained:.3g} m/s "
                               f"per physics step (robots.accel_max = {robots.accel_max:g} m/s^2, "
-                              f"run.physics_dt = {dt:.3g} s) and holds its disc {depth:.3g} m deep in "
-                              f"the wall, {limit}: it could pass through; lower robots.accel_max to at "
-                              f"most {allowed / (2.0 * dt * dt):.3g} m/s^2 or run.physics_dt")
+                              f"run.physics_dt = {dt:.3g} s{noisy}) and, the contact taking back "
+                              f"{share:.0%} of the overlap a step, holds its disc {pushed:.3g} m deep in the "
+                              f"wall, {limit}: it could pass through; lower robots.accel_max to at most "
+                              f"{(allowed - COLLISION_SLOP) * share / (dt * dt):.3g} m/s^2 or run.physics_dt")

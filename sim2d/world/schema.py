@@ -340,9 +340,10 @@ class Noise(Section):
                                         "robot's measured position, per axis and period, m")
     heading: NonNegativeFinite = Field(0.0, description="standard deviation of Gaussian noise on each "
                                        "robot's measured heading, per period, rad")
-    wheel: NonNegativeFinite = Field(0.0, description="standard deviation of e in the factor 1 + e on "
-                                     "each wheel's speed, drawn per robot, wheel and period (robot models "
-                                     "with wheels)")
+    wheel: NonNegativeFinite = Field(0.0, le=0.5, description="standard deviation of e in the "
+                                     "factor 1 + e on each wheel's speed, drawn per robot, wheel and period "
+                                     "and kept within 4 standard deviations, the factor at least 0 (robot "
+                                     "models with wheels)")
 
 
 class Safety(Section):
