@@ -27,7 +27,8 @@ from sim2d.output.replay import REPLAY, write_replay
 from sim2d.output.results import RunFolderError, read_trajectory, read_world, write_run
 from sim2d.progress import Progress
 from sim2d.sim.simulation import Simulation
-from sim2d.world.loading import WorldError, build_task, list_worlds, load_world
+from sim2d.world.loading import WorldError, build_task, list_worlds, load_world, model_class
+from sim2d.world.resources import world_warnings
 
 
 class ArgumentError(Exception):
@@ -113,8 +114,16 @@ def _overrides(args: argparse.Namespace) -> list[str]:
 
 
 def _load(args: argparse.Namespace):
-    """The world named on the command line, with its overrides and plugin files."""
-    return load_world(args.world, _overrides(args), args.plugin or ())
+    """The world named on the command line, with its overrides and plugin files; what it may still
+    do wrong is said on stderr, one line each."""
+    world = load_world(args.world, _overrides(args), args.plugin or ())
+    _warn(world)
+    return world
+
+
+def _warn(world) -> None:
+    for line in world_warnings(world, bool(model_class(world).physical)):
+        print(f"sim2d: warning: {world.source}: {line}", file=sys.stderr)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -340,6 +349,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
     seeds = parse_seeds(args.seeds)
     grid = parse_grid(args.grid or [])
     world = load_world(args.world, args.set or [], args.plugin or ())  # a bad world or override fails here
+    _warn(world)
     out_folder(args.out)
     with Progress("batch", "run", quiet=args.quiet) as bar:
         def progress(done: int, failed: int, total: int) -> None:

@@ -103,13 +103,26 @@ class ObstacleView:
     i and `distance[i, s]` how far that is from the robot's centre (0 inside
     an obstacle); NaN when the shape is farther than R_s (or robot i is dead).
     The detections are made when first read (`detect()` returns both), so a
-    law that never looks costs nothing.
+    law that never looks costs nothing. `surfaces()` reports the same per
+    straight piece of surface instead (each wall segment, each edge of an
+    obstacle), for a law that must keep clear of all of them at once (in a
+    corner, the nearest point of the arena is on one wall only).
     """
 
-    def __init__(self, keys: tuple[str, ...], detect: Callable[[], tuple[np.ndarray, np.ndarray]]) -> None:
+    def __init__(self, keys: tuple[str, ...], detect: Callable[[], tuple[np.ndarray, np.ndarray]],
+                 surfaces: Callable[[], tuple[np.ndarray, np.ndarray]] | None = None) -> None:
         self.keys = keys
         self._detect = detect
+        self._surfaces = surfaces
         self._found: tuple[np.ndarray, np.ndarray] | None = None
+        self._pieces: tuple[np.ndarray, np.ndarray] | None = None
+
+    def surfaces(self) -> tuple[np.ndarray, np.ndarray]:
+        """(n, pieces, 2) nearest points and (n, pieces) distances of every wall segment and obstacle
+        edge within R_s (NaN beyond it; 0 and the robot's position for a robot inside an obstacle)."""
+        if self._pieces is None:
+            self._pieces = self._surfaces() if self._surfaces is not None else self._detections()
+        return self._pieces
 
     def _detections(self) -> tuple[np.ndarray, np.ndarray]:
         if self._found is None:

@@ -19,6 +19,8 @@ from sim2d.types import Command, Perception
 class Straight:
     """Every robot at the task's speed (or its own of `speeds`) along heading 0 (or its own of `headings`)."""
 
+    message = ("nothing",)
+
     def __init__(self, speeds: list[float] | None = None, headings: list[float] | None = None) -> None:
         self.speeds, self.headings = speeds, headings
 

@@ -134,3 +134,66 @@ def test_circulation_goes_round_clockwise_even_when_the_command_slants_the_other
     assert path[:, 1].max() > 0.5 + R  # over it
     assert path[-1, 0] > 2.4 + R + CLEARANCE
     assert around.metrics["min_clearance"] >= CLEARANCE - 1e-9
+
+
+def test_every_piece_of_surface_in_range_is_reported_against_shapely():
+    import shapely
+
+    from sim2d.sim.sensing import ObstacleSensor
+    from sim2d.world.geometry import WALL_RADIUS, Walls
+
+    arena = np.array([[[0, 0], [4, 0]], [[4, 0], [4, 4]], [[4, 4], [0, 4]], [[0, 4], [0, 0]]], float)
+    u = np.array([(1, 1), (3, 1), (3, 3), (2.5, 3), (2.5, 1.5), (1.5, 1.5), (1.5, 3), (1, 3)], float)
+    sensor = ObstacleSensor(Walls(arena, ("arena",) * 4, (u,)), 1.0)
+    rng = np.random.default_rng(0)
+    position = np.vstack([rng.uniform(0.2, 3.8, (200, 2)), [[2.0, 2.5], [1.2, 2.0]]])  # in the cavity; inside
+    _, distance = sensor.view(position, np.ones(len(position), bool)).surfaces()
+    pieces = [*arena, *np.stack([u, np.roll(u, -1, axis=0)], axis=1)]
+    for i, p in enumerate(position):
+        inside = shapely.Polygon(u).contains(shapely.Point(p))
+        for k, (a, b) in enumerate(pieces):
+            want = max(shapely.LineString([a, b]).distance(shapely.Point(p)) - (WALL_RADIUS if k < 4 else 0), 0)
+            want = 0.0 if inside and k >= 4 else want
+            if want <= 1.0:
+                assert distance[i, k] == pytest.approx(want, abs=1e-12)
+            else:
+                assert np.isnan(distance[i, k])
+
+
+def test_in_a_corner_a_robot_keeps_clear_of_both_walls():
+    """The arena used to be one surface with one nearest point: a robot 4.5 cm (beyond its clearance)
+    from one wall and driven at the other went into that one."""
+    arena = {"arena": {"min": [0, 0], "max": [4, 4]}}
+    start = [0.025 + R + CLEARANCE + 0.045, 0.025 + R + CLEARANCE + 0.2, -np.pi / 2]  # the bottom wall ahead
+    for model in ("ideal_unicycle", "diff_drive"):
+        doc = _doc([start], **arena)
+        doc["controller"] = {"name": "faulty:Straight", "headings": [-np.pi / 2 - 0.2]}  # into the corner
+        result = simulate(make_world(doc))
+        gaps = result.trajectory.position[:, 0] - 0.025 - R
+        assert gaps.min() >= 0.0, model  # no wall touched
+        assert result.metrics["obstacle_violations"] == 0
+
+
+def test_a_layer_that_cannot_see_as_far_as_a_robot_moves_is_warned_of_and_the_remedy_holds(tmp_path, capsys):
+    """At 1.6 m per period with R_s = 1 m a robot 1.05 m from the box does not see it, and is in it a
+    period later (the warning says so up front); with R_s as the warning asks, it stops at its clearance."""
+    import tomli_w
+
+    from sim2d.cli import main
+    from tests.conftest import FAULTY
+
+    doc = _doc([[0.95, 0.1, 0]], **BOX)
+    doc["robots"].update(speed=1.6, v_max=1.6, sensing_range=1.0)
+    path = tmp_path / "blind.toml"
+    path.write_text(tomli_w.dumps(doc))
+    capsys.readouterr()
+    assert main(["check", str(path), "--plugin", str(FAULTY)]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"sim2d: warning: {path}: robots.sensing_range: a robot may move "
+                                               "1.6 m in a control period")
+    assert "raise robots.sensing_range to at least 1.8 m" in err[0]
+    blind = simulate(make_world(doc))
+    assert blind.metrics["min_clearance"] == pytest.approx(-R)  # its centre in the box
+    doc["robots"]["sensing_range"] = 1.8
+    seeing = simulate(make_world(doc))
+    assert seeing.metrics["min_clearance"] >= CLEARANCE * 0.5 and seeing.metrics["obstacle_violations"] == 0

@@ -199,3 +199,13 @@ def test_fuzz_mutated_shipped_worlds_give_clean_errors(name, data):
 def test_every_shipped_world_parses_as_toml():
     for path in WORLDS.glob("*.toml"):
         assert isinstance(tomllib.loads(path.read_text()), dict)
+
+
+def test_the_links_of_a_period_are_estimated_from_the_deployment_s_density():
+    from sim2d import Simulation
+    from sim2d.world.resources import expected_links
+
+    world = load_world("consensus_random_66", ["robots.count=600", "robots.radius=0.01",
+                                               "robots.deploy.region=[[0, 0], [8, 0], [8, 8], [0, 8]]"])
+    links = Simulation(world).reset().perception.neighbours.nnz / 2
+    assert links <= expected_links(world) <= 1.3 * links  # the disk's share near the edges is less

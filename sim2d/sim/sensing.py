@@ -7,7 +7,7 @@ import numpy as np
 import shapely
 
 from sim2d.types import BoundaryView, ObstacleView
-from sim2d.world.geometry import Polyline, Walls
+from sim2d.world.geometry import WALL_RADIUS, Polyline, Walls
 
 
 class BoundarySensor:
@@ -50,11 +50,41 @@ class ObstacleSensor:
         self.keys = tuple(key for key, _, _ in shapes)
         self.shapes = [(geom, thickness) for _, geom, thickness in shapes]
         self.sensing_range = sensing_range
+        edges = [np.stack([p, np.roll(p, -1, axis=0)], axis=1) for p in walls.polygons]
+        self.pieces = np.concatenate([walls.segments.reshape(-1, 2, 2), *edges])  # (pieces, 2, 2)
+        self.thickness = np.concatenate([np.full(len(walls.segments), WALL_RADIUS),
+                                         np.zeros(sum(len(e) for e in edges))])
+        self.polygon_of = np.concatenate([np.full(len(walls.segments), -1),
+                                          *(np.full(len(e), i) for i, e in enumerate(edges))]).astype(int)
+        self.polygons = [shapely.Polygon(p) for p in walls.polygons]
 
     def view(self, position: np.ndarray, alive: np.ndarray) -> ObstacleView:
         """The detections of this period, made when first read; shapes farther than R_s (and every
         shape, for the dead) are NaN."""
-        return ObstacleView(self.keys, lambda: self._detect(position.copy(), alive.copy()))
+        position, alive = position.copy(), alive.copy()
+        return ObstacleView(self.keys, lambda: self._detect(position, alive),
+                            lambda: self._surfaces(position, alive))
+
+    def _surfaces(self, position: np.ndarray, alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(point, distance) of every robot and straight piece of surface (numpy: nearest points on
+        segments)."""
+        a, b = self.pieces[:, 0], self.pieces[:, 1]
+        ab = b - a
+        rel = position[:, None, :] - a  # (n, pieces, 2)
+        t = np.clip(np.einsum("npk,pk->np", rel, ab) / np.einsum("pk,pk->p", ab, ab), 0.0, 1.0)
+        nearest = a + t[..., None] * ab
+        gap = position[:, None, :] - nearest
+        centre = np.hypot(gap[..., 0], gap[..., 1])
+        surface = np.maximum(centre - self.thickness, 0.0)
+        toward = np.divide(gap, centre[..., None], out=np.zeros_like(gap), where=centre[..., None] > 0)
+        point = nearest + toward * np.minimum(self.thickness, centre)[..., None]
+        for i, polygon in enumerate(self.polygons):  # inside an obstacle: at its surface, as `_detect` says
+            inside = shapely.contains_xy(polygon, position[:, 0], position[:, 1])
+            edges = self.polygon_of == i
+            surface[np.ix_(inside, edges)] = 0.0
+            point[np.ix_(inside, edges)] = position[inside][:, None, :]
+        seen = alive[:, None] & (surface <= self.sensing_range)
+        return np.where(seen[..., None], point, np.nan), np.where(seen, surface, np.nan)
 
     def _detect(self, position: np.ndarray, alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(point, distance) of every robot and shape."""

@@ -28,7 +28,11 @@ factor within 1 +- 4 sigma (`WHEEL_SIGMAS`), and the top speed counts it.
 
 from __future__ import annotations
 
+import math
 import os
+
+import numpy as np
+import shapely
 
 from sim2d.world.schema import World, WorldCheckError
 
@@ -45,6 +49,11 @@ RECORD_SHARE = 0.8  # the recording may take at most this share of the machine's
 # alive 1, neighbour count 4, target 16, command speed and angle 16
 BYTES_PER_ROBOT_PERIOD = 16 + 4 * 8 + 1 + 4 + 16 + 16
 BYTES_PER_ROBOT_FRAME = 16 + 8 + 1  # frame position, heading, alive
+# the links of a period: the neighbour search's pairs, the sparse graph, the weights, while a period is
+# computed (measured: 208-256 bytes per undirected link, 0.75 to 68 million links), and each period's
+# recorded pairs (12.6 bytes per link and period, 2 to 20 periods)
+BYTES_PER_LINK = 260
+BYTES_PER_LINK_PERIOD = 13
 
 
 def physical_memory() -> int:
@@ -61,6 +70,23 @@ def recording_bytes(world: World) -> int:
     return (periods + 1) * n * per_period + frames * n * BYTES_PER_ROBOT_FRAME
 
 
+def expected_links(world: World) -> float:
+    """Undirected links a period, estimated from the deployment: a fixed topology's, or every robot's
+    share of the disk of R_c at the density of the deploy region (or of the stated poses' bounding
+    box), at most all pairs. Teams that gather during a run have more."""
+    n = world.team_size
+    if world.network.kind == "fixed":
+        return float(np.triu(np.asarray(world.network.adjacency), 1).sum())
+    deploy = world.robots.deploy
+    if deploy.region is not None:
+        area = shapely.Polygon(deploy.region).area
+    else:
+        xy = np.array([p[:2] for p in deploy.poses])
+        area = float(np.prod(np.maximum(np.ptp(xy, axis=0), world.robots.radius)))
+    degree = min(n - 1.0, n / area * math.pi * world.comm_range**2)
+    return n * degree / 2
+
+
 def _gib(b: float) -> str:
     return f"{b / 2**30:.3g} GiB"
 
@@ -71,14 +97,25 @@ def check_resources(world: World, physical: bool) -> None:
     if physical and run.substeps > MAX_SUBSTEPS:
         raise WorldCheckError("run.physics_dt", f"control_period / physics_dt = {run.substeps:.3g} physics "
                               f"steps per control period, more than {MAX_SUBSTEPS:,}: raise physics_dt")
-    need, have = recording_bytes(world), RECORD_SHARE * physical_memory()
+    links = expected_links(world)
+    link_bytes = links * (BYTES_PER_LINK + (run.periods + 1) * BYTES_PER_LINK_PERIOD)
+    recording = recording_bytes(world)
+    need, have = recording + link_bytes, RECORD_SHARE * physical_memory()
     if need > have:
         n, periods = world.team_size, run.periods
-        key = "robots.count" if n > periods else "run.duration"
-        frames = f" x {run.samples} frames per period (run.frame_period)" if run.samples > 1 else ""
-        raise WorldCheckError(key, f"recording this run needs about {_gib(need)} ({n:,} robots (robots.count "
-                              f"and joins) x {periods + 1:,} periods (run.duration / run.control_period)"
-                              f"{frames}), more than {_gib(have)} of this machine's memory")
+        if link_bytes > recording:
+            key = "robots.comm_range"
+            why = (f"the robots' links: about {links:.3g} a period at the deployment's density ({n:,} robots "
+                   f"(robots.count and joins) with R_c = {world.comm_range:g} m (robots.comm_range) in "
+                   "robots.deploy), each held while a period is computed and recorded for "
+                   f"{periods + 1:,} periods")
+        else:
+            key = "robots.count" if n > periods else "run.duration"
+            frames = f" x {run.samples} frames per period (run.frame_period)" if run.samples > 1 else ""
+            why = (f"{n:,} robots (robots.count and joins) x {periods + 1:,} periods (run.duration / "
+                   f"run.control_period){frames}")
+        raise WorldCheckError(key, f"this run needs about {_gib(need)} ({why}), more than {_gib(have)} of "
+                              "this machine's memory")
 
 
 def contact_depth(speed: float, accel: float, dt: float) -> tuple[float, float]:
@@ -125,3 +162,24 @@ def check_step_travel(world: World) -> None:
                               f"{share:.0%} of the overlap a step, holds its disc {pushed:.3g} m deep in the "
                               f"wall, {limit}: it could pass through; lower robots.accel_max to at most "
                               f"{(allowed - COLLISION_SLOP) * share / (dt * dt):.3g} m/s^2 or run.physics_dt")
+
+
+def world_warnings(world: World, physical: bool) -> list[str]:
+    """What a valid world may still do wrong, one line each (the command line prints them): a
+    `[safety]` layer whose robots can move farther in a period than their obstacle detector sees
+    beyond their disc and clearance, which lets them hit what it never saw (robots in the physics:
+    their top speed; ideal ones: robots.v_max, when they have one)."""
+    out = []
+    if world.safety is not None and (physical or world.robots.v_max is not None):
+        key, top = top_speed(world) if physical else ("robots.v_max", world.robots.v_max)
+        reach = top * world.run.control_period
+        radius, clearance = world.robots.radius, world.safety.clearance
+        sees = world.sensing_range - radius - clearance
+        if reach > sees:
+            out.append(f"robots.sensing_range: a robot may move {reach:.3g} m in a control period ({key} x "
+                       f"run.control_period), farther than its obstacle detector sees beyond its disc and "
+                       f"clearance ({sees:.3g} m: robots.sensing_range - robots.radius - safety.clearance): "
+                       f"[safety] cannot keep it clear of what it has not seen; raise robots.sensing_range "
+                       f"to at least {reach + radius + clearance:.3g} m, or lower the speed or "
+                       "run.control_period")
+    return out
