@@ -167,7 +167,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(f"{world.name}: {result.status}, {result.trajectory.periods} periods in "
           f"{result.wall_time:.2f} s -> {out}")
     for key in build_task(world).headline:
-        print(f"  {key} = {result.metrics.get(key)}")
+        value = result.metrics.get(key)
+        print(f"  {key} = {value}{_gloss(key, value, sim.physical)}")
     for line in warnings(world, result.metrics):
         print(f"sim2d: {line}", file=sys.stderr)
     code = 0
@@ -180,6 +181,18 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"sim2d: {str(exc) or 'interrupted'} while drawing (results kept in {out})", file=sys.stderr)
         code = 1
     return code
+
+
+def _gloss(key: str, value, physical: bool) -> str:
+    """A few words on a headline number that would otherwise puzzle: an overlap, a goal not reached."""
+    if key in ("min_separation", "min_clearance") and value is not None and value < 0:
+        what = "two robots' discs" if key == "min_separation" else "a robot's disc and an obstacle or wall"
+        how = ("pressed together in the physics" if physical
+               else "passing through each other: ideal robots have no contacts")
+        return f" ({what} overlapped by up to {-value:.3g} m, {how})"
+    if value is None and (key.startswith("periods_to") or key.startswith("iterations")):
+        return " (not reached in this run)"
+    return ""
 
 
 def warnings(world, metrics: dict) -> list[str]:

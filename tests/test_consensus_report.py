@@ -54,7 +54,7 @@ def test_link_dropout_still_reaches_consensus():
 
 
 CONSENSUS_METRICS = ("heading_spread", "iterations_to_consensus", "iterations_round4",
-                     "final_coordination_mean", "headings_settled", "min_separation")
+                     "final_coordination_mean", "min_separation")
 DIAGNOSTIC_METRICS = ("product_rank_final", "product_kappa_final", "product_nu_final",
                       "first_rank_one", "first_kappa_below_1e-6", "slem_mean_weights")
 
@@ -66,6 +66,7 @@ def test_each_shipped_world_runs_and_reports_its_metrics(name):
     assert result.status == "ok"
     for key in CONSENSUS_METRICS:
         assert key in result.metrics
+    assert ("headings_settled" in result.metrics) == (world.task.kind == "consensus")  # a formation moves on
     if world.diagnostics.weight_matrices:
         for key in DIAGNOSTIC_METRICS:
             assert key in result.metrics

@@ -96,8 +96,8 @@ def test_a_robot_pushing_a_wall_is_measured_as_deep_as_it_sinks():
     # deepest at the impact, which the samples never see: at most one step of travel in
     assert -1.0 / 60 - 1e-3 < result.metrics["min_clearance"] < depth - 0.003
     assert result.metrics["obstacle_violations"] == 0  # within VIOLATION_DEPTH
-    deep = copy.deepcopy(doc)  # a drive that regains 2.25 m/s each step sinks 7.6 cm deep
-    deep["robots"].update(speed=2.25, v_max=2.25, wheel_speed_max=1000.0, accel_max=1000.0)
+    deep = copy.deepcopy(doc)  # a drive that regains 2.2 m/s each step sinks 7.4 cm deep, the most allowed
+    deep["robots"].update(speed=2.2, v_max=2.2, wheel_speed_max=1000.0, accel_max=1000.0)
     result = simulate(make_world(deep))
     assert result.metrics["min_clearance"] < -0.07
     assert result.metrics["obstacle_violations"] > 60  # every step of pushing, for seconds

@@ -316,3 +316,13 @@ def test_a_plugin_task_whose_init_raises_is_one_line_naming_its_file(tmp_path, c
     assert main(["check", "consensus_complete_12", "--plugin", str(plugin), "--set", "task.kind=mytask:Picky"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f"{plugin}: task.kind: Picky.__init__ raised OSError: no map file" in err
+
+
+def test_naming_another_controller_starts_its_table_afresh(mylaw, capsys):
+    """consensus_random_66's rule and weights are not mylaw:Centroid's: switching the name drops them;
+    keys given after the name are the new law's."""
+    assert main(["check", "consensus_random_66", "--plugin", str(mylaw), "--set", "controller.name=mylaw:Centroid"]) == 0
+    world = load_world("sweep_line", ["controller.name=lloyd", "controller.gain=0.5"])
+    assert world.controller.params == {"gain": 0.5}
+    same = load_world("sweep_line", ["controller.weights=boundary", "controller.name=sweep"])
+    assert same.controller.params["weights"] == "boundary"  # the same law keeps its table

@@ -88,7 +88,6 @@ def consensus_metrics(traj: Trajectory, tol: float, circular: bool) -> dict[str,
         "max_speed": _finite_or_none(np.abs(traj.speed).max(initial=0.0)),
         "max_turn_rate": _finite_or_none(np.abs(traj.turn_rate).max(initial=0.0)),
         "alive_final": int(final_alive.sum()),
-        "headings_settled": settled(phi, traj.alive),
     }
     return metrics
 

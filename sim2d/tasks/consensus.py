@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+from typing import Any
+
+from sim2d.measure.consensus import settled
 from sim2d.tasks.base import TaskBase
+from sim2d.types import Trajectory
 
 
 class Consensus(TaskBase):
@@ -15,3 +19,10 @@ class Consensus(TaskBase):
     headline = ("iterations_to_consensus", "iterations_round4", "heading_spread",
                 "min_separation", "max_speed")
     converged = "iterations_to_consensus"
+
+    def metrics(self, trajectory: Trajectory, physical: bool) -> dict[str, Any]:
+        """`headings_settled`: whether the coordination variables (the headings, without any) of the
+        alive robots stayed exactly constant over the last 20 periods (a quantized rule that cycles
+        never settles)."""
+        phi = trajectory.coordination if trajectory.coordination is not None else trajectory.heading
+        return {"headings_settled": settled(phi, trajectory.alive)}

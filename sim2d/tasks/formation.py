@@ -59,7 +59,7 @@ class FormationTask(TaskBase):
     robots in the physics when the world sets one.
     """
 
-    headline = ("formation_error", "periods_to_form", "spacing_error", "min_separation", "max_speed")
+    headline = ("formation_error", "periods_to_form", "min_separation", "max_speed")
     converged = "periods_to_form"
 
     def shape_metrics(self, traj: Trajectory, position: np.ndarray, alive: np.ndarray

@@ -52,6 +52,7 @@ class Sweep(FormationTask):
     """
 
     Params = SweepParams
+    headline = ("formation_error", "periods_to_form", "spacing_error", "min_separation", "max_speed")
 
     def check(self) -> None:
         """A sweep needs a [[boundary]]."""

@@ -89,7 +89,15 @@ def parse_override(text: str) -> tuple[str, Any]:
 
 
 def apply_override(doc: dict[str, Any], key: str, value: Any) -> None:
-    """Set `key` (dotted; integer parts index arrays of tables) in the raw document."""
+    """Set `key` (dotted; integer parts index arrays of tables) in the raw document.
+
+    Naming another controller (`controller.name`) starts its table afresh: the last law's keys
+    (a consensus `rule`, a sweep's `weights`) are not the new one's, so its parameters follow.
+    """
+    controller = doc.get("controller")
+    if key == "controller.name" and isinstance(controller, dict) and controller.get("name") != value:
+        doc["controller"] = {"name": value}
+        return
     parts = key.split(".")
     node: Any = doc
     for depth, part in enumerate(parts):
