@@ -104,9 +104,10 @@ class ObstacleView:
     an obstacle); NaN when the shape is farther than R_s (or robot i is dead).
     The detections are made when first read (`detect()` returns both), so a
     law that never looks costs nothing. `surfaces()` reports the same per
-    straight piece of surface instead (each wall segment, each edge of an
-    obstacle), for a law that must keep clear of all of them at once (in a
-    corner, the nearest point of the arena is on one wall only).
+    piece of surface instead (each wall segment, each convex piece of an
+    obstacle as the physics has them), for a law that must keep clear of
+    all of them at once (in a corner, the nearest point of the arena is on
+    one wall only).
     """
 
     def __init__(self, keys: tuple[str, ...], detect: Callable[[], tuple[np.ndarray, np.ndarray]],
@@ -118,8 +119,8 @@ class ObstacleView:
         self._pieces: tuple[np.ndarray, np.ndarray] | None = None
 
     def surfaces(self) -> tuple[np.ndarray, np.ndarray]:
-        """(n, pieces, 2) nearest points and (n, pieces) distances of every wall segment and obstacle
-        edge within R_s (NaN beyond it; 0 and the robot's position for a robot inside an obstacle)."""
+        """(n, pieces, 2) nearest points and (n, pieces) distances of every wall segment and convex piece
+        of an obstacle within R_s (NaN beyond it; 0 and the robot's position for a robot inside one)."""
         if self._pieces is None:
             self._pieces = self._surfaces() if self._surfaces is not None else self._detections()
         return self._pieces

@@ -2,11 +2,30 @@
 
 Regenerate after a change that alters results on purpose (and say why in the
 commit): `.venv/bin/python -m tests.goldens [WORLD...]`. Each file records the
-environment it was measured in (`environment()`): on another CPU's SIMD level
-or other numeric libraries the chaotic worlds (lattice, Lloyd, virtual forces,
-contacts with obstacles) differ from the sixth digit on, and a failing
-comparison names both environments. Files: worlds/golden/WORLD.json,
-one entry per "model/weights" configuration.
+environment it was measured in (`environment()`), and a failing comparison
+names both environments. Files: worlds/golden/WORLD.json, one entry per
+"model/weights" configuration.
+
+Which numbers are exact and which follow the CPU's floating point, stated
+here and nowhere else (`mismatches` applies it). numpy computes sines,
+exponentials and the like with other instructions at another SIMD level,
+which round differently in the last bit; measured on one machine at three of
+its levels (baseline SSE, X86_V3 with AVX2, X86_V4 with AVX-512, chosen by
+NPY_DISABLE_CPU_FEATURES) with the goldens of 2026-12-18:
+
+- a configuration that converges to a fixed formation gives the same
+  numbers to 2e-5 relative (`EXACT`; the largest difference seen was 6.2e-6,
+  of the turning of sweep_turn's robots in the physics at the baseline
+  level), but for what its robots in the physics are left with once formed:
+  errors of 1e-8 to 1e-6 m or rad, the floor the contacts leave, which agree
+  to `RESIDUAL` absolute;
+- in the `CHAOTIC` configurations the last bit steers the path (contacts of
+  robots that never come to rest, random Stage B moves among them, or a
+  safety layer circulating a crowd round obstacles), and their numbers
+  agreed only within the tolerances of `SPREAD` by kind of number, each
+  about twice the spread the three levels showed. The comparison still
+  catches a law that got worse (tests/test_coverage.py shows two mutations
+  it fails).
 """
 
 from __future__ import annotations
@@ -51,6 +70,61 @@ def measure(name: str, model: str, weights: str | None) -> dict[str, float | int
     keys = [*sim.task.metrics(result.trajectory, sim.physical), "min_separation", "min_clearance",
             "obstacle_violations"]
     return {k: result.metrics[k] for k in keys}
+
+
+EXACT = (2e-5, 1e-9)  # relative, absolute
+RESIDUAL = 1e-6  # absolute: the errors formed robots in the physics are left with
+RESIDUALS = ("formation_error", "formation_error_mean", "formation_error_before_event", "spacing_error",
+             "heading_error", "heading_spread", "sweep_speed_error")
+CHAOTIC = {  # world: the configurations whose paths follow the CPU's last bits
+    "blanket_lattice_square": {"diff_drive/default"},  # spare robots pushing each other off vertices
+    "blanket_lattice_region_with_hole": {"diff_drive/default"},
+    "blanket_vff": {"ideal_unicycle/default", "diff_drive/default"},  # forces never at rest
+    "corridor_obstacles": {"diff_drive/default"},  # the safety layer circulating robots round boxes
+}
+# by kind of number in a chaotic configuration: (relative, absolute) tolerance; measured spreads at
+# the three SIMD levels in brackets
+SPREAD = {
+    "count": (0.1, 0.0),  # periods to form or cover: [none seen; 15 of 515 on the goldens before]
+    "fraction": (0.0, 2e-3),  # covered_fraction [5.6e-4]
+    "six_connected": (0.0, 0.5),  # a share of a dozen robots [0.25]
+    "smoothness": (0.15, 0.0),  # turning, retreat, largest heading step [6.7 %]
+    "length": (0.25, 1e-6),  # errors, costs [13 % of a lattice error of 0.86 m]
+    "hole": (0.0, 0.01),  # largest_hole, m^2 [3.9e-3]
+    "contact": (0.0, 5e-3),  # min_separation, min_clearance, m [1.0e-3]
+}
+KINDS = {"periods_to_form": "count", "periods_to_cover": "count", "periods_to_reform": "count",
+         "covered_fraction": "fraction", "six_connected": "six_connected", "turning_mean": "smoothness",
+         "turning_worst": "smoothness", "max_heading_step": "smoothness", "retreat_mean": "smoothness",
+         "retreat_worst": "smoothness", "largest_hole": "hole", "min_separation": "contact",
+         "min_clearance": "contact"}
+
+
+def mismatches(name: str, config: str, got: dict, want: dict) -> list[str]:
+    """The golden numbers `got` does not match, each as "metric: got X, golden Y" (none: it matches).
+
+    Integers (counts, violations) and None are exact but in a chaotic configuration's counts;
+    floats as the module's docstring says."""
+    chaotic = config in CHAOTIC.get(name, set())
+    out = []
+    if got.keys() != want.keys():
+        return [f"metrics {sorted(got.keys() ^ want.keys())} are in one and not the other"]
+    for k, v in want.items():
+        g = got[k]
+        kind = KINDS.get(k, "length")
+        if chaotic and kind == "count" and v is not None and g is not None:
+            rel, tol = SPREAD["count"][0], 0.0
+        elif v is None or g is None or isinstance(v, bool) or isinstance(v, int):
+            if g != v:
+                out.append(f"{k}: got {g}, golden {v}")
+            continue
+        elif chaotic:
+            rel, tol = SPREAD[kind]
+        else:
+            rel, tol = EXACT[0], RESIDUAL if k in RESIDUALS else EXACT[1]
+        if not abs(g - v) <= tol + rel * abs(v):
+            out.append(f"{k}: got {g!r}, golden {v!r} (within {rel:g} x golden + {tol:g})")
+    return out
 
 
 def environment() -> dict[str, str]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim2d import load_world, simulate
+from sim2d import Simulation, load_world, simulate
 from sim2d.world.geometry import WALL_RADIUS
 from sim2d.world.loading import build_task
 from tests import goldens
@@ -20,22 +20,37 @@ def test_coverage_world_matches_its_goldens(name, model, weights):
     physical = model == "diff_drive"
     tol = world.task.physical_tolerance if physical else world.task.tolerance
     got = goldens.measure(name, model, weights)
-    if world.task.params.get("target") == "lattice":  # the blanket worlds shown by what they cover;
-        assert got["periods_to_cover"] is not None  # their lattice error is measured (docs/blanket.md)
+    if world.task.params.get("target") == "lattice":  # the blanket worlds shown by what they cover (their
+        # lattice error is measured); on diff_drive the spare robots push each other off the vertices
+        # and only some seeds cover (docs/blanket.md), seed 0 not: its goldens say how near it comes
+        assert physical or got["periods_to_cover"] is not None
     else:
         assert got["formation_error"] < tol
         assert got["periods_to_form"] is not None
     if world.safety is not None:  # the worlds with obstacles in the way: no contact at any physics step
         assert got["min_clearance"] > 0 and got["obstacle_violations"] == 0
     stored = goldens.load(name)
-    want = stored[goldens.key(model, weights)]
+    config = goldens.key(model, weights)
     where = f"goldens measured in {stored.get('environment')}, this run in {goldens.environment()}"
-    assert got.keys() == want.keys()
-    for k, v in want.items():
-        if v is None or isinstance(v, int):
-            assert got[k] == v, f"{k} ({where})"
-        else:
-            assert got[k] == pytest.approx(v, rel=1e-6, abs=1e-9), f"{k} ({where})"
+    assert not goldens.mismatches(name, config, got, stored[config]), where
+
+
+@pytest.mark.parametrize(("name", "mutation"), [
+    ("blanket_lattice_square", "controller.hold=false"),  # the survey's Stage A: the team gathers
+    ("blanket_vff", "controller.gain=0.02"),  # forces at 0.4 of the shipped gain: covers 4x later
+])
+def test_a_chaotic_golden_still_catches_a_law_that_got_worse(name, mutation):
+    """On diff_drive these configurations follow the CPU's last bits, so their goldens are compared
+    within a spread (tests/goldens.py); a worse law is still far outside it."""
+    model, config = "diff_drive", "diff_drive/default"
+    assert config in goldens.CHAOTIC[name]
+    world = load_world(name, [f"robots.model={model}", mutation])
+    sim = Simulation(world)
+    result = sim.run()
+    keys = [*sim.task.metrics(result.trajectory, sim.physical), "min_separation", "min_clearance",
+            "obstacle_violations"]
+    found = goldens.mismatches(name, config, {k: result.metrics[k] for k in keys}, goldens.load(name)[config])
+    assert any(m.startswith(("covered_fraction", "periods_to_cover")) for m in found), found
 
 
 @pytest.mark.parametrize("weights", ["uniform", "boundary"])

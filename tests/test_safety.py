@@ -137,9 +137,11 @@ def test_circulation_goes_round_clockwise_even_when_the_command_slants_the_other
 
 
 def test_every_piece_of_surface_in_range_is_reported_against_shapely():
+    """Each wall segment, and each convex piece of an obstacle as the physics has them."""
     import shapely
 
     from sim2d.sim.sensing import ObstacleSensor
+    from sim2d.sim.space import convex_pieces
     from sim2d.world.geometry import WALL_RADIUS, Walls
 
     arena = np.array([[[0, 0], [4, 0]], [[4, 0], [4, 4]], [[4, 4], [0, 4]], [[0, 4], [0, 0]]], float)
@@ -148,12 +150,12 @@ def test_every_piece_of_surface_in_range_is_reported_against_shapely():
     rng = np.random.default_rng(0)
     position = np.vstack([rng.uniform(0.2, 3.8, (200, 2)), [[2.0, 2.5], [1.2, 2.0]]])  # in the cavity; inside
     _, distance = sensor.view(position, np.ones(len(position), bool)).surfaces()
-    pieces = [*arena, *np.stack([u, np.roll(u, -1, axis=0)], axis=1)]
+    surfaces = [(shapely.LineString(s), WALL_RADIUS) for s in arena]
+    surfaces += [(shapely.Polygon(piece), 0.0) for piece in convex_pieces(u)]
+    assert distance.shape == (len(position), 4 + 3)  # four walls, the U as three pieces
     for i, p in enumerate(position):
-        inside = shapely.Polygon(u).contains(shapely.Point(p))
-        for k, (a, b) in enumerate(pieces):
-            want = max(shapely.LineString([a, b]).distance(shapely.Point(p)) - (WALL_RADIUS if k < 4 else 0), 0)
-            want = 0.0 if inside and k >= 4 else want
+        for k, (shape, thickness) in enumerate(surfaces):
+            want = max(shape.distance(shapely.Point(p)) - thickness, 0.0)
             if want <= 1.0:
                 assert distance[i, k] == pytest.approx(want, abs=1e-12)
             else:

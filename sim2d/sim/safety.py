@@ -6,9 +6,9 @@ replaced by the nearest displacement d that satisfies a discrete-time
 control-barrier condition for everything the robot perceives near it
 (`safe_displacement`). For a surface point o at surface distance s beyond
 the clearance c (s = |p - o| - r - c for an obstacle or a wall, the obstacle
-detector's nearest point of each straight piece of it within R_s, every
-wall segment and obstacle edge, so that a robot in a corner keeps clear of
-both walls; |p_i - p_j| - 2r - c for a neighbour j, whose position robot i
+detector's nearest point of each piece of it within R_s, every wall
+segment and every convex piece of an obstacle, so that a robot in a corner
+keeps clear of both walls; |p_i - p_j| - 2r - c for a neighbour j, whose position robot i
 has by message), with the unit normal n pointing from o to the robot:
 
     n . d >= -gamma s          (a neighbour: -gamma s / 2, each robot taking half)
@@ -81,7 +81,7 @@ class SafetyFilter:
         n, r, c, g = p.n, self.radius, self.clearance, self.gain
         parts = []
         if p.obstacles is not None and p.obstacles.keys:
-            point, distance = p.obstacles.surfaces()  # every wall segment and obstacle edge in range
+            point, distance = p.obstacles.surfaces()  # every wall segment and obstacle piece in range
             gap = p.position[:, None, :] - point  # (n, pieces, 2)
             dist = np.hypot(gap[..., 0], gap[..., 1])
             seen = ~np.isnan(distance) & (dist > 0)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from sim2d.sim.space import convex_pieces
 from sim2d.types import BoundaryView, ObstacleView
 from sim2d.world.geometry import WALL_RADIUS, Polyline, Walls
 
@@ -50,13 +51,18 @@ class ObstacleSensor:
         self.keys = tuple(key for key, _, _ in shapes)
         self.shapes = [(geom, thickness) for _, geom, thickness in shapes]
         self.sensing_range = sensing_range
-        edges = [np.stack([p, np.roll(p, -1, axis=0)], axis=1) for p in walls.polygons]
-        self.pieces = np.concatenate([walls.segments.reshape(-1, 2, 2), *edges])  # (pieces, 2, 2)
+        # the pieces of surface: every wall segment, and every convex piece of every obstacle (as the
+        # physics has them), a piece's edges reduced to its nearest point
+        pieces = [piece for polygon in walls.polygons for piece in convex_pieces(polygon)]
+        edges = [np.stack([p, np.roll(p, -1, axis=0)], axis=1) for p in pieces]
+        self.edges = np.concatenate([walls.segments.reshape(-1, 2, 2), *edges])  # (edges, 2, 2)
         self.thickness = np.concatenate([np.full(len(walls.segments), WALL_RADIUS),
                                          np.zeros(sum(len(e) for e in edges))])
-        self.polygon_of = np.concatenate([np.full(len(walls.segments), -1),
-                                          *(np.full(len(e), i) for i, e in enumerate(edges))]).astype(int)
-        self.polygons = [shapely.Polygon(p) for p in walls.polygons]
+        segments = len(walls.segments)
+        self.surface_of = np.concatenate([np.arange(segments),
+                                          *(np.full(len(e), segments + i) for i, e in enumerate(edges))])
+        self.surfaces = segments + len(pieces)
+        self.pieces = [shapely.Polygon(p) for p in pieces]
 
     def view(self, position: np.ndarray, alive: np.ndarray) -> ObstacleView:
         """The detections of this period, made when first read; shapes farther than R_s (and every
@@ -66,25 +72,31 @@ class ObstacleSensor:
                             lambda: self._surfaces(position, alive))
 
     def _surfaces(self, position: np.ndarray, alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(point, distance) of every robot and straight piece of surface (numpy: nearest points on
-        segments)."""
-        a, b = self.pieces[:, 0], self.pieces[:, 1]
+        """(point, distance) of every robot and piece of surface (numpy: the nearest point of each
+        edge, and of each convex piece its nearest edge's)."""
+        n, segments = len(position), self.surfaces - len(self.pieces)
+        a, b = self.edges[:, 0], self.edges[:, 1]
         ab = b - a
-        rel = position[:, None, :] - a  # (n, pieces, 2)
-        t = np.clip(np.einsum("npk,pk->np", rel, ab) / np.einsum("pk,pk->p", ab, ab), 0.0, 1.0)
+        rel = position[:, None, :] - a  # (n, edges, 2)
+        t = np.clip(np.einsum("nek,ek->ne", rel, ab) / np.einsum("ek,ek->e", ab, ab), 0.0, 1.0)
         nearest = a + t[..., None] * ab
         gap = position[:, None, :] - nearest
         centre = np.hypot(gap[..., 0], gap[..., 1])
         surface = np.maximum(centre - self.thickness, 0.0)
         toward = np.divide(gap, centre[..., None], out=np.zeros_like(gap), where=centre[..., None] > 0)
-        point = nearest + toward * np.minimum(self.thickness, centre)[..., None]
-        for i, polygon in enumerate(self.polygons):  # inside an obstacle: at its surface, as `_detect` says
-            inside = shapely.contains_xy(polygon, position[:, 0], position[:, 1])
-            edges = self.polygon_of == i
-            surface[np.ix_(inside, edges)] = 0.0
-            point[np.ix_(inside, edges)] = position[inside][:, None, :]
-        seen = alive[:, None] & (surface <= self.sensing_range)
-        return np.where(seen[..., None], point, np.nan), np.where(seen, surface, np.nan)
+        on = nearest + toward * np.minimum(self.thickness, centre)[..., None]
+        point = np.empty((n, self.surfaces, 2))
+        distance = np.empty((n, self.surfaces))
+        point[:, :segments], distance[:, :segments] = on[:, :segments], surface[:, :segments]
+        rows = np.arange(n)
+        for i, piece in enumerate(self.pieces):
+            mine = np.flatnonzero(self.surface_of == segments + i)
+            best = mine[np.argmin(surface[:, mine], axis=1)]
+            inside = shapely.contains_xy(piece, position[:, 0], position[:, 1])
+            point[:, segments + i] = np.where(inside[:, None], position, on[rows, best])
+            distance[:, segments + i] = np.where(inside, 0.0, surface[rows, best])
+        seen = alive[:, None] & (distance <= self.sensing_range)
+        return np.where(seen[..., None], point, np.nan), np.where(seen, distance, np.nan)
 
     def _detect(self, position: np.ndarray, alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(point, distance) of every robot and shape."""
