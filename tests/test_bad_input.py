@@ -266,7 +266,7 @@ def test_a_signal_keeps_what_was_run(tmp_path, sig):
     assert run.returncode == 1 and summary["status"] == "interrupted"
     reason = "terminated by SIGTERM" if sig == signal.SIGTERM else "interrupted"
     assert summary["error"].startswith(f"{reason} at period ")
-    assert 0 < summary["metrics"]["periods"] < 2600
+    assert 0 <= summary["metrics"]["periods"] < 2600  # period 0 when the signal came as the run was built
     assert err.strip().splitlines()[-1].startswith("sim2d: run stopped:")
     assert os.path.getsize(out / "trajectory.npz") > 0
 

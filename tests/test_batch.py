@@ -87,9 +87,11 @@ def test_a_physical_batch_in_chunks_gives_the_table_of_one_run_at_a_time(tmp_pat
     seeds = list(range(6))
     run_batch("sweep_line", seeds, {"controller.weights": ["uniform", "boundary"]}, tmp_path / "one",
               world, workers=2, chunk=1)
-    run_batch("sweep_line", seeds, {"controller.weights": ["uniform", "boundary"]}, tmp_path / "four",
-              world, workers=2, chunk=4)
+    rows = run_batch("sweep_line", seeds, {"controller.weights": ["uniform", "boundary"]}, tmp_path / "four",
+                     world, workers=2, chunk=4)
     assert table(tmp_path / "four") == table(tmp_path / "one")
+    assert [r["chunk_runs"] for r in rows] == [4, 4, 4, 4, 2, 2] * 2  # wall_time: a share of its chunk's
+    assert len({r["wall_time"] for r in rows[:4]}) == 1
 
 
 def test_a_chunk_with_a_seed_that_cannot_start_runs_its_seeds_one_at_a_time(tmp_path):
@@ -181,6 +183,9 @@ def test_a_folder_of_another_world_is_refused_in_one_line_and_fresh_starts_it_ag
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "holds a batch of 'sweep_line'" in err and "--fresh" in err
     assert main(["batch", "barrier_landmarks", *common, "--fresh"]) == 0
+    said = capsys.readouterr().out.splitlines()
+    assert said[1].startswith("  (world as is): 2 runs; periods_to_form reached in ")
+    assert "converged" not in "".join(said)  # each cell says once how many reached what
     rows = pq.read_table(tmp_path / "b" / "results.parquet").to_pylist()
     assert len(rows) == 2 and "formation_error" in rows[0]  # barrier_landmarks' own rows, and only them
 

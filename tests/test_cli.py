@@ -96,3 +96,16 @@ def test_run_warns_when_ideal_robots_drive_through_an_obstacle(tmp_path, capsys)
     err = capsys.readouterr().err
     assert "robots overlapped obstacles or walls by more than 1 cm in" in err
     assert "min_clearance = -0.15 m" in err  # its centre went through: minus its radius
+
+
+def test_the_headline_says_what_an_overlap_and_a_goal_not_reached_mean(tmp_path, capsys):
+    assert main(["run", "sweep_line", "--set", "robots.model=diff_drive", "--set", "run.duration=60",
+                 "--quiet", "--no-plot", "--out", str(tmp_path / "r")]) == 0
+    said = capsys.readouterr().out
+    separation = next(line for line in said.splitlines() if "min_separation" in line)
+    assert "two robots' discs overlapped by up to" in separation and "pressed together in the physics" in separation
+    assert "periods_to_form = None (not reached in this run)" in said
+    assert "spacing_error" in said  # the sweep's own; a barrier has none, and its headline does not list it
+    assert main(["run", "barrier_landmarks", "--set", "run.duration=20", "--quiet", "--no-plot", "--out",
+                 str(tmp_path / "b")]) == 0
+    assert "spacing_error" not in capsys.readouterr().out

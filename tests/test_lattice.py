@@ -244,3 +244,13 @@ def test_the_lattice_law_needs_a_region_and_r_s():
     with pytest.raises(ValueError, match=r"mean\n  Input should be 'linear' or 'circular'"):
         TriangularLattice(mean="median")
 
+
+
+def test_the_plain_mean_agrees_where_the_circular_one_holds_a_twist():
+    """Seed 38 of the shipped square, one of the three of 100 the circular mean never covers: its
+    angles stay 9 to 60 degrees apart round a cycle of the graph; the mean as printed covers it
+    (docs/blanket.md measures both over 100 seeds)."""
+    linear, circular = (simulate(load_world("blanket_lattice_square", ["run.seed=38", f"controller.mean={mean}"]))
+                        for mean in ("linear", "circular"))
+    assert linear.metrics["periods_to_cover"] is not None and linear.metrics["lattice_error"] < 1e-6
+    assert circular.metrics["periods_to_cover"] is None and circular.metrics["lattice_error"] > 0.5
