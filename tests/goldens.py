@@ -3,7 +3,7 @@
 Regenerate after a change that alters results on purpose (and say why in the
 commit): `.venv/bin/python -m tests.goldens [WORLD...]`. Each file records the
 environment it was measured in (`environment()`), and a failing comparison
-names both environments. Files: worlds/golden/WORLD.json, one entry per
+names both environments. Files: tests/golden/WORLD.json, one entry per
 "model/weights" configuration.
 
 Which numbers are exact and which follow the CPU's floating point, stated
@@ -36,9 +36,8 @@ import sys
 from pathlib import Path
 
 from sim2d import Simulation, list_worlds, load_world
-from sim2d.world.loading import worlds_dir
 
-GOLDEN_DIR = worlds_dir() / "golden"
+GOLDEN_DIR = Path(__file__).with_name("golden")
 
 
 def coverage_worlds() -> list[str]:

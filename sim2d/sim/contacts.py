@@ -164,7 +164,7 @@ class ContactWatch:
     computes the same distance in another order, which rounds differently
     by about 1e-15 m) and `cpBodyGetType`. It relies on pymunk's `Space._space` and
     its cffi declarations of `cpArbiter` and `cpCollisionHandler`, pinned by
-    pyproject.toml's pymunk range as robots/bulk.py is. The watch's state
+    pyproject.toml's pymunk range as sim2d/robots/bulk.py is. The watch's state
     (those addresses, where cpArbiter keeps its bodies, and the deepest
     contacts) is one array of machine words the callback gets as its user
     data; the space keeps the watch, and so that array, alive.

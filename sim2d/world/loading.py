@@ -33,8 +33,11 @@ class WorldError(ValueError):
 
 
 def worlds_dir() -> Path:
-    """The folder of shipped worlds: `sim2d/_worlds` (the checkout's `worlds/`, linked into the package)."""
-    return Path(__file__).parents[1] / "_worlds"
+    """The folder of shipped worlds: `sim2d/_worlds` in an installed wheel (the build copies the
+    repository's `worlds/` there), else the `worlds/` of the checkout the package runs from (an
+    editable install)."""
+    packaged = Path(__file__).parents[1] / "_worlds"
+    return packaged if packaged.is_dir() else Path(__file__).parents[2] / "worlds"
 
 
 def list_worlds() -> list[str]:
