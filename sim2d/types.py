@@ -484,3 +484,38 @@ def missing_members(cls: type, protocol: type) -> list[str]:
         wanted |= {name for name, hint in vars(base).get("__annotations__", {}).items()
                    if "ClassVar" in str(hint) or get_origin(hint) is ClassVar}
     return sorted(name for name in wanted if not hasattr(cls, name))
+
+
+# The protocols' optional members, read here and nowhere else: a class without one has the default.
+
+def lockstep(cls: type) -> bool:
+    """Whether a controller or robot model class runs a batch's worlds at once (`lockstep = True`;
+    default False: one instance per world)."""
+    return bool(getattr(cls, "lockstep", False))
+
+
+def neighbourhood(controller: Controller) -> str:
+    """Which robots a controller's robots hear: "radio" (within R_c, the default) or "voronoi" (also
+    their Voronoi neighbours)."""
+    return getattr(controller, "neighbourhood", "radio")
+
+
+def team_targets(task: Task) -> Callable[[np.ndarray, np.ndarray], list[np.ndarray]] | None:
+    """A task's `team_targets` (the targets of B teams at once), or None: asked a team at a time."""
+    return getattr(task, "team_targets", None)
+
+
+def sets_wheel_gains(cls: type) -> bool:
+    """Whether a robot model class has wheels to make noisy (`set_wheel_gains(gains)`)."""
+    return callable(getattr(cls, "set_wheel_gains", None))
+
+
+def parameters(cls: type) -> type | None:
+    """A controller's or task's table of parameters (`Params`, a `sim2d.params.Parameters`), or None
+    for a class that takes its keyword arguments as they come."""
+    return getattr(cls, "Params", None)
+
+
+def message(controller: Controller) -> tuple[str, ...] | None:
+    """What a controller's robots send their neighbours (`message`), or None if it does not say."""
+    return getattr(controller, "message", None)

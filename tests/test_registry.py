@@ -147,3 +147,18 @@ def test_imports_run_one_way_between_the_rooms():
                 if target not in allowed:
                     bad.append(f"{module} imports {name}")
     assert not bad, bad
+
+
+CAPABILITIES = ("lockstep", "team_targets", "set_wheel_gains", "neighbourhood", "Params", "message")
+
+
+def test_optional_members_are_probed_in_one_place():
+    """A protocol's optional member is read by its function in sim2d.types (`lockstep`, `team_targets`,
+    ...), never by getattr or hasattr elsewhere."""
+    import re
+
+    probe = re.compile(r"""(?:getattr|hasattr)\([^)]*["'](%s)["']""" % "|".join(CAPABILITIES))
+    found = [f"{path}: {m.group(0)}" for path in sorted(Path(sim2d.__file__).parent.rglob("*.py"))
+             if path.name != "types.py" or path.parent.name != "sim2d"
+             for m in probe.finditer(path.read_text())]
+    assert not found, found

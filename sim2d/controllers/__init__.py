@@ -1,4 +1,5 @@
-"""Decentralized control laws, registered explicitly by name (installed as `sim2d.controllers`).
+"""Decentralized control laws by name (installed as `sim2d.controllers`): each registers itself where it is
+defined (`@CONTROLLERS.register(name)`, `sim2d.controllers.registry`), and is imported here.
 
 A controller satisfies `sim2d.types.Controller`: `__init__(**params)` takes
 its `[controller]` table (minus `name`), `reset(n, rng)` is called once
@@ -20,20 +21,9 @@ from sim2d.controllers.formation import FormationBuilding
 from sim2d.controllers.lattice import TriangularLattice
 from sim2d.controllers.lloyd import Lloyd
 from sim2d.controllers.quantized import QuantizedHeading
+from sim2d.controllers.registry import CONTROLLERS
 from sim2d.controllers.sweep import Sweep
 from sim2d.controllers.weights import SCHEMES
-from sim2d.types import Registry
-
-CONTROLLERS: Registry[type] = Registry("controller")
-CONTROLLERS.register("consensus")(Consensus)
-CONTROLLERS.register("quantized")(QuantizedHeading)
-CONTROLLERS.register("sweep")(Sweep)
-CONTROLLERS.register("barrier")(Barrier)
-CONTROLLERS.register("corridor")(CorridorSweep)
-CONTROLLERS.register("lloyd")(Lloyd)
-CONTROLLERS.register("lattice")(TriangularLattice)
-CONTROLLERS.register("forces")(VirtualForces)
-CONTROLLERS.register("formation")(FormationBuilding)
 
 __all__ = ["CONTROLLERS", "SCHEMES", "Barrier", "Consensus", "CorridorSweep", "FormationBuilding", "Lloyd",
            "QuantizedHeading", "Sweep", "TriangularLattice", "VirtualForces"]

@@ -8,6 +8,7 @@ import numpy as np
 from pydantic import Field
 
 from sim2d.controllers.lines import nearest_on_each_side
+from sim2d.controllers.registry import CONTROLLERS
 from sim2d.controllers.weights import SCHEMES, Laziness, mix
 from sim2d.params import Finite, Parameters
 from sim2d.types import Command, Perception
@@ -53,6 +54,7 @@ class CorridorParams(Parameters):
     laziness: Laziness = 0.0
 
 
+@CONTROLLERS.register("barrier")
 class Barrier:
     """Robots spread evenly between two landmarks L1 and L2.
 
@@ -99,6 +101,7 @@ class Barrier:
         return _toward(p.position, target, p.T)
 
 
+@CONTROLLERS.register("corridor")
 class CorridorSweep:
     """A barrier across a corridor that sweeps along it at v_0 (Cheng & Savkin 2011).
 

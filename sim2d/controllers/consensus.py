@@ -7,6 +7,7 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 from pydantic import Field
 
+from sim2d.controllers.registry import CONTROLLERS
 from sim2d.controllers.weights import SCHEMES, Laziness, mix, square
 from sim2d.params import Parameters
 from sim2d.types import Command, Perception
@@ -22,6 +23,7 @@ class ConsensusParams(Parameters):
     laziness: Laziness = 0.0
 
 
+@CONTROLLERS.register("consensus")
 class Consensus:
     """Heading consensus by weighted nearest-neighbour averaging.
 

@@ -13,6 +13,7 @@ import shapely
 from pydantic import Field
 
 from sim2d.controllers.lloyd import region_of, step_command
+from sim2d.controllers.registry import CONTROLLERS
 from sim2d.params import Gain, Length, Parameters
 from sim2d.types import Command, Perception
 
@@ -32,6 +33,7 @@ class ForcesParams(Parameters):
     gain: Gain = Field(0.05, description="g, m per unit force: the step is g times the total force")
 
 
+@CONTROLLERS.register("forces")
 class VirtualForces:
     """Robots spread by virtual forces: springs to their neighbours, and pushes off edges and obstacles.
 

@@ -11,6 +11,7 @@ import numpy as np
 from pydantic import Field
 
 from sim2d import shapes
+from sim2d.controllers.registry import CONTROLLERS
 from sim2d.params import Bool, Parameters
 from sim2d.types import Command, Perception
 
@@ -21,6 +22,7 @@ class FormationParams(Parameters):
     leader: Bool = Field(False, description="robot 0 leads (keeps its heading and centre), or leaderless")
 
 
+@CONTROLLERS.register("formation")
 class FormationBuilding:
     """Leaderless or led formation building: a common heading and a given shape, from random starts.
 

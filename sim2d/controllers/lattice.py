@@ -15,6 +15,7 @@ from scipy.sparse import csr_array
 
 from sim2d import lattice
 from sim2d.controllers.lloyd import region_of, step_command
+from sim2d.controllers.registry import CONTROLLERS
 from sim2d.params import Bool, Length, Parameters
 from sim2d.types import Command, Perception
 
@@ -44,6 +45,7 @@ class LatticeParams(Parameters):
     arrival: Length = Field(0.05, description="how near a vertex counts as at it, m")
 
 
+@CONTROLLERS.register("lattice")
 class TriangularLattice:
     """Robots take up the vertices of a common triangular lattice, then fill its covering set.
 

@@ -11,6 +11,7 @@ import numpy as np
 import shapely
 from pydantic import Field, model_validator
 
+from sim2d.controllers.registry import CONTROLLERS
 from sim2d.density import Density, mass_centroid
 from sim2d.params import Finite, Length, Parameters
 from sim2d.types import Command, Perception
@@ -59,6 +60,7 @@ def half_planes(own: np.ndarray, others: np.ndarray, size: float) -> np.ndarray:
     return shapely.polygons(corners)
 
 
+@CONTROLLERS.register("lloyd")
 class Lloyd:
     """Robots spread over a region, each toward the centroid of its cell (under a density).
 

@@ -14,6 +14,7 @@ import numpy as np
 from pydantic import Field
 from scipy.sparse import csr_array
 
+from sim2d.controllers.registry import CONTROLLERS
 from sim2d.params import Parameters
 from sim2d.types import Command, Perception
 
@@ -100,6 +101,7 @@ def quantized_update(levels: np.ndarray, adjacency, steps: int, rule: str = "flo
     return np.where(keep, m, np.where(near, towards, floor_rule))
 
 
+@CONTROLLERS.register("quantized")
 class QuantizedHeading:
     """Heading consensus for robots with an M-level heading stepper.
 

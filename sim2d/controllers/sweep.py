@@ -11,6 +11,7 @@ import numpy as np
 from pydantic import Field
 
 from sim2d.controllers.lines import nearest_on_each_side, spacing_target
+from sim2d.controllers.registry import CONTROLLERS
 from sim2d.controllers.weights import SCHEMES, Laziness, VirtualMember, mix
 from sim2d.params import Parameters
 from sim2d.types import Command, Perception
@@ -29,6 +30,7 @@ class SweepParams(Parameters):
                                  "printed one (swapped; it crosses the boundary)")
 
 
+@CONTROLLERS.register("sweep")
 class Sweep:
     """Robots form a line perpendicular to the boundary B, spaced d, and sweep along B at v_0.
 

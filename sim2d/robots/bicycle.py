@@ -7,6 +7,7 @@ import numpy as np
 from sim2d.robots.diff_drive import DiffDrive
 from sim2d.robots.ideal_unicycle import IdealUnicycle
 from sim2d.robots.limits import snap_heading
+from sim2d.robots.registry import MODELS
 from sim2d.types import Command, RobotSpec, RobotState, wrap
 
 
@@ -16,6 +17,7 @@ def turn_limit(v: np.ndarray, spec: RobotSpec) -> np.ndarray:
     return limit if spec.w_max is None else np.minimum(limit, spec.w_max)
 
 
+@MODELS.register("bicycle")
 class Bicycle(DiffDrive):
     """A bicycle (front-wheel steering) on a pymunk disc body.
 
@@ -36,6 +38,7 @@ class Bicycle(DiffDrive):
     steered = True
 
 
+@MODELS.register("ideal_bicycle")
 class IdealBicycle(IdealUnicycle):
     """The ideal bicycle: the ideal unicycle's discrete steps with the heading's turn bounded.
 

@@ -12,6 +12,7 @@ from pymunk import batch
 from sim2d.robots import drive_law
 from sim2d.robots.bulk import SpaceIO
 from sim2d.robots.limits import snap_heading, speed_cap, turn_rate_cap
+from sim2d.robots.registry import MODELS
 from sim2d.types import Command, RobotSpec, RobotState
 
 _F = batch.BodyFields
@@ -27,6 +28,7 @@ def _records(space: pymunk.Space) -> int:
     return len(buffer.float_buf()) // 8
 
 
+@MODELS.register("diff_drive")
 class DiffDrive:
     """Differential-drive unicycle on a pymunk disc body.
 

@@ -7,8 +7,10 @@ import numpy as np
 from sim2d.robots import drive_law
 from sim2d.robots.diff_drive import DiffDrive
 from sim2d.robots.limits import speed_cap
+from sim2d.robots.registry import MODELS
 
 
+@MODELS.register("holonomic")
 class Holonomic(DiffDrive):
     """An omnidirectional robot (three omni wheels, say) on a pymunk disc body.
 

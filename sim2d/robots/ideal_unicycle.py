@@ -7,9 +7,11 @@ from typing import ClassVar
 import numpy as np
 
 from sim2d.robots.limits import snap_heading
+from sim2d.robots.registry import MODELS
 from sim2d.types import Command, RobotSpec, RobotState, wrap
 
 
+@MODELS.register("ideal_unicycle")
 class IdealUnicycle:
     """Pure kinematics s(k+1) = s(k) + T v u(theta), instant heading, no contacts.
 

@@ -43,6 +43,8 @@ from sim2d.types import (
     RobotModel,
     RobotState,
     TaskInfo,
+    lockstep,
+    message,
     missing_members,
 )
 from sim2d.world.geometry import world_walls
@@ -163,8 +165,8 @@ def check_controller(cls: type, world: World, periods: int = CHECK_PERIODS) -> s
     """Check a controller class in `world` (its `[controller]` parameters); what was checked."""
     _require(cls, Controller, "controller")
     controller = cls(**world.controller.params)
-    message = getattr(controller, "message", None)
-    if not isinstance(message, tuple) or not all(isinstance(m, str) for m in message):
+    said = message(controller)
+    if not isinstance(said, tuple) or not all(isinstance(m, str) for m in said):
         raise PluginCheckError(f"{cls.__name__} must say what each robot sends its neighbours: "
                                "message = a tuple of names, e.g. ('coordination', 'position')")
     first = _commands(cls, world, periods)
@@ -177,7 +179,7 @@ def check_controller(cls: type, world: World, periods: int = CHECK_PERIODS) -> s
     sensor = BoundarySensor(world.boundary[0].points, world.boundary_range) if world.boundary else None
     checked, reached = check_locality(cls, world.controller.params, task, sensor, world.comm_range)
     together = ""
-    if getattr(cls, "lockstep", False):
+    if lockstep(cls):
         _check_lockstep(cls, world, periods)
         together = ", once over 3 worlds as alone"
     return (f"controller {cls.__name__}: {len(first)} periods of commands finite and of shape "
@@ -236,7 +238,7 @@ def check_model(cls: type, world: World, periods: int = CHECK_PERIODS) -> str:
                    for f in ("position", "heading", "speed", "turn_rate")):
             raise PluginCheckError(f"{cls.__name__} is not deterministic: state {j} differs between "
                                    "two runs from the same poses and commands")
-    if not getattr(cls, "lockstep", False):
+    if not lockstep(cls):
         return (f"robot model {cls.__name__}: {periods} periods, states finite and of shape "
                 f"({world.team_size}, ...), deterministic")
     n = world.team_size

@@ -59,6 +59,9 @@ from sim2d.types import (
     RobotState,
     Task,
     WeightMatrixSource,
+    lockstep,
+    neighbourhood,
+    team_targets,
     wrap,
 )
 from sim2d.world.events import arrival_periods, failure_periods, join_poses
@@ -145,10 +148,10 @@ def _team_targets(lanes: list[_Lane], position: np.ndarray, alive: np.ndarray
     all down, and for every lane when the task has no `team_targets` (each lane then asks its own
     task, `_Lane.observe`)."""
     out: list[np.ndarray | None] = [None] * len(lanes)
-    team_targets = getattr(lanes[0].task, "team_targets", None)
+    batched = team_targets(lanes[0].task)
     some = np.flatnonzero(alive.any(axis=1))
-    if team_targets is not None and len(some):
-        for b, target in zip(some, team_targets(position[some], alive[some]), strict=True):
+    if batched is not None and len(some):
+        for b, target in zip(some, batched(position[some], alive[some]), strict=True):
             out[b] = target
     return out
 
@@ -184,7 +187,7 @@ class _Lane:
         self.physical = physical
         self.coordinating = isinstance(self.controller, Coordinating)
         # a law that hears its Voronoi neighbours beyond R_c too (the paper's Lloyd cells)
-        self.voronoi = getattr(self.controller, "neighbourhood", "radio") == "voronoi"
+        self.voronoi = neighbourhood(self.controller) == "voronoi"
         self.recorder = Recorder(world.run.periods, n, self.coordinating, world.run.samples,
                                  0 if spec is None else spec.rays, contacts=physical)
         self.watch: ContactWatch | None = None  # set with the lane's pymunk space
@@ -215,7 +218,7 @@ class _Lane:
         if self.physical and k in self.joins:
             self._check_joins(state.position, k)
         graph = self.network.graph(disk, alive, state.position if self.voronoi else None)
-        if not hasattr(self.task, "team_targets"):
+        if team_targets(self.task) is None:
             found = self.task.targets(state.position[alive]) if alive.any() else None
             if found is not None:
                 target = np.full((self.n, 2), np.nan)
@@ -401,7 +404,7 @@ def build_model(cls: type, spec: RobotSpec, poses: list[np.ndarray], spaces: lis
     for a class with `lockstep`, else one per world."""
     if len(poses) == 1:
         return cls(spec, poses[0], None if spaces is None else spaces[0])
-    if getattr(cls, "lockstep", False):
+    if lockstep(cls):
         return cls(spec, np.vstack(poses), spaces)
     return _PerWorld(cls, spec, poses, spaces)
 
@@ -538,7 +541,7 @@ class Simulation:
         each lane holding its share; else None (every lane steps its own)."""
         lanes = self.lanes
         first = lanes[0].controller
-        if (len(lanes) == 1 or not getattr(type(first), "lockstep", False)
+        if (len(lanes) == 1 or not lockstep(type(first))
                 or any(lane.diagnostics is not None for lane in lanes)):
             return None
         shared = SharedController(first, len(lanes), self.n)

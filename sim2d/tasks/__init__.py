@@ -5,27 +5,19 @@ registers under the entry-point group `sim2d.tasks`, or a class in a plugin
 file the user names). A task is built as `Task(world)`: it validates its
 own `[task]` keys and what it needs of the world, tells the robots what
 they must know (`info`), gives each alive robot's target point per period,
-and measures a run. Adding a task is one module and one registration line
-here (or `TASKS.register("name")(MyTask)` in your own code); see
-docs/architecture.md, "Adding a task".
+and measures a run. Adding a task is one module whose class registers
+itself (`@TASKS.register("name")`, `sim2d.tasks.registry`) and its import
+here (or the same decorator in your own code); see docs/architecture.md,
+"Adding a task".
 """
 
 from sim2d.tasks.barrier import Barrier
 from sim2d.tasks.blanket import Blanket
 from sim2d.tasks.consensus import Consensus
 from sim2d.tasks.corridor import Corridor
+from sim2d.tasks.registry import TASKS
 from sim2d.tasks.shape import ShapeTask
 from sim2d.tasks.sweep import Sweep
-from sim2d.types import Registry
-
-TASKS: Registry[type] = Registry("task")
-TASKS.register("consensus")(Consensus)
-TASKS.register("sweep")(Sweep)
-TASKS.register("barrier")(Barrier)
-TASKS.register("corridor")(Corridor)
-TASKS.register("blanket")(Blanket)
-TASKS.register("formation")(ShapeTask)
-
 
 
 def converged_metrics() -> tuple[str, ...]:

@@ -10,9 +10,11 @@ from __future__ import annotations
 import numpy as np
 
 from sim2d.tasks.formation import FormationTask
+from sim2d.tasks.registry import TASKS
 from sim2d.world.schema import MIN_LENGTH, WorldCheckError, apart
 
 
+@TASKS.register("barrier")
 class Barrier(FormationTask):
     """Evenly spaced points between the world's first two [[landmark]]s."""
 

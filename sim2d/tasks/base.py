@@ -2,7 +2,7 @@
 
 A task of your own subclasses `TaskBase` (or any class satisfying
 `sim2d.types.Task`), declares its parameters as a `Params` model and
-registers itself: `sim2d.tasks.TASKS.register("name")(MyTask)`.
+registers itself where it is defined: `@sim2d.tasks.TASKS.register("name")`.
 """
 
 from __future__ import annotations

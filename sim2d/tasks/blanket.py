@@ -32,6 +32,7 @@ from sim2d.measure.blanket import (
 from sim2d.measure.series import settles_below
 from sim2d.params import MAX_GAIN, Finite, Length, Parameters, Point
 from sim2d.tasks.formation import FormationTask, smoothness
+from sim2d.tasks.registry import TASKS
 from sim2d.types import Trajectory
 from sim2d.world.schema import WorldCheckError, valid_polygon
 
@@ -68,6 +69,7 @@ class BlanketParams(Parameters):
         return [valid_polygon(h, f"holes[{i}]") for i, h in enumerate(v)]
 
 
+@TASKS.register("blanket")
 class Blanket(FormationTask):
     """Cover `[task] region` (minus `holes`) with the robots' sensing discs of radius R_s."""
 

@@ -6,9 +6,11 @@ from typing import Any
 
 from sim2d.measure.consensus import settled
 from sim2d.tasks.base import TaskBase
+from sim2d.tasks.registry import TASKS
 from sim2d.types import Trajectory
 
 
+@TASKS.register("consensus")
 class Consensus(TaskBase):
     """Agree on a coordination variable; measured by the task-independent consensus metrics.
 

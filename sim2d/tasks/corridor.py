@@ -12,6 +12,7 @@ from pydantic import Field
 
 from sim2d.params import Finite, Parameters
 from sim2d.tasks.formation import FormationTask, check_sweep_speed
+from sim2d.tasks.registry import TASKS
 from sim2d.world.schema import WorldCheckError
 
 
@@ -21,6 +22,7 @@ class CorridorParams(Parameters):
     sweep_speed: Finite = Field(description="v_0, m/s: the speed along the corridor")
 
 
+@TASKS.register("corridor")
 class Corridor(FormationTask):
     """A barrier across the world's [corridor], sweeping along it."""
 

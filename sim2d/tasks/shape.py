@@ -17,6 +17,7 @@ from pydantic import Field
 from sim2d import shapes
 from sim2d.params import Length, Parameters
 from sim2d.tasks.formation import FormationTask, smoothness
+from sim2d.tasks.registry import TASKS
 from sim2d.types import Trajectory, wrap
 
 
@@ -27,6 +28,7 @@ class ShapeParams(Parameters):
     spacing: Length = Field(description="distance between neighbouring slots, m")
 
 
+@TASKS.register("formation")
 class ShapeTask(FormationTask):
     """Take `[task] shape` with `spacing` between slots, moving at `robots.speed`."""
 

@@ -18,6 +18,7 @@ from pydantic import Field
 
 from sim2d.params import Finite, Length, Parameters
 from sim2d.tasks.formation import FormationTask, check_sweep_speed, smoothness
+from sim2d.tasks.registry import TASKS
 from sim2d.types import Trajectory, wrap
 from sim2d.world.geometry import WALL_RADIUS, Polyline
 from sim2d.world.schema import WorldCheckError
@@ -42,6 +43,7 @@ class SweepFoot:
     normal: np.ndarray
 
 
+@TASKS.register("sweep")
 class Sweep(FormationTask):
     """The line perpendicular to the first [[boundary]], on its `side`, moving along it.
 

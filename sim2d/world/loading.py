@@ -17,7 +17,7 @@ from pydantic import ValidationError
 
 from sim2d.params import describe_error
 from sim2d.plugins import PluginError, load_plugins, origin, resolve
-from sim2d.types import Controller, RobotModel, Task
+from sim2d.types import Controller, RobotModel, Task, parameters, sets_wheel_gains
 from sim2d.world.placement import check_placement
 from sim2d.world.resources import check_resources, check_step_travel
 from sim2d.world.schema import World, WorldCheckError, check_world
@@ -173,7 +173,7 @@ def _check_classes(world: World, source: str) -> None:
                 check_resources(world, bool(found.physical))
                 if found.physical:
                     check_step_travel(world)
-                if world.noise.wheel and not callable(getattr(found, "set_wheel_gains", None)):
+                if world.noise.wheel and not sets_wheel_gains(found):
                     raise WorldCheckError("noise.wheel", f"robot model {world.robots.model!r} has no wheels "
                                           "to make noisy (no set_wheel_gains)")
             except WorldCheckError as exc:
@@ -195,7 +195,8 @@ def _check_classes(world: World, source: str) -> None:
     except ValidationError as err:  # a law that validates its parameters as a Parameters table
         path, message = describe_error(err, "controller")
         if message.startswith("unknown key"):
-            accepts = ", ".join(cls.Params.model_fields) if hasattr(cls, "Params") else "none"
+            table = parameters(cls)
+            accepts = ", ".join(table.model_fields) if table is not None else "none"
             message = message.replace("unknown key", f"unknown parameter of {world.controller.name!r} "
                                                      f"(accepts: {accepts})", 1)
         raise WorldError(source, path, message) from None
