@@ -38,11 +38,9 @@ class RobotSpec:
     Speeds are in m/s, turn rates in rad/s, accelerations in m/s^2 and rad/s^2.
     `v_max` and `w_max` are optional caps on top of the wheel-speed limit; `None`
     means only the wheels limit. `heading_steps = M > 0` makes the heading a
-    stepper with levels {0, Q, ..., (M-1)Q}, Q = 2 pi / M.
-    `slow_while_turning` makes a physical drive scale the commanded forward
-    speed by max(0, cos e) on its heading error e (an option; off, the drive
-    goes at the commanded speed while it turns, as the laws assume).
-    `min_turn_radius` bounds a bicycle model's turn rate by |v| / R_min.
+    stepper with levels {0, Q, ..., (M-1)Q}, Q = 2 pi / M. What only some
+    models have (a drive that slows while it turns, a bicycle's least turning
+    radius) is each model's own parameters (`RobotModel.Params`).
     """
 
     radius: float = 0.15
@@ -56,8 +54,6 @@ class RobotSpec:
     angular_accel_max: float = 40.0
     traction: float = 8.0
     heading_steps: int = 0
-    slow_while_turning: bool = False
-    min_turn_radius: float = 0.5
 
     @property
     def wheel_v_max(self) -> float:
@@ -408,8 +404,11 @@ class WeightMatrixSource(Protocol):
 class RobotModel(Protocol):
     """How a command becomes motion, for every robot of a team at once.
 
-    Built as `Model(spec, poses, space)`; `physical` says whether it lives in
-    a pymunk space (then `space` is the run's, else None). `advance` holds a
+    Built as `Model(spec, poses, space, **params)`; `physical` says whether it
+    lives in a pymunk space (then `space` is the run's, else None). `params`
+    is the world's table of the model's own parameters (`[robots.MODEL]`),
+    which a model with any validates as its `Params` (a
+    `sim2d.params.Parameters` table); none for a model without. `advance` holds a
     command for one control period of `substeps` physics steps and returns
     the states at j T / samples inside it, 0 < j < samples. Robots not yet
     present (`set_present`) must touch nothing.

@@ -24,7 +24,8 @@ def numpy_drive(model: DiffDrive, dt: float) -> np.ndarray:
     """The write slab the law sets for one physics step of `model`'s current state and command."""
     spec, targets = model.spec, model._targets
     angle, omega, vx, vy = model._angle, model._omega, model._vx, model._vy
-    v_want, w_want = law.wanted(spec, targets, bool(model._modes[law.BY_HEADING]), angle, dt)
+    v_want, w_want = law.wanted(spec, targets, bool(model._modes[law.BY_HEADING]), angle, dt,
+                                bool(model._modes[law.SLOW_WHILE_TURNING]))
     heading32 = wrap(angle).astype(np.float32)
     cos, sin = _unit(heading32)
     v_now = vx * cos + vy * sin
@@ -37,7 +38,7 @@ def numpy_drive(model: DiffDrive, dt: float) -> np.ndarray:
     if model.steered:
         cap = speed_cap(spec)
         v = np.clip(v, -cap, cap)
-        limit = turn_limit(v, spec)
+        limit = turn_limit(v, model.min_turn_radius, spec)
         w = np.clip(w, -limit, limit)
     else:
         v, w = saturate(v, w, spec)

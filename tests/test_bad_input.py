@@ -73,6 +73,15 @@ CASES = [  # (arguments, what the one line says)
     (["batch", "sweep_line", "--out", "b", "--seeds", "0:2", "--grid", "robots.speed=fast,0.1"],
      "--grid robots.speed=fast: robots.speed: Input should be a valid number"),
     (["compare", "sweep_line", "--seeds=-1:3"], "--seeds: seeds are 0 or more"),
+    # each robot model's own table
+    (["check", "sweep_obstacle", "--set", 'robots.diff_drive.slow_while_turning="yes"'],
+     "robots.diff_drive.slow_while_turning: Input should be a valid boolean (got 'yes')"),
+    (["check", "sweep_line", "--set", "robots.bicycle.min_turn_radius=-1"],
+     "robots.bicycle.min_turn_radius: Input should be greater than 0"),
+    (["check", "sweep_line", "--set", "robots.diff_drive.min_turn_radius=1"], "robots.diff_drive.min_turn_radius: unknown key"),
+    (["check", "sweep_line", "--set", "robots.tank.gears=3"], "robots.tank: unknown key: not a robot model's table"),
+    (["check", "sweep_line", "--set", "robots.slow_while_turning=true"],
+     "robots.slow_while_turning: unknown key (a robot model's own parameters are a table named after it"),
     # every law's and task's own parameters, as strictly as the world schema
     (["check", "blanket_lloyd", "--set", 'task.density=[{at = [1, 1], sigma = "1", weight = 1}]'],
      "task.density[0].sigma: Input should be a valid number (got '1')"),
@@ -212,8 +221,9 @@ def test_a_signal_while_the_results_are_written_keeps_the_finished_run(tmp_path)
 
 def test_ctrl_c_while_drawing_keeps_the_results_and_exits_1(tmp_path):
     out = tmp_path / "run"
-    code, err = _signal_at(out / "summary.json", ["run", "sweep_line", "--quiet", "--out", str(out), "--figures",
-                                                  "--render", str(tmp_path / "v.mp4")], signal.SIGINT)
+    code, err = _signal_at(out / "trajectories.png", ["run", "sweep_line", "--quiet", "--out", str(out),
+                                                      "--figures", "--render", str(tmp_path / "v.mp4")],
+                           signal.SIGINT)  # the first picture is drawn: the figures and the video follow
     assert code == 1 and json.loads((out / "summary.json").read_text())["status"] == "ok"
     assert "Traceback" not in err and err.strip().splitlines()[-1].startswith("sim2d: interrupted while drawing")
 

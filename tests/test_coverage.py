@@ -160,7 +160,7 @@ def test_slowing_while_turning_forms_where_the_plain_drive_does_not():
     # the line; slowing by cos(heading error) forms it in 99 of the 100 (docs/coverage.md)
     sets = ["run.seed=17", "robots.model=diff_drive", "controller.weights=uniform"]
     plain = simulate(load_world("sweep_line", sets)).metrics
-    slowed = simulate(load_world("sweep_line", [*sets, "robots.slow_while_turning=true"])).metrics
+    slowed = simulate(load_world("sweep_line", [*sets, "robots.diff_drive.slow_while_turning=true"])).metrics
     assert plain["periods_to_form"] is None and plain["formation_error"] > 0.1
     assert slowed["periods_to_form"] is not None and slowed["formation_error"] < 0.02
 

@@ -17,7 +17,8 @@ from sim2d.types import Command, RobotSpec, wrap
 from sim2d.world.geometry import Walls
 
 DT = 1.0 / 60.0
-SPEC = RobotSpec(v_max=0.8, w_max=1.5, min_turn_radius=0.6)
+SPEC = RobotSpec(v_max=0.8, w_max=1.5)
+R_MIN = 0.6
 NO_WALLS = Walls(np.empty((0, 2, 2)), (), ())
 commands = st.lists(st.tuples(st.floats(-3, 3), st.floats(-10, 10), st.booleans()), min_size=1, max_size=4)
 
@@ -35,7 +36,7 @@ def _command(cmds) -> Command:
 @given(commands)
 def test_a_bicycle_turns_no_tighter_than_its_radius_and_does_not_slip(cmds):
     n = len(cmds)
-    model = Bicycle(SPEC, spread_out(n), build_space(NO_WALLS))
+    model = Bicycle(SPEC, spread_out(n), build_space(NO_WALLS), min_turn_radius=R_MIN)
     model.set_command(_command(cmds), np.ones(n, dtype=bool))
     for _ in range(90):
         before = model.state()
@@ -43,7 +44,7 @@ def test_a_bicycle_turns_no_tighter_than_its_radius_and_does_not_slip(cmds):
         after = model.state()
         speed = np.hypot(*np.array([b.velocity for b in model.spaces[0].bodies]).T)
         assert (speed <= speed_cap(SPEC) * (1 + 1e-9)).all()
-        limit = np.minimum(speed / SPEC.min_turn_radius, SPEC.w_max)  # the body speed is the set |v|
+        limit = np.minimum(speed / R_MIN, SPEC.w_max)  # the body speed is the set |v|
         assert (np.abs(after.turn_rate) <= limit * (1 + 1e-9) + 1e-12).all()
         step = after.position - before.position
         length = np.hypot(step[:, 0], step[:, 1])
@@ -76,7 +77,7 @@ def test_a_holonomic_robot_drives_sideways_without_turning_first():
 
 
 def test_the_ideal_bicycle_turns_round_on_an_arc_no_tighter_than_its_radius():
-    model = IdealBicycle(SPEC, np.array([[0.0, 0.0, 0.0]]))
+    model = IdealBicycle(SPEC, np.array([[0.0, 0.0, 0.0]]), min_turn_radius=R_MIN)
     path = [model.state().position[0]]
     for _ in range(40):
         model.advance(Command(np.array([0.4]), heading=np.array([np.pi])), np.array([True]), 0.25, 1)
@@ -84,8 +85,8 @@ def test_the_ideal_bicycle_turns_round_on_an_arc_no_tighter_than_its_radius():
     path = np.array(path)
     assert wrap(model.state().heading[0] - np.pi) == pytest.approx(0.0, abs=1e-12)
     turn = np.abs(np.diff(np.unwrap(np.arctan2(*np.diff(path, axis=0)[:, ::-1].T))))
-    assert (turn <= 0.25 * 0.4 / SPEC.min_turn_radius + 1e-12).all()
-    assert path[:, 1].max() >= 2 * SPEC.min_turn_radius * 0.95  # the U-turn's width: 2 R_min
+    assert (turn <= 0.25 * 0.4 / R_MIN + 1e-12).all()
+    assert path[:, 1].max() >= 2 * R_MIN * 0.95  # the U-turn's width: 2 R_min
 
 
 @pytest.mark.parametrize("model", ["holonomic", "bicycle", "ideal_bicycle"])

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import itertools
-from dataclasses import replace
 
 import numpy as np
 import pymunk
@@ -108,11 +107,11 @@ def test_the_compiled_drive_law_equals_it_in_numpy_bit_for_bit(robots, mode, slo
     law written in numpy over the whole team (tests/drive_reference.py), in lockstep batches too:
     the goldens and a batch row's equality with its single run rest on it."""
     # a wheel base of 0.3 m: a quarter of it is not exact, as a quarter of the default 0.25 m is
-    spec = replace(SPEC if capped else RobotSpec(wheel_base=0.3), slow_while_turning=slow)
+    spec = SPEC if capped else RobotSpec(wheel_base=0.3)
     robots = robots * worlds
     n = len(robots)
     spaces = [build_space(NO_WALLS) for _ in range(worlds)]
-    model = model_class(spec, spread_out(n), spaces)
+    model = model_class(spec, spread_out(n), spaces, slow_while_turning=slow)
     bodies = [body for space in spaces for body in space.bodies]
     for body, (angle, vx, vy, omega, *_) in zip(bodies, robots, strict=True):
         body.angle, body.velocity, body.angular_velocity = angle, (vx, vy), omega
@@ -132,7 +131,7 @@ def test_whole_runs_move_the_same_driven_by_the_law_in_numpy(monkeypatch):
     doc = shipped_doc("sweep_failure")
     doc["event"][0]["at"] = 30.0
     doc["run"]["duration"] = 60.0
-    doc["robots"] |= {"model": "diff_drive", "radius": 0.45, "slow_while_turning": True}
+    doc["robots"] |= {"model": "diff_drive", "radius": 0.45, "diff_drive": {"slow_while_turning": True}}
     doc["noise"] = {"wheel": 0.05}
     world = make_world(doc)
     compiled = simulate(world)
@@ -260,8 +259,7 @@ def test_a_robot_not_yet_present_touches_nothing():
 def test_slowing_while_turning_keeps_a_reversing_robot_from_driving_off():
     reached = {}
     for slow in (False, True):
-        model = DiffDrive(replace(SPEC, slow_while_turning=slow), np.array([[0.0, 0.0, 0.0]]),
-                          build_space(NO_WALLS))
+        model = DiffDrive(SPEC, np.array([[0.0, 0.0, 0.0]]), build_space(NO_WALLS), slow_while_turning=slow)
         model.set_command(Command(np.array([0.5]), heading=np.array([np.pi])), np.ones(1, dtype=bool))
         xs = []
         for _ in range(180):  # 3 s: the half turn takes pi / 1.5 = 2.1 s

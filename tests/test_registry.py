@@ -157,7 +157,8 @@ def test_optional_members_are_probed_in_one_place():
     ...), never by getattr or hasattr elsewhere."""
     import re
 
-    probe = re.compile(r"""(?:getattr|hasattr)\([^)]*["'](%s)["']""" % "|".join(CAPABILITIES))
+    names = "|".join(CAPABILITIES)
+    probe = re.compile(rf"""(?:getattr|hasattr)\([^)]*["']({names})["']""")
     found = [f"{path}: {m.group(0)}" for path in sorted(Path(sim2d.__file__).parent.rglob("*.py"))
              if path.name != "types.py" or path.parent.name != "sim2d"
              for m in probe.finditer(path.read_text())]

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 import pymunk
+from pydantic import Field
 from pymunk import batch
 
+from sim2d.params import Bool, Parameters
 from sim2d.robots import drive_law
 from sim2d.robots.bulk import SpaceIO
 from sim2d.robots.limits import snap_heading, speed_cap, turn_rate_cap
@@ -26,6 +28,13 @@ def _records(space: pymunk.Space) -> int:
     buffer = batch.Buffer()
     batch.get_space_bodies(space, _READ, buffer)
     return len(buffer.float_buf()) // 8
+
+
+class DriveParams(Parameters):
+    """The `[robots.diff_drive]` (and `[robots.holonomic]`) keys: the drive's own parameters."""
+
+    slow_while_turning: Bool = Field(False, description="forward speed times max(0, cos e) on the heading "
+                                     "error e, so that a robot turning far does not drive off the wrong way")
 
 
 @MODELS.register("diff_drive")
@@ -84,9 +93,11 @@ class DiffDrive:
     physical: ClassVar[bool] = True
     lockstep: ClassVar[bool] = True
     steered: ClassVar[bool] = False  # the reachable set: the wheel-speed diamond (a bicycle's: steered)
+    Params: ClassVar[type[Parameters]] = DriveParams
 
     def __init__(self, spec: RobotSpec, poses: np.ndarray,
-                 space: pymunk.Space | Sequence[pymunk.Space]) -> None:
+                 space: pymunk.Space | Sequence[pymunk.Space], **params: Any) -> None:
+        self.settings = self.Params.model_validate(params)
         if space is None:
             raise ValueError("diff_drive needs a pymunk space")
         self.spaces = [space] if isinstance(space, pymunk.Space) else list(space)
@@ -150,18 +161,25 @@ class DiffDrive:
         self._params[[law.ACCEL_MAX, law.ANGULAR_ACCEL_MAX, law.WHEEL_V_MAX, law.WHEEL_W_MAX,
                       law.WHEEL_BASE, law.TRACTION, law.SPEED_CAP, law.MIN_TURN_RADIUS]] = [
             spec.accel_max, spec.angular_accel_max, spec.wheel_v_max, spec.wheel_w_max, spec.wheel_base,
-            spec.traction, speed_cap(spec), spec.min_turn_radius]
+            spec.traction, speed_cap(spec), self.min_turn_radius]
         self._params[law.V_MAX] = np.inf if spec.v_max is None else spec.v_max
         self._params[law.W_MAX] = np.inf if spec.w_max is None else spec.w_max
         self._modes = np.zeros(12, dtype=np.int64)
         self._modes[[law.BY_HEADING, law.SLOW_WHILE_TURNING, law.STEERED, law.HAS_V_MAX, law.HAS_W_MAX,
                      law.AT_ANGLE, law.AT_OMEGA, law.AT_VX, law.AT_VY, law.AT_WRITE_V, law.AT_WRITE_W]] = [
-            True, spec.slow_while_turning, self.steered, spec.v_max is not None, spec.w_max is not None,
+            True, self.settings.slow_while_turning, self.steered, spec.v_max is not None,
+            spec.w_max is not None,
             off[_F.ANGLE], off[_F.ANGULAR_VELOCITY], v, v + 1, wvel, write[_F.ANGULAR_VELOCITY][0]]
         self._trig = np.zeros((4, worlds, n), dtype=np.float32)
         self._work = np.zeros((5, worlds, n))
         self._driven = self._work[:law.ERR]  # (v, w, lateral) of the last physics step
         self._rows = (*self._trig, self._work[law.ERR], self._work[law.COS_ERR])  # views, made once
+
+    @property
+    def min_turn_radius(self) -> float:
+        """The least turning radius the drive law bounds a steered robot's turn rate by (m); none for a
+        robot that turns on the spot."""
+        return np.inf
 
     def _read_bodies(self) -> None:
         """Every body of every space into `_read` (one bulk read per space)."""
@@ -224,7 +242,7 @@ class DiffDrive:
         law.headings(self._read, modes, self._targets, trig, work)
         np.cos(heading32, out=cos32)
         np.sin(heading32, out=sin32)
-        if self.spec.slow_while_turning and modes[law.BY_HEADING]:
+        if self.settings.slow_while_turning and modes[law.BY_HEADING]:
             np.cos(err, out=cos_err)
         self._params[law.DT] = dt
         law.drive(self._read, modes, self._targets, self._params, trig, work)

@@ -53,17 +53,18 @@ HEADING32, COS32, SIN32, MID32 = range(4)
 DRIVEN_V, DRIVEN_W, LATERAL, ERR, COS_ERR = range(5)
 
 
-def wanted(spec: RobotSpec, targets: np.ndarray, by_heading: bool, angle: np.ndarray, dt: float
-           ) -> tuple[np.ndarray, np.ndarray]:
+def wanted(spec: RobotSpec, targets: np.ndarray, by_heading: bool, angle: np.ndarray, dt: float,
+           slow_while_turning: bool) -> tuple[np.ndarray, np.ndarray]:
     """The (v, w) a drive aims for, in numpy, for the drives written in numpy (`holonomic`): the
-    commanded speed, and the saturated heading feedback `drive` makes (or the commanded turn rate)."""
+    commanded speed (times max(0, cos e) on the heading error e, slowing while it turns), and the
+    saturated heading feedback `drive` makes (or the commanded turn rate)."""
     if not by_heading:
         return targets[SPEED], targets[TURN_RATE]
     err = wrap(targets[HEADING] - angle)
     size = np.abs(err)
     mag = np.minimum(size * (1.0 / dt), np.sqrt(size * (2.0 * spec.angular_accel_max)))
     w_want = np.copysign(np.minimum(mag, targets[TURN_CAP]), err)
-    v_want = targets[SPEED] * np.maximum(np.cos(err), 0.0) if spec.slow_while_turning else targets[SPEED]
+    v_want = targets[SPEED] * np.maximum(np.cos(err), 0.0) if slow_while_turning else targets[SPEED]
     return v_want, w_want
 
 

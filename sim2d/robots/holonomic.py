@@ -37,7 +37,8 @@ class Holonomic(DiffDrive):
         spec = self.spec
         angle, omega, vx, vy = self._angle, self._omega, self._vx, self._vy
         by_heading = bool(self._modes[drive_law.BY_HEADING])
-        v_want, w_want = drive_law.wanted(spec, self._targets, by_heading, angle, dt)
+        v_want, w_want = drive_law.wanted(spec, self._targets, by_heading, angle, dt,
+                                          self.settings.slow_while_turning)
         direction = self._targets[drive_law.HEADING] if by_heading else angle
         dvx, dvy = v_want * np.cos(direction) - vx, v_want * np.sin(direction) - vy
         excess = np.maximum(np.hypot(dvx, dvy) * (1.0 / (spec.accel_max * dt)), 1.0)

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
+from sim2d.params import Parameters
 from sim2d.robots.limits import snap_heading
 from sim2d.robots.registry import MODELS
 from sim2d.types import Command, RobotSpec, RobotState, wrap
@@ -31,8 +32,10 @@ class IdealUnicycle:
 
     physical: ClassVar[bool] = False
     lockstep: ClassVar[bool] = True  # elementwise: several worlds' robots stacked move as alone
+    Params: ClassVar[type[Parameters]] = Parameters  # none of its own
 
-    def __init__(self, spec: RobotSpec, poses: np.ndarray, space: object = None) -> None:
+    def __init__(self, spec: RobotSpec, poses: np.ndarray, space: object = None, **params: Any) -> None:
+        self.settings = self.Params.model_validate(params)
         self.spec = spec
         self._position = np.array(poses[:, :2], dtype=float)
         heading = np.array(poses[:, 2], dtype=float)

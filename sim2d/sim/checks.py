@@ -208,7 +208,7 @@ def _states(cls: type, world: World, periods: int, worlds: int = 1) -> list[Robo
     poses = [initial_poses(w, run_rngs(w)[0]) for w in
              [world.with_seed(world.run.seed + b) for b in range(worlds)]]
     spaces = [build_space(world_walls(world)) for _ in poses] if cls.physical else None
-    model = build_model(cls, spec, poses, spaces)
+    model = build_model(cls, spec, poses, spaces, world.robots.model_params(world.robots.model))
     n, run = worlds * len(poses[0]), world.run
     alive = np.ones(n, dtype=bool)
     model.set_present(alive)

@@ -366,8 +366,9 @@ class _PerWorld:
     """A robot model without `lockstep` (a plugin's), driving several worlds: one instance per world."""
 
     def __init__(self, cls: type, spec: RobotSpec, poses: list[np.ndarray],
-                 spaces: list[Any] | None) -> None:
-        self.models = [cls(spec, p, s) for p, s in zip(poses, spaces or [None] * len(poses), strict=True)]
+                 spaces: list[Any] | None, params: dict[str, Any]) -> None:
+        self.models = [cls(spec, p, s, **params)
+                       for p, s in zip(poses, spaces or [None] * len(poses), strict=True)]
         self.n = len(poses[0])
 
     def _split(self, values: np.ndarray | None) -> list[np.ndarray | None]:
@@ -399,14 +400,15 @@ class _PerWorld:
         return [_join_states(states) for states in zip(*inside, strict=True)]
 
 
-def build_model(cls: type, spec: RobotSpec, poses: list[np.ndarray], spaces: list[Any] | None) -> Any:
+def build_model(cls: type, spec: RobotSpec, poses: list[np.ndarray], spaces: list[Any] | None,
+                params: dict[str, Any]) -> Any:
     """The robot model of one world (poses[0], spaces[0]), or of several: one model over them all
-    for a class with `lockstep`, else one per world."""
+    for a class with `lockstep`, else one per world; `params`: the model's own table."""
     if len(poses) == 1:
-        return cls(spec, poses[0], None if spaces is None else spaces[0])
+        return cls(spec, poses[0], None if spaces is None else spaces[0], **params)
     if lockstep(cls):
-        return cls(spec, np.vstack(poses), spaces)
-    return _PerWorld(cls, spec, poses, spaces)
+        return cls(spec, np.vstack(poses), spaces, **params)
+    return _PerWorld(cls, spec, poses, spaces, params)
 
 
 def _join_states(states: Sequence[RobotState]) -> RobotState:
@@ -510,7 +512,7 @@ class Simulation:
         self.shared = self._shared_controller()
         for lane in self.lanes:
             lane.controller.reset(self.n, lane.rng_controller)
-        self.model = build_model(cls, self.spec, poses, spaces)
+        self.model = build_model(cls, self.spec, poses, spaces, world.robots.model_params(world.robots.model))
         self.done = False
         states = self._states(0)
         for lane, state, *sensed in zip(self.lanes, states, *self._sense(self.lanes, states), strict=True):

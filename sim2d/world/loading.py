@@ -158,7 +158,25 @@ def _raised(cls: type, source: str, key: str, exc: Exception) -> WorldError:
                       + (f" (the world {source} names it)" if where else ""))
 
 
+def _check_model_tables(world: World, source: str) -> None:
+    """Each `[robots.MODEL]` table names a robot model and holds that model's parameters."""
+    for name, table in (world.robots.model_extra or {}).items():
+        try:
+            cls = resolve(name, registries()[1], RobotModel)
+        except KeyError as exc:
+            raise WorldError(source, f"robots.{name}",
+                             f"unknown key: not a robot model's table ({exc.args[0]})") from None
+        found = parameters(cls)
+        if found is None:
+            raise WorldError(source, f"robots.{name}", f"robot model {name!r} takes no parameters")
+        try:
+            found.model_validate(table)
+        except ValidationError as err:
+            raise WorldError(source, *describe_error(err, f"robots.{name}")) from None
+
+
 def _check_classes(world: World, source: str) -> None:
+    _check_model_tables(world, source)
     for key, find in (("robots.model", model_class), ("task.kind", build_task)):
         try:
             found = find(world)

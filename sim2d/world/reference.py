@@ -105,7 +105,7 @@ def _sections(model: type[Section] = World, prefix: str = "") -> list[tuple[str,
 
 def reference() -> str:
     """The whole world-file reference as Markdown."""
-    CONTROLLERS, _, TASKS = registries()
+    CONTROLLERS, MODELS, TASKS = registries()
     parts = ["## Sections"]
     for name, model in _sections():
         field = World.model_fields.get(name)
@@ -118,6 +118,12 @@ def reference() -> str:
         params = CONTROLLERS.get(name).Params
         parts.append(f"### `name = \"{name}\"`\n\n" + (section_table(params) if params.model_fields
                                                        else "No parameters of its own."))
+    parts.append("## Robot model parameters\n\nThe keys of a robot model's own table, `[robots.MODEL]` "
+                 "(e.g. `[robots.diff_drive] slow_while_turning = true`), by model.")
+    for name in MODELS.names():
+        params = MODELS.get(name).Params
+        parts.append(f"### `[robots.{name}]`\n\n" + (section_table(params) if params.model_fields
+                                                     else "No parameters of its own."))
     parts.append("## Task parameters\n\nThe keys of `[task]` beside the common ones, by `kind`.")
     for name in TASKS.names():
         params = TASKS.get(name).Params

@@ -233,7 +233,15 @@ class RangeSensorSpec(Section):
 
 
 class Robots(Section):
-    """[robots]: the team, its physical limits and its sensing ranges."""
+    """[robots]: the team, its physical limits and its sensing ranges.
+
+    A robot model's own parameters are a table named after it, e.g.
+    `[robots.diff_drive] slow_while_turning = true`, validated by the model
+    (the world reference lists each model's); a world may hold tables for
+    several models, and the one it runs uses its own.
+    """
+
+    model_config = ConfigDict(extra="allow", frozen=True)
 
     count: Int = Field(ge=1, description="robots deployed at the start")
     model: str = Field("diff_drive", description="the robot model: diff_drive, ideal_unicycle, holonomic, "
@@ -252,10 +260,6 @@ class Robots(Section):
     angular_accel_max: PositiveFinite = Field(_SPEC.angular_accel_max, description="rad/s^2")
     traction: PositiveFinite = Field(_SPEC.traction, description="grip against sideways slip, m/s^2")
     heading_steps: Int = Field(0, ge=0, description="M levels of a heading stepper (0: continuous)")
-    slow_while_turning: Bool = Field(False, description="diff_drive: forward speed times max(0, cos e) "
-                                     "on the heading error e")
-    min_turn_radius: PositiveFinite = Field(_SPEC.min_turn_radius, description="bicycle models: the "
-                                            "least turning radius R_min, m (turn rate at most |v| / R_min)")
     comm_range: Range = Field(description="R_c, m")
     sensing_range: Range | None = Field(None, description="R_s, m (default R_c): how far the obstacle "
                                         "detector sees obstacles and solid walls")
@@ -271,6 +275,10 @@ class Robots(Section):
         if v == 1:
             raise ValueError("heading_steps must be 0 (continuous) or at least 2")
         return v
+
+    def model_params(self, name: str) -> dict[str, Any]:
+        """The table of robot model `name`'s own parameters (empty without one)."""
+        return dict((self.model_extra or {}).get(name, {}))
 
 
 class Network(Section):
@@ -431,6 +439,10 @@ class World(Section):
 
 def check_world(world: World) -> None:
     """Checks across sections; raises WorldCheckError naming the key."""
+    for name, table in (world.robots.model_extra or {}).items():
+        if not isinstance(table, dict):
+            raise WorldCheckError(f"robots.{name}", "unknown key (a robot model's own parameters are a "
+                                  "table named after it, e.g. [robots.diff_drive])")
     n = world.robots.count
     adjacency = world.network.adjacency
     if adjacency is not None:
