@@ -149,38 +149,85 @@ class ObstacleView:
         return point, np.where(found, self.distance[rows, which], np.nan)
 
 
+Point2 = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class SweepInfo:
+    """What a sweep task tells every robot: the line's spacing d (m), its speed v_0 along the
+    boundary B (m/s), and the side of B the team is on ("left" or "right" of its direction)."""
+
+    spacing: float
+    sweep_speed: float
+    side: str
+
+
+@dataclass(frozen=True)
+class CorridorInfo:
+    """What a corridor sweep tells every robot: the corridor's centre line (two points, in the sweep
+    direction), its width (m), and the sweep speed v_0 along it (m/s)."""
+
+    axis: tuple[Point2, Point2]
+    width: float
+    sweep_speed: float
+
+    def frame(self) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """(m, l, d2, d1): the corridor direction m, its right normal l, and the walls at l . p = d."""
+        a, b = (np.asarray(x, dtype=float) for x in self.axis)
+        m = (b - a) / np.linalg.norm(b - a)
+        normal = np.array([m[1], -m[0]])
+        centre, half = float(normal @ a), self.width / 2
+        return m, normal, centre - half, centre + half
+
+
+@dataclass(frozen=True)
+class BlanketInfo:
+    """What a blanket task tells every robot: the region to cover and its holes (polygons of [x, y],
+    m), the density's bumps (each {"at": [x, y], "sigma": s, "weight": w}) and the target kind
+    ("centroid" or "lattice")."""
+
+    region: tuple[Point2, ...]
+    holes: tuple[tuple[Point2, ...], ...] = ()
+    density: tuple[Mapping[str, Any], ...] = ()
+    target: str = "centroid"
+
+
+@dataclass(frozen=True)
+class FormationInfo:
+    """What a formation task tells every robot: the shape ("line", "wedge" or "square") and the
+    spacing of neighbouring slots (m)."""
+
+    shape: str
+    spacing: float
+
+
 @dataclass(frozen=True)
 class TaskInfo:
     """Task knowledge every robot is told (the same for all; no breach of locality).
 
-    `params` holds the task's own `[task]` parameters (the sweep's `spacing`
-    and `sweep_speed`, the corridor's `sweep_speed`), validated by the task.
+    The common knowledge of every world, and the task's own, typed: `sweep`,
+    `corridor`, `blanket` or `formation`, set by the task of that kind (None
+    for the others); a task of your own tells its robots what it likes as
+    `plugin` (its `told()` returns `{"plugin": ...}`).
     """
 
     kind: str = "consensus"
     speed: float = 0.0  # constant speed for laws that steer heading only (m/s)
     heading_steps: int = 0  # M of the robots' heading stepper (0: continuous)
-    landmarks: tuple[tuple[float, float], ...] = ()
-    boundary_side: str | None = None  # "left" | "right": the side of B the team is on
-    corridor_axis: tuple[tuple[float, float], tuple[float, float]] | None = None
-    corridor_width: float | None = None
-    params: Mapping[str, Any] = field(default_factory=dict)
+    landmarks: tuple[Point2, ...] = ()
     sensing_range: float | None = None  # R_s, m: how far each robot's own sensors reach
     comm_range: float | None = None  # R_c, m: how far each robot's messages reach
+    sweep: SweepInfo | None = None
+    corridor: CorridorInfo | None = None
+    blanket: BlanketInfo | None = None
+    formation: FormationInfo | None = None
+    plugin: Any = None
 
     def landmark_frame(self) -> tuple[np.ndarray, np.ndarray, float]:
         """(L1, u, D): the first landmark, the unit vector toward the second, their distance."""
         l1, l2 = (np.asarray(x, dtype=float) for x in self.landmarks[:2])
         span = float(np.linalg.norm(l2 - l1))
         return l1, (l2 - l1) / span, span
-
-    def corridor_frame(self) -> tuple[np.ndarray, np.ndarray, float, float]:
-        """(m, l, d2, d1): the corridor direction m, its right normal l, and the walls at l . p = d."""
-        a, b = (np.asarray(x, dtype=float) for x in self.corridor_axis)
-        m = (b - a) / np.linalg.norm(b - a)
-        normal = np.array([m[1], -m[0]])
-        centre, half = float(normal @ a), self.corridor_width / 2
-        return m, normal, centre - half, centre + half
 
 
 @dataclass(frozen=True)
@@ -453,7 +500,9 @@ class Task(Protocol):
     each team's equal to what `targets` gives it alone, which a lockstep
     batch then calls once per period (docs/architecture.md). `headline`
     names the metrics the command line prints, `converged` the metric that
-    counts a run as converged (None when the run never converges).
+    counts a run as converged (None when the run never converges). A task
+    that covers an area may have `region()`, the area as a shapely polygon,
+    which the pictures draw (`covered_region`).
     """
 
     headline: ClassVar[tuple[str, ...]]
@@ -513,6 +562,13 @@ def parameters(cls: type) -> type | None:
     """A controller's or task's table of parameters (`Params`, a `sim2d.params.Parameters`), or None
     for a class that takes its keyword arguments as they come."""
     return getattr(cls, "Params", None)
+
+
+def covered_region(task: Task) -> Any:
+    """The area a task covers (its `region()`, a shapely polygon) for the pictures to draw, or None
+    for a task without one."""
+    region = getattr(task, "region", None)
+    return None if region is None else region()
 
 
 def message(controller: Controller) -> tuple[str, ...] | None:

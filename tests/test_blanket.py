@@ -22,12 +22,12 @@ from sim2d.measure.blanket import (
     voronoi_cells,
 )
 from sim2d.sim.network import disk_graph
-from sim2d.types import Messages, Perception, TaskInfo
+from sim2d.types import BlanketInfo, Messages, Perception, TaskInfo
 from sim2d.world.loading import WorldError
 
 SQUARE = shapely.box(0, 0, 2, 2)
 REGION = [(0.0, 0.0), (6.0, 0.0), (6.0, 2.0), (2.0, 5.0), (0.0, 5.0)]
-TASK = TaskInfo(kind="blanket", params={"region": REGION, "holes": [[(1.0, 1.0), (2.0, 1.0), (1.5, 2.0)]]})
+TASK = TaskInfo(kind="blanket", blanket=BlanketInfo(region=tuple(REGION), holes=(((1.0, 1.0), (2.0, 1.0), (1.5, 2.0)),)))
 
 
 def test_second_moments_match_their_closed_forms():
@@ -66,14 +66,14 @@ def _reference_centroid(p: Perception, i: int, cell_range: float | None, h: floa
     nb = p.sent_position[g.indices[g.indptr[i]:g.indptr[i + 1]]]
     x, y = np.meshgrid(np.arange(h / 2, 6, h), np.arange(h / 2, 5, h))
     q = np.column_stack([x.ravel(), y.ravel()])
-    region = shapely.Polygon(REGION, TASK.params["holes"])
+    region = shapely.Polygon(REGION, TASK.blanket.holes)
     q = q[shapely.contains_xy(region, *q.T)]
     own = np.sum((q - p.position[i]) ** 2, axis=1)
     mine = np.all(own[:, None] <= np.sum((q[:, None] - nb[None]) ** 2, axis=2), axis=1)
     if cell_range is not None:
         mine &= own <= (cell_range / 2) ** 2
     weight = np.ones(len(q))
-    for bump in p.task.params.get("density", []):
+    for bump in p.task.blanket.density:
         weight += bump["weight"] * np.exp(-np.sum((q - bump["at"]) ** 2, axis=1) / (2 * bump["sigma"] ** 2))
     return (weight[mine] @ q[mine]) / weight[mine].sum()
 
@@ -86,7 +86,7 @@ def test_lloyd_heads_for_the_centroid_of_the_cell_it_can_compute(seed, cell_rang
     p = _perception(seed, channel)
     if density:
         bump = {"at": (4.0, 1.5), "sigma": 0.7, "weight": 6.0}
-        p = replace(p, task=replace(TASK, params={**TASK.params, "density": [bump]}))
+        p = replace(p, task=replace(TASK, blanket=replace(TASK.blanket, density=(bump,))))
     law = Lloyd(gain=0.5, cells="heard" if cell_range is None else "limited", cell_range=cell_range)
     command = law.step(p)
     for i in range(p.n):
@@ -100,17 +100,17 @@ def test_at_a_centroidal_configuration_nobody_moves():
     alive = np.ones(4, dtype=bool)
     p = Perception(k=0, t=0.0, T=1.0, position=pts, heading=np.zeros(4), speed=np.zeros(4), alive=alive,
                    neighbours=disk_graph(pts, alive, 5.0),
-                   task=TaskInfo(kind="blanket", params={"region": [(0, 0), (2, 0), (2, 2), (0, 2)]}))
+                   task=TaskInfo(kind="blanket", blanket=BlanketInfo(region=((0, 0), (2, 0), (2, 2), (0, 2)))))
     assert Lloyd().step(p).speed == pytest.approx(np.zeros(4), abs=1e-12)
 
 
 def test_the_task_s_voronoi_and_the_law_s_agree_when_everyone_hears_everyone():
     p = _perception(3, False)
     full = replace(p, neighbours=disk_graph(p.position, p.alive, 100.0))
-    region = shapely.Polygon(REGION, TASK.params["holes"])
+    region = shapely.Polygon(REGION, TASK.blanket.holes)
     assert Lloyd().centroids(full) == pytest.approx(centroids(p.position, region), abs=1e-9)
     bump = {"at": (1.0, 4.0), "sigma": 0.5, "weight": 3.0}
-    dense = replace(full, task=replace(TASK, params={**TASK.params, "density": [bump]}))
+    dense = replace(full, task=replace(TASK, blanket=replace(TASK.blanket, density=(bump,))))
     assert Lloyd().centroids(dense) == pytest.approx(centroids(p.position, region, Density.of([bump])), abs=1e-6)
 
 

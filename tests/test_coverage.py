@@ -127,7 +127,7 @@ def test_barrier_jump_to_the_midpoint_swaps_the_order_and_fails():
 def test_corridor_robots_stay_inside_and_space_evenly(model):
     world = load_world("corridor_sweep", [f"robots.model={model}"])
     traj = simulate(world).trajectory
-    _, normal, d2, d1 = build_task(world).info.corridor_frame()
+    _, normal, d2, d1 = build_task(world).info.corridor.frame()
     q = traj.position @ normal
     margin = world.robots.radius + WALL_RADIUS - 0.015 if model == "diff_drive" else 0.0
     assert (q > d2 + margin).all() and (q < d1 - margin).all()

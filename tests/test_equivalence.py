@@ -21,14 +21,14 @@ import pytest
 from sim2d import controllers
 from sim2d.sim.network import disk_graph
 from sim2d.sim.sensing import BoundarySensor
-from sim2d.types import Messages, Perception, TaskInfo
+from sim2d.types import CorridorInfo, Messages, Perception, SweepInfo, TaskInfo
 
 T = 1.0
 R_C = 1.5
 SENSOR = BoundarySensor([(0.0, -20.0), (0.0, 20.0)], boundary_range=1.5)
 TASK = TaskInfo(speed=0.3, heading_steps=20, landmarks=((0.0, 0.0), (6.0, 1.0)),
-                boundary_side="right", corridor_axis=((0.0, 3.0), (6.0, 4.0)), corridor_width=6.0,
-                params={"spacing": 1.0, "sweep_speed": 0.05})
+                sweep=SweepInfo(spacing=1.0, sweep_speed=0.05, side="right"),
+                corridor=CorridorInfo(axis=((0.0, 3.0), (6.0, 4.0)), width=6.0, sweep_speed=0.05))
 
 
 def random_perception(seed: int, n: int = 25, channel: bool = False) -> Perception:
@@ -159,7 +159,7 @@ def test_quantized(rule, bias, mean, seed, channel):
 
 # ---- sweep -----------------------------------------------------------------------------------
 
-D, V0 = TASK.params["spacing"], TASK.params["sweep_speed"]
+D, V0 = TASK.sweep.spacing, TASK.sweep.sweep_speed
 
 
 def sweep_reference(p: Perception, i: int, weights: str, rule: str) -> tuple[float, float]:
@@ -282,10 +282,10 @@ def test_barrier(gain, seed, channel):
 def test_corridor(seed, channel):
     p = random_perception(seed, channel=channel)
     cmd = command_of("corridor", {}, p)
-    a, b = (np.array(x) for x in TASK.corridor_axis)
+    a, b = (np.array(x) for x in TASK.corridor.axis)
     m = (b - a) / np.linalg.norm(b - a)
     normal = np.array([m[1], -m[0]])
-    centre, half = normal @ a, TASK.corridor_width / 2
+    centre, half = normal @ a, TASK.corridor.width / 2
     for i in range(p.n):
         nb = neighbours_of(p, i)
         s = heard(p, i)[0]
@@ -306,7 +306,7 @@ def test_ties_a_neighbour_at_the_same_q_is_on_neither_side_and_zero_speed_keeps_
     alive = np.ones(2, dtype=bool)
     p = Perception(k=0, t=0.0, T=T, position=pos, heading=np.full(2, math.pi / 2),
                    speed=np.zeros(2), alive=alive, neighbours=disk_graph(pos, alive, R_C),
-                   boundary=SENSOR.view(pos, alive), task=replace(TASK, params={"spacing": D, "sweep_speed": 0.0}))
+                   boundary=SENSOR.view(pos, alive), task=replace(TASK, sweep=replace(TASK.sweep, sweep_speed=0.0)))
     cmd = command_of("sweep", {}, p)
     # q = s . e_L = x for theta = pi/2: equal q, so each has no neighbour on either side (Q = q_i)
     # and C = c_ii + (mean of the along-track coordinates - own): the two move toward each other
@@ -315,6 +315,6 @@ def test_ties_a_neighbour_at_the_same_q_is_on_neither_side_and_zero_speed_keeps_
     still = Perception(k=0, t=0.0, T=T, position=pos[:1], heading=np.array([math.pi / 2]),
                        speed=np.zeros(1), alive=alive[:1], neighbours=disk_graph(pos[:1], alive[:1], R_C),
                        boundary=SENSOR.view(pos[:1], alive[:1]),
-                       task=replace(TASK, params={"spacing": 3.0, "sweep_speed": 0.0}))
+                       task=replace(TASK, sweep=replace(TASK.sweep, spacing=3.0, sweep_speed=0.0)))
     lone = command_of("sweep", {}, still)
     assert lone.speed[0] == 0.0 and lone.heading[0] == math.pi / 2  # v = 0: heading Theta

@@ -10,11 +10,11 @@ import shapely
 from sim2d import load_world, simulate
 from sim2d.controllers import VirtualForces
 from sim2d.sim.network import disk_graph
-from sim2d.types import ObstacleView, Perception, TaskInfo
+from sim2d.types import BlanketInfo, ObstacleView, Perception, TaskInfo
 
 A = np.sqrt(3.0)
 SQUARE = [(0.0, 0.0), (6.0, 0.0), (6.0, 6.0), (0.0, 6.0)]
-TASK = TaskInfo(kind="blanket", params={"region": SQUARE}, sensing_range=1.0)
+TASK = TaskInfo(kind="blanket", blanket=BlanketInfo(region=tuple(SQUARE)), sensing_range=1.0)
 
 
 def _team(seed: int, n: int) -> Perception:

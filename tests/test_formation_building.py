@@ -9,9 +9,9 @@ import pytest
 from sim2d import load_world, shapes, simulate
 from sim2d.controllers import FormationBuilding
 from sim2d.sim.network import disk_graph
-from sim2d.types import Perception, TaskInfo
+from sim2d.types import FormationInfo, Perception, TaskInfo
 
-TASK = TaskInfo(kind="formation", speed=0.2, params={"shape": "wedge", "spacing": 1.5})
+TASK = TaskInfo(kind="formation", speed=0.2, formation=FormationInfo(shape="wedge", spacing=1.5))
 
 
 def _gaps(slot: np.ndarray) -> np.ndarray:

@@ -11,11 +11,11 @@ from sim2d import lattice, load_world, simulate
 from sim2d.controllers import TriangularLattice
 from sim2d.measure.blanket import covered_fraction, fit_lattice, lattice_error, six_connected
 from sim2d.sim.network import disk_graph
-from sim2d.types import Perception, TaskInfo
+from sim2d.types import BlanketInfo, Perception, TaskInfo
 
 A = np.sqrt(3.0)
 SQUARE = [(0.0, 0.0), (6.0, 0.0), (6.0, 6.0), (0.0, 6.0)]
-TASK = TaskInfo(kind="blanket", params={"region": SQUARE}, sensing_range=1.0)
+TASK = TaskInfo(kind="blanket", blanket=BlanketInfo(region=tuple(SQUARE)), sensing_range=1.0)
 INDICES = np.array([[m, k] for m in range(-15, 16) for k in range(-15, 16)])
 
 

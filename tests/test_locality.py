@@ -7,7 +7,7 @@ import pytest
 from sim2d.controllers import CONTROLLERS
 from sim2d.sim.checks import PluginCheckError, check_locality
 from sim2d.sim.sensing import BoundarySensor
-from sim2d.types import Command, TaskInfo
+from sim2d.types import BlanketInfo, Command, CorridorInfo, FormationInfo, SweepInfo, TaskInfo
 
 # every shipped controller, with parameter sets that exercise each of its branches
 CASES = {
@@ -25,9 +25,10 @@ CASES = {
 }
 SENSOR = BoundarySensor([(0.0, -20.0), (0.0, 20.0)], boundary_range=1.5)
 TASK = TaskInfo(speed=0.1, heading_steps=20, landmarks=((0.0, 0.0), (8.0, 0.0)),
-                boundary_side="right", corridor_axis=((0.0, 4.0), (8.0, 4.0)), corridor_width=8.0,
-                params={"spacing": 1.0, "sweep_speed": 0.05, "shape": "wedge",
-                        "region": [(0.0, 0.0), (8.0, 0.0), (8.0, 8.0), (0.0, 8.0)]},
+                sweep=SweepInfo(spacing=1.0, sweep_speed=0.05, side="right"),
+                corridor=CorridorInfo(axis=((0.0, 4.0), (8.0, 4.0)), width=8.0, sweep_speed=0.05),
+                formation=FormationInfo(shape="wedge", spacing=1.0),
+                blanket=BlanketInfo(region=((0.0, 0.0), (8.0, 0.0), (8.0, 8.0), (0.0, 8.0))),
                 sensing_range=0.8)
 
 

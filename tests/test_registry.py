@@ -47,7 +47,7 @@ def test_every_weighting_scheme_is_registered():
 
 def test_every_task_module_is_registered():
     found = {cls for cls in classes_with(tasks, "metrics") if cls.__module__.split(".")[-1]
-             not in ("base", "formation")}  # the shared bases are not tasks
+             not in ("base", "targets")}  # the shared bases are not tasks
     shipped = {cls for cls in registered(tasks.TASKS) if cls.__module__.startswith("sim2d.tasks.")}
     assert found == shipped  # (a test module may register a toy task of its own)
 
@@ -149,7 +149,7 @@ def test_imports_run_one_way_between_the_rooms():
     assert not bad, bad
 
 
-CAPABILITIES = ("lockstep", "team_targets", "set_wheel_gains", "neighbourhood", "Params", "message")
+CAPABILITIES = ("lockstep", "team_targets", "set_wheel_gains", "neighbourhood", "Params", "message", "region")
 
 
 def test_optional_members_are_probed_in_one_place():

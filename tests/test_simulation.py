@@ -11,7 +11,7 @@ from sim2d.controllers import CONTROLLERS
 from sim2d.params import Parameters, PositiveFinite
 from sim2d.sim.simulation import run_rngs
 from sim2d.tasks import TASKS
-from sim2d.tasks.formation import FormationTask
+from sim2d.tasks.targets import TargetTask
 from sim2d.types import Command
 from sim2d.world.loading import WorldError
 from tests.conftest import make_world, shipped_doc
@@ -194,7 +194,7 @@ class RendezvousParams(Parameters):
     gather: PositiveFinite = Field(description="m, the distance from the centre counted as gathered")
 
 
-class Rendezvous(FormationTask):
+class Rendezvous(TargetTask):
     """Every robot's target is the team's centre; `gathered` counts robots within `gather` of it."""
 
     Params = RendezvousParams

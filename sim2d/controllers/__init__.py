@@ -14,8 +14,9 @@ modules `sim2d.lattice`, `sim2d.shapes` and `sim2d.density` only
 (docs/architecture.md, "Adding a controller").
 """
 
-from sim2d.controllers.barrier import Barrier, CorridorSweep
+from sim2d.controllers.barrier import Barrier
 from sim2d.controllers.consensus import Consensus
+from sim2d.controllers.corridor import CorridorSweep
 from sim2d.controllers.forces import VirtualForces
 from sim2d.controllers.formation import FormationBuilding
 from sim2d.controllers.lattice import TriangularLattice

@@ -90,7 +90,7 @@ class VirtualForces:
 
     def _edges(self, p: Perception, reach: float) -> np.ndarray:
         """Per robot, the push of the region's edges (inward) within `reach`, and the pull back in."""
-        region = region_of(p.task.params)
+        region = region_of(p.task.blanket)
         points = shapely.points(p.position)
         line = shapely.shortest_line(points, region.boundary)
         nearest = shapely.get_coordinates(line).reshape(-1, 2, 2)[:, 1]
@@ -114,7 +114,7 @@ class VirtualForces:
     def step(self, perception: Perception) -> Command:
         """Each robot by the gain times its total virtual force."""
         p = perception
-        if "region" not in p.task.params or p.task.sensing_range is None:
+        if p.task.blanket is None or p.task.sensing_range is None:
             raise ValueError("the forces controller needs a blanket task's [task] region and R_s")
         spacing = np.sqrt(3.0) * p.task.sensing_range if self.spacing is None else self.spacing
         graph = p.neighbours

@@ -66,9 +66,9 @@ class FormationBuilding:
     def step(self, perception: Perception) -> Command:
         """One averaging update of phi and c, then each robot toward its slot."""
         p = perception
-        if "shape" not in p.task.params:
+        if p.task.formation is None:
             raise ValueError("the formation controller needs a formation task's [task] shape and spacing")
-        slot = shapes.slots(p.task.params["shape"], p.n, p.task.params["spacing"])
+        slot = shapes.slots(p.task.formation.shape, p.n, p.task.formation.spacing)
         new = p.alive & ~self.started
         self.phi[new] = p.heading[new]
         self.centre[new] = p.position[new] - shapes.turned(slot[new], p.heading[new])

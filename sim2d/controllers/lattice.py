@@ -119,7 +119,7 @@ class TriangularLattice:
         self.cover: list[set[tuple[int, int]]] = [set() for _ in range(n)]
 
     def _spacing(self, p: Perception) -> float:
-        if "region" not in p.task.params or p.task.sensing_range is None:
+        if p.task.blanket is None or p.task.sensing_range is None:
             raise ValueError("the lattice controller needs a blanket task's [task] region and R_s")
         return SQRT3 * p.task.sensing_range
 
@@ -219,7 +219,7 @@ class TriangularLattice:
         """Stage A for robots still agreeing on a lattice, Stage B for those at a vertex of a common one."""
         p = perception
         spacing = self._spacing(p)
-        region = region_of(p.task.params)
+        region = region_of(p.task.blanket)
         draws = self.rng.random(p.n)
         new = p.alive & ~self.started
         self.angle[new] = p.heading[new] % lattice.SIXTY

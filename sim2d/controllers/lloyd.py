@@ -14,7 +14,7 @@ from pydantic import Field, model_validator
 from sim2d.controllers.registry import CONTROLLERS
 from sim2d.density import Density, mass_centroid
 from sim2d.params import Finite, Length, Parameters
-from sim2d.types import Command, Perception
+from sim2d.types import BlanketInfo, Command, Perception
 
 COINCIDENT = 1e-12  # m: a neighbour this close to the robot bounds no cell side
 
@@ -37,9 +37,9 @@ class LloydParams(Parameters):
         return self
 
 
-def region_of(params) -> shapely.Polygon:
+def region_of(blanket: BlanketInfo) -> shapely.Polygon:
     """The blanket task's region (`[task] region` and `holes`) as a polygon."""
-    return shapely.Polygon(params["region"], params.get("holes") or [])
+    return shapely.Polygon(blanket.region, blanket.holes)
 
 
 def step_command(step: np.ndarray, p: Perception) -> Command:
@@ -117,10 +117,10 @@ class Lloyd:
 
     def centroids(self, p: Perception) -> np.ndarray:
         """Each alive robot's cell centroid from its own position and its neighbours' (NaN: no cell)."""
-        if "region" not in p.task.params:
+        if p.task.blanket is None:
             raise ValueError("the lloyd controller needs a blanket task's [task] region")
-        region = region_of(p.task.params)
-        density = Density.of(p.task.params.get("density") or [])
+        region = region_of(p.task.blanket)
+        density = Density.of(p.task.blanket.density)
         reach = self._reach(p)
         xmin, ymin, xmax, ymax = region.bounds
         centre, diagonal = np.array([xmin + xmax, ymin + ymax]) / 2, np.hypot(xmax - xmin, ymax - ymin)

@@ -48,8 +48,8 @@ class Sweep:
 
     ## Task knowledge
     The sweep task's `[task] spacing` (d, m; below min(R_c, R_b)) and
-    `sweep_speed` (v_0, m/s), told to every robot (`TaskInfo.params`), and
-    the side of B the team is on.
+    `sweep_speed` (v_0, m/s), and the side of B the team is on, told to
+    every robot (`TaskInfo.sweep`, a `SweepInfo`).
 
     ## Parameters
     - `weights`: a weighting scheme (`uniform`, `boundary`, `cosine`);
@@ -98,9 +98,9 @@ class Sweep:
         p = perception
         if p.boundary is None:
             raise ValueError("the sweep controller needs a [[boundary]] in the world")
-        if "spacing" not in p.task.params or "sweep_speed" not in p.task.params:
+        if p.task.sweep is None:
             raise ValueError("the sweep controller needs [task] spacing and sweep_speed (a sweep task)")
-        n, T, d = p.n, p.T, float(p.task.params["spacing"])
+        n, T, d = p.n, p.T, p.task.sweep.spacing
         phi = p.heading.copy() if self.coordination is None else self.coordination
         view = p.boundary
         det = view.detected
@@ -127,7 +127,7 @@ class Sweep:
         graph = p.neighbours
         rows = np.repeat(np.arange(n), np.diff(graph.indptr))
         cols = graph.indices
-        sigma = 1.0 if p.task.boundary_side != "left" else -1.0
+        sigma = 1.0 if p.task.sweep.side != "left" else -1.0
         q_nb = sigma * (sx[cols] * sin[rows] - sy[cols] * cos[rows])
         own = sigma * q_own
         left, right = nearest_on_each_side(graph.indptr, own, q_nb)
@@ -147,7 +147,7 @@ class Sweep:
             left = np.where(det & (qb >= own), qb, left)
         target = spacing_target(own, left, right, d)
         vbar = sigma * (target - own) / T
-        vhat = (c_big - c_own + float(p.task.params["sweep_speed"]) * T) / T
+        vhat = (c_big - c_own + p.task.sweep.sweep_speed * T) / T
         vel_x = vbar * sin + vhat * cos
         vel_y = -vbar * cos + vhat * sin
         speed = np.hypot(vel_x, vel_y)

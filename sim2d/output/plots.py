@@ -5,21 +5,20 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import shapely
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
 from sim2d.measure.blanket import coverage_series
-from sim2d.types import Trajectory
+from sim2d.types import Trajectory, covered_region
 from sim2d.world.events import present
 from sim2d.world.geometry import world_walls
+from sim2d.world.loading import build_task
 from sim2d.world.schema import World
 
 
 def task_region(world: World):
-    """The polygon a task covers (`[task] region` minus `holes`), or None for a task without one."""
-    region = world.task.params.get("region")
-    return None if region is None else shapely.Polygon(region, world.task.params.get("holes") or [])
+    """The polygon a task covers, as the task says (`Task.region`), or None for a task without one."""
+    return covered_region(build_task(world))
 
 
 def draw_world(ax, world: World) -> None:

@@ -15,8 +15,8 @@ from sim2d.tasks.barrier import Barrier
 from sim2d.tasks.blanket import Blanket
 from sim2d.tasks.consensus import Consensus
 from sim2d.tasks.corridor import Corridor
+from sim2d.tasks.formation import Formation
 from sim2d.tasks.registry import TASKS
-from sim2d.tasks.shape import ShapeTask
 from sim2d.tasks.sweep import Sweep
 
 
@@ -30,5 +30,5 @@ def headline_metrics() -> tuple[str, ...]:
     return tuple(dict.fromkeys(m for name in TASKS.names() for m in TASKS.get(name).headline))
 
 
-__all__ = ["TASKS", "Barrier", "Blanket", "Consensus", "Corridor", "ShapeTask", "Sweep", "converged_metrics",
+__all__ = ["TASKS", "Barrier", "Blanket", "Consensus", "Corridor", "Formation", "Sweep", "converged_metrics",
            "headline_metrics"]

@@ -9,13 +9,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim2d.tasks.formation import FormationTask
 from sim2d.tasks.registry import TASKS
+from sim2d.tasks.targets import TargetTask
 from sim2d.world.schema import MIN_LENGTH, WorldCheckError, apart
 
 
 @TASKS.register("barrier")
-class Barrier(FormationTask):
+class Barrier(TargetTask):
     """Evenly spaced points between the world's first two [[landmark]]s."""
 
     def check(self) -> None:

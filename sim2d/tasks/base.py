@@ -21,21 +21,17 @@ class NoParams(Parameters):
     """A task without parameters of its own: any extra `[task]` key is an error."""
 
 
-def task_info(world: World, params: dict[str, Any]) -> TaskInfo:
-    """The task knowledge every robot of `world` is told, with the task's own parameters."""
-    side = world.boundary[0].side if world.boundary else None
-    corridor = world.corridor
+def task_info(world: World, **told: Any) -> TaskInfo:
+    """The task knowledge every robot of `world` is told, with the task's own (`told`: its typed
+    information, e.g. `sweep=SweepInfo(...)`)."""
     return TaskInfo(
         kind=world.task.kind,
         speed=world.robots.speed,
         heading_steps=world.robots.heading_steps,
         landmarks=tuple(tuple(lm.at) for lm in world.landmark),
-        boundary_side=side,
-        corridor_axis=None if corridor is None else corridor.axis,
-        corridor_width=None if corridor is None else corridor.width,
-        params=params,
         sensing_range=world.sensing_range,
         comm_range=world.comm_range,
+        **told,
     )
 
 
@@ -57,7 +53,11 @@ class TaskBase:
         except ValidationError as err:
             raise WorldCheckError(*describe_error(err, "task")) from None
         self.check()
-        self.info = task_info(world, self.settings.model_dump())
+        self.info = task_info(world, **self.told())
+
+    def told(self) -> dict[str, Any]:
+        """The task's own knowledge every robot is told, as `TaskInfo` fields (none by default)."""
+        return {}
 
     def check(self) -> None:
         """Raise `WorldCheckError` naming the key when the world lacks what the task needs."""

@@ -31,9 +31,9 @@ from sim2d.measure.blanket import (
 )
 from sim2d.measure.series import settles_below
 from sim2d.params import MAX_GAIN, Finite, Length, Parameters, Point
-from sim2d.tasks.formation import FormationTask, smoothness
 from sim2d.tasks.registry import TASKS
-from sim2d.types import Trajectory
+from sim2d.tasks.targets import TargetTask, smoothness
+from sim2d.types import BlanketInfo, Trajectory
 from sim2d.world.schema import WorldCheckError, valid_polygon
 
 
@@ -70,7 +70,7 @@ class BlanketParams(Parameters):
 
 
 @TASKS.register("blanket")
-class Blanket(FormationTask):
+class Blanket(TargetTask):
     """Cover `[task] region` (minus `holes`) with the robots' sensing discs of radius R_s."""
 
     Params = BlanketParams
@@ -83,8 +83,14 @@ class Blanket(FormationTask):
         for i, hole in enumerate(self.settings.holes):
             if not region.contains(shapely.Polygon(hole)):
                 raise WorldCheckError(f"task.holes[{i}]", "a hole must lie inside the region")
-        if not self.region.is_valid or self.region.area <= 0:
+        if not self.covered.is_valid or self.covered.area <= 0:
             raise WorldCheckError("task.holes", "the holes must not overlap or cover the region")
+
+    def told(self) -> dict[str, BlanketInfo]:
+        """The region and its holes, the density and the target kind, told to every robot."""
+        settings = self.settings
+        return {"blanket": BlanketInfo(tuple(settings.region), tuple(tuple(h) for h in settings.holes),
+                                       tuple(b.model_dump() for b in settings.density), settings.target)}
 
     @cached_property
     def density(self) -> Density:
@@ -92,21 +98,25 @@ class Blanket(FormationTask):
         return Density.of(b.model_dump() for b in self.settings.density)
 
     @cached_property
-    def region(self) -> shapely.Polygon:
+    def covered(self) -> shapely.Polygon:
         """The region to cover, holes cut out (built once: the targets read it every period)."""
         return shapely.Polygon(self.settings.region, self.settings.holes)
+
+    def region(self) -> shapely.Polygon:
+        """The region to cover, holes cut out."""
+        return self.covered
 
     def targets(self, position: np.ndarray) -> np.ndarray:
         """Each robot's Voronoi cell centroid within the region (NaN for a robot whose cell is empty),
         or its nearest vertex of the lattice that fits the team."""
         if self.settings.target == "lattice":
             return lattice_targets(position, np.sqrt(3.0) * self.world.sensing_range)
-        return centroids(position, self.region, self.density)
+        return centroids(position, self.covered, self.density)
 
     def shape_metrics(self, traj: Trajectory, position: np.ndarray, alive: np.ndarray) -> dict[str, Any]:
         """Coverage (final, and the periods until it stays full), H, the largest hole, the lattice error
         and six-connectivity of the final positions (R_s discs)."""
-        region, radius, world = self.region, self.world.sensing_range, self.world
+        region, radius, world = self.covered, self.world.sensing_range, self.world
         coverage = coverage_series(traj.position, traj.alive, region, radius)
         return smoothness(traj, None) | {
             "covered_fraction": float(coverage[-1]),

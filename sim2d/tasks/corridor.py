@@ -2,7 +2,7 @@
 
 Targets (docs/algorithms.md, "Corridor"): robots sorted across the corridor;
 evenly spaced (d1 - d2) / (n + 1) between the walls, at the team's mean
-position along it, in the frame every robot is told (`TaskInfo.corridor_frame`).
+position along it, in the frame every robot is told (`CorridorInfo.frame`).
 """
 
 from __future__ import annotations
@@ -11,8 +11,9 @@ import numpy as np
 from pydantic import Field
 
 from sim2d.params import Finite, Parameters
-from sim2d.tasks.formation import FormationTask, check_sweep_speed
 from sim2d.tasks.registry import TASKS
+from sim2d.tasks.targets import TargetTask, check_sweep_speed
+from sim2d.types import CorridorInfo
 from sim2d.world.schema import WorldCheckError
 
 
@@ -23,7 +24,7 @@ class CorridorParams(Parameters):
 
 
 @TASKS.register("corridor")
-class Corridor(FormationTask):
+class Corridor(TargetTask):
     """A barrier across the world's [corridor], sweeping along it."""
 
     Params = CorridorParams
@@ -34,9 +35,14 @@ class Corridor(FormationTask):
             raise WorldCheckError("task.kind", "a corridor task needs a [corridor]")
         check_sweep_speed(self.world, self.settings.sweep_speed)
 
+    def told(self) -> dict[str, CorridorInfo]:
+        """The corridor (axis and width) and the sweep speed, told to every robot."""
+        corridor = self.world.corridor
+        return {"corridor": CorridorInfo(corridor.axis, corridor.width, self.settings.sweep_speed)}
+
     def targets(self, position: np.ndarray) -> np.ndarray:
         """Each robot's target: evenly spaced across the corridor, at the team's mean position along it."""
-        m, normal, d2, d1 = self.info.corridor_frame()
+        m, normal, d2, d1 = self.info.corridor.frame()
         order = np.argsort(position @ normal, kind="stable")
         i = np.arange(1, len(position) + 1)
         across = d2 + i * (d1 - d2) / (len(position) + 1)

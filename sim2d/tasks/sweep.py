@@ -17,9 +17,9 @@ import numpy as np
 from pydantic import Field
 
 from sim2d.params import Finite, Length, Parameters
-from sim2d.tasks.formation import FormationTask, check_sweep_speed, smoothness
 from sim2d.tasks.registry import TASKS
-from sim2d.types import Trajectory, wrap
+from sim2d.tasks.targets import TargetTask, check_sweep_speed, smoothness
+from sim2d.types import SweepInfo, Trajectory, wrap
 from sim2d.world.geometry import WALL_RADIUS, Polyline
 from sim2d.world.schema import WorldCheckError
 
@@ -44,7 +44,7 @@ class SweepFoot:
 
 
 @TASKS.register("sweep")
-class Sweep(FormationTask):
+class Sweep(TargetTask):
     """The line perpendicular to the first [[boundary]], on its `side`, moving along it.
 
     `team_targets` computes the targets of B teams (a lockstep batch's
@@ -63,6 +63,11 @@ class Sweep(FormationTask):
         self.boundary = self.world.boundary[0]
         self.polyline = Polyline(self.boundary.points)
         check_sweep_speed(self.world, self.settings.sweep_speed)
+
+    def told(self) -> dict[str, SweepInfo]:
+        """The line's spacing and speed along B, and the team's side of B, told to every robot."""
+        settings = self.settings
+        return {"sweep": SweepInfo(settings.spacing, settings.sweep_speed, self.world.boundary[0].side)}
 
     def feet(self, position: np.ndarray, alive: np.ndarray) -> SweepFoot:
         """Each team's segment nearest its alive robot closest to B, with n_B toward the robots'
