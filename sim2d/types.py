@@ -24,6 +24,10 @@ if TYPE_CHECKING:
 
 T = TypeVar("T")
 TWO_PI = 2.0 * np.pi
+VIOLATION_DEPTH = 0.01
+"""Overlap with an obstacle or a wall (m) counted as a violation (`obstacle_violations`): a drive
+pushing into a wall at the default acceleration settles about 3 mm deep (docs/algorithms.md,
+"Contacts"), a disc entering it deeper."""
 
 
 def wrap(angle: np.ndarray) -> np.ndarray:
@@ -342,7 +346,7 @@ class Trajectory:
     ranges: np.ndarray | None = None  # (K + 1, n, rays) float32, with [robots.range_sensor]
     # robots in the physics, per executed period (K,): the least robot-robot and robot-obstacle/wall
     # contact distance over its physics steps (inf: no contact) and the robot-steps overlapping an
-    # obstacle or wall by more than sim2d.sim.contacts.VIOLATION_DEPTH
+    # obstacle or wall by more than VIOLATION_DEPTH
     contact_separation: np.ndarray | None = None
     contact_clearance: np.ndarray | None = None
     contact_violations: np.ndarray | None = None

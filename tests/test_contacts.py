@@ -9,14 +9,15 @@ import weakref
 
 import numpy as np
 import pymunk
+import pytest
 from pymunk import batch
 
+from sim2d.chipmunk import ContactWatch
 from sim2d.measure.separation import sampled_separation, swept_separation
 from sim2d.robots.diff_drive import DiffDrive
-from sim2d.sim.contacts import VIOLATION_DEPTH, ContactWatch
 from sim2d.sim.simulation import simulate
 from sim2d.sim.space import build_space
-from sim2d.types import Command, RobotSpec
+from sim2d.types import VIOLATION_DEPTH, Command, RobotSpec
 from sim2d.world.geometry import Walls
 from sim2d.world.loading import load_world
 from tests.conftest import SMALL, make_world
@@ -123,7 +124,7 @@ def _batch_api_deepest(space: pymunk.Space) -> tuple[float, float, int]:
 
 
 def test_the_contact_watch_sees_every_step_what_pymunk_reports_and_lives_with_its_space():
-    """ContactWatch is a compiled callback of its own (sim2d/sim/contacts.py): on a crowd pressed
+    """ContactWatch is a compiled callback of its own (sim2d/chipmunk.py): on a crowd pressed
     into a wall, every physics step it must report, to the bit, what pymunk's batch API gives for
     the step's arbiters, and to 1e-12 m what pymunk's public `on_collision` pre-solve callback
     computes from `Arbiter.contact_point_set`; the space, not the caller, keeps it alive."""
@@ -169,3 +170,22 @@ def test_the_contact_watch_sees_every_step_what_pymunk_reports_and_lives_with_it
     assert np.allclose(np.array(watched), np.array(public_seen), rtol=0.0, atol=1e-12)
     separation, clearance, _ = zip(*watched, strict=True)
     assert max(separation) < 0.0 and min(clearance) < 0.0  # touching all along, and at the wall
+
+
+def test_the_pymunk_internals_are_checked_against_the_installed_version():
+    """sim2d.chipmunk reaches below pymunk's public API: it refuses a pymunk it was not checked against,
+    loudly, and pyproject.toml pins the same range."""
+    import tomllib
+    from importlib import metadata
+    from pathlib import Path
+
+    from sim2d.chipmunk import CHECKED, check_pymunk
+
+    check_pymunk(metadata.version("pymunk"))  # the installed one is in range, or nothing here would run
+    with pytest.raises(RuntimeError, match=r"checked against pymunk 7.4 \(>= 7.4, < 7.5\); pymunk 7.5.0 is installed"):
+        check_pymunk("7.5.0")
+    with pytest.raises(RuntimeError, match=r"pymunk 6\.9\.0 is installed"):
+        check_pymunk("6.9.0")
+    pins = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())["project"]["dependencies"]
+    (low, high) = CHECKED
+    assert f"pymunk>={low[0]}.{low[1]},<{high[0]}.{high[1]}" in pins

@@ -299,7 +299,7 @@ def test_bulk_space_io_moves_bodies_exactly_as_pymunk_public_calls():
     """SpaceIO's direct C calls read, write and step as pymunk.batch and Space.step do, contacts included."""
     from pymunk import batch
 
-    from sim2d.robots.bulk import SpaceIO
+    from sim2d.chipmunk import SpaceIO
 
     fields = batch.BodyFields.POSITION | batch.BodyFields.VELOCITY | batch.BodyFields.ANGLE
     layout = batch.get_body_layout(fields)

@@ -4,7 +4,7 @@ Robots outside the physics (`ideal_unicycle`) move in a straight line
 within a period, so their closest approach is exact: two robots' relative
 motion is linear, and its nearest point to the origin is that of a
 segment (`swept_separation`). Robots in the physics are also watched at
-every physics step as they touch (`sim2d.sim.contacts`).
+every physics step as they touch (`sim2d.chipmunk`, `sim2d.measure.contacts`).
 """
 
 from __future__ import annotations

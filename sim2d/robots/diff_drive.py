@@ -10,9 +10,9 @@ import pymunk
 from pydantic import Field
 from pymunk import batch
 
+from sim2d.chipmunk import SpaceIO
 from sim2d.params import Bool, Parameters
 from sim2d.robots import drive_law
-from sim2d.robots.bulk import SpaceIO
 from sim2d.robots.limits import snap_heading, speed_cap, turn_rate_cap
 from sim2d.robots.registry import MODELS
 from sim2d.types import Command, RobotSpec, RobotState

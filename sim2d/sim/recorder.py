@@ -90,7 +90,7 @@ class Recorder:
             raise ValueError("a controller must not switch between heading and turn-rate commands")
 
     def contact(self, k: int, separation: float, clearance: float, violations: int) -> None:
-        """Period k's deepest contacts over its physics steps (`sim2d.sim.contacts.ContactWatch`)."""
+        """Period k's deepest contacts over its physics steps (`sim2d.chipmunk.ContactWatch`)."""
         for series, value in zip(self.contacts, (separation, clearance, violations), strict=True):
             series[k] = value
 

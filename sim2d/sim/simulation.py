@@ -37,11 +37,12 @@ from typing import Any
 import numpy as np
 from scipy.sparse import csr_array
 
+from sim2d.chipmunk import ContactWatch
 from sim2d.measure.consensus import consensus_metrics, links_beyond_range
+from sim2d.measure.contacts import contact_metrics
 from sim2d.measure.diagnostics import ProductDiagnostics, diagnostics_metrics
 from sim2d.plugins import load_plugins
 from sim2d.sim.channel import Channel
-from sim2d.sim.contacts import ContactWatch, contact_metrics
 from sim2d.sim.deploy import deploy
 from sim2d.sim.lockstep import SharedController
 from sim2d.sim.network import NetworkModel, disk_graphs
@@ -340,7 +341,8 @@ class _Lane:
             trajectory = replace(trajectory, coordination=None)
         circular = bool(self.coordinating and self.controller.circular)
         metrics = consensus_metrics(trajectory, world.task.consensus_tolerance, circular)
-        metrics.update(contact_metrics(trajectory, self.walls, spec.radius, physical, world.run.substeps))
+        solid = [(geom, thickness) for _, geom, thickness in self.walls.shapes()]
+        metrics.update(contact_metrics(trajectory, solid, spec.radius, physical, world.run.substeps))
         if self.voronoi:
             metrics["links_beyond_range"] = links_beyond_range(trajectory, world.comm_range)
         status, error = self.status, self.error

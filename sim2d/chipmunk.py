@@ -1,0 +1,256 @@
+"""Everything sim2d does below pymunk's public API, in one place: bulk body I/O and the compiled contact
+watch, both calling Chipmunk (pymunk's C library) directly.
+
+Checked against pymunk 7.4 (`CHECKED`; pyproject.toml pins the same range,
+and importing this module on another version raises at once: a test makes
+the same check). What it relies on:
+
+- `Space._space` (the cffi handle of a space's `cpSpace`), `Buffer._float_arr`
+  and `Buffer._int_arr` (the cffi arrays behind `pymunk.batch.Buffer`), and
+  pymunk's C helpers `pmSpaceBodyGetIteratorFuncBatched` and
+  `pmSpaceBodySetIteratorFuncBatched`, called as `pymunk.batch` calls them;
+- Chipmunk's `cpSpaceEachBody`, `cpSpaceStep`, `cpSpaceAddCollisionHandler`,
+  `cpArbiterGetCount`, `cpArbiterGetDepth` and `cpBodyGetType`, and where
+  pymunk's cffi declarations say `cpArbiter` keeps `body_a` and `body_b`.
+
+**Bulk I/O** (`SpaceIO`). `pymunk.batch.get_space_bodies` and
+`set_space_bodies` build a cffi struct on every call, and `Space.step`
+checks the bodies added since the last step and the shapes waiting to be
+added. For a world of 6 robots that Python work costs more than the C work
+it wraps: a read, a write and a step through the public calls took 4.3 us,
+through `SpaceIO` 1.5 us (`.venv/bin/python -m benchmarks space_io`,
+benchmarks/README.md), and a lockstep batch pays it once per world per
+physics step. `SpaceIO` builds each space's structs once and calls the same
+C functions. It relies on what the robot models guarantee: no body or shape
+is added or removed once the run has started, collision callbacks only read
+(as the contact watch does: nothing is added, removed or scheduled after
+the step) and the space is not threaded. tests/test_physics.py checks it
+against pymunk's public calls.
+
+**The contact watch** (`ContactWatch`): the deepest overlaps of a space's
+robots in each control period, seen at every contact of every physics step
+by a compiled pre-solve callback (a numba `cfunc`, cached like the drive
+law's kernels) on the space's handler for any two collision types (what
+pymunk's `Space.on_collision()` with no types installs), without the Python
+pymunk runs around every contact (an `Arbiter`, a handler lookup, the
+callback itself): a crowd meets about 80 contacts per physics step at N =
+1000 (benchmarks/README.md). The depth is `cpArbiterGetDepth`'s, the one
+pymunk's batch API reports as DISTANCE_1 and DISTANCE_2
+(`Arbiter.contact_point_set` computes the same distance in another order,
+which rounds differently by about 1e-15 m); tests/test_contacts.py checks
+it against the batch API bit for bit. The measures made of what it sees
+are `sim2d.measure.contacts`'s.
+"""
+
+from __future__ import annotations
+
+import functools
+import weakref
+from importlib import metadata
+
+import numpy as np
+import pymunk
+from llvmlite import ir
+from numba import carray, cfunc, types
+from numba.extending import intrinsic
+from pymunk import batch
+from pymunk._chipmunk import ffi, lib
+
+from sim2d.types import VIOLATION_DEPTH
+
+CHECKED = ((7, 4), (7, 5))  # pymunk versions this module was checked against: 7.4 <= version < 7.5
+
+
+def _release(version: str) -> tuple[int, ...]:
+    return tuple(int(part) for part in version.split(".")[:2] if part.isdigit())
+
+
+def check_pymunk(version: str) -> None:
+    """Raise RuntimeError unless pymunk `version` is in the range this module was checked against."""
+    low, high = CHECKED
+    if not low <= _release(version) < high:
+        raise RuntimeError(f"sim2d.chipmunk reaches below pymunk's public API and was checked against "
+                           f"pymunk {low[0]}.{low[1]} (>= {low[0]}.{low[1]}, < {high[0]}.{high[1]}); "
+                           f"pymunk {version} is installed: install the range pyproject.toml pins")
+
+
+check_pymunk(metadata.version("pymunk"))
+
+_GET = ffi.addressof(lib, "pmSpaceBodyGetIteratorFuncBatched")
+_SET = ffi.addressof(lib, "pmSpaceBodySetIteratorFuncBatched")
+
+
+def _struct(fields: batch.BodyFields, buffer: batch.Buffer):
+    data = ffi.new("pmBatchedData *")
+    data.fields = fields.value
+    data.floatArray = buffer._float_arr
+    data.intArray = buffer._int_arr
+    return data
+
+
+class SpaceIO:
+    """Bulk reads into `read_slab` and writes from `write_slab` of one space's bodies, and its step.
+
+    The slabs are (records, stride) float64 arrays the caller owns (views
+    into larger arrays are fine); a read fills the first records of
+    `read_slab` in pymunk's body order, which needs one spare record (pymunk
+    reallocates a buffer a read fills to the last float). Bodies and shapes
+    must not be added or removed once SpaceIO steps the space: pymunk's own
+    `Space.step` handles such changes, SpaceIO does not.
+    """
+
+    def __init__(self, space: pymunk.Space, read_fields: batch.BodyFields, read_slab: np.ndarray,
+                 write_fields: batch.BodyFields, write_slab: np.ndarray) -> None:
+        if space.threaded:
+            raise ValueError("SpaceIO: a threaded space must be stepped by pymunk")
+        self._space = space._space
+        self._buffers = (batch.Buffer(), batch.Buffer())  # kept alive: the structs point into them
+        reader, writer = self._buffers
+        reader.set_float_buf(read_slab.reshape(-1))
+        writer.set_float_buf(write_slab.reshape(-1))
+        self._read = _struct(read_fields, reader)
+        self._write = _struct(write_fields, writer)
+        self._space_ref = space  # the cffi handle lives as long as the pymunk Space
+
+    def read(self) -> None:
+        """Every body's read fields into the read slab."""
+        self._read.floatArray.num = 0
+        lib.cpSpaceEachBody(self._space, _GET, self._read)
+
+    def write_and_step(self, dt: float) -> None:
+        """Every body's write fields from the write slab, then one step of dt."""
+        self._write.floatArray.num = 0
+        lib.cpSpaceEachBody(self._space, _SET, self._write)
+        lib.cpSpaceStep(self._space, dt)
+
+
+_STATIC = lib.CP_BODY_TYPE_STATIC
+_ANY = int(ffi.cast("uintptr_t", ~0))  # Chipmunk's wildcard collision type
+_WATCHES: weakref.WeakKeyDictionary[pymunk.Space, ContactWatch] = weakref.WeakKeyDictionary()
+
+# the words of a watch's state, which the callback gets as its user data: Chipmunk's functions and
+# where cpArbiter holds its bodies (known only at run time), then the period's deepest contacts
+(_COUNT_FN, _DEPTH_FN, _TYPE_FN, _BODY_A, _BODY_B, _SEPARATION, _CLEARANCE, _VIOLATIONS) = range(8)
+
+
+def _address(name: str) -> int:
+    return int(ffi.cast("uintptr_t", ffi.addressof(lib, name)))
+
+
+_BYTE = ir.IntType(8)
+
+
+def _pointer(builder, address, kind=_BYTE):
+    """An address as a pointer to `kind` (LLVM IR)."""
+    return builder.inttoptr(address, kind.as_pointer())
+
+
+@intrinsic
+def _as_int(typingctx, pointer):
+    """A pointer's address."""
+    def codegen(context, builder, sig, args):
+        return builder.ptrtoint(args[0], context.get_value_type(types.intp))
+    return types.intp(types.voidptr), codegen
+
+
+@intrinsic
+def _words(typingctx, address):
+    """The machine words at an address."""
+    def codegen(context, builder, sig, args):
+        return _pointer(builder, args[0], context.get_value_type(types.intp))
+    return types.CPointer(types.intp)(types.intp), codegen
+
+
+@intrinsic
+def _as_doubles(typingctx, words):
+    """The same memory as float64."""
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], context.get_value_type(sig.return_type))
+    return types.CPointer(types.float64)(types.CPointer(types.intp)), codegen
+
+
+@intrinsic
+def _call_int(typingctx, function, address):
+    """`int function(void *)` at the address `function`."""
+    def codegen(context, builder, sig, args):
+        kind = ir.FunctionType(ir.IntType(32), [_BYTE.as_pointer()])
+        return builder.call(_pointer(builder, args[0], kind), [_pointer(builder, args[1])])
+    return types.int32(types.intp, types.intp), codegen
+
+
+@intrinsic
+def _call_double(typingctx, function, address, i):
+    """`double function(void *, int)` at the address `function`."""
+    def codegen(context, builder, sig, args):
+        kind = ir.FunctionType(ir.DoubleType(), [_BYTE.as_pointer(), ir.IntType(32)])
+        return builder.call(_pointer(builder, args[0], kind), [_pointer(builder, args[1]), args[2]])
+    return types.float64(types.intp, types.intp, types.int32), codegen
+
+
+def _pre_solve(arbiter, space, state):
+    """Chipmunk's pre-solve callback: one contact into the watch's state (compiled by
+    `_pre_solve_address`)."""
+    words = carray(state, (8,))
+    arb = _as_int(arbiter)
+    count = _call_int(words[_COUNT_FN], arb)
+    if count == 0:
+        return
+    depth = _call_double(words[_DEPTH_FN], arb, 0)
+    if count == 2:
+        other = _call_double(words[_DEPTH_FN], arb, 1)
+        if other < depth:
+            depth = other
+    bodies = carray(_words(arb), (words[_BODY_B] + 1,))
+    deepest = carray(_as_doubles(state), (8,))
+    if (_call_int(words[_TYPE_FN], bodies[words[_BODY_A]]) == _STATIC
+            or _call_int(words[_TYPE_FN], bodies[words[_BODY_B]]) == _STATIC):
+        if depth < deepest[_CLEARANCE]:
+            deepest[_CLEARANCE] = depth
+        if depth < -VIOLATION_DEPTH:
+            words[_VIOLATIONS] += 1
+    elif depth < deepest[_SEPARATION]:
+        deepest[_SEPARATION] = depth
+
+
+@functools.cache
+def _pre_solve_address() -> int:
+    """The compiled callback's address, compiled (or loaded from numba's cache) at the first
+    physical run of the process, not at import."""
+    return cfunc(types.void(types.voidptr, types.voidptr, types.CPointer(types.intp)),
+                 cache=True)(_pre_solve).address
+
+
+class ContactWatch:
+    """The deepest overlaps of a space's robots during the current control period.
+
+    `separation` is the least robot-robot contact distance seen (negative:
+    overlap; inf when no robots touched), `clearance` the same against
+    obstacles and solid walls, `violations` the robot-steps whose overlap
+    with an obstacle or wall exceeded VIOLATION_DEPTH. `take()` returns the
+    three and starts the next period. Its state (Chipmunk's functions'
+    addresses, where cpArbiter keeps its bodies, and the deepest contacts) is
+    one array of machine words the callback gets as its user data; the space
+    keeps the watch, and so that array, alive.
+    """
+
+    def __init__(self, space: pymunk.Space) -> None:
+        self._state = np.zeros(8, dtype=np.intp)
+        self._state[[_COUNT_FN, _DEPTH_FN, _TYPE_FN]] = [
+            _address("cpArbiterGetCount"), _address("cpArbiterGetDepth"), _address("cpBodyGetType")]
+        word = self._state.itemsize
+        self._state[[_BODY_A, _BODY_B]] = [ffi.offsetof("cpArbiter", "body_a") // word,
+                                           ffi.offsetof("cpArbiter", "body_b") // word]
+        self._deepest = self._state.view(np.float64)
+        self.take()
+        _WATCHES[space] = self
+        handler = lib.cpSpaceAddCollisionHandler(space._space, _ANY, _ANY)
+        handler.preSolveFunc = ffi.cast("cpCollisionPreSolveFunc", _pre_solve_address())
+        handler.userData = ffi.cast("void *", self._state.ctypes.data)
+
+    def take(self) -> tuple[float, float, int]:
+        """(separation, clearance, violations) of the period now ended; the watch starts afresh."""
+        state, deepest = self._state, self._deepest
+        seen = (float(deepest[_SEPARATION]), float(deepest[_CLEARANCE]), int(state[_VIOLATIONS]))
+        deepest[_SEPARATION] = deepest[_CLEARANCE] = np.inf
+        state[_VIOLATIONS] = 0
+        return seen

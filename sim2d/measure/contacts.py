@@ -1,0 +1,98 @@
+"""Closest approaches of a run: of robots to each other and to obstacles and walls, between the
+per-period samples, not only at them.
+
+Robots in the physics overlap what they touch by a little (pymunk resolves a
+contact after it has happened), and a per-period sample of the positions
+misses most of it: their contacts are watched at every physics step
+(`sim2d.chipmunk.ContactWatch`, the trajectory's `contact_*` series).
+Robots outside the physics move in a straight line within a period, so
+their closest approaches are exact (`sim2d.measure.separation`; a disc
+sweeping a segment comes nearest an obstacle where the segment does). The
+metrics:
+
+- `min_separation`: the least surface distance of two robots (m; < 0: overlap);
+- `min_clearance`: the least surface distance of a robot to an obstacle or a
+  solid wall (m; < 0: overlap; None in a world without either); a robot
+  outside the physics whose centre enters an obstacle reads -radius or less;
+- `obstacle_violations`: robot-physics-steps overlapping an obstacle or a
+  wall by more than VIOLATION_DEPTH (a robot pressed into two at once counts
+  twice; robots outside the physics: counted at the physics steps of
+  `run.physics_dt` along their straight paths).
+
+Robots in the physics are measured at their contacts and at their recorded
+positions (their paths between samples are not straight, so nothing is
+interpolated).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from sim2d.measure.separation import sampled_separation, swept_separation
+from sim2d.types import VIOLATION_DEPTH, Trajectory
+
+
+class Clearance:
+    """Surface distances of robot discs to a world's obstacles and solid walls, given as (prepared
+    geometry, half-thickness) pairs (`sim2d.world.geometry.Walls.shapes`)."""
+
+    def __init__(self, shapes: list[tuple[shapely.Geometry, float]], radius: float) -> None:
+        self.shapes = shapes
+        self.radius = radius
+
+    def of(self, geometry: np.ndarray) -> np.ndarray:
+        """Least surface distance of a disc swept along each geometry (points or segments)."""
+        gaps = [shapely.distance(geom, geometry) - thickness for geom, thickness in self.shapes]
+        return np.min(gaps, axis=0) - self.radius
+
+    def swept(self, position: np.ndarray, alive: np.ndarray, substeps: int) -> tuple[float, int]:
+        """(min_clearance, obstacle_violations) of alive robots moving straight between recorded
+        positions, violations counted at `substeps` points per period."""
+        start, end = position[:-1], position[1:]
+        active = alive[:-1] if len(position) > 1 else alive
+        if len(position) == 1:
+            start = end = position
+        k, i = np.nonzero(active)
+        if not len(k):
+            return np.inf, 0
+        a, b = start[k, i], end[k, i]
+        moved = np.hypot(*(b - a).T) > 1e-9  # GEOS divides by the length: a shorter path is its point
+        paths = np.where(moved, shapely.linestrings(np.stack([a, b], axis=1)), shapely.points(a))
+        nearest = self.of(paths)
+        violations = 0
+        for p in np.flatnonzero(nearest < -VIOLATION_DEPTH):  # count the physics steps inside
+            t = np.arange(1, substeps + 1)[:, None] / substeps
+            violations += int((self.of(shapely.points(a[p] + t * (b[p] - a[p]))) < -VIOLATION_DEPTH).sum())
+        return float(nearest.min()), violations
+
+    def sampled(self, position: np.ndarray, alive: np.ndarray) -> float:
+        """Least clearance of the alive robots at the recorded positions."""
+        k, i = np.nonzero(alive)
+        return float(self.of(shapely.points(position[k, i])).min()) if len(k) else np.inf
+
+
+def _metric(x: float) -> float | None:
+    return float(x) if np.isfinite(x) else None
+
+
+def contact_metrics(traj: Trajectory, shapes: list[tuple[shapely.Geometry, float]], radius: float,
+                    physical: bool, substeps: int) -> dict[str, float | int | None]:
+    """min_separation, min_clearance and obstacle_violations of a run (see the module's text), with the
+    world's obstacles and walls as (geometry, half-thickness) pairs."""
+    clear = Clearance(shapes, radius)
+    if not physical:
+        nearest, violations = (clear.swept(traj.position, traj.alive, substeps) if clear.shapes
+                               else (np.inf, 0))
+        return {"min_separation": swept_separation(traj.position, radius),
+                "min_clearance": _metric(nearest), "obstacle_violations": violations}
+    separation = sampled_separation(traj.position, radius)
+    nearest = clear.sampled(traj.position, traj.alive) if clear.shapes else np.inf
+    violations = 0
+    if traj.contact_separation is not None and len(traj.contact_separation):
+        touched = float(traj.contact_separation.min())
+        separation = touched if separation is None else min(separation, touched)
+        nearest = min(nearest, float(traj.contact_clearance.min()))
+        violations = int(traj.contact_violations.sum())
+    return {"min_separation": _metric(separation) if separation is not None else None,
+            "min_clearance": _metric(nearest), "obstacle_violations": violations}
