@@ -431,10 +431,10 @@ def parser() -> argparse.ArgumentParser:
         sp.add_argument("--plugin", action="append", metavar="FILE.py",
                         help="a .py file whose classes the world may name as STEM:Class (repeatable)")
 
-    def world_args(sp: argparse.ArgumentParser) -> None:
+    def world_args(sp: argparse.ArgumentParser,
+                   set_help: str = "override a world key, e.g. --set controller.rule=vicsek") -> None:
         sp.add_argument("world", help="world file, or the short name of a shipped world")
-        sp.add_argument("--set", action="append", metavar="KEY=VALUE",
-                        help="override a world key, e.g. --set controller.rule=vicsek")
+        sp.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
         plugin_arg(sp)
 
     def video_args(sp: argparse.ArgumentParser) -> None:
@@ -480,8 +480,7 @@ def parser() -> argparse.ArgumentParser:
     check.set_defaults(func=cmd_check)
 
     cmp = sub.add_parser("compare", help="two configurations of a world over many seeds")
-    cmp.add_argument("world", help="world file, or the short name of a shipped world")
-    cmp.add_argument("--set", action="append", metavar="KEY=VALUE", help="configuration A")
+    world_args(cmp, "configuration A")
     cmp.add_argument("--vs", action="append", metavar="KEY=VALUE", help="configuration B")
     cmp.add_argument("--both", action="append", metavar="KEY=VALUE", help="override for both")
     cmp.add_argument("--seeds", default="0:100", help="a:b (half-open) or a comma list")
@@ -491,15 +490,13 @@ def parser() -> argparse.ArgumentParser:
     cmp.add_argument("--chunk", type=_positive(int), default=CHUNK,
                      help=f"seeds run in lockstep at a time (default {CHUNK})")
     cmp.add_argument("--quiet", action="store_true", help="no progress bar")
-    plugin_arg(cmp)
     cmp.set_defaults(func=cmd_compare)
 
     bat = sub.add_parser("batch", help="seed sweeps and parameter grids on Dask")
-    bat.add_argument("world", help="world file, or the short name of a shipped world")
+    world_args(bat, "override for all runs")
     bat.add_argument("--seeds", default="0:100", help="a:b (half-open) or a comma list")
     bat.add_argument("--grid", action="append", metavar="KEY=V1,V2,...",
                      help="a grid axis; every combination of axes is run for every seed")
-    bat.add_argument("--set", action="append", metavar="KEY=VALUE", help="override for all runs")
     bat.add_argument("--workers", type=_positive(int), help="local workers (default: one per core)")
     bat.add_argument("--scheduler", help="address of an existing Dask scheduler, tcp://HOST:PORT")
     bat.add_argument("--out", required=True, help="batch directory")
@@ -511,7 +508,6 @@ def parser() -> argparse.ArgumentParser:
     bat.add_argument("--keep-trajectories", action="store_true",
                      help="also keep every run directory under OUT/runs")
     bat.add_argument("--quiet", action="store_true", help="no progress bar")
-    plugin_arg(bat)
     bat.set_defaults(func=cmd_batch)
 
     lst = sub.add_parser("list", help="list worlds, controllers, models, tasks, schemes")

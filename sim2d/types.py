@@ -30,6 +30,12 @@ pushing into a wall at the default acceleration settles about 3 mm deep (docs/al
 "Contacts"), a disc entering it deeper."""
 
 
+def link_rows(indptr: np.ndarray) -> np.ndarray:
+    """The row of every stored entry of a CSR pattern (its `indptr`): with a graph's, each robot's
+    index once per link it has."""
+    return np.repeat(np.arange(len(indptr) - 1), np.diff(indptr))
+
+
 def wrap(angle: np.ndarray) -> np.ndarray:
     """Angle wrapped to [-pi, pi] (round-to-nearest turn; faster than a modulo)."""
     return angle - TWO_PI * np.rint(angle / TWO_PI)

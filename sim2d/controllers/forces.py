@@ -15,7 +15,7 @@ from pydantic import Field
 from sim2d.controllers.lloyd import region_of, step_command
 from sim2d.controllers.registry import CONTROLLERS
 from sim2d.params import Gain, Length, Parameters
-from sim2d.types import Command, Perception
+from sim2d.types import Command, Perception, link_rows
 
 EPS = 1e-9  # m: robots on one spot push each other along no direction
 
@@ -118,7 +118,7 @@ class VirtualForces:
             raise ValueError("the forces controller needs a blanket task's [task] region and R_s")
         spacing = np.sqrt(3.0) * p.task.sensing_range if self.spacing is None else self.spacing
         graph = p.neighbours
-        rows = np.repeat(np.arange(p.n), np.diff(graph.indptr))
+        rows = link_rows(graph.indptr)
         gap = p.sent_position[graph.indices] - p.position[rows]
         d = np.hypot(gap[:, 0], gap[:, 1])
         unit = np.divide(gap, d[:, None], out=np.zeros_like(gap), where=d[:, None] > 0)

@@ -17,7 +17,7 @@ from sim2d import lattice
 from sim2d.controllers.lloyd import region_of, step_command
 from sim2d.controllers.registry import CONTROLLERS
 from sim2d.params import Bool, Length, Parameters
-from sim2d.types import Command, Perception
+from sim2d.types import Command, Perception, link_rows
 
 SQRT3 = np.sqrt(3.0)
 TIE = 1e-6  # m: two robots this near in their distances to a vertex are equally near (their lattices differ)
@@ -125,7 +125,7 @@ class TriangularLattice:
 
     def _agreed(self, graph: csr_array) -> np.ndarray:
         """Per robot: every neighbour's lattice angle and origin within `agreement` of its own."""
-        rows = np.repeat(np.arange(len(self.angle)), np.diff(graph.indptr))
+        rows = link_rows(graph.indptr)
         cols = graph.indices
         apart = (np.abs(self.angle[rows] - self.angle[cols]) if self.mean == "linear"
                  else grid_distance(self.angle[rows], self.angle[cols]))
@@ -174,7 +174,7 @@ class TriangularLattice:
     def _stage_b(self, p: Perception, spacing: float, draws: np.ndarray) -> np.ndarray:
         """Each Stage B robot keeps going, or draws its next vertex among v and v's free neighbours."""
         graph, own = p.neighbours, p.position
-        rows = np.repeat(np.arange(p.n), np.diff(graph.indptr))
+        rows = link_rows(graph.indptr)
         sent = p.sent_position[graph.indices]
         seen = lattice.nearest(sent, self.origin[rows], self.angle[rows], spacing)  # on the hearer's lattice
         at = lattice.position(self.goal, self.origin, self.angle, spacing)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim2d.types import Command
+from sim2d.types import Command, link_rows
 
 
 def nearest_on_each_side(indptr: np.ndarray, own: np.ndarray, other: np.ndarray
@@ -16,7 +16,7 @@ def nearest_on_each_side(indptr: np.ndarray, own: np.ndarray, other: np.ndarray
     value; a neighbour at exactly the robot's own value is on neither side.
     """
     n = len(indptr) - 1
-    rows = np.repeat(np.arange(n), np.diff(indptr))
+    rows = link_rows(indptr)
     below = np.where(other < own[rows], other, -np.inf)
     above = np.where(other > own[rows], other, np.inf)
     lo = np.full(n, -np.inf)

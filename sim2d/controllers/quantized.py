@@ -16,7 +16,7 @@ from scipy.sparse import csr_array
 
 from sim2d.controllers.registry import CONTROLLERS
 from sim2d.params import Parameters
-from sim2d.types import Command, Perception
+from sim2d.types import Command, Perception, link_rows
 
 SNAP = 1e-9
 
@@ -36,7 +36,7 @@ def _edges(adjacency) -> tuple[np.ndarray, np.ndarray, csr_array]:
     """Directed edge lists (i, j) of a symmetric 0/1 matrix and the (E, n) row-summing matrix."""
     a = csr_array(adjacency)
     n = a.shape[0]
-    rows = np.repeat(np.arange(n), np.diff(a.indptr))
+    rows = link_rows(a.indptr)
     cols = a.indices
     summing = csr_array((np.ones(len(rows), dtype=np.int64), (np.arange(len(rows)), rows)),
                         shape=(len(rows), n))

@@ -14,7 +14,7 @@ from sim2d.controllers.lines import nearest_on_each_side, spacing_target
 from sim2d.controllers.registry import CONTROLLERS
 from sim2d.controllers.weights import SCHEMES, Laziness, VirtualMember, mix
 from sim2d.params import Parameters
-from sim2d.types import Command, Perception
+from sim2d.types import Command, Perception, link_rows
 
 PARALLEL = 1e-6  # |t . e_T| below this: the boundary runs along the line, take b = f
 STILL = 1e-12  # speeds below this count as v = 0: the heading stays Theta
@@ -125,7 +125,7 @@ class Sweep:
         c_own = x * cos + y * sin
         q_own = x * sin - y * cos
         graph = p.neighbours
-        rows = np.repeat(np.arange(n), np.diff(graph.indptr))
+        rows = link_rows(graph.indptr)
         cols = graph.indices
         sigma = 1.0 if p.task.sweep.side != "left" else -1.0
         q_nb = sigma * (sx[cols] * sin[rows] - sy[cols] * cos[rows])

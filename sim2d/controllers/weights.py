@@ -18,7 +18,7 @@ from scipy import sparse
 from scipy.sparse import csr_array
 
 from sim2d.params import Finite
-from sim2d.types import Registry
+from sim2d.types import Registry, link_rows
 
 SCHEMES: Registry[type] = Registry("weighting scheme")
 Laziness = Annotated[Finite, Field(ge=0.0, lt=1.0, description="alpha of every scheme: W' = (1 - alpha) W "
@@ -242,7 +242,7 @@ class Cosine(_Scheme):
         n = adjacency.shape[0]
         a = csr_array(adjacency, dtype=float)
         degree = np.diff(a.indptr).astype(float)
-        rows = np.repeat(np.arange(n), np.diff(a.indptr))
+        rows = link_rows(a.indptr)
         cols = a.indices
         shared = np.asarray(csr_array(a @ a)[rows, cols]).ravel()  # |N_i ∩ N_j| per link
         w = 1.0 - shared / np.sqrt(degree[rows] * degree[cols])

@@ -39,7 +39,7 @@ except ImportError as exc:  # pragma: no cover - the extra is missing
 from sim2d.measure.consensus import circular_spread
 from sim2d.robots.limits import turn_rate_cap
 from sim2d.sim.simulation import Observation, Simulation, robot_spec
-from sim2d.types import Command, Perception
+from sim2d.types import Command, Perception, link_rows
 from sim2d.world.schema import World
 
 NEIGHBOURS = 6  # neighbour slots in an observation
@@ -53,7 +53,7 @@ def observe(p: Perception, neighbours: int = NEIGHBOURS) -> np.ndarray:
     out[:, 0] = p.speed
     c, s = np.cos(p.heading), np.sin(p.heading)
     g = p.neighbours
-    rows = np.repeat(np.arange(n), np.diff(g.indptr))
+    rows = link_rows(g.indptr)
     cols = g.indices
     d = p.position[cols] - p.position[rows]
     x, y = c[rows] * d[:, 0] + s[rows] * d[:, 1], -s[rows] * d[:, 0] + c[rows] * d[:, 1]

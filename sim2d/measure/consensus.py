@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from sim2d.measure.series import settles_below
-from sim2d.types import Trajectory
+from sim2d.types import Trajectory, link_rows
 
 
 def circular_mean(angles: np.ndarray) -> float:
@@ -97,6 +97,6 @@ def links_beyond_range(traj: Trajectory, radius: float) -> int:
     law heard beyond the radio (a Voronoi neighbour's, `Controller.neighbourhood`)."""
     if traj.links is None or not len(traj.links):
         return 0
-    period = np.repeat(np.arange(len(traj.link_offsets) - 1), np.diff(traj.link_offsets))
+    period = link_rows(traj.link_offsets)
     gap = traj.position[period, traj.links[:, 0]] - traj.position[period, traj.links[:, 1]]
     return int(np.count_nonzero(gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1] > radius * radius))

@@ -13,12 +13,11 @@ promise (docs/architecture.md, "Seeds in lockstep").
 
 from __future__ import annotations
 
-from dataclasses import fields
-
 import numpy as np
 from scipy.sparse import csr_array
 
-from sim2d.types import BoundaryView, Command, Controller, Messages, ObstacleView, Perception
+from sim2d.sim.lanes import part, stack
+from sim2d.types import Command, Controller, ObstacleView, Perception
 
 
 def block_diagonal(graphs: list[csr_array]) -> csr_array:
@@ -31,31 +30,23 @@ def block_diagonal(graphs: list[csr_array]) -> csr_array:
     return csr_array((data, indices, indptr), shape=(len(graphs) * n, len(graphs) * n))
 
 
-def _stacked(parts: list[np.ndarray | None]) -> np.ndarray | None:
-    return None if parts[0] is None else np.concatenate(parts)
-
-
 def join_perceptions(perceptions: list[Perception]) -> Perception:
     """B worlds' perceptions as one of B n robots (period, time and task knowledge of the latest)."""
     latest = max(perceptions, key=lambda p: p.k)
-    boundary = None if latest.boundary is None else BoundaryView(
-        *(np.concatenate([getattr(p.boundary, f.name) for p in perceptions]) for f in fields(BoundaryView)))
+    views = [p.obstacles for p in perceptions]
     obstacles = None if latest.obstacles is None else ObstacleView(
         latest.obstacles.keys,
-        lambda: (np.concatenate([p.obstacles.point for p in perceptions]),
-                 np.concatenate([p.obstacles.distance for p in perceptions])))
-    messages = None if latest.messages is None else Messages(
-        np.concatenate([p.messages.position for p in perceptions]),
-        _stacked([p.messages.coordination for p in perceptions]))
+        lambda: (stack([v.point for v in views]), stack([v.distance for v in views])),
+        lambda: tuple(stack(parts) for parts in zip(*(v.surfaces() for v in views), strict=True)))
     return Perception(
         k=latest.k, t=latest.t, T=latest.T,
-        position=np.concatenate([p.position for p in perceptions]),
-        heading=np.concatenate([p.heading for p in perceptions]),
-        speed=np.concatenate([p.speed for p in perceptions]),
-        alive=np.concatenate([p.alive for p in perceptions]),
+        position=stack([p.position for p in perceptions]),
+        heading=stack([p.heading for p in perceptions]),
+        speed=stack([p.speed for p in perceptions]),
+        alive=stack([p.alive for p in perceptions]),
         neighbours=block_diagonal([p.neighbours for p in perceptions]),
-        boundary=boundary, task=latest.task, obstacles=obstacles,
-        ranges=_stacked([p.ranges for p in perceptions]), messages=messages,
+        boundary=stack([p.boundary for p in perceptions]), task=latest.task, obstacles=obstacles,
+        ranges=stack([p.ranges for p in perceptions]), messages=stack([p.messages for p in perceptions]),
     )
 
 
@@ -77,15 +68,15 @@ class SharedController:
 
     def share(self, b: int) -> LaneShare:
         """World b's part, to stand in for its own controller."""
-        return LaneShare(self, slice(b * self.n, (b + 1) * self.n))
+        return LaneShare(self, b)
 
 
 class LaneShare:
     """One world's rows of a SharedController, in place of that world's own controller: `step`
     returns its rows of the command decided for the batch, `coordination` its rows of the state."""
 
-    def __init__(self, shared: SharedController, rows: slice) -> None:
-        self.shared, self.rows = shared, rows
+    def __init__(self, shared: SharedController, b: int) -> None:
+        self.shared, self.b = shared, b
 
     @property
     def circular(self) -> bool:
@@ -95,15 +86,11 @@ class LaneShare:
     @property
     def coordination(self) -> np.ndarray | None:
         """This world's coordination variables after the last step."""
-        values = self.shared.controller.coordination
-        return None if values is None else values[self.rows]
+        return part(self.shared.controller.coordination, self.b, self.shared.n)
 
     def reset(self, n: int, rng: np.random.Generator) -> None:
         """Nothing: the shared law is reset once for the batch."""
 
     def step(self, perception: Perception) -> Command:
         """This world's rows of the batch's command for the period."""
-        c = self.shared.command
-        return Command(c.speed[self.rows],
-                       heading=None if c.heading is None else c.heading[self.rows],
-                       turn_rate=None if c.turn_rate is None else c.turn_rate[self.rows])
+        return part(self.shared.command, self.b, self.shared.n)

@@ -30,7 +30,7 @@ faults. Every seed's result equals the single run of that seed bit for bit.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
@@ -44,6 +44,7 @@ from sim2d.measure.diagnostics import ProductDiagnostics, diagnostics_metrics
 from sim2d.plugins import load_plugins
 from sim2d.sim.channel import Channel
 from sim2d.sim.deploy import deploy
+from sim2d.sim.lanes import split, stack
 from sim2d.sim.lockstep import SharedController
 from sim2d.sim.network import NetworkModel, disk_graphs
 from sim2d.sim.ranging import RangeSensor
@@ -373,33 +374,27 @@ class _PerWorld:
                        for p, s in zip(poses, spaces or [None] * len(poses), strict=True)]
         self.n = len(poses[0])
 
-    def _split(self, values: np.ndarray | None) -> list[np.ndarray | None]:
-        """Each world's rows of a stacked array (None stays None)."""
-        n = self.n
-        return [None if values is None else values[b * n:(b + 1) * n] for b in range(len(self.models))]
-
     def state(self) -> RobotState:
         """Every world's state, stacked."""
-        return _join_states([m.state() for m in self.models])
+        return stack([m.state() for m in self.models])
 
     def set_present(self, present: np.ndarray) -> None:
         """Each world's share of the mask to its own model."""
-        for model, mine in zip(self.models, self._split(present), strict=True):
+        for model, mine in zip(self.models, split(present, len(self.models), self.n), strict=True):
             model.set_present(mine)
 
     def set_wheel_gains(self, gains: np.ndarray) -> None:
         """Each world's share of the wheel factors to its own model."""
-        for model, mine in zip(self.models, self._split(gains), strict=True):
+        for model, mine in zip(self.models, split(gains, len(self.models), self.n), strict=True):
             model.set_wheel_gains(mine)
 
     def advance(self, command: Command, alive: np.ndarray, T: float, substeps: int,
                 samples: int = 1) -> list[RobotState]:
         """Each world's share of the command to its own model; the states inside, stacked."""
-        parts = zip(self._split(command.speed), self._split(command.heading),
-                    self._split(command.turn_rate), self._split(alive), strict=True)
-        inside = [m.advance(Command(v, heading=h, turn_rate=w), a, T, substeps, samples)
-                  for m, (v, h, w, a) in zip(self.models, parts, strict=True)]
-        return [_join_states(states) for states in zip(*inside, strict=True)]
+        worlds = len(self.models)
+        inside = [m.advance(c, a, T, substeps, samples) for m, c, a in zip(
+            self.models, split(command, worlds, self.n), split(alive, worlds, self.n), strict=True)]
+        return [stack(states) for states in zip(*inside, strict=True)]
 
 
 def build_model(cls: type, spec: RobotSpec, poses: list[np.ndarray], spaces: list[Any] | None,
@@ -411,17 +406,6 @@ def build_model(cls: type, spec: RobotSpec, poses: list[np.ndarray], spaces: lis
     if lockstep(cls):
         return cls(spec, np.vstack(poses), spaces, **params)
     return _PerWorld(cls, spec, poses, spaces, params)
-
-
-def _join_states(states: Sequence[RobotState]) -> RobotState:
-    """Several worlds' states as one, world after world."""
-    return RobotState(*(np.concatenate([getattr(s, f.name) for s in states]) for f in fields(RobotState)))
-
-
-def _world_states(state: RobotState, worlds: int, n: int) -> list[RobotState]:
-    """Each world's rows of a lockstep state (views)."""
-    return [RobotState(*(getattr(state, f.name)[b * n:(b + 1) * n] for f in fields(RobotState)))
-            for b in range(worlds)]
 
 
 def _brake(lane: _Lane, heading_kind: bool) -> Command:
@@ -536,9 +520,7 @@ class Simulation:
         if self.sensor is None:
             return disks, [None] * len(lanes), targets
         view = self.sensor.view(position.reshape(-1, 2), alive.reshape(-1))
-        n = self.n
-        return disks, [BoundaryView(*(getattr(view, f.name)[b * n:(b + 1) * n] for f in fields(BoundaryView)))
-                       for b in range(len(lanes))], targets
+        return disks, split(view, len(lanes), self.n), targets
 
     def _shared_controller(self) -> SharedController | None:
         """For a batch whose controller class declares `lockstep`, one instance over every world,
@@ -558,7 +540,7 @@ class Simulation:
         """Each world's state at the start of period k (joins applied)."""
         if any(lane.joins and (k == 0 or k in lane.joins) for lane in self.lanes if not lane.done):
             self.model.set_present(np.concatenate([lane.arrives <= k for lane in self.lanes]))
-        return _world_states(self.model.state(), len(self.lanes), self.n)
+        return split(self.model.state(), len(self.lanes), self.n)
 
     def step(self, command: Command | list[Command | None] | None = None
              ) -> Observation | list[Observation]:
@@ -612,7 +594,7 @@ class Simulation:
                     turn_rate=None if heading_kind else np.concatenate([c.turn_rate for c in moving]))
                 inside = self.model.advance(command_all, np.concatenate(alive), world.run.control_period,
                                             world.run.substeps, world.run.samples)
-                per_world = [_world_states(s, len(self.lanes), self.n) for s in inside]
+                per_world = [split(s, len(self.lanes), self.n) for s in inside]
                 for b, lane in enumerate(self.lanes):
                     if lane in ran:
                         lane.moved([states[b] for states in per_world])
