@@ -24,7 +24,7 @@ physics step. `SpaceIO` builds each space's structs once and calls the same
 C functions. It relies on what the robot models guarantee: no body or shape
 is added or removed once the run has started, collision callbacks only read
 (as the contact watch does: nothing is added, removed or scheduled after
-the step) and the space is not threaded. tests/test_physics.py checks it
+the step) and the space is not threaded. tests/robots/test_physics.py checks it
 against pymunk's public calls.
 
 **The contact watch** (`ContactWatch`): the deepest overlaps of a space's
@@ -37,7 +37,7 @@ callback itself): a crowd meets about 80 contacts per physics step at N =
 1000 (benchmarks/README.md). The depth is `cpArbiterGetDepth`'s, the one
 pymunk's batch API reports as DISTANCE_1 and DISTANCE_2
 (`Arbiter.contact_point_set` computes the same distance in another order,
-which rounds differently by about 1e-15 m); tests/test_contacts.py checks
+which rounds differently by about 1e-15 m); tests/measure/test_contacts.py checks
 it against the batch API bit for bit. The measures made of what it sees
 are `sim2d.measure.contacts`'s.
 """

@@ -1,5 +1,5 @@
 """The drive law of `DiffDrive` and `Bicycle` written in numpy, over the whole team at once: the
-reference `sim2d.robots.drive_law`'s kernels must match bit for bit (tests/test_physics.py).
+reference `sim2d.robots.drive_law`'s kernels must match bit for bit (tests/robots/test_physics.py).
 
 This is the form the law had before it was compiled, the form the goldens were recorded with; it
 reads the model's held command and state and returns the write slab it would set.

@@ -24,7 +24,7 @@ NPY_DISABLE_CPU_FEATURES) with the goldens of 2026-12-18:
   safety layer circulating a crowd round obstacles), and their numbers
   agreed only within the tolerances of `SPREAD` by kind of number, each
   about twice the spread the three levels showed. The comparison still
-  catches a law that got worse (tests/test_coverage.py shows two mutations
+  catches a law that got worse (tests/tasks/test_coverage.py shows two mutations
   it fails).
 """
 

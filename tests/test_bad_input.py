@@ -147,6 +147,7 @@ def test_an_empty_run_folder_is_one_line(place, capsys):
     assert "EMPTY: not a run folder (no summary.json or trajectory.npz" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_an_unreachable_scheduler_is_one_line(tmp_path, capsys):
     started = time.monotonic()
     code = main(["batch", "consensus_complete_12", "--out", str(tmp_path / "b"), "--seeds", "0:2",
@@ -194,6 +195,7 @@ def _signal_at(marker: Path, args: list[str], sig: int) -> tuple[int, str]:
     return run.wait(timeout=120), run.communicate()[1]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_a_signal_while_the_run_is_built_waits_for_its_first_period(tmp_path, sig):
     out, marker = tmp_path / "run", tmp_path / "building"
@@ -207,6 +209,7 @@ def test_a_signal_while_the_run_is_built_waits_for_its_first_period(tmp_path, si
     assert "Traceback" not in err and err.strip().splitlines()[-1].startswith("sim2d: run stopped:")
 
 
+@pytest.mark.slow
 def test_a_signal_while_the_results_are_written_keeps_the_finished_run(tmp_path):
     out, marker = tmp_path / "run", tmp_path / "measuring"
     code, err = _signal_at(marker, ["run", "consensus_complete_12", "--plugin", str(FAULTY), "--quiet",
@@ -219,6 +222,7 @@ def test_a_signal_while_the_results_are_written_keeps_the_finished_run(tmp_path)
     assert err.strip().splitlines()[-1].startswith("sim2d: terminated by SIGTERM after the run: its folder is whole")
 
 
+@pytest.mark.slow
 def test_ctrl_c_while_drawing_keeps_the_results_and_exits_1(tmp_path):
     out = tmp_path / "run"
     code, err = _signal_at(out / "trajectories.png", ["run", "sweep_line", "--quiet", "--out", str(out),
@@ -235,6 +239,7 @@ def _catches(pid: int, sig: int) -> bool:
     return bool(caught >> (sig - 1) & 1)
 
 
+@pytest.mark.slow
 def test_a_file_that_cannot_be_written_is_named_and_leaves_no_temporary(tmp_path):
     """A write that fails part-way (here a file-size limit, as a full disk fails it): one line naming the
     file, exit 1, and no temporary left behind."""
@@ -252,6 +257,7 @@ def test_a_file_that_cannot_be_written_is_named_and_leaves_no_temporary(tmp_path
     assert os.listdir(out) == []
 
 
+@pytest.mark.slow
 def test_a_signal_before_anything_ran_is_one_line():
     run = subprocess.Popen([SIM2D, "list"], stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     while not _catches(run.pid, signal.SIGTERM):  # the entry point has started: the command line is
@@ -261,6 +267,7 @@ def test_a_signal_before_anything_ran_is_one_line():
     assert (run.returncode, err.strip()) == (130, "sim2d: terminated by SIGTERM before anything ran")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_a_signal_keeps_what_was_run(tmp_path, sig):
     out = tmp_path / "run"

@@ -18,6 +18,7 @@ def test_the_ladder_has_ten_rungs_and_an_index():
     assert all(f"[{p.name}]({p.name})" in index for p in EXAMPLES)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)
 def test_every_example_runs(path, tmp_path):
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"} | {"SIM2D_EXAMPLES_SHORT": "1"}

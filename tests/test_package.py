@@ -8,6 +8,8 @@ import sys
 import zipfile
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).parents[1]
 
 
@@ -27,6 +29,7 @@ def test_the_editable_install_exposes_the_package_alone(tmp_path):
     assert run.stdout.strip() == "barrier_landmarks"
 
 
+@pytest.mark.slow
 def test_a_wheel_carries_the_worlds_and_no_test_data(tmp_path):
     subprocess.run([sys.executable, "-m", "hatchling", "build", "-t", "wheel", "-d", str(tmp_path)], cwd=ROOT,
                    capture_output=True, text=True, check=True)

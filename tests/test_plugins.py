@@ -116,6 +116,7 @@ def test_a_run_folder_naming_such_a_class_renders_without_running_it(tmp_path, c
     assert "evil" not in "".join(sys.modules)
 
 
+@pytest.mark.slow
 def test_a_plugin_file_named_on_the_command_line_runs_renders_and_draws(mylaw, tmp_path):
     world = tmp_path / "w.toml"
     world.write_text(textwrap.dedent('''
@@ -254,6 +255,7 @@ def test_the_python_api_ignores_the_users_own_files(tmp_path):
     assert run.stdout.split() == ["ok", "20"]
 
 
+@pytest.mark.slow
 def test_an_installed_package_registers_a_controller_by_entry_point(tmp_path):
     site = tmp_path / "site"
     dist = site / "fancylaws-1.0.dist-info"

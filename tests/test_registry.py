@@ -8,7 +8,6 @@ import inspect
 import pkgutil
 import subprocess
 import sys
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -68,23 +67,51 @@ def all_modules() -> list[str]:
     return sorted(names)
 
 
-def test_every_module_imports_first_without_a_cycle():
-    """Each module first, in a fresh interpreter: a cycle through it would meet it half initialised.
+def module_imports(module: str, modules: set[str]) -> set[str]:
+    """The sim2d modules `module` imports when it is imported (its top-level imports; an import inside
+    a function runs later, when the function does)."""
+    import ast
 
-    (Importing a module runs all that it imports, so every cycle through it
-    shows when it comes first.)
-    """
-    modules = all_modules()
+    tree = ast.parse(Path(importlib.util.find_spec(module).origin).read_text(encoding="utf-8"))
+    found = set()
+    for node in tree.body:  # module level only
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("sim2d"):
+            for alias in node.names:  # `from sim2d.x import y`: module x.y if there is one, else x
+                found.add(f"{node.module}.{alias.name}" if f"{node.module}.{alias.name}" in modules
+                          else node.module)
+        elif isinstance(node, ast.Import):
+            found |= {a.name for a in node.names if a.name.startswith("sim2d")}
+    return found & modules
+
+
+def cycles_of(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Every cycle a depth-first walk of `graph` (node: the nodes it imports) meets, as node paths."""
+    found: list[list[str]] = []
+    state: dict[str, int] = {}  # 1: on the path being walked, 2: done
+
+    def walk(node: str, path: list[str]) -> None:
+        state[node] = 1
+        for other in sorted(graph[node]):
+            if state.get(other) == 1:
+                found.append([*path[path.index(other):], other])
+            elif other not in state:
+                walk(other, [*path, other])
+        state[node] = 2
+
+    for node in sorted(graph):
+        if node not in state:
+            walk(node, [node])
+    return found
+
+
+def test_the_import_graph_has_no_cycle():
+    """No module imports, at import time, one that imports it back (through any number of modules):
+    the static form of importing each module first in a fresh interpreter."""
+    modules = set(all_modules())
     assert {"sim2d.controllers.sweep", "sim2d.robots.diff_drive", "sim2d.sim.simulation",
-            "sim2d.tasks.sweep", "sim2d.cli"} <= set(modules)
-
-    def first(module: str) -> tuple[str, int, str]:
-        run = subprocess.run([sys.executable, "-c", f"import {module}"], capture_output=True, text=True)
-        return module, run.returncode, run.stderr[-400:]
-
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        failed = [r for r in pool.map(first, modules) if r[1] != 0]
-    assert not failed, failed
+            "sim2d.tasks.sweep", "sim2d.cli"} <= modules
+    assert not cycles_of({m: module_imports(m, modules) - {m} for m in modules})
+    assert cycles_of({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == [["a", "b", "c", "a"]]  # it finds one
 
 
 def test_the_package_face_and_the_types_load_no_heavy_dependency():
@@ -164,3 +191,13 @@ def test_optional_members_are_probed_in_one_place():
              if path.name != "types.py" or path.parent.name != "sim2d"
              for m in probe.finditer(path.read_text())]
     assert not found, found
+
+
+def test_the_tests_mirror_the_package_rooms():
+    """tests/ROOM/ holds the tests of sim2d/ROOM/; what spans rooms (the command line, docs, plugins)
+    stays at the top."""
+    tests = Path(__file__).parent
+    folders = {p.name for p in tests.iterdir() if p.is_dir() and p.name not in ("golden", "__pycache__")}
+    rooms = {p.name for p in Path(sim2d.__file__).parent.iterdir() if (p / "__init__.py").is_file()}
+    assert folders <= rooms and {"controllers", "robots", "sim", "world", "tasks"} <= folders
+    assert all((tests / f / "__init__.py").is_file() for f in folders)

@@ -18,7 +18,7 @@ fused multiply-add), so a robot's velocities do not depend on how many
 robots, or worlds, share the call. The transcendental functions stay in
 numpy, once over the whole team: numpy's vectorised float32 trigonometry
 is what the goldens of the shipped worlds were recorded with.
-tests/test_physics.py checks the kernels against the law written in numpy.
+tests/robots/test_physics.py checks the kernels against the law written in numpy.
 `wanted` is the law's first part (the wanted v and w) in numpy, for the
 drives written in numpy (`holonomic`) and for that reference.
 

@@ -246,6 +246,7 @@ def test_the_lattice_law_needs_a_region_and_r_s():
 
 
 
+@pytest.mark.slow
 def test_the_plain_mean_agrees_where_the_circular_one_holds_a_twist():
     """Seed 38 of the shipped square, one of the three of 100 the circular mean never covers: its
     angles stay 9 to 60 degrees apart round a cycle of the graph; the mean as printed covers it

@@ -18,11 +18,14 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow.parquet as pq
+import pytest
 
 from sim2d.cli import main
 from sim2d.experiments.batch import run_batch
 from sim2d.output.results import read_trajectory
 from tests.conftest import FAULTY
+
+pytestmark = pytest.mark.slow  # batches on Dask, signals and kills of processes
 
 SIM2D = str(Path(sys.executable).with_name("sim2d"))
 WORLD = "consensus_random_66"

@@ -186,6 +186,6 @@ def test_the_pymunk_internals_are_checked_against_the_installed_version():
         check_pymunk("7.5.0")
     with pytest.raises(RuntimeError, match=r"pymunk 6\.9\.0 is installed"):
         check_pymunk("6.9.0")
-    pins = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())["project"]["dependencies"]
+    pins = tomllib.loads((Path(__file__).parents[2] / "pyproject.toml").read_text())["project"]["dependencies"]
     (low, high) = CHECKED
     assert f"pymunk>={low[0]}.{low[1]},<{high[0]}.{high[1]}" in pins

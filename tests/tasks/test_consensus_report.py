@@ -14,6 +14,7 @@ from sim2d.experiments.compare import compare, paired, parse_seeds, summarise
 NO_DIAG = "diagnostics.weight_matrices=false"
 
 
+@pytest.mark.slow
 def test_two_cliques_cosine_beats_uniform_by_the_measured_ratio():
     # 250 periods cover every uniform run of seeds 0-199 (the slowest needed 224)
     report = compare("consensus_two_cliques", ["controller.weights=uniform"],
@@ -59,9 +60,10 @@ DIAGNOSTIC_METRICS = ("product_rank_final", "product_kappa_final", "product_nu_f
                       "first_rank_one", "first_kappa_below_1e-6", "slem_mean_weights")
 
 
+@pytest.mark.parametrize("length", ["short", pytest.param("full", marks=pytest.mark.slow)])
 @pytest.mark.parametrize("name", list_worlds())
-def test_each_shipped_world_runs_and_reports_its_metrics(name):
-    world = load_world(name)
+def test_each_shipped_world_runs_and_reports_its_metrics(name, length):
+    world = load_world(name, [] if length == "full" else ["run.duration=" + repr(40 * load_world(name).run.control_period)])
     result = simulate(world)
     assert result.status == "ok"
     for key in CONSENSUS_METRICS:

@@ -10,6 +10,8 @@ from sim2d.world.geometry import WALL_RADIUS
 from sim2d.world.loading import build_task
 from tests import goldens
 
+pytestmark = pytest.mark.slow  # the shipped formation worlds at full length, and their goldens
+
 CASES = [(w, m, k) for w in goldens.coverage_worlds() for m, k in goldens.configurations(w)]
 
 

@@ -7,7 +7,7 @@ and, when it passes, a short `sim2d run`. Each case ends valid and runs (exit
 naming the file and a key; never a traceback, never longer than
 `CASE_SECONDS`. The fast tier runs `SIM2D_CONTRACT_EXAMPLES` cases (default
 200) in the suite; the long tier is the same test with more, e.g.
-`SIM2D_CONTRACT_EXAMPLES=2000 .venv/bin/python -m pytest tests/test_contract.py`.
+`SIM2D_CONTRACT_EXAMPLES=2000 .venv/bin/python -m pytest tests/world/test_contract.py`.
 """
 
 from __future__ import annotations

@@ -105,6 +105,7 @@ def screenshot(url: str, path) -> np.ndarray:
     return np.asarray(Image.open(path).convert("RGB")).astype(int)
 
 
+@pytest.mark.slow
 def test_the_page_plays_in_a_browser(sweep, tmp_path):
     world, traj, path, _ = sweep
     url = f"file://{path}#size=800x500&follow=1"
@@ -136,6 +137,7 @@ def test_the_page_plays_in_a_browser(sweep, tmp_path):
 HOSTILE = ["<!--<script>", "</script><script>document.body.dataset.pwned = 1</script>", "-->", "<![CDATA[&amp;"]
 
 
+@pytest.mark.slow
 def test_a_world_s_strings_cannot_break_or_script_the_page(tmp_path):
     world = load_world("barrier_landmarks", ["run.duration=20", f"landmark.0.name={json.dumps(HOSTILE[0])}",
                                              f"landmark.1.name={json.dumps(HOSTILE[1] + HOSTILE[2] + HOSTILE[3])}"])

@@ -19,6 +19,8 @@ from sim2d.experiments.compare import paired
 from sim2d.world.loading import WorldError
 from tests.conftest import FAULTY
 
+pytestmark = pytest.mark.slow  # every test here starts a Dask cluster
+
 WORLD = "consensus_random_66"
 SET = ["run.duration=15"]  # 30 periods: most runs reach consensus
 GRID = {"controller.rule": ["jadbabaie", "vicsek"]}

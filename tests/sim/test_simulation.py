@@ -44,10 +44,14 @@ def assert_rows_are_single_runs(world, seeds, batch) -> None:
         assert_same(got, simulate(world.with_seed(seed)))
 
 
+@pytest.mark.parametrize("length", ["short", pytest.param("full", marks=pytest.mark.slow)])
 @pytest.mark.parametrize("model", ["ideal_unicycle", "diff_drive"])
 @pytest.mark.parametrize("name", list_worlds())
-def test_stepping_by_hand_equals_simulate(name, model):
+def test_stepping_by_hand_equals_simulate(name, model, length):
     world = world_for(name, model)
+    if length == "short" and world.run.periods > BATCH_PERIODS:  # the full run is the slow tier's
+        world = load_world(name, [f"robots.model={model}",
+                                  f"run.duration={BATCH_PERIODS * world.run.control_period}"])
     sim = Simulation(world)
     obs = sim.reset()
     assert obs.perception.k == 0 and not sim.done

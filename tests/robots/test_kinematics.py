@@ -1,5 +1,5 @@
 """Physics invariants of the holonomic and bicycle models: limits held, no slip beyond the model's,
-worlds in lockstep as alone, and the ideal bicycle's turns (walls and contacts: tests/test_physics.py,
+worlds in lockstep as alone, and the ideal bicycle's turns (walls and contacts: tests/robots/test_physics.py,
 for every pymunk model)."""
 
 from __future__ import annotations
