@@ -3,9 +3,13 @@ site_description: A physics-based 2D simulator for teams of robots running decen
 docs_dir: docs
 site_dir: site
 exclude_docs: |
-  figures.py
-  hooks.py
+  *.py
 strict: true
+validation:  # strict: a link the site cannot follow fails the build
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
 theme:
   name: material
   features: [navigation.sections, content.code.copy]

@@ -1,6 +1,7 @@
 """Robot models: how a command becomes motion (installed as `sim2d.robots`).
 
-Each model satisfies `sim2d.types.RobotModel`: `Model(spec, poses, space)`,
+Each model satisfies `sim2d.types.RobotModel`: `Model(spec, poses, space, **params)`
+(the params its own `Params` validated from the world's `[robots.MODEL]` table),
 a class attribute `physical` (whether it lives in a pymunk space),
 `state()`, `advance(command, alive, T, substeps, samples=1)` (returning the
 states inside the period the simulation records for frames finer than T)

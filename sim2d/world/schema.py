@@ -244,8 +244,8 @@ class Robots(Section):
     model_config = ConfigDict(extra="allow", frozen=True)
 
     count: Int = Field(ge=1, description="robots deployed at the start")
-    model: str = Field("diff_drive", description="the robot model: diff_drive, ideal_unicycle, holonomic, "
-                       "bicycle, ideal_bicycle, or a plugin's")
+    model: str = Field("diff_drive", description="the robot model: a shipped one (below, \"Robot model "
+                       "parameters\"; `sim2d list models`), or a plugin's stem:Class")
     radius: Length = Field(_SPEC.radius, description="disc radius, m")
     mass: PositiveFinite = Field(_SPEC.mass, description="kg")
     wheel_base: Length = Field(_SPEC.wheel_base, description="distance between the wheels, m")
@@ -308,7 +308,8 @@ class ControllerSpec(Section):
     model_config = ConfigDict(extra="allow", frozen=True)
 
     name: str = Field(
-        description="the controller: consensus, quantized, sweep, barrier, corridor, or a plugin's")
+        description="the controller: a shipped one (below, \"Controller parameters\"; `sim2d list "
+                    "controllers`), or a plugin's stem:Class")
 
     @property
     def params(self) -> dict[str, Any]:
@@ -327,7 +328,8 @@ class TaskSpec(Section):
     model_config = ConfigDict(extra="allow", frozen=True)
 
     kind: str = Field("consensus",
-                      description="the task: consensus, sweep, barrier, corridor, blanket, or a plugin's")
+                      description="the task: a shipped one (below, \"Task parameters\"; `sim2d list tasks`), "
+                                  "or a plugin's stem:Class")
     tolerance: PositiveFinite = Field(0.01, description="formation error counted as formed, m")
     physical_tolerance: PositiveFinite | None = Field(
         None, description="the same for robots in the physics (default: tolerance), m")
