@@ -103,6 +103,16 @@ def _sections(model: type[Section] = World, prefix: str = "") -> list[tuple[str,
     return out
 
 
+def _by_name(heading: str, registry, title: str) -> list[str]:
+    """A heading, then the parameter table of each class a registry holds, titled `title` with its name."""
+    parts = [heading]
+    for name in registry.names():
+        params = registry.get(name).Params
+        parts.append(f"### `{title.format(name)}`\n\n" + (section_table(params) if params.model_fields
+                                                          else "No parameters of its own."))
+    return parts
+
+
 def reference() -> str:
     """The whole world-file reference as Markdown."""
     CONTROLLERS, MODELS, TASKS = registries()
@@ -112,21 +122,12 @@ def reference() -> str:
         table = f"[[{name}]]" if field is not None and get_origin(field.annotation) is list else f"[{name}]"
         doc = inspect.getdoc(model) or ""
         parts += [f"### `{table}`", doc.split("\n\n")[0], section_table(model)]
-    parts.append("## Controller parameters\n\nThe keys of `[controller]` beside `name`, by controller. "
-                 "Each law validates them as strictly as the sections above (its `Params`).")
-    for name in CONTROLLERS.names():
-        params = CONTROLLERS.get(name).Params
-        parts.append(f"### `name = \"{name}\"`\n\n" + (section_table(params) if params.model_fields
-                                                       else "No parameters of its own."))
-    parts.append("## Robot model parameters\n\nThe keys of a robot model's own table, `[robots.MODEL]` "
-                 "(e.g. `[robots.diff_drive] slow_while_turning = true`), by model.")
-    for name in MODELS.names():
-        params = MODELS.get(name).Params
-        parts.append(f"### `[robots.{name}]`\n\n" + (section_table(params) if params.model_fields
-                                                     else "No parameters of its own."))
-    parts.append("## Task parameters\n\nThe keys of `[task]` beside the common ones, by `kind`.")
-    for name in TASKS.names():
-        params = TASKS.get(name).Params
-        parts.append(f"### `kind = \"{name}\"`\n\n" + (section_table(params) if params.model_fields
-                                                      else "No parameters of its own."))
+    parts += _by_name("## Controller parameters\n\nThe keys of `[controller]` beside `name`, by controller. "
+                      "Each law validates them as strictly as the sections above (its `Params`).",
+                      CONTROLLERS, 'name = "{}"')
+    parts += _by_name("## Robot model parameters\n\nThe keys of a robot model's own table, `[robots.MODEL]` "
+                      "(e.g. `[robots.diff_drive] slow_while_turning = true`), by model.",
+                      MODELS, "[robots.{}]")
+    parts += _by_name("## Task parameters\n\nThe keys of `[task]` beside the common ones, by `kind`.",
+                      TASKS, 'kind = "{}"')
     return "\n\n".join(parts) + "\n"
