@@ -244,14 +244,17 @@ class TaskInfo:
 class Messages:
     """What each robot's neighbours receive from it this period ([network] delay and bits).
 
-    Row j is robot j's broadcast as it arrives: its measured position and, for
-    a controller with coordination variables, its coordination variable, as j
-    sent them `delay` periods ago (or when it joined, if later), rounded to
-    the grid of `bits` (docs/algorithms.md, "Limited communication").
+    Row j is robot j's broadcast as it arrives: its measured position and
+    heading and, for a controller with coordination variables, its
+    coordination variable, as j sent them `delay` periods ago (or when it
+    joined, if later), rounded to the grid of `bits` (docs/algorithms.md,
+    "Limited communication"). `heading` None: the senders' current measured
+    headings.
     """
 
     position: np.ndarray
     coordination: np.ndarray | None = None
+    heading: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -268,7 +271,7 @@ class Perception:
     docs/architecture.md, "What each range governs". `messages` is what the
     neighbours' messages carry when the channel is not exact; None means
     every message is its sender's current value (read them with
-    `sent_position` and `sent_coordination`).
+    `sent_position`, `sent_heading` and `sent_coordination`).
     """
 
     k: int
@@ -294,6 +297,13 @@ class Perception:
     def sent_position(self) -> np.ndarray:
         """Row j: robot j's position as its neighbours receive it."""
         return self.position if self.messages is None else self.messages.position
+
+    @property
+    def sent_heading(self) -> np.ndarray:
+        """Row j: robot j's heading as its neighbours receive it."""
+        if self.messages is None or self.messages.heading is None:
+            return self.heading
+        return self.messages.heading
 
     def sent_coordination(self, own: np.ndarray) -> np.ndarray:
         """Row j: robot j's coordination variable as its neighbours receive it (`own`: the current ones)."""

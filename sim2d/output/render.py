@@ -167,12 +167,11 @@ class RunDrawer:
     """The artists of one run on one axes, created once and updated in place."""
 
     def __init__(self, world: World, traj: Trajectory, options: RenderOptions, ax) -> None:
-        self.world, self.options, self.ax, self.traj = world, options, ax, traj
-        self.samples = Samples.of(traj)
+        self.world, self.options, self.ax = world, options, ax
         fig = ax.figure
         box = ax.get_position()
-        aspect = (box.width * fig.get_figwidth()) / (box.height * fig.get_figheight())
-        self.camera = Camera(world, self.samples, aspect)
+        self.aspect = (box.width * fig.get_figwidth()) / (box.height * fig.get_figheight())
+        self.show(traj)
         ax.set_aspect("equal", adjustable="box")
         ax.set_axis_off()
         draw_world(ax, world)
@@ -205,6 +204,13 @@ class RunDrawer:
         if options.ranges:
             ax.add_collection(self.ranges)
         self.title = ax.set_title("", fontsize=max(6.0, min(11.0, fig.bbox.width / 110)))
+
+    def show(self, traj: Trajectory) -> None:
+        """Draw from `traj` from now on (a run still going: its trajectory so far), the view fitted
+        to it."""
+        self.traj = traj
+        self.samples = Samples.of(traj)
+        self.camera = Camera(self.world, self.samples, self.aspect)
 
     def _label(self, i: int) -> str:
         c = self.world.controller

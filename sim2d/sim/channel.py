@@ -1,15 +1,16 @@
 """What the neighbours receive of a robot's messages: [network] delay and bits.
 
-Every robot broadcasts its measured position and, with a controller that has
-coordination variables, its coordination variable, each period. With
-`delay = d` the neighbours receive the message sent d periods ago (or the one
-sent when the robot joined, if that is later: no robot hears of another
-before it exists). With `bits = b` every number is rounded to a grid of 2^b
-levels: a coordination variable (an angle) to steps of 2 pi / 2^b, a
-position coordinate to steps of 2 R_c / 2^b. b bits suffice for a position
-because a receiver lies within R_c of the sender, so the coordinate modulo
-2 R_c identifies the grid point (docs/algorithms.md, "Limited communication").
-The robot's own values reach its own controller exact and current.
+Every robot broadcasts its measured position and heading and, with a
+controller that has coordination variables, its coordination variable, each
+period. With `delay = d` the neighbours receive the message sent d periods
+ago (or the one sent when the robot joined, if that is later: no robot hears
+of another before it exists). With `bits = b` every number is rounded to a
+grid of 2^b levels: an angle (a heading, a coordination variable) to steps
+of 2 pi / 2^b, a position coordinate to steps of 2 R_c / 2^b. b bits suffice
+for a position because a receiver lies within R_c of the sender, so the
+coordinate modulo 2 R_c identifies the grid point (docs/algorithms.md,
+"Limited communication"). The robot's own values reach its own controller
+exact and current.
 """
 
 from __future__ import annotations
@@ -28,26 +29,30 @@ class Channel:
         self.delay = delay
         self.arrives = arrives
         self.steps = None if bits == 0 else (2.0 * comm_range / 2**bits, TWO_PI / 2**bits)
-        self.sent: deque[tuple[np.ndarray, np.ndarray | None]] = deque(maxlen=delay + 1)
+        self.sent: deque[tuple[np.ndarray, np.ndarray, np.ndarray | None]] = deque(maxlen=delay + 1)
 
     @property
     def exact(self) -> bool:
         """True when every message arrives current and unrounded (the default)."""
         return self.delay == 0 and self.steps is None
 
-    def deliver(self, k: int, position: np.ndarray, coordination: np.ndarray | None) -> Messages:
+    def deliver(self, k: int, position: np.ndarray, heading: np.ndarray,
+                coordination: np.ndarray | None) -> Messages:
         """Send period k's messages; return what the neighbours receive in period k."""
         if self.steps is not None:
-            position = np.round(position / self.steps[0]) * self.steps[0]
+            length, angle = self.steps
+            position = np.round(position / length) * length
+            heading = np.round(heading / angle) * angle
             if coordination is not None:
-                coordination = np.round(coordination / self.steps[1]) * self.steps[1]
+                coordination = np.round(coordination / angle) * angle
         if self.delay == 0:
-            return Messages(position, coordination)
-        self.sent.append((position.copy(), None if coordination is None else coordination.copy()))
+            return Messages(position, coordination, heading)
+        sent_coordination = None if coordination is None else coordination.copy()
+        self.sent.append((position.copy(), heading.copy(), sent_coordination))
         age = np.clip(k - self.arrives, 0, len(self.sent) - 1)  # periods since each message was sent
         rows = np.arange(len(position))
         at = len(self.sent) - 1 - age
-        position = np.stack([m[0] for m in self.sent])[at, rows]
+        position, heading = (np.stack([m[field] for m in self.sent])[at, rows] for field in (0, 1))
         if coordination is not None:
-            coordination = np.stack([m[1] for m in self.sent])[at, rows]
-        return Messages(position, coordination)
+            coordination = np.stack([m[2] for m in self.sent])[at, rows]
+        return Messages(position, coordination, heading)

@@ -241,7 +241,7 @@ class _Lane:
             coordination = self.controller.coordination if self.coordinating else None
             if self.coordinating and coordination is None:
                 coordination = heading
-            messages = self.channel.deliver(k, position, coordination)
+            messages = self.channel.deliver(k, position, heading, coordination)
         perception = Perception(
             k=k, t=k * T, T=T, position=position, heading=heading,
             speed=state.speed, alive=alive, neighbours=graph,
@@ -468,6 +468,11 @@ class Simulation:
         return self._each([lane.error for lane in self.lanes])
 
     @property
+    def ended(self) -> bool | list[bool]:
+        """Whether the run has ended, at its last period or at a fault (one per seed for a batch)."""
+        return self._each([lane.done for lane in self.lanes])
+
+    @property
     def k(self) -> int:
         """The current period (for a batch, the furthest any world has reached)."""
         return max(lane.k for lane in self.lanes)
@@ -627,6 +632,11 @@ class Simulation:
             if progress is not None and any(lane.status == "ok" for lane in self.lanes):
                 progress(self.k)
         return self.result()
+
+    def trajectory(self) -> Trajectory | list[Trajectory]:
+        """What has been recorded so far, without the metrics `result()` computes (one per seed for
+        a batch)."""
+        return self._each([lane.recorder.trajectory(lane.k) for lane in self.lanes])
 
     def result(self) -> RunResult | list[RunResult]:
         """The RunResult of the periods run so far (one per seed for a batch)."""

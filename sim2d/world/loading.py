@@ -281,3 +281,20 @@ def load_world(ref: str | Path, overrides: list[str] | tuple[str, ...] = (),
         key, value = parse_override(text)
         apply_override(doc, key, value)
     return validate_world(doc, source, path.stem, plugins)
+
+
+def world_of(world: World | str | Path, overrides: list[str] | tuple[str, ...] = (),
+             plugins: Iterable[str | Path] = ()) -> World:
+    """A World from a World (the overrides applied to a copy, validated again), a shipped world's
+    short name or a path, with `key=value` overrides and plugin files as `load_world` takes them."""
+    if isinstance(world, World):
+        if not overrides and not plugins:
+            return world
+        doc = world.model_dump(mode="json", exclude={"name", "source", "plugins"})
+        for text in overrides:
+            apply_override(doc, *parse_override(text))
+        files = dict.fromkeys([*world.plugins, *(str(Path(p).expanduser().resolve()) for p in plugins)])
+        return validate_world(doc, world.source or world.name, world.name, list(files))
+    if not isinstance(world, str | Path):
+        raise TypeError(f"expected a World, a shipped world's name or a path, got {type(world).__name__}")
+    return load_world(world, overrides, plugins)

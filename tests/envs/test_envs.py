@@ -1,96 +1,167 @@
-"""The learning environments: PettingZoo's and Gymnasium's own checks, determinism, locality, equivalence."""
+"""The learning environments: PettingZoo's and Gymnasium's own checks, seeding, bounds, the
+constructors, rendering, and the world's controller as a policy."""
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import replace
 
+import gymnasium
+import imageio.v3 as iio
 import numpy as np
 import pytest
+from gymnasium import spaces
 from gymnasium.utils.env_checker import check_env
-from pettingzoo.test import parallel_api_test
+from gymnasium.wrappers import RecordVideo
+from pettingzoo.test import parallel_api_test, parallel_seed_test
 
 from sim2d import load_world, simulate
 from sim2d.controllers import CONTROLLERS
-from sim2d.envs import central_env, observe, parallel_env, vector_env
+from sim2d.envs import ENV_ID, ActionLayout, ObservationLayout, central_env, parallel_env
 from sim2d.sim.network import disk_graph
 from sim2d.sim.simulation import run_rngs
+from sim2d.world.loading import WorldError, resolve_world
 
 SHORT = ["run.duration=60"]
 
 
-@pytest.mark.parametrize("name", ["sweep_line", "consensus_random_66", "sweep_failure"])
-def test_the_parallel_env_passes_pettingzoo_api_test(name):
-    world = load_world(name, ["run.duration=600"] if name == "sweep_failure" else SHORT)
-    parallel_api_test(parallel_env(world), num_cycles=1000)
+@pytest.fixture
+def no_warnings():
+    """Every warning is an error: the checkers must pass with none."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        yield
 
 
-def test_the_central_env_passes_gymnasium_check_env():
-    check_env(central_env(load_world("barrier_landmarks", SHORT)), skip_render_check=True)
+@pytest.mark.parametrize("name", ["sweep_line", "consensus_random_66", "sweep_failure", "barrier_obstacle"])
+def test_the_parallel_env_passes_pettingzoo_api_test(name, no_warnings):
+    overrides = ["run.duration=600"] if name == "sweep_failure" else SHORT
+    parallel_api_test(parallel_env(name, set=overrides), num_cycles=1000)
 
 
-def test_a_seed_gives_the_same_episode():
-    env = parallel_env(load_world("sweep_line", SHORT))
-    runs = []
-    for _ in range(2):
-        obs, _ = env.reset(seed=7)
-        rng = np.random.default_rng(0)
-        total = 0.0
-        while env.agents:
-            actions = {a: env.action_space(a).low + rng.random(2) * 0.5 for a in env.agents}
-            obs, rew, _, _, _ = env.step(actions)
-            total += sum(rew.values())
-        runs.append((total, obs["robot_0"].tobytes()))
-    assert runs[0] == runs[1]
-    other, _ = env.reset(seed=8)
-    first, _ = env.reset(seed=7)
-    assert other["robot_0"].tobytes() != first["robot_0"].tobytes()
+@pytest.mark.parametrize("flat", [False, True])
+def test_the_parallel_env_passes_pettingzoo_seed_test(flat, no_warnings):
+    parallel_seed_test(lambda: parallel_env("sweep_line", set=SHORT, flat=flat), num_cycles=50)
 
 
-def test_random_policy_for_a_few_hundred_steps():
-    env = parallel_env(load_world("sweep_failure", ["run.duration=600"]))
-    env.reset(seed=0)
-    steps = 0
-    while env.agents and steps < 300:
-        obs, rew, _, _, _ = env.step({a: env.action_space(a).sample() for a in env.agents})
-        assert all(env.observation_space(a).contains(o) for a, o in obs.items())
-        assert all(np.isfinite(r) for r in rew.values())
-        steps += 1
-    assert steps == 300
+@pytest.mark.parametrize(("name", "options"), [
+    ("barrier_landmarks", {}),
+    ("sweep_line", {"flat": True, "action": "heading"}),
+    ("corridor_obstacles", {"units": "physical", "dtype": np.float64}),
+])
+def test_the_central_env_passes_gymnasium_check_env(name, options, no_warnings):
+    env = gymnasium.make(ENV_ID, world=name, set=["run.duration=20"], render_mode="rgb_array", **options)
+    check_env(env.unwrapped)
 
 
-@pytest.mark.parametrize("name", ["sweep_line", "barrier_landmarks", "consensus_random_66"])
-def test_a_scripted_policy_reproduces_the_shipped_controller(name):
-    """The world's own controller as the policy, its headings as actions: the run of `sim2d run`."""
-    world = load_world(name, SHORT)
-    reference = simulate(world).trajectory
-    env = parallel_env(world, action="heading")
-    env.reset(seed=world.run.seed)
-    policy = CONTROLLERS.get(world.controller.name)(**world.controller.params)
-    policy.reset(world.team_size, run_rngs(world)[2])
-    while env.agents:
-        command = policy.step(env.sim.observation.perception)
-        env.step({a: np.array([command.speed[i], command.heading[i]]) for i, a in enumerate(env.possible_agents)
-                  if a in env.agents})
-    got = env.sim.result().trajectory
-    for key in ("position", "heading", "command_heading", "links"):
-        assert getattr(got, key).tobytes() == getattr(reference, key).tobytes(), key
-    limit = env.v_limit  # actions are within the robot's limits; the robot model clips the same way
-    assert np.array_equal(got.command_speed, np.clip(reference.command_speed, -limit, limit))
+def _starts(env, seed: int, episodes: int = 20) -> list[bytes]:
+    """The start of each of `episodes` episodes: a seeded reset, then unseeded ones."""
+    starts = []
+    for e in range(episodes):
+        env.reset(seed=seed if e == 0 else None)
+        starts.append(env.sim.observation.state.position.tobytes())
+    return starts
 
 
-def test_the_vector_env_runs_one_world_per_seed():
-    envs = vector_env(load_world("sweep_line", SHORT), seeds=[0, 1, 2])
-    obs, _ = envs.reset(seed=[0, 1, 2])
-    assert obs.shape == (3, 6, 36)
-    assert not np.array_equal(obs[0], obs[1])
-    obs, rew, term, _, _ = envs.step(envs.action_space.sample())
-    assert rew.shape == (3,) and not term.any()
-    envs.close()
+@pytest.mark.parametrize("make", [central_env, parallel_env])
+def test_unseeded_resets_draw_new_starts_and_a_seed_repeats_them(make):
+    env = make("sweep_line", set=["run.duration=5"])
+    starts = _starts(env, seed=3)
+    assert len(set(starts)) == 20  # every episode a new deployment
+    assert _starts(make("sweep_line", set=["run.duration=5"]), seed=3) == starts
+    assert _starts(env, seed=4)[0] != starts[0]
+
+
+def test_a_seeded_reset_is_the_run_of_that_seed_and_says_so():
+    env = central_env("sweep_line", set=SHORT)
+    _, info = env.reset(seed=11)
+    assert info["seed"] == 11
+    reference = simulate(load_world("sweep_line", [*SHORT, "run.seed=11"])).trajectory.position[0]
+    assert env.sim.observation.state.position.tobytes() == reference.tobytes()
+    _, info = env.reset()
+    drawn = info["seed"]
+    assert drawn != 11
+    assert env.sim.world.run.seed == drawn  # an unseeded episode can be run again by its seed
+
+
+def test_an_unseeded_env_starts_somewhere_new_each_time():
+    firsts = {central_env("sweep_line", set=SHORT).reset()[1]["seed"] for _ in range(5)}
+    assert len(firsts) == 5
+
+
+def test_observations_stay_within_their_finite_bounds_under_a_random_policy():
+    env = central_env("sweep_failure", set=["run.duration=300", "noise.position=0.05", "noise.wheel=0.1",
+                                            "robots.model=diff_drive"])
+    space = env.observation_space
+    assert all(np.isfinite(box.low).all() and np.isfinite(box.high).all() for box in space.spaces.values())
+    obs, _ = env.reset(seed=0)
+    env.action_space.seed(0)
+    for _ in range(300):
+        assert space.contains(obs)
+        obs, reward, terminated, truncated, _ = env.step(env.action_space.sample())
+        assert np.isfinite(reward)
+        if terminated or truncated:
+            break
+
+
+def test_a_flat_observation_is_gymnasiums_flattening_of_the_dict():
+    world = load_world("barrier_obstacle", SHORT)
+    layout = ObservationLayout.of(world)
+    flat = replace(layout, flat=True)
+    env = central_env(world)
+    env.reset(seed=2)
+    p = env.sim.observation.perception
+    parts, joined = layout.observe(p), flat.observe(p)
+    assert flat.space().shape == (spaces.flatdim(layout.space()),)
+    for i in range(p.n):
+        one = {key: value[i] for key, value in parts.items()}
+        assert np.array_equal(joined[i], spaces.flatten(layout.space(), one))
+
+
+def test_observations_carry_the_messages_as_the_channel_delivers_them():
+    """[network] delay = 2: each neighbour slot is where that neighbour was two periods ago, seen from
+    where the robot is now, in its frame; its heading, the one it had then."""
+    env = central_env("consensus_random_66", set=["run.duration=20", "network.delay=2"], units="physical",
+                      dtype=np.float64, neighbours=66)
+    env.reset(seed=5)
+    env.action_space.seed(5)
+    states = [env.sim.observation.state]
+    for _ in range(6):
+        obs, *_ = env.step(env.action_space.sample())
+        states.append(env.sim.observation.state)
+    now, then = states[-1], states[-3]
+    graph = env.sim.observation.perception.neighbours
+    c, s = np.cos(now.heading), np.sin(now.heading)
+    differs = 0
+    for i in range(len(now.heading)):
+        heard = graph.indices[graph.indptr[i]:graph.indptr[i + 1]]
+        d = then.position[heard] - now.position[i]
+        x, y = c[i] * d[:, 0] + s[i] * d[:, 1], -s[i] * d[:, 0] + c[i] * d[:, 1]
+        order = np.lexsort((heard, np.hypot(x, y)))
+        rel = then.heading[heard] - now.heading[i]
+        expected = np.column_stack([x, y, np.cos(rel), np.sin(rel), np.ones(len(heard))])[order]
+        slots = obs["neighbours"][i]
+        assert np.allclose(slots[:len(heard)], expected, atol=1e-12)
+        assert not slots[len(heard):].any()
+        current = now.position[heard] - now.position[i]
+        differs += not np.allclose(np.sort(np.hypot(*current.T)), np.sort(np.hypot(x, y)))
+    assert differs > 30  # the robots moved in two periods: the delayed slots are not the true ones
+
+
+def test_observations_hold_the_range_sensor_readings():
+    world = ["run.duration=10", "robots.range_sensor.rays=16", "robots.range_sensor.max_range=3.0"]
+    env = central_env("corridor_obstacles", set=world)
+    obs, _ = env.reset(seed=0)
+    ranges = env.sim.observation.perception.ranges
+    assert obs["ranges"].shape == ranges.shape
+    assert np.array_equal(obs["ranges"], ranges.astype(np.float32))
+    assert (ranges < 3.0).any()  # a wall or an obstacle in reach
 
 
 def test_an_observation_uses_only_the_robots_own_sensors_and_messages():
     world = load_world("sweep_line", SHORT)
-    env = parallel_env(world)
+    layout = ObservationLayout.of(world, dtype=np.float64)
+    env = central_env(world)
     env.reset(seed=0)
     p = env.sim.observation.perception
     rng = np.random.default_rng(1)
@@ -98,13 +169,88 @@ def test_an_observation_uses_only_the_robots_own_sensors_and_messages():
     alive = np.ones(30, dtype=bool)
     graph = disk_graph(pos, alive, 2.0)
     p = replace(p, position=pos, heading=rng.uniform(0, 6, 30), speed=rng.uniform(0, 1, 30), alive=alive,
-                neighbours=graph, boundary=None)
-    base = observe(p)
+                neighbours=graph, boundary=None, obstacles=None)
+    layout = replace(layout, bounds={k: v for k, v in layout.bounds.items() if k in ("own", "neighbours")})
+    base = layout.observe(p)
     for i in range(30):
         far = np.setdiff1d(np.arange(30), [i, *graph.indices[graph.indptr[i]:graph.indptr[i + 1]]])
         moved_pos = pos.copy()
         moved_pos[far] += rng.normal(0, 0.05, (len(far), 2))
         heading = p.heading.copy()
         heading[far] += 1.0
-        moved = observe(replace(p, position=moved_pos, heading=heading))
-        assert moved[i].tobytes() == base[i].tobytes()
+        moved = layout.observe(replace(p, position=moved_pos, heading=heading))
+        for key in base:
+            assert moved[key][i].tobytes() == base[key][i].tobytes()
+
+
+def test_actions_are_normalised_clipped_and_checked():
+    world = load_world("sweep_line", SHORT)
+    turn = ActionLayout.of(world)
+    assert turn.space().dtype == np.float32 and (turn.space().high == 1).all()
+    command = turn.command(np.array([[0.5, -1.0], [3.0, 0.25]]))
+    assert command.speed.tolist() == [0.5 * turn.speed, turn.speed]  # the second clipped to 1
+    assert command.turn_rate.tolist() == [-turn.turn, 0.25 * turn.turn]
+    heading = ActionLayout.of(world, "heading")
+    assert heading.command(np.array([[0.0, 0.5]])).heading.tolist() == [np.pi / 2]
+    physical = ActionLayout.of(world, "heading", "physical", np.float64)
+    assert physical.space().high.tolist() == [turn.speed, np.pi]
+    with pytest.raises(ValueError, match="robot_1 is not finite"):
+        turn.command(np.array([[0.0, 0.0], [np.nan, 0.0]]), ["robot_0", "robot_1"])
+    with pytest.raises(ValueError, match="action must be one of"):
+        ActionLayout.of(world, "wheels")
+
+
+def test_every_constructor_takes_a_name_a_path_or_a_world_with_overrides(tmp_path):
+    env = parallel_env("sweep_line", set=["robots.model=diff_drive", "robots.count=4"])
+    assert env.world.robots.model == "diff_drive" and len(env.possible_agents) == 4
+    path = tmp_path / "mine.toml"
+    path.write_text(resolve_world("sweep_line").read_text())
+    assert central_env(path, set=["run.duration=5"]).world.run.duration == 5
+    world = load_world("sweep_line")
+    assert central_env(world, set=["robots.count=3"]).world.team_size == 3
+    assert world.team_size == 6  # the World given is left as it was
+    with pytest.raises(WorldError, match=r"robots\.count"):
+        parallel_env("sweep_line", set=["robots.count=0"])
+    with pytest.raises(TypeError, match="expected a World"):
+        central_env(42)
+
+
+def test_rgb_array_frames_are_the_render_picture_and_record_video_writes_them(tmp_path):
+    env = central_env("sweep_line", set=["run.duration=12"], render_mode="rgb_array")
+    env.reset(seed=0)
+    first = env.render()
+    assert first.shape == (480, 640, 3) and first.dtype == np.uint8
+    env.step(env.action_space.sample())
+    assert not np.array_equal(env.render(), first)  # the clock and the robots moved
+    recorded = RecordVideo(env, str(tmp_path / "videos"), episode_trigger=lambda e: True, name_prefix="sweep")
+    recorded.reset(seed=1)
+    done = False
+    while not done:
+        _, _, terminated, truncated, _ = recorded.step(recorded.action_space.sample())
+        done = terminated or truncated
+    recorded.close()
+    (video,) = (tmp_path / "videos").glob("sweep*.mp4")
+    frames = iio.imread(video)
+    assert frames.shape[0] == 13 and frames.shape[1:] == (480, 640, 3)  # periods 0..12
+
+
+@pytest.mark.parametrize("name", ["sweep_line", "barrier_landmarks", "consensus_random_66"])
+def test_a_scripted_policy_reproduces_the_shipped_controller(name):
+    """The world's own controller as the policy, its headings as actions in physical units: the run of
+    `sim2d run`."""
+    world = load_world(name, SHORT)
+    reference = simulate(world).trajectory
+    env = parallel_env(world, action="heading", units="physical", dtype=np.float64)
+    env.reset(seed=world.run.seed)
+    policy = CONTROLLERS.get(world.controller.name)(**world.controller.params)
+    policy.reset(world.team_size, run_rngs(world)[2])
+    while env.agents:
+        command = policy.step(env.sim.observation.perception)
+        assert np.abs(command.heading).max() <= np.pi  # within the action's bounds: nothing clipped
+        env.step({a: np.array([command.speed[i], command.heading[i]]) for i, a in enumerate(env.possible_agents)
+                  if a in env.agents})
+    got = env.sim.result().trajectory
+    for key in ("position", "heading", "command_heading", "links"):
+        assert getattr(got, key).tobytes() == getattr(reference, key).tobytes(), key
+    limit = env.actions.speed  # actions are within the robot's limits; the robot model clips the same way
+    assert np.array_equal(got.command_speed, np.clip(reference.command_speed, -limit, limit))

@@ -1,0 +1,190 @@
+"""What a robot senses, as a learner's observation: its own measurements and its neighbours' messages.
+
+Each robot's observation is a dict of arrays, every one in its own frame
+(x ahead, y to its left) where it is a place, from what the simulation hands
+its controller (`sim2d.types.Perception`) and nothing else:
+
+- `own` (6,): alive (1 or 0), speed (m/s), cos and sin of its measured
+  heading, its measured position x, y (m); bounds [0, 1], +- the top speed,
+  [-1, 1], the reach box;
+- `neighbours` (K, 5): the K nearest robots it hears: the position each
+  sent, relative, x and y (m); cos and sin of the heading it sent, relative
+  to its own; 1 for a slot that holds one; bounds +- the message reach,
+  [-1, 1], [0, 1];
+- `boundary` (5,), with a `[[boundary]]`: detected, the nearest boundary
+  point x, y (m), cos and sin of the boundary's direction relative to its
+  heading; bounds [0, 1], +- R_b, [-1, 1];
+- `obstacle` (3,), with obstacles or solid walls: detected, the nearest
+  obstacle or wall point x, y (m); bounds [0, 1], +- R_s;
+- `ranges` (rays,), with `[robots.range_sensor]`: each ray's reading (m);
+  bounds [0, max_range];
+- `landmarks` (L, 2), with landmarks: each one's place x, y (m); bounds
+  +- the landmark reach.
+
+Positions and headings are measured ones (`[noise] position` and
+`heading`); a neighbour's are what its message carries (`[network] delay`,
+`bits` and dropout apply: the graph is this period's after dropout). The
+bounds are finite and hold what a run can produce, with noise clipped:
+
+- top speed: the robots' (`sim2d.world.resources.top_speed`, wheel noise
+  counted);
+- the reach box: the deployment's bounding box (region or poses, and the
+  poses of robots that join) grown by the top speed times the run's
+  duration, plus four standard deviations of position noise;
+- the message reach: R_c, plus twice the top speed times `delay` control
+  periods, half a `bits` grid step, and eight standard deviations of
+  position noise; for a law that hears its Voronoi neighbours wherever they
+  are, the reach box's diagonal;
+- R_b and R_s grow by four standard deviations of position noise; the
+  landmark reach is the farthest any landmark is from a corner of the
+  reach box.
+
+A value beyond its bound (position noise beyond its four standard
+deviations, a disc pushed faster than its drive goes) is clipped to it. A
+robot that is not alive (failed, or not joined yet) observes zeros.
+`flat` joins the entries into one vector per robot, in the dict's key
+order (`gymnasium.spaces.flatten` gives the same).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from gymnasium import spaces
+
+from sim2d.types import Perception, link_rows, neighbourhood
+from sim2d.world.geometry import world_walls
+from sim2d.world.loading import controller_class
+from sim2d.world.resources import top_speed
+from sim2d.world.schema import World
+
+NEIGHBOURS = 6  # neighbour slots in an observation
+NOISE_SIGMAS = 4.0  # position noise counted in the bounds, in standard deviations
+
+
+def reach_box(world: World) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) corners of the box every robot stays in: the deployment's bounding box grown by the
+    top speed times the duration (and the position noise)."""
+    deploy = world.robots.deploy
+    points = [np.asarray(deploy.region if deploy.region is not None else [p[:2] for p in deploy.poses])]
+    points += [np.asarray([pose[:2] for event in world.event for pose in event.join]).reshape(-1, 2)]
+    xy = np.vstack(points)
+    margin = top_speed(world)[1] * world.run.duration + NOISE_SIGMAS * world.noise.position
+    return xy.min(axis=0) - margin, xy.max(axis=0) + margin
+
+
+@dataclass(frozen=True)
+class ObservationLayout:
+    """The observation of a world's robots: which entries it has, their bounds, and `observe`."""
+
+    bounds: dict[str, tuple[np.ndarray, np.ndarray]]  # per entry, (low, high) of one robot's
+    neighbours: int
+    dtype: type
+    flat: bool
+
+    @classmethod
+    def of(cls, world: World, neighbours: int = NEIGHBOURS, dtype: type = np.float32,
+           flat: bool = False) -> ObservationLayout:
+        """The layout of `world`'s robots with `neighbours` slots (see the module docstring)."""
+        if neighbours < 0:
+            raise ValueError(f"neighbours must be 0 or more, got {neighbours}")
+        speed = top_speed(world)[1]
+        low, high = reach_box(world)
+        noise = NOISE_SIGMAS * world.noise.position
+        network, T = world.network, world.run.control_period
+        if neighbourhood(controller_class(world)) == "voronoi":
+            hears = float(np.hypot(*(high - low)))
+        else:
+            grid = 2.0 * world.comm_range / 2**network.bits if network.bits else 0.0
+            hears = world.comm_range + 2.0 * speed * network.delay * T + grid / 2 + 2 * noise
+        bounds = {
+            "own": (np.array([0.0, -speed, -1.0, -1.0, *low]), np.array([1.0, speed, 1.0, 1.0, *high])),
+            "neighbours": (np.tile([-hears, -hears, -1.0, -1.0, 0.0], (neighbours, 1)),
+                           np.tile([hears, hears, 1.0, 1.0, 1.0], (neighbours, 1))),
+        }
+        if world.boundary:
+            r = world.boundary_range + noise
+            bounds["boundary"] = (np.array([0.0, -r, -r, -1.0, -1.0]), np.array([1.0, r, r, 1.0, 1.0]))
+        walls = world_walls(world)
+        if walls.polygons or len(walls.segments):
+            r = world.sensing_range + noise
+            bounds["obstacle"] = (np.array([0.0, -r, -r]), np.array([1.0, r, r]))
+        sensor = world.robots.range_sensor
+        if sensor is not None:
+            bounds["ranges"] = (np.zeros(sensor.rays), np.full(sensor.rays, sensor.max_range))
+        if world.landmark:
+            corners = np.array([[x, y] for x in (low[0], high[0]) for y in (low[1], high[1])])
+            at = np.array([lm.at for lm in world.landmark])
+            far = float(np.hypot(*(corners[:, None] - at[None]).transpose(2, 0, 1)).max())
+            bounds["landmarks"] = (np.full((len(at), 2), -far), np.full((len(at), 2), far))
+        return cls({key: bounds[key] for key in sorted(bounds)}, neighbours, dtype, flat)
+
+    def space(self, robots: int | None = None) -> spaces.Space:
+        """One robot's observation space (`robots`: the stacked space of that many)."""
+        def box(low: np.ndarray, high: np.ndarray) -> spaces.Box:
+            if robots is not None:
+                low = np.broadcast_to(low, (robots, *low.shape))
+                high = np.broadcast_to(high, (robots, *high.shape))
+            return spaces.Box(low.astype(self.dtype), high.astype(self.dtype), dtype=self.dtype)
+
+        if self.flat:
+            return box(*(np.concatenate([b.reshape(-1) for b in pair]) for pair in zip(*self.bounds.values(),
+                                                                                       strict=True)))
+        return spaces.Dict({key: box(*pair) for key, pair in self.bounds.items()})
+
+    def observe(self, p: Perception) -> dict[str, np.ndarray] | np.ndarray:
+        """Every robot's observation, stacked: {key: (n, ...)} (or (n, size) when flat); row i only from
+        robot i's own measurements and the messages it receives."""
+        n, alive = p.n, p.alive
+        c, s = np.cos(p.heading), np.sin(p.heading)
+        parts = {"own": np.column_stack([alive, p.speed, c, s, p.position])}
+        parts["neighbours"] = self._neighbours(p, c, s)
+        if "boundary" in self.bounds:
+            b = p.boundary
+            x, y = _ahead(b.point - p.position, c, s)
+            rel = b.direction - p.heading
+            parts["boundary"] = np.column_stack([b.detected, x, y, np.cos(rel), np.sin(rel)])
+        if "obstacle" in self.bounds:
+            point, distance = p.obstacles.nearest()
+            x, y = _ahead(point - p.position, c, s)
+            parts["obstacle"] = np.column_stack([~np.isnan(distance), x, y])
+        if "ranges" in self.bounds:
+            parts["ranges"] = p.ranges
+        if "landmarks" in self.bounds:
+            at = np.asarray(p.task.landmarks, dtype=float)
+            d = at[None, :, :] - p.position[:, None, :]
+            parts["landmarks"] = np.stack(_ahead(d, c[:, None], s[:, None]), axis=-1)
+        out = {}
+        for key, (low, high) in self.bounds.items():
+            value = np.nan_to_num(np.asarray(parts[key], dtype=float).reshape(n, *low.shape))
+            value[~alive] = 0.0
+            out[key] = np.clip(value, low, high).astype(self.dtype)
+        if self.flat:
+            return np.concatenate([value.reshape(n, -1) for value in out.values()], axis=1)
+        return out
+
+    def _neighbours(self, p: Perception, c: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """(n, K, 5): each robot's K nearest heard robots by their messages, nearest first (ties by index)."""
+        n, k = p.n, self.neighbours
+        out = np.zeros((n, k, 5))
+        g = p.neighbours
+        rows, cols = link_rows(g.indptr), g.indices
+        if not k or not len(cols):
+            return out
+        x, y = _ahead(p.sent_position[cols] - p.position[rows], c[rows], s[rows])
+        order = np.lexsort((cols, np.hypot(x, y), rows))
+        rank = np.empty(len(order), dtype=np.int64)
+        rank[order] = np.arange(len(order)) - g.indptr[rows[order]]
+        keep = rank < k
+        rel = p.sent_heading[cols] - p.heading[rows]
+        slots = np.column_stack([x, y, np.cos(rel), np.sin(rel), np.ones(len(cols))])
+        out[rows[keep], rank[keep]] = slots[keep]
+        return out
+
+
+def _ahead(d: np.ndarray, c: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World-frame offsets d (..., 2) in the frame of a robot whose heading has cosine c and sine s:
+    (ahead, to the left)."""
+    return c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]
+

@@ -1,0 +1,98 @@
+"""What every environment shares: its world and layouts, each episode's start, rewards and frames.
+
+Episodes start as Gymnasium defines seeding: `reset(seed=s)` runs the world
+with `[run] seed = s` (the run `sim2d run --seed s` makes) and seeds the
+environment's generator with s; every later `reset()` without a seed draws
+the next episode's run seed from that generator, so each episode has a new
+deployment, new headings and new noise, and the whole sequence repeats
+with the same first seed. An environment never seeded draws its generator
+from the operating system's entropy. Each reset's info says the run seed it
+used (`"seed"`), so any episode can be run again, or rendered, on its own.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+
+from sim2d.envs.actions import ActionLayout
+from sim2d.envs.observations import NEIGHBOURS, ObservationLayout
+from sim2d.measure.consensus import circular_spread
+from sim2d.output.render import Frames, RenderOptions
+from sim2d.sim.simulation import Observation
+from sim2d.types import Trajectory
+from sim2d.world.loading import world_of
+from sim2d.world.schema import World
+
+SEEDS = 2**32  # run seeds an episode draws from [0, SEEDS)
+RENDER_MODES = ["rgb_array"]
+FRAME_SIZE = (640, 480)  # pixels of a rendered frame
+
+
+def next_start(rng: np.random.Generator | None, seed: int | None) -> tuple[np.random.Generator, int]:
+    """(generator, run seed) of the next episode: `seed` itself, with a generator seeded by it, when
+    given; else a draw from `rng` (made from fresh entropy if None)."""
+    if seed is not None:
+        return np.random.default_rng(seed), int(seed)
+    rng = rng if rng is not None else np.random.default_rng()
+    return rng, int(rng.integers(SEEDS))
+
+
+def rewards(obs: Observation) -> np.ndarray:
+    """(n,) rewards of one period: minus each alive robot's distance to its target (tasks with
+    targets), else minus the team's heading spread, shared (consensus); 0 for the robots not alive."""
+    alive = obs.perception.alive
+    if obs.target is not None:
+        return np.where(alive, -np.linalg.norm(obs.state.position - np.nan_to_num(obs.target), axis=1), 0.0)
+    return np.where(alive, -circular_spread(obs.perception.heading[alive]), 0.0)
+
+
+def team_rewards(observations: list[Observation]) -> np.ndarray:
+    """(worlds,) each team's reward of one period, its robots' `rewards` summed, for several worlds at
+    once (a world whose robots are all down has no targets and rewards 0)."""
+    if all(obs.target is None for obs in observations):
+        return np.array([rewards(obs).sum() for obs in observations])
+    alive = np.stack([obs.perception.alive for obs in observations])
+    position = np.stack([obs.state.position for obs in observations])
+    target = np.stack([np.zeros_like(obs.state.position) if obs.target is None else np.nan_to_num(obs.target)
+                       for obs in observations])
+    return np.where(alive, -np.linalg.norm(position - target, axis=2), 0.0).sum(axis=1)
+
+
+class LiveFrames:
+    """Frames of a run while it goes (`render_mode = "rgb_array"`): the picture `sim2d render` draws,
+    at the last recorded state."""
+
+    def __init__(self, world: World, size: tuple[int, int] = FRAME_SIZE) -> None:
+        self.world = world
+        self.options = RenderOptions(width=size[0], height=size[1])
+        self.frames: Frames | None = None
+
+    def draw(self, trajectory: Trajectory) -> np.ndarray:
+        """The (height, width, 3) uint8 image of the last state `trajectory` holds."""
+        if self.frames is None:
+            self.frames = Frames([(self.world, trajectory)], self.options)
+        else:
+            self.frames.drawers[0].show(trajectory)
+        return self.frames.frame(float(trajectory.t[-1]))
+
+
+class Team:
+    """A world's team as environments see it: the world, the observation and action layouts, the
+    render mode."""
+
+    def __init__(self, world: World | str | Path, *, set: Iterable[str] = (), plugins: Iterable[str] = (),
+                 action: str = "turn_rate", units: str = "normalised", neighbours: int = NEIGHBOURS,
+                 flat: bool = False, dtype: type = np.float32, render_mode: str | None = None) -> None:
+        self.world = world_of(world, tuple(set), tuple(plugins))
+        if np.dtype(dtype) not in (np.dtype(np.float32), np.dtype(np.float64)):
+            raise ValueError(f"dtype must be float32 or float64, got {np.dtype(dtype)}")
+        if render_mode is not None and render_mode not in RENDER_MODES:
+            raise ValueError(f"render_mode must be None or one of {', '.join(map(repr, RENDER_MODES))} "
+                             f"(\"human\" comes with the live view), got {render_mode!r}")
+        self.observations = ObservationLayout.of(self.world, neighbours, np.dtype(dtype).type, flat)
+        self.actions = ActionLayout.of(self.world, action, units, np.dtype(dtype).type)
+        self.render_mode = render_mode
+        self.frames = LiveFrames(self.world) if render_mode == "rgb_array" else None
