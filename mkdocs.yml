@@ -35,6 +35,7 @@ nav:
   - Controllers and tasks: algorithms.md
   - Architecture: architecture.md
   - Python API: api.md
+  - Learning environments: learning.md
   - The report's claims:
       - Consensus: consensus.md
       - Coverage: coverage.md
