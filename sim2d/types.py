@@ -488,7 +488,9 @@ class RobotModel(Protocol):
     "Seeds in lockstep"). Without it a batch builds one model per world.
     Optional too: `set_wheel_gains(gains)`, factors (robots, 2) on each
     robot's right and left wheel speed for the coming period, which a world
-    with `[noise] wheel` needs.
+    with `[noise] wheel` needs; and `place(robots, poses)`, putting robots
+    (indices into the stacked team) down at rest at poses [x, y, theta],
+    which a world with `[[event]] move` (and `sim2d live`'s drag) needs.
     """
 
     physical: ClassVar[bool]
@@ -571,6 +573,11 @@ def neighbourhood(controller: Controller) -> str:
 def team_targets(task: Task) -> Callable[[np.ndarray, np.ndarray], list[np.ndarray]] | None:
     """A task's `team_targets` (the targets of B teams at once), or None: asked a team at a time."""
     return getattr(task, "team_targets", None)
+
+
+def places(cls: type) -> bool:
+    """Whether a robot model class can put robots down at new poses (`place(robots, poses)`)."""
+    return callable(getattr(cls, "place", None))
 
 
 def sets_wheel_gains(cls: type) -> bool:

@@ -120,6 +120,12 @@ class PerWorldUnicycle(IdealUnicycle):
     lockstep = False
 
 
+class UnplaceableUnicycle(IdealUnicycle):
+    """The ideal unicycle without `place` (a plugin model that cannot move a robot)."""
+
+    place = None
+
+
 class BlanketMeasureFails(Blanket):
     """The blanket task, whose measures of a finished run fail."""
 

@@ -177,7 +177,8 @@ def test_imports_run_one_way_between_the_rooms():
     assert not bad, bad
 
 
-CAPABILITIES = ("lockstep", "team_targets", "set_wheel_gains", "neighbourhood", "Params", "message", "region")
+CAPABILITIES = ("lockstep", "team_targets", "set_wheel_gains", "place", "neighbourhood", "Params", "message",
+                "region")
 
 
 def test_optional_members_are_probed_in_one_place():

@@ -210,6 +210,20 @@ class DiffDrive:
         for shape, here in zip(self._shapes, present, strict=True):
             shape.filter = pymunk.ShapeFilter() if here else ABSENT
 
+    def place(self, robots: np.ndarray, poses: np.ndarray) -> None:
+        """Put `robots` (indices into the stacked team) down at `poses` [x, y, theta], at rest (the
+        heading on its stepper level): their bodies teleported in their spaces."""
+        heading = np.asarray(poses[:, 2], dtype=float)
+        if self.spec.heading_steps:
+            heading = snap_heading(heading, self.spec.heading_steps)
+        for i, (x, y), angle in zip(robots, poses[:, :2], heading, strict=True):
+            body = self._shapes[i].body
+            body.position = (float(x), float(y))
+            body.angle = float(angle)
+            body.velocity = (0.0, 0.0)
+            body.angular_velocity = 0.0
+            self.spaces[i // self.n].reindex_shapes_for_body(body)
+
     def set_wheel_gains(self, gains: np.ndarray) -> None:
         """Factors (robots, 2) on each robot's right and left wheel speed until the next call: the
         drive's (v, w) become what the wheels turning that much faster or slower give."""

@@ -55,6 +55,17 @@ class IdealUnicycle:
     def set_present(self, present: np.ndarray) -> None:
         """Nothing to do: ideal robots touch nothing, and absent ones are never alive."""
 
+    def place(self, robots: np.ndarray, poses: np.ndarray) -> None:
+        """Put `robots` (indices into the stacked team) down at `poses` [x, y, theta], at rest (the
+        heading on its stepper level)."""
+        heading = np.asarray(poses[:, 2], dtype=float)
+        if self.spec.heading_steps:
+            heading = snap_heading(heading, self.spec.heading_steps)
+        self._position[robots] = poses[:, :2]
+        self._heading[robots] = heading
+        self._speed[robots] = 0.0
+        self._turn_rate[robots] = 0.0
+
     def advance(self, command: Command, alive: np.ndarray, T: float, substeps: int,
                 samples: int = 1) -> list[RobotState]:
         """Apply `command` for one control period of length T (substeps unused).

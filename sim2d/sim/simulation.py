@@ -63,10 +63,11 @@ from sim2d.types import (
     WeightMatrixSource,
     lockstep,
     neighbourhood,
+    places,
     team_targets,
     wrap,
 )
-from sim2d.world.events import arrival_periods, failure_periods, join_poses
+from sim2d.world.events import arrival_periods, failure_periods, join_poses, moves
 from sim2d.world.geometry import world_walls
 from sim2d.world.loading import WorldError, build_controller, build_task, model_class
 from sim2d.world.resources import WHEEL_SIGMAS
@@ -186,6 +187,7 @@ class _Lane:
         self.joins = set(self.arrives[world.robots.count:].tolist())
         self.join_keys = [f"event[{e}].join[{j}]" for e, event in enumerate(world.event)
                           for j in range(len(event.join))]
+        self.moves = moves(world)
         self.physical = physical
         self.coordinating = isinstance(self.controller, Coordinating)
         # a law that hears its Voronoi neighbours beyond R_c too (the paper's Lloyd cells)
@@ -217,8 +219,8 @@ class _Lane:
         world, k = self.world, self.k
         T = world.run.control_period
         alive = self.alive(k)
-        if self.physical and k in self.joins:
-            self._check_joins(state.position, k)
+        if self.physical and (k in self.joins or k in self.moves):
+            self._check_landings(state.position, k)
         graph = self.network.graph(disk, alive, state.position if self.voronoi else None)
         if team_targets(self.task) is None:
             found = self.task.targets(state.position[alive]) if alive.any() else None
@@ -255,22 +257,26 @@ class _Lane:
         if k == world.run.periods:
             self.done = True
 
-    def _check_joins(self, position: np.ndarray, k: int) -> None:
-        """A robot joining the physics at period k must not land on a robot already there (pymunk would
-        throw the two apart): a SimulationError naming the event."""
+    def _check_landings(self, position: np.ndarray, k: int) -> None:
+        """A robot joining the physics at period k, or moved there, must not land on a robot already
+        there (pymunk would throw the two apart): a SimulationError naming the event."""
         index = np.arange(self.n)
-        joining = (self.arrives == k) & (index >= self.world.robots.count)
-        there = (self.arrives <= k) & ~joining
+        count = self.world.robots.count
+        landing = {int(i): self.join_keys[i - count]
+                   for i in np.flatnonzero((self.arrives == k) & (index >= count))}
+        landing |= {robot: key for key, robot, _ in self.moves.get(k, [])}
+        placed = np.isin(index, list(landing))
+        there = (self.arrives <= k) & ~placed
         radius = self.world.robots.radius
-        for i in np.flatnonzero(joining):
+        for i, key in landing.items():
             gap = np.hypot(*(position[there] - position[i]).T) - 2 * radius
             if len(gap) and gap.min() < 0:
                 j = int(index[there][np.argmin(gap)])
                 x, y = position[i]
-                raise SimulationError(f"{self.join_keys[i - self.world.robots.count]}: robot {i} joins at "
-                                      f"({x:g}, {y:g}) on robot {j}, their discs overlapping by "
-                                      f"{-gap.min():.3g} m, at period {k} (a robot in the physics cannot "
-                                      "stand in another)")
+                what = "joins" if key.split(".")[1].startswith("join") else "is moved"
+                raise SimulationError(f"{key}: robot {i} {what} at ({x:g}, {y:g}) on robot {j}, their discs "
+                                      f"overlapping by {-gap.min():.3g} m, at period {k} (a robot in the "
+                                      "physics cannot stand in another)")
 
     def decide(self, command: Command | None) -> None:
         """This period's command (the controller's, or `command`), checked and recorded."""
@@ -382,6 +388,13 @@ class _PerWorld:
         """Each world's share of the mask to its own model."""
         for model, mine in zip(self.models, split(present, len(self.models), self.n), strict=True):
             model.set_present(mine)
+
+    def place(self, robots: np.ndarray, poses: np.ndarray) -> None:
+        """Each world's robots to its own model (`robots` index the stacked team)."""
+        for b, model in enumerate(self.models):
+            mine = (robots // self.n) == b
+            if mine.any():
+                model.place(robots[mine] % self.n, poses[mine])
 
     def set_wheel_gains(self, gains: np.ndarray) -> None:
         """Each world's share of the wheel factors to its own model."""
@@ -503,6 +516,10 @@ class Simulation:
         self.shared = self._shared_controller()
         for lane in self.lanes:
             lane.controller.reset(self.n, lane.rng_controller)
+        moved = [key for period in self.lanes[0].moves.values() for key, _, _ in period]
+        if moved and not places(cls):
+            raise SimulationError(f"{moved[0]}: the robot model {world.robots.model!r} cannot move a robot "
+                                  "(it has no place(robots, poses) method)")
         self.model = build_model(cls, self.spec, poses, spaces, world.robots.model_params(world.robots.model))
         self.done = False
         states = self._states(0)
@@ -542,9 +559,15 @@ class Simulation:
         return shared
 
     def _states(self, k: int) -> list[RobotState]:
-        """Each world's state at the start of period k (joins applied)."""
+        """Each world's state at the start of period k (joins and moves applied)."""
         if any(lane.joins and (k == 0 or k in lane.joins) for lane in self.lanes if not lane.done):
             self.model.set_present(np.concatenate([lane.arrives <= k for lane in self.lanes]))
+        moved = self.lanes[0].moves.get(k)
+        if moved:
+            worlds = [b for b, lane in enumerate(self.lanes) if not lane.done]
+            robots = np.array([b * self.n + robot for b in worlds for _, robot, _ in moved], dtype=np.int64)
+            poses = np.array([pose for _ in worlds for _, _, pose in moved], dtype=float)
+            self.model.place(robots, poses)
         return split(self.model.state(), len(self.lanes), self.n)
 
     def step(self, command: Command | list[Command | None] | None = None

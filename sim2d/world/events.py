@@ -43,6 +43,16 @@ def join_poses(world: World) -> np.ndarray:
     return np.array(poses, dtype=float).reshape(-1, 3)
 
 
+def moves(world: World) -> dict[int, list[tuple[str, int, tuple[float, float, float]]]]:
+    """The robots events move, by period: (key of the move, robot, pose [x, y, theta]) in event order."""
+    out: dict[int, list[tuple[str, int, tuple[float, float, float]]]] = {}
+    for e, event in enumerate(world.event):
+        for j, move in enumerate(event.move):
+            out.setdefault(event_period(world, event.at), []).append((f"event[{e}].move[{j}]", move.robot,
+                                                                      move.to))
+    return out
+
+
 def present(world: World, periods: np.ndarray) -> np.ndarray:
     """(len(periods), team) mask: the robot has joined by that period (failed robots stay present)."""
     return arrival_periods(world)[None, :] <= np.asarray(periods)[:, None]

@@ -298,3 +298,11 @@ def world_of(world: World | str | Path, overrides: list[str] | tuple[str, ...] =
     if not isinstance(world, str | Path):
         raise TypeError(f"expected a World, a shipped world's name or a path, got {type(world).__name__}")
     return load_world(world, overrides, plugins)
+
+
+def with_events(world: World, events: Iterable[dict]) -> World:
+    """`world` with `events` (`[[event]]` tables as dicts) after its own, validated and checked again
+    (a WorldError or WorldCheckError names the key)."""
+    doc = world.model_dump(mode="json", exclude={"name", "source", "plugins"})
+    doc["event"] = [*doc.get("event", []), *events]
+    return validate_world(doc, world.source or world.name, world.name, list(world.plugins))

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from sim2d.world.events import arrival_periods, event_period
 from sim2d.world.geometry import WALL_RADIUS, Polyline, world_walls
 from sim2d.world.schema import World, WorldCheckError
 
@@ -106,8 +107,9 @@ def _outside_corridor(world: World, xy: np.ndarray) -> np.ndarray:
 
 
 def check_placement(world: World) -> None:
-    """Explicit start poses and joins must be placeable, and robots that stand at once must not overlap
-    (WorldCheckError naming the key and robot): a random deployment keeps the same rules."""
+    """Explicit start poses, joins and moves must be placeable, and robots placed at once must not
+    overlap (WorldCheckError naming the key and robot): a random deployment keeps the same rules. A
+    robot may be moved once it has joined (failed or not)."""
     place = Placement(world)
     stated: list[tuple[str, int, float, float, float]] = []  # (key, team index, x, y, when)
     for i, pose in enumerate(world.robots.deploy.poses or []):
@@ -117,6 +119,14 @@ def check_placement(world: World) -> None:
         for j, pose in enumerate(event.join):
             stated.append((f"event[{e}].join[{j}]", robot, pose[0], pose[1], event.at))
             robot += 1
+    joins = arrival_periods(world)
+    for e, event in enumerate(world.event):
+        for j, move in enumerate(event.move):
+            key, k = f"event[{e}].move[{j}]", event_period(world, event.at)
+            if joins[move.robot] > k:
+                raise WorldCheckError(key, f"robot {move.robot} joins at period {joins[move.robot]}, after "
+                                           f"this move at period {k}")
+            stated.append((key, move.robot, move.to[0], move.to[1], event.at))
     if not stated:
         return
     xy = np.array([(x, y) for _, _, x, y, _ in stated])

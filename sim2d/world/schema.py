@@ -375,18 +375,30 @@ class Diagnostics(Section):
     weight_matrices: Bool = Field(False, description="record rank, kappa and nu of the products of W")
 
 
+class Move(Section):
+    """One robot put down elsewhere: `{robot = i, to = [x, y, theta]}`."""
+
+    robot: Int = Field(description="team index of the robot")
+    to: tuple[Coordinate, Coordinate, Angle] = Field(description="its new pose [x, y, theta] (m, rad), at "
+                                                     "rest")
+
+
 class Event(Section):
-    """[[event]]: at time `at`, robots fail (team indices) or join (new robots at [x, y, theta])."""
+    """[[event]]: at time `at`, robots fail (team indices), join (new robots at [x, y, theta]) or are
+    moved (picked up and put down at rest at a new pose, as a hand or `sim2d live` does)."""
 
     at: NonNegativeFinite = Field(description="when, s")
     fail: list[Int] = Field([], description="team indices of the robots that fail")
     join: list[tuple[Coordinate, Coordinate, Angle]] = Field([],
         description="poses [x, y, theta] (m, rad) of robots that join")
+    move: list[Move] = Field([], description="robots put down at new poses: [{robot = i, to = [x, y, "
+                             "theta]}, ...]")
 
     @model_validator(mode="after")
     def _something_happens(self) -> Event:
-        if not self.fail and not self.join:
-            raise ValueError("give fail = [robot indices] or join = [[x, y, theta], ...]")
+        if not self.fail and not self.join and not self.move:
+            raise ValueError("give fail = [robot indices], join = [[x, y, theta], ...] or move = "
+                             "[{robot = i, to = [x, y, theta]}, ...]")
         return self
 
 
@@ -490,6 +502,10 @@ def check_world(world: World) -> None:
         bad = [i for i in event.fail if not 0 <= i < team]
         if bad:
             raise WorldCheckError(f"event[{e}].fail",
+                                  f"expected robot indices in 0..{team - 1}, got {bad}")
+        bad = [m.robot for m in event.move if not 0 <= m.robot < team]
+        if bad:
+            raise WorldCheckError(f"event[{e}].move",
                                   f"expected robot indices in 0..{team - 1}, got {bad}")
         if event.join and world.network.kind == "fixed":
             raise WorldCheckError(f"event[{e}].join",

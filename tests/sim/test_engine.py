@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from sim2d.output.results import read_summary, read_trajectory, write_run
-from sim2d.sim.simulation import simulate
-from tests.conftest import make_world
+from sim2d.sim.simulation import Simulation, SimulationError, simulate
+from sim2d.world.loading import WorldError
+from tests.conftest import make_world, shipped_doc
 
 
 @pytest.mark.parametrize("model", ["ideal_unicycle", "diff_drive"])
@@ -113,3 +114,69 @@ def test_fixed_topology_and_dropout(small_doc):
     dropped = simulate(make_world(small_doc)).trajectory
     assert dropped.neighbour_count.mean() == pytest.approx(1.0, abs=0.35)
     assert (dropped.neighbour_count <= 2).all()
+
+
+@pytest.mark.parametrize("model", ["ideal_unicycle", "ideal_bicycle", "diff_drive", "holonomic", "bicycle"])
+def test_a_moved_robot_stands_at_its_new_pose_at_rest(model):
+    """`move` puts a robot down at the event's period: the state row of that period holds the pose
+    (the heading on its stepper level), and it drives on from there."""
+    doc = shipped_doc("sweep_line")
+    doc["robots"]["model"] = model
+    doc["run"]["duration"] = 10.0
+    doc["event"] = [{"at": 4.0, "move": [{"robot": 0, "to": [1.0, -3.0, 0.5]}]}]
+    traj = simulate(make_world(doc)).trajectory
+    assert traj.position[4, 0].tolist() == [1.0, -3.0] and traj.heading[4, 0] == 0.5
+    assert np.abs(traj.position[5, 0] - [1.0, -3.0]).max() > 0.05  # on its way again
+    unmoved = simulate(make_world({**doc, "event": []})).trajectory
+    assert np.array_equal(traj.position[:4], unmoved.position[:4])
+
+
+@pytest.mark.parametrize("model", ["diff_drive", "faulty:PerWorldUnicycle"])
+def test_a_batch_with_moves_equals_its_single_runs(model):
+    doc = shipped_doc("sweep_line")
+    doc["robots"]["model"] = model
+    doc["run"]["duration"] = 12.0
+    doc["event"] = [{"at": 3.0, "move": [{"robot": 2, "to": [0.5, 2.5, "pi"]}]},
+                    {"at": 6.0, "fail": [1], "move": [{"robot": 1, "to": [2.0, -2.0, 0.0]}]}]
+    world = make_world(doc)
+    batch = Simulation(world, seeds=[0, 4]).run()
+    for seed, got in zip([0, 4], batch, strict=True):
+        alone = simulate(world.with_seed(seed)).trajectory
+        for key, array in got.trajectory.arrays().items():
+            assert array.tobytes() == alone.arrays()[key].tobytes(), key
+    assert batch[0].trajectory.position[6, 1].tolist() == [2.0, -2.0]  # a failed robot may be moved
+
+
+def test_bad_moves_are_one_line_naming_the_key():
+    doc = shipped_doc("sweep_join")
+    doc["event"].append({"at": 1.0, "move": [{"robot": doc["robots"]["count"], "to": [0.0, 0.0, 0.0]}]})
+    with pytest.raises(WorldError, match=r"event\[1\]\.move\[0\]: robot \d+ joins at period \d+, after"):
+        make_world(doc)
+    doc = shipped_doc("sweep_line")
+    doc["event"] = [{"at": 1.0, "move": [{"robot": 99, "to": [0.0, 0.0, 0.0]}]}]
+    with pytest.raises(WorldError, match=r"event\[0\]\.move: expected robot indices in 0\.\.5"):
+        make_world(doc)
+    doc = shipped_doc("sweep_obstacle")
+    doc["event"] = [{"at": 1.0, "move": [{"robot": 0, "to": [1.5, 14.5, 0.0]}]}]
+    with pytest.raises(WorldError, match=r"event\[0\]\.move\[0\]: robot 0 at"):
+        make_world(doc)
+
+
+def test_a_robot_moved_onto_another_stops_the_run_naming_the_event():
+    doc = shipped_doc("sweep_line")
+    doc["robots"]["model"] = "diff_drive"
+    doc["run"]["duration"] = 6.0
+    world = make_world(doc)
+    there = simulate(world).trajectory.position[3, 1]
+    doc["event"] = [{"at": 3.0, "move": [{"robot": 0, "to": [float(there[0]), float(there[1]), 0.0]}]}]
+    result = simulate(make_world(doc))
+    assert result.status == "error"
+    assert result.error.startswith("event[0].move[0]: robot 0 is moved at") and "on robot 1" in result.error
+
+
+def test_a_model_that_cannot_place_refuses_a_move_naming_it():
+    doc = shipped_doc("sweep_line")
+    doc["robots"]["model"] = "faulty:UnplaceableUnicycle"
+    doc["event"] = [{"at": 2.0, "move": [{"robot": 0, "to": [1.0, 1.0, 0.0]}]}]
+    with pytest.raises(SimulationError, match=r"event\[0\]\.move\[0\]: the robot model .* cannot move a robot"):
+        Simulation(make_world(doc)).reset()

@@ -86,7 +86,8 @@ def test_unknown_world_lists_the_shipped_ones():
     (lambda d: d["robots"]["deploy"].update(region=[[0, 0], [1.4e154, 0], [0, 1]]),
      "test.toml: robots.deploy.region[1][0]: Input should be less than or equal to 1000000000"),
     (lambda d: d.update(event=[{"at": 1.0}]),
-     "test.toml: event[0]: give fail = [robot indices] or join = [[x, y, theta], ...]"),
+     "test.toml: event[0]: give fail = [robot indices], join = [[x, y, theta], ...] or move = "
+     "[{robot = i, to = [x, y, theta]}, ...]"),
     (lambda d: d.update(event=[{"at": 1.0, "join": [[1, 1]]}]), "test.toml: event[0].join[0]"),
     (lambda d: d.update(network={"kind": "fixed", "adjacency": [[0, 1, 0, 0, 1], [1, 0, 1, 0, 0],
                                  [0, 1, 0, 1, 0], [0, 0, 1, 0, 1], [1, 0, 0, 1, 0]]},
