@@ -16,6 +16,7 @@ import math
 import os
 import signal
 import sys
+import webbrowser
 from pathlib import Path
 
 from sim2d import __version__, interrupts
@@ -27,7 +28,7 @@ from sim2d.output.replay import REPLAY, write_replay
 from sim2d.output.results import RunFolderError, read_trajectory, read_world, write_run
 from sim2d.progress import Progress
 from sim2d.sim.simulation import Simulation
-from sim2d.world.loading import WorldError, build_task, list_worlds, load_world, model_class
+from sim2d.world.loading import WorldError, build_task, list_worlds, load_world, model_class, world_of
 from sim2d.world.resources import world_warnings
 
 
@@ -114,9 +115,14 @@ def _overrides(args: argparse.Namespace) -> list[str]:
 
 
 def _load(args: argparse.Namespace):
-    """The world named on the command line, with its overrides and plugin files; what it may still
-    do wrong is said on stderr, one line each."""
-    world = load_world(args.world, _overrides(args), args.plugin or ())
+    """The world named on the command line (a world file, a shipped world's name, or a run folder,
+    whose world is read as data), with its overrides and plugin files; what it may still do wrong
+    is said on stderr, one line each."""
+    folder = Path(args.world)
+    if folder.is_dir() and (folder / "summary.json").is_file():
+        world = world_of(_read_run(folder)[0], _overrides(args), args.plugin or ())
+    else:
+        world = load_world(args.world, _overrides(args), args.plugin or ())
     _warn(world)
     return world
 
@@ -133,6 +139,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     its results are computed and written waits for the folder to be whole:
     either way the folder holds every period run.
     """
+    if args.live:
+        return cmd_live(args)
     world = _load(args)
     if args.render:
         _video_path(args)
@@ -181,6 +189,39 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"sim2d: {str(exc) or 'interrupted'} while drawing (results kept in {out})", file=sys.stderr)
         code = 1
     return code
+
+
+def cmd_live(args: argparse.Namespace) -> int:
+    """Run a world live: serve a page that shows and steers it; write its run folder at the end."""
+    from sim2d.live.server import LiveServer
+    from sim2d.live.session import LiveRun, Refused, check_speed
+
+    world = _load(args)
+    try:
+        speed = check_speed(args.speed)
+    except Refused as exc:
+        raise ArgumentError(f"--speed: {exc}") from None
+    out = out_folder(args.out or Path("renders") / world.name)
+    with interrupts.held():
+        run = LiveRun(world, speed=speed, out=out)
+    try:
+        server = LiveServer(run, args.host, args.port).start()
+    except OSError as exc:
+        raise ArgumentError(f"--host {args.host} --port {args.port}: cannot listen: "
+                            f"{exc.strerror or exc}") from None
+    print(f"sim2d live: {world.name} at {server.url}\n  Ctrl-C, or the page's stop button, ends it; its run "
+          f"folder: {out}", flush=True)
+    if args.open:
+        webbrowser.open(server.url)
+    try:
+        result = server.wait()
+    except KeyboardInterrupt:
+        server.close()
+        result = run.result
+    if result is None:
+        return 1
+    print(f"{world.name}: {result.status}, {result.trajectory.periods} periods -> {out}")
+    return 0 if not result.error else 1
 
 
 def _gloss(key: str, value, physical: bool) -> str:
@@ -437,6 +478,15 @@ def parser() -> argparse.ArgumentParser:
         sp.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
         plugin_arg(sp)
 
+    def live_args(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("--host", default="127.0.0.1",
+                        help="the interface to listen on (default loopback only)")
+        sp.add_argument("--port", type=_positive(int, zero=True), default=0,
+                        help="the port (default: a free one)")
+        sp.add_argument("--speed", type=float, default=1.0,
+                        help="real-time factor, 0.1 to 10, or 0 for as fast as possible (default 1)")
+        sp.add_argument("--open", action="store_true", help="open the page in the system's browser")
+
     def video_args(sp: argparse.ArgumentParser) -> None:
         sp.add_argument("--width", type=_pixels, default=1280, help="video width, pixels")
         sp.add_argument("--height", type=_pixels, default=720, help="video height, pixels")
@@ -457,7 +507,16 @@ def parser() -> argparse.ArgumentParser:
                      help="also write a video (.mp4 or .gif) or an interactive replay (.html)")
     run.add_argument("--figures", action="store_true", help="also write OUT/figures/*.png")
     video_args(run)
+    run.add_argument("--live", action="store_true", help="run it live: the same as sim2d live")
+    live_args(run)
     run.set_defaults(func=cmd_run)
+
+    live = sub.add_parser("live", help="run a world live, watched and steered in a browser page")
+    world_args(live)
+    live.add_argument("--seed", type=int, help="same as --set run.seed=N")
+    live.add_argument("--out", help="run directory written when the run ends (default renders/WORLD)")
+    live_args(live)
+    live.set_defaults(func=cmd_live)
 
     ren = sub.add_parser("render", help="render run directories again (two: side by side)")
     ren.add_argument("runs", nargs="+", metavar="RUN_DIR")

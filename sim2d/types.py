@@ -591,6 +591,12 @@ def parameters(cls: type) -> type | None:
     return getattr(cls, "Params", None)
 
 
+def covered_density(task: Task) -> Any:
+    """The density a task weighs its region by (its `density`, a `sim2d.density.Density`), for the
+    pictures to draw, or None for a task without one."""
+    return getattr(task, "density", None)
+
+
 def covered_region(task: Task) -> Any:
     """The area a task covers (its `region()`, a shapely polygon) for the pictures to draw, or None
     for a task without one."""

@@ -142,6 +142,7 @@ ALLOWED = {
     "output": {"types", "world", "measure", "sim", "tasks", "output"},
     "experiments": {"types", "world", "measure", "sim", "tasks", "output", "experiments", "interrupts"},
     "envs": {"types", "world", "measure", "sim", "robots", "output", "envs"},
+    "live": {"types", "world", "measure", "sim", "output", "live", "interrupts"},
 }
 LOADER_REGISTRIES = {"controllers", "robots", "tasks"}  # sim2d.world.loading looks names up in these
 
@@ -178,7 +179,7 @@ def test_imports_run_one_way_between_the_rooms():
 
 
 CAPABILITIES = ("lockstep", "team_targets", "set_wheel_gains", "place", "neighbourhood", "Params", "message",
-                "region")
+                "region", "density")
 
 
 def test_optional_members_are_probed_in_one_place():

@@ -1,7 +1,8 @@
 """A recorded run as one self-contained HTML page: a canvas player that needs no network.
 
-The player (HTML, CSS and script) is `replay.html` beside this module; the
-run's data goes into it as JSON.
+The page (HTML, CSS and its controls' script) is `replay.html` beside this
+module, the drawing `player.js` (shared with the live page, `sim2d.live`);
+the run's data goes into it as JSON.
 
 `write_replay(world, trajectory, path)` packs the run's recorded arrays
 into the page (base64 of little-endian typed arrays, all script inline):
@@ -121,7 +122,13 @@ def replay_html(world: World, traj: Trajectory) -> str:
     """The page: the packed run as JSON inside a non-executable script element, and the player."""
     data = json.dumps(pack(world, traj), separators=(",", ":")).translate(SAFE)
     page = (Path(__file__).with_name("replay.html")).read_text(encoding="utf-8")
-    return page.replace("__TITLE__", html.escape(world.name)).replace("__DATA__", data)
+    return (page.replace("__TITLE__", html.escape(world.name)).replace("__PLAYER__", player_script())
+            .replace("__DATA__", data))
+
+
+def player_script() -> str:
+    """The player the replay and the live page share (`player.js` beside this module)."""
+    return Path(__file__).with_name("player.js").read_text(encoding="utf-8")
 
 
 def write_replay(world: World, traj: Trajectory, path: str | Path) -> int:

@@ -69,7 +69,7 @@ def test_the_page_holds_the_recorded_run(sweep):
     assert error[-1] == pytest.approx(final)
     packed = (rows * n * (BYTES_PER_ROBOT_PERIOD + 4)  # with targets
               + len(traj.links) * 2 * 2 + (rows + 1) * 4 + rows * 4 * len(data["metrics"]))
-    page = len((Path(replay.__file__).with_name("replay.html")).read_bytes())
+    page = sum(len((Path(replay.__file__).with_name(f)).read_bytes()) for f in ("replay.html", "player.js"))
     assert size < 4 / 3 * packed + page + 2_000  # base64, the player, and the JSON around them
 
 

@@ -1,0 +1,145 @@
+"""What the live page is sent: the scene once (JSON), then one binary row per period.
+
+A row is little-endian, in this order:
+
+- header, 5 x uint32: period k, robots n, links m, rays per robot r (0
+  without `[robots.range_sensor]`), flags (1: targets follow, 2: Voronoi
+  cell edges follow);
+- float32 x (n), y (n), heading (n); uint8 state (n: 0 absent, 1 alive,
+  2 failed), padded with zeros to a multiple of 4 bytes;
+- with targets: float32 target x (n), y (n) (NaN where none);
+- uint32 links (2 m: each link's two robots);
+- float32 metrics (one per name the scene lists, NaN where undefined);
+- float32 range readings (n r, m; NaN for a robot not alive);
+- with cells: uint32 e, then float32 segments (4 e: x0, y0, x1, y1).
+
+The replay page (`sim2d.output.replay`) draws the same rows from its
+recorded arrays with the same player (`sim2d/output/player.js`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import shapely
+
+from sim2d.measure.blanket import distinct_points, voronoi_cells
+from sim2d.measure.consensus import circular_spread
+from sim2d.output.render import follow_window
+from sim2d.output.replay import COLOURS
+from sim2d.sim.simulation import Observation
+from sim2d.types import Task, covered_density, covered_region
+from sim2d.world.geometry import world_walls
+from sim2d.world.schema import World
+
+TARGETS, CELLS = 1, 2  # flags of a row
+
+
+def scene(world: World, task: Task, first: Observation) -> dict[str, Any]:
+    """The static part of the page: geometry, sizes, ranges, the metrics' names, the view; `task`
+    the run's, `first` an observation of it (the team's size, whether it has targets)."""
+    walls = world_walls(world)
+    region = covered_region(task)
+    density = covered_density(task)
+    points = [walls.segments.reshape(-1, 2), *walls.polygons, first.state.position,
+              np.array([lm.at for lm in world.landmark]).reshape(-1, 2),
+              *(np.asarray(b.points, dtype=float) for b in world.boundary),
+              np.asarray(world.robots.deploy.region or [], dtype=float).reshape(-1, 2)]
+    if region is not None:
+        points.append(np.asarray(region.exterior.coords))
+    every = np.vstack([p for p in points if len(p)] or [np.zeros((1, 2))])
+    every = every[np.isfinite(every).all(axis=1)]
+    c = world.controller
+    spec = world.robots.range_sensor
+    return {
+        "title": f"{world.name}: {c.name}({', '.join(f'{k}={v}' for k, v in c.params.items())}), "
+                 f"{world.robots.model}",
+        "n": first.perception.n, "T": world.run.control_period, "periods": world.run.periods,
+        "seed": world.run.seed,
+        "radius": world.robots.radius, "comm_range": world.comm_range, "sensing_range": world.sensing_range,
+        "rays": None if spec is None else {"count": spec.rays, "fov": spec.fov, "max_range": spec.max_range},
+        "metrics": metric_names(first),
+        "walls": walls.segments.tolist(), "obstacles": [p.tolist() for p in walls.polygons],
+        "boundaries": [{"points": b.points, "solid": b.solid} for b in world.boundary],
+        "landmarks": [{"name": lm.name, "at": lm.at} for lm in world.landmark],
+        "region": None if region is None else [np.asarray(r.coords).tolist()
+                                               for r in (region.exterior, *region.interiors)],
+        "density": [] if density is None else [
+            {"at": at.tolist(), "sigma": float(sigma), "weight": float(weight)}
+            for at, sigma, weight in zip(density.at, density.sigma, density.weight, strict=True)],
+        "box": [every.min(axis=0).tolist(), every.max(axis=0).tolist()],
+        "window": float(follow_window(world, first.state.position[None], first.perception.alive[None])[0].max()),
+        "colours": COLOURS,
+    }
+
+
+def metric_names(obs: Observation) -> list[str]:
+    """The per-period metrics a row carries (the replay's): the formation error for a task with
+    targets."""
+    names = ["alive", "neighbours", "heading_spread"]
+    return [*names, "formation_error"] if obs.target is not None else names
+
+
+def metrics(obs: Observation, names: list[str]) -> np.ndarray:
+    """The row's metrics: robots alive, their mean neighbours, heading spread, formation error."""
+    p = obs.perception
+    alive = p.alive
+    count = int(alive.sum())
+    degree = np.diff(p.neighbours.indptr) if p.neighbours is not None else np.zeros(p.n)
+    out = {"alive": count, "neighbours": degree[alive].mean() if count else 0.0,
+           "heading_spread": circular_spread(obs.state.heading[alive])}
+    if obs.target is not None and count:
+        err = np.linalg.norm(obs.state.position - obs.target, axis=1)[alive]
+        out["formation_error"] = float(np.nanmax(err)) if np.isfinite(err).any() else math.nan
+    return np.array([out.get(k, math.nan) for k in names], dtype="<f4")
+
+
+def links(obs: Observation) -> np.ndarray:
+    """(m, 2) the period's links, each once (i < j)."""
+    graph = obs.perception.neighbours
+    if graph is None:
+        return np.empty((0, 2), dtype="<u4")
+    rows = np.repeat(np.arange(graph.shape[0]), np.diff(graph.indptr))
+    keep = rows < graph.indices
+    return np.column_stack([rows[keep], graph.indices[keep]]).astype("<u4")
+
+
+def cell_edges(region: Any, obs: Observation) -> np.ndarray:
+    """(e, 4) the edges of the alive robots' Voronoi cells in the task's `region` (none without)."""
+    alive = obs.perception.alive
+    if region is None or alive.sum() < 2:
+        return np.empty((0, 4), dtype="<f4")
+    points = distinct_points(obs.state.position[alive])[0]
+    edges = []
+    for cell in voronoi_cells(points, region):
+        for part in shapely.get_parts(cell):
+            if isinstance(part, shapely.Polygon):
+                for ring in (part.exterior, *part.interiors):
+                    xy = np.asarray(ring.coords)
+                    edges.append(np.column_stack([xy[:-1], xy[1:]]))
+    return np.vstack(edges).astype("<f4") if edges else np.empty((0, 4), dtype="<f4")
+
+
+def row(obs: Observation, state: np.ndarray, names: list[str], region: Any = None) -> bytes:
+    """One period as the page's binary row (the module docstring's layout); `state` the (n,) state
+    bytes (0 absent, 1 alive, 2 failed); with a `region`, the Voronoi cells in it."""
+    p, s = obs.perception, obs.state
+    n = p.n
+    pairs = links(obs)
+    ranges = p.ranges
+    rays = 0 if ranges is None else ranges.shape[1]
+    edges = None if region is None else cell_edges(region, obs)
+    flags = (TARGETS if obs.target is not None else 0) | (CELLS if edges is not None else 0)
+    parts = [np.array([p.k, n, len(pairs), rays, flags], dtype="<u4"),
+             s.position[:, 0].astype("<f4"), s.position[:, 1].astype("<f4"), s.heading.astype("<f4"),
+             np.concatenate([state.astype("u1"), np.zeros(-n % 4, dtype="u1")])]
+    if obs.target is not None:
+        parts += [obs.target[:, 0].astype("<f4"), obs.target[:, 1].astype("<f4")]
+    parts += [pairs.reshape(-1), metrics(obs, names)]
+    if ranges is not None:
+        parts.append(np.where(p.alive[:, None], ranges, np.nan).astype("<f4").reshape(-1))
+    if edges is not None:
+        parts += [np.array([len(edges)], dtype="<u4"), edges.reshape(-1)]
+    return b"".join(np.ascontiguousarray(a).tobytes() for a in parts)
