@@ -36,6 +36,7 @@ nav:
   - Architecture: architecture.md
   - Python API: api.md
   - Learning environments: learning.md
+  - Live runs: live.md
   - The report's claims:
       - Consensus: consensus.md
       - Coverage: coverage.md

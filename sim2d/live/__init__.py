@@ -5,3 +5,8 @@ world event); `sim2d.live.server` serves it to a browser page drawn by the
 same player as the HTML replay; `sim2d.live.frames` is what the page is
 sent. docs/live.md shows it at work.
 """
+
+from sim2d.live.server import LiveServer, serve
+from sim2d.live.session import LiveRun, Refused
+
+__all__ = ["LiveRun", "LiveServer", "Refused", "serve"]

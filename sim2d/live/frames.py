@@ -53,6 +53,7 @@ def scene(world: World, task: Task, first: Observation) -> dict[str, Any]:
     every = every[np.isfinite(every).all(axis=1)]
     c = world.controller
     spec = world.robots.range_sensor
+    window = follow_window(world, first.state.position[None], first.perception.alive[None])[0]
     return {
         "title": f"{world.name}: {c.name}({', '.join(f'{k}={v}' for k, v in c.params.items())}), "
                  f"{world.robots.model}",
@@ -70,7 +71,7 @@ def scene(world: World, task: Task, first: Observation) -> dict[str, Any]:
             {"at": at.tolist(), "sigma": float(sigma), "weight": float(weight)}
             for at, sigma, weight in zip(density.at, density.sigma, density.weight, strict=True)],
         "box": [every.min(axis=0).tolist(), every.max(axis=0).tolist()],
-        "window": float(follow_window(world, first.state.position[None], first.perception.alive[None])[0].max()),
+        "window": float(window.max()),
         "colours": COLOURS,
     }
 

@@ -7,9 +7,11 @@ without the token is refused (403), and so is a WebSocket whose `Origin`
 is not the page's own. The page gets the scene as JSON, then the run's
 rows as binary messages (`sim2d.live.frames`), and sends its commands as
 JSON (`{"op": "pause"}`, `{"op": "move", "robot": 0, "x": 1.0, "y": 2.0}`,
-...: `LiveRun.command`). Each viewer holds only the newest row: a slow
-browser skips rows, nothing queues, and a viewer that leaves neither stops
-nor slows the run.
+...: `LiveRun.command`). A viewer has at most one row in flight: it is
+sent the next, the newest there is then, only once it has acknowledged the
+last (`{"op": "ack"}`, which the page sends when it has drawn it), so a
+slow browser skips rows, nothing queues, and a viewer that leaves or stops
+reading neither stops nor slows the run.
 """
 
 from __future__ import annotations
@@ -44,6 +46,7 @@ class _Viewer:
         self.row: bytes | None = None
         self.notes: deque[str] = deque(maxlen=NOTES)
         self.ready = asyncio.Event()
+        self.acked = True  # the last row sent has been drawn
 
 
 class LiveServer:
@@ -106,7 +109,7 @@ class LiveServer:
         app = web.Application()
         app.router.add_get("/", self._page)
         app.router.add_get("/ws", self._socket)
-        runner = web.AppRunner(app, access_log=None)
+        self._runner = runner = web.AppRunner(app, access_log=None)
         try:
             self._loop.run_until_complete(runner.setup())
             site = web.TCPSite(runner, self.host, port)
@@ -118,7 +121,6 @@ class LiveServer:
             return
         self._started.set()
         self._loop.run_forever()
-        self._loop.run_until_complete(runner.cleanup())
         self._loop.close()
 
     def _allowed(self, request: web.Request) -> bool:
@@ -164,8 +166,8 @@ class LiveServer:
                     await viewer.ws.send_str(scene)
                 while viewer.notes:
                     await viewer.ws.send_str(viewer.notes.popleft())
-                if viewer.row is not None:
-                    row, viewer.row = viewer.row, None
+                if viewer.row is not None and viewer.acked:
+                    row, viewer.row, viewer.acked = viewer.row, None, False
                     await viewer.ws.send_bytes(row)
         except (ConnectionError, RuntimeError):  # the viewer went away
             return
@@ -178,6 +180,10 @@ class LiveServer:
                 raise TypeError
         except (ValueError, TypeError, KeyError, AttributeError):
             viewer.notes.append(json.dumps({"kind": "refused", "data": "a command is JSON with an \"op\""}))
+            viewer.ready.set()
+            return
+        if op == "ack":
+            viewer.acked = True
             viewer.ready.set()
             return
         self.run.command(op, **message)
@@ -198,10 +204,16 @@ class LiveServer:
         return result
 
     def close(self) -> None:
-        """Stop serving (the run is not touched)."""
-        if self._thread.is_alive():
-            self._loop.call_soon_threadsafe(self._loop.stop)
+        """Stop serving (the run is not touched): every viewer told, the server closed."""
+        if self._thread.is_alive() and not self._loop.is_closed():
+            asyncio.run_coroutine_threadsafe(self._shutdown(), self._loop).result(timeout=10)
             self._thread.join(timeout=5)
+
+    async def _shutdown(self) -> None:
+        for viewer in list(self._viewers):
+            await viewer.ws.close(code=1001, message=b"the run has stopped")
+        await self._runner.cleanup()
+        self._loop.call_soon(self._loop.stop)
 
     def run_in_background(self) -> LiveServer:
         """Step the run in a thread of its own (for a notebook, or a test)."""

@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from sim2d import interrupts
-from sim2d.live import frames
+from sim2d.live.frames import row, scene
 from sim2d.output.results import write_run
 from sim2d.sim.simulation import RunResult, Simulation, simulate
 from sim2d.types import covered_region
@@ -135,10 +135,10 @@ class LiveRun:
 
     def _scene(self) -> None:
         self.task = self.sim.task
-        scene = frames.scene(self.world, self.task, self.sim.observation)
-        self.names = scene["metrics"]
+        view = scene(self.world, self.task, self.sim.observation)
+        self.names = view["metrics"]
         self.region = covered_region(self.task)
-        self.last_scene = scene | {"speed": self.speed, "paused": self.paused}
+        self.last_scene = view | {"speed": self.speed, "paused": self.paused}
         self.publish("scene", self.last_scene)
         self._show()
 
@@ -147,7 +147,7 @@ class LiveRun:
         present = arrival_periods(self.world) <= obs.perception.k
         state = np.where(obs.perception.alive, 1, np.where(present, 2, 0))
         region = self.region if self.cells else None
-        self.last_row = frames.row(obs, state, self.names, region)
+        self.last_row = row(obs, state, self.names, region)
         self.publish("row", self.last_row)
 
     def _carry_out(self) -> None:

@@ -29,6 +29,18 @@ def arrival_periods(world: World) -> np.ndarray:
     return np.concatenate(out)
 
 
+def arrival_period(world: World, robot: int) -> int:
+    """The period robot `robot` of the team joins (`arrival_periods` of one robot)."""
+    joiner = robot - world.robots.count
+    if joiner < 0:
+        return 0
+    for event in world.event:
+        if joiner < len(event.join):
+            return event_period(world, event.at)
+        joiner -= len(event.join)
+    raise IndexError(f"robot {robot} is not in the team of {world.team_size}")
+
+
 def failure_periods(world: World) -> np.ndarray:
     """Per robot of the team, the period it fails (NEVER if it does not)."""
     out = np.full(world.team_size, NEVER)

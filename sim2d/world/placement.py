@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
-from sim2d.world.events import arrival_periods, event_period
+from sim2d.world.events import arrival_period, event_period
 from sim2d.world.geometry import WALL_RADIUS, Polyline, world_walls
 from sim2d.world.schema import World, WorldCheckError
 
@@ -119,13 +119,13 @@ def check_placement(world: World) -> None:
         for j, pose in enumerate(event.join):
             stated.append((f"event[{e}].join[{j}]", robot, pose[0], pose[1], event.at))
             robot += 1
-    joins = arrival_periods(world)
     for e, event in enumerate(world.event):
         for j, move in enumerate(event.move):
             key, k = f"event[{e}].move[{j}]", event_period(world, event.at)
-            if joins[move.robot] > k:
-                raise WorldCheckError(key, f"robot {move.robot} joins at period {joins[move.robot]}, after "
-                                           f"this move at period {k}")
+            joins = arrival_period(world, move.robot)
+            if joins > k:
+                raise WorldCheckError(key, f"robot {move.robot} joins at period {joins}, after this move at "
+                                           f"period {k}")
             stated.append((key, move.robot, move.to[0], move.to[1], event.at))
     if not stated:
         return

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import itertools
 import json
 
 import aiohttp
@@ -70,6 +71,7 @@ def test_a_viewer_gets_the_scene_then_rows_and_steers_the_run(server):
                 base(server) + f"/ws?token={server.token}", origin=base(server)) as ws:
             scene = json.loads((await ws.receive(5)).data)
             first = period(await ws.receive(5))
+            await ws.send_str(json.dumps({"op": "ack"}))
             await ws.send_str(json.dumps({"op": "step"}))
             after = period(await ws.receive(5))
             await ws.send_str("not json")
@@ -82,31 +84,24 @@ def test_a_viewer_gets_the_scene_then_rows_and_steers_the_run(server):
     assert note == {"kind": "refused", "data": "a command is JSON with an \"op\""}
 
 
-def test_a_slow_viewer_skips_rows_and_one_that_leaves_does_not_stop_the_run(server):
+def test_a_slow_viewer_gets_the_newest_rows_and_one_that_stops_reading_does_not_slow_the_run(server):
     async def session():
         async with aiohttp.ClientSession() as http, http.ws_connect(
                 base(server) + f"/ws?token={server.token}", origin=base(server)) as ws:
             await ws.receive(5)  # the scene
-            start = period(await ws.receive(5))
+            await ws.receive(5)  # the row of now
             await ws.send_str(json.dumps({"op": "resume"}))
-            await asyncio.sleep(1.0)  # not reading while the run goes as fast as it can
-            rows, last = 0, start
-            while True:
-                try:
-                    message = await ws.receive(0.3)
-                except asyncio.TimeoutError:
-                    break
-                if message.type == aiohttp.WSMsgType.BINARY:
-                    rows, last = rows + 1, period(message)
-                if last - start > 100 and rows:
-                    break
-            return start, rows, last
+            seen = []  # (the run's period, the period of the row received) at each read
+            for _ in range(5):  # a viewer drawing five frames a second
+                await ws.send_str(json.dumps({"op": "ack"}))
+                message = await ws.receive(5)
+                seen.append((server.run.k, period(message)))
+                await asyncio.sleep(0.2)
+            stalled = server.run.k
+            await asyncio.sleep(1.0)  # reading nothing, acknowledging nothing
+            return seen, stalled
 
-    start, rows, last = talk(session())
-    assert last - start > 100 and rows < (last - start) / 2  # rows were dropped, not queued
-    k = server.run.k
-    for _ in range(100):
-        if server.run.k > k + 10:
-            break
-        asyncio.run(asyncio.sleep(0.05))
-    assert server.run.k > k + 10  # the viewer left; the run goes on
+    seen, stalled = talk(session())
+    for (before, _), (now, got) in itertools.pairwise(seen):
+        assert now - got < (now - before) / 2  # the newest row of its moment, not the next one queued
+    assert server.run.k > stalled + 100  # the run went on at full speed
