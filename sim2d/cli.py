@@ -277,7 +277,8 @@ def _pictures(world, result, out: Path, args: argparse.Namespace) -> int:
 
 def _options(args: argparse.Namespace) -> RenderOptions:
     return RenderOptions(width=args.width, height=args.height, fps=args.fps,
-                         trail=args.trail, links=not args.no_links, ranges=args.ranges,
+                         trail=args.trail, links=not args.no_links, comm=args.comm, rays=args.ranges,
+                         labels=args.labels,
                          frame_period=args.frame_period)
 
 
@@ -495,7 +496,9 @@ def parser() -> argparse.ArgumentParser:
         sp.add_argument("--trail", type=_positive(int, zero=True), default=40,
                         help="periods of fading trail (0: none)")
         sp.add_argument("--no-links", action="store_true", help="do not draw radio links")
-        sp.add_argument("--ranges", action="store_true", help="draw communication circles")
+        sp.add_argument("--comm", action="store_true", help="draw communication discs (R_c)")
+        sp.add_argument("--ranges", action="store_true", help="draw the range sensor's rays, as recorded")
+        sp.add_argument("--labels", action="store_true", help="draw each robot's number")
 
     run = sub.add_parser("run", help="simulate a world headless")
     world_args(run)

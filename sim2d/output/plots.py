@@ -45,7 +45,9 @@ def draw_world(ax, world: World) -> None:
 
 def plot_trajectories(world: World, traj: Trajectory, path: Path,
                       size: tuple[int, int] = (840, 720)) -> None:
-    """Robot paths (start: circle, end: filled disc), walls, boundaries and landmarks."""
+    """Robot paths (start: circle, end: filled disc), walls, boundaries and landmarks, framed on the
+    team's paths (a margin of 8 % and three robot radii, and at least R_c, around them) rather than on
+    the whole of a long boundary."""
     fig = Figure(figsize=(size[0] / 120, size[1] / 120), dpi=120)
     ax = fig.subplots()
     draw_world(ax, world)
@@ -59,7 +61,12 @@ def plot_trajectories(world: World, traj: Trajectory, path: Path,
     if failed.any():
         ax.scatter(pos[-1, failed, 0], pos[-1, failed, 1], s=30, marker="x", color="k",
                    label="failed")
-    ax.set_aspect("equal", adjustable="datalim")
+    seen = pos[traj.alive] if traj.alive.any() else pos[0]
+    lo, hi = seen.min(axis=0), seen.max(axis=0)
+    margin = max(0.08 * float((hi - lo).max()) + 3 * world.robots.radius, world.comm_range)
+    ax.set_xlim(lo[0] - margin, hi[0] + margin)
+    ax.set_ylim(lo[1] - margin, hi[1] + margin)
+    ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title(f"{world.name}: {world.controller.name}, {world.team_size} robots, "

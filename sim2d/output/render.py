@@ -19,6 +19,7 @@ control periods, or the states in between when the run recorded them
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import sys
@@ -34,11 +35,16 @@ import shapely
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.figure import Figure
+from matplotlib.font_manager import FontProperties
+from matplotlib.lines import Line2D
+from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
 from sim2d.measure.blanket import distinct_points, voronoi_cells
 from sim2d.output.plots import draw_world, task_region
+from sim2d.sim.ranging import ray_angles
 from sim2d.types import Trajectory
 from sim2d.world.events import arrival_periods
+from sim2d.world.geometry import world_walls
 from sim2d.world.schema import World
 
 ROBOT_COLOURS = np.array([[0.12, 0.47, 0.71], [1.0, 0.50, 0.05], [0.17, 0.63, 0.17],
@@ -62,7 +68,9 @@ class RenderOptions:
     fps: float = 20.0
     trail: int = 40  # periods of fading trail; 0 for none
     links: bool = True
-    ranges: bool = False  # communication circles of radius R_c
+    comm: bool = False  # communication discs of radius R_c
+    rays: bool = False  # the range sensor's rays, as recorded ([robots.range_sensor])
+    labels: bool = False  # each robot's number beside it
     frame_period: float | None = None  # s of simulated time per frame (default: the world's)
 
 
@@ -135,7 +143,8 @@ def follow_window(world: World, position: np.ndarray, alive: np.ndarray) -> tupl
 class Camera:
     """Axis limits per frame: a fixed view when the whole run fits, else one following the team.
 
-    The fixed view holds every recorded position plus a margin of 8 % and
+    The fixed view holds every recorded position, and the walls, obstacles
+    and landmarks within a window of them (whole), plus a margin of 8 % and
     three robot radii. A following window holds the team's largest extent
     plus R_c on every side (so a boundary or wall the robots sense is in
     view), centred on the alive robots each frame.
@@ -146,8 +155,14 @@ class Camera:
         pos = samples.position
         self.window, margin = follow_window(world, pos, samples.alive)
         everything = pos.reshape(-1, 2)
-        if world.landmark:
-            everything = np.vstack([everything, [lm.at for lm in world.landmark]])
+        lo, hi = everything.min(axis=0), everything.max(axis=0)
+        # walls, obstacles and landmarks near the team are framed whole, never cut off
+        walls = world_walls(world)
+        near = np.vstack([walls.segments.reshape(-1, 2), *walls.polygons,
+                          np.array([lm.at for lm in world.landmark]).reshape(-1, 2)])
+        near = near[((near >= lo - self.window) & (near <= hi + self.window)).all(axis=1)]
+        if len(near):
+            everything = np.vstack([everything, near])
         lo, hi = everything.min(axis=0), everything.max(axis=0)
         whole = hi - lo + 2 * margin
         self.fixed = (_fit((lo + hi) / 2, whole, aspect)
@@ -181,7 +196,7 @@ class RunDrawer:
         self.colours = ROBOT_COLOURS[np.arange(n) % len(ROBOT_COLOURS)]
         self.trails = LineCollection([], linewidths=1.2, zorder=2)
         self.links = LineCollection([], colors=[(0.3, 0.3, 0.3, 0.35)], linewidths=0.8, zorder=1)
-        self.ranges = EllipseCollection(np.full(n, 2 * world.comm_range), np.full(n, 2 * world.comm_range),
+        self.comm = EllipseCollection(np.full(n, 2 * world.comm_range), np.full(n, 2 * world.comm_range),
                                         np.zeros(n), units="xy", offsets=traj.position[0],
                                         offset_transform=ax.transData, facecolors="none",
                                         edgecolors=[(0.5, 0.5, 0.5, 0.3)], linewidths=0.6, zorder=1)
@@ -201,9 +216,48 @@ class RunDrawer:
         if self.region is not None:
             ax.add_collection(self.sensing)
             ax.add_collection(self.cells)
-        if options.ranges:
-            ax.add_collection(self.ranges)
-        self.title = ax.set_title("", fontsize=max(6.0, min(11.0, fig.bbox.width / 110)))
+        if options.comm:
+            ax.add_collection(self.comm)
+        spec = world.robots.range_sensor
+        self.rays = None
+        if options.rays and spec is not None and traj.ranges is not None:
+            self.ray_angles = ray_angles(spec.rays, spec.fov)
+            self.rays = LineCollection([], colors=[(0.84, 0.15, 0.16, 0.45)], linewidths=0.6, zorder=2)
+            ax.add_collection(self.rays)
+        size = max(6.0, min(11.0, fig.bbox.width / 110))
+        self.numbers = ([ax.text(0, 0, str(i), fontsize=0.8 * size, zorder=7, visible=False)
+                         for i in range(n)] if options.labels else [])
+        self.title = ax.set_title("", fontsize=size)
+        self._legend(size)
+        self._scale_bar(size)
+
+    def _legend(self, size: float) -> None:
+        """A key to what the frame draws beside the robots (the overlays on, targets, failures)."""
+        grey = (0.3, 0.3, 0.3)
+        items = [(self.options.links, Line2D([], [], color=grey, alpha=0.6, lw=0.8), "link"),
+                 (self.options.comm, Line2D([], [], marker="o", ls="none", mfc="none", mec=grey, ms=9),
+                  "communication range"),
+                 (self.rays is not None, Line2D([], [], color=(0.84, 0.15, 0.16), alpha=0.6, lw=0.8),
+                  "range-sensor rays"),
+                 (self.region is not None, Line2D([], [], marker="o", ls="none", mfc=(*SENSING_COLOUR, 0.2),
+                                                  mec=SENSING_COLOUR, ms=9), "sensing disc, Voronoi cell"),
+                 (self.traj.target is not None, Line2D([], [], marker="+", ls="none", color=grey, ms=8),
+                  "target"),
+                 (any(e.fail for e in self.world.event), Line2D([], [], marker="x", ls="none", color="black",
+                                                                ms=7), "failed")]
+        shown = [(handle, label) for on, handle, label in items if on]
+        if shown:
+            self.ax.legend(*zip(*shown, strict=True), loc="upper right", fontsize=0.75 * size, framealpha=0.7)
+
+    def _scale_bar(self, size: float) -> None:
+        """A bar of a round length, lower left (the view's scale is the same in every frame)."""
+        xlim, _ = self.camera.limits(0)
+        want = (xlim[1] - xlim[0]) / 7
+        step = 10.0 ** math.floor(math.log10(want))
+        length = max(m * step for m in (1, 2, 5) if m * step <= want)
+        self.ax.add_artist(AnchoredSizeBar(self.ax.transData, length, f"{length:g} m", "lower left",
+                                           frameon=False, size_vertical=0, borderpad=1.0,
+                                           fontproperties=FontProperties(size=0.8 * size)))
 
     def show(self, traj: Trajectory) -> None:
         """Draw from `traj` from now on (a run still going: its trajectory so far), the view fitted
@@ -251,8 +305,18 @@ class RunDrawer:
         if opts.links:
             links = self.traj.period_links(period)
             self.links.set_segments(np.stack([pos[links[:, 0]], pos[links[:, 1]]], axis=1))
-        if opts.ranges:
-            self.ranges.set_offsets(pos)
+        if opts.comm:
+            self.comm.set_offsets(pos)
+        if self.rays is not None:
+            reading = self.traj.ranges[period]  # (n, rays), NaN for a robot not alive
+            angle = heading[:, None] + self.ray_angles
+            ends = pos[:, None] + reading[..., None] * np.stack([np.cos(angle), np.sin(angle)], axis=-1)
+            seen = here & alive
+            self.rays.set_segments(np.stack([np.broadcast_to(pos[:, None], ends.shape), ends], axis=2)[seen]
+                                   .reshape(-1, 2, 2))
+        for number, xy, shown in zip(self.numbers, pos, here, strict=False):
+            number.set_position(xy + 1.2 * r)
+            number.set_visible(bool(shown))
         if self.region is not None:
             self._cover(pos, here & alive)
         if self.traj.target is not None:

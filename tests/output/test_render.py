@@ -260,3 +260,45 @@ def test_the_figures_of_a_covering_run_plot_its_covered_fraction_over_time(tmp_p
     written = sorted(p.stem for p in Path(run / "figures").glob("*.png"))
     assert "covered_fraction" in written and len(written) == 5
     assert Image.open(run / "figures" / "covered_fraction.png").size == (500, 400)
+
+
+def test_rays_numbers_a_scale_bar_and_a_key_are_drawn_as_asked():
+    """`--ranges` draws each alive robot's recorded rays to their readings, `--comm` the
+    communication discs, `--labels` the robots' numbers; the scale bar and the key are always there."""
+    from matplotlib.legend import Legend
+    from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
+
+    world = load_world("corridor_obstacles", ["run.duration=8", "robots.range_sensor.rays=8",
+                                              "robots.range_sensor.max_range=1.5"])
+    traj = simulate(world).trajectory
+    drawer = Frames([(world, traj)], replace(SMALL, comm=True, rays=True, labels=True)).drawers[0]
+    drawer.update(traj.t[4])
+    rays = drawer.rays.get_segments()
+    assert len(rays) == 8 * traj.alive[4].sum()
+    lengths = np.array([np.hypot(*(seg[1] - seg[0])) for seg in rays])
+    assert np.allclose(lengths, traj.ranges[4][traj.alive[4]].reshape(-1))
+    assert [t.get_text() for t in drawer.numbers] == [str(i) for i in range(traj.position.shape[1])]
+    assert np.allclose(drawer.numbers[0].get_position(), traj.position[4, 0] + 1.2 * world.robots.radius)
+    assert drawer.comm in drawer.ax.collections
+    (legend,) = [c for c in drawer.ax.get_children() if isinstance(c, Legend)]
+    assert [t.get_text() for t in legend.get_texts()] == ["link", "communication range", "range-sensor rays",
+                                                          "target"]
+    assert any(isinstance(a, AnchoredSizeBar) for a in drawer.ax.get_children())
+    plain = Frames([(world, traj)], SMALL).drawers[0]
+    assert plain.rays is None and plain.numbers == [] and plain.comm not in plain.ax.collections
+
+
+def test_trajectories_png_frames_the_team_s_paths(tmp_path, monkeypatch):
+    import matplotlib.figure
+
+    from sim2d.output.plots import plot_trajectories
+
+    world = load_world("sweep_line", ["run.duration=100"])  # its boundary runs from y = -10 to 200
+    traj = simulate(world).trajectory
+    limits = []
+    savefig = matplotlib.figure.Figure.savefig
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig",
+                        lambda fig, path, **kw: (limits.append(fig.axes[0].get_ylim()), savefig(fig, path, **kw)))
+    plot_trajectories(world, traj, tmp_path / "t.png")
+    (low, high), = limits
+    assert low > -10 and traj.position[..., 1].max() < high < 20
