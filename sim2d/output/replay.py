@@ -12,8 +12,9 @@ failed), each period's recorded links as pairs, and per-period metrics
 (robots alive, mean neighbours, heading spread, formation error). The page
 plays the run with play/pause, a period slider, a speed menu, zoom (wheel)
 and pan (drag), toggles for links, trails, communication discs, targets
-and robot numbers (a robot's number also shows on hover), and a scale bar. The page holds 7 bytes per robot and period
-(`BYTES_PER_ROBOT_PERIOD`; 11 with targets), 4 per link (8 beyond 65,535
+and robot numbers (a robot's number also shows on hover), and a scale bar.
+The page holds 7 bytes per robot and period (`BYTES_PER_ROBOT_PERIOD`; 11
+with targets), 4 per link (8 beyond 65,535
 robots), 4 per period and metric, a third more in base64, and the player
 (about 9 kB): 1,000 robots over 2,000 periods with 4 links each make about
 40 MB.
