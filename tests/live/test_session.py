@@ -143,3 +143,21 @@ def test_speed_is_a_real_time_factor():
     for bad in (-1, 0.05, 11):
         with pytest.raises(Refused):
             check_speed(bad)
+
+
+@pytest.mark.slow
+def test_sigterm_ends_sim2d_live_with_its_folder_whole(tmp_path):
+    import signal
+    import subprocess
+    import sys
+
+    out = tmp_path / "live"
+    proc = subprocess.Popen([sys.executable, "-m", "sim2d.entry", "live", "sweep_line", "--speed", "10",
+                             "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().startswith("sim2d live: sweep_line at http://127.0.0.1:")
+    threading.Event().wait(2.0)
+    proc.send_signal(signal.SIGTERM)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 0, stderr
+    assert "sweep_line: ok," in stdout and read_trajectory(out).periods > 5
+    assert_same_run(out)
