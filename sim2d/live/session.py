@@ -64,7 +64,6 @@ class LiveRun:
         self.paused = False
         self.cells = False  # the viewer asked for Voronoi cells
         self.result: RunResult | None = None
-        self.written: Path | None = None
         self._commands: queue.Queue = queue.Queue()
         self._stopped = threading.Event()
         self._start(world)
@@ -160,6 +159,8 @@ class LiveRun:
                 self._apply(op, args)
             except Refused as exc:
                 self.publish("refused", str(exc))
+            except (KeyError, TypeError, ValueError) as exc:  # a command missing or misspelling a value
+                self.publish("refused", f"{op}: bad arguments {args!r} ({type(exc).__name__}: {exc})")
             finally:
                 done.set()
 
@@ -235,10 +236,12 @@ class LiveRun:
         return simulate(world)
 
     def _finish(self, result: RunResult) -> None:
-        self.result = result
-        if self.out is not None:
-            write_run(result, self.out)
-            self.written = self.out
+        """Write the run's folder (when there is `out`), then hold its result and say it ended."""
+        try:
+            if self.out is not None:
+                write_run(result, self.out)
+        finally:
+            self.result = result
         self.publish("ended", {"status": result.status, "periods": result.trajectory.periods,
                                "out": None if self.out is None else str(self.out)})
 

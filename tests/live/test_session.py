@@ -82,6 +82,9 @@ def test_a_refused_intervention_changes_nothing_and_says_why(tmp_path):
     do(run, "add", x=float(there[0]), y=float(there[1]))  # onto robot 2
     do(run, "fail", robot=99)
     do(run, "speed", value=50)
+    do(run, "move", robot=0, x="here", y=1.0)
+    do(run, "restart")
+    do(run, "jump")
     run.stop()
     thread.join(30)
     notes = said.seen["refused"]
@@ -89,6 +92,9 @@ def test_a_refused_intervention_changes_nothing_and_says_why(tmp_path):
     assert notes[1].startswith("add refused: at (") and "would overlap robot 2's" in notes[1]
     assert notes[2] == "expected a robot index in 0..5, got 99"
     assert notes[3].startswith("speed must be 0 (as fast as possible) or within 0.1..10")
+    assert notes[4].startswith("move: bad arguments {'robot': 0, 'x': 'here', 'y': 1.0} (ValueError:")
+    assert notes[5] == "restart: bad arguments {} (KeyError: 'seed')"
+    assert notes[6] == "unknown command 'jump'"
     assert run.world.event == before.event
 
 
