@@ -141,7 +141,7 @@ ALLOWED = {
     "sim": {"types", "world", "plugins", "measure", "sim", "controllers", "robots", "chipmunk"},
     "output": {"types", "world", "measure", "sim", "tasks", "output"},
     "experiments": {"types", "world", "measure", "sim", "tasks", "output", "experiments", "interrupts"},
-    "envs": {"types", "world", "measure", "sim", "robots", "output", "envs"},
+    "envs": {"types", "world", "measure", "sim", "robots", "output", "live", "envs"},
     "live": {"types", "world", "measure", "sim", "output", "live", "interrupts"},
 }
 LOADER_REGISTRIES = {"controllers", "robots", "tasks"}  # sim2d.world.loading looks names up in these

@@ -14,7 +14,8 @@ Each takes a World, a shipped world's name or a path, `set=["key=value",
 ("normalised" or "physical", `sim2d.envs.actions`); `neighbours` (slots of
 an observation), `flat` (one vector per robot) and `dtype` (float32 or
 float64) of the observations (`sim2d.envs.observations`); `render_mode`
-("rgb_array": the frames `sim2d render` draws). Episodes are seeded as
+("rgb_array": the frames `sim2d render` draws; "human": the live page,
+`sim2d.live.watch`). Episodes are seeded as
 Gymnasium defines it, each reset a new start (`sim2d.envs.team`).
 
 Importing `sim2d.envs` registers the team env with Gymnasium as

@@ -42,6 +42,8 @@ class Sim2dCentralEnv(gymnasium.Env, Team):
         self.run_seed = int(seed) if seed is not None else int(self.np_random.integers(SEEDS))
         self.sim = Simulation(self.world.with_seed(self.run_seed))
         obs = self.sim.reset()
+        if self.watch is not None:
+            self.watch.show(self.sim)
         return self.observations.observe(obs.perception), {"seed": self.run_seed}
 
     def step(self, action: np.ndarray) -> tuple[Any, float, bool, bool, dict]:
@@ -49,6 +51,8 @@ class Sim2dCentralEnv(gymnasium.Env, Team):
         if self.sim is None or self.sim.ended:
             raise RuntimeError("the episode is over (or never began): call reset()")
         obs = self.sim.step(self.actions.command(action))
+        if self.watch is not None:
+            self.watch.show(self.sim)
         alive = obs.perception.alive.any()
         info = {"seed": self.run_seed, "status": self.sim.status}
         if self.sim.error is not None:
@@ -57,10 +61,13 @@ class Sim2dCentralEnv(gymnasium.Env, Team):
                 bool(self.sim.ended and alive), info)
 
     def render(self) -> np.ndarray | None:
-        """The frame of the current state (`render_mode = "rgb_array"`), else None."""
-        if self.frames is None or self.sim is None:
-            return None
-        return self.frames.draw(self.sim.trajectory())
+        """The frame of the current state (`render_mode = "rgb_array"`); with "human" the live page
+        shows it (it is shown after every reset and step too); else None."""
+        return self.picture(self.sim)
+
+    def close(self) -> None:
+        """Stop serving the live page ("human"); nothing else to release."""
+        self.close_page()
 
 
 def central_env(world: Any, **options: Any) -> Sim2dCentralEnv:

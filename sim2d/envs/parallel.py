@@ -69,6 +69,8 @@ class Sim2dParallelEnv(ParallelEnv, Team):
         self._rng, self.run_seed = next_start(self._rng, seed)
         self.sim = Simulation(self.world.with_seed(self.run_seed))
         obs = self.sim.reset()
+        if self.watch is not None:
+            self.watch.show(self.sim)
         self.agents = self._alive(obs)
         return (self._split(self.observations.observe(obs.perception), self.agents),
                 {a: {"seed": self.run_seed} for a in self.agents})
@@ -83,6 +85,8 @@ class Sim2dParallelEnv(ParallelEnv, Team):
             team[self._index[agent]] = act
         before = self.agents
         obs = self.sim.step(self.actions.command(team, self.possible_agents))
+        if self.watch is not None:
+            self.watch.show(self.sim)
         reward = rewards(obs)
         alive, ended = obs.perception.alive, self.sim.ended
         error = self.sim.error
@@ -95,13 +99,13 @@ class Sim2dParallelEnv(ParallelEnv, Team):
                 {a: dict(info) for a in before})
 
     def render(self) -> np.ndarray | None:
-        """The frame of the current state (`render_mode = "rgb_array"`), else None."""
-        if self.frames is None or self.sim is None:
-            return None
-        return self.frames.draw(self.sim.trajectory())
+        """The frame of the current state (`render_mode = "rgb_array"`); with "human" the live page
+        shows it (it is shown after every reset and step too); else None."""
+        return self.picture(self.sim)
 
     def close(self) -> None:
-        """Nothing to release."""
+        """Stop serving the live page ("human"); nothing else to release."""
+        self.close_page()
 
 
 def parallel_env(world: Any, **options: Any) -> Sim2dParallelEnv:

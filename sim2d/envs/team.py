@@ -19,15 +19,16 @@ import numpy as np
 
 from sim2d.envs.actions import ActionLayout
 from sim2d.envs.observations import NEIGHBOURS, ObservationLayout
+from sim2d.live.watch import Watch
 from sim2d.measure.consensus import circular_spread
 from sim2d.output.render import Frames, RenderOptions
-from sim2d.sim.simulation import Observation
+from sim2d.sim.simulation import Observation, Simulation
 from sim2d.types import Trajectory
 from sim2d.world.loading import world_of
 from sim2d.world.schema import World
 
 SEEDS = 2**32  # run seeds an episode draws from [0, SEEDS)
-RENDER_MODES = ["rgb_array"]
+RENDER_MODES = ["rgb_array", "human"]
 FRAME_SIZE = (640, 480)  # pixels of a rendered frame
 
 
@@ -90,9 +91,23 @@ class Team:
         if np.dtype(dtype) not in (np.dtype(np.float32), np.dtype(np.float64)):
             raise ValueError(f"dtype must be float32 or float64, got {np.dtype(dtype)}")
         if render_mode is not None and render_mode not in RENDER_MODES:
-            raise ValueError(f"render_mode must be None or one of {', '.join(map(repr, RENDER_MODES))} "
-                             f"(\"human\" comes with the live view), got {render_mode!r}")
+            raise ValueError(f"render_mode must be None or one of {', '.join(map(repr, RENDER_MODES))}, "
+                             f"got {render_mode!r}")
         self.observations = ObservationLayout.of(self.world, neighbours, np.dtype(dtype).type, flat)
         self.actions = ActionLayout.of(self.world, action, units, np.dtype(dtype).type)
         self.render_mode = render_mode
         self.frames = LiveFrames(self.world) if render_mode == "rgb_array" else None
+        self.watch = Watch(self.world) if render_mode == "human" else None
+
+    def picture(self, sim: Simulation | None) -> np.ndarray | None:
+        """`sim`'s current state as a frame ("rgb_array"), or on the live page ("human": None)."""
+        if sim is None:
+            return None
+        if self.watch is not None:
+            self.watch.show(sim)
+        return None if self.frames is None else self.frames.draw(sim.trajectory())
+
+    def close_page(self) -> None:
+        """Stop serving the live page ("human")."""
+        if self.watch is not None:
+            self.watch.close()

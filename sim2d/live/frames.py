@@ -31,6 +31,7 @@ from sim2d.output.render import follow_window
 from sim2d.output.replay import COLOURS
 from sim2d.sim.simulation import Observation
 from sim2d.types import Task, covered_density, covered_region
+from sim2d.world.events import arrival_periods
 from sim2d.world.geometry import world_walls
 from sim2d.world.schema import World
 
@@ -121,6 +122,12 @@ def cell_edges(region: Any, obs: Observation) -> np.ndarray:
                     xy = np.asarray(ring.coords)
                     edges.append(np.column_stack([xy[:-1], xy[1:]]))
     return np.vstack(edges).astype("<f4") if edges else np.empty((0, 4), dtype="<f4")
+
+
+def states(world: World, obs: Observation) -> np.ndarray:
+    """(n,) each robot's state byte at the observation's period: 0 absent, 1 alive, 2 failed."""
+    present = arrival_periods(world) <= obs.perception.k
+    return np.where(obs.perception.alive, 1, np.where(present, 2, 0))
 
 
 def row(obs: Observation, state: np.ndarray, names: list[str], region: Any = None) -> bytes:

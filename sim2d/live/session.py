@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from sim2d import interrupts
-from sim2d.live.frames import row, scene
+from sim2d.live.frames import row, scene, states
 from sim2d.output.results import write_run
 from sim2d.sim.simulation import RunResult, Simulation, simulate
 from sim2d.types import covered_region
@@ -143,10 +143,8 @@ class LiveRun:
 
     def _show(self) -> None:
         obs = self.sim.observation
-        present = arrival_periods(self.world) <= obs.perception.k
-        state = np.where(obs.perception.alive, 1, np.where(present, 2, 0))
         region = self.region if self.cells else None
-        self.last_row = row(obs, state, self.names, region)
+        self.last_row = row(obs, states(self.world, obs), self.names, region)
         self.publish("row", self.last_row)
 
     def _carry_out(self) -> None:

@@ -254,3 +254,34 @@ def test_a_scripted_policy_reproduces_the_shipped_controller(name):
         assert getattr(got, key).tobytes() == getattr(reference, key).tobytes(), key
     limit = env.actions.speed  # actions are within the robot's limits; the robot model clips the same way
     assert np.array_equal(got.command_speed, np.clip(reference.command_speed, -limit, limit))
+
+
+def test_human_rendering_is_the_live_page_which_only_watches():
+    import asyncio
+    import json
+
+    import aiohttp
+
+    env = central_env("sweep_line", set=["run.duration=20"], render_mode="human")
+    env.reset(seed=3)
+    server = env.watch.server
+    base = f"http://127.0.0.1:{server.port}"
+
+    async def watch():
+        async with aiohttp.ClientSession() as http, http.ws_connect(
+                f"{base}/ws?token={server.token}", origin=base) as ws:
+            scene = json.loads((await ws.receive(5)).data)
+            first = np.frombuffer((await ws.receive(5)).data[:4], "<u4")[0]
+            for _ in range(3):
+                env.step(env.action_space.sample())
+            await ws.send_str(json.dumps({"op": "ack"}))
+            later = np.frombuffer((await ws.receive(5)).data[:4], "<u4")[0]
+            await ws.send_str(json.dumps({"op": "pause"}))
+            note = json.loads((await ws.receive(5)).data)
+            return scene, first, later, note
+
+    scene, first, later, note = asyncio.run(watch())
+    env.close()
+    assert scene["n"] == 6 and (first, later) == (0, 3)
+    assert note == {"kind": "refused", "data": "a learner drives this run: the page only watches it"}
+    assert env.render() is None and env.watch.server is None  # closed: no page again
