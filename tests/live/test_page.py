@@ -91,7 +91,7 @@ def test_the_live_page_shows_and_steers_the_run(browser, tmp_path):
         x1, y1 = page.evaluate(f"player.toScreen(source.x({k}, 1), source.y({k}, 1))")
         page.mouse.click(box[0] + x1, box[1] + y1)
         until(lambda: not live.run.sim.observation.perception.alive[1])
-        assert page.evaluate(f"source.state({k}, 1)") == 2
+        until(lambda: page.evaluate(f"source.has({k}) && source.state({k}, 1)") == 2)  # drawn failed
 
         page.check("#mode-add")
         position = live.run.sim.observation.state.position
