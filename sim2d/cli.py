@@ -28,6 +28,7 @@ from sim2d.output.replay import REPLAY, write_replay
 from sim2d.output.results import RunFolderError, read_trajectory, read_world, write_run
 from sim2d.progress import Progress
 from sim2d.sim.simulation import Simulation
+from sim2d.types import task_warnings
 from sim2d.world.loading import WorldError, build_task, list_worlds, load_world, model_class, world_of
 from sim2d.world.resources import world_warnings
 
@@ -128,7 +129,8 @@ def _load(args: argparse.Namespace):
 
 
 def _warn(world) -> None:
-    for line in world_warnings(world, bool(model_class(world).physical)):
+    lines = world_warnings(world, bool(model_class(world).physical)) + task_warnings(build_task(world))
+    for line in lines:
         print(f"sim2d: warning: {world.source}: {line}", file=sys.stderr)
 
 

@@ -524,7 +524,9 @@ class Task(Protocol):
     names the metrics the command line prints, `converged` the metric that
     counts a run as converged (None when the run never converges). A task
     that covers an area may have `region()`, the area as a shapely polygon,
-    which the pictures draw (`covered_region`).
+    which the pictures draw (`covered_region`), and any task `warnings()`:
+    what it may find hard in its world, one line each naming the key, which
+    `sim2d run` and `sim2d check` print (`task_warnings`).
     """
 
     headline: ClassVar[tuple[str, ...]]
@@ -589,6 +591,13 @@ def parameters(cls: type) -> type | None:
     """A controller's or task's table of parameters (`Params`, a `sim2d.params.Parameters`), or None
     for a class that takes its keyword arguments as they come."""
     return getattr(cls, "Params", None)
+
+
+def task_warnings(task: Task) -> list[str]:
+    """What a task may find hard in its world, one line each naming the key (its `warnings()`, where
+    it has one): what it cannot do at all is its `check`'s WorldCheckError."""
+    warnings = getattr(task, "warnings", None)
+    return [] if warnings is None else list(warnings())
 
 
 def covered_density(task: Task) -> Any:

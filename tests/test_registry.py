@@ -179,7 +179,7 @@ def test_imports_run_one_way_between_the_rooms():
 
 
 CAPABILITIES = ("lockstep", "team_targets", "set_wheel_gains", "place", "neighbourhood", "Params", "message",
-                "region", "density")
+                "region", "density", "warnings")
 
 
 def test_optional_members_are_probed_in_one_place():

@@ -14,6 +14,7 @@ from sim2d.params import Finite, Parameters
 from sim2d.tasks.registry import TASKS
 from sim2d.tasks.targets import TargetTask, check_sweep_speed
 from sim2d.types import CorridorInfo
+from sim2d.world.geometry import WALL_RADIUS
 from sim2d.world.schema import WorldCheckError
 
 
@@ -34,6 +35,14 @@ class Corridor(TargetTask):
         if self.world.corridor is None:
             raise WorldCheckError("task.kind", "a corridor task needs a [corridor]")
         check_sweep_speed(self.world, self.settings.sweep_speed)
+        world = self.world
+        n, radius, width = world.team_size, world.robots.radius, world.corridor.width
+        gap = width / (n + 1)  # between targets across, and from the walls' centre lines
+        if gap < 2 * radius or gap < radius + WALL_RADIUS:
+            need = (n + 1) * max(2 * radius, radius + WALL_RADIUS)
+            raise WorldCheckError("corridor.width", f"{width:g} m is too narrow for the team's {n} robots of "
+                                  f"radius {radius:g} m side by side across it: its targets would be "
+                                  f"{gap:.3g} m apart; it needs at least {need:.3g} m")
 
     def told(self) -> dict[str, CorridorInfo]:
         """The corridor (axis and width) and the sweep speed, told to every robot."""
