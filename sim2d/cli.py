@@ -129,7 +129,8 @@ def _load(args: argparse.Namespace):
 
 
 def _warn(world) -> None:
-    lines = world_warnings(world, bool(model_class(world).physical)) + task_warnings(build_task(world))
+    physical = bool(model_class(world).physical)
+    lines = world_warnings(world, physical) + task_warnings(build_task(world), physical)
     for line in lines:
         print(f"sim2d: warning: {world.source}: {line}", file=sys.stderr)
 

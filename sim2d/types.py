@@ -524,9 +524,10 @@ class Task(Protocol):
     names the metrics the command line prints, `converged` the metric that
     counts a run as converged (None when the run never converges). A task
     that covers an area may have `region()`, the area as a shapely polygon,
-    which the pictures draw (`covered_region`), and any task `warnings()`:
-    what it may find hard in its world, one line each naming the key, which
-    `sim2d run` and `sim2d check` print (`task_warnings`).
+    which the pictures draw (`covered_region`), and any task
+    `warnings(physical)`: what it may find hard in its world, one line each
+    naming the key, which `sim2d run` and `sim2d check` print
+    (`task_warnings`).
     """
 
     headline: ClassVar[tuple[str, ...]]
@@ -593,11 +594,12 @@ def parameters(cls: type) -> type | None:
     return getattr(cls, "Params", None)
 
 
-def task_warnings(task: Task) -> list[str]:
-    """What a task may find hard in its world, one line each naming the key (its `warnings()`, where
-    it has one): what it cannot do at all is its `check`'s WorldCheckError."""
+def task_warnings(task: Task, physical: bool) -> list[str]:
+    """What a task may find hard in its world, one line each naming the key (its `warnings(physical)`,
+    where it has one; `physical`: the robots are in the physics): what it cannot do at all is its
+    `check`'s WorldCheckError."""
     warnings = getattr(task, "warnings", None)
-    return [] if warnings is None else list(warnings())
+    return [] if warnings is None else list(warnings(physical))
 
 
 def covered_density(task: Task) -> Any:

@@ -51,7 +51,7 @@ class Barrier(TargetTask):
                                       f"(of the team's {n}, spaced evenly) are within a robot's radius of "
                                       "it, where no disc can stand")
 
-    def warnings(self) -> list[str]:
+    def warnings(self, physical: bool) -> list[str]:
         """The barrier's line crossing an obstacle between targets: the robots must go around it."""
         world = self.world
         line = shapely.LineString([world.landmark[0].at, world.landmark[1].at])

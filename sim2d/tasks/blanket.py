@@ -34,6 +34,7 @@ from sim2d.params import MAX_GAIN, Finite, Length, Parameters, Point
 from sim2d.tasks.registry import TASKS
 from sim2d.tasks.targets import TargetTask, smoothness
 from sim2d.types import BlanketInfo, Trajectory
+from sim2d.world.geometry import WALL_RADIUS, world_walls
 from sim2d.world.schema import WorldCheckError, valid_polygon
 
 
@@ -85,6 +86,32 @@ class Blanket(TargetTask):
                 raise WorldCheckError(f"task.holes[{i}]", "a hole must lie inside the region")
         if not self.covered.is_valid or self.covered.area <= 0:
             raise WorldCheckError("task.holes", "the holes must not overlap or cover the region")
+
+    def warnings(self, physical: bool) -> list[str]:
+        """Robots in the physics cannot cross obstacles and walls: a part of the region they close off
+        from every start is one they cannot cover."""
+        if not physical:
+            return []
+        world, radius = self.world, self.world.robots.radius
+        walls = world_walls(world)
+        blocked = shapely.union_all(
+            [shapely.Polygon(p).buffer(radius) for p in walls.polygons]
+            + [shapely.LineString(s).buffer(radius + WALL_RADIUS) for s in walls.segments])
+        deploy = world.robots.deploy
+        starts = (shapely.MultiPoint([p[:2] for p in deploy.poses]) if deploy.poses
+                  else shapely.Polygon(deploy.region) if deploy.region else None)
+        if starts is None or blocked.is_empty:
+            return []
+        extent = shapely.union_all([self.covered, starts, blocked]).envelope.buffer(1.0 + 2 * radius)
+        reach = [part for part in shapely.get_parts(extent.difference(blocked)) if part.intersects(starts)]
+        cut_off = self.covered.difference(blocked).difference(shapely.union_all(reach))
+        parts = [p for p in shapely.get_parts(cut_off) if p.area > np.pi * radius**2]
+        if not parts:
+            return []
+        x, y = parts[0].representative_point().coords[0]
+        area = sum(p.area for p in parts)
+        return [f"task.region: {area:.3g} m^2 of it (around ({x:.3g}, {y:.3g})) is closed off from the "
+                "robots' start by obstacles and walls: robots in the physics cannot reach it"]
 
     def told(self) -> dict[str, BlanketInfo]:
         """The region and its holes, the density and the target kind, told to every robot."""

@@ -14,13 +14,14 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import shapely
 from pydantic import Field
 
 from sim2d.params import Finite, Length, Parameters
 from sim2d.tasks.registry import TASKS
 from sim2d.tasks.targets import TargetTask, check_sweep_speed, smoothness
 from sim2d.types import SweepInfo, Trajectory, wrap
-from sim2d.world.geometry import WALL_RADIUS, Polyline
+from sim2d.world.geometry import WALL_RADIUS, Polyline, world_walls
 from sim2d.world.schema import WorldCheckError
 
 CONTACT_GAP = 0.01  # m: a robot's surface this close to a solid boundary counts as pressed on it
@@ -68,6 +69,23 @@ class Sweep(TargetTask):
         """The line's spacing and speed along B, and the team's side of B, told to every robot."""
         settings = self.settings
         return {"sweep": SweepInfo(settings.spacing, settings.sweep_speed, self.world.boundary[0].side)}
+
+    def warnings(self, physical: bool) -> list[str]:
+        """An obstacle across the line a robot sweeps (its i d offset of B on the team's side, i = 1..n):
+        that robot must go around it."""
+        side = 1.0 if self.boundary.side == "left" else -1.0  # shapely offsets to the left when > 0
+        boundary = shapely.LineString(self.boundary.points)
+        spacing, n = self.settings.spacing, self.world.team_size
+        lines = [shapely.offset_curve(boundary, side * i * spacing) for i in range(1, n + 1)]
+        out = []
+        for j, polygon in enumerate(world_walls(self.world).polygons):
+            obstacle = shapely.Polygon(polygon).buffer(self.world.robots.radius)
+            crossed = [i + 1 for i, line in enumerate(lines) if line.intersects(obstacle)]
+            if crossed:
+                robots = ", ".join(map(str, crossed))
+                out.append(f"obstacle[{j}]: it lies across the lines the sweep's robots {robots} (counted "
+                           f"from boundary[0], {spacing:g} m apart) sweep along: they must go around it")
+        return out
 
     def feet(self, position: np.ndarray, alive: np.ndarray) -> SweepFoot:
         """Each team's segment nearest its alive robot closest to B, with n_B toward the robots'

@@ -64,4 +64,20 @@ def test_a_corridor_too_narrow_for_the_team_is_an_error():
 
 
 def test_the_shipped_worlds_are_feasible():
-    assert all(task_warnings(build_task(load_world(name))) == [] for name in list_worlds())
+    """Only the world made to sweep past an obstacle is told it may be hard."""
+    said = {name: task_warnings(build_task(load_world(name)), True) for name in list_worlds()}
+    assert {name for name, lines in said.items() if lines} == {"sweep_obstacle"}
+
+
+def test_a_region_closed_off_from_the_start_is_a_warning_for_robots_in_the_physics():
+    doc = shipped_doc("blanket_lloyd")
+    doc["arena"] = {"min": [-0.5, -0.5], "max": [8.5, 8.5]}
+    doc["obstacle"] = [{"polygon": [[5.0, 5.0], [8.5, 5.0], [8.5, 5.4], [5.4, 5.4], [5.4, 8.5], [5.0, 8.5]]}]
+    task = build_task(make_world(doc))  # an L-shaped wall to the arena's walls, round the far corner ...
+    assert task_warnings(task, physical=False) == []  # ... which ideal robots pass through
+    (line,) = task_warnings(task, physical=True)
+    shut = (8.0 - 5.4 - doc["robots"]["radius"]) ** 2  # the corner beyond the wall's reach, in the region
+    assert line.startswith(f"task.region: {shut:.3g} m^2 of it (around (") and line.endswith(
+        "is closed off from the robots' start by obstacles and walls: robots in the physics cannot reach it")
+    doc["obstacle"][0]["polygon"] = [[5.0, 5.0], [7.0, 5.0], [7.0, 5.4], [5.4, 5.4], [5.4, 7.0], [5.0, 7.0]]
+    assert task_warnings(build_task(make_world(doc)), physical=True) == []  # gaps to the corner: reachable
