@@ -205,8 +205,14 @@ def cmd_live(args: argparse.Namespace) -> int:
     except Refused as exc:
         raise ArgumentError(f"--speed: {exc}") from None
     out = out_folder(args.out or Path("renders") / world.name)
-    with interrupts.held():
-        run = LiveRun(world, speed=speed, out=out)
+    try:
+        with interrupts.held():
+            run = LiveRun(world, speed=speed, out=out)
+    except WorldError:
+        raise
+    except Exception as exc:  # a controller or model failing before period 0: nothing to keep
+        print(f"sim2d: {world.source}: the run cannot start: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 1
     try:
         server = LiveServer(run, args.host, args.port).start()
     except OSError as exc:
@@ -477,8 +483,10 @@ def parser() -> argparse.ArgumentParser:
                         help="a .py file whose classes the world may name as STEM:Class (repeatable)")
 
     def world_args(sp: argparse.ArgumentParser,
-                   set_help: str = "override a world key, e.g. --set controller.rule=vicsek") -> None:
-        sp.add_argument("world", help="world file, or the short name of a shipped world")
+                   set_help: str = "override a world key, e.g. --set controller.rule=vicsek",
+                   folder: bool = True) -> None:
+        sp.add_argument("world", help="world file, or the short name of a shipped world" + (
+            ", or a run folder (its world, read as data)" if folder else ""))
         sp.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
         plugin_arg(sp)
 
@@ -545,7 +553,7 @@ def parser() -> argparse.ArgumentParser:
     check.set_defaults(func=cmd_check)
 
     cmp = sub.add_parser("compare", help="two configurations of a world over many seeds")
-    world_args(cmp, "configuration A")
+    world_args(cmp, "configuration A", folder=False)
     cmp.add_argument("--vs", action="append", metavar="KEY=VALUE", help="configuration B")
     cmp.add_argument("--both", action="append", metavar="KEY=VALUE", help="override for both")
     cmp.add_argument("--seeds", default="0:100", help="a:b (half-open) or a comma list")
@@ -558,7 +566,7 @@ def parser() -> argparse.ArgumentParser:
     cmp.set_defaults(func=cmd_compare)
 
     bat = sub.add_parser("batch", help="seed sweeps and parameter grids on Dask")
-    world_args(bat, "override for all runs")
+    world_args(bat, "override for all runs", folder=False)
     bat.add_argument("--seeds", default="0:100", help="a:b (half-open) or a comma list")
     bat.add_argument("--grid", action="append", metavar="KEY=V1,V2,...",
                      help="a grid axis; every combination of axes is run for every seed")
