@@ -29,8 +29,8 @@ bounds are finite and hold what a run can produce, with noise clipped:
 - top speed: the robots' (`sim2d.world.resources.top_speed`, wheel noise
   counted);
 - the reach box: the deployment's bounding box (region or poses, and the
-  poses of robots that join) grown by the top speed times the run's
-  duration, plus four standard deviations of position noise;
+  poses of robots that join or are moved) grown by the top speed times the
+  run's duration, plus four standard deviations of position noise;
 - the message reach: R_c, plus twice the top speed times `delay` control
   periods, half a `bits` grid step, and eight standard deviations of
   position noise; for a law that hears its Voronoi neighbours wherever they
@@ -64,11 +64,13 @@ NOISE_SIGMAS = 4.0  # position noise counted in the bounds, in standard deviatio
 
 
 def reach_box(world: World) -> tuple[np.ndarray, np.ndarray]:
-    """(low, high) corners of the box every robot stays in: the deployment's bounding box grown by the
-    top speed times the duration (and the position noise)."""
+    """(low, high) corners of the box every robot stays in: the bounding box of the deployment and of
+    the poses robots join or are moved to, grown by the top speed times the duration (and the
+    position noise)."""
     deploy = world.robots.deploy
     points = [np.asarray(deploy.region if deploy.region is not None else [p[:2] for p in deploy.poses])]
-    points += [np.asarray([pose[:2] for event in world.event for pose in event.join]).reshape(-1, 2)]
+    points += [np.asarray([pose[:2] for event in world.event for pose in event.join]).reshape(-1, 2),
+               np.asarray([move.to[:2] for event in world.event for move in event.move]).reshape(-1, 2)]
     xy = np.vstack(points)
     margin = top_speed(world)[1] * world.run.duration + NOISE_SIGMAS * world.noise.position
     return xy.min(axis=0) - margin, xy.max(axis=0) + margin

@@ -20,7 +20,7 @@ from sim2d.controllers import CONTROLLERS
 from sim2d.envs import ENV_ID, ActionLayout, ObservationLayout, central_env, parallel_env
 from sim2d.sim.network import disk_graph
 from sim2d.sim.simulation import run_rngs
-from sim2d.world.loading import WorldError, resolve_world
+from sim2d.world.loading import WorldError, resolve_world, with_events, world_of
 
 SHORT = ["run.duration=60"]
 
@@ -285,3 +285,14 @@ def test_human_rendering_is_the_live_page_which_only_watches():
     assert scene["n"] == 6 and (first, later) == (0, 3)
     assert note == {"kind": "refused", "data": "a learner drives this run: the page only watches it"}
     assert env.render() is None and env.watch.server is None  # closed: no page again
+
+
+def test_a_robot_moved_far_away_stays_within_the_observation_bounds():
+    world = world_of("sweep_line", ("run.duration=6",))
+    world = with_events(world, [{"at": 2.0, "move": [{"robot": 0, "to": [40.0, 30.0, 0.0]}]}])
+    env = central_env(world)
+    env.reset(seed=0)
+    for _ in range(3):
+        obs, *_ = env.step(np.zeros(env.action_space.shape, np.float32))
+    assert obs["own"][0, 4:].tolist() == [40.0, 30.0]  # not clipped to the deployment's box
+    assert env.observation_space.contains(obs)
