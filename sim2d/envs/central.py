@@ -21,7 +21,7 @@ from sim2d.envs.team import RENDER_MODES, SEEDS, Team, rewards
 from sim2d.sim.simulation import Simulation
 
 
-class Sim2dCentralEnv(gymnasium.Env, Team):
+class Sim2dCentralEnv(Team, gymnasium.Env):
     """A Gymnasium Env of a world's whole team (see the module docstring; options:
     `sim2d.envs.team.Team`)."""
 
@@ -42,8 +42,7 @@ class Sim2dCentralEnv(gymnasium.Env, Team):
         self.run_seed = int(seed) if seed is not None else int(self.np_random.integers(SEEDS))
         self.sim = Simulation(self.world.with_seed(self.run_seed))
         obs = self.sim.reset()
-        if self.watch is not None:
-            self.watch.show(self.sim)
+        self.show_live()
         return self.observations.observe(obs.perception), {"seed": self.run_seed}
 
     def step(self, action: np.ndarray) -> tuple[Any, float, bool, bool, dict]:
@@ -51,23 +50,13 @@ class Sim2dCentralEnv(gymnasium.Env, Team):
         if self.sim is None or self.sim.ended:
             raise RuntimeError("the episode is over (or never began): call reset()")
         obs = self.sim.step(self.actions.command(action))
-        if self.watch is not None:
-            self.watch.show(self.sim)
+        self.show_live()
         alive = obs.perception.alive.any()
         info = {"seed": self.run_seed, "status": self.sim.status}
         if self.sim.error is not None:
             info["error"] = self.sim.error
         return (self.observations.observe(obs.perception), float(rewards(obs).sum()), not alive,
                 bool(self.sim.ended and alive), info)
-
-    def render(self) -> np.ndarray | None:
-        """The frame of the current state (`render_mode = "rgb_array"`); with "human" the live page
-        shows it (it is shown after every reset and step too); else None."""
-        return self.picture(self.sim)
-
-    def close(self) -> None:
-        """Stop serving the live page ("human"); nothing else to release."""
-        self.close_page()
 
 
 def central_env(world: Any, **options: Any) -> Sim2dCentralEnv:

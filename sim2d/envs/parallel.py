@@ -29,7 +29,7 @@ from sim2d.envs.team import RENDER_MODES, Team, next_start, rewards
 from sim2d.sim.simulation import Observation, Simulation
 
 
-class Sim2dParallelEnv(ParallelEnv, Team):
+class Sim2dParallelEnv(Team, ParallelEnv):
     """A PettingZoo parallel environment over a world (see the module docstring; options:
     `sim2d.envs.team.Team`)."""
 
@@ -69,8 +69,7 @@ class Sim2dParallelEnv(ParallelEnv, Team):
         self._rng, self.run_seed = next_start(self._rng, seed)
         self.sim = Simulation(self.world.with_seed(self.run_seed))
         obs = self.sim.reset()
-        if self.watch is not None:
-            self.watch.show(self.sim)
+        self.show_live()
         self.agents = self._alive(obs)
         return (self._split(self.observations.observe(obs.perception), self.agents),
                 {a: {"seed": self.run_seed} for a in self.agents})
@@ -85,8 +84,7 @@ class Sim2dParallelEnv(ParallelEnv, Team):
             team[self._index[agent]] = act
         before = self.agents
         obs = self.sim.step(self.actions.command(team, self.possible_agents))
-        if self.watch is not None:
-            self.watch.show(self.sim)
+        self.show_live()
         reward = rewards(obs)
         alive, ended = obs.perception.alive, self.sim.ended
         error = self.sim.error
@@ -97,15 +95,6 @@ class Sim2dParallelEnv(ParallelEnv, Team):
                 {a: not alive[self._index[a]] for a in before},  # a failed robot is terminated
                 {a: bool(ended and alive[self._index[a]]) for a in before},  # the run's end truncates
                 {a: dict(info) for a in before})
-
-    def render(self) -> np.ndarray | None:
-        """The frame of the current state (`render_mode = "rgb_array"`); with "human" the live page
-        shows it (it is shown after every reset and step too); else None."""
-        return self.picture(self.sim)
-
-    def close(self) -> None:
-        """Stop serving the live page ("human"); nothing else to release."""
-        self.close_page()
 
 
 def parallel_env(world: Any, **options: Any) -> Sim2dParallelEnv:

@@ -22,7 +22,7 @@ from sim2d.envs.observations import NEIGHBOURS, ObservationLayout
 from sim2d.live.watch import Watch
 from sim2d.measure.consensus import circular_spread
 from sim2d.output.render import Frames, RenderOptions
-from sim2d.sim.simulation import Observation, Simulation
+from sim2d.sim.simulation import Observation
 from sim2d.types import Trajectory
 from sim2d.world.loading import world_of
 from sim2d.world.schema import World
@@ -82,7 +82,8 @@ class LiveFrames:
 
 class Team:
     """A world's team as environments see it: the world, the observation and action layouts, the
-    render mode."""
+    render mode; for an env of one run at a time (listed first among its bases), `render` and
+    `close` of its `sim`."""
 
     def __init__(self, world: World | str | Path, *, set: Iterable[str] = (), plugins: Iterable[str] = (),
                  action: str = "turn_rate", units: str = "normalised", neighbours: int = NEIGHBOURS,
@@ -99,15 +100,20 @@ class Team:
         self.frames = LiveFrames(self.world) if render_mode == "rgb_array" else None
         self.watch = Watch(self.world) if render_mode == "human" else None
 
-    def picture(self, sim: Simulation | None) -> np.ndarray | None:
-        """`sim`'s current state as a frame ("rgb_array"), or on the live page ("human": None)."""
-        if sim is None:
+    def render(self) -> np.ndarray | None:
+        """The frame of the env's current `sim` (`render_mode = "rgb_array"`); with "human" the live
+        page shows it (it is shown after every reset and step too, `show_live`); else None."""
+        if self.sim is None:
             return None
-        if self.watch is not None:
-            self.watch.show(sim)
-        return None if self.frames is None else self.frames.draw(sim.trajectory())
+        self.show_live()
+        return None if self.frames is None else self.frames.draw(self.sim.trajectory())
 
-    def close_page(self) -> None:
-        """Stop serving the live page ("human")."""
+    def show_live(self) -> None:
+        """The env's current `sim` on the live page ("human"; nothing otherwise)."""
+        if self.watch is not None:
+            self.watch.show(self.sim)
+
+    def close(self) -> None:
+        """Stop serving the live page ("human"); nothing else to release."""
         if self.watch is not None:
             self.watch.close()
