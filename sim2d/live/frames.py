@@ -28,11 +28,10 @@ import shapely
 from sim2d.measure.blanket import distinct_points, voronoi_cells
 from sim2d.measure.consensus import circular_spread
 from sim2d.output.render import follow_window
-from sim2d.output.replay import COLOURS
+from sim2d.output.replay import world_scene
 from sim2d.sim.simulation import Observation
 from sim2d.types import Task, covered_density, covered_region
 from sim2d.world.events import arrival_periods
-from sim2d.world.geometry import world_walls
 from sim2d.world.schema import World
 
 TARGETS, CELLS = 1, 2  # flags of a row
@@ -41,31 +40,23 @@ TARGETS, CELLS = 1, 2  # flags of a row
 def scene(world: World, task: Task, first: Observation) -> dict[str, Any]:
     """The static part of the page: geometry, sizes, ranges, the metrics' names, the view; `task`
     the run's, `first` an observation of it (the team's size, whether it has targets)."""
-    walls = world_walls(world)
     region = covered_region(task)
     density = covered_density(task)
-    points = [walls.segments.reshape(-1, 2), *walls.polygons, first.state.position,
-              np.array([lm.at for lm in world.landmark]).reshape(-1, 2),
-              *(np.asarray(b.points, dtype=float) for b in world.boundary),
+    static, geometry = world_scene(world)
+    points = [*geometry, first.state.position,
               np.asarray(world.robots.deploy.region or [], dtype=float).reshape(-1, 2)]
     if region is not None:
         points.append(np.asarray(region.exterior.coords))
     every = np.vstack([p for p in points if len(p)] or [np.zeros((1, 2))])
     every = every[np.isfinite(every).all(axis=1)]
-    c = world.controller
     spec = world.robots.range_sensor
     window = follow_window(world, first.state.position[None], first.perception.alive[None])[0]
-    return {
-        "title": f"{world.name}: {c.name}({', '.join(f'{k}={v}' for k, v in c.params.items())}), "
-                 f"{world.robots.model}",
+    return static | {
         "n": first.perception.n, "T": world.run.control_period, "periods": world.run.periods,
         "seed": world.run.seed,
-        "radius": world.robots.radius, "comm_range": world.comm_range, "sensing_range": world.sensing_range,
+        "sensing_range": world.sensing_range,
         "rays": None if spec is None else {"count": spec.rays, "fov": spec.fov, "max_range": spec.max_range},
         "metrics": metric_names(first),
-        "walls": walls.segments.tolist(), "obstacles": [p.tolist() for p in walls.polygons],
-        "boundaries": [{"points": b.points, "solid": b.solid} for b in world.boundary],
-        "landmarks": [{"name": lm.name, "at": lm.at} for lm in world.landmark],
         "region": None if region is None else [np.asarray(r.coords).tolist()
                                                for r in (region.exterior, *region.interiors)],
         "density": [] if density is None else [
@@ -73,7 +64,6 @@ def scene(world: World, task: Task, first: Observation) -> dict[str, Any]:
             for at, sigma, weight in zip(density.at, density.sigma, density.weight, strict=True)],
         "box": [every.min(axis=0).tolist(), every.max(axis=0).tolist()],
         "window": float(window.max()),
-        "colours": COLOURS,
     }
 
 

@@ -67,12 +67,31 @@ def period_metrics(world: World, traj: Trajectory) -> dict[str, np.ndarray]:
     return out
 
 
-def pack(world: World, traj: Trajectory) -> dict:
-    """Everything the page draws, as JSON-ready data (arrays as base64 typed arrays)."""
+def world_scene(world: World) -> tuple[dict, list[np.ndarray]]:
+    """What the player draws of the world whatever the run (the title, sizes, walls, obstacles,
+    boundaries, landmarks, colours), and the points of that geometry, which a view frames; the
+    replay and the live page (`sim2d.live.frames`) both start from it."""
     walls = world_walls(world)
-    points = [traj.position.reshape(-1, 2), walls.segments.reshape(-1, 2), *walls.polygons,
+    c = world.controller
+    scene = {
+        "title": f"{world.name}: {c.name}({', '.join(f'{k}={v}' for k, v in c.params.items())}), "
+                 f"{world.robots.model}",
+        "radius": world.robots.radius, "comm_range": world.comm_range,
+        "walls": walls.segments.tolist(), "obstacles": [p.tolist() for p in walls.polygons],
+        "boundaries": [{"points": b.points, "solid": b.solid} for b in world.boundary],
+        "landmarks": [{"name": lm.name, "at": lm.at} for lm in world.landmark],
+        "colours": COLOURS,
+    }
+    points = [walls.segments.reshape(-1, 2), *walls.polygons,
               np.array([lm.at for lm in world.landmark]).reshape(-1, 2),
               *(np.asarray(b.points, dtype=float) for b in world.boundary)]
+    return scene, points
+
+
+def pack(world: World, traj: Trajectory) -> dict:
+    """Everything the page draws, as JSON-ready data (arrays as base64 typed arrays)."""
+    scene, geometry = world_scene(world)
+    points = [traj.position.reshape(-1, 2), *geometry]
     if traj.target is not None:
         points.append(traj.target.reshape(-1, 2))
     every = np.vstack([p for p in points if len(p)])
@@ -94,22 +113,15 @@ def pack(world: World, traj: Trajectory) -> dict:
     links = traj.links if traj.links is not None else np.empty((0, 2), dtype=np.int32)
     offsets = (traj.link_offsets if traj.link_offsets is not None else np.zeros(rows + 1)).astype("<u4")
     index = "<u2" if n < 65536 else "<u4"
-    c = world.controller
-    return {
-        "title": f"{world.name}: {c.name}({', '.join(f'{k}={v}' for k, v in c.params.items())}), "
-                 f"{world.robots.model}",
-        "n": n, "rows": rows, "T": world.run.control_period, "radius": world.robots.radius,
-        "comm_range": world.comm_range, "lo": lo.tolist(), "step": step, "index": index[1:],
+    return scene | {
+        "n": n, "rows": rows, "T": world.run.control_period, "lo": lo.tolist(), "step": step,
+        "index": index[1:],
         "centre": ((seen.min(axis=0) + seen.max(axis=0)) / 2).tolist(), "span": max(whole, 1e-6),
         "window": max(window, 1e-6), "follow": bool(whole > 2 * window),
         "position": _b64(quantize(traj.position)), "heading": _b64(heading), "state": _b64(state),
         "target": None if traj.target is None else _b64(quantize(traj.target)),
         "links": _b64(links.astype(index)), "link_offsets": _b64(offsets),
         "metrics": {k: _b64(v.astype("<f4")) for k, v in period_metrics(world, traj).items()},
-        "walls": walls.segments.tolist(), "obstacles": [p.tolist() for p in walls.polygons],
-        "boundaries": [{"points": b.points, "solid": b.solid} for b in world.boundary],
-        "landmarks": [{"name": lm.name, "at": lm.at} for lm in world.landmark],
-        "colours": COLOURS,
     }
 
 
