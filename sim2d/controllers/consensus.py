@@ -8,7 +8,7 @@ import numpy as np
 from pydantic import Field
 
 from sim2d.controllers.registry import CONTROLLERS
-from sim2d.controllers.weights import SCHEMES, Laziness, mix, square
+from sim2d.controllers.weights import Laziness, mix, scheme_of, square
 from sim2d.params import Parameters
 from sim2d.types import Command, Perception
 
@@ -56,9 +56,7 @@ class Consensus:
     def __init__(self, **params: Any) -> None:
         p = ConsensusParams.model_validate(params)
         self.rule = p.rule
-        self.scheme = SCHEMES.get(p.weights)(laziness=p.laziness)
-        if self.scheme.needs_boundary:
-            raise ValueError(f"weights {p.weights!r} need a boundary; consensus has none")
+        self.scheme = scheme_of(p.weights, p.laziness, without_boundary="consensus")
         self.message = ("coordination", *self.scheme.message)
         self.circular = p.rule == "vicsek"
         self.coordination: np.ndarray | None = None

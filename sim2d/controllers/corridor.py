@@ -10,7 +10,7 @@ from pydantic import Field
 from sim2d.controllers.barrier import BarrierGain
 from sim2d.controllers.lines import between_ends, toward
 from sim2d.controllers.registry import CONTROLLERS
-from sim2d.controllers.weights import SCHEMES, Laziness, mix
+from sim2d.controllers.weights import Laziness, mix, scheme_of
 from sim2d.params import Parameters
 from sim2d.types import Command, Perception
 
@@ -52,9 +52,7 @@ class CorridorSweep:
     def __init__(self, **params: Any) -> None:
         p = CorridorParams.model_validate(params)
         self.gain = p.gain
-        self.scheme = SCHEMES.get(p.weights)(laziness=p.laziness)
-        if self.scheme.needs_boundary:
-            raise ValueError(f"weights {p.weights!r} need a boundary; the corridor has none")
+        self.scheme = scheme_of(p.weights, p.laziness, without_boundary="the corridor")
         self.message = ("position", *self.scheme.message)
 
     def reset(self, n: int, rng: np.random.Generator) -> None:

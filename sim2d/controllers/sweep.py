@@ -12,7 +12,7 @@ from pydantic import Field
 
 from sim2d.controllers.lines import nearest_on_each_side, spacing_target
 from sim2d.controllers.registry import CONTROLLERS
-from sim2d.controllers.weights import SCHEMES, Laziness, VirtualMember, mix
+from sim2d.controllers.weights import Laziness, VirtualMember, mix, scheme_of
 from sim2d.params import Parameters
 from sim2d.types import Command, Perception, link_rows
 
@@ -84,7 +84,7 @@ class Sweep:
 
     def __init__(self, **params: Any) -> None:
         p = SweepParams.model_validate(params)
-        self.scheme = SCHEMES.get(p.weights)(laziness=p.laziness)
+        self.scheme = scheme_of(p.weights, p.laziness)
         self.message = ("coordination", "position", *self.scheme.message)
         self.boundary_rule = p.boundary_rule
         self.coordination: np.ndarray | None = None

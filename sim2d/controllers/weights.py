@@ -25,6 +25,15 @@ Laziness = Annotated[Finite, Field(ge=0.0, lt=1.0, description="alpha of every s
                                    "+ alpha I (0: the scheme as written)")]
 
 
+def scheme_of(name: str, laziness: float, without_boundary: str | None = None) -> _Scheme:
+    """The weighting scheme `name` with its laziness; for a law with no boundary (`without_boundary`
+    names it, as the error says), a ValueError if the scheme needs one."""
+    scheme = SCHEMES.get(name)(laziness=laziness)
+    if without_boundary is not None and scheme.needs_boundary:
+        raise ValueError(f"weights {name!r} need a boundary; {without_boundary} has none")
+    return scheme
+
+
 def lazy(weights: csr_array, laziness: float) -> csr_array:
     """W' = (1 - alpha) W + alpha I on the first n columns (alpha = `laziness`)."""
     if laziness == 0.0:
