@@ -17,6 +17,7 @@ import os
 import signal
 import sys
 import webbrowser
+from collections.abc import Callable
 from pathlib import Path
 
 from sim2d import __version__, interrupts
@@ -187,7 +188,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"sim2d: run stopped: {result.error} (results so far kept in {out})", file=sys.stderr)
         code = 1
     try:
-        code = max(code, _pictures(world, result, out, args))
+        with interrupts.held() as hold:  # a signal stops the drawing at its next picture or frame
+            code = max(code, _pictures(world, result, out, args, hold.check))
     except KeyboardInterrupt as exc:  # the results are written: stop drawing, keep them
         print(f"sim2d: {str(exc) or 'interrupted'} while drawing (results kept in {out})", file=sys.stderr)
         code = 1
@@ -262,8 +264,9 @@ def warnings(world, metrics: dict) -> list[str]:
     return out
 
 
-def _pictures(world, result, out: Path, args: argparse.Namespace) -> int:
-    """trajectories.png, the figures and the video a run asked for; 1 if one failed (reported)."""
+def _pictures(world, result, out: Path, args: argparse.Namespace, checkpoint: Callable[[], None]) -> int:
+    """trajectories.png, the figures and the video a run asked for, `checkpoint()` after each
+    picture and frame; 1 if one failed (reported)."""
     code = 0
     if not args.no_plot:
         try:
@@ -272,6 +275,7 @@ def _pictures(world, result, out: Path, args: argparse.Namespace) -> int:
             print(f"sim2d: could not draw {out / 'trajectories.png'}: {exc} "
                   f"(results kept in {out})", file=sys.stderr)
             code = 1
+        checkpoint()
     if args.figures:
         try:
             write_figures(world, result.trajectory, out / "figures")
@@ -279,8 +283,9 @@ def _pictures(world, result, out: Path, args: argparse.Namespace) -> int:
             print(f"sim2d: could not draw the figures: {exc} (results kept in {out})",
                   file=sys.stderr)
             code = 1
+        checkpoint()
     if args.render:
-        code = max(code, _render([(world, result.trajectory)], Path(args.render), args, out))
+        code = max(code, _render([(world, result.trajectory)], Path(args.render), args, out, checkpoint))
     return code
 
 
@@ -305,8 +310,10 @@ def _video_path(args: argparse.Namespace, default: Path | None = None) -> Path:
     return path
 
 
-def _render(runs, path: Path, args: argparse.Namespace, kept: Path | str) -> int:
-    """Render with a progress bar; a failure is reported with the results kept (exit 1)."""
+def _render(runs, path: Path, args: argparse.Namespace, kept: Path | str,
+            checkpoint: Callable[[], None] = lambda: None) -> int:
+    """Render with a progress bar, `checkpoint()` after each frame; a failure is reported with the
+    results kept (exit 1)."""
     quiet = getattr(args, "quiet", False)
     if path.suffix.lower() == REPLAY:
         if len(runs) > 1:
@@ -326,7 +333,11 @@ def _render(runs, path: Path, args: argparse.Namespace, kept: Path | str) -> int
         total = len(video_times(runs, args.frame_period))
         path.parent.mkdir(parents=True, exist_ok=True)
         with Progress("render", "frame", total, quiet) as bar:
-            frames = render_video(runs, path, _options(args), progress=bar.update)
+            def progress(done: int) -> None:
+                bar.update(done)
+                checkpoint()
+
+            frames = render_video(runs, path, _options(args), progress=progress)
     except (RenderError, OSError) as exc:
         print(f"sim2d: render failed: {exc} (results kept in {kept})", file=sys.stderr)
         return 1

@@ -39,7 +39,12 @@ def install() -> None:
 
 class held:
     """A block Ctrl-C and SIGTERM do not cut: the first one to arrive is raised when it ends (unless
-    the block raised), a second one at once. Outside the main thread it holds nothing."""
+    the block raised), or at the block's own `check()`, a second one at once. Outside the main
+    thread it holds nothing.
+
+    Long work that may stop part-way (drawing) runs inside it and calls `check()` where stopping is
+    safe: Python raises a plain Ctrl-C wherever the interpreter is, and one raised inside a weakref
+    callback or a `__del__` (which drawing with matplotlib runs often) is printed and dropped."""
 
     def __init__(self) -> None:
         self.caught: int | None = None
@@ -54,6 +59,12 @@ class held:
         if threading.current_thread() is threading.main_thread():
             self.previous = {s: signal.signal(s, self._catch) for s in SIGNALS}
         return self
+
+    def check(self) -> None:
+        """Raise, here, the signal that arrived so far in the block (nothing if none did)."""
+        if self.caught is not None:
+            signum, self.caught = self.caught, None
+            raise interruption(signum)
 
     def __exit__(self, kind: type | None, exc: BaseException | None, tb: TracebackType | None) -> None:
         for s, handler in self.previous.items():
