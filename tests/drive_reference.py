@@ -26,7 +26,8 @@ def numpy_drive(model: DiffDrive, dt: float) -> np.ndarray:
     angle, omega, vx, vy = model._angle, model._omega, model._vx, model._vy
     v_want, w_want = law.wanted(spec, targets, bool(model._modes[law.BY_HEADING]), angle, dt,
                                 bool(model._modes[law.SLOW_WHILE_TURNING]))
-    heading32 = wrap(angle).astype(np.float32)
+    midpoint = bool(model._modes[law.MIDPOINT])
+    heading32 = wrap(angle).astype(np.float32 if midpoint else np.float64)
     cos, sin = _unit(heading32)
     v_now = vx * cos + vy * sin
     lateral = vy * cos - vx * sin
@@ -48,7 +49,7 @@ def numpy_drive(model: DiffDrive, dt: float) -> np.ndarray:
         v, w = v * mean + (0.25 * spec.wheel_base) * w * diff, v * diff / spec.wheel_base + w * mean
     grip = spec.traction * dt
     lateral -= np.maximum(np.minimum(lateral, grip), -grip)
-    cm, sm = _unit(heading32 + (0.5 * dt * w).astype(np.float32))
+    cm, sm = _unit(heading32 + (0.5 * dt * w).astype(np.float32) if midpoint else heading32)
     norm = 1.0 / np.sqrt(cm * cm + sm * sm)
     cm *= norm
     sm *= norm

@@ -17,6 +17,7 @@ modules `sim2d.lattice`, `sim2d.shapes` and `sim2d.density` only
 from sim2d.controllers.barrier import Barrier
 from sim2d.controllers.consensus import Consensus
 from sim2d.controllers.corridor import CorridorSweep
+from sim2d.controllers.external import External
 from sim2d.controllers.forces import VirtualForces
 from sim2d.controllers.formation import FormationBuilding
 from sim2d.controllers.lattice import TriangularLattice
@@ -26,5 +27,5 @@ from sim2d.controllers.registry import CONTROLLERS
 from sim2d.controllers.sweep import Sweep
 from sim2d.controllers.weights import SCHEMES
 
-__all__ = ["CONTROLLERS", "SCHEMES", "Barrier", "Consensus", "CorridorSweep", "FormationBuilding", "Lloyd",
-           "QuantizedHeading", "Sweep", "TriangularLattice", "VirtualForces"]
+__all__ = ["CONTROLLERS", "SCHEMES", "Barrier", "Consensus", "CorridorSweep", "External", "FormationBuilding",
+           "Lloyd", "QuantizedHeading", "Sweep", "TriangularLattice", "VirtualForces"]

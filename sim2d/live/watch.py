@@ -1,11 +1,11 @@
 """A run driven from elsewhere, shown on the live page: a learning environment's `render_mode="human"`.
 
-`Watch(world)` serves the live page (`sim2d.live.server`, the same token
+`Watch(world, note)` serves the live page (`sim2d.live.server`, the same token
 and origin rules) the first time it is shown a Simulation, prints its URL
 on stderr, and from then on publishes the newest period of whatever
 Simulation it is shown (a new episode is a new scene). The page draws it
 as it draws a live run; its controls that would steer the run are refused
-with a note, since the learner's actions drive it. The run is never slowed:
+with `note` (by default: a learner's actions drive it). The run is never slowed:
 the page draws the newest period it can.
 """
 
@@ -25,8 +25,9 @@ WATCHING = "a learner drives this run: the page only watches it"
 class Watch:
     """The live page of a Simulation stepped by someone else (see the module docstring)."""
 
-    def __init__(self, world: World) -> None:
+    def __init__(self, world: World, note: str = WATCHING) -> None:
         self.world = world
+        self.note = note
         self.publish: Callable[[str, Any], None] = lambda kind, data: None
         self.last_scene: dict | None = None
         self.last_row: bytes | None = None
@@ -53,8 +54,8 @@ class Watch:
         self.publish("row", self.last_row)
 
     def command(self, op: str, **args: Any) -> None:
-        """From the page: nothing steers a learner's run."""
-        self.publish("refused", WATCHING)
+        """From the page: nothing steers a run driven from elsewhere."""
+        self.publish("refused", self.note)
 
     def close(self) -> None:
         """Stop serving the page (for good)."""

@@ -8,7 +8,7 @@ import numpy as np
 from pydantic import Field
 
 from sim2d.params import Length, Parameters
-from sim2d.robots.diff_drive import DiffDrive, DriveParams
+from sim2d.robots.diff_drive import DiffDrive, RollingParams
 from sim2d.robots.ideal_unicycle import IdealUnicycle
 from sim2d.robots.limits import snap_heading
 from sim2d.robots.registry import MODELS
@@ -23,7 +23,7 @@ class SteeringParams(Parameters):
     min_turn_radius: Length = RADIUS
 
 
-class BicycleParams(DriveParams):
+class BicycleParams(RollingParams):
     """The `[robots.bicycle]` keys: the least turning radius, and the drive's own."""
 
     min_turn_radius: Length = RADIUS

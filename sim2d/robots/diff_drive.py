@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 import pymunk
@@ -31,10 +31,18 @@ def _records(space: pymunk.Space) -> int:
 
 
 class DriveParams(Parameters):
-    """The `[robots.diff_drive]` (and `[robots.holonomic]`) keys: the drive's own parameters."""
+    """The `[robots.holonomic]` keys: the drive's own parameters."""
 
     slow_while_turning: Bool = Field(False, description="forward speed times max(0, cos e) on the heading "
                                      "error e, so that a robot turning far does not drive off the wrong way")
+
+
+class RollingParams(DriveParams):
+    """The `[robots.diff_drive]` keys (and the base of `[robots.bicycle]`'s): a wheeled drive's own."""
+
+    integration: Literal["midpoint", "euler"] = Field(
+        "midpoint", description="each physics step moves along the mid-step heading (second order), or "
+        "along the heading at its start: forward Euler, the Robotarium simulator's integration")
 
 
 @MODELS.register("diff_drive")
@@ -61,7 +69,9 @@ class DiffDrive:
       makes exact in free motion;
     - the forward velocity is set along the mid-step heading theta + w dt / 2,
       so each step's displacement lies along that heading (a second-order
-      approximation of the arc): no sideways slip in free motion. The unit
+      approximation of the arc): no sideways slip in free motion (with
+      `integration = "euler"`, along theta itself, in float64: forward
+      Euler, as the Robotarium's simulator steps, `sim2d.robotarium`). The unit
       vectors are computed in float32 (numpy vectorises float32
       trigonometry, 5x faster than float64 here, and a direction good to
       1e-7 rad is far below anything the physics resolves: pymunk's
@@ -93,7 +103,7 @@ class DiffDrive:
     physical: ClassVar[bool] = True
     lockstep: ClassVar[bool] = True
     steered: ClassVar[bool] = False  # the reachable set: the wheel-speed diamond (a bicycle's: steered)
-    Params: ClassVar[type[Parameters]] = DriveParams
+    Params: ClassVar[type[Parameters]] = RollingParams
 
     def __init__(self, spec: RobotSpec, poses: np.ndarray,
                  space: pymunk.Space | Sequence[pymunk.Space], **params: Any) -> None:
@@ -164,13 +174,15 @@ class DiffDrive:
             spec.traction, speed_cap(spec), self.min_turn_radius]
         self._params[law.V_MAX] = np.inf if spec.v_max is None else spec.v_max
         self._params[law.W_MAX] = np.inf if spec.w_max is None else spec.w_max
-        self._modes = np.zeros(12, dtype=np.int64)
+        euler = isinstance(self.settings, RollingParams) and self.settings.integration == "euler"
+        self._modes = np.zeros(13, dtype=np.int64)
         self._modes[[law.BY_HEADING, law.SLOW_WHILE_TURNING, law.STEERED, law.HAS_V_MAX, law.HAS_W_MAX,
-                     law.AT_ANGLE, law.AT_OMEGA, law.AT_VX, law.AT_VY, law.AT_WRITE_V, law.AT_WRITE_W]] = [
+                     law.MIDPOINT, law.AT_ANGLE, law.AT_OMEGA, law.AT_VX, law.AT_VY, law.AT_WRITE_V,
+                     law.AT_WRITE_W]] = [
             True, self.settings.slow_while_turning, self.steered, spec.v_max is not None,
-            spec.w_max is not None,
+            spec.w_max is not None, not euler,
             off[_F.ANGLE], off[_F.ANGULAR_VELOCITY], v, v + 1, wvel, write[_F.ANGULAR_VELOCITY][0]]
-        self._trig = np.zeros((4, worlds, n), dtype=np.float32)
+        self._trig = np.zeros((4, worlds, n), dtype=np.float64 if euler else np.float32)
         self._work = np.zeros((5, worlds, n))
         self._driven = self._work[:law.ERR]  # (v, w, lateral) of the last physics step
         self._rows = (*self._trig, self._work[law.ERR], self._work[law.COS_ERR])  # views, made once

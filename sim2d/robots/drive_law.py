@@ -11,6 +11,11 @@ Three numba kernels, with numpy's float32 cosines and sines between them
 3. `write`: the body velocities along the mid-step heading, into the write
    slab.
 
+With `integration = "euler"` (`[robots.diff_drive]`) the step moves along
+the heading at its start instead, as a forward-Euler unicycle does (the
+Robotarium simulator's integration, `sim2d.robotarium`), and `trig` is
+float64, so that such a step is the Euler step to the last bits.
+
 Every kernel makes the IEEE operations (+, -, *, /, sqrt, abs, comparisons,
 copysign, rint) of the law as stated in `DiffDrive`'s docstring, in a fixed
 order, and numba compiles them without fast-math (no reassociation, no
@@ -45,9 +50,10 @@ SPEED, TURN_RATE, HEADING, TURN_CAP, GAIN_RIGHT, GAIN_LEFT = range(6)
 (DT, ACCEL_MAX, ANGULAR_ACCEL_MAX, WHEEL_V_MAX, WHEEL_W_MAX, V_MAX, W_MAX, WHEEL_BASE, TRACTION,
  SPEED_CAP, MIN_TURN_RADIUS) = range(11)
 # entries of `modes`: the law's switches, then where the slabs hold each field (fixed at build)
-(BY_HEADING, SLOW_WHILE_TURNING, WITH_GAINS, STEERED, HAS_V_MAX, HAS_W_MAX,
- AT_ANGLE, AT_OMEGA, AT_VX, AT_VY, AT_WRITE_V, AT_WRITE_W) = range(12)
-# rows of `trig` (float32): the heading, its cosine and sine, the mid-step heading
+(BY_HEADING, SLOW_WHILE_TURNING, WITH_GAINS, STEERED, HAS_V_MAX, HAS_W_MAX, MIDPOINT,
+ AT_ANGLE, AT_OMEGA, AT_VX, AT_VY, AT_WRITE_V, AT_WRITE_W) = range(13)
+# rows of `trig` (float32; float64 for Euler steps): the heading, its cosine and sine, the heading
+# the step moves along (mid-step, or the heading itself for Euler steps)
 HEADING32, COS32, SIN32, MID32 = range(4)
 # rows of `work` (float64): the driven (v, w, lateral), the heading error and its cosine
 DRIVEN_V, DRIVEN_W, LATERAL, ERR, COS_ERR = range(5)
@@ -76,13 +82,14 @@ def _wrap(angle: float) -> float:
 @njit(cache=True)
 def headings(robots: np.ndarray, modes: np.ndarray, targets: np.ndarray, trig: np.ndarray,
              work: np.ndarray) -> None:
-    """HEADING32 = float32(wrap(angle)); ERR = wrap(commanded heading - angle) (heading commands)."""
+    """HEADING32 = wrap(angle), rounded to trig's dtype; ERR = wrap(commanded heading - angle) (heading
+    commands)."""
     _, worlds, n = trig.shape
     at_angle = modes[AT_ANGLE]
     for b in range(worlds):
         for i in range(n):
             angle = robots[b, i, at_angle]
-            trig[HEADING32, b, i] = np.float32(_wrap(angle))
+            trig[HEADING32, b, i] = _wrap(angle)  # rounded to trig's dtype
             if modes[BY_HEADING]:
                 work[ERR, b, i] = _wrap(targets[HEADING, b, i] - angle)
 
@@ -90,8 +97,9 @@ def headings(robots: np.ndarray, modes: np.ndarray, targets: np.ndarray, trig: n
 @njit(cache=True)
 def drive(robots: np.ndarray, modes: np.ndarray, targets: np.ndarray, params: np.ndarray,
           trig: np.ndarray, work: np.ndarray) -> None:
-    """Each robot's driven (v, w, lateral) into `work` and its float32 mid-step heading into
-    MID32, from HEADING32, COS32, SIN32, ERR and COS_ERR (read with slow_while_turning)."""
+    """Each robot's driven (v, w, lateral) into `work` and the heading its step moves along into
+    MID32 (its float32 mid-step heading, or its heading for Euler steps), from HEADING32, COS32,
+    SIN32, ERR and COS_ERR (read with slow_while_turning)."""
     at_omega, at_vx, at_vy = modes[AT_OMEGA], modes[AT_VX], modes[AT_VY]
     dt = params[DT]
     per_dt, brake = 1.0 / dt, 2.0 * params[ANGULAR_ACCEL_MAX]
@@ -156,7 +164,10 @@ def drive(robots: np.ndarray, modes: np.ndarray, targets: np.ndarray, params: np
             held = lateral if lateral < grip else grip
             lateral -= held if held > -grip else -grip
             work[DRIVEN_V, b, i], work[DRIVEN_W, b, i], work[LATERAL, b, i] = v, w, lateral
-            trig[MID32, b, i] = trig[HEADING32, b, i] + np.float32(half * w)
+            if modes[MIDPOINT]:
+                trig[MID32, b, i] = trig[HEADING32, b, i] + np.float32(half * w)
+            else:
+                trig[MID32, b, i] = trig[HEADING32, b, i]
 
 
 @njit(cache=True)

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 
+from sim2d.params import Parameters
 from sim2d.robots import drive_law
-from sim2d.robots.diff_drive import DiffDrive
+from sim2d.robots.diff_drive import DiffDrive, DriveParams
 from sim2d.robots.limits import speed_cap
 from sim2d.robots.registry import MODELS
 
@@ -31,6 +34,8 @@ class Holonomic(DiffDrive):
     heading at once and moves T v along it: an omnidirectional robot's
     discrete-time kinematics exactly.
     """
+
+    Params: ClassVar[type[Parameters]] = DriveParams  # no `integration`: it moves along the command
 
     def _drive(self, dt: float) -> None:
         """Every robot's velocity toward v u(heading) within the acceleration and speed limits."""

@@ -33,7 +33,9 @@ TASK = TaskInfo(speed=0.1, heading_steps=20, landmarks=((0.0, 0.0), (8.0, 0.0)),
 
 
 def test_every_controller_has_locality_cases():
-    assert sorted(CASES) == CONTROLLERS.names()
+    """Every law; `external` has none (its commands come from outside, and asked for one it stops the
+    run: tests/robotarium/test_api.py)."""
+    assert sorted(CASES) == [name for name in CONTROLLERS.names() if name != "external"]
 
 
 @pytest.mark.parametrize(("name", "params"), [(n, p) for n, ps in CASES.items() for p in ps])

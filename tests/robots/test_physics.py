@@ -100,9 +100,9 @@ robot_states = st.lists(st.tuples(angles, edged(1), edged(1), edged(2), angles, 
 
 @settings(max_examples=80, deadline=None)
 @given(robot_states, st.sampled_from(["heading", "turn_rate"]), st.booleans(), st.booleans(), st.booleans(),
-       st.sampled_from([DiffDrive, Bicycle]), st.sampled_from([1, 2, 3]))
+       st.sampled_from([DiffDrive, Bicycle]), st.sampled_from([1, 2, 3]), st.sampled_from(["midpoint", "euler"]))
 def test_the_compiled_drive_law_equals_it_in_numpy_bit_for_bit(robots, mode, slow, capped, wheels, model_class,
-                                                               worlds):
+                                                               worlds, integration):
     """The drive law's kernels (`sim2d.robots.drive_law`) set every velocity to the bits of the
     law written in numpy over the whole team (tests/drive_reference.py), in lockstep batches too:
     the goldens and a batch row's equality with its single run rest on it."""
@@ -111,7 +111,7 @@ def test_the_compiled_drive_law_equals_it_in_numpy_bit_for_bit(robots, mode, slo
     robots = robots * worlds
     n = len(robots)
     spaces = [build_space(NO_WALLS) for _ in range(worlds)]
-    model = model_class(spec, spread_out(n), spaces, slow_while_turning=slow)
+    model = model_class(spec, spread_out(n), spaces, slow_while_turning=slow, integration=integration)
     bodies = [body for space in spaces for body in space.bodies]
     for body, (angle, vx, vy, omega, *_) in zip(bodies, robots, strict=True):
         body.angle, body.velocity, body.angular_velocity = angle, (vx, vy), omega
