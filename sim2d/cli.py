@@ -26,7 +26,7 @@ from sim2d.experiments.compare import CHUNK, compare, parse_seeds, table
 from sim2d.output.plots import plot_trajectories, write_batch_figures, write_figures
 from sim2d.output.render import FORMATS, RenderError, RenderOptions, check_size, render_video, video_times
 from sim2d.output.replay import REPLAY, write_replay
-from sim2d.output.results import RunFolderError, read_trajectory, read_world, write_run
+from sim2d.output.results import RunFolderError, atomic_write, read_trajectory, read_world, write_run
 from sim2d.progress import Progress
 from sim2d.sim.simulation import Simulation
 from sim2d.types import task_warnings
@@ -463,6 +463,34 @@ def cmd_batch(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    """Write a run folder as MCAP, or a world's law as a Robotarium experiment script."""
+    out = Path(args.out)
+    if args.what == "robotarium":
+        from sim2d.robotarium.export import ExportError, export_script
+
+        if args.world is None:
+            raise ArgumentError("export robotarium: name the world whose law to export")
+        world = load_world(args.world, args.set or ())
+        try:
+            text = export_script(world)
+        except ExportError as exc:
+            raise ArgumentError(f"export robotarium: {exc}") from None
+        atomic_write(out, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+        print(f"{world.name}: {world.controller.name} as a Robotarium experiment -> {out}")
+        return 0
+    if args.world is not None or args.set:
+        raise ArgumentError("export: a run folder takes no world or --set (sim2d export robotarium WORLD ...)")
+    if out.suffix != ".mcap":
+        raise ArgumentError(f"--out {out}: a run folder exports to MCAP: expected a .mcap file")
+    from sim2d.output.rosbag import write_mcap
+
+    world, traj = _read_run(args.what)
+    counts = write_mcap(world, traj, out)
+    print(f"{world.name}: {sum(counts.values())} messages on {len(counts)} topics -> {out}")
+    return 0
+
+
 def cmd_list(args: argparse.Namespace) -> int:
     """List shipped worlds, controllers, robot models, tasks and weighting schemes."""
     from sim2d.controllers import CONTROLLERS, SCHEMES
@@ -593,6 +621,15 @@ def parser() -> argparse.ArgumentParser:
                      help="also keep every run directory under OUT/runs")
     bat.add_argument("--quiet", action="store_true", help="no progress bar")
     bat.set_defaults(func=cmd_batch)
+
+    exp = sub.add_parser("export", help="a run folder as MCAP (ROS 2 messages), or a world's law as a "
+                         "Robotarium experiment")
+    exp.add_argument("what", metavar="RUN_DIR|robotarium",
+                     help="a run folder (written as --out, .mcap), or `robotarium` followed by a world")
+    exp.add_argument("world", nargs="?", help="with robotarium: a world file or a shipped world's name")
+    exp.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a world key (robotarium)")
+    exp.add_argument("--out", required=True, help="run.mcap, or experiment.py")
+    exp.set_defaults(func=cmd_export, plugin=None)
 
     lst = sub.add_parser("list", help="list worlds, controllers, models, tasks, schemes")
     lst.add_argument("what", nargs="?", choices=["worlds", "controllers", "models", "tasks", "schemes"])
