@@ -37,6 +37,7 @@ nav:
   - Python API: api.md
   - Learning environments: learning.md
   - Live runs: live.md
+  - The Robotarium and ROS: robotarium.md
   - The report's claims:
       - Consensus: consensus.md
       - Coverage: coverage.md

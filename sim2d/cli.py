@@ -480,7 +480,8 @@ def cmd_export(args: argparse.Namespace) -> int:
         print(f"{world.name}: {world.controller.name} as a Robotarium experiment -> {out}")
         return 0
     if args.world is not None or args.set:
-        raise ArgumentError("export: a run folder takes no world or --set (sim2d export robotarium WORLD ...)")
+        raise ArgumentError("export: a run folder takes no world or --set "
+                            "(a world's law: sim2d export robotarium WORLD ...)")
     if out.suffix != ".mcap":
         raise ArgumentError(f"--out {out}: a run folder exports to MCAP: expected a .mcap file")
     from sim2d.output.rosbag import write_mcap

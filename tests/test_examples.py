@@ -13,8 +13,8 @@ EXAMPLES = sorted((Path(__file__).resolve().parent.parent / "examples").glob("[0
 TRAINING = EXAMPLES[0].parent / "11_training_a_policy.py"  # needs the train extra
 
 
-def test_the_ladder_has_twelve_rungs_and_an_index():
-    assert [p.name[:2] for p in EXAMPLES] == [f"{i:02d}" for i in range(1, 13)]
+def test_the_ladder_has_thirteen_rungs_and_an_index():
+    assert [p.name[:2] for p in EXAMPLES] == [f"{i:02d}" for i in range(1, 14)]
     index = (EXAMPLES[0].parent / "README.md").read_text()
     assert all(f"[{p.name}]({p.name})" in index for p in EXAMPLES)
 

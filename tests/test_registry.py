@@ -143,7 +143,7 @@ ALLOWED = {
     "experiments": {"types", "world", "measure", "sim", "tasks", "output", "experiments", "interrupts"},
     "envs": {"types", "world", "measure", "sim", "robots", "output", "live", "envs"},
     "live": {"types", "world", "measure", "sim", "output", "live", "interrupts"},
-    "robotarium": {"types", "world", "sim", "output", "live", "robotarium"},
+    "robotarium": {"types", "shapes", "world", "sim", "output", "live", "robotarium"},
 }
 LOADER_REGISTRIES = {"controllers", "robots", "tasks"}  # sim2d.world.loading looks names up in these
 

@@ -41,7 +41,7 @@ from sim2d.world.schema import World
 LAWS = ("consensus", "formation", "lloyd", "barrier")
 MARGIN = 0.2  # m kept free between the scaled world and the arena's edge
 CLEARANCE = 0.03  # m added to a GRITSbot's radius when the starts are drawn
-GROWTH = (1.0, 1.25, 1.5, 2.0, 2.5, 3.0)  # factors a deployment region too small for the GRITSbots is grown by
+GROWTH = (1.0, 1.25, 1.5, 2.0, 2.5, 3.0)  # a deployment too small for the GRITSbots grows by these
 
 
 class ExportError(ValueError):
@@ -62,7 +62,8 @@ def check_exportable(world: World) -> None:
                       f"the Robotarium runs at most {g.MAX_ROBOTS} robots, from the start to the end")
     for key in ("obstacle", "boundary", "corridor"):
         if getattr(world, key):
-            raise _refuse(world, key, "the export carries no walls (give the Robotarium's obstacles yourself)")
+            raise _refuse(world, key, "the export carries no walls (give the Robotarium's obstacles "
+                          "yourself)")
     params = c.params
     only = {"consensus": {"rule": "jadbabaie", "weights": "uniform"}, "lloyd": {"cells": "voronoi"}}
     for key, value in only.get(c.name, {}).items():
@@ -73,7 +74,8 @@ def check_exportable(world: World) -> None:
                               world.task.params.get("target", "centroid") != "centroid"):
         raise _refuse(world, "task.density", "lloyd exports with centroid targets and a uniform density only")
     if world.network.dropout or world.network.delay or world.network.bits:
-        raise _refuse(world, "network", "the export's robots hear each other exactly (no dropout, delay, bits)")
+        raise _refuse(world, "network", "the export's robots hear each other exactly (no dropout, delay "
+                      "or bits)")
 
 
 def _extent(world: World) -> np.ndarray:
@@ -128,8 +130,8 @@ def arena_world(world: World) -> tuple[World, float]:
         if robots.get(key) is not None:
             robots[key] = s * robots[key]
     robots["speed"] = 0.0 if world.controller.name == "formation" else s * robots["speed"]
-    robots.update(radius=g.ROBOT_DIAMETER / 2 + CLEARANCE, wheel_base=g.BASE_LENGTH, wheel_radius=g.WHEEL_RADIUS,
-                  wheel_speed_max=g.MAX_WHEEL_VELOCITY, v_max=None, w_max=None)
+    robots.update(radius=g.ROBOT_DIAMETER / 2 + CLEARANCE, wheel_base=g.BASE_LENGTH,
+                  wheel_radius=g.WHEEL_RADIUS, wheel_speed_max=g.MAX_WHEEL_VELOCITY, v_max=None, w_max=None)
     doc["arena"] = None
     region = deploy["region"]
     for grow in GROWTH:
@@ -189,11 +191,14 @@ def export_script(world: World) -> str:
     header = (f'"""{world.name}: the {c.name} law of sim2d\'s world as a Robotarium experiment.\n\n'
               f"Written by sim2d {__version__} (sim2d export robotarium {world.name}): the world scaled by\n"
               f"{s:.4g} into the arena, its starts drawn from seed {world.run.seed}, its law run every\n"
-              f"{arena.run.control_period:g} s ({steps} iterations); numpy only. Run it as any Robotarium script.\n"
+              f"{arena.run.control_period:g} s ({steps} iterations); numpy only. Run it as any Robotarium "
+              "script.\n"
               f'{grew}"""\n')
     lines = [header, "import numpy as np", "import rps.robotarium as robotarium", "",
-             "USE_BARRIER_CERTIFICATES = False  # True: commands through the Robotarium's barrier certificates "
-             "(rps.utilities): robots kept apart and inside, the law's paths bent", ""]
+             "# True: every command through the Robotarium's barrier certificates (rps.utilities):",
+             "# the robots kept apart and inside the arena, the law's paths bent (sim2d does not",
+             "# check the law with them)",
+             "USE_BARRIER_CERTIFICATES = False", ""]
     lines += [f"{key} = {value}" for key, value in constants.items()]
     lines += ["", COMMON, LAW[c.name], MAIN]
     return "\n".join(lines)
