@@ -271,7 +271,7 @@ def test_an_installed_package_registers_a_controller_by_entry_point(tmp_path):
     assert run.stdout.strip() == "ok"
     listed = subprocess.run([sys.executable, "-c", "import sim2d; sim2d.load_world('consensus_random_66', "
                              "['controller.name=nothing'])"], env=env, capture_output=True, text=True)
-    assert "known: barrier, consensus, corridor, forces, formation, lattice, lloyd, quantized, sweep, fancy" \
+    assert "known: barrier, consensus, corridor, external, forces, formation, lattice, lloyd, quantized, sweep, fancy" \
         in listed.stderr
 
 

@@ -15,6 +15,7 @@ import atexit
 import os
 import sys
 import time
+import weakref
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -34,6 +35,17 @@ TOUCH = 1e-3  # m: surfaces this close are in contact (pymunk's collision slop)
 DRAWING = {"skip_initialization", "show_arena_boundaries", "show_robot_patches", "show_distance_endpoints",
            "show_distance_rays", "show_obstacles"}  # the Robotarium's switches of its own drawing: ignored
 NO_POSES = np.array([])  # the Robotarium's default initial conditions: none given (never written to)
+
+
+LIVE: weakref.WeakSet[Robotarium] = weakref.WeakSet()  # experiments whose folders are written at exit
+
+
+@atexit.register
+def _write_live() -> None:
+    """When Python exits, the folder of every experiment still held that has not written it (a script
+    that never called debug(), or that failed)."""
+    for experiment in list(LIVE):
+        experiment._write()
 
 
 def _script() -> str:
@@ -172,7 +184,7 @@ class Robotarium:
 
             self._watch = Watch(self._world, WATCHING)
             self._watch.show(self._sim)
-        atexit.register(self._write)
+        LIVE.add(self)
 
     def _figure(self):
         """A matplotlib figure of the arena (off screen): scripts draw on its axes, `_axes_handle`,
@@ -352,7 +364,6 @@ class Robotarium:
         if self._written:
             return
         self._written = True
-        atexit.unregister(self._write)
         result = self._sim.result()
         periods = max(self._iteration, 1)
         world = world_of(result.world, [f"run.duration={periods * g.TIME_STEP!r}"])

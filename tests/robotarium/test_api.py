@@ -251,3 +251,13 @@ def test_show_figure_is_the_live_page_and_the_scripts_drawing_lands_in_the_folde
     picture = imread(tmp_path / "run" / "figure.png")
     red = (picture[..., 0] > 0.7) & (picture[..., 1] < 0.4) & (picture[..., 2] < 0.4)
     assert red.sum() > 100  # the script's circle is in the saved figure
+
+
+def test_in_real_time_a_step_takes_the_robotariums_time_step(tmp_path):
+    import time
+
+    r = robotarium.Robotarium(number_of_robots=2, sim_in_real_time=True, out=tmp_path / "run",
+                              initial_conditions=np.array([[-0.5, 0.5], [0.0, 0.0], [0.0, 0.0]]))
+    started = time.perf_counter()
+    drive(r, np.zeros((30, 2, 2)))
+    assert time.perf_counter() - started >= 29 * g.TIME_STEP
