@@ -35,6 +35,8 @@ def test_a_wheel_carries_the_worlds_and_no_test_data(tmp_path):
                    capture_output=True, text=True, check=True)
     names = zipfile.ZipFile(next(tmp_path.glob("*.whl"))).namelist()
     worlds = sorted(n for n in names if n.startswith("sim2d/_worlds/"))
-    assert worlds == sorted(f"sim2d/_worlds/{p.name}" for p in (ROOT / "worlds").glob("*.toml"))
+    shipped = [p for p in (ROOT / "worlds").rglob("*") if p.is_file() and "__pycache__" not in p.parts]
+    assert worlds == sorted(f"sim2d/_worlds/{p.relative_to(ROOT / 'worlds').as_posix()}" for p in shipped)
+    assert "sim2d/_worlds/maps/office.yaml" in worlds and "sim2d/_worlds/maps/office.pgm" in worlds
     assert "sim2d/controllers/lloyd.py" in names and "sim2d/robots/diff_drive.py" in names
     assert not [n for n in names if "golden" in n or n.startswith("tests/") or "/tests/" in n]

@@ -34,12 +34,13 @@ class Barrier(TargetTask):
         if not apart(world.landmark[0].at, world.landmark[1].at):
             raise WorldCheckError("landmark[1].at", f"the barrier's two landmarks must be at least "
                                   f"{MIN_LENGTH:g} m apart")
-        obstacles = [shapely.Polygon(p) for p in world_walls(world).polygons]
+        walls = world_walls(world)
+        obstacles = [shapely.Polygon(p) for p in walls.polygons]
         for i, landmark in enumerate(world.landmark[:2]):
             for j, obstacle in enumerate(obstacles):
                 if obstacle.contains(shapely.Point(landmark.at)):
                     raise WorldCheckError(f"landmark[{i}].at", f"({landmark.at[0]:g}, {landmark.at[1]:g}) is "
-                                          f"inside obstacle[{j}]: the barrier cannot end there")
+                                          f"inside {walls.polygon_key(j)}: the barrier cannot end there")
         l1, l2 = (np.asarray(world.landmark[i].at, dtype=float) for i in (0, 1))
         n = world.team_size
         targets = shapely.points(l1 + np.arange(1, n + 1)[:, None] / (n + 1) * (l2 - l1))
@@ -47,7 +48,8 @@ class Barrier(TargetTask):
             inside = np.flatnonzero(shapely.distance(obstacle, targets) < world.robots.radius)
             if len(inside):
                 raise WorldCheckError("landmark[1].at", f"the barrier from landmark[0] to landmark[1] "
-                                      f"runs through obstacle[{j}]: the targets of robots {_listed(inside)} "
+                                      f"runs through {walls.polygon_key(j)}: the targets of robots "
+                                      f"{_listed(inside)} "
                                       f"(of the team's {n}, spaced evenly) are within a robot's radius of "
                                       "it, where no disc can stand")
 
@@ -55,10 +57,10 @@ class Barrier(TargetTask):
         """The barrier's line crossing an obstacle between targets: the robots must go around it."""
         world = self.world
         line = shapely.LineString([world.landmark[0].at, world.landmark[1].at])
-        return [f"landmark[1].at: the barrier from landmark[0] to landmark[1] crosses obstacle[{j}] between "
-                "two targets: robots moving along it must go around"
-                for j, polygon in enumerate(world_walls(world).polygons)
-                if line.intersects(shapely.Polygon(polygon))]
+        walls = world_walls(world)
+        return [f"landmark[1].at: the barrier from landmark[0] to landmark[1] crosses {walls.polygon_key(j)} "
+                "between two targets: robots moving along it must go around"
+                for j, polygon in enumerate(walls.polygons) if line.intersects(shapely.Polygon(polygon))]
 
     def targets(self, position: np.ndarray) -> np.ndarray:
         """Each robot's evenly spaced point h_i between L1 and L2 (ordered along u)."""

@@ -78,13 +78,15 @@ class Sweep(TargetTask):
         spacing, n = self.settings.spacing, self.world.team_size
         lines = [shapely.offset_curve(boundary, side * i * spacing) for i in range(1, n + 1)]
         out = []
-        for j, polygon in enumerate(world_walls(self.world).polygons):
+        walls = world_walls(self.world)
+        for j, polygon in enumerate(walls.polygons):
             obstacle = shapely.Polygon(polygon).buffer(self.world.robots.radius)
             crossed = [i + 1 for i, line in enumerate(lines) if line.intersects(obstacle)]
             if crossed:
                 robots = ", ".join(map(str, crossed))
-                out.append(f"obstacle[{j}]: it lies across the lines the sweep's robots {robots} (counted "
-                           f"from boundary[0], {spacing:g} m apart) sweep along: they must go around it")
+                out.append(f"{walls.polygon_key(j)}: it lies across the lines the sweep's robots {robots} "
+                           f"(counted from boundary[0], {spacing:g} m apart) sweep along: they must go "
+                           "around it")
         return out
 
     def feet(self, position: np.ndarray, alive: np.ndarray) -> SweepFoot:

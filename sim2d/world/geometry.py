@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
+from sim2d.world.maps import map_obstacles
 from sim2d.world.schema import World
 
 WALL_RADIUS = 0.025
@@ -57,12 +58,18 @@ class Polyline:
 
 @dataclass(frozen=True)
 class Walls:
-    """Solid segments (m, 2, 2) of a world, the world key each belongs to (`arena`,
-    `boundary[i]`, `corridor`), and its obstacle polygons."""
+    """Solid segments (m, 2, 2) of a world, the world key each belongs to (`arena`, `map`,
+    `boundary[i]`, `corridor`), its obstacle polygons and the key of each (`obstacle[i]`, or
+    `map (piece j)`; `obstacle[i]` by position when not given)."""
 
     segments: np.ndarray
     keys: tuple[str, ...]
     polygons: tuple[np.ndarray, ...]
+    polygon_keys: tuple[str, ...] = ()
+
+    def polygon_key(self, i: int) -> str:
+        """The world key of obstacle polygon i."""
+        return self.polygon_keys[i] if self.polygon_keys else f"obstacle[{i}]"
 
     def groups(self) -> list[tuple[str, np.ndarray]]:
         """(key, segments) of each wall, in order."""
@@ -73,7 +80,7 @@ class Walls:
         """(key, prepared geometry, half-thickness) of each obstacle (`obstacle[i]`, a polygon, 0)
         and then each wall (its key, its segments, WALL_RADIUS): the solid geometry as the
         detectors, the placement rule and the contact measures see it."""
-        shapes = [(f"obstacle[{i}]", shapely.Polygon(p), 0.0) for i, p in enumerate(self.polygons)]
+        shapes = [(self.polygon_key(i), shapely.Polygon(p), 0.0) for i, p in enumerate(self.polygons)]
         shapes += [(key, shapely.MultiLineString(list(segs)), WALL_RADIUS) for key, segs in self.groups()]
         for _, geom, _ in shapes:
             shapely.prepare(geom)
@@ -96,15 +103,27 @@ def polyline_segments(points: list[tuple[float, float]]) -> np.ndarray:
     return np.stack([p[:-1], p[1:]], axis=1)
 
 
+def _box(low, high) -> np.ndarray:
+    (x0, y0), (x1, y1) = low, high
+    return polyline_segments([(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)])
+
+
 def world_walls(world: World) -> Walls:
-    """Every solid segment (arena, solid boundaries, corridor) and obstacle polygon."""
+    """Every solid segment (arena, the map's extent, solid boundaries, corridor) and obstacle polygon
+    (the world's, then the map's occupied cells: `sim2d.world.maps`)."""
     segs: list[np.ndarray] = []
     keys: list[str] = []
     if world.arena is not None and world.arena.solid:
-        (x0, y0), (x1, y1) = world.arena.min, world.arena.max
-        corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]
-        segs.append(polyline_segments(corners))
+        segs.append(_box(world.arena.min, world.arena.max))
         keys += ["arena"] * 4
+    polygons = [np.asarray(o.polygon, dtype=float) for o in world.obstacle]
+    polygon_keys = [f"obstacle[{i}]" for i in range(len(polygons))]
+    if world.map is not None:
+        pieces, box = map_obstacles(world.map)
+        segs.append(_box(*box))
+        keys += ["map"] * 4
+        polygons += pieces
+        polygon_keys += [f"map (piece {j})" for j in range(len(pieces))]
     for i, b in enumerate(world.boundary):
         if b.solid:
             segs.append(polyline_segments(b.points))
@@ -113,5 +132,4 @@ def world_walls(world: World) -> Walls:
         segs.append(corridor_walls(world.corridor.axis, world.corridor.width))
         keys += ["corridor"] * 2
     segments = np.concatenate(segs) if segs else np.empty((0, 2, 2))
-    polygons = tuple(np.asarray(o.polygon, dtype=float) for o in world.obstacle)
-    return Walls(segments, tuple(keys), polygons)
+    return Walls(segments, tuple(keys), tuple(polygons), tuple(polygon_keys))

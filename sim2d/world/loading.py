@@ -18,6 +18,7 @@ from pydantic import ValidationError
 from sim2d.params import describe_error
 from sim2d.plugins import PluginError, load_plugins, origin, resolve
 from sim2d.types import Controller, RobotModel, Task, parameters, sets_wheel_gains
+from sim2d.world.maps import map_obstacles
 from sim2d.world.placement import check_placement
 from sim2d.world.resources import check_resources, check_step_travel
 from sim2d.world.schema import World, WorldCheckError, check_world
@@ -226,6 +227,18 @@ def _check_classes(world: World, source: str) -> None:
         raise _raised(cls, source, "controller", exc) from None
 
 
+def _map_paths(doc: dict[str, Any], source: str) -> dict[str, Any]:
+    """`doc` with its `[map]` file or image made absolute, relative to the world file's folder (so a
+    run folder's world, read back, still finds it)."""
+    table = doc.get("map")
+    if not isinstance(table, dict):
+        return doc
+    base = Path(source).parent if Path(source).is_file() else Path.cwd()
+    fixed = {k: str((base / Path(v).expanduser()).resolve()) if k in ("file", "image") and isinstance(v, str)
+             else v for k, v in table.items()}
+    return {**doc, "map": fixed}
+
+
 def validate_world(doc: dict[str, Any], source: str, name: str = "world",
                    plugins: Iterable[str | Path] = (), resolve_names: bool = True) -> World:
     """A World from a raw document, or a WorldError.
@@ -243,6 +256,7 @@ def validate_world(doc: dict[str, Any], source: str, name: str = "world",
     for key in ("name", "source", "plugins"):
         if key in doc:
             raise WorldError(source, key, "is set by the loader, not the file")
+    doc = _map_paths(doc, source)
     try:
         loaded = load_plugins(plugins) if resolve_names else ()
     except PluginError as exc:
@@ -253,6 +267,8 @@ def validate_world(doc: dict[str, Any], source: str, name: str = "world",
         raise WorldError(source, *describe_error(err)) from None
     try:
         check_world(world)
+        if world.map is not None:
+            map_obstacles(world.map)  # read now: a map that cannot be is the world's error
         check_placement(world)
     except WorldCheckError as exc:
         raise WorldError(source, exc.path, exc.message) from None

@@ -189,6 +189,46 @@ class Obstacle(Section):
         return valid_polygon(v, "polygon")
 
 
+class MapSpec(Section):
+    """[map]: an occupancy grid (a ROS map_server map, or an image) whose occupied cells are solid
+    obstacles and whose extent is a solid box around the world (`sim2d.world.maps`)."""
+
+    file: str | None = Field(None, description="a ROS map YAML (image, resolution, origin, "
+                             "occupied_thresh, free_thresh, negate), relative to the world file")
+    image: str | None = Field(None, description="a PNG or PGM image instead, relative to the world file "
+                              "(with resolution and origin here)")
+    resolution: PositiveFinite | None = Field(None, description="m per cell (with image)")
+    origin: tuple[Coordinate, Coordinate, Finite] | tuple[Coordinate, Coordinate] | None = Field(
+        None, description="the lower-left corner of the image [x, y] (m), or [x, y, yaw] with yaw 0 "
+        "(with image; default [0, 0])")
+    occupied_thresh: Finite = Field(0.65, gt=0.0, lt=1.0, description="a cell is occupied above this "
+                                    "occupancy (with image)")
+    free_thresh: Finite = Field(0.196, ge=0.0, lt=1.0, description="a cell is free below this occupancy "
+                                "(with image)")
+    negate: Bool = Field(False, description="white is occupied (with image)")
+    unknown: Literal["occupied", "free"] = Field("occupied", description="what cells between the "
+                                                 "thresholds count as")
+    tolerance: Length = Field(0.05, description="the obstacles' outlines are simplified within this, m")
+
+    @model_validator(mode="after")
+    def _one_source(self) -> MapSpec:
+        if (self.file is None) == (self.image is None):
+            raise ValueError("give exactly one of file (a ROS map YAML) and image")
+        if self.image is not None and self.resolution is None:
+            raise ValueError("an image needs its resolution (m per cell)")
+        if self.file is not None:
+            given = [k for k in ("resolution", "origin") if getattr(self, k) is not None]
+            given += [k for k in ("occupied_thresh", "free_thresh", "negate")
+                      if k in self.model_fields_set]
+            if given:
+                raise ValueError(f"{', '.join(given)}: set in the map's YAML file, not here")
+        if self.origin is not None and len(self.origin) == 3 and self.origin[2] != 0.0:
+            raise ValueError("origin: a rotated map (yaw not 0) is not supported")
+        if self.free_thresh >= self.occupied_thresh:
+            raise ValueError("free_thresh must be below occupied_thresh")
+        return self
+
+
 class Deploy(Section):
     """[robots.deploy]: random in a polygon region, or explicit poses.
 
@@ -411,6 +451,7 @@ class World(Section):
     description: str = Field("", description="what the world shows")
     run: RunSettings
     arena: Arena | None = None
+    map: MapSpec | None = None
     boundary: list[Boundary] = Field(default_factory=list)
     corridor: Corridor | None = None
     landmark: list[Landmark] = Field(default_factory=list)

@@ -22,10 +22,17 @@ def test_coverage_world_matches_its_goldens(name, model, weights):
     physical = model == "diff_drive"
     tol = world.task.physical_tolerance if physical else world.task.tolerance
     got = goldens.measure(name, model, weights)
+    region = build_task(world).region() if world.task.kind == "blanket" else None
     if world.task.params.get("target") == "lattice":  # the blanket worlds shown by what they cover (their
         # lattice error is measured); on diff_drive the spare robots push each other off the vertices
         # and only some seeds cover (docs/blanket.md), seed 0 not: its goldens say how near it comes
         assert physical or got["periods_to_cover"] is not None
+    elif region is not None and region.area < 0.99 * region.convex_hull.area:
+        # Lloyd's law in rooms (a map's free space, not convex): a cell's centroid may lie behind a
+        # wall, which no robot reaches, so no run forms (docs/worlds.md, "Maps"); shown by what the
+        # discs cover, against all they could: n pi R_s^2 / area
+        bound = world.team_size * np.pi * world.sensing_range ** 2 / region.area
+        assert got["covered_fraction"] > 0.85 * min(1.0, bound)
     else:
         assert got["formation_error"] < tol
         assert got["periods_to_form"] is not None
