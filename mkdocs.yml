@@ -38,6 +38,7 @@ nav:
   - Learning environments: learning.md
   - Live runs: live.md
   - The Robotarium and ROS: robotarium.md
+  - The benchmark suite: suite.md
   - The report's claims:
       - Consensus: consensus.md
       - Coverage: coverage.md

@@ -24,6 +24,7 @@ _EXPORTS = {
     "RunResult": "sim2d.sim.simulation",
     "SimulationError": "sim2d.sim.simulation",
     "simulate": "sim2d.sim.simulation",
+    "generate": "sim2d.world.generate",
     "check_controller": "sim2d.sim.checks",
     "check_model": "sim2d.sim.checks",
     "PluginCheckError": "sim2d.sim.checks",
@@ -47,6 +48,7 @@ __all__ = [
     "__version__",
     "check_controller",
     "check_model",
+    "generate",
     "list_worlds",
     "load_plugin",
     "load_world",
@@ -62,6 +64,7 @@ if TYPE_CHECKING:
     from sim2d.plugins import load_plugin
     from sim2d.sim.checks import PluginCheckError, check_controller, check_model
     from sim2d.sim.simulation import Observation, RunResult, Simulation, SimulationError, simulate
+    from sim2d.world.generate import generate
     from sim2d.world.loading import WorldError, list_worlds, load_world
 
 

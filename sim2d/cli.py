@@ -30,7 +30,17 @@ from sim2d.output.results import RunFolderError, atomic_write, read_trajectory, 
 from sim2d.progress import Progress
 from sim2d.sim.simulation import Simulation
 from sim2d.types import task_warnings
-from sim2d.world.loading import WorldError, build_task, list_worlds, load_world, model_class, world_of
+from sim2d.world.loading import (
+    WorldError,
+    apply_override,
+    build_task,
+    list_worlds,
+    load_world,
+    model_class,
+    parse_override,
+    validate_world,
+    world_of,
+)
 from sim2d.world.resources import world_warnings
 
 
@@ -492,6 +502,63 @@ def cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_generate(args: argparse.Namespace) -> int:
+    """Draw a world of a kind from a seed, check it, and write it as TOML."""
+    from sim2d.world.generate import KINDS, draw, toml_text
+
+    if args.kind not in KINDS:
+        raise ArgumentError(f"generate: unknown kind {args.kind!r}: expected one of {', '.join(KINDS)}")
+    params = dict(parse_override(text) for text in args.param or [])
+    try:
+        doc = draw(args.kind, args.seed, **params)
+    except ValueError as exc:
+        raise ArgumentError(f"generate: {str(exc).splitlines()[0]}") from None
+    out = Path(args.out)
+    for text in args.set or []:
+        apply_override(doc, *parse_override(text))
+    world = validate_world(doc, str(out), out.stem)
+    _warn(world)
+    text = toml_text(doc)
+    atomic_write(out, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+    print(f"{args.kind} seed {args.seed}: {world.team_size} robots, controller {world.controller.name} "
+          f"-> {out}")
+    return 0
+
+
+def cmd_suite(args: argparse.Namespace) -> int:
+    """Run the benchmark suite and write its tables."""
+    import json as json_module
+
+    from sim2d.experiments import suite
+
+    kinds = args.kinds.split(",") if args.kinds else list(suite.LAWS)
+    unknown = [k for k in kinds if k not in suite.LAWS]
+    if unknown:
+        raise ArgumentError(f"--kinds: unknown {', '.join(unknown)}: expected some of "
+                            f"{', '.join(suite.LAWS)}")
+    if args.set and not args.law:
+        raise ArgumentError("--set gives your law's overrides: name it with --law LABEL")
+    laws = {kind: [*suite.LAWS[kind], *([(args.law, list(args.set or []))] if args.law else [])]
+            for kind in kinds}
+    seeds = parse_seeds(args.seeds)
+    plugins = [str(Path(p).expanduser().resolve()) for p in args.plugin or []]
+    total = sum(len(v) for v in laws.values()) * len(seeds)
+    with Progress("suite", "run", total, args.quiet) as bar:
+        rows = suite.run_suite(kinds, seeds, args.workers or suite.workers_default(), plugins, laws,
+                               lambda done, _: bar.update(done))
+    out = Path(args.out or Path("renders") / "suite")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    text = suite.tables(suite.summarise(rows))
+    header = (f"sim2d suite version {suite.VERSION}, seeds {args.seeds}"
+              + (f", with {args.law}" if args.law else "") + "\n\n")
+    md, data = out.with_suffix(".md"), out.with_suffix(".json")
+    atomic_write(md, lambda tmp: tmp.write_text(header + text, encoding="utf-8"))
+    atomic_write(data, lambda tmp: tmp.write_text(json_module.dumps(rows, indent=1), encoding="utf-8"))
+    print(text)
+    print(f"-> {md}, {data}")
+    return 0
+
+
 def cmd_list(args: argparse.Namespace) -> int:
     """List shipped worlds, controllers, robot models, tasks and weighting schemes."""
     from sim2d.controllers import CONTROLLERS, SCHEMES
@@ -631,6 +698,29 @@ def parser() -> argparse.ArgumentParser:
     exp.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a world key (robotarium)")
     exp.add_argument("--out", required=True, help="run.mcap, or experiment.py")
     exp.set_defaults(func=cmd_export, plugin=None)
+
+    gen = sub.add_parser("generate", help="draw a world of a kind from a seed (checked before it is written)")
+    gen.add_argument("kind", help="consensus, formation, barrier, sweep, corridor or blanket")
+    gen.add_argument("--seed", type=int, required=True, help="the draw's seed (recorded in the world)")
+    gen.add_argument("--out", required=True, help="the world file to write (.toml)")
+    gen.add_argument("--param", action="append", metavar="KEY=VALUE",
+                     help="a generator parameter, e.g. --param robots=8 --param obstacles=3")
+    gen.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key of the world drawn")
+    gen.set_defaults(func=cmd_generate)
+
+    sui = sub.add_parser("suite", help="every shipped law on its task over generated worlds, as tables")
+    sui.add_argument("--kinds", help="comma list (default: all)")
+    sui.add_argument("--seeds", default="0:50", help="the generator's seeds, a:b or a comma list "
+                     "(default 0:50)")
+    sui.add_argument("--workers", type=_positive(int), help="local workers (default: one per core)")
+    sui.add_argument("--law", metavar="LABEL", help="also run your law, as --set gives it, beside the "
+                     "shipped ones")
+    sui.add_argument("--set", action="append", metavar="KEY=VALUE", help="your law's overrides (with --law)")
+    plugin_arg(sui)
+    sui.add_argument("--out", help="the tables (.md) and rows (.json) as OUT.md and OUT.json "
+                     "(default renders/suite)")
+    sui.add_argument("--quiet", action="store_true", help="no progress bar")
+    sui.set_defaults(func=cmd_suite)
 
     lst = sub.add_parser("list", help="list worlds, controllers, models, tasks, schemes")
     lst.add_argument("what", nargs="?", choices=["worlds", "controllers", "models", "tasks", "schemes"])
