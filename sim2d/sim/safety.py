@@ -52,9 +52,10 @@ def safe_displacement(wanted: np.ndarray, normal: np.ndarray, bound: np.ndarray,
     ((n, K, 2), (n, K), (n, K)); the normals are unit vectors."""
     d = wanted.copy()
     lam = np.zeros(bound.shape)
+    used = np.flatnonzero(active.any(axis=0))  # a constraint no robot has never moves d: skipped
     for _ in range(SWEEPS):
         moved = False
-        for k in range(bound.shape[1]):
+        for k in used:
             a = normal[:, k]
             step = np.where(active[:, k], bound[:, k] - np.einsum("ij,ij->i", a, d), 0.0)
             new = np.maximum(lam[:, k] + step, 0.0)
