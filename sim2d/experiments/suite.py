@@ -152,10 +152,3 @@ def run_suite(kinds: list[str], seeds: list[int], workers: int, plugins: list[st
             if progress is not None:
                 progress(done, len(jobs))
     return sorted(rows, key=lambda r: (r["kind"], r["law"], r["seed"]))
-
-
-def workers_default() -> int:
-    """One worker per core."""
-    import os
-
-    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
