@@ -6,7 +6,8 @@ the shipped laws of that task (`LAWS`, each a label and its world overrides), ev
 run once to its end on a local Dask cluster. Per kind, one table: per law, the share of worlds
 where the run converged (the task's own `converged` metric: formed, covered, or agreed), the
 periods it took, the final error (the task's formation error, or the heading spread for
-consensus), the closest approach of two robots, each with a 95 % percentile-bootstrap interval
+consensus), the closest approach of two robots (and the least over the worlds), each with a 95 %
+percentile-bootstrap interval
 (10,000 resamples of the worlds, seeded); and which worlds failed, with their final error or the
 run's error. A law of your own runs beside them on the same worlds: `sim2d suite --plugin
 FILE.py --law LABEL --set controller.name=FILE:Class`.
@@ -90,8 +91,10 @@ def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             "periods": interval([r["converged"] for r in formed], np.median),
             "final_error": interval([r["final_error"] for r in ok if r["final_error"] is not None],
                                     np.median),
-            "closest": min((r["min_separation"] for r in ok if r["min_separation"] is not None),
-                           default=None),
+            "closest": interval([r["min_separation"] for r in ok if r["min_separation"] is not None],
+                                np.median),
+            "closest_least": min((r["min_separation"] for r in ok if r["min_separation"] is not None),
+                                 default=None),
             "failed": [{"seed": r["seed"], "status": r["status"],
                         "why": r["error"] or f"final error {r['final_error']:.3g}"}
                        for r in mine if r not in formed],
@@ -120,12 +123,13 @@ def tables(summary: list[dict[str, Any]]) -> str:
     for kind in dict.fromkeys(s["kind"] for s in summary):
         lines += [f"### {kind}", "",
                   "| law | worlds | converged | share [95 % CI] | periods, median [CI] "
-                  "| final error, median [CI] | closest approach (m) |", "|---|---|---|---|---|---|---|"]
+                  "| final error, median [CI] | closest approach (m), median [CI]; least |",
+                  "|---|---|---|---|---|---|---|"]
         for s in (s for s in summary if s["kind"] == kind):
             lines.append(f"| {s['law']} | {s['worlds']} | {s['converged']} | "
                          f"{_with_interval(s['rate'], 2)} | "
                          f"{_with_interval(s['periods'])} | {_with_interval(s['final_error'])} | "
-                         f"{_number(s['closest'])} |")
+                         f"{_with_interval(s['closest'])}; {_number(s['closest_least'])} |")
         lines.append("")
         for s in (s for s in summary if s["kind"] == kind and s["failed"]):
             failed = "; ".join(f"{f['seed']} ({f['why']})" for f in s["failed"])
