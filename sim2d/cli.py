@@ -527,8 +527,6 @@ def cmd_generate(args: argparse.Namespace) -> int:
 
 def cmd_suite(args: argparse.Namespace) -> int:
     """Run the benchmark suite and write its tables."""
-    import json as json_module
-
     from sim2d.experiments import suite
 
     kinds = args.kinds.split(",") if args.kinds else list(suite.LAWS)
@@ -553,7 +551,7 @@ def cmd_suite(args: argparse.Namespace) -> int:
               + (f", with {args.law}" if args.law else "") + "\n\n")
     md, data = out.with_suffix(".md"), out.with_suffix(".json")
     atomic_write(md, lambda tmp: tmp.write_text(header + text, encoding="utf-8"))
-    atomic_write(data, lambda tmp: tmp.write_text(json_module.dumps(rows, indent=1), encoding="utf-8"))
+    atomic_write(data, lambda tmp: tmp.write_text(json.dumps(rows, indent=1), encoding="utf-8"))
     print(text)
     print(f"-> {md}, {data}")
     return 0

@@ -76,9 +76,8 @@ def interval(values: list[float], statistic: Callable[[np.ndarray], float], seed
 def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """One entry per (kind, law), in the suite's order (a law not in LAWS after them)."""
     order = [(kind, label) for kind, laws in LAWS.items() for label, _ in laws]
-    seen = list(dict.fromkeys([*[(k, lab) for k, lab in order if any(r["kind"] == k and r["law"] == lab
-                                                                     for r in rows)],
-                               *((r["kind"], r["law"]) for r in rows)]))
+    seen = sorted({(r["kind"], r["law"]) for r in rows},
+                  key=lambda pair: (order.index(pair) if pair in order else len(order), pair))
     out = []
     for kind, label in seen:
         mine = [r for r in rows if r["kind"] == kind and r["law"] == label]

@@ -53,7 +53,7 @@ class GenerateParams(Parameters):
     bumps: Int = Field(2, ge=0, le=10, description="Gaussian bumps of a blanket's density")
 
 
-def _square(rng: np.random.Generator, centre: np.ndarray, size: float) -> shapely.Polygon:
+def _shape(rng: np.random.Generator, centre: np.ndarray, size: float) -> shapely.Polygon:
     if rng.random() < 0.5:
         shape = shapely.box(-size / 2, -size / 2, size / 2, size / 2)
     else:
@@ -71,7 +71,7 @@ def place_obstacles(rng: np.random.Generator, p: GenerateParams, area: shapely.G
     x0, y0, x1, y1 = area.bounds
     for _ in range(p.obstacles):
         for _ in range(TRIES):
-            shape = _square(rng, rng.uniform((x0, y0), (x1, y1)), rng.uniform(low, high))
+            shape = _shape(rng, rng.uniform((x0, y0), (x1, y1)), rng.uniform(low, high))
             if (area.contains(shape) and shape.distance(keep_off) > p.clearance
                     and all(shape.distance(q) > p.clearance for q in placed)):
                 placed.append(shape)

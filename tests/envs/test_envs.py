@@ -257,30 +257,16 @@ def test_a_scripted_policy_reproduces_the_shipped_controller(name):
 
 
 def test_human_rendering_is_the_live_page_which_only_watches():
-    import asyncio
-    import json
-
-    import aiohttp
+    from tests.watching import watch_three_steps
 
     env = central_env("sweep_line", set=["run.duration=20"], render_mode="human")
     env.reset(seed=3)
-    server = env.watch.server
-    base = f"http://127.0.0.1:{server.port}"
 
-    async def watch():
-        async with aiohttp.ClientSession() as http, http.ws_connect(
-                f"{base}/ws?token={server.token}", origin=base) as ws:
-            scene = json.loads((await ws.receive(5)).data)
-            first = np.frombuffer((await ws.receive(5)).data[:4], "<u4")[0]
-            for _ in range(3):
-                env.step(env.action_space.sample())
-            await ws.send_str(json.dumps({"op": "ack"}))
-            later = np.frombuffer((await ws.receive(5)).data[:4], "<u4")[0]
-            await ws.send_str(json.dumps({"op": "pause"}))
-            note = json.loads((await ws.receive(5)).data)
-            return scene, first, later, note
+    def drive():
+        for _ in range(3):
+            env.step(env.action_space.sample())
 
-    scene, first, later, note = asyncio.run(watch())
+    scene, first, later, note = watch_three_steps(env.watch.server, drive)
     env.close()
     assert scene["n"] == 6 and (first, later) == (0, 3)
     assert note == {"kind": "refused", "data": "a learner drives this run: the page only watches it"}

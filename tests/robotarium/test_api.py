@@ -216,32 +216,17 @@ def test_an_experiment_that_never_calls_debug_still_leaves_its_folder(tmp_path):
 def test_show_figure_is_the_live_page_and_the_scripts_drawing_lands_in_the_folder(tmp_path):
     """show_figure=True serves the live page, which watches each step and refuses to steer; what a
     script draws on `_axes_handle` (matplotlib axes of the arena) is saved as figure.png."""
-    import asyncio
-
-    import aiohttp
     from matplotlib.axes import Axes
     from matplotlib.patches import Circle
+
+    from tests.watching import watch_three_steps
 
     r = robotarium.Robotarium(number_of_robots=2, show_figure=True, sim_in_real_time=False,
                               initial_conditions=np.array([[-0.5, 0.5], [0.0, 0.0], [0.0, 0.0]]),
                               out=tmp_path / "run")
     assert isinstance(r._axes_handle, Axes)
     r._axes_handle.add_patch(Circle((0.0, 0.5), 0.1, color="tab:red"))
-    server = r._watch.server
-    base = f"http://127.0.0.1:{server.port}"
-
-    async def watch():
-        async with aiohttp.ClientSession() as http, http.ws_connect(
-                f"{base}/ws?token={server.token}", origin=base) as ws:
-            scene = json.loads((await ws.receive(5)).data)
-            first = np.frombuffer((await ws.receive(5)).data[:4], "<u4")[0]
-            drive(r, np.zeros((3, 2, 2)))
-            await ws.send_str(json.dumps({"op": "ack"}))
-            later = np.frombuffer((await ws.receive(5)).data[:4], "<u4")[0]
-            await ws.send_str(json.dumps({"op": "pause"}))
-            return scene, first, later, json.loads((await ws.receive(5)).data)
-
-    scene, first, later, note = asyncio.run(watch())
+    scene, first, later, note = watch_three_steps(r._watch.server, lambda: drive(r, np.zeros((3, 2, 2))))
     assert scene["n"] == 2 and (first, later) == (0, 3)
     assert note["kind"] == "refused" and "Robotarium script" in note["data"]
     r.debug()
