@@ -73,9 +73,9 @@ def check_exportable(world: World) -> None:
     if c.name == "lloyd" and (world.task.params.get("density") or
                               world.task.params.get("target", "centroid") != "centroid"):
         raise _refuse(world, "task.density", "lloyd exports with centroid targets and a uniform density only")
-    if world.network.dropout or world.network.delay or world.network.bits:
-        raise _refuse(world, "network", "the export's robots hear each other exactly (no dropout, delay "
-                      "or bits)")
+    if world.network.lossy or world.network.delay or world.network.bits:
+        raise _refuse(world, "network", "the export's robots hear each other exactly (no lost links, "
+                      "delay or bits)")
 
 
 def _extent(world: World) -> np.ndarray:

@@ -1,4 +1,5 @@
-"""The communication graph of one control period, as a sparse 0/1 CSR matrix."""
+"""The communication graph of one control period, as a sparse 0/1 CSR matrix (how its links fail:
+`sim2d.sim.radio`)."""
 
 from __future__ import annotations
 
@@ -6,6 +7,10 @@ import numpy as np
 from scipy import sparse
 from scipy.sparse import csr_array
 from scipy.spatial import Delaunay, QhullError, cKDTree
+
+from sim2d.sim.radio import GilbertElliott, LineOfSight, bandwidth_kept, delivery_probability
+from sim2d.world.geometry import Walls
+from sim2d.world.schema import Network
 
 
 def _symmetric(i: np.ndarray, j: np.ndarray, n: int) -> csr_array:
@@ -111,30 +116,67 @@ def drop_links(graph: csr_array, p: float, rng: np.random.Generator) -> csr_arra
 
 
 class NetworkModel:
-    """Builds each period's graph for a world: disk or fixed, then dropout."""
+    """Builds each period's graph for a world: disk or fixed, then how links fail
+    (`sim2d.sim.radio`), counting the links in range and those delivered."""
 
-    def __init__(self, kind: str, comm_range: float, adjacency: list[list[int]] | None,
-                 dropout: float, rng: np.random.Generator) -> None:
-        self.kind = kind
+    def __init__(self, spec: Network, comm_range: float, walls: Walls, n: int,
+                 rng: np.random.Generator) -> None:
+        self.spec = spec
+        self.kind = spec.kind
         self.comm_range = comm_range
-        self.links = None if adjacency is None else np.nonzero(np.triu(np.asarray(adjacency), 1))
-        self.dropout = dropout
+        self.links = None if spec.adjacency is None else np.nonzero(np.triu(np.asarray(spec.adjacency), 1))
         self.rng = rng
+        self.sight = LineOfSight(walls) if spec.line_of_sight else None
+        self.bursts = GilbertElliott(spec, n) if spec.loss == "gilbert_elliott" else None
+        self.in_range = 0  # links offered, over the periods so far
+        self.delivered = 0  # links the controllers got
         self._fixed: csr_array | None = None
         self._fixed_alive: np.ndarray | None = None
 
-    def graph(self, disk: csr_array | None, alive: np.ndarray, voronoi: np.ndarray | None = None
-              ) -> csr_array:
+    @property
+    def delivery_rate(self) -> float:
+        """The share of the links in range the controllers got, over the periods so far."""
+        return self.delivered / self.in_range if self.in_range else float("nan")
+
+    def graph(self, disk: csr_array | None, alive: np.ndarray, position: np.ndarray,
+              voronoi: bool = False) -> csr_array:
         """This period's 0/1 graph from the team's disk graph (`disk_graphs`, None for a fixed
-        network), joined by the Voronoi neighbours of the robots at `voronoi` (positions, for a
-        controller that hears them, `Controller.neighbourhood`), then dropout; the dead have no
-        edges. Treat it as read-only."""
+        network), joined by the Voronoi neighbours of the robots at `position` when `voronoi` (for a
+        controller that hears them, `Controller.neighbourhood`), then the links that fail; the dead
+        have no edges. Treat it as read-only."""
         if self.kind == "disk":
             g = disk
         else:  # a fixed topology changes only when a robot fails
             if self._fixed is None or not np.array_equal(self._fixed_alive, alive):
                 self._fixed, self._fixed_alive = fixed_graph(self.links, alive), alive.copy()
             g = self._fixed
-        if voronoi is not None:
-            g = joined(g, voronoi_graph(voronoi, alive))
-        return drop_links(g, self.dropout, self.rng)
+        if voronoi:
+            g = joined(g, voronoi_graph(position, alive))
+        spec = self.spec
+        if not spec.lossy:
+            return g
+        if spec.loss == "iid" and not spec.line_of_sight and spec.bandwidth is None:
+            out = drop_links(g, spec.dropout, self.rng)
+            self.in_range += g.nnz // 2
+            self.delivered += out.nnz // 2
+            return out
+        upper = sparse.triu(g, 1).tocoo()
+        i, j = upper.row, upper.col
+        self.in_range += len(i)
+        length = np.hypot(*(position[i] - position[j]).T)
+        keep = np.ones(len(i), dtype=bool)
+        if self.sight is not None:
+            keep = ~self.sight.blocked(position[i], position[j])
+        i, j, length = i[keep], j[keep], length[keep]
+        if spec.loss == "iid":
+            keep = self.rng.random(len(i)) >= spec.dropout
+        elif spec.loss == "distance":
+            keep = self.rng.random(len(i)) < delivery_probability(length, spec.half_distance, spec.fade)
+        else:
+            keep = self.bursts.delivered(i, j, self.rng)
+        i, j, length = i[keep], j[keep], length[keep]
+        if spec.bandwidth is not None:
+            keep = bandwidth_kept(i, j, length, g.shape[0], spec.bandwidth, spec.bandwidth_order, self.rng)
+            i, j = i[keep], j[keep]
+        self.delivered += len(i)
+        return _symmetric(i, j, g.shape[0])

@@ -168,9 +168,8 @@ class _Lane:
         self.poses = initial_poses(world, rng_deploy)
         self.task = build_task(world)
         self.controller = build_controller(world)
-        self.network = NetworkModel(world.network.kind, world.comm_range, world.network.adjacency,
-                                    world.network.dropout, rng_network)
         self.walls = walls = world_walls(world)
+        self.network = NetworkModel(world.network, world.comm_range, walls, n, rng_network)
         self.obstacle_sensor = (ObstacleSensor(walls, world.sensing_range)
                                 if walls.polygons or len(walls.segments) else None)
         spec = world.robots.range_sensor
@@ -221,7 +220,7 @@ class _Lane:
         alive = self.alive(k)
         if self.physical and (k in self.joins or k in self.moves):
             self._check_landings(state.position, k)
-        graph = self.network.graph(disk, alive, state.position if self.voronoi else None)
+        graph = self.network.graph(disk, alive, state.position, self.voronoi)
         if team_targets(self.task) is None:
             found = self.task.targets(state.position[alive]) if alive.any() else None
             if found is not None:
@@ -352,6 +351,8 @@ class _Lane:
         metrics.update(contact_metrics(trajectory, solid, spec.radius, physical, world.run.substeps))
         if self.voronoi:
             metrics["links_beyond_range"] = links_beyond_range(trajectory, world.comm_range)
+        if world.network.lossy:
+            metrics["delivery_rate"] = self.network.delivery_rate
         status, error = self.status, self.error
         try:
             metrics.update(self.task.metrics(trajectory, physical))

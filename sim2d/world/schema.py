@@ -327,11 +327,39 @@ class Network(Section):
     kind: Literal["disk", "fixed"] = Field("disk", description="disk graph of R_c, or a fixed topology")
     adjacency: list[list[Int]] | None = Field(None,
         description="the 0/1 matrix of a fixed topology, robot order")
+    loss: Literal["iid", "distance", "gilbert_elliott"] = Field("iid",
+        description="how links fail: independently with probability `dropout`, by their length "
+                    "(`half_distance`, `fade`), or in bursts (a Gilbert-Elliott channel per link)")
     dropout: Finite = Field(0.0, ge=0.0, lt=1.0,
-        description="probability a link is lost, per link and period")
+        description="loss = 'iid': probability a link is lost, per link and period")
+    half_distance: Range | None = Field(None, description="loss = 'distance': the link length (m) at "
+                                        "which half the periods deliver")
+    fade: Length | None = Field(None, description="loss = 'distance': the logistic's width (m), how "
+                                "fast delivery falls around half_distance")
+    good_to_bad: Finite | None = Field(None, ge=0.0, le=1.0, description="loss = 'gilbert_elliott': "
+                                       "probability a good link turns bad, per period")
+    bad_to_good: Finite | None = Field(None, gt=0.0, le=1.0, description="loss = 'gilbert_elliott': "
+                                       "probability a bad link turns good, per period")
+    loss_good: Finite = Field(0.0, ge=0.0, le=1.0, description="loss = 'gilbert_elliott': probability "
+                              "a good link loses the period")
+    loss_bad: Finite = Field(1.0, ge=0.0, le=1.0, description="loss = 'gilbert_elliott': probability "
+                             "a bad link loses the period")
+    line_of_sight: Bool = Field(False, description="a link whose segment meets a solid wall or obstacle "
+                                "is lost")
+    bandwidth: Int | None = Field(None, ge=1, description="at most this many links per robot and "
+                                  "period (none: no limit)")
+    bandwidth_order: Literal["nearest", "random"] = Field("nearest", description="which links a "
+                                                          "bandwidth keeps: the shortest first, or "
+                                                          "in a random order")
     delay: Int = Field(0, ge=0, le=1000, description="periods a message takes to arrive (0: the same period)")
     bits: Int = Field(0, ge=0, le=32, description="bits per number of a message: positions to steps of "
                       "2 R_c / 2^bits, coordination variables to 2 pi / 2^bits (0: exact)")
+
+    @property
+    def lossy(self) -> bool:
+        """Whether links can fail (any loss model, line of sight or bandwidth)."""
+        return (self.loss != "iid" or self.dropout > 0.0 or self.line_of_sight
+                or self.bandwidth is not None)
 
     @model_validator(mode="after")
     def _matrix(self) -> Network:
@@ -339,6 +367,17 @@ class Network(Section):
             raise ValueError("kind = 'fixed' needs an adjacency matrix")
         if self.kind == "disk" and self.adjacency is not None:
             raise ValueError("adjacency is only for kind = 'fixed'")
+        own = {"iid": ("dropout",), "distance": ("half_distance", "fade"),
+               "gilbert_elliott": ("good_to_bad", "bad_to_good", "loss_good", "loss_bad")}
+        for loss, keys in own.items():
+            for key in keys:
+                if loss == self.loss and getattr(self, key) is None:
+                    raise ValueError(f"loss = {self.loss!r} needs {key}")
+                if loss != self.loss and getattr(self, key) != type(self).model_fields[key].default:
+                    raise ValueError(f"{key} is only for loss = {loss!r} (this network's loss is "
+                                     f"{self.loss!r})")
+        if self.bandwidth_order != "nearest" and self.bandwidth is None:
+            raise ValueError("bandwidth_order needs a bandwidth")
         return self
 
 
