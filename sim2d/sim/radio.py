@@ -30,7 +30,8 @@ them). Of those, in this order:
    those that hear it, as the laws' weights assume).
 
 Every draw comes from the world's network generator, so each seed of a
-batch has its own channel.
+batch has its own channel. docs/algorithms.md, "How links fail", measures
+each against i.i.d. dropout of the same mean delivery rate.
 """
 
 from __future__ import annotations

@@ -197,3 +197,30 @@ class RangeSensor:
         if self.lines is not None:
             inside |= shapely.distance(self.lines, shapely.points(position)) < WALL_RADIUS
         return inside
+
+
+def scan_surfaces(position: np.ndarray, heading: np.ndarray, ranges: np.ndarray, angles: np.ndarray,
+                  max_range: float, radius: float, full_turn: bool) -> np.ndarray:
+    """The surface points a range scan shows each robot ((n, 2 rays, 2), NaN where none): its hits
+    o_k (a reading below max_range, at the reading along the ray) joined into a polyline where two
+    neighbouring rays' hits are less than a robot's diameter apart (a gap the robot could not pass
+    through anyway), and, per robot, the nearest point of each such segment and each hit joined to
+    no other (`full_turn`: the last ray neighbours the first). A flat face between two rays is then
+    seen where it is, with its own normal; a corner between two rays is cut by the chord, nearer
+    than the surface."""
+    reading = ranges.astype(float)
+    hit = reading < max_range
+    bearing = heading[:, None] + angles
+    point = position[:, None, :] + reading[..., None] * np.stack([np.cos(bearing), np.sin(bearing)], axis=-1)
+    nxt = np.roll(np.arange(len(angles)), -1)
+    a, b = point, point[:, nxt]
+    joined = hit & hit[:, nxt] & (np.hypot(*(b - a).transpose(2, 0, 1)) < 2.0 * radius)
+    if not full_turn:  # the last ray does not neighbour the first
+        joined[:, -1] = False
+    along = b - a
+    length2 = np.einsum("ikj,ikj->ik", along, along)
+    t = np.clip(np.einsum("ikj,ikj->ik", position[:, None, :] - a, along) / np.where(joined, length2, 1.0),
+                0.0, 1.0)
+    nearest = np.where(joined[..., None], a + t[..., None] * along, np.nan)
+    alone = hit & ~joined & ~np.roll(joined, 1, axis=1)
+    return np.concatenate([nearest, np.where(alone[..., None], point, np.nan)], axis=1)

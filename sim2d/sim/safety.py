@@ -33,14 +33,26 @@ around it instead of waiting in front of it, always the same way round, and
 two robots driven at each other pass on their left (the circulation of
 "gyroscopic" avoidance; docs/algorithms.md, "Safety", measures both).
 
+With `obstacles = "ranges"` a robot knows of walls, obstacles and other
+robots only by its range sensor: each ray that reads rho < max_range is a
+surface point at rho along the ray, at surface distance rho - r, with the
+normal pointing back along the ray. The ray need not meet the surface
+square on, so this bound is looser than the detector's nearest point by the
+factor cos(delta) of the angle between the ray and the surface's normal (at
+most half the rays' spacing for a face between two rays): the spacing of
+the rays and the clearance decide how near a robot may come
+(docs/algorithms.md, "Safety", measures it).
+
 Each robot uses only its own position and heading, its obstacle detector's
-view and its neighbours' positions: the layer is as local as the laws.
+view (or its own range readings) and its neighbours' positions: the layer is
+as local as the laws.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from sim2d.sim.ranging import scan_surfaces
 from sim2d.types import Command, Perception
 
 SWEEPS = 50  # Hildreth sweeps over the constraints, at most (it stops at a fixed point)
@@ -73,18 +85,27 @@ class SafetyFilter:
     """The world's `[safety]` layer for a team of robots of `radius`."""
 
     def __init__(self, clearance: float, gain: float, robots: bool, circulation: float,
-                 radius: float) -> None:
+                 radius: float, scan: tuple[np.ndarray, float, bool] | None = None) -> None:
         self.clearance, self.gain, self.robots, self.radius = clearance, gain, robots, radius
         self.circulation = circulation
+        self.scan = scan  # (angles, max_range, full_turn) of the range sensor that replaces the detector
 
     def constraints(self, p: Perception) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per robot, the (normal, bound, active) of each obstacle, wall and neighbour it perceives."""
         n, r, c, g = p.n, self.radius, self.clearance, self.gain
         parts = []
-        if p.obstacles is not None and p.obstacles.keys:
+        point = None
+        if self.scan is not None:  # what the range sensor shows
+            angles, max_range, full_turn = self.scan
+            point = scan_surfaces(p.position, p.heading, p.ranges, angles, max_range, r, full_turn)
+            distance = None
+        elif p.obstacles is not None and p.obstacles.keys:
             point, distance = p.obstacles.surfaces()  # every wall segment and obstacle piece in range
+        if point is not None:
             gap = p.position[:, None, :] - point  # (n, pieces, 2)
             dist = np.hypot(gap[..., 0], gap[..., 1])
+            if distance is None:
+                distance = dist
             seen = ~np.isnan(distance) & (dist > 0)
             normal = np.divide(gap, dist[..., None], out=np.zeros_like(gap), where=seen[..., None])
             parts.append((normal, np.where(seen, -g * (distance - r - c), 0.0), seen))

@@ -42,6 +42,7 @@ from sim2d.measure.consensus import consensus_metrics, links_beyond_range
 from sim2d.measure.contacts import contact_metrics
 from sim2d.measure.diagnostics import ProductDiagnostics, diagnostics_metrics
 from sim2d.plugins import load_plugins
+from sim2d.sim.avoid import AvoidLayer
 from sim2d.sim.channel import Channel
 from sim2d.sim.deploy import deploy
 from sim2d.sim.lanes import split, stack
@@ -176,10 +177,14 @@ class _Lane:
         self.range_sensor = (None if spec is None else
                              RangeSensor(walls, world.robots.radius, spec.rays, spec.fov, spec.max_range,
                                          spec.noise, self.rng_sensing))
+        sensor = self.range_sensor
+        scan = None if sensor is None else (sensor.angles, sensor.max_range, sensor.full_turn)
         self.safety = (None if world.safety is None else
                        SafetyFilter(world.safety.clearance, world.safety.gain, world.safety.robots,
-                                    world.safety.circulation,
-                                    world.robots.radius))
+                                    world.safety.circulation, world.robots.radius,
+                                    scan if world.safety.obstacles == "ranges" else None))
+        self.avoid = (None if world.avoid is None else
+                      AvoidLayer(world.avoid.distance, world.robots.radius, scan, world.robots.v_max))
         self.fails = failure_periods(world)
         self.arrives = arrival_periods(world)
         self.channel = Channel(world.network.delay, world.network.bits, world.comm_range, self.arrives)
@@ -286,6 +291,8 @@ class _Lane:
         else:
             self.user_commands = True
         check_command(command, self.n, perception.alive, k)
+        if self.avoid is not None:
+            command = self.avoid.steer(command, perception)
         if self.safety is not None:
             command = self.safety.filter(command, perception)
         self.recorder.command(k, command)

@@ -174,12 +174,15 @@ def world_warnings(world: World, physical: bool) -> list[str]:
         key, top = top_speed(world) if physical else ("robots.v_max", world.robots.v_max)
         reach = top * world.run.control_period
         radius, clearance = world.robots.radius, world.safety.clearance
-        sees = world.sensing_range - radius - clearance
+        ranges = world.safety.obstacles == "ranges"
+        sensor, what = (("robots.range_sensor.max_range", "range sensor") if ranges else
+                        ("robots.sensing_range", "obstacle detector"))
+        sees = (world.robots.range_sensor.max_range if ranges else world.sensing_range) - radius - clearance
         if reach > sees:
-            out.append(f"robots.sensing_range: a robot may move {reach:.3g} m in a control period ({key} x "
-                       f"run.control_period), farther than its obstacle detector sees beyond its disc and "
-                       f"clearance ({sees:.3g} m: robots.sensing_range - robots.radius - safety.clearance): "
-                       f"[safety] cannot keep it clear of what it has not seen; raise robots.sensing_range "
+            out.append(f"{sensor}: a robot may move {reach:.3g} m in a control period ({key} x "
+                       f"run.control_period), farther than its {what} sees beyond its disc and "
+                       f"clearance ({sees:.3g} m: {sensor} - robots.radius - safety.clearance): "
+                       f"[safety] cannot keep it clear of what it has not seen; raise {sensor} "
                        f"to at least {reach + radius + clearance:.3g} m, or lower the speed or "
                        "run.control_period")
     return out

@@ -446,6 +446,18 @@ class Safety(Section):
     circulation: NonNegativeFinite = Field(0.0, description="kappa: a blocked robot also moves clockwise "
                                            "around what blocks it, kappa times the part of its command "
                                            "the bound cuts (0: the plain layer, which stops in front)")
+    obstacles: Literal["map", "ranges"] = Field("map", description="where a robot learns of obstacles "
+                                                "and walls: its obstacle detector, which knows the map, "
+                                                "or its range sensor's readings alone (needs "
+                                                "[robots.range_sensor])")
+
+
+class Avoid(Section):
+    """[avoid]: each robot turns and slows its command away from what its range sensor shows near it
+    (docs/algorithms.md, "Avoiding by range readings"); needs [robots.range_sensor]."""
+
+    distance: Length = Field(description="surface distance (m) within which what the scan shows turns "
+                             "and slows the robot, the more the nearer")
 
 
 class Diagnostics(Section):
@@ -502,6 +514,7 @@ class World(Section):
     diagnostics: Diagnostics = Diagnostics()
     noise: Noise = Noise()
     safety: Safety | None = None
+    avoid: Avoid | None = None
     event: list[Event] = Field(default_factory=list)
 
     def with_seed(self, seed: int) -> World:
@@ -537,6 +550,12 @@ def check_world(world: World) -> None:
         if not isinstance(table, dict):
             raise WorldCheckError(f"robots.{name}", "unknown key (a robot model's own parameters are a "
                                   "table named after it, e.g. [robots.diff_drive])")
+    if world.robots.range_sensor is None:
+        if world.avoid is not None:
+            raise WorldCheckError("avoid", "steers by range readings: give the robots a "
+                                  "[robots.range_sensor]")
+        if world.safety is not None and world.safety.obstacles == "ranges":
+            raise WorldCheckError("safety.obstacles", "'ranges' needs a [robots.range_sensor]")
     n = world.robots.count
     adjacency = world.network.adjacency
     if adjacency is not None:
