@@ -11,7 +11,8 @@ import sys
 import time
 
 NAMES = ("physics_step_rate", "small_teams", "scale", "irsim_step_rate", "render_rate", "irsim_render",
-         "batch_rate", "range_sensor", "space_io", "vector_env", "live_view", "map_loading")
+         "batch_rate", "compare_workers", "range_sensor", "space_io", "vector_env", "live_view",
+         "map_loading")
 
 
 def main(names: list[str]) -> None:

@@ -22,7 +22,8 @@ from pathlib import Path
 
 from sim2d import __version__, interrupts
 from sim2d.experiments.batch import BatchFolderError, parse_grid, run_batch
-from sim2d.experiments.compare import CHUNK, compare, parse_seeds, table
+from sim2d.experiments.compare import compare, parse_seeds, table
+from sim2d.experiments.executor import CHUNK
 from sim2d.output.plots import plot_trajectories, write_batch_figures, write_figures
 from sim2d.output.render import FORMATS, RenderError, RenderOptions, check_size, render_video, video_times
 from sim2d.output.replay import REPLAY, write_replay
@@ -417,7 +418,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
         try:
             report = compare(args.world, args.set or [], args.vs or [], seeds, args.metric,
                              args.both or [], progress=bar.update,
-                             plugins=args.plugin or (), chunk=args.chunk)
+                             plugins=args.plugin or (), chunk=args.chunk, client=args.scheduler,
+                             workers=args.workers)
         except RuntimeError as exc:
             print(f"sim2d: compare stopped: {exc}", file=sys.stderr)
             return 1
@@ -665,8 +667,10 @@ def parser() -> argparse.ArgumentParser:
     cmp.add_argument("--metric", default="iterations_to_consensus",
                      help="summary metric to compare (lower wins)")
     cmp.add_argument("--json", help="where to write the table (default renders/compare_WORLD.json)")
-    cmp.add_argument("--chunk", type=_positive(int), default=CHUNK,
-                     help=f"seeds run in lockstep at a time (default {CHUNK})")
+    cmp.add_argument("--workers", type=_positive(int), help="local workers (default: one per core)")
+    cmp.add_argument("--scheduler", help="address of an existing Dask scheduler, tcp://HOST:PORT")
+    cmp.add_argument("--chunk", type=_positive(int),
+                     help=f"seeds a worker runs in lockstep per task (default: automatic, at most {CHUNK})")
     cmp.add_argument("--quiet", action="store_true", help="no progress bar")
     cmp.set_defaults(func=cmd_compare)
 

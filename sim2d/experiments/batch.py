@@ -24,38 +24,27 @@ shared files.
 
 from __future__ import annotations
 
-import copy
 import fcntl
 import hashlib
 import itertools
 import json
-import logging
-import multiprocessing
-import os
-import re
-import shlex
 import shutil
-import sys
-import tempfile
-import time
-import tomllib
-import warnings
 from collections.abc import Callable, Iterator
 from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import Any
 
 from sim2d import __version__, interrupts
-from sim2d.experiments.compare import CHUNK, paired
+from sim2d.experiments.compare import paired
+from sim2d.experiments.executor import auto_chunk, cell_world, connected, run_chunk, run_key
 from sim2d.experiments.stats import percentiles
 from sim2d.tasks import converged_metrics, headline_metrics
-from sim2d.world.loading import WorldError, apply_override, parse_override, resolve_world, validate_world
+from sim2d.world.loading import WorldError, parse_override, resolve_world
 from sim2d.world.schema import World
 
 ROWS = "rows.jsonl"
 IDENTITY = "batch.json"  # which world the folder's rows are of
 LOCK = ".lock"
-CONNECT_SECONDS = 10
 
 
 class BatchFolderError(ValueError):
@@ -84,93 +73,6 @@ def world_key(world: World) -> str:
     return digest.hexdigest()[:20]
 
 
-def run_key(cell_key: str, seed: int) -> str:
-    """The identity of one run in a batch: its cell's `world_key` and its seed."""
-    return f"{cell_key}:{seed}"
-
-
-def auto_chunk(runs_per_cell: int, workers: int) -> int:
-    """Seeds per chunk: enough chunks for every worker to take about four of each cell's runs
-    (so rows keep arriving and the load stays even), at most `compare.CHUNK`."""
-    return max(1, min(CHUNK, -(-runs_per_cell // (4 * workers))))
-
-
-def _cell_world(text: str, source: str, name: str, overrides: list[str], cell: dict[str, Any],
-                seed: int, plugins: tuple[str, ...]):
-    """The world of one grid cell and seed, from the world file's text."""
-    doc = tomllib.loads(text)
-    for item in overrides:
-        apply_override(doc, *parse_override(item))
-    for key, value in cell.items():
-        apply_override(doc, key, copy.deepcopy(value))
-    apply_override(doc, "run.seed", seed)
-    return validate_world(doc, source, name, plugins)
-
-
-def _row(cell: dict[str, Any], seed: int, cell_key: str, result: Any, error: str | None,
-         keep: str | None, wall_time: float, runs: int = 1) -> dict[str, Any]:
-    """The results-table row of one run (`error` for a run that raised before it had a result):
-    `wall_time` is its share of the wall time of the `runs` runs (`chunk_runs`) that ran together."""
-    from sim2d.output.results import write_run
-
-    row: dict[str, Any] = {f"grid.{k}": v for k, v in cell.items()}
-    row |= {"seed": seed, "status": "ok"}  # "ok", or the error message
-    if error is not None:
-        row["status"] = error
-    else:
-        if result.status != "ok":
-            row["status"] = result.error
-        row |= result.metrics
-    if keep is not None and result is not None:
-        try:
-            write_run(result, Path(keep) / folder_name(cell, seed))
-        except OSError as exc:  # the row stands; the run folder could not be kept
-            row["status"] = f"{row['status']}; could not keep the run folder: {exc.strerror or exc}"
-    row["wall_time"], row["chunk_runs"] = wall_time, runs
-    row["key"] = run_key(cell_key, seed)
-    return row
-
-
-def run_one(text: str, source: str, name: str, overrides: list[str], cell: dict[str, Any],
-            seed: int, keep: str | None, plugins: tuple[str, ...], cell_key: str) -> dict[str, Any]:
-    """Run one grid cell and seed; the row of the results table (never raises)."""
-    from sim2d.sim.simulation import simulate
-
-    started = time.perf_counter()
-    result, error = None, None
-    try:
-        result = simulate(_cell_world(text, source, name, overrides, cell, seed, plugins))
-    except Exception as exc:  # a run that raises is a row, and the batch goes on
-        error = f"{type(exc).__name__}: {exc}"
-    return _row(cell, seed, cell_key, result, error, keep, time.perf_counter() - started)
-
-
-def run_chunk(text: str, source: str, name: str, overrides: list[str], cell: dict[str, Any],
-              seeds: list[int], keep: str | None, plugins: tuple[str, ...], cell_key: str
-              ) -> list[dict[str, Any]]:
-    """Run one grid cell for several seeds in lockstep; their rows (never raises).
-
-    Each row equals `run_one`'s for its seed apart from `wall_time`: the
-    chunk's wall time divided by its seeds (the runs of a chunk share every
-    period, so no run has a time of its own). A chunk that cannot start (a
-    seed whose deployment or controller fails at reset) is run one seed at
-    a time, so that only the failing seeds' rows say so.
-    """
-    from sim2d.sim.simulation import Simulation
-
-    if len(seeds) == 1:
-        return [run_one(text, source, name, overrides, cell, seeds[0], keep, plugins, cell_key)]
-    started = time.perf_counter()
-    try:
-        world = _cell_world(text, source, name, overrides, cell, seeds[0], plugins)
-        results = Simulation(world, seeds=seeds).run()
-    except Exception:  # some seed cannot start: find which, one at a time
-        return [run_one(text, source, name, overrides, cell, s, keep, plugins, cell_key) for s in seeds]
-    share = (time.perf_counter() - started) / len(seeds)
-    return [_row(cell, s, cell_key, r, None, keep, share, len(seeds))
-            for s, r in zip(seeds, results, strict=True)]
-
-
 def _done_rows(out: Path) -> dict[str, dict[str, Any]]:
     """The finished rows of a batch folder; a last line cut short by a kill is removed (it is redone)."""
     path = out / ROWS
@@ -195,13 +97,6 @@ def _done_rows(out: Path) -> dict[str, dict[str, Any]]:
 def cell_id(cell: dict[str, Any]) -> str:
     """A grid cell as text: equal for equal values, NaN included (NaN never equals NaN)."""
     return json.dumps(cell, sort_keys=True, default=str)
-
-
-def folder_name(cell: dict[str, Any], seed: int) -> str:
-    """The name of a kept run's folder: the grid values made safe for a file name, and the seed."""
-    tag = "_".join(f"{k}={v}" for k, v in cell.items())
-    tag = re.sub(r"[^A-Za-z0-9_.=+-]+", "_", tag).replace("..", "_").strip("._")[:120]
-    return f"{tag}_seed{seed}" if tag else f"seed{seed}"
 
 
 def summarise_cells(rows: list[dict[str, Any]], grid: dict[str, list[Any]]) -> list[dict[str, Any]]:
@@ -253,55 +148,6 @@ def write_tables(rows: list[dict[str, Any]], out: Path, csv: bool) -> None:
     atomic_write(out / "results.parquet", lambda tmp: pq.write_table(table, tmp))
     if csv:
         atomic_write(out / "results.csv", lambda tmp: pacsv.write_csv(table, tmp))
-
-
-@contextmanager
-def _workers_ignore_ctrl_c() -> Iterator[None]:
-    """Worker processes spawned meanwhile start Python with Ctrl-C ignored, by a launcher script
-    (`trap "" INT`: an ignored signal stays ignored across exec, and Python then installs no
-    KeyboardInterrupt), so that a Ctrl-C at the terminal, which reaches every process of the
-    group, is handled by the batch process alone, once: the workers print no tracebacks (they used
-    to print 70 lines). The batch process itself handles it throughout."""
-    with tempfile.TemporaryDirectory(prefix="sim2d-workers-") as folder:
-        launcher = Path(folder) / "python"
-        launcher.write_text(f'#!/bin/sh\ntrap "" INT\nexec {shlex.quote(sys.executable)} "$@"\n')
-        launcher.chmod(0o700)
-        previous = multiprocessing.spawn.get_executable()
-        multiprocessing.set_executable(str(launcher))
-        try:
-            yield
-        finally:
-            multiprocessing.set_executable(previous)
-
-
-@contextmanager
-def _local_cluster(workers: int) -> Iterator[Any]:
-    """A local cluster of single-threaded worker processes that leave Ctrl-C to this process, closed
-    at the end.
-
-    A Ctrl-C or SIGTERM while it starts waits until it has started (so that it
-    can be closed whole: a half-started cluster printed 28-47 lines of
-    traceback as Python exited) and is raised then. The workers' logs below
-    CRITICAL are silenced (a worker still busy when the scheduler closes logs
-    a failed heartbeat at ERROR, seen once in a full test run under load; a
-    run that fails reaches its row and the client anyway). Dask's four-line
-    warning that another cluster holds its HTTP port (two batches at once)
-    is silenced too: the cluster simply takes another port.
-    """
-    from distributed import LocalCluster
-
-    cluster = None
-    with _workers_ignore_ctrl_c():
-        try:
-            with interrupts.held(), warnings.catch_warnings():
-                warnings.filterwarnings("ignore", r"Port \d+ is already in use", UserWarning)
-                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                       dashboard_address=None, silence_logs=logging.CRITICAL)
-            yield cluster
-        finally:
-            if cluster is not None:
-                with interrupts.held():
-                    cluster.close()
 
 
 @contextmanager
@@ -357,7 +203,7 @@ def run_batch(world: str | Path, seeds: list[int], grid: dict[str, list[Any]] | 
     out = Path(out)
     cells = [dict(zip(grid, v, strict=True)) for v in itertools.product(*grid.values())] or [{}]
     overrides = list(overrides)
-    base = _cell_world(text, str(path), path.stem, overrides, {}, 0, plugins)
+    base = cell_world(text, str(path), path.stem, overrides, {}, 0, plugins)
     cell_keys = [_checked_cell(text, str(path), path.stem, overrides, cell, plugins) for cell in cells]
     with _folder(out, world_key(base), path.stem, fresh), ExitStack() as stack:
         return _run(stack, path, text, seeds, grid, cells, cell_keys, out, overrides, client, workers, csv,
@@ -368,7 +214,7 @@ def _checked_cell(text: str, source: str, name: str, overrides: list[str], cell:
                   plugins: tuple[str, ...]) -> str:
     """The `world_key` of a grid cell's world, validated; a WorldError names the cell's values."""
     try:
-        return world_key(_cell_world(text, source, name, overrides, cell, 0, plugins))
+        return world_key(cell_world(text, source, name, overrides, cell, 0, plugins))
     except WorldError as exc:
         label = " ".join(f"{k}={v}" for k, v in cell.items())
         raise WorldError(f"--grid {label}", exc.path, exc.message) from None
@@ -380,7 +226,7 @@ def _run(stack: ExitStack, path: Path, text: str, seeds: list[int], grid: dict[s
          progress: Callable[[int, int, int], None] | None, plugins: tuple[str, ...], chunk: int | None
          ) -> list[dict[str, Any]]:
     """`run_batch` in a held folder: the rows it has, the runs it lacks on Dask, the tables."""
-    from distributed import Client, as_completed
+    from distributed import as_completed
 
     keys = {(i, s): run_key(cell_keys[i], s) for i in range(len(cells)) for s in seeds}
     wanted = [(i, cell, seed) for i, cell in enumerate(cells) for seed in seeds]
@@ -392,15 +238,7 @@ def _run(stack: ExitStack, path: Path, text: str, seeds: list[int], grid: dict[s
     if progress is not None:
         progress(done, failed, len(wanted))
     try:
-        if client is None:
-            cluster = stack.enter_context(_local_cluster(workers or os.cpu_count() or 1))
-            client = stack.enter_context(Client(cluster))
-        elif isinstance(client, str):  # closed here; a caller's client is left open
-            try:
-                client = stack.enter_context(Client(client, timeout=CONNECT_SECONDS))
-            except OSError as exc:
-                raise ConnectionError(f"cannot reach the Dask scheduler at {client} within "
-                                      f"{CONNECT_SECONDS} s ({exc})") from None
+        client = connected(stack, client, workers)
         size = chunk or auto_chunk(len(seeds), len(client.scheduler_info()["workers"]) or 1)
         chunks = [(i, cell, left[j:j + size]) for i, cell, left in todo for j in range(0, len(left), size)]
         futures = [client.submit(run_chunk, text, str(path), path.stem, overrides, c, ss, keep, plugins,

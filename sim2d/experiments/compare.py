@@ -1,6 +1,7 @@
 """Two configurations of one world over many seeds: the paired comparison behind a claim.
 
-Every seed runs once with configuration A and once with B, so each pair
+Every seed runs once with configuration A and once with B (on Dask, as a
+batch's runs are: `sim2d.experiments.executor`), so each pair
 shares its initial deployment and headings. Summary statistics are over the
 runs that reached the metric (a run whose metric is null, e.g. no consensus,
 is counted as not reached); p5 and p95 are linear-interpolation percentiles.
@@ -11,18 +12,15 @@ reached beats one that did not; equal values, or neither reaching, tie.
 from __future__ import annotations
 
 from collections.abc import Callable
+from contextlib import ExitStack
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from sim2d.experiments.executor import ROW_KEYS, auto_chunk, connected, run_chunk
 from sim2d.experiments.stats import paired_tests, percentiles
-from sim2d.sim.simulation import Simulation
-from sim2d.world.loading import WorldError, load_world
-
-CHUNK = 32
-"""Seeds run in lockstep at a time by `compare`, and at most per task by `sim2d batch`: lockstep
-gains little beyond it (benchmarks/small_teams.py)."""
-
+from sim2d.world.loading import WorldError, load_world, resolve_world
 
 MAX_SEEDS = 1_000_000  # seeds one command runs
 
@@ -88,36 +86,53 @@ def paired(a: list[float | None], b: list[float | None]) -> dict[str, Any]:
 def compare(world_ref: str, a: list[str], b: list[str], seeds: list[int],
             metric: str = "iterations_to_consensus", common: list[str] = (),
             progress: Callable[[int], None] | None = None,
-            plugins: tuple[str, ...] | list[str] = (), chunk: int = CHUNK) -> dict[str, Any]:
+            plugins: tuple[str, ...] | list[str] = (), chunk: int | None = None,
+            client: Any = None, workers: int | None = None) -> dict[str, Any]:
     """Run every seed under overrides `common + a` and `common + b`; the comparison as a dict.
 
-    Seeds run `chunk` at a time in lockstep (`Simulation(world, seeds=...)`),
-    A's chunk then B's; each run equals its single run bit for bit.
+    The runs go to Dask as `sim2d batch`'s do (`sim2d.experiments.executor`):
+    chunks of `chunk` seeds (default `auto_chunk`) of one configuration, each
+    run in lockstep and equal to its single run bit for bit, on `client` (a
+    `distributed.Client` or a scheduler's address) or a local cluster of
+    `workers` (default: one per core). `progress(done)` counts the runs as
+    their chunks arrive.
     """
+    from distributed import as_completed
+
     worlds = [load_world(world_ref, [*common, *overrides], plugins) for overrides in (a, b)]
-    values: list[list[float | None]] = [[], []]
+    path = resolve_world(world_ref)
+    text = path.read_text(encoding="utf-8")
+    plugins = tuple(str(Path(p).resolve()) for p in plugins)
+    sides = [[*common, *a], [*common, *b]]
+    values: list[dict[int, float | None]] = [{}, {}]
     done = 0
-    for start in range(0, len(seeds), chunk):
-        some = seeds[start:start + chunk]
-        for side, world in enumerate(worlds):
-            for seed, result in zip(some, Simulation(world, seeds=some).run(), strict=True):
-                if result.status != "ok":
-                    raise RuntimeError(f"seed {seed}, configuration {'AB'[side]}: {result.error}")
-                if metric not in result.metrics:
-                    known = ", ".join(sorted(result.metrics))
+    with ExitStack() as stack:
+        client = connected(stack, client, workers)
+        size = chunk or auto_chunk(len(seeds), len(client.scheduler_info()["workers"]) or 1)
+        futures = {client.submit(run_chunk, text, str(path), path.stem, overrides, {}, seeds[j:j + size],
+                                 None, plugins, "", pure=False, retries=2): side
+                   for side, overrides in enumerate(sides) for j in range(0, len(seeds), size)}
+        for future in as_completed(futures):
+            side = futures[future]
+            for row in future.result():
+                if row["status"] != "ok":
+                    raise RuntimeError(f"seed {row['seed']}, configuration {'AB'[side]}: {row['status']}")
+                if metric not in row:
+                    known = ", ".join(sorted(set(row) - ROW_KEYS))
                     raise WorldError("--metric", "", f"unknown metric {metric!r} (known: {known})")
-                values[side].append(result.metrics[metric])
-            done += len(some)
+                values[side][row["seed"]] = row[metric]
+                done += 1
             if progress is not None:
                 progress(done)
+    a_values, b_values = ([side[s] for s in seeds] for side in values)
     return {
         "world": worlds[0].name,
         "metric": metric,
         "seeds": list(seeds),
         "common": list(common),
-        "a": {"overrides": list(a), **summarise(values[0]), "values": values[0]},
-        "b": {"overrides": list(b), **summarise(values[1]), "values": values[1]},
-        "paired": paired(values[0], values[1]),
+        "a": {"overrides": list(a), **summarise(a_values), "values": a_values},
+        "b": {"overrides": list(b), **summarise(b_values), "values": b_values},
+        "paired": paired(a_values, b_values),
     }
 
 

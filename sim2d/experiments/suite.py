@@ -142,13 +142,13 @@ def run_suite(kinds: list[str], seeds: list[int], workers: int, plugins: list[st
     """Every (law, world) of the kinds and seeds on a local cluster of `workers`; the rows."""
     from distributed import Client, as_completed
 
-    from sim2d.experiments.batch import _local_cluster
+    from sim2d.experiments.executor import local_cluster
 
     chosen = laws or LAWS
     jobs = [(kind, seed, label, overrides) for kind in kinds for label, overrides in chosen.get(kind, [])
             for seed in seeds]
     rows = []
-    with _local_cluster(workers) as cluster, Client(cluster) as client:
+    with local_cluster(workers) as cluster, Client(cluster) as client:
         futures = [client.submit(run_one, *job, list(plugins), pure=False) for job in jobs]
         for done, future in enumerate(as_completed(futures), 1):
             rows.append(future.result())
