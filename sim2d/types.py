@@ -339,7 +339,7 @@ class Trajectory:
     `command_turn_rate` is set. The `product_*` series (rank and ergodicity
     coefficients of the products of weight matrices, see `sim2d.measure.diagnostics`)
     are present when the world asks for weight-matrix diagnostics. The links
-    of period k (the graph after dropout, each undirected link once as
+    of period k (the graph as delivered, lost links gone, each undirected link once as
     i < j) are `links[link_offsets[k]:link_offsets[k + 1]]`. `target` holds
     each alive robot's target point per period for tasks that have one (NaN
     for the others).

@@ -23,7 +23,7 @@ its controller (`sim2d.types.Perception`) and nothing else:
 
 Positions and headings are measured ones (`[noise] position` and
 `heading`); a neighbour's are what its message carries (`[network] delay`,
-`bits` and dropout apply: the graph is this period's after dropout). The
+`bits` and the lost links apply: the graph is this period's as delivered). The
 bounds are finite and hold what a run can produce, with noise clipped:
 
 - top speed: the robots' (`sim2d.world.resources.top_speed`, wheel noise

@@ -8,7 +8,7 @@ stream to imageio's writer one at a time: memory stays flat with run length.
 What a frame shows: walls, boundaries, the corridor, landmarks, obstacles;
 each robot as a disc of its true radius with a heading line; fading trails;
 optionally each period's communication links as the run recorded them
-(after dropout) and communication circles; for formation tasks each alive
+(as delivered, lost links gone) and communication circles; for formation tasks each alive
 robot's target point as recorded; a
 title with the world, controller, weighting and the clock. Failed robots are
 drawn grey with a cross; robots that have not joined yet are not drawn.

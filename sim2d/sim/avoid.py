@@ -56,10 +56,11 @@ class AvoidLayer:
     def steer(self, command: Command, p: Perception) -> Command:
         """The command turned and slowed away from what each alive robot's scan shows near it."""
         angles, max_range, full_turn = self.scan
-        point = scan_surfaces(p.position, p.heading, p.ranges, angles, max_range, self.radius, full_turn)
-        seen = ~np.isnan(point[..., 0])
+        point, distance = scan_surfaces(p.position, p.heading, p.ranges, angles, max_range, self.radius,
+                                        full_turn)
+        seen = ~np.isnan(distance)
         gap = np.where(seen[..., None], point - p.position[:, None, :], 0.0)
-        surface = np.hypot(gap[..., 0], gap[..., 1]) - self.radius
+        surface = np.where(seen, distance, np.inf) - self.radius
         closeness = np.where(seen & p.alive[:, None],
                              np.clip((self.distance - surface) / self.distance, 0.0, 1.0), 0.0)
         if not closeness.any():

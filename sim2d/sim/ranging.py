@@ -200,8 +200,9 @@ class RangeSensor:
 
 
 def scan_surfaces(position: np.ndarray, heading: np.ndarray, ranges: np.ndarray, angles: np.ndarray,
-                  max_range: float, radius: float, full_turn: bool) -> np.ndarray:
-    """The surface points a range scan shows each robot ((n, 2 rays, 2), NaN where none): its hits
+                  max_range: float, radius: float, full_turn: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The surface points a range scan shows each robot and their distances from it ((n, 2 rays, 2)
+    and (n, 2 rays), NaN where none), as `ObstacleView.surfaces` gives the map's: its hits
     o_k (a reading below max_range, at the reading along the ray) joined into a polyline where two
     neighbouring rays' hits are less than a robot's diameter apart (a gap the robot could not pass
     through anyway), and, per robot, the nearest point of each such segment and each hit joined to
@@ -223,4 +224,6 @@ def scan_surfaces(position: np.ndarray, heading: np.ndarray, ranges: np.ndarray,
                 0.0, 1.0)
     nearest = np.where(joined[..., None], a + t[..., None] * along, np.nan)
     alone = hit & ~joined & ~np.roll(joined, 1, axis=1)
-    return np.concatenate([nearest, np.where(alone[..., None], point, np.nan)], axis=1)
+    surface = np.concatenate([nearest, np.where(alone[..., None], point, np.nan)], axis=1)
+    gap = surface - position[:, None, :]
+    return surface, np.hypot(gap[..., 0], gap[..., 1])

@@ -34,14 +34,13 @@ two robots driven at each other pass on their left (the circulation of
 "gyroscopic" avoidance; docs/algorithms.md, "Safety", measures both).
 
 With `obstacles = "ranges"` a robot knows of walls, obstacles and other
-robots only by its range sensor: each ray that reads rho < max_range is a
-surface point at rho along the ray, at surface distance rho - r, with the
-normal pointing back along the ray. The ray need not meet the surface
-square on, so this bound is looser than the detector's nearest point by the
-factor cos(delta) of the angle between the ray and the surface's normal (at
-most half the rays' spacing for a face between two rays): the spacing of
-the rays and the clearance decide how near a robot may come
-(docs/algorithms.md, "Safety", measures it).
+robots only by its range sensor: the surface points are the scan's
+(`sim2d.sim.ranging.scan_surfaces`: its hits, joined into a polyline where
+neighbouring rays' hits are closer than a robot's diameter, the nearest
+point of each such segment and each hit joined to no other). A flat face
+between two rays is then seen where it is, with its own normal; a convex
+corner between two rays is cut by the chord, nearer than the surface
+(docs/algorithms.md, "From range readings", measures the obstacle worlds).
 
 Each robot uses only its own position and heading, its obstacle detector's
 view (or its own range readings) and its neighbours' positions: the layer is
@@ -94,18 +93,16 @@ class SafetyFilter:
         """Per robot, the (normal, bound, active) of each obstacle, wall and neighbour it perceives."""
         n, r, c, g = p.n, self.radius, self.clearance, self.gain
         parts = []
-        point = None
+        surfaces = None
         if self.scan is not None:  # what the range sensor shows
             angles, max_range, full_turn = self.scan
-            point = scan_surfaces(p.position, p.heading, p.ranges, angles, max_range, r, full_turn)
-            distance = None
+            surfaces = scan_surfaces(p.position, p.heading, p.ranges, angles, max_range, r, full_turn)
         elif p.obstacles is not None and p.obstacles.keys:
-            point, distance = p.obstacles.surfaces()  # every wall segment and obstacle piece in range
-        if point is not None:
+            surfaces = p.obstacles.surfaces()  # every wall segment and obstacle piece in range
+        if surfaces is not None:
+            point, distance = surfaces
             gap = p.position[:, None, :] - point  # (n, pieces, 2)
             dist = np.hypot(gap[..., 0], gap[..., 1])
-            if distance is None:
-                distance = dist
             seen = ~np.isnan(distance) & (dist > 0)
             normal = np.divide(gap, dist[..., None], out=np.zeros_like(gap), where=seen[..., None])
             parts.append((normal, np.where(seen, -g * (distance - r - c), 0.0), seen))

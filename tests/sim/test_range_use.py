@@ -27,18 +27,18 @@ def _face_scan(x: float, rays: int = 16) -> tuple[np.ndarray, np.ndarray]:
 
 def test_a_flat_face_between_rays_is_seen_where_it_is():
     angles, reading = _face_scan(0.4)
-    point = scan_surfaces(np.zeros((1, 2)), np.zeros(1), reading, angles, 2.0, R, True)
+    point, distance = scan_surfaces(np.zeros((1, 2)), np.zeros(1), reading, angles, 2.0, R, True)
     seen = point[0][~np.isnan(point[0, :, 0])]
     assert np.allclose(seen[:, 0], 0.4)  # every point on the face
-    assert np.hypot(*seen.T).min() == pytest.approx(0.4, abs=1e-12)  # its nearest: the perpendicular's foot
+    assert np.nanmin(distance) == pytest.approx(0.4, abs=1e-12)  # its nearest: the perpendicular's foot
+    assert np.array_equal(np.isnan(distance), np.isnan(point[..., 0]))
 
 
 def test_hits_farther_apart_than_a_diameter_stay_points():
     angles = ray_angles(4, 2 * np.pi)  # 90 degrees apart
     reading = np.array([[0.5, 0.5, 2.0, 2.0]])
-    point = scan_surfaces(np.zeros((1, 2)), np.zeros(1), reading, angles, 2.0, R, True)
-    seen = point[0][~np.isnan(point[0, :, 0])]
-    assert np.allclose(np.sort(np.hypot(*seen.T)), [0.5, 0.5])  # two hits, 0.71 m apart: no chord
+    _, distance = scan_surfaces(np.zeros((1, 2)), np.zeros(1), reading, angles, 2.0, R, True)
+    assert np.allclose(np.sort(distance[~np.isnan(distance)]), [0.5, 0.5])  # two hits 0.71 m apart: no chord
 
 
 @pytest.mark.parametrize("model", ["ideal_unicycle", "diff_drive"])
