@@ -51,7 +51,7 @@ def auto_chunk(runs_per_cell: int, workers: int) -> int:
 
 
 def cell_world(text: str, source: str, name: str, overrides: list[str], cell: dict[str, Any],
-                seed: int, plugins: tuple[str, ...]):
+               seed: int, plugins: tuple[str, ...]):
     """The world of one grid cell and seed, from the world file's text."""
     doc = tomllib.loads(text)
     for item in overrides:
