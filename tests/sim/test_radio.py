@@ -42,7 +42,7 @@ def test_iid_dropout_delivers_one_minus_dropout_of_the_link_periods():
     position = np.random.default_rng(1).uniform(0, 10, (20, 2))
     got = _periods(_model(20, dropout=0.3), position, 600)  # 190 links: 114,000 link-periods
     assert got.size > 1e5
-    assert abs(got.mean() - 0.7) < 0.01
+    assert abs(got.mean() - 0.7) < 0.01 * 0.7  # within 1 %
 
 
 def test_distance_loss_delivers_its_logistic_of_the_link_length():
@@ -53,13 +53,13 @@ def test_distance_loss_delivers_its_logistic_of_the_link_length():
     length = np.array([np.hypot(*(position[i] - position[j])) for i, j in links])
     stated = 1.0 / (1.0 + np.exp((length - 3.0) / 0.5))
     assert delivery_probability(length, 3.0, 0.5) == pytest.approx(stated, rel=1e-15)
-    assert abs(got.mean() - stated.mean()) < 0.01
+    assert abs(got.mean() - stated.mean()) < 0.01 * stated.mean()  # within 1 %
     for edges in (np.array([0.0, 2.0, 3.0, 4.0, 9.0]),):  # the function, bin by bin
         which = np.digitize(length, edges) - 1
         for b in range(len(edges) - 1):
             mine = which == b
             assert got[:, mine].size > 1e4
-            assert abs(got[:, mine].mean() - stated[mine].mean()) < 0.01, b
+            assert abs(got[:, mine].mean() - stated[mine].mean()) < 0.01, b  # within 0.01 in each band
     assert model.delivery_rate == pytest.approx(got.mean(), rel=1e-12)
 
 
@@ -69,7 +69,7 @@ def test_a_gilbert_elliott_link_delivers_its_stationary_rate_in_bursts():
     got = _periods(_model(20, **keys), position, 1000)
     rate = gilbert_elliott_rate(0.1, 0.25, 0.05, 0.9)
     assert rate == pytest.approx((0.25 / 0.35) * 0.95 + (0.1 / 0.35) * 0.1)
-    assert abs(got.mean() - rate) < 0.01
+    assert abs(got.mean() - rate) < 0.01 * rate  # within 1 %
     # bursts: a loss follows a loss more often than the mean loss rate says (i.i.d. would give equality)
     lost = ~got
     after_loss = (lost[1:] & lost[:-1]).sum() / lost[:-1].sum()
