@@ -220,8 +220,8 @@ def scan_surfaces(position: np.ndarray, heading: np.ndarray, ranges: np.ndarray,
         joined[:, -1] = False
     along = b - a
     length2 = np.einsum("ikj,ikj->ik", along, along)
-    t = np.clip(np.einsum("ikj,ikj->ik", position[:, None, :] - a, along) / np.where(joined, length2, 1.0),
-                0.0, 1.0)
+    scale = np.where(joined & (length2 > 0), length2, 1.0)  # two hits on one spot: that spot
+    t = np.clip(np.einsum("ikj,ikj->ik", position[:, None, :] - a, along) / scale, 0.0, 1.0)
     nearest = np.where(joined[..., None], a + t[..., None] * along, np.nan)
     alone = hit & ~joined & ~np.roll(joined, 1, axis=1)
     surface = np.concatenate([nearest, np.where(alone[..., None], point, np.nan)], axis=1)

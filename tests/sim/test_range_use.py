@@ -133,3 +133,11 @@ def test_avoid_without_a_range_sensor_is_an_error_naming_it():
     doc["avoid"] = {"distance": 0.5}
     with pytest.raises(WorldError, match=r"avoid: steers by range readings"):
         make_world(doc)
+
+
+def test_a_robot_reading_zero_from_inside_an_obstacle_sees_a_surface_at_its_centre():
+    angles = ray_angles(8, 2 * np.pi)
+    point, distance = scan_surfaces(np.array([[1.0, 2.0]]), np.zeros(1), np.zeros((1, 8)), angles, 2.0, R,
+                                    True)
+    assert np.array_equal(distance[~np.isnan(distance)], np.zeros(8))  # every segment: zero length, no NaN
+    assert np.allclose(point[0][~np.isnan(point[0, :, 0])], [1.0, 2.0])
