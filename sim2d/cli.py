@@ -544,8 +544,7 @@ def cmd_suite(args: argparse.Namespace) -> int:
     plugins = [str(Path(p).expanduser().resolve()) for p in args.plugin or []]
     total = sum(len(v) for v in laws.values()) * len(seeds)
     with Progress("suite", "run", total, args.quiet) as bar:
-        rows = suite.run_suite(kinds, seeds, args.workers or os.cpu_count() or 1, plugins, laws,
-                               lambda done, _: bar.update(done))
+        rows = suite.run_suite(kinds, seeds, args.workers, plugins, laws, lambda done, _: bar.update(done))
     out = Path(args.out or Path("renders") / "suite")
     out.parent.mkdir(parents=True, exist_ok=True)
     text = suite.tables(suite.summarise(rows))

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 
@@ -13,11 +15,22 @@ def percentiles(values: list[float]) -> dict[str, float | None]:
     return {name: float(np.percentile(got, q)) for name, q in (("median", 50), ("p5", 5), ("p95", 95))}
 
 
-BOOTSTRAP = 10_000  # resamples of the pairs
+BOOTSTRAP = 10_000  # resamples of the runs (of the pairs, for a paired comparison)
 CONFIDENCE = 0.95
 ALPHA, POWER = 0.05, 0.8  # for the seeds a difference needs
 WILCOXON_EFFICIENCY = 3 / np.pi  # the signed-rank test's asymptotic efficiency against the paired t-test
 MIN_WILCOXON_PAIRS = 6  # fewer pairs cannot reach a two-sided p below 0.05
+
+
+def bootstrap_interval(values: np.ndarray, statistic: Callable[..., np.ndarray], seed: int = 0
+                       ) -> tuple[float, float]:
+    """The 95 % percentile-bootstrap interval (low, high) of `statistic` (a numpy reduction taking
+    `axis`, e.g. np.median) of `values`: BOOTSTRAP resamples, seeded."""
+    rng = np.random.default_rng(seed)
+    resampled = statistic(values[rng.integers(0, len(values), (BOOTSTRAP, len(values)))], axis=1)
+    tail = 100 * (1 - CONFIDENCE) / 2
+    low, high = np.percentile(resampled, [tail, 100 - tail])
+    return float(low), float(high)
 
 
 def paired_tests(a: list[float], b: list[float], seed: int = 0) -> dict[str, float | int | None]:
@@ -44,12 +57,7 @@ def paired_tests(a: list[float], b: list[float], seed: int = 0) -> dict[str, flo
         out["wilcoxon_p"] = float(stats.wilcoxon(diff[diff != 0]).pvalue)
     keep = y > 0
     if keep.sum() >= 2:
-        ratio = x[keep] / y[keep]
-        rng = np.random.default_rng(seed)
-        medians = np.median(ratio[rng.integers(0, len(ratio), (BOOTSTRAP, len(ratio)))], axis=1)
-        tail = 100 * (1 - CONFIDENCE) / 2
-        low, high = np.percentile(medians, [tail, 100 - tail])
-        out["ratio_ci_low"], out["ratio_ci_high"] = float(low), float(high)
+        out["ratio_ci_low"], out["ratio_ci_high"] = bootstrap_interval(x[keep] / y[keep], np.median, seed)
     if len(diff) >= 2 and diff.std(ddof=1) > 0 and diff.mean() != 0:
         d = abs(diff.mean()) / diff.std(ddof=1)
         z = stats.norm.ppf(1 - ALPHA / 2) + stats.norm.ppf(POWER)

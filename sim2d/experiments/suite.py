@@ -16,9 +16,12 @@ FILE.py --law LABEL --set controller.name=FILE:Class`.
 from __future__ import annotations
 
 from collections.abc import Callable
+from contextlib import ExitStack
 from typing import Any
 
 import numpy as np
+
+from sim2d.experiments.stats import bootstrap_interval
 
 VERSION = 1
 PARAMS: dict[str, dict[str, Any]] = {  # the suite's generator parameters, per kind
@@ -34,7 +37,6 @@ LAWS: dict[str, list[tuple[str, list[str]]]] = {
                 ("forces (VFF), lattice targets", ['controller={name = "forces"}', "task.target=lattice"]),
                 ("lattice", ['controller={name = "lattice"}', "task.target=lattice"])],
 }
-BOOTSTRAP = 10_000
 
 
 def run_one(kind: str, seed: int, label: str, overrides: list[str], plugins: list[str]) -> dict[str, Any]:
@@ -61,16 +63,13 @@ def run_one(kind: str, seed: int, label: str, overrides: list[str], plugins: lis
                   "min_separation": metrics.get("min_separation")}
 
 
-def interval(values: list[float], statistic: Callable[[np.ndarray], float], seed: int = 0
+def interval(values: list[float], statistic: Callable[..., np.ndarray], seed: int = 0
              ) -> tuple[float | None, float | None, float | None]:
     """(statistic, 95 % percentile-bootstrap interval low, high) of `values` (None without any)."""
     got = np.asarray(values, dtype=float)
     if not len(got):
         return None, None, None
-    rng = np.random.default_rng(seed)
-    resampled = [statistic(got[rng.integers(0, len(got), len(got))]) for _ in range(BOOTSTRAP)]
-    low, high = np.percentile(resampled, [2.5, 97.5])
-    return float(statistic(got)), float(low), float(high)
+    return float(statistic(got)), *bootstrap_interval(got, statistic, seed)
 
 
 def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -136,19 +135,21 @@ def tables(summary: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def run_suite(kinds: list[str], seeds: list[int], workers: int, plugins: list[str] = (),
+def run_suite(kinds: list[str], seeds: list[int], workers: int | None = None, plugins: list[str] = (),
               laws: dict[str, list[tuple[str, list[str]]]] | None = None,
               progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
-    """Every (law, world) of the kinds and seeds on a local cluster of `workers`; the rows."""
-    from distributed import Client, as_completed
+    """Every (law, world) of the kinds and seeds on a local cluster of `workers` (default: one per
+    core); the rows."""
+    from distributed import as_completed
 
-    from sim2d.experiments.executor import local_cluster
+    from sim2d.experiments.executor import connected
 
     chosen = laws or LAWS
     jobs = [(kind, seed, label, overrides) for kind in kinds for label, overrides in chosen.get(kind, [])
             for seed in seeds]
     rows = []
-    with local_cluster(workers) as cluster, Client(cluster) as client:
+    with ExitStack() as stack:
+        client = connected(stack, None, workers)
         futures = [client.submit(run_one, *job, list(plugins), pure=False) for job in jobs]
         for done, future in enumerate(as_completed(futures), 1):
             rows.append(future.result())

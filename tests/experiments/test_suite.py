@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from sim2d.cli import main
@@ -53,7 +54,7 @@ def test_one_run_and_its_summary():
 
 
 def test_the_bootstrap_interval_holds_the_statistic():
-    value, low, high = interval([1.0, 2.0, 3.0, 4.0, 10.0], lambda x: float(x.mean()))
+    value, low, high = interval([1.0, 2.0, 3.0, 4.0, 10.0], np.mean)  # a numpy reduction, as the suite passes
     assert value == 4.0 and low < value < high
     assert interval([], min) == (None, None, None)
     assert set(LAWS) == {"consensus", "formation", "barrier", "sweep", "corridor", "blanket"}
