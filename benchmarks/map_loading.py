@@ -56,7 +56,6 @@ def main() -> None:
         spec = MapSpec(file=str(Path(folder) / "floor.yaml"), tolerance=TOLERANCE)
 
         def load() -> float:
-            maps._read.cache_clear()
             maps._pieces.cache_clear()
             started = time.perf_counter()
             maps.map_obstacles(spec)

@@ -18,7 +18,7 @@ keeping its topology; its holes (rooms, say) are cut out by splitting along vert
 every piece is a simple polygon, which is what sim2d's obstacles are. An
 outline lies within half a cell's diagonal of the cells' edges (marching
 squares cuts the corners) and within `tolerance` after simplifying. The
-map's extent is also a solid box (`map_box`), so robots stay on the map.
+map's extent is also a solid box (`map_obstacles` gives it), so robots stay on the map.
 """
 
 from __future__ import annotations
@@ -34,8 +34,7 @@ from pydantic import ValidationError
 from sim2d.world.schema import MapSpec, WorldCheckError
 
 
-@functools.lru_cache(maxsize=16)
-def _read(path: str, stamp: tuple[int, int]) -> np.ndarray:
+def _grey(path: Path) -> np.ndarray:
     """The grey values (rows, columns) of an image, 0-255 (colour averaged; alpha ignored)."""
     import imageio.v3 as iio
 
@@ -54,43 +53,52 @@ def _stamp(path: Path) -> tuple[int, int]:
     return info.st_mtime_ns, info.st_size
 
 
-def grid_of(spec: MapSpec) -> tuple[np.ndarray, float, np.ndarray]:
-    """(occupied (rows, columns) with row 0 the top, resolution, origin [x, y]) of the map, or a
-    WorldCheckError naming the key."""
-    if spec.file is not None:
-        import yaml
+def image_form(spec: MapSpec) -> tuple[MapSpec, str]:
+    """(the map as `image`, `resolution` and `origin`, the key that names it): a `file` map's ROS
+    YAML read into that form, or a WorldCheckError naming `map.file`."""
+    if spec.file is None:
+        return spec, "map.image"
+    import yaml
 
-        key, path = "map.file", Path(spec.file)
-        try:
-            meta = yaml.safe_load(path.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-            raise WorldCheckError(key, f"{path}: cannot read the map's YAML: {exc}") from None
-        if not isinstance(meta, dict) or "image" not in meta or "resolution" not in meta:
-            raise WorldCheckError(key, f"{path}: expected a ROS map YAML with image, resolution and origin")
-        try:
-            spec = MapSpec(image=str((path.parent / str(meta["image"])).resolve()),
-                           resolution=meta["resolution"], origin=tuple(meta.get("origin", (0.0, 0.0, 0.0))),
-                           occupied_thresh=meta.get("occupied_thresh", 0.65),
-                           free_thresh=meta.get("free_thresh", 0.196), negate=bool(meta.get("negate", 0)),
-                           unknown=spec.unknown, tolerance=spec.tolerance)
-        except ValidationError as exc:
-            where = ".".join(str(part) for part in exc.errors()[0]["loc"])
-            raise WorldCheckError(key, f"{path}: {where}: {exc.errors()[0]['msg']}") from None
-        except (ValueError, TypeError) as exc:
-            raise WorldCheckError(key, f"{path}: {exc}") from None
-        if meta.get("mode", "trinary") != "trinary":
-            raise WorldCheckError(key, f"{path}: mode {meta['mode']!r}: only trinary maps are read")
-    key, path = "map.image" if spec.file is None else "map.file", Path(spec.image)
+    key, path = "map.file", Path(spec.file)
     try:
-        grey = _read(str(path), _stamp(path))
+        meta = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise WorldCheckError(key, f"{path}: {exc.strerror}") from None
+    except (UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise WorldCheckError(key, f"{path}: cannot read the map's YAML: {exc}") from None
+    if not isinstance(meta, dict) or "image" not in meta or "resolution" not in meta:
+        raise WorldCheckError(key, f"{path}: expected a ROS map YAML with image, resolution and origin")
+    try:
+        image = MapSpec(image=str((path.parent / str(meta["image"])).resolve()),
+                        resolution=meta["resolution"], origin=tuple(meta.get("origin", (0.0, 0.0, 0.0))),
+                        occupied_thresh=meta.get("occupied_thresh", 0.65),
+                        free_thresh=meta.get("free_thresh", 0.196), negate=bool(meta.get("negate", 0)),
+                        unknown=spec.unknown, tolerance=spec.tolerance)
+    except ValidationError as exc:
+        where = ".".join(str(part) for part in exc.errors()[0]["loc"])
+        raise WorldCheckError(key, f"{path}: {where}: {exc.errors()[0]['msg']}") from None
+    except (ValueError, TypeError) as exc:
+        raise WorldCheckError(key, f"{path}: {exc}") from None
+    if meta.get("mode", "trinary") != "trinary":
+        raise WorldCheckError(key, f"{path}: mode {meta['mode']!r}: only trinary maps are read")
+    return image, key
+
+
+def grid_of(image: MapSpec, key: str) -> tuple[np.ndarray, float, np.ndarray]:
+    """(occupied (rows, columns) with row 0 the top, resolution, origin [x, y]) of a map in its
+    `image_form`, or a WorldCheckError naming `key`."""
+    path = Path(image.image)
+    try:
+        grey = _grey(path)
     except (OSError, ValueError) as exc:
         raise WorldCheckError(key, f"{path}: cannot read the map's image: {exc}") from None
-    occupancy = grey / 255.0 if spec.negate else (255.0 - grey) / 255.0
-    occupied = occupancy > spec.occupied_thresh
-    if spec.unknown == "occupied":
-        occupied |= occupancy >= spec.free_thresh
-    origin = np.array(spec.origin[:2] if spec.origin is not None else (0.0, 0.0), dtype=float)
-    return occupied, float(spec.resolution), origin
+    occupancy = grey / 255.0 if image.negate else (255.0 - grey) / 255.0
+    occupied = occupancy > image.occupied_thresh
+    if image.unknown == "occupied":
+        occupied |= occupancy >= image.free_thresh
+    origin = np.array(image.origin[:2] if image.origin is not None else (0.0, 0.0), dtype=float)
+    return occupied, float(image.resolution), origin
 
 
 def occupied_region(occupied: np.ndarray, resolution: float, origin: np.ndarray,
@@ -143,9 +151,9 @@ def simple_pieces(region: shapely.Geometry) -> list[shapely.Polygon]:
 
 
 @functools.lru_cache(maxsize=16)
-def _pieces(spec: MapSpec, stamp: tuple) -> tuple[tuple[np.ndarray, ...], np.ndarray]:
-    occupied, resolution, origin = grid_of(spec)
-    region = occupied_region(occupied, resolution, origin, spec.tolerance)
+def _pieces(image: MapSpec, key: str, stamp: tuple[int, int]) -> tuple[tuple[np.ndarray, ...], np.ndarray]:
+    occupied, resolution, origin = grid_of(image, key)
+    region = occupied_region(occupied, resolution, origin, image.tolerance)
     polygons = tuple(np.asarray(p.exterior.coords[:-1], dtype=float) for p in simple_pieces(region))
     rows, columns = occupied.shape
     box = np.array([origin, origin + resolution * np.array([columns, rows])])
@@ -154,14 +162,13 @@ def _pieces(spec: MapSpec, stamp: tuple) -> tuple[tuple[np.ndarray, ...], np.nda
 
 def map_obstacles(spec: MapSpec) -> tuple[tuple[np.ndarray, ...], np.ndarray]:
     """(the map's occupied cells as simple polygons (k, 2) each, its extent [[x0, y0], [x1, y1]]),
-    read once per file version (a WorldCheckError naming the key if it cannot be)."""
-    paths = [Path(p) for p in (spec.file, spec.image) if p is not None]
+    read once per version of its image and YAML (a WorldCheckError naming the key if it cannot be)."""
+    image, key = image_form(spec)
     try:
-        stamp = tuple(_stamp(p) for p in paths)
+        stamp = _stamp(Path(image.image))
     except OSError as exc:
-        key = "map.file" if spec.file else "map.image"
-        raise WorldCheckError(key, f"{paths[0]}: {exc.strerror}") from None
-    return _pieces(spec, stamp)
+        raise WorldCheckError(key, f"{image.image}: {exc.strerror}") from None
+    return _pieces(image, key, stamp)
 
 
 def free_space(spec: MapSpec) -> shapely.Geometry:

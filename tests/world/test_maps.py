@@ -183,3 +183,17 @@ def test_the_shipped_maps_and_their_worlds_are_what_the_script_draws(tmp_path):
     before = {name: (WORLDS / name).read_bytes() for name in names}
     subprocess.run([sys.executable, str(WORLDS / "maps" / "draw_maps.py")], check=True)
     assert {name: (WORLDS / name).read_bytes() for name in names} == before
+
+
+def test_a_map_is_read_again_when_the_image_behind_its_yaml_changes(tmp_path):
+    from sim2d.world.schema import MapSpec
+
+    iio.imwrite(tmp_path / "m.png", grid())
+    (tmp_path / "f.yaml").write_text("image: m.png\nresolution: 0.1\n")
+    spec = MapSpec(file=str(tmp_path / "f.yaml"))
+    before, _ = map_obstacles(spec)
+    changed = grid()
+    changed[5:11, 5:15] = 254  # the block taken away; the YAML as it was
+    iio.imwrite(tmp_path / "m.png", changed)
+    after, _ = map_obstacles(spec)
+    assert len(after) == len(before) - 1
