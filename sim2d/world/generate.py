@@ -210,6 +210,11 @@ KINDS: dict[str, Callable[[np.random.Generator, GenerateParams, int], dict[str, 
 
 def draw(kind: str, seed: int, **params: Any) -> dict[str, Any]:
     """The world document of `kind` drawn from `seed` (see the module docstring), checked."""
+    return _drawn(kind, seed, params)[0]
+
+
+def _drawn(kind: str, seed: int, params: dict[str, Any]) -> tuple[dict[str, Any], World]:
+    """The document `draw` gives and the world it validated to."""
     from sim2d.types import task_warnings
     from sim2d.world.loading import model_class
 
@@ -240,7 +245,7 @@ def draw(kind: str, seed: int, **params: Any) -> dict[str, Any]:
             problem = str(exc)
             continue
         if not warned:
-            return doc
+            return doc, world
         problem = warned[0]
     raise ValueError(f"{kind} seed {seed}: no world passed its checks in {TRIES} draws (last: {problem})")
 
@@ -253,7 +258,7 @@ def generate(kind: str, seed: int, **params: Any) -> World:
     >>> world.name, world.team_size, len(world.obstacle)
     ('barrier_3', 6, 2)
     """
-    return validate_world(draw(kind, seed, **params), f"generated {kind} {seed}", f"{kind}_{seed}")
+    return _drawn(kind, seed, params)[1]
 
 
 def toml_text(doc: dict[str, Any]) -> str:
