@@ -401,9 +401,10 @@ def cmd_check(args: argparse.Namespace) -> int:
     except Exception as exc:  # a plugin failing while the first period is built
         print(f"sim2d: {world.source}: the run cannot start: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 1
-    joining = world.team_size - world.robots.count
-    team = f"{world.robots.count}" + (f" + {joining} joining" if joining else "")
-    print(f"ok: {world.name} ({team} x {world.robots.model}, "
+    joining = world.team_size - world.robot_count
+    team = (f"{world.robot_count} x {world.robots.model}" if not world.team else
+            " + ".join(f"{t.count} x {t.model}" for t in world.teams))
+    print(f"ok: {world.name} ({team}{f' + {joining} joining' if joining else ''}, "
           f"controller {world.controller.name}, {world.run.periods} periods of "
           f"{world.run.control_period:g} s)")
     for line in checked:

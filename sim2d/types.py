@@ -241,6 +241,20 @@ class TaskInfo:
 
 
 @dataclass(frozen=True)
+class TeamView:
+    """Each robot's team and its own limits, rows in robot order: the same every period, and known to
+    every robot (a robot's kind is on its hull, as its number is). `v_max` and `w_max` are the
+    drive's top forward speed and turn rate (m/s, rad/s; inf where nothing caps them), `radius` its
+    disc's (m), `sensing_range` its R_s (m)."""
+
+    team: np.ndarray  # (n,) team index, [[team]] order (0 for a team of one kind)
+    radius: np.ndarray
+    v_max: np.ndarray
+    w_max: np.ndarray
+    sensing_range: np.ndarray
+
+
+@dataclass(frozen=True)
 class Messages:
     """What each robot's neighbours receive from it this period ([network] delay and bits).
 
@@ -268,7 +282,8 @@ class Perception:
     with a `[[boundary]]`), `obstacles` the obstacle detector's (worlds with
     obstacles or solid walls), `ranges` the range sensor's distances along
     each robot's rays (with `[robots.range_sensor]`; NaN rows for the dead);
-    docs/architecture.md, "What each range governs". `messages` is what the
+    docs/architecture.md, "What each range governs". `robots` is each robot's
+    team and own limits (a mixed team's differ, `[[team]]`). `messages` is what the
     neighbours' messages carry when the channel is not exact; None means
     every message is its sender's current value (read them with
     `sent_position`, `sent_heading` and `sent_coordination`).
@@ -287,6 +302,7 @@ class Perception:
     obstacles: ObstacleView | None = None
     ranges: np.ndarray | None = None  # (n, rays) m, with [robots.range_sensor]
     messages: Messages | None = None
+    robots: TeamView | None = None
 
     @property
     def n(self) -> int:
@@ -576,6 +592,13 @@ def neighbourhood(controller: Controller) -> str:
 def team_targets(task: Task) -> Callable[[np.ndarray, np.ndarray], list[np.ndarray]] | None:
     """A task's `team_targets` (the targets of B teams at once), or None: asked a team at a time."""
     return getattr(task, "team_targets", None)
+
+
+def shares_space(cls: type) -> bool:
+    """Whether a robot model class can move one team of a mixed team in a space other teams' models
+    share (`add_bodies`, then `bind` to its rows of the spaces' slabs, then `drive` per physics
+    step: `sim2d.sim.teams`)."""
+    return all(callable(getattr(cls, name, None)) for name in ("add_bodies", "bind", "drive"))
 
 
 def places(cls: type) -> bool:

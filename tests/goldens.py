@@ -45,23 +45,26 @@ def coverage_worlds() -> list[str]:
     return [w for w in list_worlds() if load_world(w).task.kind != "consensus"]
 
 
-def configurations(name: str) -> list[tuple[str, str | None]]:
+def configurations(name: str) -> list[tuple[str | None, str | None]]:
     """(model, weights) pairs checked for a world: ideal robots with each weighting of a sweep,
-    physical robots with the world's own weighting."""
+    physical robots with the world's own weighting; a mixed team's world as it is (model None: its
+    teams' own models)."""
     world = load_world(name)
+    if world.team:
+        return [(None, None)]
     weights = ["uniform", "boundary"] if world.controller.name == "sweep" else [None]
     own = world.controller.params.get("weights") if world.controller.name == "sweep" else None
     return [("ideal_unicycle", w) for w in weights] + [("diff_drive", own)]
 
 
-def key(model: str, weights: str | None) -> str:
+def key(model: str | None, weights: str | None) -> str:
     """The entry name of a configuration in a golden file."""
-    return f"{model}/{weights or 'default'}"
+    return f"{model or 'teams'}/{weights or 'default'}"
 
 
-def measure(name: str, model: str, weights: str | None) -> dict[str, float | int | None]:
+def measure(name: str, model: str | None, weights: str | None) -> dict[str, float | int | None]:
     """The golden metrics of one configuration of a world: the task's own, and the closest approaches."""
-    sets = [f"robots.model={model}"] + ([f"controller.weights={weights}"] if weights else [])
+    sets = ([f"robots.model={model}"] if model else []) + ([f"controller.weights={weights}"] if weights else [])
     sim = Simulation(load_world(name, sets))
     result = sim.run()
     if result.status != "ok":

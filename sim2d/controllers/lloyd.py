@@ -11,6 +11,7 @@ import numpy as np
 import shapely
 from pydantic import Field, model_validator
 
+from sim2d.cells import power_cell
 from sim2d.controllers.registry import CONTROLLERS
 from sim2d.density import Density, mass_centroid
 from sim2d.params import Finite, Length, Parameters
@@ -24,9 +25,10 @@ class LloydParams(Parameters):
 
     gain: Finite = Field(1.0, gt=0.0, le=1.0, description="g in (0, 1]: each period the robot moves g of "
                          "the way to its cell's centroid (1: Lloyd's iteration)")
-    cells: Literal["voronoi", "limited", "heard"] = Field(
+    cells: Literal["voronoi", "limited", "heard", "power"] = Field(
         "voronoi", description="the Voronoi cell (each robot hears its Voronoi neighbours), the r-limited "
-                               "cell, or the cell cut by the robots within R_c only")
+                               "cell, the cell cut by the robots within R_c only, or the power cell of "
+                               "weights R_s^2 cut by the robots within R_c (a mixed team's)")
     cell_range: Length | None = Field(None, description="r of the limited cells, m, at most R_c "
                                       "(none: R_c); only with cells = \"limited\"")
 
@@ -91,6 +93,14 @@ class Lloyd:
         before the paper's cells): where a Voronoi neighbour is out of range
         the cell is larger than V_i, and no cost is known to decrease (H
         rises in some runs).
+      - "power": for robots that sense to different ranges R_i (a mixed
+        team, `[[team]]`): the power cell of weights R_i^2 (`sim2d.cells`;
+        Pimenta, Kumar, Mesquita & Pereira 2008, "Sensing and coverage for
+        a network of heterogeneous robots"), cut by the robots within R_c.
+        Moving to its centroid decreases H_P = sum_i int_{P_i} (|q - p_i|^2
+        - R_i^2) phi(q) dq when every power neighbour is heard; with equal
+        ranges it is "heard". Each robot's R_s is its team's, known to all
+        (`Perception.robots`).
     - `cell_range`: r of "limited", m (None: R_c).
 
     ## Task knowledge and messages
@@ -122,6 +132,8 @@ class Lloyd:
         region = region_of(p.task.blanket)
         density = Density.of(p.task.blanket.density)
         reach = self._reach(p)
+        if self.cells == "power":
+            return self._power_centroids(p, region, density)
         xmin, ymin, xmax, ymax = region.bounds
         centre, diagonal = np.array([xmin + xmax, ymin + ymax]) / 2, np.hypot(xmax - xmin, ymax - ymin)
         out = np.full((p.n, 2), np.nan)
@@ -134,6 +146,21 @@ class Lloyd:
             cell = shapely.intersection_all([region, *half_planes(own[i], others, size)])
             if reach is not None:
                 cell = cell.intersection(shapely.Point(own[i]).buffer(reach / 2, quad_segs=64))
+            if not cell.is_empty and cell.area > 0:
+                out[i] = (shapely.get_coordinates(cell.centroid)[0] if density.uniform
+                          else mass_centroid(cell, density)[1])
+        return out
+
+    def _power_centroids(self, p: Perception, region: shapely.Geometry, density: Density) -> np.ndarray:
+        """Each alive robot's power-cell centroid from its neighbours' positions and ranges."""
+        if p.robots is None:
+            raise ValueError("cells = \"power\" needs each robot's sensing range (Perception.robots)")
+        weight = p.robots.sensing_range ** 2
+        out = np.full((p.n, 2), np.nan)
+        own, sent, graph = p.position, p.sent_position, p.neighbours
+        for i in np.flatnonzero(p.alive):
+            heard = graph.indices[graph.indptr[i]:graph.indptr[i + 1]]
+            cell = power_cell(region, own[i], weight[i], sent[heard], weight[heard])
             if not cell.is_empty and cell.area > 0:
                 out[i] = (shapely.get_coordinates(cell.centroid)[0] if density.uniform
                           else mass_centroid(cell, density)[1])

@@ -67,8 +67,8 @@ def reach_box(world: World) -> tuple[np.ndarray, np.ndarray]:
     """(low, high) corners of the box every robot stays in: the bounding box of the deployment and of
     the poses robots join or are moved to, grown by the top speed times the duration (and the
     position noise)."""
-    deploy = world.robots.deploy
-    points = [np.asarray(deploy.region if deploy.region is not None else [p[:2] for p in deploy.poses])]
+    points = [np.asarray(t.deploy.region if t.deploy.region is not None else [p[:2] for p in t.deploy.poses])
+              for t in world.teams]
     points += [np.asarray([pose[:2] for event in world.event for pose in event.join]).reshape(-1, 2),
                np.asarray([move.to[:2] for event in world.event for move in event.move]).reshape(-1, 2)]
     xy = np.vstack(points)

@@ -25,8 +25,8 @@ from typing import Any
 import numpy as np
 import shapely
 
-from sim2d.measure.blanket import distinct_points, voronoi_cells
 from sim2d.measure.consensus import circular_spread
+from sim2d.output.plots import partition
 from sim2d.output.render import follow_window
 from sim2d.output.replay import world_scene
 from sim2d.sim.simulation import Observation
@@ -44,7 +44,7 @@ def scene(world: World, task: Task, first: Observation) -> dict[str, Any]:
     density = covered_density(task)
     static, geometry = world_scene(world)
     points = [*geometry, first.state.position,
-              np.asarray(world.robots.deploy.region or [], dtype=float).reshape(-1, 2)]
+              *(np.asarray(t.deploy.region or [], dtype=float).reshape(-1, 2) for t in world.teams)]
     if region is not None:
         points.append(np.asarray(region.exterior.coords))
     every = np.vstack([p for p in points if len(p)] or [np.zeros((1, 2))])
@@ -98,14 +98,14 @@ def links(obs: Observation) -> np.ndarray:
     return np.column_stack([rows[keep], graph.indices[keep]]).astype("<u4")
 
 
-def cell_edges(region: Any, obs: Observation) -> np.ndarray:
-    """(e, 4) the edges of the alive robots' Voronoi cells in the task's `region` (none without)."""
+def cell_edges(world: World, region: Any, obs: Observation) -> np.ndarray:
+    """(e, 4) the edges of the alive robots' cells in the task's `region` (none without;
+    `sim2d.output.plots.partition`)."""
     alive = obs.perception.alive
     if region is None or alive.sum() < 2:
         return np.empty((0, 4), dtype="<f4")
-    points = distinct_points(obs.state.position[alive])[0]
     edges = []
-    for cell in voronoi_cells(points, region):
+    for cell in partition(world, obs.state.position, alive, region):
         for part in shapely.get_parts(cell):
             if isinstance(part, shapely.Polygon):
                 for ring in (part.exterior, *part.interiors):
@@ -120,15 +120,15 @@ def states(world: World, obs: Observation) -> np.ndarray:
     return np.where(obs.perception.alive, 1, np.where(present, 2, 0))
 
 
-def row(obs: Observation, state: np.ndarray, names: list[str], region: Any = None) -> bytes:
-    """One period as the page's binary row (the module docstring's layout); `state` the (n,) state
-    bytes (0 absent, 1 alive, 2 failed); with a `region`, the Voronoi cells in it."""
+def row(world: World, obs: Observation, state: np.ndarray, names: list[str], region: Any = None) -> bytes:
+    """One period of `world` as the page's binary row (the module docstring's layout); `state` the (n,)
+    state bytes (0 absent, 1 alive, 2 failed); with a `region`, the robots' cells in it."""
     p, s = obs.perception, obs.state
     n = p.n
     pairs = links(obs)
     ranges = p.ranges
     rays = 0 if ranges is None else ranges.shape[1]
-    edges = None if region is None else cell_edges(region, obs)
+    edges = None if region is None else cell_edges(world, region, obs)
     flags = (TARGETS if obs.target is not None else 0) | (CELLS if edges is not None else 0)
     parts = [np.array([p.k, n, len(pairs), rays, flags], dtype="<u4"),
              s.position[:, 0].astype("<f4"), s.position[:, 1].astype("<f4"), s.heading.astype("<f4"),

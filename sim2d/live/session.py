@@ -144,7 +144,7 @@ class LiveRun:
     def _show(self) -> None:
         obs = self.sim.observation
         region = self.region if self.cells else None
-        self.last_row = row(obs, states(self.world, obs), self.names, region)
+        self.last_row = row(self.world, obs, states(self.world, obs), self.names, region)
         self.publish("row", self.last_row)
 
     def _carry_out(self) -> None:
@@ -206,7 +206,9 @@ class LiveRun:
             if robot is not None and not present[robot]:
                 raise Refused(f"robot {robot} has not joined yet")
             others = present & (np.arange(n) != robot)
-            gap = np.hypot(*(obs.state.position[others] - pose[:2]).T) - 2 * self.world.robots.radius
+            radius = obs.perception.robots.radius
+            own = radius[robot] if robot is not None else self.world.robots.radius  # a joining robot's
+            gap = np.hypot(*(obs.state.position[others] - pose[:2]).T) - radius[others] - own
             if len(gap) and gap.min() < 0:
                 j = int(np.flatnonzero(others)[np.argmin(gap)])
                 raise Refused(f"{op} refused: at ({pose[0]:.3g}, {pose[1]:.3g}) its disc would overlap "

@@ -45,7 +45,7 @@ class Watch:
             self.last_scene = scene(self.world, sim.task, obs) | {"speed": 0, "paused": False}
             self.names = self.last_scene["metrics"]
             self.publish("scene", self.last_scene)
-        self.last_row = row(obs, states(self.world, obs), self.names)
+        self.last_row = row(self.world, obs, states(self.world, obs), self.names)
         if self.server is None:
             from sim2d.live.server import LiveServer
 

@@ -117,31 +117,33 @@ def limited_cost(points: np.ndarray, region: shapely.Geometry, reach: float,
     return total
 
 
-def _uncovered(points: np.ndarray, region: shapely.Geometry, radius: float) -> shapely.Geometry:
+def _uncovered(points: np.ndarray, region: shapely.Geometry, radius: float | np.ndarray) -> shapely.Geometry:
     discs = shapely.buffer(shapely.points(points), radius, quad_segs=DISC_SEGMENTS)
     return region.difference(shapely.union_all(discs))
 
 
-def covered_fraction(points: np.ndarray, region: shapely.Geometry, radius: float) -> float:
-    """Share of the region's area within `radius` of some point."""
+def covered_fraction(points: np.ndarray, region: shapely.Geometry, radius: float | np.ndarray) -> float:
+    """Share of the region's area within `radius` of some point (each point's own, an array)."""
     return 1.0 - _uncovered(points, region, radius).area / region.area
 
 
-def coverage_series(position: np.ndarray, alive: np.ndarray, region: shapely.Geometry, radius: float
-                    ) -> np.ndarray:
+def coverage_series(position: np.ndarray, alive: np.ndarray, region: shapely.Geometry,
+                    radius: float | np.ndarray) -> np.ndarray:
     """Per recorded period (rows of `position` (K + 1, n, 2) and `alive`), the covered fraction of
-    the region by the alive robots' discs; a period in which no robot moved repeats the one before."""
+    the region by the alive robots' discs (`radius` the team's, or each robot's (n,)); a period in
+    which no robot moved repeats the one before."""
     out = np.zeros(len(position))
     for k, (p, here) in enumerate(zip(position, alive, strict=True)):
         if k and np.array_equal(p, position[k - 1]) and np.array_equal(here, alive[k - 1]):
             out[k] = out[k - 1]
         elif here.any():
-            out[k] = covered_fraction(p[here], region, radius)
+            out[k] = covered_fraction(p[here], region, radius[here] if np.ndim(radius) else radius)
     return out
 
 
-def largest_hole(points: np.ndarray, region: shapely.Geometry, radius: float) -> float:
-    """Area of the largest connected part of the region farther than `radius` from every point."""
+def largest_hole(points: np.ndarray, region: shapely.Geometry, radius: float | np.ndarray) -> float:
+    """Area of the largest connected part of the region farther than `radius` (each point's own, an
+    array) from every point."""
     return max((part.area for part in shapely.get_parts(_uncovered(points, region, radius))), default=0.0)
 
 

@@ -37,14 +37,16 @@ class Clearance:
     """Surface distances of robot discs to a world's obstacles and solid walls, given as (prepared
     geometry, half-thickness) pairs (`sim2d.world.geometry.Walls.shapes`)."""
 
-    def __init__(self, shapes: list[tuple[shapely.Geometry, float]], radius: float) -> None:
+    def __init__(self, shapes: list[tuple[shapely.Geometry, float]], radius: float | np.ndarray) -> None:
         self.shapes = shapes
-        self.radius = radius
+        self.radius = radius  # the team's, or each robot's
 
-    def of(self, geometry: np.ndarray) -> np.ndarray:
-        """Least surface distance of a disc swept along each geometry (points or segments)."""
+    def of(self, geometry: np.ndarray, robots: np.ndarray | int = 0) -> np.ndarray:
+        """Least surface distance of the disc of each of `robots` swept along its geometry (points or
+        segments)."""
         gaps = [shapely.distance(geom, geometry) - thickness for geom, thickness in self.shapes]
-        return np.min(gaps, axis=0) - self.radius
+        radius = self.radius[robots] if np.ndim(self.radius) else self.radius
+        return np.min(gaps, axis=0) - radius
 
     def swept(self, position: np.ndarray, alive: np.ndarray, substeps: int) -> tuple[float, int]:
         """(min_clearance, obstacle_violations) of alive robots moving straight between recorded
@@ -59,25 +61,27 @@ class Clearance:
         a, b = start[k, i], end[k, i]
         moved = np.hypot(*(b - a).T) > 1e-9  # GEOS divides by the length: a shorter path is its point
         paths = np.where(moved, shapely.linestrings(np.stack([a, b], axis=1)), shapely.points(a))
-        nearest = self.of(paths)
+        nearest = self.of(paths, i)
         violations = 0
         for p in np.flatnonzero(nearest < -VIOLATION_DEPTH):  # count the physics steps inside
             t = np.arange(1, substeps + 1)[:, None] / substeps
-            violations += int((self.of(shapely.points(a[p] + t * (b[p] - a[p]))) < -VIOLATION_DEPTH).sum())
+            inside = self.of(shapely.points(a[p] + t * (b[p] - a[p])), i[p])
+            violations += int((inside < -VIOLATION_DEPTH).sum())
         return float(nearest.min()), violations
 
     def sampled(self, position: np.ndarray, alive: np.ndarray) -> float:
         """Least clearance of the alive robots at the recorded positions."""
         k, i = np.nonzero(alive)
-        return float(self.of(shapely.points(position[k, i])).min()) if len(k) else np.inf
+        return float(self.of(shapely.points(position[k, i]), i).min()) if len(k) else np.inf
 
 
 def _metric(x: float) -> float | None:
     return float(x) if np.isfinite(x) else None
 
 
-def contact_metrics(traj: Trajectory, shapes: list[tuple[shapely.Geometry, float]], radius: float,
-                    physical: bool, substeps: int) -> dict[str, float | int | None]:
+def contact_metrics(traj: Trajectory, shapes: list[tuple[shapely.Geometry, float]],
+                    radius: float | np.ndarray, physical: bool, substeps: int
+                    ) -> dict[str, float | int | None]:
     """min_separation, min_clearance and obstacle_violations of a run (see the module's text), with the
     world's obstacles and walls as (geometry, half-thickness) pairs."""
     clear = Clearance(shapes, radius)

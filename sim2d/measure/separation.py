@@ -25,11 +25,55 @@ def _closest(rel: np.ndarray, drift: np.ndarray) -> np.ndarray:
     return np.hypot(closest[..., 0], closest[..., 1])
 
 
-def sampled_separation(position: np.ndarray, radius: float) -> float | None:
-    """Closest approach of any two robot surfaces at the recorded positions (m; < 0: overlap)."""
+def _pairs_gap(rel: np.ndarray, i: np.ndarray, j: np.ndarray, radius: np.ndarray) -> float:
+    """Least surface gap of pairs (i, j) at centre distances `rel` (m)."""
+    return float((rel - (radius[i] + radius[j])).min())
+
+
+def _mixed_sampled(position: np.ndarray, radius: np.ndarray) -> float:
+    """`sampled_separation` of robots of different radii."""
+    n = position.shape[1]
+    if n * n <= DENSE_PAIRS:
+        i, j = np.triu_indices(n, 1)
+        gap = position[:, i] - position[:, j]
+        return _pairs_gap(np.hypot(gap[..., 0], gap[..., 1]), i, j, radius)
+    best = np.inf
+    slack = 2.0 * float(radius.max() - radius.min())
+    for p in position:  # a pair farther apart than the nearest one plus the radii's spread cannot be nearer
+        nearest = cKDTree(p).query(p, k=2)[0][:, 1].min()
+        pairs = cKDTree(p).query_pairs(nearest + slack + 1e-12, output_type="ndarray")
+        i, j = pairs[:, 0], pairs[:, 1]
+        best = min(best, _pairs_gap(np.hypot(*(p[i] - p[j]).T), i, j, radius))
+    return best
+
+
+def _mixed_swept(position: np.ndarray, radius: np.ndarray) -> float:
+    """`swept_separation` of robots of different radii."""
+    n = position.shape[1]
+    if n * n <= DENSE_PAIRS:
+        i, j = np.triu_indices(n, 1)
+        rel = position[:-1, i] - position[:-1, j]
+        return _pairs_gap(_closest(rel, position[1:, i] - position[1:, j] - rel), i, j, radius)
+    best = np.inf
+    slack = 2.0 * float(radius.max() - radius.min())
+    for start, end in itertools.pairwise(position):
+        travel = np.hypot(*(end - start).T).max()
+        nearest = cKDTree(start).query(start, k=2)[0][:, 1].min()
+        pairs = cKDTree(start).query_pairs(nearest + 2.0 * travel + slack + 1e-12, output_type="ndarray")
+        i, j = pairs[:, 0], pairs[:, 1]
+        rel = start[i] - start[j]
+        best = min(best, _pairs_gap(_closest(rel, end[i] - end[j] - rel), i, j, radius))
+    return best
+
+
+def sampled_separation(position: np.ndarray, radius: float | np.ndarray) -> float | None:
+    """Closest approach of any two robot surfaces at the recorded positions (m; < 0: overlap);
+    `radius` the team's, or each robot's (a mixed team)."""
     n = position.shape[1]
     if n < 2:
         return None
+    if np.ndim(radius):
+        return _mixed_sampled(position, np.asarray(radius, dtype=float))
     if n * n <= DENSE_PAIRS:
         i, j = np.triu_indices(n, 1)
         gap = position[:, i] - position[:, j]
@@ -39,12 +83,14 @@ def sampled_separation(position: np.ndarray, radius: float) -> float | None:
     return best - 2.0 * radius
 
 
-def swept_separation(position: np.ndarray, radius: float) -> float | None:
+def swept_separation(position: np.ndarray, radius: float | np.ndarray) -> float | None:
     """Closest approach of any two robot surfaces, each robot moving in a straight line between its
     recorded positions ((K + 1, n, 2); m, < 0: overlap; None for fewer than two robots)."""
     n = position.shape[1]
     if n < 2 or len(position) == 1:
         return sampled_separation(position, radius)
+    if np.ndim(radius):
+        return _mixed_swept(position, np.asarray(radius, dtype=float))
     if n * n <= DENSE_PAIRS:
         i, j = np.triu_indices(n, 1)
         rel = position[:-1, i] - position[:-1, j]

@@ -1,7 +1,8 @@
 "use strict";
 // The player the HTML replay and the live page share: it draws one period of a run on a canvas.
-// A scene S holds the world (walls, obstacles, boundaries, landmarks, region, density, radius,
-// ranges, colours, title); a source R holds the rows: R.n(r), R.has(r), R.x(r, i), R.y(r, i),
+// A scene S holds the world (walls, obstacles, boundaries, landmarks, region, density, radius and
+// each robot's radii, sensing ranges and teams, ranges, colours, title); a source R holds the
+// rows: R.n(r), R.has(r), R.x(r, i), R.y(r, i),
 // R.heading(r, i), R.state(r, i) (0 absent, 1 alive, 2 failed), R.target(r, i) ([x, y] or null),
 // R.links(r, f) (f(i, j) for each link), R.ranges(r, i) (readings or null), R.cells(r) (edges
 // x0, y0, x1, y1 or null) and R.metrics(r) ([name, value] pairs).
@@ -9,16 +10,19 @@ function Player(canvas, S, R) {
   const ctx = canvas.getContext("2d");
   const self = { zoom: 1, panX: 0, panY: 0, cx: S.centre[0], cy: S.centre[1], view: S.span, labels: false };
   function scale() { return self.zoom * Math.min(canvas.width, canvas.height) / self.view; }
+  function radius(i) { return S.radii && i < S.radii.length ? S.radii[i] : S.radius; }
+  function sensing(i) { return S.sensing_ranges && i < S.sensing_ranges.length ? S.sensing_ranges[i] : S.sensing_range; }
+  function colour(i) { return S.colours[(S.teams && i < S.teams.length ? S.teams[i] : i) % S.colours.length]; }
   function sx(x) { return canvas.width / 2 + self.panX + (x - self.cx) * scale(); }
   function sy(y) { return canvas.height / 2 + self.panY - (y - self.cy) * scale(); }
   self.toWorld = (px, py) => [self.cx + (px - canvas.width / 2 - self.panX) / scale(),
                               self.cy - (py - canvas.height / 2 - self.panY) / scale()];
   self.toScreen = (x, y) => [sx(x), sy(y)];
   self.robotAt = (k, px, py) => {  // the robot whose disc holds the pixel, or -1
-    const n = R.n(k), reach = Math.max(4, S.radius * scale());
+    const n = R.n(k);
     for (let i = n - 1; i >= 0; i--) {
       if (R.state(k, i) === 0) continue;
-      if (Math.hypot(sx(R.x(k, i)) - px, sy(R.y(k, i)) - py) <= reach) return i;
+      if (Math.hypot(sx(R.x(k, i)) - px, sy(R.y(k, i)) - py) <= Math.max(4, radius(i) * scale())) return i;
     }
     return -1;
   };
@@ -58,7 +62,7 @@ function Player(canvas, S, R) {
     ctx.fillStyle = "#222"; ctx.font = "11px sans-serif"; ctx.fillText((+len.toPrecision(3)) + " m", x + px + 5, y);
   }
   self.draw = (k, on) => {  // on: which overlays (links, trails, comm, sensing, targets, rays, cells, region)
-    const started = performance.now(), n = R.n(k), colours = S.colours;
+    const started = performance.now(), n = R.n(k);
     ctx.clearRect(0, 0, canvas.width, canvas.height);
     world(on);
     const cells = on.cells ? R.cells(k) : null;
@@ -71,7 +75,7 @@ function Player(canvas, S, R) {
           if (!R.has(r) || i >= R.n(r) || R.state(r, i) === 0) { going = false; continue; }
           const x = sx(R.x(r, i)), y = sy(R.y(r, i)); if (going) ctx.lineTo(x, y); else { ctx.moveTo(x, y); going = true; }
         }
-        ctx.strokeStyle = colours[i % colours.length] + "99"; ctx.stroke();
+        ctx.strokeStyle = colour(i) + "99"; ctx.stroke();
       }
     }
     if (on.links) {
@@ -79,13 +83,13 @@ function Player(canvas, S, R) {
       R.links(k, (i, j) => { ctx.moveTo(sx(R.x(k, i)), sy(R.y(k, i))); ctx.lineTo(sx(R.x(k, j)), sy(R.y(k, j))); });
       ctx.stroke();
     }
-    const r = Math.max(2, S.radius * scale());
     for (let i = 0; i < n; i++) {
       const s = R.state(k, i); if (s === 0) continue;
+      const r = Math.max(2, radius(i) * scale());
       const x = R.x(k, i), y = R.y(k, i), a = R.heading(k, i), px = sx(x), py = sy(y);
       ctx.lineWidth = 0.8;
       if (on.comm) disc(x, y, S.comm_range, null, "rgba(128,128,128,0.35)");
-      if (on.sensing && S.sensing_range) disc(x, y, S.sensing_range, "rgba(27,120,55,0.08)", "rgba(27,120,55,0.3)");
+      if (on.sensing && sensing(i)) disc(x, y, sensing(i), "rgba(27,120,55,0.08)", "rgba(27,120,55,0.3)");
       const rays = on.rays && S.rays ? R.ranges(k, i) : null;
       if (rays) {
         ctx.beginPath(); ctx.strokeStyle = "rgba(214,39,40,0.45)"; ctx.lineWidth = 0.7;
@@ -97,7 +101,7 @@ function Player(canvas, S, R) {
         }
         ctx.stroke();
       }
-      ctx.beginPath(); ctx.arc(px, py, r, 0, 2 * Math.PI); ctx.fillStyle = s === 1 ? colours[i % colours.length] : "#999"; ctx.fill();
+      ctx.beginPath(); ctx.arc(px, py, r, 0, 2 * Math.PI); ctx.fillStyle = s === 1 ? colour(i) : "#999"; ctx.fill();
       ctx.lineWidth = 0.6; ctx.strokeStyle = "#000"; ctx.stroke();
       ctx.beginPath(); ctx.moveTo(px, py); ctx.lineTo(px + 1.6 * r * Math.cos(a), py - 1.6 * r * Math.sin(a)); ctx.lineWidth = 1.2; ctx.stroke();
       if (s === 2) { ctx.beginPath(); ctx.moveTo(px - r, py - r); ctx.lineTo(px + r, py + r); ctx.moveTo(px + r, py - r); ctx.lineTo(px - r, py + r); ctx.stroke(); }

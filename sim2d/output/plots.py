@@ -3,17 +3,27 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
-from sim2d.measure.blanket import coverage_series
+from sim2d.cells import power_cells
+from sim2d.measure.blanket import coverage_series, distinct_points, voronoi_cells
 from sim2d.types import Trajectory, covered_region
 from sim2d.world.events import present
 from sim2d.world.geometry import world_walls
 from sim2d.world.loading import build_task
 from sim2d.world.schema import World
+
+
+def partition(world: World, position: np.ndarray, shown: np.ndarray, region: Any) -> list[Any]:
+    """The cells of the `shown` robots in a covering task's `region`: Voronoi cells, or the power cells
+    of weights R_s^2 of a blanket task with `target = "power"` (a mixed team's)."""
+    if world.task.kind == "blanket" and world.task.params.get("target") == "power":
+        return power_cells(position[shown], world.sensing_ranges[shown] ** 2, region)
+    return voronoi_cells(distinct_points(position[shown])[0], region)
 
 
 def task_region(world: World):
@@ -63,7 +73,7 @@ def plot_trajectories(world: World, traj: Trajectory, path: Path,
                    label="failed")
     seen = pos[traj.alive] if traj.alive.any() else pos[0]
     lo, hi = seen.min(axis=0), seen.max(axis=0)
-    margin = max(0.08 * float((hi - lo).max()) + 3 * world.robots.radius, world.comm_range)
+    margin = max(0.08 * float((hi - lo).max()) + 3 * world.largest_radius, world.comm_range)
     ax.set_xlim(lo[0] - margin, hi[0] + margin)
     ax.set_ylim(lo[1] - margin, hi[1] + margin)
     ax.set_aspect("equal", adjustable="box")
@@ -103,7 +113,7 @@ def _deployment(world: World, traj: Trajectory, k: int, path: Path, size: tuple[
     draw_world(ax, world)
     here = present(world, [k])[0]
     pos, heading, alive = traj.position[k][here], traj.heading[k][here], traj.alive[k][here]
-    r = world.robots.radius
+    r = world.largest_radius
     ax.quiver(pos[alive, 0], pos[alive, 1], np.cos(heading[alive]), np.sin(heading[alive]),
               angles="xy", color="tab:green", width=0.004)
     ax.scatter(pos[alive, 0], pos[alive, 1], s=20, color="tab:blue", zorder=3)

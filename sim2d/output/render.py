@@ -39,8 +39,7 @@ from matplotlib.font_manager import FontProperties
 from matplotlib.lines import Line2D
 from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
-from sim2d.measure.blanket import distinct_points, voronoi_cells
-from sim2d.output.plots import draw_world, task_region
+from sim2d.output.plots import draw_world, partition, task_region
 from sim2d.sim.ranging import ray_angles
 from sim2d.types import Trajectory
 from sim2d.world.events import arrival_periods
@@ -136,7 +135,7 @@ def follow_window(world: World, position: np.ndarray, alive: np.ndarray) -> tupl
     """
     team = np.array([np.ptp(p[a], axis=0) if a.any() else (0.0, 0.0)
                      for p, a in zip(position, alive, strict=True)]).max(axis=0)
-    margin = 0.08 * team.max() + 3 * world.robots.radius
+    margin = 0.08 * team.max() + 3 * world.largest_radius
     return np.maximum(team + 2 * max(margin, world.comm_range), 1.0), margin
 
 
@@ -191,23 +190,24 @@ class RunDrawer:
         ax.set_axis_off()
         draw_world(ax, world)
         n = traj.position.shape[1]
-        r = world.robots.radius
+        r = self.radius = world.per_robot("radius")
         self.arrives = arrival_periods(world)
-        self.colours = ROBOT_COLOURS[np.arange(n) % len(ROBOT_COLOURS)]
+        # a mixed team's robots are coloured by team, a team of one kind's one by one
+        self.colours = ROBOT_COLOURS[(world.team_of if world.team else np.arange(n)) % len(ROBOT_COLOURS)]
         self.trails = LineCollection([], linewidths=1.2, zorder=2)
         self.links = LineCollection([], colors=[(0.3, 0.3, 0.3, 0.35)], linewidths=0.8, zorder=1)
         self.comm = EllipseCollection(np.full(n, 2 * world.comm_range), np.full(n, 2 * world.comm_range),
                                         np.zeros(n), units="xy", offsets=traj.position[0],
                                         offset_transform=ax.transData, facecolors="none",
                                         edgecolors=[(0.5, 0.5, 0.5, 0.3)], linewidths=0.6, zorder=1)
-        self.discs = EllipseCollection(np.full(n, 2 * r), np.full(n, 2 * r), np.zeros(n), units="xy",
+        self.discs = EllipseCollection(2 * r, 2 * r, np.zeros(n), units="xy",
                                        offsets=traj.position[0], offset_transform=ax.transData,
                                        edgecolors="black", linewidths=0.6, zorder=4)
         self.arrows = LineCollection([], colors="black", linewidths=1.2, zorder=5)
         self.failed = ax.scatter([], [], marker="x", s=40, color="black", zorder=6)
         self.goals = ax.scatter([], [], marker="+", s=60, color=(0.2, 0.2, 0.2), zorder=3)
         self.region = task_region(world)  # a covering task: its sensing discs and Voronoi cells too
-        sensing = np.full(n, 2 * world.sensing_range)
+        sensing = 2 * world.sensing_ranges
         self.sensing = EllipseCollection(sensing, sensing, np.zeros(n), units="xy", offsets=traj.position[0],
                                          offset_transform=ax.transData, linewidths=0.5, zorder=1)
         self.cells = LineCollection([], colors=[(0.45, 0.2, 0.6, 0.6)], linewidths=0.8, zorder=1)
@@ -240,11 +240,18 @@ class RunDrawer:
                  (self.rays is not None, Line2D([], [], color=(0.84, 0.15, 0.16), alpha=0.6, lw=0.8),
                   "range-sensor rays"),
                  (self.region is not None, Line2D([], [], marker="o", ls="none", mfc=(*SENSING_COLOUR, 0.2),
-                                                  mec=SENSING_COLOUR, ms=9), "sensing disc, Voronoi cell"),
+                                                  mec=SENSING_COLOUR, ms=9),
+                  "sensing disc, power cell" if self.world.task.params.get("target") == "power"
+                  else "sensing disc, Voronoi cell"),
                  (self.traj.target is not None, Line2D([], [], marker="+", ls="none", color=grey, ms=8),
                   "target"),
                  (any(e.fail for e in self.world.event), Line2D([], [], marker="x", ls="none", color="black",
                                                                 ms=7), "failed")]
+        colour = ROBOT_COLOURS[np.arange(len(self.world.teams)) % len(ROBOT_COLOURS)]
+        items += [(True, Line2D([], [], marker="o", ls="none", color=colour[t], ms=7),
+                   f"{name} ({team.model})")  # a mixed team's teams, by colour
+                  for t, (name, team) in enumerate(zip(self.world.team_names, self.world.teams, strict=True))
+                  if self.world.team]
         shown = [(handle, label) for on, handle, label in items if on]
         if shown:
             self.ax.legend(*zip(*shown, strict=True), loc="upper right", fontsize=0.75 * size, framealpha=0.7)
@@ -270,7 +277,7 @@ class RunDrawer:
         c = self.world.controller
         params = ", ".join(f"{key}={value}" for key, value in c.params.items())
         digits = 1 if self.samples.per_period == 1 else 2
-        return (f"{self.world.name}: {c.name}({params}), {self.world.robots.model}\n"
+        return (f"{self.world.name}: {c.name}({params}), {self.world.model_label}\n"
                 f"t = {self.samples.t[i]:.{digits}f} s, period {i // self.samples.per_period}")
 
     def update(self, time: float) -> None:
@@ -283,7 +290,7 @@ class RunDrawer:
         self.ax.set_ylim(*ylim)
         pos, alive, heading = samples.position[i], samples.alive[i], samples.heading[i]
         here = self.arrives <= period  # robots that have not joined are not drawn
-        r = self.world.robots.radius
+        r = self.radius[:, None]
         colours = np.where(alive[:, None], self.colours, FAILED_COLOUR)
         self.discs.set_offsets(pos)
         self.discs.set_facecolor(np.column_stack([colours, here]))
@@ -325,7 +332,7 @@ class RunDrawer:
         self.title.set_text(self._label(i))
 
     def _cover(self, pos: np.ndarray, shown: np.ndarray) -> None:
-        """The shown robots' sensing discs and the edges of their Voronoi cells in the task's region."""
+        """The shown robots' sensing discs and the edges of their cells in the task's region (`partition`)."""
         green = np.tile(SENSING_COLOUR, (len(pos), 1))
         self.sensing.set_offsets(pos)
         self.sensing.set_facecolor(np.column_stack([green, 0.12 * shown]))
@@ -333,8 +340,8 @@ class RunDrawer:
         if shown.sum() < 2:
             self.cells.set_segments([])
             return
-        points = distinct_points(pos[shown])[0]
-        rings = [ring for cell in voronoi_cells(points, self.region) for part in shapely.get_parts(cell)
+        rings = [ring for cell in partition(self.world, pos, shown, self.region)
+                 for part in shapely.get_parts(cell)
                  if isinstance(part, shapely.Polygon) for ring in (part.exterior, *part.interiors)]
         self.cells.set_segments([np.asarray(ring.coords) for ring in rings])
 

@@ -75,8 +75,11 @@ def world_scene(world: World) -> tuple[dict, list[np.ndarray]]:
     c = world.controller
     scene = {
         "title": f"{world.name}: {c.name}({', '.join(f'{k}={v}' for k, v in c.params.items())}), "
-                 f"{world.robots.model}",
-        "radius": world.robots.radius, "comm_range": world.comm_range,
+                 f"{world.model_label}",
+        "radius": world.largest_radius, "radii": world.per_robot("radius").tolist(),
+        "sensing_ranges": world.sensing_ranges.tolist(),
+        "teams": world.team_of.tolist() if world.team else None,
+        "comm_range": world.comm_range,
         "walls": walls.segments.tolist(), "obstacles": [p.tolist() for p in walls.polygons],
         "boundaries": [{"points": b.points, "solid": b.solid} for b in world.boundary],
         "landmarks": [{"name": lm.name, "at": lm.at} for lm in world.landmark],
@@ -96,7 +99,7 @@ def pack(world: World, traj: Trajectory) -> dict:
         points.append(traj.target.reshape(-1, 2))
     every = np.vstack([p for p in points if len(p)])
     every = every[np.isfinite(every).all(axis=1)]
-    margin = 3 * world.robots.radius + 0.05 * np.ptp(every, axis=0).max()
+    margin = 3 * world.largest_radius + 0.05 * np.ptp(every, axis=0).max()
     lo = every.min(axis=0) - margin
     step = max(float((every.max(axis=0) + margin - lo).max()) / LEVELS, 1e-9)
 

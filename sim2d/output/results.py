@@ -54,7 +54,7 @@ def summary(result: RunResult) -> dict[str, Any]:
         "error": result.error,
         "seed": world.run.seed,
         "controller": {"name": world.controller.name, **world.controller.params},
-        "robot_model": world.robots.model,
+        "robot_model": world.model_label,
         "task": world.task.kind,
         "plugins": list(world.plugins),
         "robot_count": world.team_size,

@@ -57,6 +57,9 @@ def check_exportable(world: World) -> None:
     c = world.controller
     if c.name not in LAWS:
         raise _refuse(world, "controller.name", f"{c.name!r}: the Robotarium export writes {', '.join(LAWS)}")
+    if world.team:
+        raise _refuse(world, "team", "the Robotarium's robots are all GRITSbots: a mixed team does not "
+                      "export")
     if world.team_size > g.MAX_ROBOTS or world.event:
         raise _refuse(world, "robots.count" if not world.event else "event",
                       f"the Robotarium runs at most {g.MAX_ROBOTS} robots, from the start to the end")

@@ -30,6 +30,22 @@ def _records(space: pymunk.Space) -> int:
     return len(buffer.float_buf()) // 8
 
 
+def space_slabs(spaces: list[pymunk.Space]) -> tuple[np.ndarray, np.ndarray, list[SpaceIO]]:
+    """One (worlds, bodies, fields) array for all reads of every space's bodies and one for all writes,
+    and each space's `SpaceIO` bound to its own slab of them, so a read or a write copies nothing. A
+    read appends to its buffer and pymunk reallocates a buffer it fills to the last float, which a
+    slab inside a larger array must never be: each read slab has one spare record."""
+    read, write = batch.get_body_layout(_READ), batch.get_body_layout(_WRITE)
+    rows = {_records(space) // read.float_stride for space in spaces}
+    if len(rows) != 1:
+        raise ValueError("diff_drive: the worlds of a lockstep batch must hold the same bodies")
+    rows = rows.pop()
+    slab_in = np.zeros((len(spaces), rows + 1, read.float_stride))
+    slab_out = np.zeros((len(spaces), rows, write.float_stride))
+    io = [SpaceIO(space, _READ, a, _WRITE, b) for space, a, b in zip(spaces, slab_in, slab_out, strict=True)]
+    return slab_in, slab_out, io
+
+
 class DriveParams(Parameters):
     """The `[robots.holonomic]` keys: the drive's own parameters."""
 
@@ -107,6 +123,13 @@ class DiffDrive:
 
     def __init__(self, spec: RobotSpec, poses: np.ndarray,
                  space: pymunk.Space | Sequence[pymunk.Space], **params: Any) -> None:
+        self.add_bodies(spec, poses, space, **params)
+        self.bind(*space_slabs(self.spaces), first=0)
+
+    def add_bodies(self, spec: RobotSpec, poses: np.ndarray,
+                   space: pymunk.Space | Sequence[pymunk.Space], **params: Any) -> None:
+        """The first half of building: the robots' bodies, added to each space (a mixed team's models
+        each add theirs to the spaces they share, `sim2d.robots.teams`, then `bind`)."""
         self.settings = self.Params.model_validate(params)
         if space is None:
             raise ValueError("diff_drive needs a pymunk space")
@@ -120,6 +143,7 @@ class DiffDrive:
         heading = np.asarray(poses[:, 2], dtype=float)
         if spec.heading_steps:
             heading = snap_heading(heading, spec.heading_steps)
+        self._poses = np.column_stack([poses[:, :2], heading])
         self._shapes = []
         for b, space_b in enumerate(self.spaces):
             for (x, y), angle in zip(poses[b * n:(b + 1) * n, :2], heading[b * n:(b + 1) * n], strict=True):
@@ -131,23 +155,21 @@ class DiffDrive:
                 shape.elasticity = 0.0
                 space_b.add(body, shape)
                 self._shapes.append(shape)
+
+    def bind(self, slab_in: np.ndarray, slab_out: np.ndarray, io: list[SpaceIO], first: int) -> None:
+        """The second half: the drive's arrays as views of the (worlds, bodies, fields) read and write
+        slabs of every space's bodies (`space_slabs`), its robots being bodies first .. first + n of
+        each space; `io` reads and steps the spaces (empty for a model whose spaces a mixed team's
+        `Teams` reads and steps)."""
+        spec, n, worlds = self.spec, self.n, len(self.spaces)
         read, write = batch.get_body_layout(_READ), batch.get_body_layout(_WRITE)
-        rows = {_records(space_b) // read.float_stride for space_b in self.spaces}
-        if len(rows) != 1:
-            raise ValueError("diff_drive: the worlds of a lockstep batch must hold the same bodies")
-        rows = rows.pop()
         off = {f: read[f][0] for f in read.fields}
-        # one (worlds, bodies, fields) array for all reads and one for all writes; each space's
-        # batch buffer is bound to its own slab, so a read or a write copies nothing. A read
-        # appends to its buffer and pymunk reallocates a buffer it fills to the last float, which
-        # a slab inside a larger array must never be: each read slab has one spare record
-        self._read = np.zeros((worlds, rows + 1, read.float_stride))
-        self._write = np.zeros((worlds, rows, write.float_stride))
-        self._io = [SpaceIO(space_b, _READ, slab_in, _WRITE, slab_out)
-                    for space_b, slab_in, slab_out in zip(self.spaces, self._read, self._write, strict=True)]
+        self._io = io
+        self._read = slab_in[:, first:]  # the kernels index a robot's row from 0
+        self._write = slab_out[:, first:]
         self._read_bodies()
         p = off[_F.POSITION]
-        if not np.allclose(self._read[:, :n, p:p + 2].reshape(-1, 2), poses[:, :2]):
+        if not np.allclose(self._read[:, :n, p:p + 2].reshape(-1, 2), self._poses[:, :2]):
             raise RuntimeError("diff_drive: robots must be the first bodies of each space")
         # (worlds, n) strided views of each scalar a read fills (for `state`, and for the drives
         # written in numpy): the slabs are filled in place, so the views stay current
@@ -165,7 +187,7 @@ class DiffDrive:
         law = drive_law
         self._w_cap = turn_rate_cap(spec)
         self._targets = np.zeros((6, worlds, n))
-        self._targets[law.HEADING] = heading.reshape(worlds, n)
+        self._targets[law.HEADING] = self._poses[:, 2].reshape(worlds, n)
         self._targets[law.TURN_CAP] = self._w_cap
         self._params = np.zeros(11)
         self._params[[law.ACCEL_MAX, law.ANGULAR_ACCEL_MAX, law.WHEEL_V_MAX, law.WHEEL_W_MAX,
@@ -260,7 +282,7 @@ class DiffDrive:
         else:
             targets[law.TURN_RATE] = np.where(alive, np.reshape(command.turn_rate, shape), 0.0)
 
-    def _drive(self, dt: float) -> None:
+    def drive(self, dt: float) -> None:
         """Every robot's drive velocity for one physics step, into the write slab (the kernels of
         `sim2d.robots.drive_law`, with numpy's float32 cosines and sines between them)."""
         law, trig, work, modes = drive_law, self._trig, self._work, self._modes
@@ -279,7 +301,7 @@ class DiffDrive:
     def step_physics(self, dt: float) -> None:
         """Set every robot's drive velocity for one physics step, then step every space."""
         self._read_bodies()
-        self._drive(dt)
+        self.drive(dt)
         for io in self._io:
             io.write_and_step(dt)
 

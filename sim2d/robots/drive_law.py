@@ -1,7 +1,7 @@
 """The drive law of `diff_drive` and `bicycle` robots, compiled: one physics step of every robot.
 
 Three numba kernels, with numpy's float32 cosines and sines between them
-(`sim2d.robots.diff_drive.DiffDrive._drive` calls them in turn):
+(`sim2d.robots.diff_drive.DiffDrive.drive` calls them in turn):
 
 1. `headings`: each body's heading wrapped and rounded to float32, and its
    heading error to the commanded heading;

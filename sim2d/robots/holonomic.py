@@ -37,7 +37,7 @@ class Holonomic(DiffDrive):
 
     Params: ClassVar[type[Parameters]] = DriveParams  # no `integration`: it moves along the command
 
-    def _drive(self, dt: float) -> None:
+    def drive(self, dt: float) -> None:
         """Every robot's velocity toward v u(heading) within the acceleration and speed limits."""
         spec = self.spec
         angle, omega, vx, vy = self._angle, self._omega, self._vx, self._vy

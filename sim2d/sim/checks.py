@@ -43,13 +43,14 @@ from sim2d.types import (
     RobotModel,
     RobotState,
     TaskInfo,
+    TeamView,
     lockstep,
     message,
     missing_members,
 )
 from sim2d.world.geometry import world_walls
 from sim2d.world.loading import build_task
-from sim2d.world.schema import World
+from sim2d.world.schema import World, team_world
 
 CHECK_PERIODS = 5
 
@@ -92,6 +93,8 @@ def check_locality(cls: type, params: dict, task: TaskInfo, sensor: BoundarySens
     distance = shortest_path(graph, unweighted=True)
     garble = np.random.default_rng(seed + 1)  # the channel's difference, apart from the layout's draws
     shift, turn = garble.normal(0, 0.1, (n, 2)), garble.normal(0, 0.1, n)
+    team = np.arange(n) % 2  # two teams of robots that sense to different ranges (a mixed team's)
+    robots = TeamView(team, np.full(n, 0.15), np.full(n, 1.0), np.full(n, 2.0), np.where(team, 1.6, 0.8))
 
     def command(p: np.ndarray, h: np.ndarray, s: np.ndarray) -> Command:
         controller = cls(**params)
@@ -100,7 +103,7 @@ def check_locality(cls: type, params: dict, task: TaskInfo, sensor: BoundarySens
         messages = Messages(p + shift, h + turn) if channel else None
         return controller.step(Perception(k=0, t=0.0, T=0.5, position=p, heading=h, speed=s,
                                           alive=alive, neighbours=graph, boundary=view, task=task,
-                                          messages=messages))
+                                          messages=messages, robots=robots))
 
     limit = hops(cls(**params))
     before = command(pos, heading, speed)
@@ -258,8 +261,9 @@ def check_plugins(world: World) -> list[str]:
     from sim2d.world.loading import controller_class, model_class
 
     out = []
-    if world.robots.model not in MODELS.names():
-        out.append(check_model(model_class(world), world))
+    for t, team in enumerate(world.teams):
+        if team.model not in MODELS.names():
+            out.append(check_model(model_class(world, t), team_world(world, t)))
     if world.controller.name not in CONTROLLERS.names():
         out.append(check_controller(controller_class(world), world))
     return out

@@ -9,16 +9,16 @@ from scipy.spatial import cKDTree
 
 from sim2d.sim.network import disk_graph
 from sim2d.world.placement import Placement
-from sim2d.world.schema import World, WorldCheckError
+from sim2d.world.schema import Robots, World, WorldCheckError, team_keys
 
 DRAW_TRIES = 200
 POINT_TRIES = 200
 
 
 def _draw_positions(region: shapely.Polygon, place: Placement, n: int, gap: float,
-                    rng: np.random.Generator) -> np.ndarray | None:
+                    rng: np.random.Generator, taken: np.ndarray, room: np.ndarray) -> np.ndarray | None:
     """n points inside `region` where a robot may stand (`place`), pairwise at least `gap` apart
-    (rejection sampling).
+    and at least `room[j]` from each point `taken[j]` (robots of other teams; rejection sampling).
 
     Candidates are drawn in batches and taken in draw order, each if it lies
     at least `gap` from every point taken before it; the neighbour searches
@@ -33,6 +33,8 @@ def _draw_positions(region: shapely.Polygon, place: Placement, n: int, gap: floa
         cand = rng.uniform((xmin, ymin), (xmax, ymax), size=(4 * need + 8, 2))
         cand = cand[shapely.contains_xy(region, cand[:, 0], cand[:, 1])]
         cand = cand[place.clear(cand)]
+        if len(taken):
+            cand = cand[(np.hypot(*(cand[:, None] - taken[None]).transpose(2, 0, 1)) >= room).all(axis=1)]
         keep = np.ones(len(cand), dtype=bool)
         if len(points) and len(cand):
             _, nearest = cKDTree(points).query(cand)
@@ -48,43 +50,63 @@ def _draw_positions(region: shapely.Polygon, place: Placement, n: int, gap: floa
     return None
 
 
+def _stated(team: Robots, rng: np.random.Generator) -> np.ndarray:
+    """A team's explicit poses, a heading drawn from its `heading` range where a pose has none."""
+    d = team.deploy
+    poses = np.array([(*p[:2], p[2] if len(p) == 3 else np.nan) for p in d.poses])
+    drawn = np.isnan(poses[:, 2])
+    poses[drawn, 2] = rng.uniform(d.heading[0], d.heading[1], size=int(drawn.sum()))
+    return poses
+
+
 def deploy(world: World, rng: np.random.Generator) -> np.ndarray:
-    """(n, 3) poses [x, y, theta] in robot order.
+    """(n, 3) poses [x, y, theta] in robot order (a mixed team's team after team).
 
     Explicit poses without a heading get one drawn from the `heading` range.
 
-    A random deployment keeps robot discs apart (centres at least 2 radii plus
-    1 mm apart) and where a robot may stand (`sim2d.world.placement`: clear
-    of obstacles and walls, inside the arena and the corridor, on the team's
+    A random deployment keeps robot discs apart (centres at least the two
+    radii plus 1 mm apart) and where a robot may stand (`sim2d.world.placement`:
+    clear of obstacles and walls, inside the arena and the corridor, on the team's
     side of solid boundaries) and, with `connected = true`, redraws until the disk graph of
     radius R_c is connected; both with bounded tries and an error naming
-    `robots.deploy` when the region cannot hold the team.
+    `robots.deploy` (a team's `team[i].deploy`) when the region cannot hold the team.
     """
-    spec = world.robots
-    d = spec.deploy
-    if d.poses is not None:
-        poses = np.array([(*p[:2], p[2] if len(p) == 3 else np.nan) for p in d.poses])
-        drawn = np.isnan(poses[:, 2])
-        poses[drawn, 2] = rng.uniform(d.heading[0], d.heading[1], size=int(drawn.sum()))
-        return poses
-    region, place = shapely.Polygon(d.region), Placement(world)
+    teams, keys = world.teams, team_keys(world)
+    fixed = {t: _stated(team, rng) for t, team in enumerate(teams) if team.deploy.poses is not None}
+    if len(fixed) == len(teams):
+        return np.vstack([fixed[t] for t in range(len(teams))])
+    connected = any(team.deploy.connected for team in teams)
+    places = {t: (shapely.Polygon(team.deploy.region), Placement(world, team.radius))
+              for t, team in enumerate(teams) if t not in fixed}
     for _ in range(DRAW_TRIES):
-        pos = _draw_positions(region, place, spec.count, 2.0 * spec.radius + 1e-3, rng)
-        if pos is None:
-            raise WorldCheckError(
-                "robots.deploy.region",
-                f"could not place {spec.count} non-overlapping robots of radius {spec.radius} m "
-                f"in the region, clear of obstacles and walls, after {POINT_TRIES} rounds of sampling",
-            )
-        heading = rng.uniform(d.heading[0], d.heading[1], size=spec.count)
-        if not d.connected:
-            return np.column_stack([pos, heading])
-        alive = np.ones(spec.count, dtype=bool)
-        graph = disk_graph(pos, alive, world.comm_range)
+        poses = dict(fixed)
+        for t, (key, team) in enumerate(zip(keys, teams, strict=True)):
+            if t in poses:
+                continue
+            d, r = team.deploy, team.radius
+            placed = [t_ for t_ in range(len(teams)) if t_ in poses]
+            taken = np.vstack([poses[t_][:, :2] for t_ in placed]) if placed else np.empty((0, 2))
+            room = (np.concatenate([np.full(teams[t_].count, teams[t_].radius) for t_ in placed]) + r + 1e-3
+                    if placed else np.empty(0))
+            pos = _draw_positions(*places[t], team.count, 2.0 * r + 1e-3, rng, taken, room)
+            if pos is None:
+                raise WorldCheckError(
+                    f"{key}.deploy.region",
+                    f"could not place {team.count} non-overlapping robots of radius {r} m "
+                    f"in the region, clear of obstacles and walls{' and the other teams' if placed else ''}, "
+                    f"after {POINT_TRIES} rounds of sampling",
+                )
+            poses[t] = np.column_stack([pos, rng.uniform(d.heading[0], d.heading[1], size=team.count)])
+        out = np.vstack([poses[t] for t in range(len(teams))])
+        if not connected:
+            return out
+        alive = np.ones(len(out), dtype=bool)
+        graph = disk_graph(out[:, :2], alive, world.comm_range)
         if connected_components(graph, directed=False)[0] == 1:
-            return np.column_stack([pos, heading])
+            return out
+    key = next(k for k, team in zip(keys, teams, strict=True) if team.deploy.connected)
     raise WorldCheckError(
-        "robots.deploy.connected",
+        f"{key}.deploy.connected",
         f"no connected deployment (disk graph of radius R_c = {world.comm_range} m) found in "
-        f"{DRAW_TRIES} draws: enlarge robots.comm_range or shrink robots.deploy.region",
+        f"{DRAW_TRIES} draws: enlarge robots.comm_range or shrink {key}.deploy.region",
     )

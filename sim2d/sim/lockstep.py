@@ -47,6 +47,7 @@ def join_perceptions(perceptions: list[Perception]) -> Perception:
         neighbours=block_diagonal([p.neighbours for p in perceptions]),
         boundary=stack([p.boundary for p in perceptions]), task=latest.task, obstacles=obstacles,
         ranges=stack([p.ranges for p in perceptions]), messages=stack([p.messages for p in perceptions]),
+        robots=stack([p.robots for p in perceptions]),
     )
 
 

@@ -41,7 +41,9 @@ from sim2d.chipmunk import ContactWatch
 from sim2d.measure.consensus import consensus_metrics, links_beyond_range
 from sim2d.measure.contacts import contact_metrics
 from sim2d.measure.diagnostics import ProductDiagnostics, diagnostics_metrics
+from sim2d.measure.teams import team_metrics
 from sim2d.plugins import load_plugins
+from sim2d.robots.limits import speed_cap, turn_rate_cap
 from sim2d.sim.avoid import AvoidLayer
 from sim2d.sim.channel import Channel
 from sim2d.sim.deploy import deploy
@@ -53,6 +55,7 @@ from sim2d.sim.recorder import Recorder, Trajectory
 from sim2d.sim.safety import SafetyFilter
 from sim2d.sim.sensing import BoundarySensor, ObstacleSensor
 from sim2d.sim.space import build_space
+from sim2d.sim.teams import Teams, team_index
 from sim2d.types import (
     BoundaryView,
     Command,
@@ -61,6 +64,7 @@ from sim2d.types import (
     RobotSpec,
     RobotState,
     Task,
+    TeamView,
     WeightMatrixSource,
     lockstep,
     neighbourhood,
@@ -102,9 +106,24 @@ class Observation:
     target: np.ndarray | None = None
 
 
-def robot_spec(world: World) -> RobotSpec:
-    """The RobotSpec of a world's team."""
-    return RobotSpec(**{f.name: getattr(world.robots, f.name) for f in fields(RobotSpec)})
+def robot_spec(world: World, team: int = 0) -> RobotSpec:
+    """The RobotSpec of a world's team (a mixed team's: of team `team`)."""
+    return RobotSpec(**{f.name: getattr(world.teams[team], f.name) for f in fields(RobotSpec)})
+
+
+def team_view(world: World, physical: bool) -> TeamView:
+    """Each robot's team and own limits (`Perception.robots`): a drive in the physics is capped by its
+    wheels too, an ideal one by v_max and w_max only."""
+    specs = [robot_spec(world, t) for t in range(len(world.teams))]
+    inf = float("inf")
+    if physical:
+        v, w = [speed_cap(s) for s in specs], [turn_rate_cap(s) for s in specs]
+    else:
+        v = [inf if s.v_max is None else s.v_max for s in specs]
+        w = [inf if s.w_max is None else s.w_max for s in specs]
+    team = world.team_of
+    return TeamView(team, np.array([s.radius for s in specs])[team], np.array(v)[team], np.array(w)[team],
+                    world.sensing_ranges)
 
 
 def check_command(command: Command, n: int, alive: np.ndarray, k: int) -> None:
@@ -188,11 +207,12 @@ class _Lane:
         self.fails = failure_periods(world)
         self.arrives = arrival_periods(world)
         self.channel = Channel(world.network.delay, world.network.bits, world.comm_range, self.arrives)
-        self.joins = set(self.arrives[world.robots.count:].tolist())
+        self.joins = set(self.arrives[world.robot_count:].tolist())
         self.join_keys = [f"event[{e}].join[{j}]" for e, event in enumerate(world.event)
                           for j in range(len(event.join))]
         self.moves = moves(world)
         self.physical = physical
+        self.robots = team_view(world, physical)
         self.coordinating = isinstance(self.controller, Coordinating)
         # a law that hears its Voronoi neighbours beyond R_c too (the paper's Lloyd cells)
         self.voronoi = neighbourhood(self.controller) == "voronoi"
@@ -255,7 +275,7 @@ class _Lane:
             task=self.task.info,
             obstacles=(None if self.obstacle_sensor is None else
                        self.obstacle_sensor.view(state.position, alive)),
-            ranges=ranges, messages=messages,
+            ranges=ranges, messages=messages, robots=self.robots,
         )
         self.observation = Observation(perception, state, target)
         if k == world.run.periods:
@@ -265,15 +285,15 @@ class _Lane:
         """A robot joining the physics at period k, or moved there, must not land on a robot already
         there (pymunk would throw the two apart): a SimulationError naming the event."""
         index = np.arange(self.n)
-        count = self.world.robots.count
+        count = self.world.robot_count
         landing = {int(i): self.join_keys[i - count]
                    for i in np.flatnonzero((self.arrives == k) & (index >= count))}
         landing |= {robot: key for key, robot, _ in self.moves.get(k, [])}
         placed = np.isin(index, list(landing))
         there = (self.arrives <= k) & ~placed
-        radius = self.world.robots.radius
+        radius = self.robots.radius
         for i, key in landing.items():
-            gap = np.hypot(*(position[there] - position[i]).T) - 2 * radius
+            gap = np.hypot(*(position[there] - position[i]).T) - radius[there] - radius[i]
             if len(gap) and gap.min() < 0:
                 j = int(index[there][np.argmin(gap)])
                 x, y = position[i]
@@ -344,7 +364,7 @@ class _Lane:
         self.k = min(self.k, self.recorder.rows - 1)  # a period whose state was not recorded is cut
         self.done = True
 
-    def result(self, spec: RobotSpec, physical: bool, wall_time: float) -> RunResult:
+    def result(self, physical: bool, wall_time: float) -> RunResult:
         """The RunResult of the periods run so far: trajectory, metrics, status."""
         if self._result is not None and self._result[0] == self.k:
             return self._result[1]
@@ -355,7 +375,10 @@ class _Lane:
         circular = bool(self.coordinating and self.controller.circular)
         metrics = consensus_metrics(trajectory, world.task.consensus_tolerance, circular)
         solid = [(geom, thickness) for _, geom, thickness in self.walls.shapes()]
-        metrics.update(contact_metrics(trajectory, solid, spec.radius, physical, world.run.substeps))
+        radius = self.robots.radius if world.team else world.robots.radius
+        metrics.update(contact_metrics(trajectory, solid, radius, physical, world.run.substeps))
+        if world.team:
+            metrics.update(team_metrics(trajectory, world.team_names, self.robots.team))
         if self.voronoi:
             metrics["links_beyond_range"] = links_beyond_range(trajectory, world.comm_range)
         if world.network.lossy:
@@ -427,6 +450,22 @@ def build_model(cls: type, spec: RobotSpec, poses: list[np.ndarray], spaces: lis
     if lockstep(cls):
         return cls(spec, np.vstack(poses), spaces, **params)
     return _PerWorld(cls, spec, poses, spaces, params)
+
+
+def world_model(world: World, classes: list[type], poses: list[np.ndarray], spaces: list[Any] | None) -> Any:
+    """The robot model of a world's worlds (`build_model`); a mixed team's: one per team, as one
+    (`sim2d.sim.teams`)."""
+    if not world.team:
+        return build_model(classes[0], robot_spec(world), poses, spaces,
+                           world.robots.model_params(world.robots.model))
+    index = team_index(world.team_of, len(poses))
+    members = [(cls, robot_spec(world, t), team.model_params(team.model))
+               for t, (cls, team) in enumerate(zip(classes, world.teams, strict=True))]
+    if spaces is not None:
+        return Teams.in_physics(members, np.vstack(poses), spaces, index)
+    mine = [np.flatnonzero(world.team_of == t) for t in range(len(members))]
+    return Teams([build_model(cls, spec, [p[rows] for p in poses], None, params)
+                  for (cls, spec, params), rows in zip(members, mine, strict=True)], index, None)
 
 
 def _brake(lane: _Lane, heading_kind: bool) -> Command:
@@ -509,10 +548,9 @@ class Simulation:
         self._started = time.perf_counter()
         load_plugins(world.plugins)
         self.n = world.team_size
-        self.spec = robot_spec(world)
         worlds = [world] if self.seeds is None else [world.with_seed(s) for s in self.seeds]
-        cls = model_class(world)
-        self.physical = bool(cls.physical)
+        classes = [model_class(world, t) for t in range(len(world.teams))]
+        self.physical = bool(classes[0].physical)
         self.lanes = [_Lane(w, self.n, self.physical) for w in worlds]
         self.sensor = (BoundarySensor(world.boundary[0].points, world.boundary_range)
                        if world.boundary else None)
@@ -525,10 +563,11 @@ class Simulation:
         for lane in self.lanes:
             lane.controller.reset(self.n, lane.rng_controller)
         moved = [key for period in self.lanes[0].moves.values() for key, _, _ in period]
-        if moved and not places(cls):
-            raise SimulationError(f"{moved[0]}: the robot model {world.robots.model!r} cannot move a robot "
-                                  "(it has no place(robots, poses) method)")
-        self.model = build_model(cls, self.spec, poses, spaces, world.robots.model_params(world.robots.model))
+        for cls, team in zip(classes, world.teams, strict=True):
+            if moved and not places(cls):
+                raise SimulationError(f"{moved[0]}: the robot model {team.model!r} cannot move a robot "
+                                      "(it has no place(robots, poses) method)")
+        self.model = world_model(world, classes, poses, spaces)
         self.done = False
         states = self._states(0)
         for lane, state, *sensed in zip(self.lanes, states, *self._sense(self.lanes, states), strict=True):
@@ -674,7 +713,7 @@ class Simulation:
         if self._started is None:
             raise SimulationError("nothing has run yet: call reset() first")
         wall_time = (time.perf_counter() - self._started) / len(self.lanes)
-        return self._each([lane.result(self.spec, self.physical, wall_time) for lane in self.lanes])
+        return self._each([lane.result(self.physical, wall_time) for lane in self.lanes])
 
 
 def simulate(world: World, progress: Callable[[int], None] | None = None) -> RunResult:

@@ -45,7 +45,7 @@ class Barrier(TargetTask):
         n = world.team_size
         targets = shapely.points(l1 + np.arange(1, n + 1)[:, None] / (n + 1) * (l2 - l1))
         for j, obstacle in enumerate(obstacles):
-            inside = np.flatnonzero(shapely.distance(obstacle, targets) < world.robots.radius)
+            inside = np.flatnonzero(shapely.distance(obstacle, targets) < world.largest_radius)
             if len(inside):
                 raise WorldCheckError("landmark[1].at", f"the barrier from landmark[0] to landmark[1] "
                                       f"runs through {walls.polygon_key(j)}: the targets of robots "

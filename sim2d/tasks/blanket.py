@@ -7,7 +7,9 @@ is the largest distance of a robot from its cell's centroid: zero exactly
 at a centroidal Voronoi configuration, the fixed point of Lloyd's iteration.
 With "lattice" it is the robot's nearest vertex of the triangular lattice
 of edge sqrt(3) R_s that fits the team, so the formation error is the
-lattice error (docs/blanket.md).
+lattice error (docs/blanket.md). With "power" it is the centroid of its
+cell in the power diagram of weights R_s^2 of all alive robots
+(`sim2d.cells`): a mixed team's, whose robots sense to different ranges.
 """
 
 from __future__ import annotations
@@ -19,8 +21,10 @@ import numpy as np
 import shapely
 from pydantic import Field, field_validator
 
+from sim2d.cells import power_cells
 from sim2d.density import Density
 from sim2d.measure.blanket import (
+    cell_centroid,
     centroids,
     coverage_series,
     largest_hole,
@@ -53,9 +57,10 @@ class BlanketParams(Parameters):
     holes: list[list[Point]] = Field(default_factory=list, description="polygons cut out of the region")
     density: list[Bump] = Field(default_factory=list, description="bumps on the uniform density (the "
                                 "Voronoi cells' centroids and H weigh the region by it)")
-    target: Literal["centroid", "lattice"] = Field(
-        "centroid", description="each robot's target: its Voronoi cell's centroid, or its nearest vertex "
-                                "of the triangular lattice (edge sqrt(3) R_s) that fits the team")
+    target: Literal["centroid", "lattice", "power"] = Field(
+        "centroid", description="each robot's target: its Voronoi cell's centroid, its nearest vertex "
+                                "of the triangular lattice (edge sqrt(3) R_s) that fits the team, or its "
+                                "power cell's centroid (weights R_s^2, a mixed team's)")
     coverage_tolerance: Finite = Field(1e-3, gt=0, lt=1, description="the region counts as covered when "
                                       "at most this share of it is outside every sensing disc")
 
@@ -92,16 +97,15 @@ class Blanket(TargetTask):
         from every start is one they cannot cover."""
         if not physical:
             return []
-        world, radius = self.world, self.world.robots.radius
+        world, radius = self.world, min(t.radius for t in self.world.teams)  # the smallest robot's reach
         walls = world_walls(world)
         blocked = shapely.union_all(
             [shapely.Polygon(p).buffer(radius) for p in walls.polygons]
             + [shapely.LineString(s).buffer(radius + WALL_RADIUS) for s in walls.segments])
-        deploy = world.robots.deploy
-        starts = (shapely.MultiPoint([p[:2] for p in deploy.poses]) if deploy.poses
-                  else shapely.Polygon(deploy.region) if deploy.region else None)
-        if starts is None or blocked.is_empty:
+        if blocked.is_empty:
             return []
+        starts = shapely.union_all([shapely.MultiPoint([p[:2] for p in t.deploy.poses]) if t.deploy.poses
+                                    else shapely.Polygon(t.deploy.region) for t in world.teams])
         extent = shapely.union_all([self.covered, starts, blocked]).envelope.buffer(1.0 + 2 * radius)
         reach = [part for part in shapely.get_parts(extent.difference(blocked)) if part.intersects(starts)]
         cut_off = self.covered.difference(blocked).difference(shapely.union_all(reach))
@@ -133,9 +137,35 @@ class Blanket(TargetTask):
         """The region to cover, holes cut out."""
         return self.covered
 
+    def team_targets(self, position: np.ndarray, alive: np.ndarray) -> list[np.ndarray]:
+        """`targets` of the alive robots of B teams ((B, n, 2) positions, (B, n) alive), NaN for the
+        others: the power targets need to know which robots are alive (their ranges)."""
+        out = []
+        for p, here in zip(position, alive, strict=True):
+            target = np.full(p.shape, np.nan)
+            if self.settings.target == "power":
+                target[here] = self._power_centroids(p[here], self.world.sensing_ranges[here])
+            else:
+                target[here] = self.targets(p[here])
+            out.append(target)
+        return out
+
+    def _power_centroids(self, position: np.ndarray, ranges: np.ndarray) -> np.ndarray:
+        """Each robot's power-cell centroid (weights its R_s^2) within the region, NaN for an empty cell."""
+        out = np.full(position.shape, np.nan)
+        for i, cell in enumerate(power_cells(position, ranges**2, self.covered)):
+            if not cell.is_empty and cell.area > 0:
+                out[i] = cell_centroid(cell, self.density)
+        return out
+
     def targets(self, position: np.ndarray) -> np.ndarray:
         """Each robot's Voronoi cell centroid within the region (NaN for a robot whose cell is empty),
-        or its nearest vertex of the lattice that fits the team."""
+        its nearest vertex of the lattice that fits the team, or (the whole team's `position`) its
+        power cell's centroid."""
+        if self.settings.target == "power":
+            if len(position) != self.world.team_size:
+                raise ValueError("the power targets of some robots only: ask team_targets with the alive")
+            return self._power_centroids(position, self.world.sensing_ranges)
         if self.settings.target == "lattice":
             return lattice_targets(position, np.sqrt(3.0) * self.world.sensing_range)
         return centroids(position, self.covered, self.density)
@@ -144,12 +174,13 @@ class Blanket(TargetTask):
         """Coverage (final, and the periods until it stays full), H, the largest hole, the lattice error
         and six-connectivity of the final positions (R_s discs)."""
         region, radius, world = self.covered, self.world.sensing_range, self.world
-        coverage = coverage_series(traj.position, traj.alive, region, radius)
+        discs = world.sensing_ranges if world.team else radius  # a mixed team's robots: each its own R_s
+        coverage = coverage_series(traj.position, traj.alive, region, discs)
         return smoothness(traj, None) | {
             "covered_fraction": float(coverage[-1]),
             "periods_to_cover": settles_below(1.0 - coverage, self.settings.coverage_tolerance),
             "locational_cost": locational_cost(position, region, self.density),
-            "largest_hole": largest_hole(position, region, radius),
+            "largest_hole": largest_hole(position, region, discs[alive] if world.team else radius),
             "lattice_error": float(lattice_error(position, np.sqrt(3.0) * radius).max()),
             "six_connected": six_connected(position, region, radius, world.comm_range),
         }

@@ -36,7 +36,7 @@ class Corridor(TargetTask):
             raise WorldCheckError("task.kind", "a corridor task needs a [corridor]")
         check_sweep_speed(self.world, self.settings.sweep_speed)
         world = self.world
-        n, radius, width = world.team_size, world.robots.radius, world.corridor.width
+        n, radius, width = world.team_size, world.largest_radius, world.corridor.width
         gap = width / (n + 1)  # between targets across, and from the walls' centre lines
         if gap < 2 * radius or gap < radius + WALL_RADIUS:
             need = (n + 1) * max(2 * radius, radius + WALL_RADIUS)

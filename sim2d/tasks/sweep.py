@@ -80,7 +80,7 @@ class Sweep(TargetTask):
         out = []
         walls = world_walls(self.world)
         for j, polygon in enumerate(walls.polygons):
-            obstacle = shapely.Polygon(polygon).buffer(self.world.robots.radius)
+            obstacle = shapely.Polygon(polygon).buffer(self.world.largest_radius)
             crossed = [i + 1 for i, line in enumerate(lines) if line.intersects(obstacle)]
             if crossed:
                 robots = ", ".join(map(str, crossed))
@@ -134,7 +134,7 @@ class Sweep(TargetTask):
         means the robot's surface within 1 cm of the wall's surface.
         """
         want = 1 if self.boundary.side == "left" else -1
-        reach = self.world.robots.radius + WALL_RADIUS + CONTACT_GAP
+        reach = self.world.largest_radius + WALL_RADIUS + CONTACT_GAP
         period, robot = np.nonzero(traj.alive)  # every alive robot of every period, located at once
         _, _, distance, side = self.polyline.locate(traj.position[period, robot])
         return {"periods_across_boundary": len(np.unique(period[side == -want])),

@@ -24,14 +24,14 @@ def event_period(world: World, at: float) -> int:
 
 def arrival_periods(world: World) -> np.ndarray:
     """Per robot of the team, the period it joins (0 for the robots deployed at the start)."""
-    out = [np.zeros(world.robots.count, dtype=np.int64)]
+    out = [np.zeros(world.robot_count, dtype=np.int64)]
     out += [np.full(len(e.join), event_period(world, e.at)) for e in world.event]
     return np.concatenate(out)
 
 
 def arrival_period(world: World, robot: int) -> int:
     """The period robot `robot` of the team joins (`arrival_periods` of one robot)."""
-    joiner = robot - world.robots.count
+    joiner = robot - world.robot_count
     if joiner < 0:
         return 0
     for event in world.event:

@@ -17,11 +17,11 @@ from pydantic import ValidationError
 
 from sim2d.params import describe_error
 from sim2d.plugins import PluginError, load_plugins, origin, resolve
-from sim2d.types import Controller, RobotModel, Task, parameters, sets_wheel_gains
+from sim2d.types import Controller, RobotModel, Task, parameters, sets_wheel_gains, shares_space
 from sim2d.world.maps import map_obstacles
 from sim2d.world.placement import check_placement
 from sim2d.world.resources import check_resources, check_step_travel
-from sim2d.world.schema import World, WorldCheckError, check_world
+from sim2d.world.schema import World, WorldCheckError, check_world, team_error, team_keys, team_world
 
 
 class WorldError(ValueError):
@@ -137,9 +137,9 @@ def controller_class(world: World) -> type:
     return resolve(world.controller.name, registries()[0], Controller)
 
 
-def model_class(world: World) -> type:
-    """The class `robots.model` names."""
-    return resolve(world.robots.model, registries()[1], RobotModel)
+def model_class(world: World, team: int = 0) -> type:
+    """The class `robots.model` names (a mixed team's: the model of team `team`)."""
+    return resolve(world.teams[team].model, registries()[1], RobotModel)
 
 
 def build_controller(world: World) -> Controller:
@@ -160,43 +160,67 @@ def _raised(cls: type, source: str, key: str, exc: Exception) -> WorldError:
 
 
 def _check_model_tables(world: World, source: str) -> None:
-    """Each `[robots.MODEL]` table names a robot model and holds that model's parameters."""
-    for name, table in (world.robots.model_extra or {}).items():
+    """Each `[robots.MODEL]` (and `[team.MODEL]`) table names a robot model and holds that model's
+    parameters."""
+    tables = [("robots", world.robots)] + [(f"team[{i}]", team) for i, team in enumerate(world.team)]
+    for prefix, section in tables:
+        for name, table in (section.model_extra or {}).items():
+            try:
+                cls = resolve(name, registries()[1], RobotModel)
+            except KeyError as exc:
+                raise WorldError(source, f"{prefix}.{name}",
+                                 f"unknown key: not a robot model's table ({exc.args[0]})") from None
+            found = parameters(cls)
+            if found is None:
+                raise WorldError(source, f"{prefix}.{name}", f"robot model {name!r} takes no parameters")
+            try:
+                found.model_validate(table)
+            except ValidationError as err:
+                raise WorldError(source, *describe_error(err, f"{prefix}.{name}")) from None
+
+
+def _check_models(world: World, source: str) -> None:
+    """Each team's robot model exists, and the machine and the physics step can hold its robots; a
+    mixed team's models all in the physics (sharing its space) or none."""
+    physical = set()
+    for i, key in enumerate(team_keys(world)):
         try:
-            cls = resolve(name, registries()[1], RobotModel)
+            found = model_class(world, i)
         except KeyError as exc:
-            raise WorldError(source, f"robots.{name}",
-                             f"unknown key: not a robot model's table ({exc.args[0]})") from None
-        found = parameters(cls)
-        if found is None:
-            raise WorldError(source, f"robots.{name}", f"robot model {name!r} takes no parameters")
+            raise WorldError(source, f"{key}.model", exc.args[0]) from None
+        physical.add(bool(found.physical))
+        if world.team and found.physical and not shares_space(found):
+            raise WorldError(source, f"{key}.model", f"robot model {world.teams[i].model!r} cannot share "
+                             "a mixed team's space (a mixed team's robots in the physics are diff_drive, "
+                             "holonomic or bicycle robots)")
+        if len(physical) > 1:
+            raise WorldError(source, f"{key}.model", "a mixed team's robots are all in the physics or all "
+                             "ideal (team[0]'s model is " + ("not " if found.physical else "") + "physical)")
+        alone = team_world(world, i)
         try:
-            found.model_validate(table)
-        except ValidationError as err:
-            raise WorldError(source, *describe_error(err, f"robots.{name}")) from None
+            if i == 0:
+                check_resources(world, bool(found.physical))
+            if found.physical:
+                check_step_travel(alone)
+            if world.noise.wheel and not sets_wheel_gains(found):
+                raise WorldCheckError("noise.wheel", f"robot model {alone.robots.model!r} has no wheels "
+                                      "to make noisy (no set_wheel_gains)")
+        except WorldCheckError as exc:
+            exc = team_error(exc, world, i)
+            raise WorldError(source, exc.path, exc.message) from None
 
 
 def _check_classes(world: World, source: str) -> None:
     _check_model_tables(world, source)
-    for key, find in (("robots.model", model_class), ("task.kind", build_task)):
-        try:
-            found = find(world)
-        except KeyError as exc:
-            raise WorldError(source, key, exc.args[0]) from None
-        except WorldCheckError as exc:
-            raise WorldError(source, exc.path, exc.message) from None
-        except Exception as exc:  # a plugin task failing as it is built
-            raise _raised(resolve(world.task.kind, registries()[2], Task), source, key, exc) from None
-        if key == "robots.model":
-            try:
-                check_resources(world, bool(found.physical))
-                if found.physical:
-                    check_step_travel(world)
-                if world.noise.wheel and not sets_wheel_gains(found):
-                    raise WorldCheckError("noise.wheel", f"robot model {world.robots.model!r} has no wheels "
-                                          "to make noisy (no set_wheel_gains)")
-            except WorldCheckError as exc:
-                raise WorldError(source, exc.path, exc.message) from None
+    _check_models(world, source)
+    try:
+        build_task(world)
+    except KeyError as exc:
+        raise WorldError(source, "task.kind", exc.args[0]) from None
+    except WorldCheckError as exc:
+        raise WorldError(source, exc.path, exc.message) from None
+    except Exception as exc:  # a plugin task failing as it is built
+        raise _raised(resolve(world.task.kind, registries()[2], Task), source, "task.kind", exc) from None
     try:
         cls = controller_class(world)
     except KeyError as exc:

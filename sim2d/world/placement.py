@@ -16,7 +16,7 @@ import shapely
 
 from sim2d.world.events import arrival_period, event_period
 from sim2d.world.geometry import WALL_RADIUS, Polyline, world_walls
-from sim2d.world.schema import World, WorldCheckError
+from sim2d.world.schema import World, WorldCheckError, team_keys
 
 CLEAR = 0
 OBSTACLE = 1
@@ -29,9 +29,9 @@ OUTSIDE_CORRIDOR = 5
 class Placement:
     """The static geometry a robot's start pose must respect, prepared for many queries."""
 
-    def __init__(self, world: World) -> None:
+    def __init__(self, world: World, radius: float | None = None) -> None:
         self.world = world
-        self.radius = world.robots.radius
+        self.radius = world.teams[0].radius if radius is None else radius  # the robot's (a team's)
         self.shapes = world_walls(world).shapes()  # obstacles first, then walls
         arena = world.arena
         self.arena = None
@@ -110,11 +110,12 @@ def check_placement(world: World) -> None:
     """Explicit start poses, joins and moves must be placeable, and robots placed at once must not
     overlap (WorldCheckError naming the key and robot): a random deployment keeps the same rules. A
     robot may be moved once it has joined (failed or not)."""
-    place = Placement(world)
     stated: list[tuple[str, int, float, float, float]] = []  # (key, team index, x, y, when)
-    for i, pose in enumerate(world.robots.deploy.poses or []):
-        stated.append((f"robots.deploy.poses[{i}]", i, pose[0], pose[1], 0.0))
-    robot = world.robots.count
+    robot = 0
+    for key, team in zip(team_keys(world), world.teams, strict=True):
+        for i, pose in enumerate(team.deploy.poses or []):
+            stated.append((f"{key}.deploy.poses[{i}]", robot + i, pose[0], pose[1], 0.0))
+        robot += team.count
     for e, event in enumerate(world.event):
         for j, pose in enumerate(event.join):
             stated.append((f"event[{e}].join[{j}]", robot, pose[0], pose[1], event.at))
@@ -130,17 +131,22 @@ def check_placement(world: World) -> None:
     if not stated:
         return
     xy = np.array([(x, y) for _, _, x, y, _ in stated])
-    faults = place.faults(xy)
-    for (key, robot, x, y, _), rule in zip(stated, faults, strict=True):
+    radius = world.per_robot("radius")[[robot for _, robot, *_ in stated]]
+    places = {r: Placement(world, r) for r in np.unique(radius).tolist()}
+    faults = np.empty(len(xy), dtype=np.int64)
+    for r, place in places.items():
+        faults[radius == r] = place.faults(xy[radius == r])
+    for (key, robot, x, y, _), r, rule in zip(stated, radius.tolist(), faults, strict=True):
         if rule != CLEAR:
-            raise WorldCheckError(key, f"robot {robot} at ({x:g}, {y:g}): {place.describe(x, y, rule)}")
+            raise WorldCheckError(key, f"robot {robot} at ({x:g}, {y:g}): {places[r].describe(x, y, rule)}")
     # robots placed at one time (the start, or one event's joins) before any of them moves
     when = np.array([t for *_, t in stated])
     gap = np.hypot(*(xy[:, None] - xy[None]).transpose(2, 0, 1))
-    clash = (gap < 2 * place.radius) & (when[:, None] == when[None]) & np.triu(np.ones_like(gap, bool), 1)
+    clash = ((gap < radius[:, None] + radius[None]) & (when[:, None] == when[None])
+             & np.triu(np.ones_like(gap, bool), 1))
     if clash.any():
         first, second = (int(v) for v in np.argwhere(clash)[np.argmin(np.argwhere(clash)[:, 1])])
         key, robot, x, y, _ = stated[second]
-        raise WorldCheckError(key, f"robot {robot} at ({x:g}, {y:g}): its disc (radius {place.radius} m) "
+        raise WorldCheckError(key, f"robot {robot} at ({x:g}, {y:g}): its disc (radius {radius[second]:g} m) "
                                    f"overlaps robot {stated[first][1]}'s at ({stated[first][2]:g}, "
                                    f"{stated[first][3]:g})")

@@ -34,7 +34,7 @@ import os
 import numpy as np
 import shapely
 
-from sim2d.world.schema import World, WorldCheckError
+from sim2d.world.schema import World, WorldCheckError, team_keys
 
 MAX_STEP_TRAVEL = 0.5  # a robot's disc goes at most this fraction of its radius into a wall
 COLLISION_SLOP = 1e-3
@@ -77,12 +77,14 @@ def expected_links(world: World) -> float:
     n = world.team_size
     if world.network.kind == "fixed":
         return float(np.triu(np.asarray(world.network.adjacency), 1).sum())
-    deploy = world.robots.deploy
-    if deploy.region is not None:
-        area = shapely.Polygon(deploy.region).area
-    else:
-        xy = np.array([p[:2] for p in deploy.poses])
-        area = float(np.prod(np.maximum(np.ptp(xy, axis=0), world.robots.radius)))
+    area = 0.0  # a mixed team's: every team's deploy area, as if apart
+    for team in world.teams:
+        deploy = team.deploy
+        if deploy.region is not None:
+            area += shapely.Polygon(deploy.region).area
+        else:
+            xy = np.array([p[:2] for p in deploy.poses])
+            area += float(np.prod(np.maximum(np.ptp(xy, axis=0), team.radius)))
     degree = min(n - 1.0, n / area * math.pi * world.comm_range**2)
     return n * degree / 2
 
@@ -126,13 +128,16 @@ def contact_depth(speed: float, accel: float, dt: float) -> tuple[float, float]:
 
 
 def top_speed(world: World) -> tuple[str, float]:
-    """The key that caps a robot's speed and the speed its wheels can reach with `[noise] wheel`."""
-    robots = world.robots
-    wheels = robots.wheel_radius * robots.wheel_speed_max
-    if robots.v_max is not None and robots.v_max <= wheels:
-        key, top = "robots.v_max", robots.v_max
-    else:
-        key, top = "robots.wheel_speed_max", wheels
+    """The key that caps a robot's speed and the speed its wheels can reach with `[noise] wheel` (a
+    mixed team's fastest team's)."""
+    tops = []
+    for prefix, robots in zip(team_keys(world), world.teams, strict=True):
+        wheels = robots.wheel_radius * robots.wheel_speed_max
+        if robots.v_max is not None and robots.v_max <= wheels:
+            tops.append((robots.v_max, f"{prefix}.v_max"))
+        else:
+            tops.append((wheels, f"{prefix}.wheel_speed_max"))
+    top, key = max(tops)
     return key, top * (1.0 + WHEEL_SIGMAS * world.noise.wheel)
 
 

@@ -283,7 +283,8 @@ class Robots(Section):
 
     model_config = ConfigDict(extra="allow", frozen=True)
 
-    count: Int = Field(ge=1, description="robots deployed at the start")
+    count: Int | None = Field(None, ge=1, description="robots deployed at the start (required without "
+                              "[[team]]; a world with teams counts each team's)")
     model: str = Field("diff_drive", description="the robot model: a shipped one (below, \"Robot model "
                        "parameters\"; `sim2d list models`), or a plugin's stem:Class")
     radius: Length = Field(_SPEC.radius, description="disc radius, m")
@@ -305,7 +306,8 @@ class Robots(Section):
                                         "detector sees obstacles and solid walls")
     boundary_range: Range | None = Field(None, description="R_b, m (default R_c)")
     speed: Finite = Field(0.0, description="constant speed for heading-only laws, m/s")
-    deploy: Deploy
+    deploy: Deploy | None = Field(None, description="where the robots start (required without [[team]]; "
+                                  "a world with teams deploys each team by its own)")
     range_sensor: RangeSensorSpec | None = Field(None, description="a range sensor on every robot "
                                                  "(none: no rays)")
 
@@ -319,6 +321,39 @@ class Robots(Section):
     def model_params(self, name: str) -> dict[str, Any]:
         """The table of robot model `name`'s own parameters (empty without one)."""
         return dict((self.model_extra or {}).get(name, {}))
+
+
+TEAM_KEYS = ("count", "model", "radius", "mass", "wheel_base", "wheel_radius", "wheel_speed_max", "v_max",
+             "w_max", "accel_max", "angular_accel_max", "traction", "sensing_range", "deploy")
+
+
+class Team(Section):
+    """[[team]]: one team of a mixed team, its robots numbered after the teams before it.
+
+    A key the team leaves out is `[robots]`'s; `comm_range`, `boundary_range`,
+    `heading_steps`, `speed` and `range_sensor` are the whole team's and stay
+    in `[robots]`. A team's model parameters are a table named after its
+    model, e.g. `[team.diff_drive]` (`[robots.MODEL]` otherwise).
+    """
+
+    model_config = ConfigDict(extra="allow", frozen=True)
+
+    name: str | None = Field(None, description="what the metrics and pictures call the team (default "
+                             "team0, team1, ...)")
+    count: Int = Field(ge=1, description="robots of this team")
+    model: str | None = Field(None, description="its robot model")
+    radius: Length | None = Field(None, description="disc radius, m")
+    mass: PositiveFinite | None = Field(None, description="kg")
+    wheel_base: Length | None = Field(None, description="m")
+    wheel_radius: Length | None = Field(None, description="m")
+    wheel_speed_max: PositiveFinite | None = Field(None, description="rad/s")
+    v_max: PositiveFinite | None = Field(None, description="forward speed cap, m/s")
+    w_max: PositiveFinite | None = Field(None, description="turn-rate cap, rad/s")
+    accel_max: PositiveFinite | None = Field(None, description="m/s^2")
+    angular_accel_max: PositiveFinite | None = Field(None, description="rad/s^2")
+    traction: PositiveFinite | None = Field(None, description="m/s^2")
+    sensing_range: Range | None = Field(None, description="R_s of this team's robots, m")
+    deploy: Deploy = Field(description="where this team starts")
 
 
 class Network(Section):
@@ -508,6 +543,7 @@ class World(Section):
     landmark: list[Landmark] = Field(default_factory=list)
     obstacle: list[Obstacle] = Field(default_factory=list)
     robots: Robots
+    team: list[Team] = Field(default_factory=list)
     network: Network = Network()
     controller: ControllerSpec
     task: TaskSpec = TaskSpec()
@@ -522,9 +558,58 @@ class World(Section):
         return self.model_copy(update={"run": self.run.model_copy(update={"seed": int(seed)})})
 
     @property
+    def teams(self) -> tuple[Robots, ...]:
+        """Each team as a whole [robots] table (its own keys over [robots]'s); ([robots],) without
+        [[team]]."""
+        if not self.team:
+            return (self.robots,)
+        base = self.robots.model_dump(exclude={"count", "deploy"})
+        out = []
+        for team in self.team:
+            own = team.model_dump(exclude={"name"}, exclude_none=True)
+            tables = {**(self.robots.model_extra or {}), **(team.model_extra or {})}
+            out.append(Robots.model_validate({**base, **tables, **own}))
+        return tuple(out)
+
+    @property
+    def team_names(self) -> tuple[str, ...]:
+        """Each team's name (team0, team1, ... where unnamed); ("robots",) without [[team]]."""
+        if not self.team:
+            return ("robots",)
+        return tuple(t.name or f"team{i}" for i, t in enumerate(self.team))
+
+    @property
+    def robot_count(self) -> int:
+        """Robots deployed at the start: robots.count, or every team's."""
+        return sum(t.count for t in self.team) if self.team else self.robots.count
+
+    @property
+    def team_of(self) -> np.ndarray:
+        """(team_size,) each robot's team index (robots joining later are team 0's)."""
+        counts = [t.count for t in self.teams]
+        counts[0] += self.team_size - self.robot_count
+        return np.repeat(np.arange(len(counts)), counts)
+
+    def per_robot(self, key: str) -> np.ndarray:
+        """(team_size,) each robot's value of a [robots] key (its team's)."""
+        return np.array([getattr(t, key) for t in self.teams], dtype=float)[self.team_of]
+
+    @property
+    def model_label(self) -> str:
+        """The robot model, or a mixed team's models by team ("scouts: holonomic, ground: diff_drive")."""
+        if not self.team:
+            return self.robots.model
+        return ", ".join(f"{name}: {t.model}" for name, t in zip(self.team_names, self.teams, strict=True))
+
+    @property
+    def largest_radius(self) -> float:
+        """The largest robot's radius, m: what a margin for any robot of the team needs."""
+        return max(t.radius for t in self.teams)
+
+    @property
     def team_size(self) -> int:
-        """Every robot of the run: robots.count plus those the events add."""
-        return self.robots.count + sum(len(e.join) for e in self.event)
+        """Every robot of the run: those deployed at the start plus those the events add."""
+        return self.robot_count + sum(len(e.join) for e in self.event)
 
     @property
     def comm_range(self) -> float:
@@ -533,15 +618,77 @@ class World(Section):
 
     @property
     def sensing_range(self) -> float:
-        """R_s, m (R_c unless set)."""
-        r = self.robots.sensing_range
-        return self.robots.comm_range if r is None else r
+        """R_s, m (R_c unless set); a mixed team's largest."""
+        return float(self.sensing_ranges.max())
+
+    @property
+    def sensing_ranges(self) -> np.ndarray:
+        """(team_size,) each robot's R_s, m (its team's; R_c unless set)."""
+        own = [self.robots.comm_range if t.sensing_range is None else t.sensing_range for t in self.teams]
+        return np.array(own, dtype=float)[self.team_of]
 
     @property
     def boundary_range(self) -> float:
         """R_b, m (R_c unless set)."""
         r = self.robots.boundary_range
         return self.robots.comm_range if r is None else r
+
+
+def team_keys(world: World) -> list[str]:
+    """The world-file key of each team: ["robots"], or ["team[0]", "team[1]", ...]."""
+    return [f"team[{i}]" for i in range(len(world.team))] if world.team else ["robots"]
+
+
+def team_world(world: World, i: int) -> World:
+    """Team i of a mixed team as a world of its own (its table as [robots], the rest shared); the world
+    itself without [[team]]."""
+    if not world.team:
+        return world
+    return world.model_copy(update={"robots": world.teams[i], "team": []})
+
+
+def team_error(exc: WorldCheckError, world: World, i: int) -> WorldCheckError:
+    """A check of `team_world(world, i)` blamed on the key of team i where the key is the team's own."""
+    head = exc.path.split(".")
+    if world.team and head[0] == "robots" and len(head) > 1 and head[1] in TEAM_KEYS:
+        key = f"team[{i}]"
+        return WorldCheckError(".".join([key, *head[1:]]), exc.message.replace("robots.", f"{key}."))
+    return exc
+
+
+MIXED_UNSUPPORTED = {"safety": "[safety]", "avoid": "[avoid]"}  # sections that assume one kind of robot
+
+
+def _check_teams(world: World) -> None:
+    """[robots] alone states count and deploy; with [[team]] each team does, and what a mixed team
+    cannot have yet is an error naming it."""
+    robots = world.robots
+    if not world.team:
+        for key in ("count", "deploy"):
+            if getattr(robots, key) is None:
+                raise WorldCheckError(f"robots.{key}", "required (or give the robots as [[team]] tables)")
+        return
+    for key in ("count", "deploy"):
+        if getattr(robots, key) is not None:
+            raise WorldCheckError(f"robots.{key}", "a world with [[team]] gives each team its own "
+                                  f"(team[i].{key})")
+    for key, section in MIXED_UNSUPPORTED.items():
+        if getattr(world, key) is not None:
+            raise WorldCheckError(key, f"{section} is for a team of one kind of robot (not with [[team]])")
+    if robots.range_sensor is not None:
+        raise WorldCheckError("robots.range_sensor", "range sensors are for a team of one kind of robot "
+                              "(not with [[team]])")
+    for e, event in enumerate(world.event):
+        if event.join:
+            raise WorldCheckError(f"event[{e}].join", "a joining robot has no team (not with [[team]])")
+    names = world.team_names
+    if len(set(names)) != len(names):
+        raise WorldCheckError("team", f"expected distinct team names, got {list(names)}")
+    for i, team in enumerate(world.team):
+        for name, table in (team.model_extra or {}).items():
+            if not isinstance(table, dict):
+                raise WorldCheckError(f"team[{i}].{name}", "unknown key (a team's model parameters are a "
+                                      "table named after its model, e.g. [team.diff_drive])")
 
 
 def check_world(world: World) -> None:
@@ -556,7 +703,8 @@ def check_world(world: World) -> None:
                                   "[robots.range_sensor]")
         if world.safety is not None and world.safety.obstacles == "ranges":
             raise WorldCheckError("safety.obstacles", "'ranges' needs a [robots.range_sensor]")
-    n = world.robots.count
+    _check_teams(world)
+    n = world.robot_count
     adjacency = world.network.adjacency
     if adjacency is not None:
         size = len(adjacency)
@@ -573,21 +721,20 @@ def check_world(world: World) -> None:
             raise WorldCheckError("network.adjacency", "expected a symmetric matrix")
         if np.diag(a).any():
             raise WorldCheckError("network.adjacency", "expected a zero diagonal")
-    poses = world.robots.deploy.poses
-    if poses is not None and len(poses) != n:
-        raise WorldCheckError(
-            "robots.deploy.poses", f"expected {n} poses (robots.count = {n}), got {len(poses)}"
-        )
-    region = world.robots.deploy.region
-    if region is not None:
-        area = shapely.Polygon(region).area
-        needed = n * math.pi * world.robots.radius**2 / 0.4
-        if needed > area:
-            raise WorldCheckError(
-                "robots.deploy.region",
-                f"no room for {n} robots of radius {world.robots.radius} m: the region's area is "
-                f"{area:.3g} m^2, random placement needs at least {needed:.3g} m^2",
-            )
+    for key, team in zip(team_keys(world), world.teams, strict=True):
+        n_team, poses, region = team.count, team.deploy.poses, team.deploy.region
+        if poses is not None and len(poses) != n_team:
+            raise WorldCheckError(f"{key}.deploy.poses", f"expected {n_team} poses ({key}.count = "
+                                  f"{n_team}), got {len(poses)}")
+        if region is not None:
+            area = shapely.Polygon(region).area
+            needed = n_team * math.pi * team.radius**2 / 0.4
+            if needed > area:
+                raise WorldCheckError(
+                    f"{key}.deploy.region",
+                    f"no room for {n_team} robots of radius {team.radius} m: the region's area is "
+                    f"{area:.3g} m^2, random placement needs at least {needed:.3g} m^2",
+                )
     reach = abs(world.robots.speed) * world.run.duration
     if reach > MAX_COORDINATE:
         raise WorldCheckError("robots.speed", f"|speed| x run.duration = {reach:.3g} m: the robots would "

@@ -18,7 +18,7 @@ CASES = {
     "sweep": [{}, {"weights": "boundary"}, {"weights": "cosine"}, {"boundary_rule": "as_written"}],
     "barrier": [{"gain": 0.5}, {"gain": 1.0}],
     "corridor": [{}, {"weights": "cosine"}],
-    "lloyd": [{}, {"gain": 0.5, "cells": "limited", "cell_range": 2.0}, {"cells": "heard"}],
+    "lloyd": [{}, {"gain": 0.5, "cells": "limited", "cell_range": 2.0}, {"cells": "heard"}, {"cells": "power"}],
     "formation": [{}, {"leader": True}],
     "forces": [{}, {"push": "linear", "spacing": 1.0, "gain": 0.3}],
     "lattice": [{"agreement": 10.0}, {"agreement": 10.0, "hold": True, "stage_b": "walk"}],  # Stage B at once

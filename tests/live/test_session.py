@@ -135,7 +135,7 @@ def test_a_row_holds_the_period_as_the_docstring_lays_it_out():
     sim = Simulation(load_world("sweep_obstacle", ["run.duration=10"]))
     obs = sim.reset()
     names = frames.metric_names(obs)
-    data = frames.row(obs, np.where(obs.perception.alive, 1, 0), names)
+    data = frames.row(sim.world, obs, np.where(obs.perception.alive, 1, 0), names)
     k, n, m, rays, flags = map(int, np.frombuffer(data[:20], "<u4"))
     assert (k, n, rays, flags) == (0, 6, 0, frames.TARGETS) and m == obs.perception.neighbours.nnz // 2
     x = np.frombuffer(data[20:20 + 4 * n], "<f4")

@@ -122,7 +122,7 @@ def test_the_compiled_drive_law_equals_it_in_numpy_bit_for_bit(robots, mode, slo
     if wheels:
         model.set_wheel_gains(np.column_stack([gain, gain[::-1]]))
     model._read_bodies()
-    model._drive(DT)
+    model.drive(DT)
     assert model._write.tobytes() == numpy_drive(model, DT).tobytes()
 
 
@@ -140,7 +140,7 @@ def test_whole_runs_move_the_same_driven_by_the_law_in_numpy(monkeypatch):
     def in_numpy(model, dt):
         model._write[...] = numpy_drive(model, dt)
 
-    monkeypatch.setattr(DiffDrive, "_drive", in_numpy)
+    monkeypatch.setattr(DiffDrive, "drive", in_numpy)
     reference = simulate(world)
     for key, array in compiled.trajectory.arrays().items():
         assert array.tobytes() == reference.trajectory.arrays()[key].tobytes(), key
@@ -278,14 +278,14 @@ def test_the_limits_bind_the_drive_and_contacts_may_push_the_body_past_them(monk
     other robots can push beyond the limits (documented in docs/reliability.md).
     """
     peaks = []
-    real = DiffDrive._drive
+    real = DiffDrive.drive
 
     def spy(model, dt):
         real(model, dt)
         v, w = model._driven[0], model._driven[1]
         peaks.append((np.abs(v).max(), np.abs(w).max()))
 
-    monkeypatch.setattr(DiffDrive, "_drive", spy)
+    monkeypatch.setattr(DiffDrive, "drive", spy)
     world = load_world("consensus_random_66", ["robots.model=diff_drive", "robots.speed=0.8",
                                                "robots.v_max=0.8", "robots.w_max=1.5", "run.duration=10"])
     result = simulate(world)

@@ -7,7 +7,7 @@ import pytest
 
 from sim2d import Simulation, load_world, simulate
 from sim2d.world.geometry import WALL_RADIUS
-from sim2d.world.loading import build_task
+from sim2d.world.loading import build_task, model_class
 from tests import goldens
 
 pytestmark = pytest.mark.slow  # the shipped formation worlds at full length, and their goldens
@@ -18,8 +18,8 @@ CASES = [(w, m, k) for w in goldens.coverage_worlds() for m, k in goldens.config
 @pytest.mark.parametrize(("name", "model", "weights"), CASES,
                          ids=[f"{w}-{goldens.key(m, k)}" for w, m, k in CASES])
 def test_coverage_world_matches_its_goldens(name, model, weights):
-    world = load_world(name, [f"robots.model={model}"])
-    physical = model == "diff_drive"
+    world = load_world(name, [f"robots.model={model}"] if model else [])
+    physical = bool(model_class(world).physical)
     tol = world.task.physical_tolerance if physical else world.task.tolerance
     got = goldens.measure(name, model, weights)
     region = build_task(world).region() if world.task.kind == "blanket" else None
