@@ -1,4 +1,5 @@
-"""The two mixed-team worlds measured over seeds (docs/blanket.md, "Mixed teams").
+"""The two mixed-team worlds measured over seeds (docs/blanket.md, "Mixed teams: Lloyd on power cells",
+and docs/consensus.md, "A team of fast and slow robots").
 
 `blanket_lloyd_mixed`: Lloyd's law on the power cells (the shipped world) against the Voronoi cells
 (`cells = "heard"`, every robot heard, so the Voronoi cells exactly), each on the world's own robots and

@@ -38,7 +38,8 @@ class BoundarySensor:
 
 
 class ObstacleSensor:
-    """Detects each obstacle polygon and each solid wall within R_s of each robot (shapely, vectorised).
+    """Detects each obstacle polygon and each solid wall within R_s of each robot (shapely, vectorised;
+    R_s the team's, or each robot's).
 
     Reports, per robot and shape, the nearest point of the shape's surface
     (walls have the physics' half-thickness WALL_RADIUS) and its distance
@@ -46,11 +47,11 @@ class ObstacleSensor:
     inside an obstacle.
     """
 
-    def __init__(self, walls: Walls, sensing_range: float) -> None:
+    def __init__(self, walls: Walls, sensing_range: float | np.ndarray) -> None:
         shapes = walls.shapes()
         self.keys = tuple(key for key, _, _ in shapes)
         self.shapes = [(geom, thickness) for _, geom, thickness in shapes]
-        self.sensing_range = sensing_range
+        self.sensing_range = sensing_range  # R_s, or each robot's (a mixed team's)
         # the pieces of surface: every wall segment, and every convex piece of every obstacle (as the
         # physics has them), a piece's edges reduced to its nearest point
         pieces = [piece for polygon in walls.polygons for piece in convex_pieces(polygon)]
@@ -95,7 +96,7 @@ class ObstacleSensor:
             inside = shapely.contains_xy(piece, position[:, 0], position[:, 1])
             point[:, segments + i] = np.where(inside[:, None], position, on[rows, best])
             distance[:, segments + i] = np.where(inside, 0.0, surface[rows, best])
-        seen = alive[:, None] & (distance <= self.sensing_range)
+        seen = alive[:, None] & (distance <= np.reshape(self.sensing_range, (-1, 1)))
         return np.where(seen[..., None], point, np.nan), np.where(seen, distance, np.nan)
 
     def _detect(self, position: np.ndarray, alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -190,8 +190,8 @@ class _Lane:
         self.controller = build_controller(world)
         self.walls = walls = world_walls(world)
         self.network = NetworkModel(world.network, world.comm_range, walls, n, rng_network)
-        self.obstacle_sensor = (ObstacleSensor(walls, world.sensing_range)
-                                if walls.polygons or len(walls.segments) else None)
+        sees = world.sensing_ranges if world.team else world.sensing_range  # a mixed team's: each its own
+        self.obstacle_sensor = ObstacleSensor(walls, sees) if walls.polygons or len(walls.segments) else None
         spec = world.robots.range_sensor
         self.range_sensor = (None if spec is None else
                              RangeSensor(walls, world.robots.radius, spec.rays, spec.fov, spec.max_range,

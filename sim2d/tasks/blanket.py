@@ -129,6 +129,11 @@ class Blanket(TargetTask):
         return Density.of(b.model_dump() for b in self.settings.density)
 
     @cached_property
+    def ranges(self) -> np.ndarray:
+        """Each robot's R_s (its team's), which its power cell is weighed by."""
+        return self.world.sensing_ranges
+
+    @cached_property
     def covered(self) -> shapely.Polygon:
         """The region to cover, holes cut out (built once: the targets read it every period)."""
         return shapely.Polygon(self.settings.region, self.settings.holes)
@@ -144,7 +149,7 @@ class Blanket(TargetTask):
         for p, here in zip(position, alive, strict=True):
             target = np.full(p.shape, np.nan)
             if self.settings.target == "power":
-                target[here] = self._power_centroids(p[here], self.world.sensing_ranges[here])
+                target[here] = self._power_centroids(p[here], self.ranges[here])
             else:
                 target[here] = self.targets(p[here])
             out.append(target)
@@ -165,7 +170,7 @@ class Blanket(TargetTask):
         if self.settings.target == "power":
             if len(position) != self.world.team_size:
                 raise ValueError("the power targets of some robots only: ask team_targets with the alive")
-            return self._power_centroids(position, self.world.sensing_ranges)
+            return self._power_centroids(position, self.ranges)
         if self.settings.target == "lattice":
             return lattice_targets(position, np.sqrt(3.0) * self.world.sensing_range)
         return centroids(position, self.covered, self.density)

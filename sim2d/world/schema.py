@@ -619,6 +619,9 @@ class World(Section):
     @property
     def sensing_range(self) -> float:
         """R_s, m (R_c unless set); a mixed team's largest."""
+        if not self.team:
+            r = self.robots.sensing_range
+            return self.robots.comm_range if r is None else r
         return float(self.sensing_ranges.max())
 
     @property

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import shapely
 from scipy.sparse import csr_array
 
 from sim2d import Simulation, load_world, simulate
@@ -186,8 +187,8 @@ def test_the_task_targets_are_the_laws_power_centroids_when_every_robot_is_heard
 
 
 def test_power_cells_cover_more_of_the_square_than_voronoi_cells():
-    """The point of the power diagram (docs/blanket.md, "Mixed teams"): the far-sensing scouts take larger
-    cells, so the union of everyone's sensing discs covers more."""
+    """The point of the power diagram (docs/blanket.md, "Mixed teams: Lloyd on power cells"): the
+    far-sensing scouts take larger cells, so the union of everyone's sensing discs covers more."""
     power = simulate(load_world("blanket_lloyd_mixed")).metrics
     voronoi = simulate(load_world("blanket_lloyd_mixed", ["controller.cells=heard", "task.target=centroid"])).metrics
     assert power["periods_to_form"] is not None and voronoi["periods_to_form"] is not None
@@ -217,3 +218,20 @@ def test_a_world_without_teams_still_needs_count_and_deploy():
     with pytest.raises(WorldError) as info:
         make_world(doc)
     assert info.value.path == "robots.count"
+
+
+def test_each_robots_obstacle_detector_reaches_its_own_teams_range():
+    doc = shipped_doc("blanket_lloyd_mixed")
+    doc["obstacle"] = [{"polygon": [[3.5, 3.5], [4.5, 3.5], [4.5, 4.5], [3.5, 4.5]]}]
+    doc["team"][0]["deploy"] = {"region": [[1.0, 2.0], [3.0, 2.0], [3.0, 6.0], [1.0, 6.0]]}
+    doc["team"][1]["deploy"] = {"region": [[4.8, 2.0], [7.0, 2.0], [7.0, 6.0], [4.8, 6.0]]}
+    world = make_world(doc)
+    obs = Simulation(world).reset()
+    position = obs.state.position
+    box = shapely.box(3.5, 3.5, 4.5, 4.5)
+    true = shapely.distance(box, shapely.points(position))
+    seen = ~np.isnan(obs.perception.obstacles.distance[:, 0])
+    ranges = world.sensing_ranges
+    assert (seen == (true <= ranges)).all()
+    assert seen[:4].any() and (~seen[4:]).any() and (true[~seen] < 2.0).any()  # some within a scout's reach
+    assert np.allclose(obs.perception.obstacles.distance[seen, 0], true[seen])
