@@ -1,4 +1,5 @@
-"""Control periods per second and peak memory of large teams (issue 7): N = 1,000 to 100,000.
+"""Control periods per second, reset time and peak memory of large teams (issues 7 and 32): N = 1,000
+to 1,000,000.
 
 Scenario: ideal unicycles (r = 0.2 m) at random in a square of side
 1.2 sqrt(N) m (0.69 robots per m^2), R_c = R_b = 2 m (about 8.7 neighbours
@@ -9,9 +10,12 @@ fresh process (its peak RSS is the process's): a warm-up run, then 3 timed
 runs of K periods; the cost per period is the run loop's wall time over
 periods 2..K (sensing, neighbour search, controller, robot model,
 recording; deployment and the metrics after the run excluded), median of
-the 3. The fitted exponent b of cost ~ N^b is compared with that of
-N log N over the same N. Targets: b no larger than N log N's, and
-N = 10,000 at >= 5 periods per second.
+the 3, and the reset (deployment, the first sensing) of the same runs,
+median. The fitted exponent b of cost ~ N^b from 10^4 to 10^6 is compared
+with that of N log N over the same N. Targets: b no larger than N log N's
+and at most 1.05; N = 10,000 at >= 5 periods per second; at N = 10^6,
+consensus >= 1 and sweep >= 0.5 periods per second, reset < 5 s, peak RSS
+< 4 GiB.
 Run: python -m benchmarks.scale
 """
 
@@ -23,14 +27,17 @@ import resource
 import statistics
 import subprocess
 import sys
+import time
 
 import numpy as np
 
-from benchmarks.common import report, timed_run
+from benchmarks.common import report
+from sim2d import Simulation
 from sim2d.world.loading import validate_world
 
-SIZES = (1_000, 10_000, 100_000)
-PERIODS = {1_000: 60, 10_000: 20, 100_000: 8}
+SIZES = (1_000, 10_000, 100_000, 1_000_000)
+PERIODS = {1_000: 60, 10_000: 20, 100_000: 8, 1_000_000: 4}
+FITTED = (10_000, 100_000, 1_000_000)  # the sizes the exponent is fitted over
 CONTROLLERS = {
     "consensus": {"name": "consensus", "rule": "jadbabaie", "weights": "uniform"},
     "sweep": {"name": "sweep", "weights": "uniform"},
@@ -54,19 +61,27 @@ def world_for(controller: str, n: int):
     return validate_world(doc, f"scale-{controller}-{n}")
 
 
-def period_cost(world) -> float:
-    """Wall time (s) per period of one run's loop, over periods 2..K."""
-    seconds, periods, _ = timed_run(world)
-    return seconds / periods
+def period_cost(world) -> tuple[float, float]:
+    """Wall time (s) per period of one run's loop, over periods 2..K, and of its reset."""
+    sim = Simulation(world)
+    started = time.perf_counter()
+    sim.reset()
+    reset = time.perf_counter() - started
+    sim.step()
+    started = time.perf_counter()
+    while not sim.done:
+        sim.step()
+    return (time.perf_counter() - started) / (world.run.periods - 1), reset
 
 
 def measure_one(controller: str, n: int) -> dict[str, float]:
-    """In this process: the median cost per period of 3 runs after a warm-up, and the peak RSS."""
+    """In this process: the median cost per period and reset of 3 runs after a warm-up, and the peak
+    RSS."""
     world = world_for(controller, n)
     period_cost(world)
-    cost = statistics.median(period_cost(world) for _ in range(3))
+    costs, resets = zip(*(period_cost(world) for _ in range(3)), strict=True)
     peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    return {"cost": cost, "peak_mib": peak_kib / 1024}
+    return {"cost": statistics.median(costs), "reset": statistics.median(resets), "peak_mib": peak_kib / 1024}
 
 
 def measure(controller: str, n: int) -> dict[str, float]:
@@ -81,24 +96,31 @@ def exponent(sizes: np.ndarray, values: np.ndarray) -> float:
     return float(np.polyfit(np.log(sizes), np.log(values), 1)[0])
 
 
+def met(ok: bool) -> str:
+    return "met" if ok else "NOT met"
+
+
 def main() -> None:
-    sizes = np.array(SIZES, dtype=float)
-    nlogn = exponent(sizes, sizes * np.log(sizes))
+    fitted = np.array(FITTED, dtype=float)
+    nlogn = exponent(fitted, fitted * np.log(fitted))
     rows, verdicts = [], []
-    for controller in CONTROLLERS:
-        results = [measure(controller, n) for n in SIZES]
-        costs = np.array([r["cost"] for r in results])
-        b = exponent(sizes, costs)
-        for n, r in zip(SIZES, results, strict=True):
-            rows.append([controller, n, PERIODS[n], 1.0 / r["cost"], 1e6 * r["cost"] / n,
+    for controller, target in (("consensus", 1.0), ("sweep", 0.5)):
+        results = {n: measure(controller, n) for n in SIZES}
+        b = exponent(fitted, np.array([results[n]["cost"] for n in FITTED]))
+        for n, r in results.items():
+            rows.append([controller, n, PERIODS[n], 1.0 / r["cost"], 1e6 * r["cost"] / n, r["reset"],
                          r["peak_mib"], round(b, 3)])
-        rate_10k = 1.0 / costs[SIZES.index(10_000)]
-        verdicts.append(f"{controller}: exponent {b:.2f} against N log N's {nlogn:.2f} "
-                        f"({'met' if b <= nlogn else 'NOT met'}); {rate_10k:.1f} periods/s at "
-                        f"N = 10,000 ({'met' if rate_10k >= 5 else 'NOT met'}, target >= 5)")
+        rate_10k, top = 1.0 / results[10_000]["cost"], results[1_000_000]
+        verdicts.append(f"{controller}: exponent {b:.2f} from 10^4 to 10^6 against N log N's {nlogn:.2f} "
+                        f"({met(b <= min(nlogn, 1.05))}, target <= 1.05); {rate_10k:.1f} periods/s at "
+                        f"N = 10,000 ({met(rate_10k >= 5)}, target >= 5); at N = 10^6 "
+                        f"{1.0 / top['cost']:.2f} periods/s ({met(1.0 / top['cost'] >= target)}, target >= "
+                        f"{target:g}), reset {top['reset']:.1f} s ({met(top['reset'] < 5)}, target < 5), "
+                        f"peak RSS {top['peak_mib'] / 1024:.2f} GiB ({met(top['peak_mib'] < 4096)}, "
+                        "target < 4)")
     report("scale", "ideal unicycles, 0.69 robots/m^2, R_c = 2 m, T = 1 s; cost per period over "
-           "periods 2..K, median of 3 runs after a warm-up, one fresh process per row",
-           ["controller", "N", "K", "periods/s", "us per robot-period", "peak RSS MiB",
+           "periods 2..K and the reset, medians of 3 runs after a warm-up, one fresh process per row",
+           ["controller", "N", "K", "periods/s", "us per robot-period", "reset s", "peak RSS MiB",
             "fitted exponent"], rows)
     print(*verdicts, sep="\n")
 

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import shapely
+from numba import njit
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from sim2d.sim.cell_list import cell_list_graph, upper_links
 from sim2d.sim.network import disk_graph
 from sim2d.world.placement import Placement
 from sim2d.world.schema import Robots, World, WorldCheckError, team_keys
@@ -15,15 +17,41 @@ DRAW_TRIES = 200
 POINT_TRIES = 200
 
 
+@njit(cache=True)
+def _first_drawn(pairs: np.ndarray, keep: np.ndarray) -> None:
+    """In draw order, candidate j is left out (keep[j] False) when it clashes with an earlier one
+    still kept; `pairs` (i < j) are the clashes. A candidate's fate depends on earlier ones only, so
+    the clashes are taken by their later candidate (a counting sort)."""
+    n = len(keep)
+    start = np.zeros(n + 1, dtype=np.int64)
+    for k in range(len(pairs)):
+        start[pairs[k, 1] + 1] += 1
+    for j in range(n):
+        start[j + 1] += start[j]
+    earlier = np.empty(len(pairs), dtype=np.int64)
+    at = start[:-1].copy()
+    for k in range(len(pairs)):
+        j = pairs[k, 1]
+        earlier[at[j]] = pairs[k, 0]
+        at[j] += 1
+    for j in range(n):
+        if keep[j]:
+            for k in range(start[j], start[j + 1]):
+                if keep[earlier[k]]:
+                    keep[j] = False
+                    break
+
+
 def _draw_positions(region: shapely.Polygon, place: Placement, n: int, gap: float,
                     rng: np.random.Generator, taken: np.ndarray, room: np.ndarray) -> np.ndarray | None:
     """n points inside `region` where a robot may stand (`place`), pairwise at least `gap` apart
     and at least `room[j]` from each point `taken[j]` (robots of other teams; rejection sampling).
 
     Candidates are drawn in batches and taken in draw order, each if it lies
-    at least `gap` from every point taken before it; the neighbour searches
-    are cKDTree queries, so only candidates that clash with an earlier one
-    are looked at one by one.
+    at least `gap` from every point taken before it; the clashes among a
+    batch (found by the compiled cell list, `sim2d.sim.cell_list`) are
+    settled in draw order by one compiled pass (`_first_drawn`), and a
+    cKDTree finds each candidate's nearest point taken in an earlier batch.
     """
     xmin, ymin, xmax, ymax = region.bounds
     shapely.prepare(region)
@@ -39,11 +67,9 @@ def _draw_positions(region: shapely.Polygon, place: Placement, n: int, gap: floa
         if len(points) and len(cand):
             _, nearest = cKDTree(points).query(cand)
             keep = np.hypot(*(points[nearest] - cand).T) >= gap
-        pairs = cKDTree(cand).query_pairs(gap, output_type="ndarray")  # i < j
-        pairs = pairs[np.hypot(*(cand[pairs[:, 0]] - cand[pairs[:, 1]]).T) < gap]
-        for i, j in pairs[np.argsort(pairs[:, 1], kind="stable")].tolist():
-            if keep[i] and keep[j]:  # j comes after i, which is taken: j is not
-                keep[j] = False
+        pairs = (upper_links(*cell_list_graph(cand, gap)).astype(np.int64) if len(cand) > 1
+                 else np.empty((0, 2), dtype=np.int64))  # i < j, at most gap apart
+        _first_drawn(pairs[np.hypot(*(cand[pairs[:, 0]] - cand[pairs[:, 1]]).T) < gap], keep)
         points = np.vstack([points, cand[keep][:need]])
         if len(points) == n:
             return points

@@ -6,8 +6,9 @@ from __future__ import annotations
 import numpy as np
 from scipy import sparse
 from scipy.sparse import csr_array
-from scipy.spatial import Delaunay, QhullError, cKDTree
+from scipy.spatial import Delaunay, QhullError
 
+from sim2d.sim.cell_list import cell_list_graph
 from sim2d.sim.radio import GilbertElliott, LineOfSight, bandwidth_kept, delivery_probability
 from sim2d.world.geometry import Walls
 from sim2d.world.schema import Network
@@ -37,7 +38,7 @@ def disk_graphs(position: np.ndarray, alive: np.ndarray, radius: float) -> list[
     Teams of up to DENSE_TEAM robots compare every pair, all teams at once:
     a pair is linked when dx^2 + dy^2 <= radius^2, the test cKDTree makes for
     its pairs, so both searches give the same graph. Larger teams are searched
-    one at a time with cKDTree.
+    one at a time with a compiled cell list (`sim2d.sim.cell_list`).
     """
     worlds, n = alive.shape
     if n < 2 or radius <= 0.0:
@@ -61,16 +62,20 @@ def disk_graphs(position: np.ndarray, alive: np.ndarray, radius: float) -> list[
 
 
 def _tree_graph(position: np.ndarray, alive: np.ndarray, radius: float) -> csr_array:
-    """The disk graph of one team by a cKDTree pair search."""
+    """The disk graph of one team by the compiled cell list (`sim2d.sim.cell_list`)."""
     n = len(position)
     if alive.all():  # the usual case: no re-indexing
-        pairs = cKDTree(position).query_pairs(radius, output_type="ndarray")
-        return _symmetric(pairs[:, 0], pairs[:, 1], n)
+        indptr, indices = cell_list_graph(position, radius)
+        return csr_array((np.ones(len(indices)), indices, indptr), shape=(n, n))
     idx = np.flatnonzero(alive)
     if len(idx) < 2:
         return csr_array((n, n))
-    pairs = cKDTree(position[idx]).query_pairs(radius, output_type="ndarray")
-    return _symmetric(idx[pairs[:, 0]], idx[pairs[:, 1]], n)
+    inner, indices = cell_list_graph(position[idx], radius)
+    degree = np.zeros(n, dtype=np.int64)
+    degree[idx] = np.diff(inner)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(degree, out=indptr[1:])
+    return csr_array((np.ones(len(indices)), idx[indices], indptr), shape=(n, n))
 
 
 def voronoi_graph(position: np.ndarray, alive: np.ndarray) -> csr_array:

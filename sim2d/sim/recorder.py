@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.sparse import csr_array
 
+from sim2d.sim.cell_list import upper_links
 from sim2d.types import Command, RobotState, Trajectory
 
 
@@ -52,12 +53,8 @@ class Recorder:
         self.speed[k] = state.speed
         self.turn_rate[k] = state.turn_rate
         self.alive[k] = alive
-        degree = np.diff(graph.indptr)
-        self.neighbour_count[k] = degree
-        rows = np.repeat(np.arange(len(degree)), degree)
-        upper = rows < graph.indices
-        links = np.column_stack([rows[upper], graph.indices[upper]]).astype(np.int32)
-        self.links.append(links)
+        self.neighbour_count[k] = np.diff(graph.indptr)
+        self.links.append(upper_links(graph.indptr, graph.indices))
         if target is not None:
             if self.target is None:
                 self.target = np.full(self.position.shape, np.nan)

@@ -54,7 +54,7 @@ class Placement:
             x0, y0, x1, y1 = self.arena
             mark(~((xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)),
                  OUTSIDE_ARENA)
-        points = shapely.points(xy) if len(xy) else np.empty(0, dtype=object)
+        points = shapely.points(xy) if len(xy) and self.shapes else np.empty(0, dtype=object)
         for _, geom, thickness in self.shapes:
             mark(shapely.distance(geom, points) < r + thickness, WALL if thickness else OBSTACLE)
         for _, line, team_side in self.boundaries:

@@ -1,4 +1,5 @@
-"""The disk graph: every pair compared for small teams (a batch at once), cKDTree for large ones."""
+"""The disk graph: every pair compared for small teams (a batch at once), a compiled cell list for large
+ones; both against cKDTree's pair search."""
 
 from __future__ import annotations
 
@@ -40,6 +41,26 @@ def test_each_team_of_a_batch_gets_the_graph_a_tree_search_finds(seed):
             assert np.all(graph.data == 1.0)
 
 
+@pytest.mark.parametrize("layout", ["uniform", "grid", "clusters", "far apart"])
+def test_the_cell_list_finds_the_links_of_a_tree_search_in_canonical_csr(layout):
+    """Large teams, some robots dead: the same links as cKDTree, every row's columns sorted, one entry
+    per link (the CSR arrays a sort of the tree's pairs gives); robots on one spot, pairs exactly at
+    the radius, and a team spread so wide that its cells are larger than the radius."""
+    rng = np.random.default_rng(11)
+    n, radius = 3000, 1.0
+    position = {"uniform": lambda: rng.uniform(0.0, 40.0, (n, 2)),
+                "grid": lambda: np.round(rng.uniform(0.0, 30.0, (n, 2)) * 2) / 2,
+                "clusters": lambda: rng.normal(0.0, 0.5, (n, 2)) + rng.integers(0, 4, (n, 1)) * 9.0,
+                "far apart": lambda: rng.uniform(0.0, 20.0, (n, 2)) + rng.integers(0, 2, (n, 1)) * 5e8}[layout]()
+    position[:20] = position[20]  # robots on one spot
+    for alive in (np.ones(n, bool), rng.random(n) > 0.3):
+        graph = disk_graph(position, alive, radius)
+        assert links(graph) == tree_links(position, alive, radius)
+        rows = [graph.indices[a:b] for a, b in zip(graph.indptr[:-1], graph.indptr[1:], strict=True)]
+        assert all(np.all(np.diff(r) > 0) for r in rows)
+        assert graph.indptr.dtype == graph.indices.dtype == np.int64 and np.all(graph.data == 1.0)
+
+
 def test_large_teams_and_degenerate_cases():
     rng = np.random.default_rng(7)
     position = rng.uniform(0.0, 20.0, (DENSE_TEAM + 10, 2))
@@ -76,3 +97,10 @@ def test_robots_on_one_line_link_to_the_next_along_it():
     position = np.array([[3.0, 3.0], [0.0, 0.0], [2.0, 2.0], [1.0, 1.0]])
     assert links(voronoi_graph(position, np.ones(4, bool))) == {(1, 3), (3, 1), (3, 2), (2, 3), (2, 0), (0, 2)}
     assert links(voronoi_graph(position[:2], np.ones(2, bool))) == {(0, 1), (1, 0)}
+
+
+def test_a_position_of_no_number_is_an_error_naming_the_robot():
+    position = np.random.default_rng(0).uniform(0.0, 20.0, (DENSE_TEAM + 5, 2))
+    position[7, 1] = np.nan
+    with pytest.raises(ValueError, match="robot 7's position"):
+        disk_graph(position, np.ones(len(position), bool), 2.0)

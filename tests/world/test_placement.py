@@ -217,3 +217,22 @@ def test_a_robot_joining_the_physics_on_another_stops_the_run_in_one_line():
     assert result.status == "error" and result.error.startswith("event[0].join[0]: robot 6 joins at")
     assert "on robot 0" in result.error and result.trajectory.periods == 499
     assert simulate(world).status == "ok"  # the shipped join lands clear of the team
+
+
+def test_clashes_among_drawn_candidates_are_settled_in_draw_order():
+    """`_first_drawn` against the rule as a loop: pairs (i < j) by j, j left out when i is still kept."""
+    from sim2d.sim.deploy import _first_drawn
+
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        n = int(rng.integers(1, 60))
+        pairs = np.unique(np.sort(rng.integers(0, n, (int(rng.integers(0, 3 * n)), 2)), axis=1), axis=0)
+        pairs = pairs[pairs[:, 0] < pairs[:, 1]]
+        rng.shuffle(pairs)
+        keep = rng.random(n) > 0.2
+        want = keep.copy()
+        for i, j in pairs[np.argsort(pairs[:, 1], kind="stable")].tolist():
+            if want[i] and want[j]:
+                want[j] = False
+        _first_drawn(pairs.reshape(-1, 2).astype(np.int64), keep)
+        assert (keep == want).all()

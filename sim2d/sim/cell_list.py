@@ -1,0 +1,120 @@
+"""The disk graph of a large team by a cell list, compiled: O(n) a period, rows sorted as CSR wants.
+
+The plane is cut into square cells of side h > R (R the radius; h is larger
+only where the team's extent would need more than about 4 n cells), the
+robots are sorted by cell (a counting sort), and each robot is compared with
+the robots of its own cell and the eight around it (each pair of robots
+once): every robot within R of it is among them. A pair is linked when dx^2 + dy^2 <= R^2, the test a
+cKDTree pair search makes, so both find the same graph
+(tests/sim/test_network.py). Each row's columns are sorted, so the CSR
+arrays are those a sort of the tree's pairs gives.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def _by_cell(cell: np.ndarray, cells: int) -> tuple[np.ndarray, np.ndarray]:
+    """(order, start): the robots sorted by cell (stable), and where each cell's robots begin."""
+    start = np.zeros(cells + 1, dtype=np.int64)
+    for c in cell:
+        start[c + 1] += 1
+    for c in range(cells):
+        start[c + 1] += start[c]
+    order = np.empty(len(cell), dtype=np.int64)
+    at = start[:-1].copy()
+    for i in range(len(cell)):
+        order[at[cell[i]]] = i
+        at[cell[i]] += 1
+    return order, start
+
+
+@njit(cache=True)
+def _links(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: np.ndarray, ny: int, order: np.ndarray,
+           r2: float, out: np.ndarray, indptr: np.ndarray, fill: bool) -> None:
+    """Every link once: count both ends' degrees into indptr[1:] (fill False), or write each end
+    into the other's row of `out` from indptr (fill True, `indptr` then the rows' starts; rows
+    left unsorted). Robots are visited in cell order (`xs`, `ys` and `cell` are in that order,
+    `order` maps it back to robot numbers), each against the robots after it in its own cell and
+    the cell above (c + 1), and in the three cells of the next column (c + ny - 1 .. c + ny + 1):
+    two runs of the sorted robots, and each pair of neighbouring cells searched once."""
+    at = indptr[:-1].copy()
+    for s in range(len(xs)):
+        i = order[s]
+        c = cell[s]
+        for first, last in ((s + 1, start[c + 2]), (start[c + ny - 1], start[c + ny + 2])):
+            for t in range(first, last):
+                dx = xs[s] - xs[t]
+                dy = ys[s] - ys[t]
+                if dx * dx + dy * dy <= r2:
+                    j = order[t]
+                    if fill:
+                        out[at[i]] = j
+                        out[at[j]] = i
+                        at[i] += 1
+                        at[j] += 1
+                    else:
+                        indptr[i + 1] += 1
+                        indptr[j + 1] += 1
+
+
+@njit(cache=True)
+def _sort_rows(out: np.ndarray, indptr: np.ndarray) -> None:
+    """Each row's columns in increasing order (insertion sort: a row holds a handful)."""
+    for i in range(len(indptr) - 1):
+        for a in range(indptr[i] + 1, indptr[i + 1]):
+            v = out[a]
+            b = a - 1
+            while b >= indptr[i] and out[b] > v:
+                out[b + 1] = out[b]
+                b -= 1
+            out[b + 1] = v
+
+
+@njit(cache=True)
+def upper_links(indptr: np.ndarray, indices: np.ndarray) -> np.ndarray:
+    """(links, 2) int32 [i, j], i < j, of a symmetric CSR graph: its upper triangle, row by row."""
+    count = 0
+    for i in range(len(indptr) - 1):
+        for k in range(indptr[i], indptr[i + 1]):
+            if indices[k] > i:
+                count += 1
+    out = np.empty((count, 2), dtype=np.int32)
+    at = 0
+    for i in range(len(indptr) - 1):
+        for k in range(indptr[i], indptr[i + 1]):
+            if indices[k] > i:
+                out[at, 0] = i
+                out[at, 1] = indices[k]
+                at += 1
+    return out
+
+
+def cell_list_graph(position: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """(indptr, indices) of the disk graph of radius `radius` on `position` (n, 2), every row's
+    columns sorted (int64)."""
+    n = len(position)
+    if not np.isfinite(position).all():  # a cell of no number would index outside the grid
+        bad = int(np.flatnonzero(~np.isfinite(position).all(axis=1))[0])
+        raise ValueError(f"robot {bad}'s position {position[bad].tolist()} is not finite")
+    low = position.min(axis=0)
+    span = float((position.max(axis=0) - low).max())
+    # at most about 4 n cells; a hair wider than R, so that rounding the quotients below cannot put
+    # two robots R apart two cells apart
+    h = max(radius * (1.0 + 1e-9), span / max(1.0, np.sqrt(4.0 * n)))
+    cx = np.floor((position[:, 0] - low[0]) / h).astype(np.int64) + 1  # a ring of empty cells round
+    cy = np.floor((position[:, 1] - low[1]) / h).astype(np.int64) + 1
+    ny = int(cy.max()) + 2
+    cell = cx * ny + cy
+    order, start = _by_cell(cell, (int(cx.max()) + 2) * ny)
+    xs, ys, cell = position[order, 0], position[order, 1], cell[order]
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    _links(xs, ys, cell, start, ny, order, radius * radius, np.empty(0, dtype=np.int64), indptr, False)
+    np.cumsum(indptr, out=indptr)
+    out = np.empty(indptr[-1], dtype=np.int64)
+    _links(xs, ys, cell, start, ny, order, radius * radius, out, indptr, True)
+    _sort_rows(out, indptr)
+    return indptr, out
