@@ -20,12 +20,16 @@ PHYSICAL_PERIODS = 60  # physical runs of the long worlds are cut to this many p
 BATCH_PERIODS = 150  # the batch equality test cuts every run to this many periods
 
 
-def world_for(name: str, model: str):
-    sets = [f"robots.model={model}"]
+def world_for(name: str, model: str, most: int | None = None):
+    """A shipped world on `model` (a mixed team's: every team on it), physical runs of the long worlds
+    cut to PHYSICAL_PERIODS, and every run to `most` periods if given."""
+    teams = len(load_world(name).team)
+    sets = [f"team.{i}.model={model}" for i in range(teams)] if teams else [f"robots.model={model}"]
     world = load_world(name, sets)
-    if model == "diff_drive" and world.run.periods > PHYSICAL_PERIODS:
-        sets.append(f"run.duration={PHYSICAL_PERIODS * world.run.control_period}")
-    return load_world(name, sets)
+    limit = min(PHYSICAL_PERIODS if model == "diff_drive" else np.inf, most or np.inf)
+    if world.run.periods > limit:
+        world = load_world(name, [*sets, f"run.duration={limit * world.run.control_period}"])
+    return world
 
 
 def assert_same(a, b) -> None:
@@ -48,10 +52,7 @@ def assert_rows_are_single_runs(world, seeds, batch) -> None:
 @pytest.mark.parametrize("model", ["ideal_unicycle", "diff_drive"])
 @pytest.mark.parametrize("name", list_worlds())
 def test_stepping_by_hand_equals_simulate(name, model, length):
-    world = world_for(name, model)
-    if length == "short" and world.run.periods > BATCH_PERIODS:  # the full run is the slow tier's
-        world = load_world(name, [f"robots.model={model}",
-                                  f"run.duration={BATCH_PERIODS * world.run.control_period}"])
+    world = world_for(name, model, BATCH_PERIODS if length == "short" else None)  # full: the slow tier's
     sim = Simulation(world)
     obs = sim.reset()
     assert obs.perception.k == 0 and not sim.done
@@ -69,10 +70,7 @@ def test_stepping_by_hand_equals_simulate(name, model, length):
 @pytest.mark.parametrize("name", list_worlds())
 def test_each_seed_of_a_batch_equals_its_single_run(name, model):
     """Worlds in lockstep move exactly as alone: `sim2d run WORLD --seed N` reproduces a batch row."""
-    world = world_for(name, model)
-    if world.run.periods > BATCH_PERIODS:
-        world = load_world(name, [f"robots.model={model}",
-                                  f"run.duration={BATCH_PERIODS * world.run.control_period}"])
+    world = world_for(name, model, BATCH_PERIODS)
     seeds = [world.run.seed + 1, world.run.seed, world.run.seed + 7]
     batch = Simulation(world, seeds=seeds).run()
     assert len(batch) == len(seeds)

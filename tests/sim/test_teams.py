@@ -189,8 +189,9 @@ def test_the_task_targets_are_the_laws_power_centroids_when_every_robot_is_heard
 def test_power_cells_cover_more_of_the_square_than_voronoi_cells():
     """The point of the power diagram (docs/blanket.md, "Mixed teams: Lloyd on power cells"): the
     far-sensing scouts take larger cells, so the union of everyone's sensing discs covers more."""
-    power = simulate(load_world("blanket_lloyd_mixed")).metrics
-    voronoi = simulate(load_world("blanket_lloyd_mixed", ["controller.cells=heard", "task.target=centroid"])).metrics
+    power = simulate(load_world("blanket_lloyd_mixed", ["run.duration=100"])).metrics
+    voronoi = simulate(load_world("blanket_lloyd_mixed", ["run.duration=100", "controller.cells=heard",
+                                                          "task.target=centroid"])).metrics
     assert power["periods_to_form"] is not None and voronoi["periods_to_form"] is not None
     assert power["covered_fraction"] > voronoi["covered_fraction"] + 0.1
     assert power["largest_hole"] < voronoi["largest_hole"] / 5
@@ -235,3 +236,22 @@ def test_each_robots_obstacle_detector_reaches_its_own_teams_range():
     assert (seen == (true <= ranges)).all()
     assert seen[:4].any() and (~seen[4:]).any() and (true[~seen] < 2.0).any()  # some within a scout's reach
     assert np.allclose(obs.perception.obstacles.distance[seen, 0], true[seen])
+
+
+def test_the_pages_draw_each_robots_own_disc_and_the_power_cells():
+    from sim2d.cells import power_cells
+    from sim2d.live import frames
+    from sim2d.output.replay import world_scene
+
+    world = load_world("blanket_lloyd_mixed")
+    scene, _ = world_scene(world)
+    assert scene["radii"] == [0.2] * 4 + [0.12] * 8 and scene["teams"] == [0] * 4 + [1] * 8
+    assert scene["sensing_ranges"] == [2.0] * 4 + [1.0] * 8
+    sim = Simulation(world)
+    obs = sim.reset()
+    task = build_task(world)
+    edges = frames.cell_edges(world, task.region(), obs)
+    cells = power_cells(obs.state.position, world.sensing_ranges**2, task.region())
+    assert len(edges) == sum(len(shapely.get_coordinates(c.exterior)) - 1 for c in cells)
+    single, _ = world_scene(load_world("blanket_lloyd"))
+    assert single["teams"] is None and single["radii"] == [0.15] * 12
