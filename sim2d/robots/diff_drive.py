@@ -113,7 +113,9 @@ class DiffDrive:
 
     ## Reference state
     Robots must be the only non-static bodies of each space and be added
-    first; the batch records are then [robots | static bodies].
+    first; the batch records are then [robots | static bodies]. In a mixed
+    team (`sim2d.sim.teams`) every team's robots are, team after team, and
+    each team's drive works on its own rows of the shared records.
     """
 
     physical: ClassVar[bool] = True
@@ -129,7 +131,7 @@ class DiffDrive:
     def add_bodies(self, spec: RobotSpec, poses: np.ndarray,
                    space: pymunk.Space | Sequence[pymunk.Space], **params: Any) -> None:
         """The first half of building: the robots' bodies, added to each space (a mixed team's models
-        each add theirs to the spaces they share, `sim2d.robots.teams`, then `bind`)."""
+        each add theirs to the spaces they share, `sim2d.sim.teams`, then `bind`)."""
         self.settings = self.Params.model_validate(params)
         if space is None:
             raise ValueError("diff_drive needs a pymunk space")

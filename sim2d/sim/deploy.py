@@ -61,8 +61,11 @@ def _draw_positions(region: shapely.Polygon, place: Placement, n: int, gap: floa
         cand = rng.uniform((xmin, ymin), (xmax, ymax), size=(4 * need + 8, 2))
         cand = cand[shapely.contains_xy(region, cand[:, 0], cand[:, 1])]
         cand = cand[place.clear(cand)]
-        if len(taken):
-            cand = cand[(np.hypot(*(cand[:, None] - taken[None]).transpose(2, 0, 1)) >= room).all(axis=1)]
+        if len(taken) and len(cand):  # the pairs nearer than the largest room, then each pair's own
+            near = cKDTree(cand).sparse_distance_matrix(cKDTree(taken), room.max(), output_type="ndarray")
+            clash = np.zeros(len(cand), dtype=bool)
+            clash[near["i"][near["v"] < room[near["j"]]]] = True
+            cand = cand[~clash]
         keep = np.ones(len(cand), dtype=bool)
         if len(points) and len(cand):
             _, nearest = cKDTree(points).query(cand)

@@ -59,9 +59,11 @@ def test_the_perception_carries_each_robots_team_and_limits():
     assert view.w_max[4:].tolist() == [2.0] * 8
 
 
-@pytest.mark.parametrize("name", ["blanket_lloyd_mixed", "consensus_mixed_speeds"])
-def test_teams_deploy_in_their_regions_apart(name):
-    world = load_world(name)
+@pytest.mark.parametrize(("name", "sets"), [
+    ("blanket_lloyd_mixed", []), ("consensus_mixed_speeds", []),  # the second: one region for both teams
+    ("blanket_lloyd_mixed", ["team.1.deploy.region=[[0.5, 0.5], [2.5, 0.5], [2.5, 2.5], [0.5, 2.5]]"])])
+def test_teams_deploy_in_their_regions_apart(name, sets):
+    world = load_world(name, sets)
     position = Simulation(world).reset().state.position
     first = 0
     for team in world.teams:
