@@ -321,8 +321,8 @@ class RunDrawer:
             seen = here & alive
             self.rays.set_segments(np.stack([np.broadcast_to(pos[:, None], ends.shape), ends], axis=2)[seen]
                                    .reshape(-1, 2, 2))
-        for number, xy, shown in zip(self.numbers, pos, here, strict=False):
-            number.set_position(xy + 1.2 * r)
+        for number, xy, shown, own in zip(self.numbers, pos, here, self.radius, strict=False):
+            number.set_position(xy + 1.2 * own)
             number.set_visible(bool(shown))
         if self.region is not None:
             self._cover(pos, here & alive)

@@ -257,3 +257,20 @@ def test_the_pages_draw_each_robots_own_disc_and_the_power_cells():
     assert len(edges) == sum(len(shapely.get_coordinates(c.exterior)) - 1 for c in cells)
     single, _ = world_scene(load_world("blanket_lloyd"))
     assert single["teams"] is None and single["radii"] == [0.15] * 12
+
+
+def test_a_video_frame_draws_each_robots_disc_number_and_team_colour():
+    from dataclasses import replace
+
+    from sim2d.output.render import ROBOT_COLOURS, Frames, RenderOptions
+
+    world = load_world("blanket_lloyd_mixed", ["run.duration=5"])
+    traj = simulate(world).trajectory
+    drawer = Frames([(world, traj)], replace(RenderOptions(width=320, height=240, fps=10), labels=True)).drawers[0]
+    drawer.update(traj.t[3])
+    radius = world.per_robot("radius")
+    for i in (0, 4):  # a scout and a ground robot
+        assert np.allclose(drawer.numbers[i].get_position(), traj.position[3, i] + 1.2 * radius[i])
+    assert np.allclose(drawer.discs.get_widths(), 2 * radius)
+    assert (drawer.colours[:4] == ROBOT_COLOURS[0]).all() and (drawer.colours[4:] == ROBOT_COLOURS[1]).all()
+    drawer.ax.figure.canvas.draw()  # the labelled frame renders
