@@ -11,13 +11,11 @@ import numpy as np
 import shapely
 from pydantic import Field, model_validator
 
-from sim2d.cells import power_cell
+from sim2d.cells import COINCIDENT, power_cell
 from sim2d.controllers.registry import CONTROLLERS
 from sim2d.density import Density, mass_centroid
 from sim2d.params import Finite, Length, Parameters
 from sim2d.types import BlanketInfo, Command, Perception
-
-COINCIDENT = 1e-12  # m: a neighbour this close to the robot bounds no cell side
 
 
 class LloydParams(Parameters):
@@ -49,6 +47,13 @@ def step_command(step: np.ndarray, p: Perception) -> Command:
     its heading."""
     return Command(speed=np.hypot(step[:, 0], step[:, 1]) / p.T,
                    heading=np.where(np.any(step, axis=1), np.arctan2(step[:, 1], step[:, 0]), p.heading))
+
+
+def centroid(cell: shapely.Geometry, density: Density) -> np.ndarray:
+    """A cell's centroid (its area's, or its mass's under the density); NaN for an empty cell."""
+    if cell.is_empty or cell.area <= 0:
+        return np.full(2, np.nan)
+    return shapely.get_coordinates(cell.centroid)[0] if density.uniform else mass_centroid(cell, density)[1]
 
 
 def half_planes(own: np.ndarray, others: np.ndarray, size: float) -> np.ndarray:
@@ -146,9 +151,7 @@ class Lloyd:
             cell = shapely.intersection_all([region, *half_planes(own[i], others, size)])
             if reach is not None:
                 cell = cell.intersection(shapely.Point(own[i]).buffer(reach / 2, quad_segs=64))
-            if not cell.is_empty and cell.area > 0:
-                out[i] = (shapely.get_coordinates(cell.centroid)[0] if density.uniform
-                          else mass_centroid(cell, density)[1])
+            out[i] = centroid(cell, density)
         return out
 
     def _power_centroids(self, p: Perception, region: shapely.Geometry, density: Density) -> np.ndarray:
@@ -160,10 +163,7 @@ class Lloyd:
         own, sent, graph = p.position, p.sent_position, p.neighbours
         for i in np.flatnonzero(p.alive):
             heard = graph.indices[graph.indptr[i]:graph.indptr[i + 1]]
-            cell = power_cell(region, own[i], weight[i], sent[heard], weight[heard])
-            if not cell.is_empty and cell.area > 0:
-                out[i] = (shapely.get_coordinates(cell.centroid)[0] if density.uniform
-                          else mass_centroid(cell, density)[1])
+            out[i] = centroid(power_cell(region, own[i], weight[i], sent[heard], weight[heard]), density)
         return out
 
     def _reach(self, p: Perception) -> float | None:

@@ -29,6 +29,7 @@ from sim2d.measure.consensus import circular_spread
 from sim2d.output.plots import partition
 from sim2d.output.render import follow_window
 from sim2d.output.replay import world_scene
+from sim2d.sim.cell_list import upper_links
 from sim2d.sim.simulation import Observation
 from sim2d.types import Task, covered_density, covered_region
 from sim2d.world.events import arrival_periods
@@ -93,9 +94,7 @@ def links(obs: Observation) -> np.ndarray:
     graph = obs.perception.neighbours
     if graph is None:
         return np.empty((0, 2), dtype="<u4")
-    rows = np.repeat(np.arange(graph.shape[0]), np.diff(graph.indptr))
-    keep = rows < graph.indices
-    return np.column_stack([rows[keep], graph.indices[keep]]).astype("<u4")
+    return upper_links(graph.indptr, graph.indices).astype("<u4")
 
 
 def cell_edges(world: World, region: Any, obs: Observation) -> np.ndarray:

@@ -18,10 +18,16 @@ from sim2d.world.loading import build_task
 from sim2d.world.schema import World
 
 
+def power_partition(world: World) -> bool:
+    """Whether a world's robots share its region by power cells (a blanket task with `target = "power"`,
+    a mixed team's) rather than by Voronoi cells."""
+    return world.task.kind == "blanket" and world.task.params.get("target") == "power"
+
+
 def partition(world: World, position: np.ndarray, shown: np.ndarray, region: Any) -> list[Any]:
     """The cells of the `shown` robots in a covering task's `region`: Voronoi cells, or the power cells
-    of weights R_s^2 of a blanket task with `target = "power"` (a mixed team's)."""
-    if world.task.kind == "blanket" and world.task.params.get("target") == "power":
+    of weights R_s^2 (`power_partition`)."""
+    if power_partition(world):
         return power_cells(position[shown], world.sensing_ranges[shown] ** 2, region)
     return voronoi_cells(distinct_points(position[shown])[0], region)
 

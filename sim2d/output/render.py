@@ -39,7 +39,7 @@ from matplotlib.font_manager import FontProperties
 from matplotlib.lines import Line2D
 from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
-from sim2d.output.plots import draw_world, partition, task_region
+from sim2d.output.plots import draw_world, partition, power_partition, task_region
 from sim2d.sim.ranging import ray_angles
 from sim2d.types import Trajectory
 from sim2d.world.events import arrival_periods
@@ -241,8 +241,7 @@ class RunDrawer:
                   "range-sensor rays"),
                  (self.region is not None, Line2D([], [], marker="o", ls="none", mfc=(*SENSING_COLOUR, 0.2),
                                                   mec=SENSING_COLOUR, ms=9),
-                  "sensing disc, power cell" if self.world.task.params.get("target") == "power"
-                  else "sensing disc, Voronoi cell"),
+                  f"sensing disc, {'power' if power_partition(self.world) else 'Voronoi'} cell"),
                  (self.traj.target is not None, Line2D([], [], marker="+", ls="none", color=grey, ms=8),
                   "target"),
                  (any(e.fail for e in self.world.event), Line2D([], [], marker="x", ls="none", color="black",

@@ -134,8 +134,8 @@ class Sweep(TargetTask):
         means the robot's surface within 1 cm of the wall's surface.
         """
         want = 1 if self.boundary.side == "left" else -1
-        reach = self.world.largest_radius + WALL_RADIUS + CONTACT_GAP
         period, robot = np.nonzero(traj.alive)  # every alive robot of every period, located at once
+        reach = self.world.per_robot("radius")[robot] + WALL_RADIUS + CONTACT_GAP  # each its own disc
         _, _, distance, side = self.polyline.locate(traj.position[period, robot])
         return {"periods_across_boundary": len(np.unique(period[side == -want])),
                 "periods_against_boundary": len(np.unique(period[distance <= reach]))}
