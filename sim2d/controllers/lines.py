@@ -4,8 +4,9 @@ barrier rule between two ends, and the command that reaches a target in one peri
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
-from sim2d.types import Command, link_rows
+from sim2d.types import Command
 
 
 def nearest_on_each_side(indptr: np.ndarray, own: np.ndarray, other: np.ndarray
@@ -13,19 +14,56 @@ def nearest_on_each_side(indptr: np.ndarray, own: np.ndarray, other: np.ndarray
     """Per robot, the largest neighbour value below its own and the smallest above (NaN if none).
 
     `other` holds, for each link of the CSR pattern `indptr`, the neighbour's
-    value; a neighbour at exactly the robot's own value is on neither side.
+    value; a neighbour at exactly the robot's own value is on neither side
+    (compiled: one pass over the links).
     """
-    n = len(indptr) - 1
-    rows = link_rows(indptr)
-    below = np.where(other < own[rows], other, -np.inf)
-    above = np.where(other > own[rows], other, np.inf)
-    lo = np.full(n, -np.inf)
-    hi = np.full(n, np.inf)
-    has = np.diff(indptr) > 0
-    if len(other):
-        lo[has] = np.maximum.reduceat(below, indptr[:-1][has])
-        hi[has] = np.minimum.reduceat(above, indptr[:-1][has])
-    return np.where(np.isfinite(lo), lo, np.nan), np.where(np.isfinite(hi), hi, np.nan)
+    return _sides(np.asarray(indptr, dtype=np.int64), np.asarray(own, dtype=float),
+                  np.asarray(other, dtype=float))
+
+
+@njit(cache=True)
+def _sides(indptr: np.ndarray, own: np.ndarray, other: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """`nearest_on_each_side`."""
+    left, right = np.empty(len(own)), np.empty(len(own))
+    for i in range(len(own)):
+        lo, hi = -np.inf, np.inf
+        for k in range(indptr[i], indptr[i + 1]):
+            lo, hi = _take(lo, hi, own[i], other[k])
+        left[i], right[i] = _finite_or_nan(lo), _finite_or_nan(hi)
+    return left, right
+
+
+@njit(cache=True)
+def sides_across(indptr: np.ndarray, indices: np.ndarray, position: np.ndarray, sin: np.ndarray,
+                 cos: np.ndarray, sigma: float, own: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """`nearest_on_each_side` of the neighbours' q across each robot's line: robot i's value of
+    neighbour j at `position[j]` = (x_j, y_j) is sigma (x_j sin_i - y_j cos_i), the sweep's
+    (sim2d.controllers.sweep), made link by link (no per-link arrays)."""
+    left, right = np.empty(len(own)), np.empty(len(own))
+    for i in range(len(own)):
+        lo, hi = -np.inf, np.inf
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            lo, hi = _take(lo, hi, own[i], sigma * (position[j, 0] * sin[i] - position[j, 1] * cos[i]))
+        left[i], right[i] = _finite_or_nan(lo), _finite_or_nan(hi)
+    return left, right
+
+
+@njit(cache=True, inline="always")
+def _take(lo: float, hi: float, own: float, v: float) -> tuple[float, float]:
+    """(lo, hi) with the neighbour value v taken where it is nearer `own` below or above (a NaN, or
+    exactly `own`, is on neither side)."""
+    if v < own and v > lo:
+        lo = v
+    if v > own and v < hi:
+        hi = v
+    return lo, hi
+
+
+@njit(cache=True, inline="always")
+def _finite_or_nan(best: float) -> float:
+    """NaN where no finite value was found."""
+    return best if np.isfinite(best) else np.nan
 
 
 def spacing_target(p: np.ndarray, left: np.ndarray, right: np.ndarray, d: float) -> np.ndarray:

@@ -10,11 +10,11 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 from pydantic import Field
 
-from sim2d.controllers.lines import nearest_on_each_side, spacing_target
+from sim2d.controllers.lines import sides_across, spacing_target
 from sim2d.controllers.registry import CONTROLLERS
 from sim2d.controllers.weights import Laziness, VirtualMember, mix, scheme_of
 from sim2d.params import Parameters
-from sim2d.types import Command, Perception, link_rows
+from sim2d.types import Command, Perception
 
 PARALLEL = 1e-6  # |t . e_T| below this: the boundary runs along the line, take b = f
 STILL = 1e-12  # speeds below this count as v = 0: the heading stays Theta
@@ -125,12 +125,9 @@ class Sweep:
         c_own = x * cos + y * sin
         q_own = x * sin - y * cos
         graph = p.neighbours
-        rows = link_rows(graph.indptr)
-        cols = graph.indices
         sigma = 1.0 if p.task.sweep.side != "left" else -1.0
-        q_nb = sigma * (sx[cols] * sin[rows] - sy[cols] * cos[rows])
         own = sigma * q_own
-        left, right = nearest_on_each_side(graph.indptr, own, q_nb)
+        left, right = sides_across(graph.indptr, graph.indices, sent, sin, cos, sigma, own)
         # the boundary as an end neighbour, at b on the line p . e_T = C through B's direction
         along = t[:, 0] * cos + t[:, 1] * sin
         with np.errstate(divide="ignore", invalid="ignore"):

@@ -47,36 +47,45 @@ def _draw_positions(region: shapely.Polygon, place: Placement, n: int, gap: floa
     """n points inside `region` where a robot may stand (`place`), pairwise at least `gap` apart
     and at least `room[j]` from each point `taken[j]` (robots of other teams; rejection sampling).
 
-    Candidates are drawn in batches and taken in draw order, each if it lies
-    at least `gap` from every point taken before it; the clashes among a
-    batch (found by the compiled cell list, `sim2d.sim.cell_list`) are
-    settled in draw order by one compiled pass (`_first_drawn`), and a
-    cKDTree finds each candidate's nearest point taken in an earlier batch.
+    Candidates are drawn in batches of four times the points still wanted and
+    taken in draw order, each if it lies at least `gap` from every point taken
+    before it. A batch is looked at in pieces of the points wanted, in order,
+    until enough are taken (a candidate's fate depends on those before it
+    only, so the points are those of the whole batch): the clashes among the
+    points taken and a piece (found by the compiled cell list,
+    `sim2d.sim.cell_list`; no two points taken clash) are settled in draw
+    order by one compiled pass (`_first_drawn`).
     """
     xmin, ymin, xmax, ymax = region.bounds
     shapely.prepare(region)
     points = np.empty((0, 2))
     for _ in range(POINT_TRIES):
         need = n - len(points)
-        cand = rng.uniform((xmin, ymin), (xmax, ymax), size=(4 * need + 8, 2))
-        cand = cand[shapely.contains_xy(region, cand[:, 0], cand[:, 1])]
-        cand = cand[place.clear(cand)]
-        if len(taken) and len(cand):  # the pairs nearer than the largest room, then each pair's own
-            near = cKDTree(cand).sparse_distance_matrix(cKDTree(taken), room.max(), output_type="ndarray")
-            clash = np.zeros(len(cand), dtype=bool)
-            clash[near["i"][near["v"] < room[near["j"]]]] = True
-            cand = cand[~clash]
-        keep = np.ones(len(cand), dtype=bool)
-        if len(points) and len(cand):
-            _, nearest = cKDTree(points).query(cand)
-            keep = np.hypot(*(points[nearest] - cand).T) >= gap
-        pairs = (upper_links(*cell_list_graph(cand, gap)).astype(np.int64) if len(cand) > 1
-                 else np.empty((0, 2), dtype=np.int64))  # i < j, at most gap apart
-        _first_drawn(pairs[np.hypot(*(cand[pairs[:, 0]] - cand[pairs[:, 1]]).T) < gap], keep)
-        points = np.vstack([points, cand[keep][:need]])
-        if len(points) == n:
-            return points
+        batch = rng.uniform((xmin, ymin), (xmax, ymax), size=(4 * need + 8, 2))
+        for first in range(0, len(batch), need + 8):
+            cand = _kept(batch[first:first + need + 8], region, place, gap, points, taken, room)
+            points = np.vstack([points, cand[:n - len(points)]])
+            if len(points) == n:
+                return points
     return None
+
+
+def _kept(cand: np.ndarray, region: shapely.Polygon, place: Placement, gap: float, points: np.ndarray,
+          taken: np.ndarray, room: np.ndarray) -> np.ndarray:
+    """The candidates, in draw order, that `_draw_positions` takes after `points`."""
+    cand = cand[shapely.contains_xy(region, cand[:, 0], cand[:, 1])]
+    cand = cand[place.clear(cand)]
+    if len(taken) and len(cand):  # the pairs nearer than the largest room, then each pair's own
+        near = cKDTree(cand).sparse_distance_matrix(cKDTree(taken), room.max(), output_type="ndarray")
+        clash = np.zeros(len(cand), dtype=bool)
+        clash[near["i"][near["v"] < room[near["j"]]]] = True
+        cand = cand[~clash]
+    both = np.vstack([points, cand])  # the points taken, then the candidates, in draw order
+    pairs = (upper_links(*cell_list_graph(both, gap)).astype(np.int64) if len(both) > 1
+             else np.empty((0, 2), dtype=np.int64))  # i < j, at most gap apart
+    keep = np.ones(len(both), dtype=bool)
+    _first_drawn(pairs[np.hypot(*(both[pairs[:, 0]] - both[pairs[:, 1]]).T) < gap], keep)
+    return cand[keep[len(points):]]
 
 
 def _stated(team: Robots, rng: np.random.Generator) -> np.ndarray:

@@ -10,12 +10,46 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
+from numba import njit
 
 from sim2d.world.maps import map_obstacles
 from sim2d.world.schema import World
 
 WALL_RADIUS = 0.025
 """Half-thickness of every wall segment (m): walls with thickness do not let fast discs tunnel."""
+
+
+@njit(cache=True)
+def nearest_on_segments(position: np.ndarray, a: np.ndarray, b: np.ndarray
+                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(f, segment, d^2) of every position (n, 2) among the segments a[i] b[i] (m, 2 each): the
+    nearest point, the last of the segments equally near (so at a vertex of a polyline the one
+    ahead), and the squared distance. A segment's nearest point is its end itself where the
+    projection falls beyond it, so two segments meeting at a vertex tie exactly there. A
+    non-finite position gets NaN, segment m - 1 and d^2 infinity."""
+    n, m = len(position), len(a)
+    f = np.full((n, 2), np.nan)
+    seg = np.full(n, m - 1, dtype=np.int64)
+    d2 = np.full(n, np.inf)
+    for k in range(n):
+        px, py = position[k, 0], position[k, 1]
+        for i in range(m):
+            ax, ay = a[i, 0], a[i, 1]
+            dx, dy = b[i, 0] - ax, b[i, 1] - ay
+            t = ((px - ax) * dx + (py - ay) * dy) / (dx * dx + dy * dy)
+            if t <= 0.0:
+                fx, fy = ax, ay
+            elif t >= 1.0:
+                fx, fy = b[i, 0], b[i, 1]
+            else:
+                fx, fy = ax + t * dx, ay + t * dy
+            e = (px - fx) * (px - fx) + (py - fy) * (py - fy)
+            if e <= d2[k]:
+                d2[k] = e
+                seg[k] = i
+                f[k, 0] = fx
+                f[k, 1] = fy
+    return f, seg, d2
 
 
 class Polyline:
@@ -29,21 +63,18 @@ class Polyline:
         p = np.asarray(points, dtype=float)
         d = np.diff(p, axis=0)
         self.length = np.hypot(d[:, 0], d[:, 1])
-        self.start = p[:-1]
+        self.start, self.end = p[:-1], p[1:]
         self.tangent = d / self.length[:, None]
         self.angle = np.arctan2(d[:, 1], d[:, 0])
-        self._arc = np.concatenate([[0.0], np.cumsum(self.length)[:-1]])  # arc length at each start
-        self.line = shapely.LineString(p)
-        shapely.prepare(self.line)
 
     def nearest(self, position: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The nearest point f on the polyline of every position, and the index of its segment.
 
-        At a vertex the segment is the one ahead (in vertex order).
+        At a vertex the segment is the one ahead (in vertex order): of segments equally near, the
+        last.
         """
-        s = shapely.line_locate_point(self.line, shapely.points(position))
-        f = shapely.get_coordinates(shapely.line_interpolate_point(self.line, s))
-        seg = np.clip(np.searchsorted(self._arc, s, side="right") - 1, 0, len(self._arc) - 1)
+        f, seg, _ = nearest_on_segments(np.asarray(position, dtype=float).reshape(-1, 2), self.start,
+                                        self.end)
         return f, seg
 
     def locate(self, position: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

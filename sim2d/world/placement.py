@@ -15,7 +15,7 @@ import numpy as np
 import shapely
 
 from sim2d.world.events import arrival_period, event_period
-from sim2d.world.geometry import WALL_RADIUS, Polyline, world_walls
+from sim2d.world.geometry import WALL_RADIUS, Polyline, nearest_on_segments, world_walls
 from sim2d.world.schema import World, WorldCheckError, team_keys
 
 CLEAR = 0
@@ -32,7 +32,12 @@ class Placement:
     def __init__(self, world: World, radius: float | None = None) -> None:
         self.world = world
         self.radius = world.teams[0].radius if radius is None else radius  # the robot's (a team's)
-        self.shapes = world_walls(world).shapes()  # obstacles first, then walls
+        walls = world_walls(world)
+        self.obstacles = [(walls.polygon_key(i), shapely.Polygon(p)) for i, p in enumerate(walls.polygons)]
+        for _, polygon in self.obstacles:
+            shapely.prepare(polygon)
+        self.walls = [(key, np.ascontiguousarray(segs[:, 0]), np.ascontiguousarray(segs[:, 1]))
+                      for key, segs in walls.groups()]
         arena = world.arena
         self.arena = None
         if arena is not None:
@@ -45,7 +50,6 @@ class Placement:
         """Per position (m, 2), CLEAR or the first rule the robot's disc there breaks."""
         xy = np.asarray(xy, dtype=float).reshape(-1, 2)
         code = np.full(len(xy), CLEAR)
-        r = self.radius
 
         def mark(bad: np.ndarray, rule: int) -> None:
             code[(code == CLEAR) & bad] = rule
@@ -54,14 +58,24 @@ class Placement:
             x0, y0, x1, y1 = self.arena
             mark(~((xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)),
                  OUTSIDE_ARENA)
-        points = shapely.points(xy) if len(xy) and self.shapes else np.empty(0, dtype=object)
-        for _, geom, thickness in self.shapes:
-            mark(shapely.distance(geom, points) < r + thickness, WALL if thickness else OBSTACLE)
+        for rule, _, overlaps in self._overlaps(xy):
+            mark(overlaps, rule)
         for _, line, team_side in self.boundaries:
             mark(_behind(line, team_side, xy), BEHIND_BOUNDARY)
         if self.world.corridor is not None:
             mark(_outside_corridor(self.world, xy), OUTSIDE_CORRIDOR)
         return code
+
+    def _overlaps(self, xy: np.ndarray):
+        """(OBSTACLE or WALL, key, per position whether the disc there overlaps it) of each obstacle
+        polygon, then each wall (its distance from the segments' centre lines compiled, as the
+        boundary sensor's projection)."""
+        r = self.radius
+        points = shapely.points(xy) if self.obstacles else None
+        for key, polygon in self.obstacles:
+            yield OBSTACLE, key, shapely.distance(polygon, points) < r
+        for key, a, b in self.walls:
+            yield WALL, key, np.sqrt(nearest_on_segments(xy, a, b)[2]) < r + WALL_RADIUS
 
     def clear(self, xy: np.ndarray) -> np.ndarray:
         """Per position, whether a robot may stand there."""
@@ -69,9 +83,10 @@ class Placement:
 
     def describe(self, x: float, y: float, rule: int) -> str:
         """What a robot at (x, y) breaks, naming the world key of the obstacle or wall."""
-        point, r = shapely.Point(x, y), self.radius
+        r = self.radius
         if rule in (OBSTACLE, WALL):  # the first shape it overlaps, as `faults` found it
-            key = next(k for k, g, t in self.shapes if g.distance(point) < r + t)
+            key = next(k for kind, k, overlaps in self._overlaps(np.array([[x, y]]))
+                       if kind == rule and overlaps[0])
             if rule == OBSTACLE:
                 return f"its disc (radius {r} m) overlaps {key}"
             return f"its disc (radius {r} m) overlaps the wall of {key} (half-thickness {WALL_RADIUS} m)"
@@ -90,8 +105,7 @@ def _behind(line: Polyline, team_side: int, xy: np.ndarray) -> np.ndarray:
     if not len(xy):
         return np.zeros(0, dtype=bool)
     f, _, _, side = line.locate(xy)
-    ends = line.line.coords
-    at_end = np.all(np.isclose(f, ends[0]), axis=1) | np.all(np.isclose(f, ends[-1]), axis=1)
+    at_end = np.all(np.isclose(f, line.start[0]), axis=1) | np.all(np.isclose(f, line.end[-1]), axis=1)
     return (side != team_side) & ~at_end
 
 

@@ -236,3 +236,27 @@ def test_clashes_among_drawn_candidates_are_settled_in_draw_order():
                 want[j] = False
         _first_drawn(pairs.reshape(-1, 2).astype(np.int64), keep)
         assert (keep == want).all()
+
+
+def test_drawn_points_are_the_candidates_taken_one_by_one_in_draw_order():
+    """`_draw_positions` (batches looked at in pieces, the clashes found by the cell list) against
+    the rule as a loop over the same draws: a candidate in the region, where a robot may stand,
+    clear of the other teams and at least `gap` from every point taken before it."""
+    from sim2d.sim.deploy import _draw_positions
+    from sim2d.world.placement import Placement
+
+    world = make_world({**SMALL, "obstacle": [{"polygon": [[1, 1], [2, 1], [2, 2], [1, 2]]}]})
+    region = shapely.Polygon([(0, 0), (4, 0), (4, 4), (0, 4)])
+    place = Placement(world, 0.1)
+    for seed, n, gap in [(0, 40, 0.4), (1, 60, 0.35), (2, 5, 1.2), (3, 70, 0.3)]:
+        taken = np.random.default_rng(seed + 10).uniform(0, 4, (6, 2))
+        room = np.full(6, 0.3)
+        got = _draw_positions(region, place, n, gap, np.random.default_rng(seed), taken, room)
+        rng, want = np.random.default_rng(seed), []
+        while len(want) < n:
+            for c in rng.uniform((0, 0), (4, 4), size=(4 * (n - len(want)) + 8, 2)):
+                if (len(want) < n and region.contains(shapely.Point(c)) and place.clear(c[None])[0]
+                        and (np.hypot(*(taken - c).T) >= room).all()
+                        and all(np.hypot(*(c - p)) >= gap for p in want)):
+                    want.append(c)
+        np.testing.assert_array_equal(got, np.array(want))
