@@ -12,7 +12,7 @@ from pydantic import Field
 
 from sim2d.controllers.lines import sides_across, spacing_target
 from sim2d.controllers.registry import CONTROLLERS
-from sim2d.controllers.weights import Laziness, VirtualMember, mix, scheme_of
+from sim2d.controllers.weights import Laziness, VirtualMember, mix, scheme_of, virtual_weight
 from sim2d.params import Parameters
 from sim2d.types import Command, Perception
 
@@ -100,7 +100,7 @@ class Sweep:
             raise ValueError("the sweep controller needs a [[boundary]] in the world")
         if p.task.sweep is None:
             raise ValueError("the sweep controller needs [task] spacing and sweep_speed (a sweep task)")
-        n, T, d = p.n, p.T, p.task.sweep.spacing
+        T, d = p.T, p.task.sweep.spacing
         phi = p.heading.copy() if self.coordination is None else self.coordination
         view = p.boundary
         det = view.detected
@@ -112,14 +112,12 @@ class Sweep:
         virtual = VirtualMember(det, f, np.column_stack([-t[:, 1], t[:, 0]]), p.position, sent)
         w = self.scheme.weights(p.neighbours, virtual)
         m = self.scheme.track_weights(p.neighbours, virtual) if self.scheme.track_differs else w
-        boundary_col = np.zeros(n + 1)
-        boundary_col[n] = 1.0
-        w_b = w @ boundary_col
+        w_b = virtual_weight(w)
         theta = mix(w, phi, p.sent_coordination(phi)) + w_b * phi0
         cos, sin = np.cos(theta), np.sin(theta)
         x, y = p.position[:, 0], p.position[:, 1]
         sx, sy = (x, y) if sent is p.position else (sent[:, 0], sent[:, 1])
-        m_b = m @ boundary_col
+        m_b = virtual_weight(m)
         c_big = (cos * mix(m, x, sx) + sin * mix(m, y, sy)
                  + m_b * (f[:, 0] * cos + f[:, 1] * sin))
         c_own = x * cos + y * sin

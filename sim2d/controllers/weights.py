@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Annotated
 
 import numpy as np
+from numba import njit
 from pydantic import Field
 from scipy import sparse
 from scipy.sparse import csr_array
@@ -85,6 +86,24 @@ def mix(weights: csr_array, own: np.ndarray, sent: np.ndarray) -> np.ndarray:
     return total + weights.diagonal() * (own - sent)
 
 
+def virtual_weight(weights: csr_array) -> np.ndarray:
+    """Each robot's weight on the virtual member (column n), 0 where it has none: W e_n, bit for
+    bit, read off the rows (compiled)."""
+    return _column_sum(weights.indptr, weights.indices, weights.data, weights.shape[0])
+
+
+@njit(cache=True)
+def _column_sum(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, column: int) -> np.ndarray:
+    """Per row, the sum of its entries in `column`, in their order (as a matrix-vector product
+    with the unit vector sums them: the other terms are zeros)."""
+    out = np.zeros(len(indptr) - 1)
+    for i in range(len(out)):
+        for k in range(indptr[i], indptr[i + 1]):
+            if indices[k] == column:
+                out[i] += data[k]
+    return out
+
+
 def members(adjacency: csr_array, virtual: VirtualMember | None = None
             ) -> tuple[np.ndarray, np.ndarray]:
     """CSR pattern (indptr, indices) of each robot's average: itself first, its neighbours, then
@@ -115,8 +134,28 @@ def row_normalised(indptr: np.ndarray, indices: np.ndarray, values: np.ndarray) 
     """(n, n + 1) weights on the pattern (indptr, indices) with the given entries, rows / their sums."""
     n = len(indptr) - 1
     row_sum = np.add.reduceat(values, indptr[:-1]) if len(values) else np.zeros(0)
-    data = values / np.repeat(row_sum, np.diff(indptr))
-    return csr_array((data, indices, indptr), shape=(n, n + 1))
+    return csr_array((_divided(values, indptr, row_sum), indices, indptr), shape=(n, n + 1))
+
+
+@njit(cache=True)
+def _uniform(indptr: np.ndarray) -> np.ndarray:
+    """Each row's entries 1 / its size: `row_normalised` of ones, bit for bit (a sum of ones is
+    exact in any order)."""
+    out = np.empty(indptr[-1])
+    for i in range(len(indptr) - 1):
+        for k in range(indptr[i], indptr[i + 1]):
+            out[k] = 1.0 / (indptr[i + 1] - indptr[i])
+    return out
+
+
+@njit(cache=True)
+def _divided(values: np.ndarray, indptr: np.ndarray, row_sum: np.ndarray) -> np.ndarray:
+    """Each row's entries over its sum (compiled: no repeated row sums)."""
+    out = np.empty_like(values)
+    for i in range(len(row_sum)):
+        for k in range(indptr[i], indptr[i + 1]):
+            out[k] = values[k] / row_sum[i]
+    return out
 
 
 class _Scheme:
@@ -162,7 +201,8 @@ class Uniform(_Scheme):
     def plain_weights(self, adjacency: csr_array, virtual: VirtualMember | None) -> csr_array:
         """Uniform weights over each robot's members."""
         indptr, indices = members(adjacency, virtual)
-        return row_normalised(indptr, indices, np.ones(len(indices)))
+        n = len(indptr) - 1
+        return csr_array((_uniform(indptr), indices, indptr), shape=(n, n + 1))
 
 
 @SCHEMES.register("boundary")
@@ -253,7 +293,8 @@ class Cosine(_Scheme):
         degree = np.diff(a.indptr).astype(float)
         rows = link_rows(a.indptr)
         cols = a.indices
-        shared = np.asarray(csr_array(a @ a)[rows, cols]).ravel()  # |N_i ∩ N_j| per link
+        # |N_i ∩ N_j| per link (scipy gives no array for no links)
+        shared = np.asarray(csr_array(a @ a)[rows, cols]).ravel() if len(rows) else np.zeros(0)
         w = 1.0 - shared / np.sqrt(degree[rows] * degree[cols])
         row_sum = np.bincount(rows, weights=w, minlength=n)
         w /= np.repeat(np.maximum(row_sum, 1.0), np.diff(a.indptr))

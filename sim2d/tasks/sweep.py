@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 import shapely
+from numba import njit
 from pydantic import Field
 
 from sim2d.params import Finite, Length, Parameters
@@ -42,6 +43,20 @@ class SweepFoot:
     start: np.ndarray
     direction: np.ndarray
     normal: np.ndarray
+
+
+@njit(cache=True)
+def _ordered_sums(position: np.ndarray, order: np.ndarray, step: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """(B, 2): each team's sum of position[b, order[b, k]] - step[b, k] over k < count[b] (at least
+    1), added in that order (as a cumulative sum along k adds them; compiled, no (B, n, 2) arrays)."""
+    out = np.empty((len(count), 2))
+    for b in range(len(count)):
+        for c in range(2):
+            acc = position[b, order[b, 0], c] - step[b, 0, c]
+            for k in range(1, count[b]):
+                acc += position[b, order[b, k], c] - step[b, k, c]
+            out[b, c] = acc
+    return out
 
 
 @TASKS.register("sweep")
@@ -119,7 +134,7 @@ class Sweep(TargetTask):
         order = np.argsort(key, axis=1, kind="stable")  # the alive robots first, z_1 nearest
         step = np.arange(1, n + 1)[:, None] * self.settings.spacing * normal  # i d n_B
         count = alive.sum(axis=1)
-        placed = np.cumsum(position[team, order] - step, axis=1)[team[:, 0], count - 1]
+        placed = _ordered_sums(position, order, step, count)
         offset = placed / count[:, None] - foot.start  # the mean of s_{z_i} - i d n_B, from the foot
         p_b = foot.start + (offset[:, 0] * t[:, 0] + offset[:, 1] * t[:, 1])[:, None] * t
         out = np.empty_like(position)

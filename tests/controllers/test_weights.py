@@ -91,3 +91,40 @@ def test_cosine_on_a_bipartite_graph_has_eigenvalue_minus_one_and_laziness_remov
 def test_laziness_must_be_below_one():
     with pytest.raises(ValueError, match="laziness must be in"):
         controllers.SCHEMES.get("uniform")(laziness=1.0)
+
+
+@pytest.mark.parametrize("name", ["uniform", "boundary", "cosine"])
+@pytest.mark.parametrize("laziness", [0.0, 0.3])
+def test_rows_over_their_sums_and_the_virtual_weights_are_the_sparse_products_bit_for_bit(name, laziness):
+    """The compiled row division (`row_normalised`) and `virtual_weight` against the numpy and
+    scipy forms they replaced: values / repeated row sums, and W e_n."""
+    from sim2d.controllers.weights import members, row_normalised, virtual_weight
+
+    rng = np.random.default_rng(4)
+    for n in (1, 7, 40):
+        pos = rng.uniform(0.0, 3.0, (n, 2))
+        present = rng.random(n) < 0.6
+        adjacency = disk_graph(pos, np.ones(n, dtype=bool), 1.2)
+        w = controllers.SCHEMES.get(name)(laziness=laziness).weights(adjacency, boundary_at_x0(pos, present))
+        unit = np.zeros(n + 1)
+        unit[n] = 1.0
+        assert np.array_equal(virtual_weight(w), w @ unit)
+        indptr, indices = members(adjacency, boundary_at_x0(pos, present))
+        values = rng.uniform(0.1, 2.0, len(indices))
+        row_sum = np.add.reduceat(values, indptr[:-1])
+        assert np.array_equal(row_normalised(indptr, indices, values).data,
+                              values / np.repeat(row_sum, np.diff(indptr)))
+        ones = np.ones(len(indices))
+        if name == "uniform" and laziness == 0.0:  # its weights: the rows of ones over their sums
+            assert np.array_equal(w.data, ones / np.repeat(np.add.reduceat(ones, indptr[:-1]), np.diff(indptr)))
+
+
+def test_cosine_weights_of_a_team_without_links_keep_each_robot_on_itself():
+    """A period in which no robot hears another (scipy's entries at no links are no array: the run
+    failed with a TypeError here)."""
+    alone = disk_graph(np.array([[0.0, 0.0], [5.0, 5.0], [9.0, 0.0]]), np.ones(3, dtype=bool), 1.2)
+    np.testing.assert_array_equal(dense("cosine", alone.toarray()), np.eye(3))
+    pos = np.array([[1.0, 0.0]])
+    w = controllers.SCHEMES.get("cosine")().weights(disk_graph(pos, np.ones(1, dtype=bool), 1.2),
+                                                    boundary_at_x0(pos, np.array([False])))
+    np.testing.assert_array_equal(w.toarray(), [[1.0, 0.0]])
