@@ -17,36 +17,44 @@ def nearest_on_each_side(indptr: np.ndarray, own: np.ndarray, other: np.ndarray
     value; a neighbour at exactly the robot's own value is on neither side
     (compiled: one pass over the links).
     """
-    return _sides(np.asarray(indptr, dtype=np.int64), np.asarray(own, dtype=float),
-                  np.asarray(other, dtype=float))
+    left, right = np.empty(len(own)), np.empty(len(own))
+    _sides(np.asarray(indptr, dtype=np.int64), np.asarray(own, dtype=float), np.asarray(other, dtype=float),
+           left, right)
+    return left, right
 
 
 @njit(cache=True)
-def _sides(indptr: np.ndarray, own: np.ndarray, other: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """`nearest_on_each_side`."""
-    left, right = np.empty(len(own)), np.empty(len(own))
+def _sides(indptr: np.ndarray, own: np.ndarray, other: np.ndarray, left: np.ndarray, right: np.ndarray
+           ) -> None:
+    """`nearest_on_each_side` into (left, right)."""
     for i in range(len(own)):
         lo, hi = -np.inf, np.inf
         for k in range(indptr[i], indptr[i + 1]):
             lo, hi = _take(lo, hi, own[i], other[k])
         left[i], right[i] = _finite_or_nan(lo), _finite_or_nan(hi)
-    return left, right
 
 
-@njit(cache=True)
 def sides_across(indptr: np.ndarray, indices: np.ndarray, position: np.ndarray, sin: np.ndarray,
                  cos: np.ndarray, sigma: float, own: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """`nearest_on_each_side` of the neighbours' q across each robot's line: robot i's value of
     neighbour j at `position[j]` = (x_j, y_j) is sigma (x_j sin_i - y_j cos_i), the sweep's
     (sim2d.controllers.sweep), made link by link (no per-link arrays)."""
     left, right = np.empty(len(own)), np.empty(len(own))
+    _sides_across(indptr, indices, position, sin, cos, sigma, own, left, right)
+    return left, right
+
+
+@njit(cache=True)
+def _sides_across(indptr: np.ndarray, indices: np.ndarray, position: np.ndarray, sin: np.ndarray,
+                  cos: np.ndarray, sigma: float, own: np.ndarray, left: np.ndarray, right: np.ndarray
+                  ) -> None:
+    """`sides_across` into (left, right)."""
     for i in range(len(own)):
         lo, hi = -np.inf, np.inf
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
             lo, hi = _take(lo, hi, own[i], sigma * (position[j, 0] * sin[i] - position[j, 1] * cos[i]))
         left[i], right[i] = _finite_or_nan(lo), _finite_or_nan(hi)
-    return left, right
 
 
 @njit(cache=True, inline="always")

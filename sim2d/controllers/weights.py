@@ -89,19 +89,20 @@ def mix(weights: csr_array, own: np.ndarray, sent: np.ndarray) -> np.ndarray:
 def virtual_weight(weights: csr_array) -> np.ndarray:
     """Each robot's weight on the virtual member (column n), 0 where it has none: W e_n, bit for
     bit, read off the rows (compiled)."""
-    return _column_sum(weights.indptr, weights.indices, weights.data, weights.shape[0])
+    out = np.zeros(weights.shape[0])
+    _column_sum(weights.indptr, weights.indices, weights.data, weights.shape[0], out)
+    return out
 
 
 @njit(cache=True)
-def _column_sum(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, column: int) -> np.ndarray:
-    """Per row, the sum of its entries in `column`, in their order (as a matrix-vector product
-    with the unit vector sums them: the other terms are zeros)."""
-    out = np.zeros(len(indptr) - 1)
+def _column_sum(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, column: int, out: np.ndarray
+                ) -> None:
+    """Per row, the sum of its entries in `column` added to `out`, in their order (as a
+    matrix-vector product with the unit vector sums them: the other terms are zeros)."""
     for i in range(len(out)):
         for k in range(indptr[i], indptr[i + 1]):
             if indices[k] == column:
                 out[i] += data[k]
-    return out
 
 
 def members(adjacency: csr_array, virtual: VirtualMember | None = None
@@ -134,28 +135,27 @@ def row_normalised(indptr: np.ndarray, indices: np.ndarray, values: np.ndarray) 
     """(n, n + 1) weights on the pattern (indptr, indices) with the given entries, rows / their sums."""
     n = len(indptr) - 1
     row_sum = np.add.reduceat(values, indptr[:-1]) if len(values) else np.zeros(0)
-    return csr_array((_divided(values, indptr, row_sum), indices, indptr), shape=(n, n + 1))
+    data = np.empty_like(values)
+    _divided(values, indptr, row_sum, data)
+    return csr_array((data, indices, indptr), shape=(n, n + 1))
 
 
 @njit(cache=True)
-def _uniform(indptr: np.ndarray) -> np.ndarray:
-    """Each row's entries 1 / its size: `row_normalised` of ones, bit for bit (a sum of ones is
-    exact in any order)."""
-    out = np.empty(indptr[-1])
+def _uniform(indptr: np.ndarray, out: np.ndarray) -> None:
+    """Each row's entries 1 / its size, into `out`: `row_normalised` of ones, bit for bit (a sum of
+    ones is exact in any order)."""
     for i in range(len(indptr) - 1):
+        v = 1.0 / (indptr[i + 1] - indptr[i])
         for k in range(indptr[i], indptr[i + 1]):
-            out[k] = 1.0 / (indptr[i + 1] - indptr[i])
-    return out
+            out[k] = v
 
 
 @njit(cache=True)
-def _divided(values: np.ndarray, indptr: np.ndarray, row_sum: np.ndarray) -> np.ndarray:
-    """Each row's entries over its sum (compiled: no repeated row sums)."""
-    out = np.empty_like(values)
+def _divided(values: np.ndarray, indptr: np.ndarray, row_sum: np.ndarray, out: np.ndarray) -> None:
+    """Each row's entries over its sum, into `out` (no repeated row sums)."""
     for i in range(len(row_sum)):
         for k in range(indptr[i], indptr[i + 1]):
             out[k] = values[k] / row_sum[i]
-    return out
 
 
 class _Scheme:
@@ -202,7 +202,9 @@ class Uniform(_Scheme):
         """Uniform weights over each robot's members."""
         indptr, indices = members(adjacency, virtual)
         n = len(indptr) - 1
-        return csr_array((_uniform(indptr), indices, indptr), shape=(n, n + 1))
+        data = np.empty(len(indices))
+        _uniform(indptr, data)
+        return csr_array((data, indices, indptr), shape=(n, n + 1))
 
 
 @SCHEMES.register("boundary")

@@ -17,19 +17,32 @@ from numba import njit
 
 
 @njit(cache=True)
-def _by_cell(cell: np.ndarray, cells: int) -> tuple[np.ndarray, np.ndarray]:
-    """(order, start): the robots sorted by cell (stable), and where each cell's robots begin."""
-    start = np.zeros(cells + 1, dtype=np.int64)
+def _bounds(position: np.ndarray) -> tuple[float, float, float, float, int]:
+    """(x_min, y_min, x_max, y_max, bad) of positions (n >= 1, 2) in one pass; bad is the first robot
+    with a coordinate that is not finite, or -1."""
+    x0 = x1 = position[0, 0]
+    y0 = y1 = position[0, 1]
+    for i in range(len(position)):
+        x, y = position[i, 0], position[i, 1]
+        if not (np.isfinite(x) and np.isfinite(y)):
+            return x0, y0, x1, y1, i
+        x0, x1 = min(x0, x), max(x1, x)
+        y0, y1 = min(y0, y), max(y1, y)
+    return x0, y0, x1, y1, -1
+
+
+@njit(cache=True)
+def _by_cell(cell: np.ndarray, order: np.ndarray, start: np.ndarray) -> None:
+    """The robots sorted by cell (stable) into `order`, and where each cell's robots begin into
+    `start` (zeros, one more than the cells)."""
     for c in cell:
         start[c + 1] += 1
-    for c in range(cells):
+    for c in range(len(start) - 1):
         start[c + 1] += start[c]
-    order = np.empty(len(cell), dtype=np.int64)
     at = start[:-1].copy()
     for i in range(len(cell)):
         order[at[cell[i]]] = i
         at[cell[i]] += 1
-    return order, start
 
 
 @njit(cache=True)
@@ -74,15 +87,27 @@ def _sort_rows(out: np.ndarray, indptr: np.ndarray) -> None:
             out[b + 1] = v
 
 
-@njit(cache=True)
 def upper_links(indptr: np.ndarray, indices: np.ndarray) -> np.ndarray:
     """(links, 2) int32 [i, j], i < j, of a symmetric CSR graph: its upper triangle, row by row."""
+    out = np.empty((_upper_count(indptr, indices), 2), dtype=np.int32)
+    _upper(indptr, indices, out)
+    return out
+
+
+@njit(cache=True)
+def _upper_count(indptr: np.ndarray, indices: np.ndarray) -> int:
+    """The entries above the diagonal."""
     count = 0
     for i in range(len(indptr) - 1):
         for k in range(indptr[i], indptr[i + 1]):
             if indices[k] > i:
                 count += 1
-    out = np.empty((count, 2), dtype=np.int32)
+    return count
+
+
+@njit(cache=True)
+def _upper(indptr: np.ndarray, indices: np.ndarray, out: np.ndarray) -> None:
+    """`upper_links` into `out`."""
     at = 0
     for i in range(len(indptr) - 1):
         for k in range(indptr[i], indptr[i + 1]):
@@ -90,18 +115,19 @@ def upper_links(indptr: np.ndarray, indices: np.ndarray) -> np.ndarray:
                 out[at, 0] = i
                 out[at, 1] = indices[k]
                 at += 1
-    return out
 
 
 def cell_list_graph(position: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
     """(indptr, indices) of the disk graph of radius `radius` on `position` (n, 2), every row's
     columns sorted (int64)."""
     n = len(position)
-    if not np.isfinite(position).all():  # a cell of no number would index outside the grid
-        bad = int(np.flatnonzero(~np.isfinite(position).all(axis=1))[0])
+    if not n:
+        return np.zeros(1, dtype=np.int64), np.empty(0, dtype=np.int64)
+    x0, y0, x1, y1, bad = _bounds(position)
+    if bad >= 0:  # a cell of no number would index outside the grid
         raise ValueError(f"robot {bad}'s position {position[bad].tolist()} is not finite")
-    low = position.min(axis=0)
-    span = float((position.max(axis=0) - low).max())
+    low = np.array([x0, y0])
+    span = max(x1 - x0, y1 - y0)
     # at most about 4 n cells; a hair wider than R, so that rounding the quotients below cannot put
     # two robots R apart two cells apart
     h = max(radius * (1.0 + 1e-9), span / max(1.0, np.sqrt(4.0 * n)))
@@ -109,7 +135,8 @@ def cell_list_graph(position: np.ndarray, radius: float) -> tuple[np.ndarray, np
     cy = np.floor((position[:, 1] - low[1]) / h).astype(np.int64) + 1
     ny = int(cy.max()) + 2
     cell = cx * ny + cy
-    order, start = _by_cell(cell, (int(cx.max()) + 2) * ny)
+    order, start = np.empty(n, dtype=np.int64), np.zeros((int(cx.max()) + 2) * ny + 1, dtype=np.int64)
+    _by_cell(cell, order, start)
     xs, ys, cell = position[order, 0], position[order, 1], cell[order]
     indptr = np.zeros(n + 1, dtype=np.int64)
     _links(xs, ys, cell, start, ny, order, radius * radius, np.empty(0, dtype=np.int64), indptr, False)

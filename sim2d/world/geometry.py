@@ -19,21 +19,26 @@ WALL_RADIUS = 0.025
 """Half-thickness of every wall segment (m): walls with thickness do not let fast discs tunnel."""
 
 
-@njit(cache=True)
 def nearest_on_segments(position: np.ndarray, a: np.ndarray, b: np.ndarray
                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(f, segment, d^2) of every position (n, 2) among the segments a[i] b[i] (m, 2 each): the
     nearest point, the last of the segments equally near (so at a vertex of a polyline the one
     ahead), and the squared distance. A segment's nearest point is its end itself where the
     projection falls beyond it, so two segments meeting at a vertex tie exactly there. A
-    non-finite position gets NaN, segment m - 1 and d^2 infinity."""
-    n, m = len(position), len(a)
-    f = np.full((n, 2), np.nan)
-    seg = np.full(n, m - 1, dtype=np.int64)
-    d2 = np.full(n, np.inf)
-    for k in range(n):
+    non-finite position gets NaN, segment m - 1 and d^2 infinity (compiled)."""
+    n = len(position)
+    f, seg, d2 = np.full((n, 2), np.nan), np.full(n, len(a) - 1, dtype=np.int64), np.full(n, np.inf)
+    _nearest(position, a, b, f, seg, d2)
+    return f, seg, d2
+
+
+@njit(cache=True)
+def _nearest(position: np.ndarray, a: np.ndarray, b: np.ndarray, f: np.ndarray, seg: np.ndarray,
+             d2: np.ndarray) -> None:
+    """`nearest_on_segments` into (f, seg, d2), which come as it leaves a non-finite position."""
+    for k in range(len(position)):
         px, py = position[k, 0], position[k, 1]
-        for i in range(m):
+        for i in range(len(a)):
             ax, ay = a[i, 0], a[i, 1]
             dx, dy = b[i, 0] - ax, b[i, 1] - ay
             t = ((px - ax) * dx + (py - ay) * dy) / (dx * dx + dy * dy)
@@ -49,7 +54,6 @@ def nearest_on_segments(position: np.ndarray, a: np.ndarray, b: np.ndarray
                 seg[k] = i
                 f[k, 0] = fx
                 f[k, 1] = fy
-    return f, seg, d2
 
 
 class Polyline:
