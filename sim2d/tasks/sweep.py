@@ -46,6 +46,37 @@ class SweepFoot:
 
 
 @njit(cache=True)
+def _foot_segments(position: np.ndarray, alive: np.ndarray, start: np.ndarray, tangent: np.ndarray,
+                   length: np.ndarray, seg: np.ndarray) -> None:
+    """Into seg[b]: the segment nearest team b's alive robot nearest the polyline (the first of
+    equal robots, then of equal segments). A robot's distance from segment s is |p - (a_s + l t_s)|,
+    l its projection on the segment clipped to [0, length_s]."""
+    for b in range(len(position)):
+        best, closest = np.inf, 0
+        for r in range(position.shape[1]):
+            if alive[b, r]:
+                d = np.inf
+                for s in range(len(start)):
+                    d = min(d, _from_segment(position[b, r], start[s], tangent[s], length[s]))
+                if d < best:
+                    best, closest = d, r
+        best, seg[b] = np.inf, 0
+        for s in range(len(start)):
+            d = _from_segment(position[b, closest], start[s], tangent[s], length[s])
+            if d < best:
+                best, seg[b] = d, s
+
+
+@njit(cache=True, inline="always")
+def _from_segment(p: np.ndarray, a: np.ndarray, t: np.ndarray, length: float) -> float:
+    """|p - (a + l t)|, l = (p - a) . t clipped to [0, length]."""
+    along = min(max((p[0] - a[0]) * t[0] + (p[1] - a[1]) * t[1], 0.0), length)
+    gx = p[0] - (a[0] + along * t[0])
+    gy = p[1] - (a[1] + along * t[1])
+    return np.sqrt(gx * gx + gy * gy)
+
+
+@njit(cache=True)
 def _ordered_sums(position: np.ndarray, order: np.ndarray, step: np.ndarray, count: np.ndarray) -> np.ndarray:
     """(B, 2): each team's sum of position[b, order[b, k]] - step[b, k] over k < count[b] (at least
     1), added in that order (as a cumulative sum along k adds them; compiled, no (B, n, 2) arrays)."""
@@ -108,12 +139,8 @@ class Sweep(TargetTask):
         """Each team's segment nearest its alive robot closest to B, with n_B toward the robots'
         side ((B, n, 2) positions, (B, n) alive; every team has an alive robot)."""
         line = self.polyline
-        rel = position[:, :, None, :] - line.start
-        along = np.minimum(np.maximum((rel * line.tangent).sum(-1), 0.0), line.length)
-        gap = position[:, :, None, :] - (line.start + along[..., None] * line.tangent)
-        dist = np.sqrt((gap * gap).sum(-1))  # (teams, robots, segments), as np.linalg.norm makes it
-        closest = np.where(alive, dist.min(axis=2), np.inf).argmin(axis=1)
-        seg = dist[np.arange(len(dist)), closest].argmin(axis=1)
+        seg = np.empty(len(position), dtype=np.int64)
+        _foot_segments(position, alive, line.start, line.tangent, line.length, seg)
         side = (1.0, -1.0) if self.boundary.side == "right" else (-1.0, 1.0)  # n_B = side * (t_y, t_x)
         return SweepFoot(line.start[seg], line.angle[seg], line.tangent[seg][:, ::-1] * side)
 

@@ -1,11 +1,12 @@
-"""The sweep task's targets: the compiled sum over each team's robots in order is the cumulative
-sum it replaced, bit for bit."""
+"""The sweep task's targets: the compiled foot of each team and sum over its robots in order are the
+numpy forms they replaced, bit for bit."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from sim2d.tasks.sweep import _ordered_sums
+from sim2d.tasks.sweep import _foot_segments, _ordered_sums
+from sim2d.world.geometry import Polyline
 
 
 def test_ordered_sums_are_the_last_entries_of_cumulative_sums():
@@ -18,3 +19,21 @@ def test_ordered_sums_are_the_last_entries_of_cumulative_sums():
         team = np.arange(teams)[:, None]
         want = np.cumsum(position[team, order] - step, axis=1)[team[:, 0], count - 1]
         assert np.array_equal(_ordered_sums(position, order, step, count), want)
+
+
+def test_each_team_s_foot_is_the_segment_nearest_its_robot_nearest_the_boundary():
+    rng = np.random.default_rng(3)
+    for teams, n, m in ((1, 1, 1), (3, 8, 4), (8, 6, 2), (2, 40, 7)):
+        line = Polyline(np.cumsum(rng.normal(size=(m + 1, 2)) * 3.0, axis=0))
+        position = rng.normal(size=(teams, n, 2)) * 6.0
+        position[0, -1] = line.start[-1]  # on a vertex: equally near two segments
+        alive = rng.random((teams, n)) < 0.7
+        alive[:, 0] = True
+        rel = position[:, :, None, :] - line.start
+        along = np.minimum(np.maximum((rel * line.tangent).sum(-1), 0.0), line.length)
+        gap = position[:, :, None, :] - (line.start + along[..., None] * line.tangent)
+        dist = np.sqrt((gap * gap).sum(-1))
+        closest = np.where(alive, dist.min(axis=2), np.inf).argmin(axis=1)
+        seg = np.empty(teams, dtype=np.int64)
+        _foot_segments(position, alive, line.start, line.tangent, line.length, seg)
+        np.testing.assert_array_equal(seg, dist[np.arange(teams), closest].argmin(axis=1))
