@@ -12,7 +12,7 @@ from sim2d.world.geometry import WALL_RADIUS, Polyline, Walls
 
 
 class BoundarySensor:
-    """Detects a polyline boundary B within R_b of each robot (shapely, vectorised).
+    """Detects a polyline boundary B within R_b of each robot (`Polyline.locate`, compiled).
 
     Reports the nearest point f on B, its distance delta, the local boundary
     direction phi_0 (the direction of the segment holding f, in the sweep
