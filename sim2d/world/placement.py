@@ -101,11 +101,11 @@ class Placement:
 
 def _behind(line: Polyline, team_side: int, xy: np.ndarray) -> np.ndarray:
     """Positions on the far side of a boundary from the team, where the boundary separates them
-    (the nearest point is not one of its two ends)."""
+    (the nearest point is not one of its two ends: beyond an end it is the end itself, exactly)."""
     if not len(xy):
         return np.zeros(0, dtype=bool)
     f, _, _, side = line.locate(xy)
-    at_end = np.all(np.isclose(f, line.start[0]), axis=1) | np.all(np.isclose(f, line.end[-1]), axis=1)
+    at_end = np.all(f == line.start[0], axis=1) | np.all(f == line.end[-1], axis=1)
     return (side != team_side) & ~at_end
 
 

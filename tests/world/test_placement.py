@@ -79,6 +79,14 @@ def test_a_pose_beside_a_boundary_end_is_not_behind_it():
     make_world(_posed([[0.5, 0, 0], [-0.5, 5.5, 0]], boundary=[{"points": [[0, -5], [0, 5]]}]))
 
 
+def test_a_pose_behind_a_boundary_a_hair_short_of_its_end_is_behind_it():
+    """Its nearest point is 0.5 mm from the end, not the end (a tolerance of 1e-5 relative, 1 mm
+    at y = 100 m, once let it stand there)."""
+    doc = _posed([[0.5, 0, 0], [-0.5, 99.9995, 0]], boundary=[{"points": [[0, -5], [0, 100]]}])
+    with pytest.raises(WorldError, match="behind the solid boundary"):
+        make_world(doc)
+
+
 def test_deployment_needing_the_obstacles_room_says_so():
     doc = _doc(obstacle=[{"polygon": [[-0.1, -0.1], [2.1, -0.1], [2.1, 1.9], [-0.1, 1.9]]}])
     with pytest.raises(WorldCheckError, match="clear of obstacles and walls"):
