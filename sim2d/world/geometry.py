@@ -24,8 +24,8 @@ def nearest_on_segments(position: np.ndarray, a: np.ndarray, b: np.ndarray
     """(f, segment, d^2) of every position (n, 2) among the segments a[i] b[i] (m, 2 each): the
     nearest point, the last of the segments equally near (so at a vertex of a polyline the one
     ahead), and the squared distance. A segment's nearest point is its end itself where the
-    projection falls beyond it, so two segments meeting at a vertex tie exactly there. A
-    non-finite position gets NaN, segment m - 1 and d^2 infinity (compiled)."""
+    projection falls beyond it, so two segments meeting at a vertex tie exactly there. A position
+    with a NaN coordinate gets NaN, segment m - 1 and d^2 infinity (compiled)."""
     n = len(position)
     f, seg, d2 = np.full((n, 2), np.nan), np.full(n, len(a) - 1, dtype=np.int64), np.full(n, np.inf)
     _nearest(position, a, b, f, seg, d2)
@@ -35,7 +35,7 @@ def nearest_on_segments(position: np.ndarray, a: np.ndarray, b: np.ndarray
 @njit(cache=True)
 def _nearest(position: np.ndarray, a: np.ndarray, b: np.ndarray, f: np.ndarray, seg: np.ndarray,
              d2: np.ndarray) -> None:
-    """`nearest_on_segments` into (f, seg, d2), which come as it leaves a non-finite position."""
+    """`nearest_on_segments` into (f, seg, d2), which come as it leaves a NaN position."""
     for k in range(len(position)):
         px, py = position[k, 0], position[k, 1]
         for i in range(len(a)):

@@ -46,7 +46,7 @@ def test_at_a_vertex_the_segment_is_the_one_ahead():
     assert seg[0] == 2 and np.array_equal(f[0], [2.0, 4.0])
 
 
-def test_a_position_of_no_number_has_no_nearest_point():
+def test_a_nan_position_has_no_nearest_point():
     line = Polyline([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0)])
     f, seg, d2 = nearest_on_segments(np.array([[np.nan, 0.0], [0.5, 0.5]]), line.start, line.end)
     assert np.isnan(f[0]).all() and seg[0] == 1 and d2[0] == np.inf
