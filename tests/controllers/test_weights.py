@@ -114,8 +114,8 @@ def test_rows_over_their_sums_and_the_virtual_weights_are_the_sparse_products_bi
         row_sum = np.add.reduceat(values, indptr[:-1])
         assert np.array_equal(row_normalised(indptr, indices, values).data,
                               values / np.repeat(row_sum, np.diff(indptr)))
-        ones = np.ones(len(indices))
         if name == "uniform" and laziness == 0.0:  # its weights: the rows of ones over their sums
+            ones = np.ones(len(indices))
             assert np.array_equal(w.data, ones / np.repeat(np.add.reduceat(ones, indptr[:-1]), np.diff(indptr)))
 
 
