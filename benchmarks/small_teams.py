@@ -52,15 +52,14 @@ def pymunk_floor(world) -> float:
     separate spaces can go below."""
     sim = Simulation(world, seeds=SEEDS)
     sim.reset()
-    spaces = sim.model._io
+    io = sim.model._io
     dt = world.run.control_period / world.run.substeps
     steps = 600
     started = time.perf_counter()
     for _ in range(steps):
-        for io in spaces:
-            io.read()
-            io.write_and_step(dt)
-    return (time.perf_counter() - started) / (steps * len(spaces))
+        io.read()
+        io.write_and_step(dt)
+    return (time.perf_counter() - started) / (steps * len(SEEDS))
 
 
 def lockstep_physics(world) -> float:
@@ -85,7 +84,7 @@ def physics_step_alone(world) -> dict[str, float]:
     sim.reset()
     model = sim.model
     dt = world.run.control_period / world.run.substeps
-    io = model._io[0]
+    io = model._io
 
     def in_numpy(dt: float) -> None:
         model._read_bodies()

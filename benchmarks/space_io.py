@@ -50,7 +50,7 @@ def public() -> float:
 def direct() -> float:
     """Seconds per world-step through SpaceIO."""
     world = space()
-    io = SpaceIO(world, READ, np.zeros((ROBOTS + 1, 6)), WRITE, np.zeros((ROBOTS, 3)))
+    io = SpaceIO([world], READ, [np.zeros((ROBOTS + 1, 6))], WRITE, [np.zeros((ROBOTS, 3))])
     started = time.perf_counter()
     for _ in range(STEPS):
         io.read()

@@ -51,7 +51,7 @@ from importlib import metadata
 import numpy as np
 import pymunk
 from llvmlite import ir
-from numba import carray, cfunc, types
+from numba import carray, cfunc, njit, types
 from numba.extending import intrinsic
 from pymunk import batch
 from pymunk._chipmunk import ffi, lib
@@ -76,8 +76,6 @@ def check_pymunk(version: str) -> None:
 
 check_pymunk(metadata.version("pymunk"))
 
-_GET = ffi.addressof(lib, "pmSpaceBodyGetIteratorFuncBatched")
-_SET = ffi.addressof(lib, "pmSpaceBodySetIteratorFuncBatched")
 
 
 def _struct(fields: batch.BodyFields, buffer: batch.Buffer):
@@ -88,40 +86,48 @@ def _struct(fields: batch.BodyFields, buffer: batch.Buffer):
     return data
 
 
-class SpaceIO:
-    """Bulk reads into `read_slab` and writes from `write_slab` of one space's bodies, and its step.
+def _address_of(pointer) -> int:
+    return int(ffi.cast("uintptr_t", pointer))
 
-    The slabs are (records, stride) float64 arrays the caller owns (views
-    into larger arrays are fine); a read fills the first records of
-    `read_slab` in pymunk's body order, which needs one spare record (pymunk
+
+class SpaceIO:
+    """Bulk reads into `read_slabs[b]` and writes from `write_slabs[b]` of each space b's bodies, and
+    the spaces' steps, every space in one compiled loop of the C calls.
+
+    A slab is a (records, stride) float64 array the caller owns (views into
+    larger arrays are fine); a read fills the first records of its space's
+    read slab in pymunk's body order, which needs one spare record (pymunk
     reallocates a buffer a read fills to the last float). Bodies and shapes
-    must not be added or removed once SpaceIO steps the space: pymunk's own
+    must not be added or removed once SpaceIO steps the spaces: pymunk's own
     `Space.step` handles such changes, SpaceIO does not.
     """
 
-    def __init__(self, space: pymunk.Space, read_fields: batch.BodyFields, read_slab: np.ndarray,
-                 write_fields: batch.BodyFields, write_slab: np.ndarray) -> None:
-        if space.threaded:
+    def __init__(self, spaces: list[pymunk.Space], read_fields: batch.BodyFields, read_slabs: list[np.ndarray],
+                 write_fields: batch.BodyFields, write_slabs: list[np.ndarray]) -> None:
+        if any(space.threaded for space in spaces):
             raise ValueError("SpaceIO: a threaded space must be stepped by pymunk")
-        self._space = space._space
-        self._buffers = (batch.Buffer(), batch.Buffer())  # kept alive: the structs point into them
-        reader, writer = self._buffers
-        reader.set_float_buf(read_slab.reshape(-1))
-        writer.set_float_buf(write_slab.reshape(-1))
-        self._read = _struct(read_fields, reader)
-        self._write = _struct(write_fields, writer)
-        self._space_ref = space  # the cffi handle lives as long as the pymunk Space
+        self._spaces = list(spaces)  # the cffi handles live as long as the pymunk Spaces
+        self._buffers, self._structs = [], []  # kept alive: the structs point into the buffers
+        for read_slab, write_slab in zip(read_slabs, write_slabs, strict=True):
+            reader, writer = batch.Buffer(), batch.Buffer()
+            reader.set_float_buf(read_slab.reshape(-1))
+            writer.set_float_buf(write_slab.reshape(-1))
+            self._buffers += [reader, writer]
+            self._structs += [_struct(read_fields, reader), _struct(write_fields, writer)]
+        # per space: its cpSpace, its read and write structs, and where each struct counts its floats
+        self._table = np.array([[_address_of(space._space), _address_of(read), _address_of(write),
+                                 _address_of(read.floatArray), _address_of(write.floatArray)]
+                                for space, read, write in zip(self._spaces, self._structs[::2],
+                                                              self._structs[1::2], strict=True)],
+                               dtype=np.intp).reshape(-1, 5)
 
     def read(self) -> None:
-        """Every body's read fields into the read slab."""
-        self._read.floatArray.num = 0
-        lib.cpSpaceEachBody(self._space, _GET, self._read)
+        """Every space's bodies' read fields into its read slab."""
+        _each_read(_FUNCTIONS, self._table)
 
     def write_and_step(self, dt: float) -> None:
-        """Every body's write fields from the write slab, then one step of dt."""
-        self._write.floatArray.num = 0
-        lib.cpSpaceEachBody(self._space, _SET, self._write)
-        lib.cpSpaceStep(self._space, dt)
+        """Every space's bodies' write fields from its write slab, then one step of dt of each."""
+        _each_write_and_step(_FUNCTIONS, self._table, dt)
 
 
 _STATIC = lib.CP_BODY_TYPE_STATIC
@@ -185,6 +191,59 @@ def _call_double(typingctx, function, address, i):
         kind = ir.FunctionType(ir.DoubleType(), [_BYTE.as_pointer(), ir.IntType(32)])
         return builder.call(_pointer(builder, args[0], kind), [_pointer(builder, args[1]), args[2]])
     return types.float64(types.intp, types.intp, types.int32), codegen
+
+
+@intrinsic
+def _call_each(typingctx, function, space, iterator, data):
+    """`void function(void *, void *, void *)` at the address `function` (cpSpaceEachBody)."""
+    def codegen(context, builder, sig, args):
+        kind = ir.FunctionType(ir.VoidType(), [_BYTE.as_pointer()] * 3)
+        builder.call(_pointer(builder, args[0], kind), [_pointer(builder, a) for a in args[1:]])
+        return context.get_dummy_value()
+    return types.void(types.intp, types.intp, types.intp, types.intp), codegen
+
+
+@intrinsic
+def _call_step(typingctx, function, space, dt):
+    """`void function(void *, double)` at the address `function` (cpSpaceStep)."""
+    def codegen(context, builder, sig, args):
+        kind = ir.FunctionType(ir.VoidType(), [_BYTE.as_pointer(), ir.DoubleType()])
+        builder.call(_pointer(builder, args[0], kind), [_pointer(builder, args[1]), args[2]])
+        return context.get_dummy_value()
+    return types.void(types.intp, types.intp, types.float64), codegen
+
+
+@intrinsic
+def _int32s(typingctx, address):
+    """The 32-bit integers at an address."""
+    def codegen(context, builder, sig, args):
+        return _pointer(builder, args[0], ir.IntType(32))
+    return types.CPointer(types.int32)(types.intp), codegen
+
+
+# the C functions SpaceIO calls, and the columns of its table of each space's handles
+_FUNCTIONS = np.array([_address(name) for name in ("cpSpaceEachBody", "cpSpaceStep",
+                                                   "pmSpaceBodyGetIteratorFuncBatched",
+                                                   "pmSpaceBodySetIteratorFuncBatched")], dtype=np.intp)
+_EACH, _STEP, _GETTER, _SETTER = range(4)
+_SPACE, _READ_DATA, _WRITE_DATA, _READ_COUNT, _WRITE_COUNT = range(5)
+
+
+@njit(cache=True)
+def _each_read(functions, table):
+    """Each space's bulk read (its float count set to 0 first, as pymunk.batch's clear does)."""
+    for b in range(table.shape[0]):
+        carray(_int32s(table[b, _READ_COUNT]), (1,))[0] = 0
+        _call_each(functions[_EACH], table[b, _SPACE], functions[_GETTER], table[b, _READ_DATA])
+
+
+@njit(cache=True)
+def _each_write_and_step(functions, table, dt):
+    """Each space's bulk write, then its step."""
+    for b in range(table.shape[0]):
+        carray(_int32s(table[b, _WRITE_COUNT]), (1,))[0] = 0
+        _call_each(functions[_EACH], table[b, _SPACE], functions[_SETTER], table[b, _WRITE_DATA])
+        _call_step(functions[_STEP], table[b, _SPACE], dt)
 
 
 def _pre_solve(arbiter, space, state):

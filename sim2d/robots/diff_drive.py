@@ -30,9 +30,10 @@ def _records(space: pymunk.Space) -> int:
     return len(buffer.float_buf()) // 8
 
 
-def space_slabs(spaces: list[pymunk.Space]) -> tuple[np.ndarray, np.ndarray, list[SpaceIO]]:
+def space_slabs(spaces: list[pymunk.Space]) -> tuple[np.ndarray, np.ndarray, SpaceIO]:
     """One (worlds, bodies, fields) array for all reads of every space's bodies and one for all writes,
-    and each space's `SpaceIO` bound to its own slab of them, so a read or a write copies nothing. A
+    and the spaces' `SpaceIO`, each space bound to its own slab of them, so a read or a write copies
+    nothing. A
     read appends to its buffer and pymunk reallocates a buffer it fills to the last float, which a
     slab inside a larger array must never be: each read slab has one spare record."""
     read, write = batch.get_body_layout(_READ), batch.get_body_layout(_WRITE)
@@ -42,8 +43,7 @@ def space_slabs(spaces: list[pymunk.Space]) -> tuple[np.ndarray, np.ndarray, lis
     rows = rows.pop()
     slab_in = np.zeros((len(spaces), rows + 1, read.float_stride))
     slab_out = np.zeros((len(spaces), rows, write.float_stride))
-    io = [SpaceIO(space, _READ, a, _WRITE, b) for space, a, b in zip(spaces, slab_in, slab_out, strict=True)]
-    return slab_in, slab_out, io
+    return slab_in, slab_out, SpaceIO(spaces, _READ, list(slab_in), _WRITE, list(slab_out))
 
 
 class DriveParams(Parameters):
@@ -158,10 +158,10 @@ class DiffDrive:
                 space_b.add(body, shape)
                 self._shapes.append(shape)
 
-    def bind(self, slab_in: np.ndarray, slab_out: np.ndarray, io: list[SpaceIO], first: int) -> None:
+    def bind(self, slab_in: np.ndarray, slab_out: np.ndarray, io: SpaceIO | None, first: int) -> None:
         """The second half: the drive's arrays as views of the (worlds, bodies, fields) read and write
         slabs of every space's bodies (`space_slabs`), its robots being bodies first .. first + n of
-        each space; `io` reads and steps the spaces (empty for a model whose spaces a mixed team's
+        each space; `io` reads and steps the spaces (None for a model whose spaces a mixed team's
         `Teams` reads and steps)."""
         spec, n, worlds = self.spec, self.n, len(self.spaces)
         read, write = batch.get_body_layout(_READ), batch.get_body_layout(_WRITE)
@@ -218,9 +218,9 @@ class DiffDrive:
         return np.inf
 
     def _read_bodies(self) -> None:
-        """Every body of every space into `_read` (one bulk read per space)."""
-        for io in self._io:
-            io.read()
+        """Every body of every space into `_read` (one bulk read of each space, in one call)."""
+        if self._io is not None:
+            self._io.read()
 
     def state(self) -> RobotState:
         """Positions, body headings, forward speeds and turn rates, read in bulk (contiguous copies)."""
@@ -304,8 +304,7 @@ class DiffDrive:
         """Set every robot's drive velocity for one physics step, then step every space."""
         self._read_bodies()
         self.drive(dt)
-        for io in self._io:
-            io.write_and_step(dt)
+        self._io.write_and_step(dt)
 
     def advance(self, command: Command, alive: np.ndarray, T: float, substeps: int,
                 samples: int = 1) -> list[RobotState]:

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from sim2d.chipmunk import SpaceIO
 from sim2d.robots.diff_drive import space_slabs
 from sim2d.types import Command, RobotState
 
@@ -38,7 +39,7 @@ class Teams:
     of whose models moves on its own).
     """
 
-    def __init__(self, models: list[Any], index: list[np.ndarray], io: list[Any] | None) -> None:
+    def __init__(self, models: list[Any], index: list[np.ndarray], io: SpaceIO | None) -> None:
         self.models, self.index, self._io = models, index, io
         self.physical = io is not None
         self.size = sum(len(rows) for rows in index)
@@ -58,11 +59,10 @@ class Teams:
             model.add_bodies(spec, poses[rows], spaces, **params)
             models.append(model)
         slab_in, slab_out, io = space_slabs(spaces)
-        for space_io in io:
-            space_io.read()
+        io.read()
         first = 0
         for model in models:
-            model.bind(slab_in, slab_out, [], first)
+            model.bind(slab_in, slab_out, None, first)
             first += model.n
         return cls(models, index, io)
 
@@ -78,8 +78,8 @@ class Teams:
         return RobotState(**out)
 
     def _read(self) -> None:
-        for io in self._io or ():
-            io.read()
+        if self._io is not None:
+            self._io.read()
 
     def state(self) -> RobotState:
         """Every robot's state, in robot order."""
@@ -130,8 +130,7 @@ class Teams:
             self._read()
             for model in self.models:
                 model.drive(dt)
-            for io in self._io:
-                io.write_and_step(dt)
+            self._io.write_and_step(dt)
             if i % every == 0 and i < substeps:
                 inside.append(self.state())
         return inside

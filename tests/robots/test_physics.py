@@ -296,7 +296,8 @@ def test_the_limits_bind_the_drive_and_contacts_may_push_the_body_past_them(monk
 
 
 def test_bulk_space_io_moves_bodies_exactly_as_pymunk_public_calls():
-    """SpaceIO's direct C calls read, write and step as pymunk.batch and Space.step do, contacts included."""
+    """SpaceIO's direct C calls read, write and step as pymunk.batch and Space.step do, contacts included,
+    for each of the spaces it steps in one call."""
     from pymunk import batch
 
     from sim2d.chipmunk import SpaceIO
@@ -304,7 +305,7 @@ def test_bulk_space_io_moves_bodies_exactly_as_pymunk_public_calls():
     fields = batch.BodyFields.POSITION | batch.BodyFields.VELOCITY | batch.BodyFields.ANGLE
     layout = batch.get_body_layout(fields)
     spaces = []
-    for _ in range(2):
+    for _ in range(3):
         box = np.array([[-1.0, -1.0], [2.5, -1.0], [2.5, 1.5], [-1.0, 1.5], [-1.0, -1.0]])
         space = build_space(Walls(np.stack([box[:-1], box[1:]], axis=1), ("arena",) * (len(box) - 1), ()))
         for i in range(5):
@@ -313,8 +314,8 @@ def test_bulk_space_io_moves_bodies_exactly_as_pymunk_public_calls():
             space.add(body, pymunk.Circle(body, 0.2))
         spaces.append(space)
     rows = len(spaces[0].bodies) + 1
-    read, write = np.zeros((rows + 1, layout.float_stride)), np.zeros((rows, layout.float_stride))
-    io = SpaceIO(spaces[1], fields, read, fields, write)
+    read, write = np.zeros((2, rows + 1, layout.float_stride)), np.zeros((2, rows, layout.float_stride))
+    io = SpaceIO(spaces[1:], fields, list(read), fields, list(write))
     public_read, public_write = batch.Buffer(), batch.Buffer()
     public_array = np.zeros((rows, layout.float_stride))
     public_write.set_float_buf(public_array.reshape(-1))
@@ -325,17 +326,18 @@ def test_bulk_space_io_moves_bodies_exactly_as_pymunk_public_calls():
         batch.get_space_bodies(spaces[0], fields, public_read)
         got = np.frombuffer(public_read.float_buf()).reshape(rows, -1)
         io.read()
-        assert read[:rows].tobytes() == got.tobytes(), step
+        for b in range(2):
+            assert read[b, :rows].tobytes() == got.tobytes(), (b, step)
         push = np.zeros((rows, 2))
         push[:5] = [np.cos(step / 9 + i), np.sin(step / 7 - i)]
-        for array in (public_array, write):
+        for array in (public_array, *write):
             array[:] = got
             array[:, v:v + 2] += push
         batch.set_space_bodies(spaces[0], fields, public_write)
         spaces[0].step(1 / 60)
         io.write_and_step(1 / 60)
         arbiters = batch.Buffer()
-        batch.get_space_arbiters(spaces[1], batch.ArbiterFields.BODY_A_ID, arbiters)
+        batch.get_space_arbiters(spaces[2], batch.ArbiterFields.BODY_A_ID, arbiters)
         contacts += len(arbiters.int_buf()) > 0
     assert contacts > 100  # the discs pushed each other and the walls most of the time
 
