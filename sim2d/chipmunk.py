@@ -102,8 +102,9 @@ class SpaceIO:
     `Space.step` handles such changes, SpaceIO does not.
     """
 
-    def __init__(self, spaces: list[pymunk.Space], read_fields: batch.BodyFields, read_slabs: list[np.ndarray],
-                 write_fields: batch.BodyFields, write_slabs: list[np.ndarray]) -> None:
+    def __init__(self, spaces: list[pymunk.Space], read_fields: batch.BodyFields,
+                 read_slabs: list[np.ndarray], write_fields: batch.BodyFields,
+                 write_slabs: list[np.ndarray]) -> None:
         if any(space.threaded for space in spaces):
             raise ValueError("SpaceIO: a threaded space must be stepped by pymunk")
         self._spaces = list(spaces)  # the cffi handles live as long as the pymunk Spaces

@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.sparse.csgraph import shortest_path
 
-from sim2d.sim.lockstep import SharedController
+from sim2d.sim.lockstep import SharedController, join_perceptions
 from sim2d.sim.network import disk_graph
 from sim2d.sim.sensing import BoundarySensor
 from sim2d.sim.simulation import (
@@ -197,9 +197,9 @@ def _check_lockstep(cls: type, world: World, periods: int, worlds: int = 3) -> N
     shared = SharedController(cls(**world.controller.params), worlds, world.team_size)
     shared.reset(run_rngs(world)[2])
     for k, period in enumerate(zip(*runs, strict=True)):
-        shared.decide([perception for perception, _ in period])
-        for b, (perception, own) in enumerate(period):
-            if not _same_command(own, shared.share(b).step(perception)):
+        shared.decide(join_perceptions([perception for perception, _ in period]))
+        for b, (_, own) in enumerate(period):
+            if not _same_command(own, shared.commands(b)):
                 raise PluginCheckError(f"{cls.__name__} declares lockstep, but at period {k} its commands "
                                        f"for world {b} of {worlds} differ from that world's alone")
 

@@ -3,7 +3,9 @@
 `stack` joins B worlds' arrays, states, views, messages or commands into one
 of B n rows; `split` takes such a one apart again, and `part` takes world
 b's rows alone. Dataclasses (`RobotState`, `BoundaryView`, `Messages`,
-`Command`) go field by field; None stays None.
+`Command`) go field by field; None stays None. A batch's graph is
+block-diagonal, world b's robots linked only among themselves:
+`block_diagonal` joins B worlds' graphs, `blocks` takes some worlds' out.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from dataclasses import fields, is_dataclass
 from typing import Any
 
 import numpy as np
+from scipy.sparse import csr_array
 
 
 def stack(parts: Sequence[Any]) -> Any:
@@ -37,3 +40,27 @@ def part(whole: Any, b: int, n: int) -> Any:
 def split(whole: Any, worlds: int, n: int) -> list[Any]:
     """Every world's rows of a stacked value."""
     return [part(whole, b, n) for b in range(worlds)]
+
+
+def block_diagonal(graphs: Sequence[csr_array]) -> csr_array:
+    """B worlds' graphs of n robots each as one (B n, B n) graph; world b's robots are rows
+    b n .. (b + 1) n."""
+    n = graphs[0].shape[0]
+    starts = np.cumsum([0] + [g.indptr[-1] for g in graphs[:-1]])
+    indptr = np.concatenate([[0], *(g.indptr[1:] + start for g, start in zip(graphs, starts, strict=True))])
+    indices = np.concatenate([g.indices + b * n for b, g in enumerate(graphs)])
+    data = np.concatenate([g.data for g in graphs])
+    return csr_array((data, indices, indptr), shape=(len(graphs) * n, len(graphs) * n))
+
+
+def blocks(graph: csr_array, n: int, worlds: Sequence[int]) -> csr_array:
+    """The block-diagonal graph of `worlds` (their blocks of n robots in a block-diagonal `graph`, in
+    the order given), every row's entries as they were."""
+    indptr, indices, data = graph.indptr, graph.indices, graph.data
+    spans = [(indptr[b * n], indptr[(b + 1) * n]) for b in worlds]
+    counts = np.concatenate([[0], *(np.diff(indptr[b * n:(b + 1) * n + 1]) for b in worlds)])
+    out = len(worlds) * n
+    return csr_array((np.concatenate([data[lo:hi] for lo, hi in spans]),
+                      np.concatenate([indices[lo:hi] - (b - j) * n for j, (b, (lo, hi)) in
+                                      enumerate(zip(worlds, spans, strict=True))]),
+                      np.cumsum(counts)), shape=(out, out))

@@ -14,30 +14,24 @@ promise (docs/architecture.md, "Seeds in lockstep").
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import csr_array
 
-from sim2d.sim.lanes import part, stack
+from sim2d.sim.lanes import block_diagonal, part, stack
 from sim2d.types import Command, Controller, ObstacleView, Perception
 
 
-def block_diagonal(graphs: list[csr_array]) -> csr_array:
-    """B teams' graphs of n robots each as one (B n, B n) graph; team b's robots are rows b n .. (b + 1) n."""
-    n = graphs[0].shape[0]
-    starts = np.cumsum([0] + [g.indptr[-1] for g in graphs[:-1]])
-    indptr = np.concatenate([[0], *(g.indptr[1:] + start for g, start in zip(graphs, starts, strict=True))])
-    indices = np.concatenate([g.indices + b * n for b, g in enumerate(graphs)])
-    data = np.concatenate([g.data for g in graphs])
-    return csr_array((data, indices, indptr), shape=(len(graphs) * n, len(graphs) * n))
+def join_obstacles(views: list[ObstacleView | None]) -> ObstacleView | None:
+    """B worlds' obstacle views as one, each world's detections made when first read."""
+    if views[0] is None:
+        return None
+    return ObstacleView(
+        views[0].keys,
+        lambda: (stack([v.point for v in views]), stack([v.distance for v in views])),
+        lambda: tuple(stack(parts) for parts in zip(*(v.surfaces() for v in views), strict=True)))
 
 
 def join_perceptions(perceptions: list[Perception]) -> Perception:
     """B worlds' perceptions as one of B n robots (period, time and task knowledge of the latest)."""
     latest = max(perceptions, key=lambda p: p.k)
-    views = [p.obstacles for p in perceptions]
-    obstacles = None if latest.obstacles is None else ObstacleView(
-        latest.obstacles.keys,
-        lambda: (stack([v.point for v in views]), stack([v.distance for v in views])),
-        lambda: tuple(stack(parts) for parts in zip(*(v.surfaces() for v in views), strict=True)))
     return Perception(
         k=latest.k, t=latest.t, T=latest.T,
         position=stack([p.position for p in perceptions]),
@@ -45,7 +39,8 @@ def join_perceptions(perceptions: list[Perception]) -> Perception:
         speed=stack([p.speed for p in perceptions]),
         alive=stack([p.alive for p in perceptions]),
         neighbours=block_diagonal([p.neighbours for p in perceptions]),
-        boundary=stack([p.boundary for p in perceptions]), task=latest.task, obstacles=obstacles,
+        boundary=stack([p.boundary for p in perceptions]), task=latest.task,
+        obstacles=join_obstacles([p.obstacles for p in perceptions]),
         ranges=stack([p.ranges for p in perceptions]), messages=stack([p.messages for p in perceptions]),
         robots=stack([p.robots for p in perceptions]),
     )
@@ -63,18 +58,23 @@ class SharedController:
         """Reset the law for all B n robots (a lockstep law draws nothing from `rng`)."""
         self.controller.reset(self.worlds * self.n, rng)
 
-    def decide(self, perceptions: list[Perception]) -> None:
-        """This period's commands of every world's robots, from their perceptions (one per world)."""
-        self.command = self.controller.step(join_perceptions(perceptions))
+    def decide(self, perception: Perception) -> None:
+        """This period's commands of every world's robots, from their perceptions side by side
+        (`join_perceptions`)."""
+        self.command = self.controller.step(perception)
 
     def share(self, b: int) -> LaneShare:
         """World b's part, to stand in for its own controller."""
         return LaneShare(self, b)
 
+    def commands(self, b: int) -> Command:
+        """World b's rows of the command last decided."""
+        return part(self.command, b, self.n)
+
 
 class LaneShare:
-    """One world's rows of a SharedController, in place of that world's own controller: `step`
-    returns its rows of the command decided for the batch, `coordination` its rows of the state."""
+    """One world's rows of a SharedController, in place of that world's own controller (the engine
+    takes its commands from `SharedController.commands`): `coordination` is its rows of the state."""
 
     def __init__(self, shared: SharedController, b: int) -> None:
         self.shared, self.b = shared, b
@@ -91,7 +91,3 @@ class LaneShare:
 
     def reset(self, n: int, rng: np.random.Generator) -> None:
         """Nothing: the shared law is reset once for the batch."""
-
-    def step(self, perception: Perception) -> Command:
-        """This world's rows of the batch's command for the period."""
-        return part(self.shared.command, self.b, self.shared.n)

@@ -29,11 +29,13 @@ DENSE_TEAM = 32  # teams up to this size compare every pair (one array operation
 
 def disk_graph(position: np.ndarray, alive: np.ndarray, radius: float) -> csr_array:
     """Edges between alive robots at most `radius` apart."""
-    return disk_graphs(position[None], alive[None], radius)[0]
+    return disk_graphs(position[None], alive[None], radius)
 
 
-def disk_graphs(position: np.ndarray, alive: np.ndarray, radius: float) -> list[csr_array]:
-    """The disk graph of each of B teams ((B, n, 2) positions, (B, n) alive).
+def disk_graphs(position: np.ndarray, alive: np.ndarray, radius: float) -> csr_array:
+    """The disk graphs of B teams ((B, n, 2) positions, (B, n) alive) as one block-diagonal (B n, B n)
+    graph: team b's robots are rows b n .. (b + 1) n, linked among themselves only
+    (`sim2d.sim.lanes.blocks` takes a team's graph out).
 
     Teams of up to DENSE_TEAM robots compare every pair, all teams at once:
     a pair is linked when dx^2 + dy^2 <= radius^2, the test cKDTree makes for
@@ -41,41 +43,39 @@ def disk_graphs(position: np.ndarray, alive: np.ndarray, radius: float) -> list[
     one at a time with a compiled cell list (`sim2d.sim.cell_list`).
     """
     worlds, n = alive.shape
+    size = worlds * n
     if n < 2 or radius <= 0.0:
-        return [csr_array((n, n)) for _ in range(worlds)]
+        return csr_array((size, size))
     if n > DENSE_TEAM:
-        return [_tree_graph(p, a, radius) for p, a in zip(position, alive, strict=True)]
-    gap = position[:, :, None, :] - position[:, None, :, :]
-    linked = gap[..., 0] * gap[..., 0] + gap[..., 1] * gap[..., 1] <= radius * radius
-    linked &= alive[:, :, None] & alive[:, None, :]
-    linked[:, np.arange(n), np.arange(n)] = False
-    degree = linked.sum(axis=2)
-    cols = np.nonzero(linked)[2]  # in C order: world, then row, then column (a CSR's order)
-    ends = np.cumsum(degree.sum(axis=1))
-    starts = np.concatenate([[0], ends[:-1]])
-    graphs = []
-    for b in range(worlds):
-        indptr = np.zeros(n + 1, dtype=np.int64)
-        np.cumsum(degree[b], out=indptr[1:])
-        graphs.append(csr_array((np.ones(indptr[-1]), cols[starts[b]:ends[b]], indptr), shape=(n, n)))
-    return graphs
+        found = [_tree_links(p, a, radius) for p, a in zip(position, alive, strict=True)]
+        degree = np.concatenate([d for d, _ in found])
+        columns = np.concatenate([cols + b * n for b, (_, cols) in enumerate(found)])
+    else:
+        gap = position[:, :, None, :] - position[:, None, :, :]
+        linked = gap[..., 0] * gap[..., 0] + gap[..., 1] * gap[..., 1] <= radius * radius
+        linked &= alive[:, :, None] & alive[:, None, :]
+        linked[:, np.arange(n), np.arange(n)] = False
+        team, _, col = np.nonzero(linked)  # in C order: team, then row, then column (a CSR's order)
+        degree, columns = linked.sum(axis=2).reshape(-1), col + team * n
+    indptr = np.zeros(size + 1, dtype=np.int64)
+    np.cumsum(degree, out=indptr[1:])
+    return csr_array((np.ones(len(columns)), columns, indptr), shape=(size, size))
 
 
-def _tree_graph(position: np.ndarray, alive: np.ndarray, radius: float) -> csr_array:
-    """The disk graph of one team by the compiled cell list (`sim2d.sim.cell_list`)."""
+def _tree_links(position: np.ndarray, alive: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """One team's disk graph by the compiled cell list (`sim2d.sim.cell_list`): each robot's link
+    count (n,) and the columns of the links, row after row, each row's sorted."""
     n = len(position)
     if alive.all():  # the usual case: no re-indexing
         indptr, indices = cell_list_graph(position, radius)
-        return csr_array((np.ones(len(indices)), indices, indptr), shape=(n, n))
+        return np.diff(indptr), indices
     idx = np.flatnonzero(alive)
-    if len(idx) < 2:
-        return csr_array((n, n))
-    inner, indices = cell_list_graph(position[idx], radius)
     degree = np.zeros(n, dtype=np.int64)
+    if len(idx) < 2:
+        return degree, np.empty(0, dtype=np.int64)
+    inner, indices = cell_list_graph(position[idx], radius)
     degree[idx] = np.diff(inner)
-    indptr = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(degree, out=indptr[1:])
-    return csr_array((np.ones(len(indices)), idx[indices], indptr), shape=(n, n))
+    return degree, idx[indices]
 
 
 def voronoi_graph(position: np.ndarray, alive: np.ndarray) -> csr_array:

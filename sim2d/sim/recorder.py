@@ -8,9 +8,7 @@ target point), so that reading a run back never re-derives it.
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import csr_array
 
-from sim2d.sim.cell_list import upper_links
 from sim2d.types import Command, RobotState, Trajectory
 
 
@@ -43,18 +41,20 @@ class Recorder:
         self.command_angle = np.zeros((periods, n))
         self.command_is_heading: bool | None = None
 
-    def state(self, k: int, t: float, state: RobotState, alive: np.ndarray, graph: csr_array,
-              target: np.ndarray | None = None, ranges: np.ndarray | None = None) -> None:
-        """Row k of the state arrays, the links of the period's graph, the targets ((n, 2), NaN for
-        robots not alive), the range readings ((n, rays), kept as float32)."""
+    def state(self, k: int, t: float, state: RobotState, rows: slice, alive: np.ndarray,
+              neighbour_count: np.ndarray, links: np.ndarray, target: np.ndarray | None = None,
+              ranges: np.ndarray | None = None) -> None:
+        """Row k of the state arrays from rows `rows` of the batch's `state`, this world's `alive`,
+        neighbour counts and links ((links, 2), i < j) of the period's graph, its targets ((n, 2), NaN
+        for robots not alive) and range readings ((n, rays), kept as float32)."""
         self.t[k] = t
-        self.position[k] = state.position
-        self.heading[k] = state.heading
-        self.speed[k] = state.speed
-        self.turn_rate[k] = state.turn_rate
+        self.position[k] = state.position[rows]
+        self.heading[k] = state.heading[rows]
+        self.speed[k] = state.speed[rows]
+        self.turn_rate[k] = state.turn_rate[rows]
         self.alive[k] = alive
-        self.neighbour_count[k] = np.diff(graph.indptr)
-        self.links.append(upper_links(graph.indptr, graph.indices))
+        self.neighbour_count[k] = neighbour_count
+        self.links.append(links)
         if target is not None:
             if self.target is None:
                 self.target = np.full(self.position.shape, np.nan)
@@ -62,18 +62,18 @@ class Recorder:
         if ranges is not None:
             self.ranges[k] = ranges
         if self.samples > 1:
-            self.frame(k * self.samples, t, state, alive)
+            self.frame(k * self.samples, t, state, rows, alive)
 
     @property
     def rows(self) -> int:
         """State rows recorded so far."""
         return len(self.links)
 
-    def frame(self, row: int, t: float, state: RobotState, alive: np.ndarray) -> None:
-        """Row `row` of the frame arrays (period k is row k * samples)."""
+    def frame(self, row: int, t: float, state: RobotState, rows: slice, alive: np.ndarray) -> None:
+        """Row `row` of the frame arrays (period k is row k * samples) from rows `rows` of `state`."""
         self.frame_t[row] = t
-        self.frame_position[row] = state.position
-        self.frame_heading[row] = state.heading
+        self.frame_position[row] = state.position[rows]
+        self.frame_heading[row] = state.heading[rows]
         self.frame_alive[row] = alive
 
     def command(self, k: int, command: Command) -> None:

@@ -45,10 +45,11 @@ from sim2d.measure.teams import team_metrics
 from sim2d.plugins import load_plugins
 from sim2d.robots.limits import speed_cap, turn_rate_cap
 from sim2d.sim.avoid import AvoidLayer
+from sim2d.sim.cell_list import upper_links
 from sim2d.sim.channel import Channel
 from sim2d.sim.deploy import deploy
-from sim2d.sim.lanes import split, stack
-from sim2d.sim.lockstep import SharedController
+from sim2d.sim.lanes import block_diagonal, blocks, part, split, stack
+from sim2d.sim.lockstep import SharedController, join_obstacles, join_perceptions
 from sim2d.sim.network import NetworkModel, disk_graphs
 from sim2d.sim.ranging import RangeSensor
 from sim2d.sim.recorder import Recorder, Trajectory
@@ -57,7 +58,6 @@ from sim2d.sim.sensing import BoundarySensor, ObstacleSensor
 from sim2d.sim.space import build_space
 from sim2d.sim.teams import Teams, team_index
 from sim2d.types import (
-    BoundaryView,
     Command,
     Coordinating,
     Perception,
@@ -179,6 +179,37 @@ def _team_targets(lanes: list[_Lane], position: np.ndarray, alive: np.ndarray
     return out
 
 
+@dataclass(frozen=True)
+class _Sensed:
+    """What one world's own stages sensed in a period (`_Lane.sense`): its graph (None: the disk
+    graph as it is), targets, range readings, measured positions and headings, messages and obstacle
+    view."""
+
+    graph: csr_array | None
+    target: np.ndarray | None
+    ranges: np.ndarray | None
+    position: np.ndarray
+    heading: np.ndarray
+    messages: Any
+    obstacles: Any
+
+
+def _well_formed(command: Any, size: int) -> bool:
+    """Whether a batch's command is a Command of shape (size,) and finite throughout (then every
+    world's rows pass `check_command`; else each world's are checked on their own)."""
+    if not isinstance(command, Command):
+        return False
+    values = [v for v in (command.speed, command.heading, command.turn_rate) if v is not None]
+    return all(np.shape(v) == (size,) and np.isfinite(v).all() for v in values)
+
+
+def _stack_targets(targets: list[np.ndarray | None], n: int) -> np.ndarray | None:
+    """Several worlds' targets side by side, NaN rows for a world without (None when none has any)."""
+    if all(t is None for t in targets):
+        return None
+    return np.concatenate([np.full((n, 2), np.nan) if t is None else t for t in targets])
+
+
 class _Lane:
     """One world of a run: its seed's generators, team, network, sensors, controller, task and recording."""
 
@@ -226,7 +257,10 @@ class _Lane:
         self.user_commands = False
         self.k = 0
         self.done = False
-        self.observation: Observation | None = None
+        self.b = 0  # this world's place in its batch (rows b n .. (b + 1) n), set by the Simulation
+        self.alive_now = np.zeros(n, dtype=bool)  # which robots take part in the period sensed last
+        self._seen: tuple[Observation, int, _Sensed] | None = None
+        self._observation: Observation | None = None
         self.command: Command | None = None
         self._result: tuple[int, RunResult] | None = None
 
@@ -234,26 +268,27 @@ class _Lane:
         """Which robots take part at period k: joined and not failed."""
         return (self.arrives <= k) & (self.fails > k)
 
-    def observe(self, state: RobotState, disk: csr_array | None, boundary: BoundaryView | None,
-                target: np.ndarray | None) -> None:
-        """Sense period k from the team's `state`, its disk graph (None for a fixed network), the
-        boundary detector's view and the targets a task with `team_targets` gave for the batch
-        ((n, 2), NaN for the robots not alive; a task without it is asked here), and record its
-        state row."""
-        world, k = self.world, self.k
-        T = world.run.control_period
-        alive = self.alive(k)
+    def sense(self, k: int, state: RobotState, disk: Callable[[], csr_array] | None, alive: np.ndarray,
+              target: np.ndarray | None) -> _Sensed:
+        """This world's own stages of period k, from its `state` and `alive` robots: its landing checks,
+        its network's graph from its disk graph (`disk()`, None for a fixed network; None when the
+        network keeps the disk graph as it is), the targets of a task without `team_targets` (else
+        `target`, the batch's), its range sensor's readings, its noise and its channel's messages
+        (each by its own generators, in this order) and its obstacle detector's view."""
+        world = self.world
         if self.physical and (k in self.joins or k in self.moves):
             self._check_landings(state.position, k)
-        graph = self.network.graph(disk, alive, state.position, self.voronoi)
+        graph = None
+        if self.network.kind != "disk" or self.voronoi or world.network.lossy:
+            graph = self.network.graph(None if disk is None else disk(), alive, state.position, self.voronoi)
         if team_targets(self.task) is None:
             found = self.task.targets(state.position[alive]) if alive.any() else None
+            target = None
             if found is not None:
                 target = np.full((self.n, 2), np.nan)
                 target[alive] = found
         ranges = (None if self.range_sensor is None else
                   self.range_sensor.read(state.position, state.heading, alive, self.arrives <= k))
-        self.recorder.state(k, k * T, state, alive, graph, target, ranges)
         noise = world.noise
         position, heading = state.position, state.heading  # as the robots measure them
         if noise.position:
@@ -268,18 +303,32 @@ class _Lane:
             if self.coordinating and coordination is None:
                 coordination = heading
             messages = self.channel.deliver(k, position, heading, coordination)
-        perception = Perception(
-            k=k, t=k * T, T=T, position=position, heading=heading,
-            speed=state.speed, alive=alive, neighbours=graph,
-            boundary=boundary,
-            task=self.task.info,
-            obstacles=(None if self.obstacle_sensor is None else
-                       self.obstacle_sensor.view(state.position, alive)),
-            ranges=ranges, messages=messages, robots=self.robots,
-        )
-        self.observation = Observation(perception, state, target)
-        if k == world.run.periods:
+        obstacles = None if self.obstacle_sensor is None else self.obstacle_sensor.view(state.position, alive)
+        return _Sensed(graph, target, ranges, position, heading, messages, obstacles)
+
+    def seen(self, whole: Observation, j: int, sensed: _Sensed, alive: np.ndarray) -> None:
+        """Period k sensed: this world is world j of the batch's observation `whole` (its own, a
+        batch's rows j n .. (j + 1) n, taken out when first asked for: `observation`)."""
+        self._seen = (whole, j, sensed)
+        self._observation = whole if len(alive) == len(whole.perception.alive) else None
+        self.alive_now = alive
+        if self.k == self.world.run.periods:
             self.done = True
+
+    @property
+    def observation(self) -> Observation | None:
+        """The observation of the period this world sensed last (None before the first)."""
+        if self._observation is None and self._seen is not None:
+            whole, j, sensed = self._seen
+            p, n = whole.perception, self.n
+            rows = slice(j * n, (j + 1) * n)
+            perception = Perception(
+                k=p.k, t=p.t, T=p.T, position=p.position[rows], heading=p.heading[rows],
+                speed=p.speed[rows], alive=self.alive_now, neighbours=blocks(p.neighbours, n, [j]),
+                boundary=part(p.boundary, j, n), task=p.task, obstacles=sensed.obstacles,
+                ranges=sensed.ranges, messages=sensed.messages, robots=self.robots)
+            self._observation = Observation(perception, part(whole.state, j, n), sensed.target)
+        return self._observation
 
     def _check_landings(self, position: np.ndarray, k: int) -> None:
         """A robot joining the physics at period k, or moved there, must not land on a robot already
@@ -302,19 +351,20 @@ class _Lane:
                                       f"overlapping by {-gap.min():.3g} m, at period {k} (a robot in the "
                                       "physics cannot stand in another)")
 
-    def decide(self, command: Command | None) -> None:
-        """This period's command (the controller's, or `command`), checked and recorded."""
+    def decide(self, command: Command | None, by_law: bool = False, checked: bool = False) -> None:
+        """This period's command (the controller's, or `command`: the batch's law's when `by_law`, else
+        yours), checked (unless `checked`: the batch's were, as one) and recorded."""
         world, k = self.world, self.k
-        perception = self.observation.perception
         if command is None:
-            command = self.controller.step(perception)
-        else:
+            command = self.controller.step(self.observation.perception)
+        elif not by_law:
             self.user_commands = True
-        check_command(command, self.n, perception.alive, k)
+        if not checked:
+            check_command(command, self.n, self.alive_now, k)
         if self.avoid is not None:
-            command = self.avoid.steer(command, perception)
+            command = self.avoid.steer(command, self.observation.perception)
         if self.safety is not None:
-            command = self.safety.filter(command, perception)
+            command = self.safety.filter(command, self.observation.perception)
         self.recorder.command(k, command)
         if self.coordinating:
             self.recorder.coordinate(k + 1, self.controller.coordination)
@@ -338,7 +388,8 @@ class _Lane:
         return np.maximum(1.0 + e, 0.0)
 
     def moved(self, inside: list[RobotState]) -> None:
-        """Record the states inside period k ([run] frame_period) and move on to period k + 1."""
+        """Record the states inside period k ([run] frame_period; the batch's, of which this world's
+        are rows b n .. (b + 1) n) and move on to period k + 1."""
         world, k = self.world, self.k
         samples = world.run.samples
         if self.watch is not None:
@@ -348,9 +399,9 @@ class _Lane:
                 raise SimulationError(f"robot model returned {len(inside)} states inside period "
                                       f"{k}, expected {samples - 1} ([run] frame_period)")
             T = world.run.control_period
-            alive = self.observation.perception.alive
+            rows = slice(self.b * self.n, (self.b + 1) * self.n)
             for j, between in enumerate(inside, 1):
-                self.recorder.frame(k * samples + j, (k + j / samples) * T, between, alive)
+                self.recorder.frame(k * samples + j, (k + j / samples) * T, between, rows, self.alive_now)
         self.k = k + 1
 
     def fault(self, exc: BaseException) -> None:
@@ -506,6 +557,7 @@ class Simulation:
         self.done = True
         self.lanes: list[_Lane] = []
         self.shared: SharedController | None = None
+        self._whole: Observation | None = None  # every world's observation side by side, when all sensed it
         self._started: float | None = None
 
     def _each(self, values: list[Any]) -> Any:
@@ -552,6 +604,11 @@ class Simulation:
         classes = [model_class(world, t) for t in range(len(world.teams))]
         self.physical = bool(classes[0].physical)
         self.lanes = [_Lane(w, self.n, self.physical) for w in worlds]
+        for b, lane in enumerate(self.lanes):
+            lane.b = b
+        self._arrives = np.stack([lane.arrives for lane in self.lanes])
+        self._fails = np.stack([lane.fails for lane in self.lanes])
+        self._robots = stack([lane.robots for lane in self.lanes])
         self.sensor = (BoundarySensor(world.boundary[0].points, world.boundary_range)
                        if world.boundary else None)
         spaces = [build_space(lane.walls) for lane in self.lanes] if self.physical else None
@@ -569,27 +626,82 @@ class Simulation:
                                       "(it has no place(robots, poses) method)")
         self.model = world_model(world, classes, poses, spaces)
         self.done = False
-        states = self._states(0)
-        for lane, state, *sensed in zip(self.lanes, states, *self._sense(self.lanes, states), strict=True):
-            lane.observe(state, *sensed)
+        self._observe(self.lanes, self._states(0), faults=False)
         return self.observation
 
-    def _sense(self, lanes: list[_Lane], states: list[RobotState]
-               ) -> tuple[list[csr_array | None], list[BoundaryView | None], list[np.ndarray | None]]:
-        """Each lane's disk graph, boundary view and targets at its period, made once over them all
-        (every seed has the same comm range, boundary and task, and each robot's detections are
-        its own)."""
-        if not lanes:
-            return [], [], []
-        alive = np.stack([lane.alive(lane.k) for lane in lanes])
-        position = np.stack([state.position for state in states])
-        disks = ([None] * len(lanes) if self.world.network.kind != "disk" else
-                 disk_graphs(position, alive, self.world.comm_range))
+    def _observe(self, lanes: list[_Lane], state: RobotState, faults: bool = True) -> None:
+        """Sense the period the running `lanes` have reached, from every world's `state` (stacked):
+        the disk graphs, the boundary detector and a task's `team_targets` once over all of them,
+        then each world's own stages (`_Lane.sense`; a world whose stage raises ends there when
+        `faults`, else the error propagates), then the survivors' recording and their observation
+        side by side (rows of every world still sensing, one block-diagonal graph)."""
+        n, world, k = self.n, self.world, lanes[0].k
+        T = world.run.control_period
+        if len(lanes) < len(self.lanes):
+            state = self._rows(state, [lane.b for lane in lanes])
+        which = [lane.b for lane in lanes]
+        alive = (self._arrives[which] <= k) & (self._fails[which] > k)
+        position = state.position.reshape(len(lanes), n, 2)
+        disk = disk_graphs(position, alive, world.comm_range) if world.network.kind == "disk" else None
         targets = _team_targets(lanes, position, alive)
-        if self.sensor is None:
-            return disks, [None] * len(lanes), targets
-        view = self.sensor.view(position.reshape(-1, 2), alive.reshape(-1))
-        return disks, split(view, len(lanes), self.n), targets
+        kept, sensed = [], []
+        for j, lane in enumerate(lanes):
+            try:
+                mine = None if disk is None else (lambda j=j: blocks(disk, n, [j]))
+                own = lane.sense(k, part(state, j, n), mine, alive[j], targets[j])
+            except Exception as exc:
+                if not faults:
+                    raise
+                lane.fault(exc)
+                continue
+            kept.append(j)
+            sensed.append(own)
+        if not kept:
+            return
+        if len(kept) < len(lanes):
+            lanes = [lanes[j] for j in kept]
+            state, alive = self._rows(state, kept), alive[kept]
+            disk = None if disk is None else blocks(disk, n, kept)
+        graph = disk if sensed[0].graph is None else block_diagonal([own.graph for own in sensed])
+        counts = np.diff(graph.indptr).reshape(len(lanes), n)
+        links = upper_links(graph.indptr, graph.indices)
+        ends = np.searchsorted(links[:, 0], np.arange(len(lanes) + 1) * n)
+        for j, (lane, own) in enumerate(zip(lanes, sensed, strict=True)):
+            lane.recorder.state(k, k * T, state, slice(j * n, (j + 1) * n), alive[j], counts[j],
+                                links[ends[j]:ends[j + 1]] - np.int32(j * n), own.target, own.ranges)
+        alive = alive.reshape(-1)
+        one = len(lanes) == 1
+        perception = Perception(
+            k=k, t=k * T, T=T,
+            position=sensed[0].position if one else np.concatenate([own.position for own in sensed]),
+            heading=sensed[0].heading if one else np.concatenate([own.heading for own in sensed]),
+            speed=state.speed, alive=alive, neighbours=graph,
+            boundary=None if self.sensor is None else self.sensor.view(state.position, alive),
+            task=lanes[0].task.info,
+            obstacles=sensed[0].obstacles if one else join_obstacles([own.obstacles for own in sensed]),
+            ranges=sensed[0].ranges if one else stack([own.ranges for own in sensed]),
+            messages=sensed[0].messages if one else stack([own.messages for own in sensed]),
+            robots=lanes[0].robots if one else
+            (self._robots if len(lanes) == len(self.lanes) else stack([lane.robots for lane in lanes])),
+        )
+        target = sensed[0].target if one else _stack_targets([own.target for own in sensed], n)
+        whole = Observation(perception, state, target)
+        for j, (lane, own) in enumerate(zip(lanes, sensed, strict=True)):
+            lane.seen(whole, j, own, alive[j * n:(j + 1) * n])
+        self._whole = whole if len(lanes) == len(self.lanes) else None
+
+    def _rows(self, state: RobotState, worlds: list[int]) -> RobotState:
+        """The rows of `worlds` of a stacked state."""
+        n = self.n
+        rows = np.concatenate([np.arange(b * n, (b + 1) * n) for b in worlds])
+        return RobotState(*(getattr(state, f.name)[rows] for f in fields(RobotState)))
+
+    def _perceptions(self) -> Perception:
+        """Every world's perception of its current period, side by side (as sensed, when every
+        world sensed the period; else joined from each world's own, `join_perceptions`)."""
+        if self._whole is not None:
+            return self._whole.perception
+        return join_perceptions([lane.observation.perception for lane in self.lanes])
 
     def _shared_controller(self) -> SharedController | None:
         """For a batch whose controller class declares `lockstep`, one instance over every world,
@@ -605,8 +717,8 @@ class Simulation:
             lane.controller = shared.share(b)
         return shared
 
-    def _states(self, k: int) -> list[RobotState]:
-        """Each world's state at the start of period k (joins and moves applied)."""
+    def _states(self, k: int) -> RobotState:
+        """Every world's state at the start of period k (joins and moves applied), stacked."""
         if any(lane.joins and (k == 0 or k in lane.joins) for lane in self.lanes if not lane.done):
             self.model.set_present(np.concatenate([lane.arrives <= k for lane in self.lanes]))
         moved = self.lanes[0].moves.get(k)
@@ -615,28 +727,35 @@ class Simulation:
             robots = np.array([b * self.n + robot for b in worlds for _, robot, _ in moved], dtype=np.int64)
             poses = np.array([pose for _ in worlds for _, _, pose in moved], dtype=float)
             self.model.place(robots, poses)
-        return split(self.model.state(), len(self.lanes), self.n)
+        return self.model.state()
 
     def step(self, command: Command | list[Command | None] | None = None
              ) -> Observation | list[Observation]:
         """One control period: decide (or take `command`), check, record, act, sense the next period."""
+        self._period(command)
+        return self.observation
+
+    def _period(self, command: Command | list[Command | None] | None) -> None:
+        """`step` but for the observation it returns (a batch's worlds' are taken apart when asked)."""
         if self.done:
             raise SimulationError("the run is over: call reset() to run it again")
         commands = [command] if self.seeds is None else (command or [None] * len(self.lanes))
         if len(commands) != len(self.lanes):
             raise SimulationError(f"step() got {len(commands)} commands for {len(self.lanes)} seeds")
-        world, k = self.world, self.k
+        world, k, n = self.world, self.k, self.n
         running = []
-        if self.shared is not None:
-            by_law = {c is None for lane, c in zip(self.lanes, commands, strict=True) if not lane.done}
-            if len(by_law) > 1:
-                raise SimulationError(f"the controller {world.controller.name!r} runs once over every "
-                                      "world of this batch: step() takes commands for every world or "
-                                      "for none")
+        by_law = {c is None for lane, c in zip(self.lanes, commands, strict=True) if not lane.done}
+        if self.shared is not None and len(by_law) > 1:
+            raise SimulationError(f"the controller {world.controller.name!r} runs once over every "
+                                  "world of this batch: step() takes commands for every world or "
+                                  "for none")
         try:
-            if self.shared is not None and by_law == {True}:
+            shared = self.shared is not None and by_law == {True}
+            checked = False
+            if shared:
                 try:
-                    self.shared.decide([lane.observation.perception for lane in self.lanes])
+                    self.shared.decide(self._perceptions())
+                    checked = _well_formed(self.shared.command, len(self.lanes) * n)
                 except Exception as exc:  # the law failed for the world: every world still running
                     for lane in self.lanes:
                         if not lane.done:
@@ -645,7 +764,10 @@ class Simulation:
                 if lane.done:
                     continue
                 try:
-                    lane.decide(given)
+                    if shared:
+                        lane.decide(self.shared.commands(lane.b), by_law=True, checked=checked)
+                    else:
+                        lane.decide(given)
                     running.append(lane)
                 except Exception as exc:
                     lane.fault(exc)
@@ -658,34 +780,24 @@ class Simulation:
                                               "commanded by heading or all by turn rate")
                 moving = [lane.command if lane in ran else _brake(lane, heading_kind)
                           for lane in self.lanes]
-                alive = [lane.observation.perception.alive if lane in ran else np.zeros(self.n, bool)
-                         for lane in self.lanes]
+                alive = [lane.alive_now if lane in ran else np.zeros(n, bool) for lane in self.lanes]
                 if world.noise.wheel:
                     self.model.set_wheel_gains(np.concatenate(
-                        [lane.wheel_gains() if lane in ran else np.ones((self.n, 2)) for lane in self.lanes]))
+                        [lane.wheel_gains() if lane in ran else np.ones((n, 2)) for lane in self.lanes]))
                 command_all = Command(
                     np.concatenate([c.speed for c in moving]),
                     heading=np.concatenate([c.heading for c in moving]) if heading_kind else None,
                     turn_rate=None if heading_kind else np.concatenate([c.turn_rate for c in moving]))
                 inside = self.model.advance(command_all, np.concatenate(alive), world.run.control_period,
                                             world.run.substeps, world.run.samples)
-                per_world = [split(s, len(self.lanes), self.n) for s in inside]
-                for b, lane in enumerate(self.lanes):
-                    if lane in ran:
-                        lane.moved([states[b] for states in per_world])
-                states = [state for lane, state in zip(self.lanes, self._states(k + 1), strict=True)
-                          if lane in ran]
-                for lane, state, *sensed in zip(running, states, *self._sense(running, states), strict=True):
-                    try:
-                        lane.observe(state, *sensed)
-                    except Exception as exc:
-                        lane.fault(exc)
+                for lane in running:
+                    lane.moved(inside)
+                self._observe(running, self._states(k + 1))
         except (Exception, KeyboardInterrupt) as exc:  # the model, or Ctrl-C: every world still running
             for lane in self.lanes:
                 if not lane.done:
                     lane.fault(exc)
         self.done = all(lane.done for lane in self.lanes)
-        return self.observation
 
     def interrupt(self, exc: KeyboardInterrupt) -> None:
         """End every world still running at its last whole period, as Ctrl-C does inside `step`."""
@@ -698,7 +810,7 @@ class Simulation:
         """Reset, step to the end (or the first fault), and return the result."""
         self.reset()
         while not self.done:
-            self.step()
+            self._period(None)
             if progress is not None and any(lane.status == "ok" for lane in self.lanes):
                 progress(self.k)
         return self.result()

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
+from sim2d.sim.lanes import blocks
 from sim2d.sim.network import DENSE_TEAM, disk_graph, disk_graphs
 
 
@@ -34,7 +35,10 @@ def test_each_team_of_a_batch_gets_the_graph_a_tree_search_finds(seed):
             position = np.round(position * 2) / 2  # distances of exactly 1, 1.5, 2 m occur
         alive = rng.random((worlds, n)) > 0.1
         radius = float(rng.choice([0.7, 1.0, 1.5, 2.0]))
-        for b, graph in enumerate(disk_graphs(position, alive, radius)):
+        batch = disk_graphs(position, alive, radius)
+        assert batch.shape == (worlds * n, worlds * n)
+        for b in range(worlds):
+            graph = blocks(batch, n, [b])
             assert graph.shape == (n, n)
             assert links(graph) == tree_links(position[b], alive[b], radius)
             assert np.all(np.diff(graph.indices[graph.indptr[0]:graph.indptr[1]]) > 0)  # sorted rows
@@ -66,6 +70,10 @@ def test_large_teams_and_degenerate_cases():
     position = rng.uniform(0.0, 20.0, (DENSE_TEAM + 10, 2))
     alive = rng.random(len(position)) > 0.2
     assert links(disk_graph(position, alive, 3.0)) == tree_links(position, alive, 3.0)
+    teams = np.stack([position, position[::-1]]), np.stack([alive, np.ones(len(alive), bool)])
+    batch = disk_graphs(*teams, 3.0)  # a batch of large teams, each by the cell list
+    for b, (p, a) in enumerate(zip(*teams, strict=True)):
+        assert links(blocks(batch, len(position), [b])) == tree_links(p, a, 3.0)
     assert disk_graph(position[:1], alive[:1], 3.0).nnz == 0
     assert disk_graph(position[:5], alive[:5], 0.0).nnz == 0
     assert disk_graph(position[:5], np.zeros(5, bool), 30.0).nnz == 0
