@@ -281,36 +281,39 @@ def _pre_solve_address() -> int:
 
 
 class ContactWatch:
-    """The deepest overlaps of a space's robots during the current control period.
+    """The deepest overlaps of each space's robots during the current control period.
 
     `separation` is the least robot-robot contact distance seen (negative:
     overlap; inf when no robots touched), `clearance` the same against
     obstacles and solid walls, `violations` the robot-steps whose overlap
     with an obstacle or wall exceeded VIOLATION_DEPTH. `take()` returns the
-    three and starts the next period. Its state (Chipmunk's functions'
-    addresses, where cpArbiter keeps its bodies, and the deepest contacts) is
-    one array of machine words the callback gets as its user data; the space
-    keeps the watch, and so that array, alive.
+    three, one value per space, and starts the next period. Its state is one
+    row of machine words per space (Chipmunk's functions' addresses, where
+    cpArbiter keeps its bodies, and the deepest contacts), which that space's
+    callback gets as its user data; the spaces keep the watch, and so those
+    rows, alive.
     """
 
-    def __init__(self, space: pymunk.Space) -> None:
-        self._state = np.zeros(8, dtype=np.intp)
-        self._state[[_COUNT_FN, _DEPTH_FN, _TYPE_FN]] = [
+    def __init__(self, spaces: list[pymunk.Space]) -> None:
+        self._state = np.zeros((len(spaces), 8), dtype=np.intp)
+        self._state[:, [_COUNT_FN, _DEPTH_FN, _TYPE_FN]] = [
             _address("cpArbiterGetCount"), _address("cpArbiterGetDepth"), _address("cpBodyGetType")]
         word = self._state.itemsize
-        self._state[[_BODY_A, _BODY_B]] = [ffi.offsetof("cpArbiter", "body_a") // word,
-                                           ffi.offsetof("cpArbiter", "body_b") // word]
+        self._state[:, [_BODY_A, _BODY_B]] = [ffi.offsetof("cpArbiter", "body_a") // word,
+                                              ffi.offsetof("cpArbiter", "body_b") // word]
         self._deepest = self._state.view(np.float64)
         self.take()
-        _WATCHES[space] = self
-        handler = lib.cpSpaceAddCollisionHandler(space._space, _ANY, _ANY)
-        handler.preSolveFunc = ffi.cast("cpCollisionPreSolveFunc", _pre_solve_address())
-        handler.userData = ffi.cast("void *", self._state.ctypes.data)
+        for space, row in zip(spaces, self._state, strict=True):
+            _WATCHES[space] = self
+            handler = lib.cpSpaceAddCollisionHandler(space._space, _ANY, _ANY)
+            handler.preSolveFunc = ffi.cast("cpCollisionPreSolveFunc", _pre_solve_address())
+            handler.userData = ffi.cast("void *", row.ctypes.data)
 
-    def take(self) -> tuple[float, float, int]:
-        """(separation, clearance, violations) of the period now ended; the watch starts afresh."""
+    def take(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(separation, clearance, violations) of each space in the period now ended; the watch
+        starts afresh."""
         state, deepest = self._state, self._deepest
-        seen = (float(deepest[_SEPARATION]), float(deepest[_CLEARANCE]), int(state[_VIOLATIONS]))
-        deepest[_SEPARATION] = deepest[_CLEARANCE] = np.inf
-        state[_VIOLATIONS] = 0
+        seen = (deepest[:, _SEPARATION].copy(), deepest[:, _CLEARANCE].copy(), state[:, _VIOLATIONS].copy())
+        deepest[:, _SEPARATION] = deepest[:, _CLEARANCE] = np.inf
+        state[:, _VIOLATIONS] = 0
         return seen

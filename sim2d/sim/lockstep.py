@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim2d.sim.lanes import block_diagonal, part, stack
+from sim2d.sim.lanes import block_diagonal, stack
 from sim2d.types import Command, Controller, ObstacleView, Perception
 
 
@@ -69,7 +69,11 @@ class SharedController:
 
     def commands(self, b: int) -> Command:
         """World b's rows of the command last decided."""
-        return part(self.command, b, self.n)
+        c, rows = self.command, slice(b * self.n, (b + 1) * self.n)
+        if not isinstance(c, Command):  # the engine's check says what it is
+            return c
+        return Command(c.speed[rows], heading=None if c.heading is None else c.heading[rows],
+                       turn_rate=None if c.turn_rate is None else c.turn_rate[rows])
 
 
 class LaneShare:
@@ -87,7 +91,8 @@ class LaneShare:
     @property
     def coordination(self) -> np.ndarray | None:
         """This world's coordination variables after the last step."""
-        return part(self.shared.controller.coordination, self.b, self.shared.n)
+        values, n = self.shared.controller.coordination, self.shared.n
+        return None if values is None else values[self.b * n:(self.b + 1) * n]
 
     def reset(self, n: int, rng: np.random.Generator) -> None:
         """Nothing: the shared law is reset once for the batch."""

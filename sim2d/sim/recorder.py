@@ -13,120 +13,134 @@ from sim2d.types import Command, RobotState, Trajectory
 
 
 class Recorder:
-    """Preallocated (K + 1, n) arrays filled in place; `trajectory(k)` cuts them to k periods."""
+    """Preallocated (worlds, K + 1, n) arrays of a batch's worlds, filled in place a period at a time
+    for every world that senses it; `trajectory(b, k)` cuts world b's to k periods (world b's rows
+    of each array are contiguous, as a single run's are)."""
 
-    def __init__(self, periods: int, n: int, coordination: bool, samples: int = 1, rays: int = 0,
-                 contacts: bool = False) -> None:
+    def __init__(self, worlds: int, periods: int, n: int, coordination: bool, samples: int = 1,
+                 rays: int = 0, contacts: bool = False) -> None:
         rows = periods + 1
-        self.samples = samples
+        self.n, self.samples = n, samples
         frames = periods * samples + 1 if samples > 1 else 0
         self.frame_t = np.zeros(frames)
-        self.frame_position = np.zeros((frames, n, 2))
-        self.frame_heading = np.zeros((frames, n))
-        self.frame_alive = np.zeros((frames, n), dtype=bool)
+        self.frame_position = np.zeros((worlds, frames, n, 2))
+        self.frame_heading = np.zeros((worlds, frames, n))
+        self.frame_alive = np.zeros((worlds, frames, n), dtype=bool)
         self.t = np.zeros(rows)
-        self.position = np.zeros((rows, n, 2))
-        self.heading = np.zeros((rows, n))
-        self.speed = np.zeros((rows, n))
-        self.turn_rate = np.zeros((rows, n))
-        self.alive = np.zeros((rows, n), dtype=bool)
-        self.neighbour_count = np.zeros((rows, n), dtype=np.int32)
-        self.links: list[np.ndarray] = []
+        self.position = np.zeros((worlds, rows, n, 2))
+        self.heading = np.zeros((worlds, rows, n))
+        self.speed = np.zeros((worlds, rows, n))
+        self.turn_rate = np.zeros((worlds, rows, n))
+        self.alive = np.zeros((worlds, rows, n), dtype=bool)
+        self.neighbour_count = np.zeros((worlds, rows, n), dtype=np.int32)
+        self.links: list[list[np.ndarray]] = [[] for _ in range(worlds)]
         self.target: np.ndarray | None = None  # allocated with the first period that has targets
-        self.coordination = np.zeros((rows, n)) if coordination else None
-        self.ranges = np.zeros((rows, n, rays), dtype=np.float32) if rays else None
-        self.contacts = (np.full(periods, np.inf), np.full(periods, np.inf),
-                         np.zeros(periods, dtype=np.int64)) if contacts else None
-        self.command_speed = np.zeros((periods, n))
-        self.command_angle = np.zeros((periods, n))
-        self.command_is_heading: bool | None = None
+        self.targeted = np.zeros(worlds, dtype=bool)  # which worlds had targets in some period
+        self.coordination = np.zeros((worlds, rows, n)) if coordination else None
+        self.ranges = np.zeros((worlds, rows, n, rays), dtype=np.float32) if rays else None
+        self.contacts = (np.full((worlds, periods), np.inf), np.full((worlds, periods), np.inf),
+                         np.zeros((worlds, periods), dtype=np.int64)) if contacts else None
+        self.command_speed = np.zeros((worlds, periods, n))
+        self.command_angle = np.zeros((worlds, periods, n))
+        self.command_is_heading: list[bool | None] = [None] * worlds
 
-    def state(self, k: int, t: float, state: RobotState, rows: slice, alive: np.ndarray,
-              neighbour_count: np.ndarray, links: np.ndarray, target: np.ndarray | None = None,
-              ranges: np.ndarray | None = None) -> None:
-        """Row k of the state arrays from rows `rows` of the batch's `state`, this world's `alive`,
-        neighbour counts and links ((links, 2), i < j) of the period's graph, its targets ((n, 2), NaN
-        for robots not alive) and range readings ((n, rays), kept as float32)."""
+    def state(self, k: int, t: float, worlds: slice | np.ndarray, state: RobotState, alive: np.ndarray,
+              neighbour_count: np.ndarray, links: np.ndarray, ends: np.ndarray,
+              targets: list[np.ndarray | None], ranges: np.ndarray | None = None) -> None:
+        """Row k of the state arrays of `worlds` (every world: slice(None)), from their states, alive
+        robots and neighbour counts side by side (rows j n .. (j + 1) n are the j-th world's), the
+        links ((links, 2), i < j) of their block-diagonal graph (the j-th world's are rows
+        ends[j] .. ends[j + 1]), each world's targets ((n, 2), NaN for robots not alive; None for none)
+        and the range readings ((worlds n, rays), kept as float32)."""
+        n = self.n
+        index = np.arange(len(self.links))[worlds]
+        count = len(index)
         self.t[k] = t
-        self.position[k] = state.position[rows]
-        self.heading[k] = state.heading[rows]
-        self.speed[k] = state.speed[rows]
-        self.turn_rate[k] = state.turn_rate[rows]
-        self.alive[k] = alive
-        self.neighbour_count[k] = neighbour_count
-        self.links.append(links)
-        if target is not None:
-            if self.target is None:
-                self.target = np.full(self.position.shape, np.nan)
-            self.target[k] = target
+        self.position[worlds, k] = state.position.reshape(count, n, 2)
+        self.heading[worlds, k] = state.heading.reshape(count, n)
+        self.speed[worlds, k] = state.speed.reshape(count, n)
+        self.turn_rate[worlds, k] = state.turn_rate.reshape(count, n)
+        self.alive[worlds, k] = alive.reshape(count, n)
+        self.neighbour_count[worlds, k] = neighbour_count.reshape(count, n)
+        for j, b in enumerate(index):
+            self.links[b].append(links[ends[j]:ends[j + 1]] - np.int32(j * n))
+            if targets[j] is not None:
+                if self.target is None:
+                    self.target = np.full(self.position.shape, np.nan)
+                self.target[b, k] = targets[j]
+                self.targeted[b] = True
         if ranges is not None:
-            self.ranges[k] = ranges
+            self.ranges[worlds, k] = ranges.reshape(count, n, -1)
         if self.samples > 1:
-            self.frame(k * self.samples, t, state, rows, alive)
+            self.frame(k * self.samples, t, worlds, state, alive)
 
-    @property
-    def rows(self) -> int:
-        """State rows recorded so far."""
-        return len(self.links)
+    def rows(self, b: int) -> int:
+        """State rows recorded so far of world b."""
+        return len(self.links[b])
 
-    def frame(self, row: int, t: float, state: RobotState, rows: slice, alive: np.ndarray) -> None:
-        """Row `row` of the frame arrays (period k is row k * samples) from rows `rows` of `state`."""
+    def frame(self, row: int, t: float, worlds: slice | np.ndarray, state: RobotState,
+              alive: np.ndarray) -> None:
+        """Row `row` of the frame arrays of `worlds` (period k is row k * samples), their states and
+        alive robots side by side."""
+        count = len(self.frame_alive[worlds])
         self.frame_t[row] = t
-        self.frame_position[row] = state.position[rows]
-        self.frame_heading[row] = state.heading[rows]
-        self.frame_alive[row] = alive
+        self.frame_position[worlds, row] = state.position.reshape(count, self.n, 2)
+        self.frame_heading[worlds, row] = state.heading.reshape(count, self.n)
+        self.frame_alive[worlds, row] = alive.reshape(count, self.n)
 
-    def command(self, k: int, command: Command) -> None:
-        """Row k of the command arrays."""
-        self.command_speed[k] = command.speed
+    def command(self, k: int, b: int, command: Command) -> None:
+        """Row k of world b's command arrays."""
+        self.command_speed[b, k] = command.speed
         is_heading = command.heading is not None
-        self.command_angle[k] = command.heading if is_heading else command.turn_rate
-        if self.command_is_heading is None:
-            self.command_is_heading = is_heading
-        elif self.command_is_heading != is_heading:
+        self.command_angle[b, k] = command.heading if is_heading else command.turn_rate
+        if self.command_is_heading[b] is None:
+            self.command_is_heading[b] = is_heading
+        elif self.command_is_heading[b] != is_heading:
             raise ValueError("a controller must not switch between heading and turn-rate commands")
 
-    def contact(self, k: int, separation: float, clearance: float, violations: int) -> None:
-        """Period k's deepest contacts over its physics steps (`sim2d.chipmunk.ContactWatch`)."""
+    def contact(self, k: int, worlds: slice | np.ndarray, separation: np.ndarray, clearance: np.ndarray,
+                violations: np.ndarray) -> None:
+        """Period k's deepest contacts over its physics steps of `worlds` (`sim2d.chipmunk.ContactWatch`)."""
         for series, value in zip(self.contacts, (separation, clearance, violations), strict=True):
-            series[k] = value
+            series[worlds, k] = value
 
-    def coordinate(self, k: int, values: np.ndarray) -> None:
-        """Row k of the coordination variables."""
+    def coordinate(self, k: int, b: int, values: np.ndarray) -> None:
+        """Row k of world b's coordination variables."""
         if self.coordination is not None:
-            self.coordination[k] = values
+            self.coordination[b, k] = values
 
-    def trajectory(self, periods_done: int) -> Trajectory:
-        """The arrays of periods 0..periods_done: views cut to length, of rows no later period
+    def trajectory(self, b: int, periods_done: int) -> Trajectory:
+        """World b's arrays of periods 0..periods_done: views cut to length, of rows no later period
         writes (so a trajectory taken mid-run stays as it was, and a batch of long runs holds its
         recording once)."""
         rows = slice(0, periods_done + 1)
         cmd = slice(0, periods_done)
-        heading_cmd = self.command_is_heading is not False
+        heading_cmd = self.command_is_heading[b] is not False
         frames = slice(0, periods_done * self.samples + 1) if self.samples > 1 else None
+        links = self.links[b][:periods_done + 1]
         return Trajectory(
             t=self.t[rows],
-            position=self.position[rows],
-            heading=self.heading[rows],
-            speed=self.speed[rows],
-            turn_rate=self.turn_rate[rows],
-            alive=self.alive[rows],
-            neighbour_count=self.neighbour_count[rows],
-            coordination=None if self.coordination is None else self.coordination[rows],
-            command_speed=self.command_speed[cmd],
-            command_heading=self.command_angle[cmd] if heading_cmd else None,
-            command_turn_rate=None if heading_cmd else self.command_angle[cmd],
-            links=np.concatenate(self.links[:periods_done + 1]).reshape(-1, 2),
-            link_offsets=np.concatenate([[0], np.cumsum([len(x) for x in self.links[:periods_done + 1]])]),
-            target=None if self.target is None else self.target[rows],
-            ranges=None if self.ranges is None else self.ranges[rows],
+            position=self.position[b, rows],
+            heading=self.heading[b, rows],
+            speed=self.speed[b, rows],
+            turn_rate=self.turn_rate[b, rows],
+            alive=self.alive[b, rows],
+            neighbour_count=self.neighbour_count[b, rows],
+            coordination=None if self.coordination is None else self.coordination[b, rows],
+            command_speed=self.command_speed[b, cmd],
+            command_heading=self.command_angle[b, cmd] if heading_cmd else None,
+            command_turn_rate=None if heading_cmd else self.command_angle[b, cmd],
+            links=np.concatenate(links).reshape(-1, 2),
+            link_offsets=np.concatenate([[0], np.cumsum([len(x) for x in links])]),
+            target=self.target[b, rows] if self.targeted[b] else None,
+            ranges=None if self.ranges is None else self.ranges[b, rows],
             **({} if self.contacts is None else dict(zip(
                 ("contact_separation", "contact_clearance", "contact_violations"),
-                (series[cmd] for series in self.contacts), strict=True))),
+                (series[b, cmd] for series in self.contacts), strict=True))),
             **({} if frames is None else {
                 "frame_t": self.frame_t[frames],
-                "frame_position": self.frame_position[frames],
-                "frame_heading": self.frame_heading[frames],
-                "frame_alive": self.frame_alive[frames],
+                "frame_position": self.frame_position[b, frames],
+                "frame_heading": self.frame_heading[b, frames],
+                "frame_alive": self.frame_alive[b, frames],
             }),
         )

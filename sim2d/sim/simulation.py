@@ -32,7 +32,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, fields, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from scipy.sparse import csr_array
@@ -179,8 +179,7 @@ def _team_targets(lanes: list[_Lane], position: np.ndarray, alive: np.ndarray
     return out
 
 
-@dataclass(frozen=True)
-class _Sensed:
+class _Sensed(NamedTuple):
     """What one world's own stages sensed in a period (`_Lane.sense`): its graph (None: the disk
     graph as it is), targets, range readings, measured positions and headings, messages and obstacle
     view."""
@@ -247,9 +246,7 @@ class _Lane:
         self.coordinating = isinstance(self.controller, Coordinating)
         # a law that hears its Voronoi neighbours beyond R_c too (the paper's Lloyd cells)
         self.voronoi = neighbourhood(self.controller) == "voronoi"
-        self.recorder = Recorder(world.run.periods, n, self.coordinating, world.run.samples,
-                                 0 if spec is None else spec.rays, contacts=physical)
-        self.watch: ContactWatch | None = None  # set with the lane's pymunk space
+        self.recorder: Recorder | None = None  # the batch's, set by the Simulation with `b`
         self.diagnostics = (ProductDiagnostics(n, world.run.periods)
                             if world.diagnostics.weight_matrices else None)
         self.n = n
@@ -257,7 +254,7 @@ class _Lane:
         self.user_commands = False
         self.k = 0
         self.done = False
-        self.b = 0  # this world's place in its batch (rows b n .. (b + 1) n), set by the Simulation
+        self.b = 0  # this world's place in its batch (rows b n .. (b + 1) n)
         self.alive_now = np.zeros(n, dtype=bool)  # which robots take part in the period sensed last
         self._seen: tuple[Observation, int, _Sensed] | None = None
         self._observation: Observation | None = None
@@ -296,7 +293,7 @@ class _Lane:
         if noise.heading:
             heading = wrap(heading + self.rng_sensing.normal(0.0, noise.heading, heading.shape))
         if k == 0 and self.coordinating:  # the laws start from the measured headings
-            self.recorder.coordinate(0, heading)
+            self.recorder.coordinate(0, self.b, heading)
         messages = None
         if not self.channel.exact:
             coordination = self.controller.coordination if self.coordinating else None
@@ -365,9 +362,9 @@ class _Lane:
             command = self.avoid.steer(command, self.observation.perception)
         if self.safety is not None:
             command = self.safety.filter(command, self.observation.perception)
-        self.recorder.command(k, command)
+        self.recorder.command(k, self.b, command)
         if self.coordinating:
-            self.recorder.coordinate(k + 1, self.controller.coordination)
+            self.recorder.coordinate(k + 1, self.b, self.controller.coordination)
         if self.diagnostics is not None:
             if self.user_commands:
                 raise SimulationError(f"period {k} was driven by step(command): it has no weight "
@@ -387,23 +384,6 @@ class _Lane:
         e = np.clip(self.rng_wheels.normal(0.0, sigma, (self.n, 2)), -bound, bound)
         return np.maximum(1.0 + e, 0.0)
 
-    def moved(self, inside: list[RobotState]) -> None:
-        """Record the states inside period k ([run] frame_period; the batch's, of which this world's
-        are rows b n .. (b + 1) n) and move on to period k + 1."""
-        world, k = self.world, self.k
-        samples = world.run.samples
-        if self.watch is not None:
-            self.recorder.contact(k, *self.watch.take())
-        if samples > 1:
-            if len(inside) != samples - 1:
-                raise SimulationError(f"robot model returned {len(inside)} states inside period "
-                                      f"{k}, expected {samples - 1} ([run] frame_period)")
-            T = world.run.control_period
-            rows = slice(self.b * self.n, (self.b + 1) * self.n)
-            for j, between in enumerate(inside, 1):
-                self.recorder.frame(k * samples + j, (k + j / samples) * T, between, rows, self.alive_now)
-        self.k = k + 1
-
     def fault(self, exc: BaseException) -> None:
         """End this world's run at its last whole period, keeping its status and message."""
         if isinstance(exc, SimulationError):
@@ -412,7 +392,7 @@ class _Lane:
             self.status, self.error = "interrupted", f"{str(exc) or 'interrupted'} at period {self.k}"
         else:  # a user's controller or model failing must not lose the run
             self.status, self.error = "error", f"{type(exc).__name__} at period {self.k}: {exc}"
-        self.k = min(self.k, self.recorder.rows - 1)  # a period whose state was not recorded is cut
+        self.k = min(self.k, self.recorder.rows(self.b) - 1)  # a period whose state was not recorded is cut
         self.done = True
 
     def result(self, physical: bool, wall_time: float) -> RunResult:
@@ -420,7 +400,7 @@ class _Lane:
         if self._result is not None and self._result[0] == self.k:
             return self._result[1]
         world = self.world
-        trajectory = self.recorder.trajectory(self.k)
+        trajectory = self.recorder.trajectory(self.b, self.k)
         if self.user_commands:
             trajectory = replace(trajectory, coordination=None)
         circular = bool(self.coordinating and self.controller.circular)
@@ -604,17 +584,19 @@ class Simulation:
         classes = [model_class(world, t) for t in range(len(world.teams))]
         self.physical = bool(classes[0].physical)
         self.lanes = [_Lane(w, self.n, self.physical) for w in worlds]
+        first = self.lanes[0]
+        rays = 0 if world.robots.range_sensor is None else world.robots.range_sensor.rays
+        self.recorder = Recorder(len(worlds), world.run.periods, self.n, first.coordinating,
+                                 world.run.samples, rays, contacts=self.physical)
         for b, lane in enumerate(self.lanes):
-            lane.b = b
+            lane.b, lane.recorder = b, self.recorder
         self._arrives = np.stack([lane.arrives for lane in self.lanes])
         self._fails = np.stack([lane.fails for lane in self.lanes])
         self._robots = stack([lane.robots for lane in self.lanes])
         self.sensor = (BoundarySensor(world.boundary[0].points, world.boundary_range)
                        if world.boundary else None)
         spaces = [build_space(lane.walls) for lane in self.lanes] if self.physical else None
-        if spaces is not None:
-            for lane, space in zip(self.lanes, spaces, strict=True):
-                lane.watch = ContactWatch(space)
+        self.watch = None if spaces is None else ContactWatch(spaces)
         poses = [lane.poses for lane in self.lanes]
         self.shared = self._shared_controller()
         for lane in self.lanes:
@@ -648,7 +630,9 @@ class Simulation:
         for j, lane in enumerate(lanes):
             try:
                 mine = None if disk is None else (lambda j=j: blocks(disk, n, [j]))
-                own = lane.sense(k, part(state, j, n), mine, alive[j], targets[j])
+                rows = slice(j * n, (j + 1) * n)
+                own = lane.sense(k, RobotState(state.position[rows], state.heading[rows], state.speed[rows],
+                                               state.turn_rate[rows]), mine, alive[j], targets[j])
             except Exception as exc:
                 if not faults:
                     raise
@@ -663,14 +647,13 @@ class Simulation:
             state, alive = self._rows(state, kept), alive[kept]
             disk = None if disk is None else blocks(disk, n, kept)
         graph = disk if sensed[0].graph is None else block_diagonal([own.graph for own in sensed])
-        counts = np.diff(graph.indptr).reshape(len(lanes), n)
-        links = upper_links(graph.indptr, graph.indices)
-        ends = np.searchsorted(links[:, 0], np.arange(len(lanes) + 1) * n)
-        for j, (lane, own) in enumerate(zip(lanes, sensed, strict=True)):
-            lane.recorder.state(k, k * T, state, slice(j * n, (j + 1) * n), alive[j], counts[j],
-                                links[ends[j]:ends[j + 1]] - np.int32(j * n), own.target, own.ranges)
-        alive = alive.reshape(-1)
         one = len(lanes) == 1
+        ranges = sensed[0].ranges if one else stack([own.ranges for own in sensed])
+        links = upper_links(graph.indptr, graph.indices)
+        self.recorder.state(k, k * T, self._worlds(lanes), state, alive, np.diff(graph.indptr), links,
+                            np.searchsorted(links[:, 0], np.arange(len(lanes) + 1) * n),
+                            [own.target for own in sensed], ranges)
+        alive = alive.reshape(-1)
         perception = Perception(
             k=k, t=k * T, T=T,
             position=sensed[0].position if one else np.concatenate([own.position for own in sensed]),
@@ -679,7 +662,7 @@ class Simulation:
             boundary=None if self.sensor is None else self.sensor.view(state.position, alive),
             task=lanes[0].task.info,
             obstacles=sensed[0].obstacles if one else join_obstacles([own.obstacles for own in sensed]),
-            ranges=sensed[0].ranges if one else stack([own.ranges for own in sensed]),
+            ranges=ranges,
             messages=sensed[0].messages if one else stack([own.messages for own in sensed]),
             robots=lanes[0].robots if one else
             (self._robots if len(lanes) == len(self.lanes) else stack([lane.robots for lane in lanes])),
@@ -690,11 +673,36 @@ class Simulation:
             lane.seen(whole, j, own, alive[j * n:(j + 1) * n])
         self._whole = whole if len(lanes) == len(self.lanes) else None
 
+    def _worlds(self, lanes: list[_Lane]) -> slice | np.ndarray:
+        """Where `lanes` are in the batch's recording: every world, or their places."""
+        return slice(None) if len(lanes) == len(self.lanes) else np.array([lane.b for lane in lanes])
+
     def _rows(self, state: RobotState, worlds: list[int]) -> RobotState:
         """The rows of `worlds` of a stacked state."""
         n = self.n
         rows = np.concatenate([np.arange(b * n, (b + 1) * n) for b in worlds])
         return RobotState(*(getattr(state, f.name)[rows] for f in fields(RobotState)))
+
+    def _moved(self, lanes: list[_Lane], inside: list[RobotState]) -> None:
+        """Record the running `lanes`' period k: its deepest contacts and the states inside it ([run]
+        frame_period; every world's, stacked); move them on to period k + 1."""
+        world, k = self.world, lanes[0].k
+        worlds = self._worlds(lanes)
+        if self.watch is not None:
+            self.recorder.contact(k, worlds, *(seen[worlds] for seen in self.watch.take()))
+        samples = world.run.samples
+        if samples > 1:
+            if len(inside) != samples - 1:
+                raise SimulationError(f"robot model returned {len(inside)} states inside period "
+                                      f"{k}, expected {samples - 1} ([run] frame_period)")
+            T = world.run.control_period
+            alive = np.concatenate([lane.alive_now for lane in lanes])
+            for j, between in enumerate(inside, 1):
+                if len(lanes) < len(self.lanes):
+                    between = self._rows(between, [lane.b for lane in lanes])
+                self.recorder.frame(k * samples + j, (k + j / samples) * T, worlds, between, alive)
+        for lane in lanes:
+            lane.k = k + 1
 
     def _perceptions(self) -> Perception:
         """Every world's perception of its current period, side by side (as sensed, when every
@@ -790,8 +798,7 @@ class Simulation:
                     turn_rate=None if heading_kind else np.concatenate([c.turn_rate for c in moving]))
                 inside = self.model.advance(command_all, np.concatenate(alive), world.run.control_period,
                                             world.run.substeps, world.run.samples)
-                for lane in running:
-                    lane.moved(inside)
+                self._moved(running, inside)
                 self._observe(running, self._states(k + 1))
         except (Exception, KeyboardInterrupt) as exc:  # the model, or Ctrl-C: every world still running
             for lane in self.lanes:
@@ -818,7 +825,7 @@ class Simulation:
     def trajectory(self) -> Trajectory | list[Trajectory]:
         """What has been recorded so far, without the metrics `result()` computes (one per seed for
         a batch)."""
-        return self._each([lane.recorder.trajectory(lane.k) for lane in self.lanes])
+        return self._each([self.recorder.trajectory(lane.b, lane.k) for lane in self.lanes])
 
     def result(self) -> RunResult | list[RunResult]:
         """The RunResult of the periods run so far (one per seed for a batch)."""

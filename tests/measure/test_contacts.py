@@ -140,7 +140,7 @@ def test_the_contact_watch_sees_every_step_what_pymunk_reports_and_lives_with_it
         model = DiffDrive(spec, poses, space)
         model.set_command(command, np.ones(len(poses), dtype=bool))
         if watching:
-            watch = weakref.ref(ContactWatch(space))
+            watch = weakref.ref(ContactWatch([space]))
             gc.collect()
             assert watch() is not None
         else:
@@ -161,7 +161,7 @@ def test_the_contact_watch_sees_every_step_what_pymunk_reports_and_lives_with_it
         for _ in range(90):
             model.step_physics(1 / 60)
             if watching:
-                watched.append(watch().take())
+                watched.append(tuple(seen[0].item() for seen in watch().take()))
                 reported.append(_batch_api_deepest(space))
             else:
                 public_seen.append(tuple(deepest))
