@@ -29,6 +29,14 @@ def join_obstacles(views: list[ObstacleView | None]) -> ObstacleView | None:
         lambda: tuple(stack(parts) for parts in zip(*(v.surfaces() for v in views), strict=True)))
 
 
+def obstacle_rows(view: ObstacleView | None, rows: slice) -> ObstacleView | None:
+    """One world's rows of several worlds' obstacle view (detected when first read, for them all)."""
+    if view is None:
+        return None
+    return ObstacleView(view.keys, lambda: (view.point[rows], view.distance[rows]),
+                        lambda: tuple(part[rows] for part in view.surfaces()))
+
+
 def join_perceptions(perceptions: list[Perception]) -> Perception:
     """B worlds' perceptions as one of B n robots (period, time and task knowledge of the latest)."""
     latest = max(perceptions, key=lambda p: p.k)

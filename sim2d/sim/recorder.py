@@ -42,7 +42,7 @@ class Recorder:
                          np.zeros((worlds, periods), dtype=np.int64)) if contacts else None
         self.command_speed = np.zeros((worlds, periods, n))
         self.command_angle = np.zeros((worlds, periods, n))
-        self.command_is_heading: list[bool | None] = [None] * worlds
+        self.command_is_heading = np.ones(worlds, dtype=bool)  # as the last command of each world
 
     def state(self, k: int, t: float, worlds: slice | np.ndarray, state: RobotState, alive: np.ndarray,
               neighbour_count: np.ndarray, links: np.ndarray, ends: np.ndarray,
@@ -88,15 +88,15 @@ class Recorder:
         self.frame_heading[worlds, row] = state.heading.reshape(count, self.n)
         self.frame_alive[worlds, row] = alive.reshape(count, self.n)
 
-    def command(self, k: int, b: int, command: Command) -> None:
-        """Row k of world b's command arrays."""
-        self.command_speed[b, k] = command.speed
+    def command(self, k: int, worlds: slice | np.ndarray, command: Command) -> None:
+        """Row k of the command arrays of `worlds`, their commands side by side (by heading or by turn
+        rate, as every earlier command of theirs)."""
+        count = len(self.command_speed[worlds])
+        self.command_speed[worlds, k] = np.reshape(command.speed, (count, self.n))
         is_heading = command.heading is not None
-        self.command_angle[b, k] = command.heading if is_heading else command.turn_rate
-        if self.command_is_heading[b] is None:
-            self.command_is_heading[b] = is_heading
-        elif self.command_is_heading[b] != is_heading:
-            raise ValueError("a controller must not switch between heading and turn-rate commands")
+        angle = command.heading if is_heading else command.turn_rate
+        self.command_angle[worlds, k] = np.reshape(angle, (count, self.n))
+        self.command_is_heading[worlds] = is_heading
 
     def contact(self, k: int, worlds: slice | np.ndarray, separation: np.ndarray, clearance: np.ndarray,
                 violations: np.ndarray) -> None:
@@ -104,10 +104,10 @@ class Recorder:
         for series, value in zip(self.contacts, (separation, clearance, violations), strict=True):
             series[worlds, k] = value
 
-    def coordinate(self, k: int, b: int, values: np.ndarray) -> None:
-        """Row k of world b's coordination variables."""
+    def coordinate(self, k: int, worlds: int | slice | np.ndarray, values: np.ndarray) -> None:
+        """Row k of the coordination variables of `worlds` (one world, or several side by side)."""
         if self.coordination is not None:
-            self.coordination[b, k] = values
+            self.coordination[worlds, k] = np.reshape(values, self.coordination[worlds, k].shape)
 
     def trajectory(self, b: int, periods_done: int) -> Trajectory:
         """World b's arrays of periods 0..periods_done: views cut to length, of rows no later period
@@ -115,7 +115,7 @@ class Recorder:
         recording once)."""
         rows = slice(0, periods_done + 1)
         cmd = slice(0, periods_done)
-        heading_cmd = self.command_is_heading[b] is not False
+        heading_cmd = bool(self.command_is_heading[b])
         frames = slice(0, periods_done * self.samples + 1) if self.samples > 1 else None
         links = self.links[b][:periods_done + 1]
         return Trajectory(

@@ -44,7 +44,10 @@ class ObstacleSensor:
     Reports, per robot and shape, the nearest point of the shape's surface
     (walls have the physics' half-thickness WALL_RADIUS) and its distance
     from the robot's centre; 0 and the robot's own position for a robot
-    inside an obstacle.
+    inside an obstacle. Each robot's detections are its own, so the robots
+    of several worlds of the same walls are sensed side by side (rows
+    j n .. (j + 1) n world j's, each robot of a world with the R_s given for
+    its row of that world).
     """
 
     def __init__(self, walls: Walls, sensing_range: float | np.ndarray) -> None:
@@ -96,8 +99,13 @@ class ObstacleSensor:
             inside = shapely.contains_xy(piece, position[:, 0], position[:, 1])
             point[:, segments + i] = np.where(inside[:, None], position, on[rows, best])
             distance[:, segments + i] = np.where(inside, 0.0, surface[rows, best])
-        seen = alive[:, None] & (distance <= np.reshape(self.sensing_range, (-1, 1)))
+        seen = alive[:, None] & (distance <= self._ranges(n)[:, None])
         return np.where(seen[..., None], point, np.nan), np.where(seen, distance, np.nan)
+
+    def _ranges(self, robots: int) -> np.ndarray:
+        """Each of `robots` robots' R_s (one world's given per robot: repeated world after world)."""
+        ranges = np.atleast_1d(np.asarray(self.sensing_range, dtype=float))
+        return np.tile(ranges, robots // len(ranges)) if len(ranges) > 1 else np.full(robots, ranges[0])
 
     def _detect(self, position: np.ndarray, alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(point, distance) of every robot and shape."""
@@ -105,12 +113,13 @@ class ObstacleSensor:
         point = np.full((n, m, 2), np.nan)
         distance = np.full((n, m), np.nan)
         robots = shapely.points(position)
+        ranges = self._ranges(n)
         for s, (geom, thickness) in enumerate(self.shapes):
             nearest = shapely.get_coordinates(shapely.shortest_line(geom, robots)).reshape(n, 2, 2)[:, 0]
             gap = position - nearest
             centre = np.hypot(gap[:, 0], gap[:, 1])
             surface = np.maximum(centre - thickness, 0.0)
-            seen = alive & (surface <= self.sensing_range)
+            seen = alive & (surface <= ranges)
             # on a wall's surface: from its centre line toward the robot by the half-thickness
             toward = np.divide(gap, centre[:, None], out=np.zeros_like(gap), where=centre[:, None] > 0)
             on_surface = nearest + toward * np.minimum(thickness, centre)[:, None]

@@ -49,7 +49,7 @@ from sim2d.sim.cell_list import upper_links
 from sim2d.sim.channel import Channel
 from sim2d.sim.deploy import deploy
 from sim2d.sim.lanes import block_diagonal, blocks, part, split, stack
-from sim2d.sim.lockstep import SharedController, join_obstacles, join_perceptions
+from sim2d.sim.lockstep import SharedController, join_perceptions, obstacle_rows
 from sim2d.sim.network import NetworkModel, disk_graphs
 from sim2d.sim.ranging import RangeSensor
 from sim2d.sim.recorder import Recorder, Trajectory
@@ -181,8 +181,7 @@ def _team_targets(lanes: list[_Lane], position: np.ndarray, alive: np.ndarray
 
 class _Sensed(NamedTuple):
     """What one world's own stages sensed in a period (`_Lane.sense`): its graph (None: the disk
-    graph as it is), targets, range readings, measured positions and headings, messages and obstacle
-    view."""
+    graph as it is), targets, range readings, measured positions and headings and messages."""
 
     graph: csr_array | None
     target: np.ndarray | None
@@ -190,7 +189,6 @@ class _Sensed(NamedTuple):
     position: np.ndarray
     heading: np.ndarray
     messages: Any
-    obstacles: Any
 
 
 def _well_formed(command: Any, size: int) -> bool:
@@ -220,8 +218,6 @@ class _Lane:
         self.controller = build_controller(world)
         self.walls = walls = world_walls(world)
         self.network = NetworkModel(world.network, world.comm_range, walls, n, rng_network)
-        sees = world.sensing_ranges if world.team else world.sensing_range  # a mixed team's: each its own
-        self.obstacle_sensor = ObstacleSensor(walls, sees) if walls.polygons or len(walls.segments) else None
         spec = world.robots.range_sensor
         self.range_sensor = (None if spec is None else
                              RangeSensor(walls, world.robots.radius, spec.rays, spec.fov, spec.max_range,
@@ -271,7 +267,7 @@ class _Lane:
         its network's graph from its disk graph (`disk()`, None for a fixed network; None when the
         network keeps the disk graph as it is), the targets of a task without `team_targets` (else
         `target`, the batch's), its range sensor's readings, its noise and its channel's messages
-        (each by its own generators, in this order) and its obstacle detector's view."""
+        (each by its own generators, in this order)."""
         world = self.world
         if self.physical and (k in self.joins or k in self.moves):
             self._check_landings(state.position, k)
@@ -300,8 +296,7 @@ class _Lane:
             if self.coordinating and coordination is None:
                 coordination = heading
             messages = self.channel.deliver(k, position, heading, coordination)
-        obstacles = None if self.obstacle_sensor is None else self.obstacle_sensor.view(state.position, alive)
-        return _Sensed(graph, target, ranges, position, heading, messages, obstacles)
+        return _Sensed(graph, target, ranges, position, heading, messages)
 
     def seen(self, whole: Observation, j: int, sensed: _Sensed, alive: np.ndarray) -> None:
         """Period k sensed: this world is world j of the batch's observation `whole` (its own, a
@@ -322,7 +317,7 @@ class _Lane:
             perception = Perception(
                 k=p.k, t=p.t, T=p.T, position=p.position[rows], heading=p.heading[rows],
                 speed=p.speed[rows], alive=self.alive_now, neighbours=blocks(p.neighbours, n, [j]),
-                boundary=part(p.boundary, j, n), task=p.task, obstacles=sensed.obstacles,
+                boundary=part(p.boundary, j, n), task=p.task, obstacles=obstacle_rows(p.obstacles, rows),
                 ranges=sensed.ranges, messages=sensed.messages, robots=self.robots)
             self._observation = Observation(perception, part(whole.state, j, n), sensed.target)
         return self._observation
@@ -350,7 +345,7 @@ class _Lane:
 
     def decide(self, command: Command | None, by_law: bool = False, checked: bool = False) -> None:
         """This period's command (the controller's, or `command`: the batch's law's when `by_law`, else
-        yours), checked (unless `checked`: the batch's were, as one) and recorded."""
+        yours), checked (unless `checked`: the batch's were, as one); the batch records it."""
         world, k = self.world, self.k
         if command is None:
             command = self.controller.step(self.observation.perception)
@@ -362,9 +357,9 @@ class _Lane:
             command = self.avoid.steer(command, self.observation.perception)
         if self.safety is not None:
             command = self.safety.filter(command, self.observation.perception)
-        self.recorder.command(k, self.b, command)
-        if self.coordinating:
-            self.recorder.coordinate(k + 1, self.b, self.controller.coordination)
+        is_heading = command.heading is not None
+        if self.command is not None and (self.command.heading is not None) != is_heading:
+            raise ValueError("a controller must not switch between heading and turn-rate commands")
         if self.diagnostics is not None:
             if self.user_commands:
                 raise SimulationError(f"period {k} was driven by step(command): it has no weight "
@@ -595,6 +590,9 @@ class Simulation:
         self._robots = stack([lane.robots for lane in self.lanes])
         self.sensor = (BoundarySensor(world.boundary[0].points, world.boundary_range)
                        if world.boundary else None)
+        walls = first.walls
+        sees = world.sensing_ranges if world.team else world.sensing_range  # a mixed team's: each its own
+        self.obstacles = ObstacleSensor(walls, sees) if walls.polygons or len(walls.segments) else None
         spaces = [build_space(lane.walls) for lane in self.lanes] if self.physical else None
         self.watch = None if spaces is None else ContactWatch(spaces)
         poses = [lane.poses for lane in self.lanes]
@@ -661,7 +659,7 @@ class Simulation:
             speed=state.speed, alive=alive, neighbours=graph,
             boundary=None if self.sensor is None else self.sensor.view(state.position, alive),
             task=lanes[0].task.info,
-            obstacles=sensed[0].obstacles if one else join_obstacles([own.obstacles for own in sensed]),
+            obstacles=None if self.obstacles is None else self.obstacles.view(state.position, alive),
             ranges=ranges,
             messages=sensed[0].messages if one else stack([own.messages for own in sensed]),
             robots=lanes[0].robots if one else
@@ -677,11 +675,24 @@ class Simulation:
         """Where `lanes` are in the batch's recording: every world, or their places."""
         return slice(None) if len(lanes) == len(self.lanes) else np.array([lane.b for lane in lanes])
 
-    def _rows(self, state: RobotState, worlds: list[int]) -> RobotState:
-        """The rows of `worlds` of a stacked state."""
+    def _rows(self, value: Any, worlds: list[int]) -> Any:
+        """The rows of `worlds` of a stacked state or command."""
         n = self.n
         rows = np.concatenate([np.arange(b * n, (b + 1) * n) for b in worlds])
-        return RobotState(*(getattr(state, f.name)[rows] for f in fields(RobotState)))
+        return replace(value, **{f.name: getattr(value, f.name)[rows] for f in fields(value)
+                                 if getattr(value, f.name) is not None})
+
+    def _decided(self, lanes: list[_Lane], command: Command) -> None:
+        """Record the running `lanes`' commands of period k (rows of every world's `command`) and their
+        controllers' coordination variables after it."""
+        k, worlds = lanes[0].k, self._worlds(lanes)
+        if len(lanes) < len(self.lanes):
+            command = self._rows(command, [lane.b for lane in lanes])
+        self.recorder.command(k, worlds, command)
+        if lanes[0].coordinating:  # NaN for a law that has none yet (its periods were your commands)
+            values = [lane.controller.coordination for lane in lanes]
+            self.recorder.coordinate(k + 1, worlds, np.concatenate(
+                [np.full(self.n, np.nan) if v is None else v for v in values]))
 
     def _moved(self, lanes: list[_Lane], inside: list[RobotState]) -> None:
         """Record the running `lanes`' period k: its deepest contacts and the states inside it ([run]
@@ -796,6 +807,7 @@ class Simulation:
                     np.concatenate([c.speed for c in moving]),
                     heading=np.concatenate([c.heading for c in moving]) if heading_kind else None,
                     turn_rate=None if heading_kind else np.concatenate([c.turn_rate for c in moving]))
+                self._decided(running, command_all)
                 inside = self.model.advance(command_all, np.concatenate(alive), world.run.control_period,
                                             world.run.substeps, world.run.samples)
                 self._moved(running, inside)
