@@ -534,9 +534,10 @@ class Task(Protocol):
     robot's target point this period (None for tasks without one);
     `metrics(trajectory, physical)` the task's numbers of a run. A task may
     also have `team_targets(position, alive)`: the targets of B teams at once
-    ((B, n, 2) positions and (B, n) alive, NaN for the robots not alive),
-    each team's equal to what `targets` gives it alone, which a lockstep
-    batch then calls once per period (docs/architecture.md). `headline`
+    ((B, n, 2) positions and (B, n) alive, NaN for the robots not alive;
+    None for a task without target points), each team's equal to what
+    `targets` gives it alone, which a lockstep batch then calls once per
+    period (docs/architecture.md). `headline`
     names the metrics the command line prints, `converged` the metric that
     counts a run as converged (None when the run never converges). A task
     that covers an area may have `region()`, the area as a shapely polygon,

@@ -31,12 +31,16 @@ def circular_spread(angles: np.ndarray) -> float:
 
 
 def spread_series(values: np.ndarray, alive: np.ndarray, circular: bool) -> np.ndarray:
-    """Per period: max - min of the alive robots' values (circular spread for angles)."""
+    """Per period: max - min of the alive robots' values (circular spread for angles); 0 with fewer
+    than two alive."""
+    several = alive.sum(axis=1) > 1
+    if not circular:
+        spread = np.where(alive, values, -np.inf).max(axis=1, initial=-np.inf) - np.where(
+            alive, values, np.inf).min(axis=1, initial=np.inf)
+        return np.where(several, spread, 0.0)
     out = np.zeros(len(values))
-    for k, (v, a) in enumerate(zip(values, alive, strict=True)):
-        v = v[a]
-        if len(v) > 1:
-            out[k] = circular_spread(v) if circular else float(v.max() - v.min())
+    for k in np.flatnonzero(several):
+        out[k] = circular_spread(values[k][alive[k]])
     return out
 
 
@@ -48,11 +52,10 @@ def iterations_to_consensus(values: np.ndarray, alive: np.ndarray, tol: float,
 
 def iterations_round4(values: np.ndarray, alive: np.ndarray) -> int | None:
     """The report's count: first period at which all alive values agree rounded to 4 decimals."""
-    for k, (v, a) in enumerate(zip(values, alive, strict=True)):
-        r = np.round(v[a], 4)
-        if len(r) == 0 or (r == r[0]).all():
-            return k
-    return None
+    rounded = np.round(values, 4)
+    first = rounded[np.arange(len(values)), np.argmax(alive, axis=1)]  # each period's first alive robot's
+    agree = np.flatnonzero(np.all(~alive | (rounded == first[:, None]), axis=1))
+    return int(agree[0]) if len(agree) else None
 
 
 SETTLE_PERIODS = 20

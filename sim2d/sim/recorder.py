@@ -33,7 +33,10 @@ class Recorder:
         self.turn_rate = np.zeros((worlds, rows, n))
         self.alive = np.zeros((worlds, rows, n), dtype=bool)
         self.neighbour_count = np.zeros((worlds, rows, n), dtype=np.int32)
-        self.links: list[list[np.ndarray]] = [[] for _ in range(worlds)]
+        # per recorded period: the worlds recorded, their links side by side and where each's end
+        # (a world records every period from 0 until it ends, so its k-th record is period k)
+        self.links: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self.recorded = np.zeros(worlds, dtype=np.int64)
         self.target: np.ndarray | None = None  # allocated with the first period that has targets
         self.targeted = np.zeros(worlds, dtype=bool)  # which worlds had targets in some period
         self.coordination = np.zeros((worlds, rows, n)) if coordination else None
@@ -45,15 +48,15 @@ class Recorder:
         self.command_is_heading = np.ones(worlds, dtype=bool)  # as the last command of each world
 
     def state(self, k: int, t: float, worlds: slice | np.ndarray, state: RobotState, alive: np.ndarray,
-              neighbour_count: np.ndarray, links: np.ndarray, ends: np.ndarray,
-              targets: list[np.ndarray | None], ranges: np.ndarray | None = None) -> None:
+              neighbour_count: np.ndarray, links: np.ndarray, ends: np.ndarray, target: np.ndarray | None,
+              targeted: np.ndarray, ranges: np.ndarray | None = None) -> None:
         """Row k of the state arrays of `worlds` (every world: slice(None)), from their states, alive
-        robots and neighbour counts side by side (rows j n .. (j + 1) n are the j-th world's), the
-        links ((links, 2), i < j) of their block-diagonal graph (the j-th world's are rows
-        ends[j] .. ends[j + 1]), each world's targets ((n, 2), NaN for robots not alive; None for none)
-        and the range readings ((worlds n, rays), kept as float32)."""
+        robots, neighbour counts, targets (NaN for robots not alive; None: no world has any) and
+        range readings (kept as float32) side by side (rows j n .. (j + 1) n are the j-th world's),
+        which of them have targets, and the links ((links, 2), i < j) of their block-diagonal graph
+        (the j-th world's are rows ends[j] .. ends[j + 1])."""
         n = self.n
-        index = np.arange(len(self.links))[worlds]
+        index = np.arange(len(self.recorded))[worlds]
         count = len(index)
         self.t[k] = t
         self.position[worlds, k] = state.position.reshape(count, n, 2)
@@ -62,13 +65,13 @@ class Recorder:
         self.turn_rate[worlds, k] = state.turn_rate.reshape(count, n)
         self.alive[worlds, k] = alive.reshape(count, n)
         self.neighbour_count[worlds, k] = neighbour_count.reshape(count, n)
-        for j, b in enumerate(index):
-            self.links[b].append(links[ends[j]:ends[j + 1]] - np.int32(j * n))
-            if targets[j] is not None:
-                if self.target is None:
-                    self.target = np.full(self.position.shape, np.nan)
-                self.target[b, k] = targets[j]
-                self.targeted[b] = True
+        self.links.append((index, links, ends))
+        self.recorded[index] = k + 1
+        if target is not None:
+            if self.target is None:
+                self.target = np.full(self.position.shape, np.nan)
+            self.target[worlds, k] = target.reshape(count, n, 2)
+            self.targeted[index[targeted]] = True
         if ranges is not None:
             self.ranges[worlds, k] = ranges.reshape(count, n, -1)
         if self.samples > 1:
@@ -76,7 +79,7 @@ class Recorder:
 
     def rows(self, b: int) -> int:
         """State rows recorded so far of world b."""
-        return len(self.links[b])
+        return int(self.recorded[b])
 
     def frame(self, row: int, t: float, worlds: slice | np.ndarray, state: RobotState,
               alive: np.ndarray) -> None:
@@ -109,6 +112,11 @@ class Recorder:
         if self.coordination is not None:
             self.coordination[worlds, k] = np.reshape(values, self.coordination[worlds, k].shape)
 
+    def _links(self, b: int, index: np.ndarray, links: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """World b's links of one recorded period (its robots numbered from 0)."""
+        j = int(np.searchsorted(index, b))
+        return links[ends[j]:ends[j + 1]] - np.int32(j * self.n)
+
     def trajectory(self, b: int, periods_done: int) -> Trajectory:
         """World b's arrays of periods 0..periods_done: views cut to length, of rows no later period
         writes (so a trajectory taken mid-run stays as it was, and a batch of long runs holds its
@@ -117,7 +125,7 @@ class Recorder:
         cmd = slice(0, periods_done)
         heading_cmd = bool(self.command_is_heading[b])
         frames = slice(0, periods_done * self.samples + 1) if self.samples > 1 else None
-        links = self.links[b][:periods_done + 1]
+        links = [self._links(b, *record) for record in self.links[:periods_done + 1]]
         return Trajectory(
             t=self.t[rows],
             position=self.position[b, rows],

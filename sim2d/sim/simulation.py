@@ -164,27 +164,36 @@ def initial_poses(world: World, rng: np.random.Generator) -> np.ndarray:
         raise WorldError(world.source or world.name, exc.path, exc.message) from None
 
 
-def _team_targets(lanes: list[_Lane], position: np.ndarray, alive: np.ndarray
-                  ) -> list[np.ndarray | None]:
-    """Each lane's targets ((n, 2), NaN for the robots not alive) by the task's `team_targets`,
-    once over the lanes (every lane's task is the same world's); None for a lane whose robots are
-    all down, and for every lane when the task has no `team_targets` (each lane then asks its own
-    task, `_Lane.observe`)."""
-    out: list[np.ndarray | None] = [None] * len(lanes)
-    batched = team_targets(lanes[0].task)
+def _team_targets(task: Task, position: np.ndarray, alive: np.ndarray
+                  ) -> tuple[np.ndarray | None, np.ndarray]:
+    """The targets of B worlds' robots side by side ((B n, 2), NaN for the robots not alive) by the
+    task's `team_targets`, once over the worlds (every world's task is the same world's), and which
+    worlds have them ((B,): not those whose robots are all down); None and none for a task without
+    target points, and when the task has no `team_targets` (each world then asks its own task,
+    `_Lane.sense`)."""
+    worlds, n = alive.shape
+    batched = team_targets(task)
     some = np.flatnonzero(alive.any(axis=1))
-    if batched is not None and len(some):
-        for b, target in zip(some, batched(position[some], alive[some]), strict=True):
-            out[b] = target
-    return out
+    targeted = np.zeros(worlds, dtype=bool)
+    found = None if batched is None or not len(some) else batched(position[some], alive[some])
+    if found is None:  # no task with team_targets, no robot alive, or a task without target points
+        return None, targeted
+    targeted[some] = True
+    if len(some) == worlds:
+        return np.asarray(found).reshape(-1, 2), targeted
+    out = np.full((worlds, n, 2), np.nan)
+    out[some] = found
+    return out.reshape(-1, 2), targeted
 
 
 class _Sensed(NamedTuple):
-    """What one world's own stages sensed in a period (`_Lane.sense`): its graph (None: the disk
-    graph as it is), targets, range readings, measured positions and headings and messages."""
+    """What a period's stages sensed, of one world (`_Lane.sense`; its graph None: the disk graph
+    as it is) or of several side by side: the graph, the targets and which worlds have them, the
+    range readings, the measured positions and headings and the messages."""
 
     graph: csr_array | None
     target: np.ndarray | None
+    targeted: Any
     ranges: np.ndarray | None
     position: np.ndarray
     heading: np.ndarray
@@ -200,11 +209,13 @@ def _well_formed(command: Any, size: int) -> bool:
     return all(np.shape(v) == (size,) and np.isfinite(v).all() for v in values)
 
 
-def _stack_targets(targets: list[np.ndarray | None], n: int) -> np.ndarray | None:
-    """Several worlds' targets side by side, NaN rows for a world without (None when none has any)."""
-    if all(t is None for t in targets):
-        return None
-    return np.concatenate([np.full((n, 2), np.nan) if t is None else t for t in targets])
+def _stack_targets(targets: list[np.ndarray | None], n: int) -> tuple[np.ndarray | None, np.ndarray]:
+    """Several worlds' targets side by side, NaN rows for a world without (None when none has any),
+    and which have them."""
+    targeted = np.array([t is not None for t in targets])
+    if not targeted.any():
+        return None, targeted
+    return np.concatenate([np.full((n, 2), np.nan) if t is None else t for t in targets]), targeted
 
 
 class _Lane:
@@ -252,7 +263,7 @@ class _Lane:
         self.done = False
         self.b = 0  # this world's place in its batch (rows b n .. (b + 1) n)
         self.alive_now = np.zeros(n, dtype=bool)  # which robots take part in the period sensed last
-        self._seen: tuple[Observation, int, _Sensed] | None = None
+        self._seen: tuple[Observation, int, bool] | None = None
         self._observation: Observation | None = None
         self.command: Command | None = None
         self._result: tuple[int, RunResult] | None = None
@@ -260,6 +271,19 @@ class _Lane:
     def alive(self, k: int) -> np.ndarray:
         """Which robots take part at period k: joined and not failed."""
         return (self.arrives <= k) & (self.fails > k)
+
+    @property
+    def _own_graph(self) -> bool:
+        """Whether this world's graph is its own, not the disk graph as it is."""
+        return self.network.kind != "disk" or self.voronoi or self.world.network.lossy
+
+    @property
+    def own_stages(self) -> bool:
+        """Whether this world senses anything on its own, world by world (`sense`)."""
+        world = self.world
+        return bool((self.physical and (self.joins or self.moves)) or self._own_graph
+                    or team_targets(self.task) is None or self.range_sensor is not None
+                    or world.noise.position or world.noise.heading or not self.channel.exact)
 
     def sense(self, k: int, state: RobotState, disk: Callable[[], csr_array] | None, alive: np.ndarray,
               target: np.ndarray | None) -> _Sensed:
@@ -272,7 +296,7 @@ class _Lane:
         if self.physical and (k in self.joins or k in self.moves):
             self._check_landings(state.position, k)
         graph = None
-        if self.network.kind != "disk" or self.voronoi or world.network.lossy:
+        if self._own_graph:
             graph = self.network.graph(None if disk is None else disk(), alive, state.position, self.voronoi)
         if team_targets(self.task) is None:
             found = self.task.targets(state.position[alive]) if alive.any() else None
@@ -296,12 +320,13 @@ class _Lane:
             if self.coordinating and coordination is None:
                 coordination = heading
             messages = self.channel.deliver(k, position, heading, coordination)
-        return _Sensed(graph, target, ranges, position, heading, messages)
+        return _Sensed(graph, target, target is not None, ranges, position, heading, messages)
 
-    def seen(self, whole: Observation, j: int, sensed: _Sensed, alive: np.ndarray) -> None:
+    def seen(self, whole: Observation, j: int, targeted: bool, alive: np.ndarray) -> None:
         """Period k sensed: this world is world j of the batch's observation `whole` (its own, a
-        batch's rows j n .. (j + 1) n, taken out when first asked for: `observation`)."""
-        self._seen = (whole, j, sensed)
+        batch's rows j n .. (j + 1) n, taken out when first asked for: `observation`), with targets
+        or not."""
+        self._seen = (whole, j, targeted)
         self._observation = whole if len(alive) == len(whole.perception.alive) else None
         self.alive_now = alive
         if self.k == self.world.run.periods:
@@ -311,15 +336,16 @@ class _Lane:
     def observation(self) -> Observation | None:
         """The observation of the period this world sensed last (None before the first)."""
         if self._observation is None and self._seen is not None:
-            whole, j, sensed = self._seen
+            whole, j, targeted = self._seen
             p, n = whole.perception, self.n
             rows = slice(j * n, (j + 1) * n)
             perception = Perception(
                 k=p.k, t=p.t, T=p.T, position=p.position[rows], heading=p.heading[rows],
                 speed=p.speed[rows], alive=self.alive_now, neighbours=blocks(p.neighbours, n, [j]),
                 boundary=part(p.boundary, j, n), task=p.task, obstacles=obstacle_rows(p.obstacles, rows),
-                ranges=sensed.ranges, messages=sensed.messages, robots=self.robots)
-            self._observation = Observation(perception, part(whole.state, j, n), sensed.target)
+                ranges=part(p.ranges, j, n), messages=part(p.messages, j, n), robots=self.robots)
+            self._observation = Observation(perception, part(whole.state, j, n),
+                                            whole.target[rows] if targeted else None)
         return self._observation
 
     def _check_landings(self, position: np.ndarray, k: int) -> None:
@@ -588,6 +614,7 @@ class Simulation:
         self._arrives = np.stack([lane.arrives for lane in self.lanes])
         self._fails = np.stack([lane.fails for lane in self.lanes])
         self._robots = stack([lane.robots for lane in self.lanes])
+        self._own = any(lane.own_stages for lane in self.lanes)
         self.sensor = (BoundarySensor(world.boundary[0].points, world.boundary_range)
                        if world.boundary else None)
         walls = first.walls
@@ -611,65 +638,82 @@ class Simulation:
 
     def _observe(self, lanes: list[_Lane], state: RobotState, faults: bool = True) -> None:
         """Sense the period the running `lanes` have reached, from every world's `state` (stacked):
-        the disk graphs, the boundary detector and a task's `team_targets` once over all of them,
-        then each world's own stages (`_Lane.sense`; a world whose stage raises ends there when
-        `faults`, else the error propagates), then the survivors' recording and their observation
-        side by side (rows of every world still sensing, one block-diagonal graph)."""
+        the disk graphs, the boundary and obstacle detectors and a task's `team_targets` once over
+        all of them, each world's own stages where the world has some (`_own_stages`), then the
+        recording and the observation of every world still sensing, side by side (one
+        block-diagonal graph)."""
         n, world, k = self.n, self.world, lanes[0].k
         T = world.run.control_period
-        if len(lanes) < len(self.lanes):
-            state = self._rows(state, [lane.b for lane in lanes])
         which = [lane.b for lane in lanes]
+        if len(lanes) < len(self.lanes):
+            state = self._rows(state, which)
         alive = (self._arrives[which] <= k) & (self._fails[which] > k)
         position = state.position.reshape(len(lanes), n, 2)
         disk = disk_graphs(position, alive, world.comm_range) if world.network.kind == "disk" else None
-        targets = _team_targets(lanes, position, alive)
-        kept, sensed = [], []
+        target, targeted = _team_targets(lanes[0].task, position, alive)
+        if self._own:
+            lanes, state, alive, sensed = self._own_stages(lanes, state, alive, disk, target, targeted,
+                                                           faults)
+            if not lanes:
+                return
+        else:
+            sensed = _Sensed(disk, target, targeted, None, state.position, state.heading, None)
+            if k == 0 and lanes[0].coordinating:  # the laws start from the measured headings
+                self.recorder.coordinate(0, self._worlds(lanes), state.heading)
+        graph = sensed.graph
+        links = upper_links(graph.indptr, graph.indices)
+        self.recorder.state(k, k * T, self._worlds(lanes), state, alive, np.diff(graph.indptr), links,
+                            np.searchsorted(links[:, 0], np.arange(len(lanes) + 1) * n), sensed.target,
+                            sensed.targeted, sensed.ranges)
+        alive = alive.reshape(-1)
+        perception = Perception(
+            k=k, t=k * T, T=T, position=sensed.position, heading=sensed.heading, speed=state.speed,
+            alive=alive, neighbours=graph,
+            boundary=None if self.sensor is None else self.sensor.view(state.position, alive),
+            task=lanes[0].task.info,
+            obstacles=None if self.obstacles is None else self.obstacles.view(state.position, alive),
+            ranges=sensed.ranges, messages=sensed.messages,
+            robots=self._robots if len(lanes) == len(self.lanes) else stack([lane.robots for lane in lanes]),
+        )
+        whole = Observation(perception, state, sensed.target)
         for j, lane in enumerate(lanes):
+            lane.seen(whole, j, bool(sensed.targeted[j]), alive[j * n:(j + 1) * n])
+        self._whole = whole if len(lanes) == len(self.lanes) else None
+
+    def _own_stages(self, lanes: list[_Lane], state: RobotState, alive: np.ndarray, disk: csr_array | None,
+                    target: np.ndarray | None, targeted: np.ndarray, faults: bool
+                    ) -> tuple[list[_Lane], RobotState, np.ndarray, _Sensed]:
+        """The one place a batch's period goes world by world: each world's own stages
+        (`_Lane.sense`: landings, a lossy, fixed or Voronoi network, a task without `team_targets`,
+        the range sensor, noise, the channel), each on its own rows. A world whose stage raises ends
+        there when `faults` (else the error propagates); returns the worlds still sensing, their rows
+        of `state` and `alive`, and what they sensed, side by side."""
+        n, k = self.n, lanes[0].k
+        kept, own = [], []
+        for j, lane in enumerate(lanes):
+            rows = slice(j * n, (j + 1) * n)
             try:
-                mine = None if disk is None else (lambda j=j: blocks(disk, n, [j]))
-                rows = slice(j * n, (j + 1) * n)
-                own = lane.sense(k, RobotState(state.position[rows], state.heading[rows], state.speed[rows],
-                                               state.turn_rate[rows]), mine, alive[j], targets[j])
+                own.append(lane.sense(
+                    k, RobotState(state.position[rows], state.heading[rows], state.speed[rows],
+                                  state.turn_rate[rows]),
+                    None if disk is None else (lambda j=j: blocks(disk, n, [j])), alive[j],
+                    target[rows] if targeted[j] else None))
+                kept.append(j)
             except Exception as exc:
                 if not faults:
                     raise
                 lane.fault(exc)
-                continue
-            kept.append(j)
-            sensed.append(own)
-        if not kept:
-            return
         if len(kept) < len(lanes):
-            lanes = [lanes[j] for j in kept]
-            state, alive = self._rows(state, kept), alive[kept]
-            disk = None if disk is None else blocks(disk, n, kept)
-        graph = disk if sensed[0].graph is None else block_diagonal([own.graph for own in sensed])
-        one = len(lanes) == 1
-        ranges = sensed[0].ranges if one else stack([own.ranges for own in sensed])
-        links = upper_links(graph.indptr, graph.indices)
-        self.recorder.state(k, k * T, self._worlds(lanes), state, alive, np.diff(graph.indptr), links,
-                            np.searchsorted(links[:, 0], np.arange(len(lanes) + 1) * n),
-                            [own.target for own in sensed], ranges)
-        alive = alive.reshape(-1)
-        perception = Perception(
-            k=k, t=k * T, T=T,
-            position=sensed[0].position if one else np.concatenate([own.position for own in sensed]),
-            heading=sensed[0].heading if one else np.concatenate([own.heading for own in sensed]),
-            speed=state.speed, alive=alive, neighbours=graph,
-            boundary=None if self.sensor is None else self.sensor.view(state.position, alive),
-            task=lanes[0].task.info,
-            obstacles=None if self.obstacles is None else self.obstacles.view(state.position, alive),
-            ranges=ranges,
-            messages=sensed[0].messages if one else stack([own.messages for own in sensed]),
-            robots=lanes[0].robots if one else
-            (self._robots if len(lanes) == len(self.lanes) else stack([lane.robots for lane in lanes])),
-        )
-        target = sensed[0].target if one else _stack_targets([own.target for own in sensed], n)
-        whole = Observation(perception, state, target)
-        for j, (lane, own) in enumerate(zip(lanes, sensed, strict=True)):
-            lane.seen(whole, j, own, alive[j * n:(j + 1) * n])
-        self._whole = whole if len(lanes) == len(self.lanes) else None
+            lanes, state, alive = [lanes[j] for j in kept], self._rows(state, kept), alive[kept]
+            disk = None if disk is None or not kept else blocks(disk, n, kept)
+        if not kept:
+            return [], state, alive, None
+        graph = disk if own[0].graph is None else block_diagonal([o.graph for o in own])
+        target, targeted = _stack_targets([o.target for o in own], n)
+        return lanes, state, alive, _Sensed(
+            graph, target, targeted, stack([o.ranges for o in own]),
+            np.concatenate([o.position for o in own]), np.concatenate([o.heading for o in own]),
+            stack([o.messages for o in own]))
 
     def _worlds(self, lanes: list[_Lane]) -> slice | np.ndarray:
         """Where `lanes` are in the batch's recording: every world, or their places."""

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from sim2d.measure.consensus import settled
 from sim2d.tasks.base import TaskBase
 from sim2d.tasks.registry import TASKS
@@ -21,6 +23,10 @@ class Consensus(TaskBase):
     headline = ("iterations_to_consensus", "iterations_round4", "heading_spread",
                 "min_separation", "max_speed")
     converged = "iterations_to_consensus"
+
+    def team_targets(self, position: np.ndarray, alive: np.ndarray) -> None:
+        """No target points, for any team."""
+        return None
 
     def metrics(self, trajectory: Trajectory, physical: bool) -> dict[str, Any]:
         """`headings_settled`: whether the coordination variables (the headings, without any) of the

@@ -24,12 +24,9 @@ from sim2d.world.schema import MAX_COORDINATE, WorldCheckError
 
 def error_series(traj: Trajectory) -> np.ndarray:
     """Per recorded period, the max distance of an alive robot to its target (NaN with none alive)."""
-    out = np.full(len(traj.t), np.nan)
     err = np.linalg.norm(traj.position - traj.target, axis=-1)
-    for k, alive in enumerate(traj.alive):
-        if alive.any():
-            out[k] = err[k, alive].max()
-    return out
+    worst = np.where(traj.alive, err, -np.inf).max(axis=1, initial=-np.inf)
+    return np.where(traj.alive.any(axis=1), worst, np.nan)
 
 
 def smoothness(traj: Trajectory, sweep_direction: float | None) -> dict[str, float]:
