@@ -21,6 +21,7 @@ __version__ = "0.1.0"
 _EXPORTS = {
     "Simulation": "sim2d.sim.simulation",
     "Observation": "sim2d.sim.simulation",
+    "Observations": "sim2d.sim.simulation",
     "RunResult": "sim2d.sim.simulation",
     "SimulationError": "sim2d.sim.simulation",
     "simulate": "sim2d.sim.simulation",
@@ -40,6 +41,7 @@ _EXPORTS = {
 
 __all__ = [
     "Observation",
+    "Observations",
     "PluginCheckError",
     "RunResult",
     "Simulation",
@@ -63,7 +65,14 @@ if TYPE_CHECKING:
     from sim2d.output.results import read_summary, read_trajectory, read_world, write_run
     from sim2d.plugins import load_plugin
     from sim2d.sim.checks import PluginCheckError, check_controller, check_model
-    from sim2d.sim.simulation import Observation, RunResult, Simulation, SimulationError, simulate
+    from sim2d.sim.simulation import (
+        Observation,
+        Observations,
+        RunResult,
+        Simulation,
+        SimulationError,
+        simulate,
+    )
     from sim2d.world.generate import generate
     from sim2d.world.loading import WorldError, list_worlds, load_world
 

@@ -50,15 +50,17 @@ def rewards(obs: Observation) -> np.ndarray:
     return np.where(alive, -circular_spread(obs.perception.heading[alive]), 0.0)
 
 
-def team_rewards(observations: list[Observation]) -> np.ndarray:
-    """(worlds,) each team's reward of one period, its robots' `rewards` summed, for several worlds at
-    once (a world whose robots are all down has no targets and rewards 0)."""
-    if all(obs.target is None for obs in observations):
-        return np.array([rewards(obs).sum() for obs in observations])
-    alive = np.stack([obs.perception.alive for obs in observations])
-    position = np.stack([obs.state.position for obs in observations])
-    target = np.stack([np.zeros_like(obs.state.position) if obs.target is None else np.nan_to_num(obs.target)
-                       for obs in observations])
+def team_rewards(obs: Observation, worlds: int) -> np.ndarray:
+    """(worlds,) each team's reward of one period, its robots' `rewards` summed, for several worlds'
+    observations side by side (`Observations.side_by_side`; a world whose robots are all down has no
+    targets and rewards 0)."""
+    alive = obs.perception.alive.reshape(worlds, -1)
+    if obs.target is None:
+        heading = obs.perception.heading.reshape(worlds, -1)
+        return np.array([np.where(a, -circular_spread(h[a]), 0.0).sum()
+                         for h, a in zip(heading, alive, strict=True)])
+    position = obs.state.position.reshape(worlds, -1, 2)
+    target = np.nan_to_num(obs.target).reshape(worlds, -1, 2)
     return np.where(alive, -np.linalg.norm(position - target, axis=2), 0.0).sum(axis=1)
 
 

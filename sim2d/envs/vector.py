@@ -38,8 +38,7 @@ from gymnasium.vector.utils import batch_space
 
 from sim2d.envs.team import Team, next_start, team_rewards
 from sim2d.sim.lanes import split
-from sim2d.sim.lockstep import join_perceptions
-from sim2d.sim.simulation import Observation, Simulation
+from sim2d.sim.simulation import Observation, Observations, Simulation
 
 
 class _Cohort:
@@ -49,7 +48,7 @@ class _Cohort:
     def __init__(self, team: Team, envs: list[int], seeds: list[int]) -> None:
         self.envs = envs
         self.sim = Simulation(team.world, seeds=seeds)
-        self.observations: list[Observation] = self.sim.reset()
+        self.observations: Observations = self.sim.reset()
 
 
 class Sim2dVectorEnv(VectorEnv):
@@ -123,15 +122,15 @@ class Sim2dVectorEnv(VectorEnv):
                 self._cohorts.remove(cohort)
                 continue
             envs = [cohort.envs[b] for b in lanes]
-            heading = np.concatenate([o.perception.heading for o in cohort.observations])
+            heading = cohort.observations.side_by_side().perception.heading
             wanted = self.team.actions.still(heading).reshape(len(cohort.envs), n, 2)
             wanted[lanes] = actions[envs]
             command = self.team.actions.command(wanted.reshape(-1, 2))
             cohort.observations = cohort.sim.step(split(command, len(cohort.envs), n))
-            here = [cohort.observations[b] for b in lanes]
+            here = cohort.observations.side_by_side(lanes)
             self._observe(here, envs, obs)
-            reward[envs] = team_rewards(here)
-            alive = np.array([o.perception.alive.any() for o in here])
+            reward[envs] = team_rewards(here, len(lanes))
+            alive = here.perception.alive.reshape(len(lanes), n).any(axis=1)
             ended = np.array(cohort.sim.ended)[lanes]
             terminated[envs] = ~alive
             truncated[envs] = ended & alive
@@ -149,14 +148,15 @@ class Sim2dVectorEnv(VectorEnv):
         `obs`."""
         cohort = _Cohort(self.team, envs, [int(self.run_seeds[i]) for i in envs])
         self._cohorts.append(cohort)
-        self._observe(cohort.observations, envs, obs)
+        self._observe(cohort.observations.side_by_side(), envs, obs)
         self._status[envs] = "ok"
         self._error[envs] = None
 
-    def _observe(self, observations: list[Observation], envs: list[int], obs: Any) -> None:
-        """The observations of several worlds (one pass over all their robots) into rows `envs` of `obs`."""
+    def _observe(self, observation: Observation, envs: list[int], obs: Any) -> None:
+        """The observation of several worlds side by side (one pass over all their robots) into rows
+        `envs` of `obs`."""
         layout, n = self.team.observations, self.world.team_size
-        rows = layout.observe(join_perceptions([o.perception for o in observations]))
+        rows = layout.observe(observation.perception)
         if isinstance(obs, dict):
             for key, value in rows.items():
                 obs[key][envs] = value.reshape(len(envs), n, *value.shape[1:])

@@ -30,7 +30,7 @@ faults. Every seed's result equals the single run of that seed bit for bit.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, fields, replace
 from typing import Any, NamedTuple
 
@@ -218,6 +218,54 @@ def _stack_targets(targets: list[np.ndarray | None], n: int) -> tuple[np.ndarray
     return np.concatenate([np.full((n, 2), np.nan) if t is None else t for t in targets]), targeted
 
 
+def _taken(seen: tuple[Observation, int, bool, np.ndarray], robots: TeamView) -> Observation:
+    """One world's observation out of several worlds' side by side: `seen` is (the side-by-side
+    observation, the world's place j in it, whether it has targets, its alive robots)."""
+    whole, j, targeted, alive = seen
+    p, n = whole.perception, len(alive)
+    rows = slice(j * n, (j + 1) * n)
+    perception = Perception(
+        k=p.k, t=p.t, T=p.T, position=p.position[rows], heading=p.heading[rows],
+        speed=p.speed[rows], alive=alive, neighbours=blocks(p.neighbours, n, [j]),
+        boundary=part(p.boundary, j, n), task=p.task, obstacles=obstacle_rows(p.obstacles, rows),
+        ranges=part(p.ranges, j, n), messages=part(p.messages, j, n), robots=robots)
+    return Observation(perception, part(whole.state, j, n), whole.target[rows] if targeted else None)
+
+
+class Observations(Sequence):
+    """A batch's observations of one period: `obs[b]` is world b's `Observation` (taken out of the
+    worlds' side-by-side observation when first read), `side_by_side()` all of them as one (rows
+    b n .. (b + 1) n world b's, one block-diagonal graph) without taking any out. A world that has
+    ended shows the observation of its last period."""
+
+    def __init__(self, lanes: list[_Lane]) -> None:
+        self._lanes = lanes
+        self._seen = [lane._seen for lane in lanes]
+
+    def __len__(self) -> int:
+        return len(self._lanes)
+
+    def __getitem__(self, b: int | slice) -> Any:
+        if isinstance(b, slice):
+            return [self[i] for i in range(len(self))[b]]
+        lane, seen = self._lanes[b], self._seen[b]
+        return lane.observation if lane._seen is seen else _taken(seen, lane.robots)
+
+    def side_by_side(self, worlds: Sequence[int] | None = None) -> Observation:
+        """The observations of `worlds` (every world by default) as one, rows in the order given."""
+        worlds = list(range(len(self))) if worlds is None else list(worlds)
+        wholes = {id(self._seen[b][0]) for b in worlds}
+        whole = self._seen[worlds[0]][0]
+        n = len(self._seen[worlds[0]][3])
+        if (len(wholes) == 1 and len(whole.perception.alive) == len(worlds) * n
+                and all(self._seen[b][1] == j for j, b in enumerate(worlds))):
+            return whole  # as sensed: these worlds, and only they, sensed this period together
+        parts = [self[b] for b in worlds]
+        target, _ = _stack_targets([o.target for o in parts], n)
+        return Observation(join_perceptions([o.perception for o in parts]), stack([o.state for o in parts]),
+                           target)
+
+
 class _Lane:
     """One world of a run: its seed's generators, team, network, sensors, controller, task and recording."""
 
@@ -263,7 +311,7 @@ class _Lane:
         self.done = False
         self.b = 0  # this world's place in its batch (rows b n .. (b + 1) n)
         self.alive_now = np.zeros(n, dtype=bool)  # which robots take part in the period sensed last
-        self._seen: tuple[Observation, int, bool] | None = None
+        self._seen: tuple[Observation, int, bool, np.ndarray] | None = None
         self._observation: Observation | None = None
         self.command: Command | None = None
         self._result: tuple[int, RunResult] | None = None
@@ -326,7 +374,7 @@ class _Lane:
         """Period k sensed: this world is world j of the batch's observation `whole` (its own, a
         batch's rows j n .. (j + 1) n, taken out when first asked for: `observation`), with targets
         or not."""
-        self._seen = (whole, j, targeted)
+        self._seen = (whole, j, targeted, alive)
         self._observation = whole if len(alive) == len(whole.perception.alive) else None
         self.alive_now = alive
         if self.k == self.world.run.periods:
@@ -336,16 +384,7 @@ class _Lane:
     def observation(self) -> Observation | None:
         """The observation of the period this world sensed last (None before the first)."""
         if self._observation is None and self._seen is not None:
-            whole, j, targeted = self._seen
-            p, n = whole.perception, self.n
-            rows = slice(j * n, (j + 1) * n)
-            perception = Perception(
-                k=p.k, t=p.t, T=p.T, position=p.position[rows], heading=p.heading[rows],
-                speed=p.speed[rows], alive=self.alive_now, neighbours=blocks(p.neighbours, n, [j]),
-                boundary=part(p.boundary, j, n), task=p.task, obstacles=obstacle_rows(p.obstacles, rows),
-                ranges=part(p.ranges, j, n), messages=part(p.messages, j, n), robots=self.robots)
-            self._observation = Observation(perception, part(whole.state, j, n),
-                                            whole.target[rows] if targeted else None)
+            self._observation = _taken(self._seen, self.robots)
         return self._observation
 
     def _check_landings(self, position: np.ndarray, k: int) -> None:
@@ -542,7 +581,9 @@ class Simulation:
 
     With `seeds`, every world of the batch is the same world file with
     `[run] seed` set to one seed: `reset()` and `step()` then return one
-    observation per seed, `step(commands)` takes a list (None where the
+    observation per seed (`Observations`: `obs[b]` is seed b's, taken out
+    of every world's observation side by side when first read, and
+    `obs.side_by_side()` is that one), `step(commands)` takes a list (None where the
     controller decides), `status` and `error` are lists, and `result()`
     returns one `RunResult` per seed (its `wall_time` is the batch's divided
     by the number of seeds). A world that faults ends there while the others
@@ -558,7 +599,6 @@ class Simulation:
         self.done = True
         self.lanes: list[_Lane] = []
         self.shared: SharedController | None = None
-        self._whole: Observation | None = None  # every world's observation side by side, when all sensed it
         self._started: float | None = None
 
     def _each(self, values: list[Any]) -> Any:
@@ -566,9 +606,11 @@ class Simulation:
         return values if self.seeds is not None else values[0]
 
     @property
-    def observation(self) -> Observation | list[Observation] | None:
-        """The observation of the current period (one per seed for a batch)."""
-        return self._each([lane.observation for lane in self.lanes]) if self.lanes else None
+    def observation(self) -> Observation | Observations | None:
+        """The observation of the current period (for a batch, one per seed: `Observations`)."""
+        if not self.lanes:
+            return None
+        return self.lanes[0].observation if self.seeds is None else Observations(self.lanes)
 
     @property
     def status(self) -> str | list[str]:
@@ -678,7 +720,6 @@ class Simulation:
         whole = Observation(perception, state, sensed.target)
         for j, lane in enumerate(lanes):
             lane.seen(whole, j, bool(sensed.targeted[j]), alive[j * n:(j + 1) * n])
-        self._whole = whole if len(lanes) == len(self.lanes) else None
 
     def _own_stages(self, lanes: list[_Lane], state: RobotState, alive: np.ndarray, disk: csr_array | None,
                     target: np.ndarray | None, targeted: np.ndarray, faults: bool
@@ -759,13 +800,6 @@ class Simulation:
         for lane in lanes:
             lane.k = k + 1
 
-    def _perceptions(self) -> Perception:
-        """Every world's perception of its current period, side by side (as sensed, when every
-        world sensed the period; else joined from each world's own, `join_perceptions`)."""
-        if self._whole is not None:
-            return self._whole.perception
-        return join_perceptions([lane.observation.perception for lane in self.lanes])
-
     def _shared_controller(self) -> SharedController | None:
         """For a batch whose controller class declares `lockstep`, one instance over every world,
         each lane holding its share; else None (every lane steps its own)."""
@@ -817,7 +851,7 @@ class Simulation:
             checked = False
             if shared:
                 try:
-                    self.shared.decide(self._perceptions())
+                    self.shared.decide(Observations(self.lanes).side_by_side().perception)
                     checked = _well_formed(self.shared.command, len(self.lanes) * n)
                 except Exception as exc:  # the law failed for the world: every world still running
                     for lane in self.lanes:
