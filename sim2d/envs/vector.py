@@ -37,7 +37,6 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from sim2d.envs.team import Team, next_start, team_rewards
-from sim2d.sim.lanes import split
 from sim2d.sim.simulation import Observation, Observations, Simulation
 
 
@@ -126,7 +125,7 @@ class Sim2dVectorEnv(VectorEnv):
             wanted = self.team.actions.still(heading).reshape(len(cohort.envs), n, 2)
             wanted[lanes] = actions[envs]
             command = self.team.actions.command(wanted.reshape(-1, 2))
-            cohort.observations = cohort.sim.step(split(command, len(cohort.envs), n))
+            cohort.observations = cohort.sim.step(command)
             here = cohort.observations.side_by_side(lanes)
             self._observe(here, envs, obs)
             reward[envs] = team_rewards(here, len(lanes))

@@ -17,6 +17,8 @@ from typing import Any
 import numpy as np
 from scipy.sparse import csr_array
 
+from sim2d.types import Command
+
 
 def stack(parts: Sequence[Any]) -> Any:
     """B worlds' values, world after world (None when the first is None)."""
@@ -35,6 +37,17 @@ def part(whole: Any, b: int, n: int) -> Any:
     if is_dataclass(whole):
         return type(whole)(**{f.name: part(getattr(whole, f.name), b, n) for f in fields(whole)})
     return whole[b * n:(b + 1) * n]
+
+
+def command_part(command: Any, b: int, n: int) -> Any:
+    """World b's rows of a stacked `Command` (as `part`, without looking the fields up; anything
+    but a Command is given back, for the engine's check to name)."""
+    if not isinstance(command, Command):
+        return command
+    rows = slice(b * n, (b + 1) * n)
+    heading, turn_rate = command.heading, command.turn_rate
+    return Command(command.speed[rows], heading=None if heading is None else heading[rows],
+                   turn_rate=None if turn_rate is None else turn_rate[rows])
 
 
 def split(whole: Any, worlds: int, n: int) -> list[Any]:

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim2d.sim.lanes import block_diagonal, stack
+from sim2d.sim.lanes import block_diagonal, command_part, stack
 from sim2d.types import Command, Controller, ObstacleView, Perception
 
 
@@ -77,11 +77,7 @@ class SharedController:
 
     def commands(self, b: int) -> Command:
         """World b's rows of the command last decided."""
-        c, rows = self.command, slice(b * self.n, (b + 1) * self.n)
-        if not isinstance(c, Command):  # the engine's check says what it is
-            return c
-        return Command(c.speed[rows], heading=None if c.heading is None else c.heading[rows],
-                       turn_rate=None if c.turn_rate is None else c.turn_rate[rows])
+        return command_part(self.command, b, self.n)
 
 
 class LaneShare:

@@ -11,10 +11,13 @@ period recorded so far: `result()` carries its status and error message.
 lockstep in one process: the robot model moves every world's robots at
 once (for the shipped models, one drive law over all of them and one pymunk
 space per world), a controller that declares `lockstep` is stepped once
-over every world (`sim2d.sim.lockstep`), and the disk graphs and the
-boundary detector are computed once over them all, while each world keeps
-its own generators, dropout, other sensors, task, recorder, events and
-faults. Every seed's result equals the single run of that seed bit for bit.
+over every world (`sim2d.sim.lockstep`), the disk graphs (one
+block-diagonal graph), the boundary and obstacle detectors, a task's
+`team_targets`, the recording and the observation are made once over them
+all, and what each world keeps of its own (its generators, dropout, other
+sensors, noise, channel, events and faults) runs in one place,
+`Simulation._own_stages`. Every seed's result equals the single run of
+that seed bit for bit.
 
     >>> from sim2d import Simulation, load_world
     >>> sim = Simulation(load_world("consensus_random_66", ["run.duration=2"]))
@@ -48,7 +51,7 @@ from sim2d.sim.avoid import AvoidLayer
 from sim2d.sim.cell_list import upper_links
 from sim2d.sim.channel import Channel
 from sim2d.sim.deploy import deploy
-from sim2d.sim.lanes import block_diagonal, blocks, part, split, stack
+from sim2d.sim.lanes import block_diagonal, blocks, command_part, part, split, stack
 from sim2d.sim.lockstep import SharedController, join_perceptions, obstacle_rows
 from sim2d.sim.network import NetworkModel, disk_graphs
 from sim2d.sim.ranging import RangeSensor
@@ -584,7 +587,9 @@ class Simulation:
     observation per seed (`Observations`: `obs[b]` is seed b's, taken out
     of every world's observation side by side when first read, and
     `obs.side_by_side()` is that one), `step(commands)` takes a list (None where the
-    controller decides), `status` and `error` are lists, and `result()`
+    controller decides) or one `Command` of every world's robots side by side (rows
+    b n .. (b + 1) n seed b's; its shape and values checked as one),
+    `status` and `error` are lists, and `result()`
     returns one `RunResult` per seed (its `wall_time` is the batch's divided
     by the number of seeds). A world that faults ends there while the others
     go on; `done` is true once every world has ended. When the controller
@@ -836,10 +841,17 @@ class Simulation:
         """`step` but for the observation it returns (a batch's worlds' are taken apart when asked)."""
         if self.done:
             raise SimulationError("the run is over: call reset() to run it again")
-        commands = [command] if self.seeds is None else (command or [None] * len(self.lanes))
+        world, k, n = self.world, self.k, self.n
+        given_checked = False  # every world's command of yours side by side, checked as one
+        if self.seeds is None:
+            commands = [command]
+        elif isinstance(command, Command):
+            given_checked = _well_formed(command, len(self.lanes) * n)
+            commands = [command_part(command, b, n) for b in range(len(self.lanes))]
+        else:
+            commands = command or [None] * len(self.lanes)
         if len(commands) != len(self.lanes):
             raise SimulationError(f"step() got {len(commands)} commands for {len(self.lanes)} seeds")
-        world, k, n = self.world, self.k, self.n
         running = []
         by_law = {c is None for lane, c in zip(self.lanes, commands, strict=True) if not lane.done}
         if self.shared is not None and len(by_law) > 1:
@@ -864,7 +876,7 @@ class Simulation:
                     if shared:
                         lane.decide(self.shared.commands(lane.b), by_law=True, checked=checked)
                     else:
-                        lane.decide(given)
+                        lane.decide(given, checked=given_checked)
                     running.append(lane)
                 except Exception as exc:
                     lane.fault(exc)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from pydantic import Field
 
-from sim2d import Simulation, SimulationError, list_worlds, load_world, simulate
+from sim2d import Observations, Simulation, SimulationError, list_worlds, load_world, simulate
 from sim2d.controllers import CONTROLLERS
 from sim2d.params import Parameters, PositiveFinite
 from sim2d.sim.simulation import run_rngs
@@ -266,3 +266,63 @@ def test_an_unknown_task_lists_the_known_ones(small_doc):
     small_doc["task"] = {"kind": "nonesuch"}
     with pytest.raises(WorldError, match=r"task.kind: unknown task 'nonesuch' \(known: barrier, blanket, consensus"):
         make_world(small_doc)
+
+
+def test_a_batch_takes_every_worlds_commands_side_by_side():
+    """step(Command) of a batch: rows b n .. (b + 1) n are seed b's; each world equals its single run
+    driven by its rows, bit for bit, and a NaN in one world's rows ends that world only."""
+    world = load_world("sweep_line", ["run.duration=6"])
+    seeds, n = [0, 1, 2], world.team_size
+
+    def command(k: int, worlds: int) -> Command:
+        speed = np.repeat(0.1 * (1 + np.arange(worlds)), n)
+        heading = np.full(worlds * n, 0.2 * k)
+        if k == 2 and worlds > 1:
+            speed[1 * n] = np.nan  # world 1's first robot
+        return Command(speed, heading=heading)
+
+    sim = Simulation(world, seeds=seeds)
+    obs = sim.reset()
+    while not sim.done:
+        obs = sim.step(command(sim.k, len(seeds)))
+    assert isinstance(obs, Observations) and len(obs) == 3
+    assert [o.perception.k for o in obs] == [6, 2, 6]  # an ended world shows its last period
+    together = obs.side_by_side()  # joined from each world's own, as they did not sense together
+    assert together.state.position.tobytes() == np.concatenate([o.state.position for o in obs]).tobytes()
+    assert together.perception.neighbours.shape == (3 * n, 3 * n)
+    results = sim.result()
+    assert [r.status for r in results] == ["ok", "error", "ok"]
+    assert "non-finite speed" in results[1].error and results[1].trajectory.periods == 2
+    for b in (0, 2):
+        alone = Simulation(world.with_seed(seeds[b]))
+        alone.reset()
+        while not alone.done:
+            whole = command(alone.k, len(seeds))
+            rows = slice(b * n, (b + 1) * n)
+            alone.step(Command(whole.speed[rows], heading=whole.heading[rows]))
+        got, want = results[b].trajectory, alone.result().trajectory
+        assert got.position.tobytes() == want.position.tobytes()
+        assert got.command_speed.tobytes() == want.command_speed.tobytes()
+
+
+def test_each_world_of_a_batch_observes_what_its_single_run_does():
+    """`Observations`: world b's observation, taken out of the side-by-side one, equals its single run's
+    field by field (graph, boundary, obstacles, targets); the side-by-side one is as sensed."""
+    world = load_world("sweep_obstacle", ["run.duration=3"])
+    seeds = [4, 5]
+    sim = Simulation(world, seeds=seeds)
+    batch = [sim.reset(), sim.step()]
+    alone = [Simulation(world.with_seed(s)) for s in seeds]
+    singles = [[a.reset(), a.step()] for a in alone]
+    for k, obs in enumerate(batch):
+        assert obs.side_by_side().perception.position.shape == (2 * world.team_size, 2)
+        for b, own in enumerate(obs):
+            want = singles[b][k]
+            got, ref = own.perception, want.perception
+            assert got.k == ref.k and got.position.tobytes() == ref.position.tobytes()
+            assert (got.neighbours != ref.neighbours).nnz == 0
+            assert got.boundary.distance.tobytes() == ref.boundary.distance.tobytes()
+            assert np.array_equal(got.obstacles.distance, ref.obstacles.distance, equal_nan=True)
+            assert all(np.array_equal(x, y, equal_nan=True)
+                       for x, y in zip(got.obstacles.surfaces(), ref.obstacles.surfaces(), strict=True))
+            assert np.array_equal(own.target, want.target, equal_nan=True)
