@@ -319,10 +319,6 @@ class _Lane:
         self.command: Command | None = None
         self._result: tuple[int, RunResult] | None = None
 
-    def alive(self, k: int) -> np.ndarray:
-        """Which robots take part at period k: joined and not failed."""
-        return (self.arrives <= k) & (self.fails > k)
-
     @property
     def _own_graph(self) -> bool:
         """Whether this world's graph is its own, not the disk graph as it is."""
@@ -642,7 +638,7 @@ class Simulation:
         """The first world's task (every world of a batch has the same)."""
         return self.lanes[0].task
 
-    def reset(self) -> Observation | list[Observation]:
+    def reset(self) -> Observation | Observations:
         """Start the run afresh from the world's seed (or seeds); the observation of period 0."""
         world = self.world
         self._started = time.perf_counter()
@@ -832,7 +828,7 @@ class Simulation:
         return self.model.state()
 
     def step(self, command: Command | list[Command | None] | None = None
-             ) -> Observation | list[Observation]:
+             ) -> Observation | Observations:
         """One control period: decide (or take `command`), check, record, act, sense the next period."""
         self._period(command)
         return self.observation
