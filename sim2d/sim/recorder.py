@@ -107,8 +107,8 @@ class Recorder:
         for series, value in zip(self.contacts, (separation, clearance, violations), strict=True):
             series[worlds, k] = value
 
-    def coordinate(self, k: int, worlds: int | slice | np.ndarray, values: np.ndarray) -> None:
-        """Row k of the coordination variables of `worlds` (one world, or several side by side)."""
+    def coordinate(self, k: int, worlds: slice | np.ndarray, values: np.ndarray) -> None:
+        """Row k of the coordination variables of `worlds`, theirs side by side."""
         if self.coordination is not None:
             self.coordination[worlds, k] = np.reshape(values, self.coordination[worlds, k].shape)
 

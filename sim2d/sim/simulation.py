@@ -359,8 +359,6 @@ class _Lane:
             position = position + self.rng_sensing.normal(0.0, noise.position, position.shape)
         if noise.heading:
             heading = wrap(heading + self.rng_sensing.normal(0.0, noise.heading, heading.shape))
-        if k == 0 and self.coordinating:  # the laws start from the measured headings
-            self.recorder.coordinate(0, self.b, heading)
         messages = None
         if not self.channel.exact:
             coordination = self.controller.coordination if self.coordinating else None
@@ -701,8 +699,8 @@ class Simulation:
                 return
         else:
             sensed = _Sensed(disk, target, targeted, None, state.position, state.heading, None)
-            if k == 0 and lanes[0].coordinating:  # the laws start from the measured headings
-                self.recorder.coordinate(0, self._worlds(lanes), state.heading)
+        if k == 0 and lanes[0].coordinating:  # the laws start from the measured headings
+            self.recorder.coordinate(0, self._worlds(lanes), sensed.heading)
         graph = sensed.graph
         links = upper_links(graph.indptr, graph.indices)
         self.recorder.state(k, k * T, self._worlds(lanes), state, alive, np.diff(graph.indptr), links,
