@@ -110,12 +110,13 @@ class Sim2dVectorEnv(VectorEnv):
         if actions.shape != (self.num_envs, n, 2):
             raise ValueError(f"expected actions of shape {(self.num_envs, n, 2)}, got {actions.shape}")
         restart = np.flatnonzero(self._ended)
+        restarting = set(restart.tolist())
         obs = self._empty()
         reward = np.zeros(self.num_envs)
         terminated = np.zeros(self.num_envs, dtype=bool)
         truncated = np.zeros(self.num_envs, dtype=bool)
         for cohort in list(self._cohorts):
-            cohort.envs = [-1 if env in restart else env for env in cohort.envs]
+            cohort.envs = [-1 if env in restarting else env for env in cohort.envs]
             lanes = [b for b, env in enumerate(cohort.envs) if env >= 0]
             if not lanes:
                 self._cohorts.remove(cohort)

@@ -332,6 +332,12 @@ class _Lane:
                     or team_targets(self.task) is None or self.range_sensor is not None
                     or world.noise.position or world.noise.heading or not self.channel.exact)
 
+    @property
+    def own_decide(self) -> bool:
+        """Whether this world's commands take a step of their own, world by world (`decide`): the
+        avoidance and safety layers, the weight-matrix diagnostics."""
+        return self.avoid is not None or self.safety is not None or self.diagnostics is not None
+
     def sense(self, k: int, state: RobotState, disk: Callable[[], csr_array] | None, alive: np.ndarray,
               target: np.ndarray | None) -> _Sensed:
         """This world's own stages of period k, from its `state` and `alive` robots: its landing checks,
@@ -419,9 +425,6 @@ class _Lane:
             command = self.avoid.steer(command, self.observation.perception)
         if self.safety is not None:
             command = self.safety.filter(command, self.observation.perception)
-        is_heading = command.heading is not None
-        if self.command is not None and (self.command.heading is not None) != is_heading:
-            raise ValueError("a controller must not switch between heading and turn-rate commands")
         if self.diagnostics is not None:
             if self.user_commands:
                 raise SimulationError(f"period {k} was driven by step(command): it has no weight "
@@ -656,6 +659,8 @@ class Simulation:
         self._fails = np.stack([lane.fails for lane in self.lanes])
         self._robots = stack([lane.robots for lane in self.lanes])
         self._own = any(lane.own_stages for lane in self.lanes)
+        self._own_decide = any(lane.own_decide for lane in self.lanes)
+        self._kind: bool | None = None  # whether the commands are headings (None before the first)
         self.sensor = (BoundarySensor(world.boundary[0].points, world.boundary_range)
                        if world.boundary else None)
         walls = first.walls
@@ -706,7 +711,7 @@ class Simulation:
         self.recorder.state(k, k * T, self._worlds(lanes), state, alive, np.diff(graph.indptr), links,
                             np.searchsorted(links[:, 0], np.arange(len(lanes) + 1) * n), sensed.target,
                             sensed.targeted, sensed.ranges)
-        alive = alive.reshape(-1)
+        self._alive = alive = alive.reshape(-1)  # the robots of the worlds sensing now taking part
         perception = Perception(
             k=k, t=k * T, T=T, position=sensed.position, heading=sensed.heading, speed=state.speed,
             alive=alive, neighbours=graph,
@@ -773,10 +778,18 @@ class Simulation:
         if len(lanes) < len(self.lanes):
             command = self._rows(command, [lane.b for lane in lanes])
         self.recorder.command(k, worlds, command)
-        if lanes[0].coordinating:  # NaN for a law that has none yet (its periods were your commands)
-            values = [lane.controller.coordination for lane in lanes]
-            self.recorder.coordinate(k + 1, worlds, np.concatenate(
-                [np.full(self.n, np.nan) if v is None else v for v in values]))
+        if not lanes[0].coordinating:
+            return
+        n = self.n  # NaN for a law that has none yet (its periods were your commands)
+        if self.shared is not None:  # one law's variables over every world
+            values = self.shared.controller.coordination
+            values = np.full(len(self.lanes) * n, np.nan) if values is None else values
+            if len(lanes) < len(self.lanes):
+                values = values.reshape(len(self.lanes), n)[[lane.b for lane in lanes]].reshape(-1)
+        else:
+            values = np.concatenate([np.full(n, np.nan) if v is None else v
+                                     for v in (lane.controller.coordination for lane in lanes)])
+        self.recorder.coordinate(k + 1, worlds, values)
 
     def _moved(self, lanes: list[_Lane], inside: list[RobotState]) -> None:
         """Record the running `lanes`' period k: its deepest contacts and the states inside it ([run]
@@ -835,65 +848,25 @@ class Simulation:
         """`step` but for the observation it returns (a batch's worlds' are taken apart when asked)."""
         if self.done:
             raise SimulationError("the run is over: call reset() to run it again")
-        world, k, n = self.world, self.k, self.n
-        given_checked = False  # every world's command of yours side by side, checked as one
-        if self.seeds is None:
-            commands = [command]
-        elif isinstance(command, Command):
-            given_checked = _well_formed(command, len(self.lanes) * n)
-            commands = [command_part(command, b, n) for b in range(len(self.lanes))]
-        else:
-            commands = command or [None] * len(self.lanes)
-        if len(commands) != len(self.lanes):
-            raise SimulationError(f"step() got {len(commands)} commands for {len(self.lanes)} seeds")
-        running = []
-        by_law = {c is None for lane, c in zip(self.lanes, commands, strict=True) if not lane.done}
-        if self.shared is not None and len(by_law) > 1:
-            raise SimulationError(f"the controller {world.controller.name!r} runs once over every "
-                                  "world of this batch: step() takes commands for every world or "
-                                  "for none")
+        world, k = self.world, self.k
+        commands = self._given(command)
         try:
-            shared = self.shared is not None and by_law == {True}
-            checked = False
-            if shared:
-                try:
-                    self.shared.decide(Observations(self.lanes).side_by_side().perception)
-                    checked = _well_formed(self.shared.command, len(self.lanes) * n)
-                except Exception as exc:  # the law failed for the world: every world still running
-                    for lane in self.lanes:
-                        if not lane.done:
-                            lane.fault(exc)
-            for lane, given in zip(self.lanes, commands, strict=True):
-                if lane.done:
-                    continue
-                try:
-                    if shared:
-                        lane.decide(self.shared.commands(lane.b), by_law=True, checked=checked)
-                    else:
-                        lane.decide(given, checked=given_checked)
-                    running.append(lane)
-                except Exception as exc:
-                    lane.fault(exc)
+            whole, running = self._decide(command, commands)
             if running:
+                kind = whole.heading is not None
+                if self._kind is not None and kind != self._kind:
+                    raise ValueError("a controller must not switch between heading and turn-rate commands")
+                self._kind = kind
                 ran = set(running)
-                heading_kind = running[0].command.heading is not None
-                for lane in running[1:]:
-                    if (lane.command.heading is not None) != heading_kind:
-                        raise SimulationError(f"period {k}: the worlds of a batch must all be "
-                                              "commanded by heading or all by turn rate")
-                moving = [lane.command if lane in ran else _brake(lane, heading_kind)
-                          for lane in self.lanes]
-                alive = [lane.alive_now if lane in ran else np.zeros(n, bool) for lane in self.lanes]
                 if world.noise.wheel:
                     self.model.set_wheel_gains(np.concatenate(
-                        [lane.wheel_gains() if lane in ran else np.ones((n, 2)) for lane in self.lanes]))
-                command_all = Command(
-                    np.concatenate([c.speed for c in moving]),
-                    heading=np.concatenate([c.heading for c in moving]) if heading_kind else None,
-                    turn_rate=None if heading_kind else np.concatenate([c.turn_rate for c in moving]))
-                self._decided(running, command_all)
-                inside = self.model.advance(command_all, np.concatenate(alive), world.run.control_period,
-                                            world.run.substeps, world.run.samples)
+                        [lane.wheel_gains() if lane in ran else np.ones((self.n, 2)) for lane in self.lanes]))
+                self._decided(running, whole)
+                alive = (self._alive if len(running) == len(self.lanes) else
+                         np.concatenate([lane.alive_now if lane in ran else np.zeros(self.n, bool)
+                                         for lane in self.lanes]))
+                inside = self.model.advance(whole, alive, world.run.control_period, world.run.substeps,
+                                            world.run.samples)
                 self._moved(running, inside)
                 self._observe(running, self._states(k + 1))
         except (Exception, KeyboardInterrupt) as exc:  # the model, or Ctrl-C: every world still running
@@ -901,6 +874,79 @@ class Simulation:
                 if not lane.done:
                     lane.fault(exc)
         self.done = all(lane.done for lane in self.lanes)
+
+    def _given(self, command: Command | list[Command | None] | None) -> list[Any]:
+        """`step`'s `command` as one per world (a side-by-side Command standing for each), or a
+        SimulationError for a batch given too few or too many, or commands for only some worlds
+        while its law runs once over them all."""
+        worlds = len(self.lanes)
+        if self.seeds is None:
+            return [command]
+        commands = [command] * worlds if isinstance(command, Command) else command or [None] * worlds
+        if len(commands) != worlds:
+            raise SimulationError(f"step() got {len(commands)} commands for {worlds} seeds")
+        by_law = {c is None for lane, c in zip(self.lanes, commands, strict=True) if not lane.done}
+        if self.shared is not None and len(by_law) > 1:
+            raise SimulationError(f"the controller {self.world.controller.name!r} runs once over every "
+                                  "world of this batch: step() takes commands for every world or "
+                                  "for none")
+        return commands
+
+    def _decide(self, command: Command | list[Command | None] | None, commands: list[Any]
+                ) -> tuple[Command | None, list[_Lane]]:
+        """This period's commands of every world side by side (a brake for a world that has ended),
+        and the worlds running on: the batch's law's (once over all worlds, for a `lockstep` law),
+        or `command`'s (`commands`: one per world, or a Command of every world's rows side by side).
+        Taken as they are when every world runs and needs no step of its own (`_Lane.own_decide`)
+        and the command is well formed as one; else world by world (`_Lane.decide`), where a world
+        whose command fails ends alone."""
+        n, worlds, k = self.n, len(self.lanes), self.k
+        side_by_side = self.seeds is not None and isinstance(command, Command)
+        given_checked = side_by_side and _well_formed(command, worlds * n)
+        shared = self.shared is not None and all(
+            c is None for lane, c in zip(self.lanes, commands, strict=True) if not lane.done)
+        checked = given_checked
+        if shared:
+            try:
+                self.shared.decide(Observations(self.lanes).side_by_side().perception)
+                checked = _well_formed(self.shared.command, worlds * n)
+            except Exception as exc:  # the law failed for the world: every world still running
+                for lane in self.lanes:
+                    if not lane.done:
+                        lane.fault(exc)
+                return None, []
+        if checked and not self._own_decide and not any(lane.done for lane in self.lanes):
+            if not shared:
+                for lane in self.lanes:
+                    lane.user_commands = True
+            return (self.shared.command if shared else command), list(self.lanes)
+        if side_by_side:
+            commands = [command_part(command, b, n) for b in range(worlds)]
+        running = []
+        for b, (lane, given) in enumerate(zip(self.lanes, commands, strict=True)):
+            if lane.done:
+                continue
+            try:
+                if shared:
+                    lane.decide(self.shared.commands(b), by_law=True, checked=checked)
+                else:
+                    lane.decide(given, checked=given_checked)
+                running.append(lane)
+            except Exception as exc:
+                lane.fault(exc)
+        if not running:
+            return None, []
+        heading_kind = running[0].command.heading is not None
+        for lane in running[1:]:
+            if (lane.command.heading is not None) != heading_kind:
+                raise SimulationError(f"period {k}: the worlds of a batch must all be "
+                                      "commanded by heading or all by turn rate")
+        ran = set(running)
+        moving = [lane.command if lane in ran else _brake(lane, heading_kind) for lane in self.lanes]
+        return Command(
+            np.concatenate([c.speed for c in moving]),
+            heading=np.concatenate([c.heading for c in moving]) if heading_kind else None,
+            turn_rate=None if heading_kind else np.concatenate([c.turn_rate for c in moving])), running
 
     def interrupt(self, exc: KeyboardInterrupt) -> None:
         """End every world still running at its last whole period, as Ctrl-C does inside `step`."""

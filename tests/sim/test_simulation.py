@@ -183,6 +183,22 @@ def test_a_bad_command_of_yours_ends_the_run_and_keeps_it(small_doc):
     assert_same(sim.result(), simulate(make_world(small_doc)))
 
 
+@pytest.mark.parametrize("seeds", [None, [0, 1]])
+def test_commands_that_switch_from_headings_to_turn_rates_end_the_run(small_doc, seeds):
+    """A run commanded by heading stays so: a turn-rate command later ends it (every world of a batch
+    given one side by side), keeping the periods run."""
+    sim = Simulation(make_world(small_doc), seeds=seeds)
+    sim.reset()
+    size = 5 * (1 if seeds is None else len(seeds))
+    sim.step(Command(np.zeros(size), heading=np.zeros(size)))
+    sim.step(Command(np.zeros(size), turn_rate=np.zeros(size)))
+    results = sim.result() if seeds is not None else [sim.result()]
+    assert sim.done
+    for result in results:
+        assert result.status == "error" and result.trajectory.periods == 1
+        assert "must not switch between heading and turn-rate commands" in result.error
+
+
 def test_result_before_reset_says_what_to_do(small_doc):
     with pytest.raises(SimulationError, match="reset"):
         Simulation(make_world(small_doc)).result()
