@@ -158,10 +158,10 @@ class ObservationLayout:
             d = at[None, :, :] - p.position[:, None, :]
             parts["landmarks"] = np.stack(_ahead(d, c[:, None], s[:, None]), axis=-1)
         out = {}
-        for key, (low, high) in self.bounds.items():
-            value = np.nan_to_num(np.asarray(parts[key], dtype=float).reshape(n, *low.shape))
-            value[~alive] = 0.0
-            out[key] = np.clip(value, low, high).astype(self.dtype)
+        for key, (low, high) in self.bounds.items():  # within the bounds; 0 (clipped) for NaN and the dead
+            value = np.clip(np.asarray(parts[key], dtype=float).reshape(n, *low.shape), low, high)
+            blank = np.isnan(value) | ~alive.reshape(n, *(1,) * low.ndim)
+            out[key] = np.where(blank, np.clip(0.0, low, high), value).astype(self.dtype)
         if self.flat:
             return np.concatenate([value.reshape(n, -1) for value in out.values()], axis=1)
         return out

@@ -10,6 +10,8 @@ from sim2d.sim.space import convex_pieces
 from sim2d.types import BoundaryView, ObstacleView
 from sim2d.world.geometry import WALL_RADIUS, Polyline, Walls
 
+BOX_MARGIN = 1e-6  # m: a robot this much beyond R_s of a shape's bounding box is out of its range
+
 
 class BoundarySensor:
     """Detects a polyline boundary B within R_b of each robot (`Polyline.locate`, compiled).
@@ -67,6 +69,7 @@ class ObstacleSensor:
                                           *(np.full(len(e), segments + i) for i, e in enumerate(edges))])
         self.surfaces = segments + len(pieces)
         self.pieces = [shapely.Polygon(p) for p in pieces]
+        self.boxes = [np.reshape(shapely.bounds(geom), (2, 2)) for geom, _ in self.shapes]  # [low, high]
 
     def view(self, position: np.ndarray, alive: np.ndarray) -> ObstacleView:
         """The detections of this period, made when first read; shapes farther than R_s (and every
@@ -108,21 +111,30 @@ class ObstacleSensor:
         return np.tile(ranges, robots // len(ranges)) if len(ranges) > 1 else np.full(robots, ranges[0])
 
     def _detect(self, position: np.ndarray, alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(point, distance) of every robot and shape."""
+        """(point, distance) of every robot and shape: shapely's nearest point for the robots that
+        the shape's bounding box does not already put out of range."""
         n, m = len(position), len(self.shapes)
         point = np.full((n, m, 2), np.nan)
         distance = np.full((n, m), np.nan)
-        robots = shapely.points(position)
         ranges = self._ranges(n)
         for s, (geom, thickness) in enumerate(self.shapes):
-            nearest = shapely.get_coordinates(shapely.shortest_line(geom, robots)).reshape(n, 2, 2)[:, 0]
-            gap = position - nearest
+            # the distance to the box is at most the shape's; the margin keeps out only robots that
+            # shapely's rounding could not bring within range
+            low, high = self.boxes[s]
+            off = np.maximum(np.maximum(low - position, position - high), 0.0)
+            near = np.flatnonzero(alive & (np.hypot(off[:, 0], off[:, 1]) - thickness <= ranges + BOX_MARGIN))
+            if not len(near):
+                continue
+            at = position[near]
+            found = shapely.shortest_line(geom, shapely.points(at))
+            nearest = shapely.get_coordinates(found).reshape(len(near), 2, 2)[:, 0]
+            gap = at - nearest
             centre = np.hypot(gap[:, 0], gap[:, 1])
             surface = np.maximum(centre - thickness, 0.0)
-            seen = alive & (surface <= ranges)
+            seen = surface <= ranges[near]
             # on a wall's surface: from its centre line toward the robot by the half-thickness
             toward = np.divide(gap, centre[:, None], out=np.zeros_like(gap), where=centre[:, None] > 0)
             on_surface = nearest + toward * np.minimum(thickness, centre)[:, None]
-            point[seen, s] = on_surface[seen]
-            distance[seen, s] = surface[seen]
+            point[near[seen], s] = on_surface[seen]
+            distance[near[seen], s] = surface[seen]
         return point, distance

@@ -305,7 +305,8 @@ class _Lane:
         # a law that hears its Voronoi neighbours beyond R_c too (the paper's Lloyd cells)
         self.voronoi = neighbourhood(self.controller) == "voronoi"
         self.recorder: Recorder | None = None  # the batch's, set by the Simulation with `b`
-        self.diagnostics = (ProductDiagnostics(n, world.run.periods)
+        self.periods = world.run.periods
+        self.diagnostics = (ProductDiagnostics(n, self.periods)
                             if world.diagnostics.weight_matrices else None)
         self.n = n
         self.status, self.error = "ok", None
@@ -380,7 +381,7 @@ class _Lane:
         self._seen = (whole, j, targeted, alive)
         self._observation = whole if len(alive) == len(whole.perception.alive) else None
         self.alive_now = alive
-        if self.k == self.world.run.periods:
+        if self.k == self.periods:
             self.done = True
 
     @property

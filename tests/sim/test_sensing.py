@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import shapely
 
-from sim2d.sim.sensing import BoundarySensor
+from sim2d import load_world
+from sim2d.sim.sensing import BoundarySensor, ObstacleSensor
 from sim2d.sim.simulation import simulate
-from sim2d.world.geometry import corridor_walls
+from sim2d.world.geometry import corridor_walls, world_walls
 from tests.conftest import make_world
 
 
@@ -23,6 +25,47 @@ def test_boundary_sensor_reports_point_direction_distance_and_side():
     assert np.allclose(view.point[3], [0, 4])
     assert np.isclose(view.direction[3], np.arctan2(4, -3))
     assert np.isnan(view.point[2]).all() and view.side[2] == 0
+
+
+def shapely_detections(sensor: ObstacleSensor, position: np.ndarray, alive: np.ndarray, ranges: float):
+    """The obstacle detector's (point, distance) with shapely's nearest point of every shape for every
+    robot (no bounding box first)."""
+    n = len(position)
+    point, distance = np.full((n, len(sensor.shapes), 2), np.nan), np.full((n, len(sensor.shapes)), np.nan)
+    for s, (geom, thickness) in enumerate(sensor.shapes):
+        nearest = shapely.get_coordinates(shapely.shortest_line(geom, shapely.points(position)))[::2]
+        gap = position - nearest
+        centre = np.hypot(gap[:, 0], gap[:, 1])
+        surface = np.maximum(centre - thickness, 0.0)
+        seen = alive & (surface <= ranges)
+        toward = np.divide(gap, centre[:, None], out=np.zeros_like(gap), where=centre[:, None] > 0)
+        on = nearest + toward * np.minimum(thickness, centre)[:, None]
+        point[seen, s], distance[seen, s] = on[seen], surface[seen]
+    return point, distance
+
+
+@pytest.mark.parametrize("name", ["sweep_obstacle", "corridor_obstacles", "blanket_lloyd_office",
+                                  "barrier_obstacle_field"])
+def test_the_obstacle_detector_equals_shapely_for_every_robot(name):
+    """The detector asks shapely only for robots the bounding box leaves within range: its points and
+    distances equal shapely's for every robot, bit for bit, robots at R_s of a surface included."""
+    world = load_world(name)
+    walls = world_walls(world)
+    sensor = ObstacleSensor(walls, 1.0)
+    rng = np.random.default_rng(7)
+    (x0, y0), (x1, y1) = np.min([b[0] for b in sensor.boxes], axis=0), np.max([b[1] for b in sensor.boxes], axis=0)
+    position = rng.uniform([x0 - 2, y0 - 2], [x1 + 2, y1 + 2], (4000, 2))
+    # robots at exactly 1 m from each wall's centre line + its half-thickness, beside its first end
+    for geom, thickness in sensor.shapes:
+        if geom.geom_type == "LineString":
+            (ax, ay), (bx, by) = np.asarray(geom.coords)[:2]
+            normal = np.array([ay - by, bx - ax]) / np.hypot(bx - ax, by - ay)
+            position = np.vstack([position, [ax, ay] + (1.0 + thickness) * normal])
+    alive = rng.uniform(size=len(position)) < 0.9
+    point, distance = sensor.view(position, alive).point, sensor.view(position, alive).distance
+    want_point, want_distance = shapely_detections(sensor, position, alive, 1.0)
+    assert point.tobytes() == want_point.tobytes() and distance.tobytes() == want_distance.tobytes()
+    assert (~np.isnan(distance)).sum() > 50  # a test that detects something
 
 
 def test_corridor_walls_are_parallel_to_the_axis():
