@@ -29,8 +29,11 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from sim2d.measure.boxes import box_distance, part_boxes
 from sim2d.measure.separation import sampled_separation, swept_separation
 from sim2d.types import VIOLATION_DEPTH, Trajectory
+
+BOX_MARGIN = 1e-6  # m: a sample this much farther than the nearest found from every box is not nearest
 
 
 class Clearance:
@@ -40,6 +43,7 @@ class Clearance:
     def __init__(self, shapes: list[tuple[shapely.Geometry, float]], radius: float | np.ndarray) -> None:
         self.shapes = shapes
         self.radius = radius  # the team's, or each robot's
+        self.boxes = [part_boxes(geom) for geom, _ in shapes]
 
     def of(self, geometry: np.ndarray, robots: np.ndarray | int = 0) -> np.ndarray:
         """Least surface distance of the disc of each of `robots` swept along its geometry (points or
@@ -70,9 +74,20 @@ class Clearance:
         return float(nearest.min()), violations
 
     def sampled(self, position: np.ndarray, alive: np.ndarray) -> float:
-        """Least clearance of the alive robots at the recorded positions."""
+        """Least clearance of the alive robots at the recorded positions (shapely's distances of the
+        samples whose distance to the shapes' bounding boxes does not put them beyond the one
+        nearest by its boxes: the least of all, as the box distances are at most the shapes')."""
         k, i = np.nonzero(alive)
-        return float(self.of(shapely.points(position[k, i]), i).min()) if len(k) else np.inf
+        if not len(k):
+            return np.inf
+        at = position[k, i]
+        radius = self.radius[i] if np.ndim(self.radius) else self.radius
+        low = np.min([box_distance(at, boxes) - thickness for boxes, (_, thickness)
+                      in zip(self.boxes, self.shapes, strict=True)], axis=0) - radius
+        first = np.argmin(low)  # a NaN position's first: then every sample is measured
+        found = self.of(shapely.points(at[[first]]), i[[first]])[0]
+        near = np.flatnonzero(~(low > found + BOX_MARGIN))
+        return float(self.of(shapely.points(at[near]), i[near]).min())
 
 
 def _metric(x: float) -> float | None:

@@ -33,9 +33,12 @@ class Recorder:
         self.turn_rate = np.zeros((worlds, rows, n))
         self.alive = np.zeros((worlds, rows, n), dtype=bool)
         self.neighbour_count = np.zeros((worlds, rows, n), dtype=np.int32)
-        # per recorded period: the worlds recorded, their links side by side and where each's end
-        # (a world records every period from 0 until it ends, so its k-th record is period k)
-        self.links: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        # per recorded period: the links of the worlds recorded, world after world, each world's
+        # robots numbered from 0, and how many each world has (a world records every period from 0
+        # until it ends, so its k-th record is period k)
+        self.links: list[np.ndarray] = []
+        self.link_counts = np.zeros((worlds, rows), dtype=np.int64)
+        self._by_world: tuple[int, np.ndarray, np.ndarray] | None = None
         self.recorded = np.zeros(worlds, dtype=np.int64)
         self.target: np.ndarray | None = None  # allocated with the first period that has targets
         self.targeted = np.zeros(worlds, dtype=bool)  # which worlds had targets in some period
@@ -65,7 +68,9 @@ class Recorder:
         self.turn_rate[worlds, k] = state.turn_rate.reshape(count, n)
         self.alive[worlds, k] = alive.reshape(count, n)
         self.neighbour_count[worlds, k] = neighbour_count.reshape(count, n)
-        self.links.append((index, links, ends))
+        per = np.diff(ends)
+        self.link_counts[index, len(self.links)] = per
+        self.links.append(links - np.repeat(np.arange(count, dtype=links.dtype) * n, per)[:, None])
         self.recorded[index] = k + 1
         if target is not None:
             if self.target is None:
@@ -112,10 +117,18 @@ class Recorder:
         if self.coordination is not None:
             self.coordination[worlds, k] = np.reshape(values, self.coordination[worlds, k].shape)
 
-    def _links(self, b: int, index: np.ndarray, links: np.ndarray, ends: np.ndarray) -> np.ndarray:
-        """World b's links of one recorded period (its robots numbered from 0)."""
-        j = int(np.searchsorted(index, b))
-        return links[ends[j]:ends[j + 1]] - np.int32(j * self.n)
+    def _links_by_world(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every link recorded so far, world after world (each world's in the order of its records),
+        and where each world's start (made once for the records there are)."""
+        records = len(self.links)
+        if self._by_world is None or self._by_world[0] != records:
+            links = np.concatenate(self.links) if records else np.zeros((0, 2), dtype=np.int32)
+            counts = self.link_counts[:, :records]
+            if len(counts) > 1:  # each record's links are world after world: regroup them by world
+                owner = np.repeat(np.tile(np.arange(len(counts)), records), counts.T.reshape(-1))
+                links = links[np.argsort(owner, kind="stable")]
+            self._by_world = (records, links, np.concatenate([[0], np.cumsum(counts.sum(axis=1))]))
+        return self._by_world[1:]
 
     def trajectory(self, b: int, periods_done: int) -> Trajectory:
         """World b's arrays of periods 0..periods_done: views cut to length, of rows no later period
@@ -125,7 +138,8 @@ class Recorder:
         cmd = slice(0, periods_done)
         heading_cmd = bool(self.command_is_heading[b])
         frames = slice(0, periods_done * self.samples + 1) if self.samples > 1 else None
-        links = [self._links(b, *record) for record in self.links[:periods_done + 1]]
+        every, starts = self._links_by_world()
+        offsets = np.concatenate([[0], np.cumsum(self.link_counts[b, :periods_done + 1])])
         return Trajectory(
             t=self.t[rows],
             position=self.position[b, rows],
@@ -138,8 +152,8 @@ class Recorder:
             command_speed=self.command_speed[b, cmd],
             command_heading=self.command_angle[b, cmd] if heading_cmd else None,
             command_turn_rate=None if heading_cmd else self.command_angle[b, cmd],
-            links=np.concatenate(links).reshape(-1, 2),
-            link_offsets=np.concatenate([[0], np.cumsum([len(x) for x in links])]),
+            links=every[starts[b]:starts[b] + offsets[-1]],
+            link_offsets=offsets,
             target=self.target[b, rows] if self.targeted[b] else None,
             ranges=None if self.ranges is None else self.ranges[b, rows],
             **({} if self.contacts is None else dict(zip(

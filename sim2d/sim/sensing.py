@@ -6,11 +6,12 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from sim2d.measure.boxes import box_distance, part_boxes
 from sim2d.sim.space import convex_pieces
 from sim2d.types import BoundaryView, ObstacleView
 from sim2d.world.geometry import WALL_RADIUS, Polyline, Walls
 
-BOX_MARGIN = 1e-6  # m: a robot this much beyond R_s of a shape's bounding box is out of its range
+BOX_MARGIN = 1e-6  # m: a robot this much beyond R_s of a shape's bounding boxes is out of its range
 
 
 class BoundarySensor:
@@ -69,7 +70,7 @@ class ObstacleSensor:
                                           *(np.full(len(e), segments + i) for i, e in enumerate(edges))])
         self.surfaces = segments + len(pieces)
         self.pieces = [shapely.Polygon(p) for p in pieces]
-        self.boxes = [np.reshape(shapely.bounds(geom), (2, 2)) for geom, _ in self.shapes]  # [low, high]
+        self.boxes = [part_boxes(geom) for geom, _ in self.shapes]
 
     def view(self, position: np.ndarray, alive: np.ndarray) -> ObstacleView:
         """The detections of this period, made when first read; shapes farther than R_s (and every
@@ -112,17 +113,16 @@ class ObstacleSensor:
 
     def _detect(self, position: np.ndarray, alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(point, distance) of every robot and shape: shapely's nearest point for the robots that
-        the shape's bounding box does not already put out of range."""
+        the bounding boxes of the shape's parts do not already put out of range."""
         n, m = len(position), len(self.shapes)
         point = np.full((n, m, 2), np.nan)
         distance = np.full((n, m), np.nan)
         ranges = self._ranges(n)
         for s, (geom, thickness) in enumerate(self.shapes):
-            # the distance to the box is at most the shape's; the margin keeps out only robots that
+            # the distance to the boxes is at most the shape's; the margin keeps out only robots that
             # shapely's rounding could not bring within range
-            low, high = self.boxes[s]
-            off = np.maximum(np.maximum(low - position, position - high), 0.0)
-            near = np.flatnonzero(alive & (np.hypot(off[:, 0], off[:, 1]) - thickness <= ranges + BOX_MARGIN))
+            beyond = box_distance(position, self.boxes[s]) - thickness > ranges + BOX_MARGIN
+            near = np.flatnonzero(alive & ~beyond)
             if not len(near):
                 continue
             at = position[near]

@@ -10,15 +10,17 @@ import weakref
 import numpy as np
 import pymunk
 import pytest
+import shapely
 from pymunk import batch
 
 from sim2d.chipmunk import ContactWatch
+from sim2d.measure.contacts import Clearance
 from sim2d.measure.separation import sampled_separation, swept_separation
 from sim2d.robots.diff_drive import DiffDrive
 from sim2d.sim.simulation import simulate
 from sim2d.sim.space import build_space
 from sim2d.types import VIOLATION_DEPTH, Command, RobotSpec
-from sim2d.world.geometry import Walls
+from sim2d.world.geometry import Walls, world_walls
 from sim2d.world.loading import load_world
 from tests.conftest import SMALL, make_world
 
@@ -54,6 +56,26 @@ def test_swept_separation_of_a_large_team_equals_all_pairs():
     brute = np.hypot(*(rel + t[..., None] * drift).transpose(2, 0, 1)).min() - 2 * R
     assert np.isclose(swept_separation(position, R), brute, rtol=0, atol=1e-12)
     assert swept_separation(position, R) < sampled_separation(position, R)
+
+
+@pytest.mark.parametrize("name", ["sweep_line", "corridor_obstacles", "blanket_lloyd_office",
+                                  "barrier_obstacle_field"])
+def test_the_sampled_clearance_is_the_least_of_every_samples(name):
+    """`Clearance.sampled` measures with shapely only the samples its boxes leave in the running: the
+    same number as every sample's distance, bit for bit (random walks, dead robots, mixed radii)."""
+    walls = world_walls(load_world(name))
+    shapes = [(geom, thickness) for _, geom, thickness in walls.shapes()]
+    rng = np.random.default_rng(3)
+    boxes = np.array([shapely.bounds(geom) for geom, _ in shapes])
+    low, high = boxes[:, :2].min(axis=0), boxes[:, 2:].max(axis=0)
+    for radius in (0.15, rng.uniform(0.1, 0.4, 12)):
+        clear = Clearance(shapes, radius)
+        for _ in range(20):
+            position = rng.uniform(low - 1, high + 1, (1, 12, 2)) + np.cumsum(rng.normal(0, 0.2, (60, 12, 2)), 0)
+            alive = rng.uniform(size=(60, 12)) < 0.9
+            k, i = np.nonzero(alive)
+            every = float(clear.of(shapely.points(position[k, i]), i).min())
+            assert clear.sampled(position, alive) == every
 
 
 def test_an_ideal_robot_driving_through_an_obstacle_counts_its_violations():

@@ -9,7 +9,7 @@ import shapely
 from sim2d import load_world
 from sim2d.sim.sensing import BoundarySensor, ObstacleSensor
 from sim2d.sim.simulation import simulate
-from sim2d.world.geometry import corridor_walls, world_walls
+from sim2d.world.geometry import WALL_RADIUS, corridor_walls, world_walls
 from tests.conftest import make_world
 
 
@@ -53,14 +53,15 @@ def test_the_obstacle_detector_equals_shapely_for_every_robot(name):
     walls = world_walls(world)
     sensor = ObstacleSensor(walls, 1.0)
     rng = np.random.default_rng(7)
-    (x0, y0), (x1, y1) = np.min([b[0] for b in sensor.boxes], axis=0), np.max([b[1] for b in sensor.boxes], axis=0)
+    boxes = np.concatenate(sensor.boxes)
+    (x0, y0), (x1, y1) = boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)
     position = rng.uniform([x0 - 2, y0 - 2], [x1 + 2, y1 + 2], (4000, 2))
-    # robots at exactly 1 m from each wall's centre line + its half-thickness, beside its first end
-    for geom, thickness in sensor.shapes:
-        if geom.geom_type == "LineString":
-            (ax, ay), (bx, by) = np.asarray(geom.coords)[:2]
-            normal = np.array([ay - by, bx - ax]) / np.hypot(bx - ax, by - ay)
-            position = np.vstack([position, [ax, ay] + (1.0 + thickness) * normal])
+    # robots 1 m from each wall segment's surface, beside its first end
+    ends = [np.asarray(line.coords)[:2] for geom, _ in sensor.shapes if geom.geom_type == "MultiLineString"
+            for line in shapely.get_parts(geom)]
+    for (ax, ay), (bx, by) in ends:
+        normal = np.array([ay - by, bx - ax]) / np.hypot(bx - ax, by - ay)
+        position = np.vstack([position, [ax, ay] + (1.0 + WALL_RADIUS) * normal])
     alive = rng.uniform(size=len(position)) < 0.9
     point, distance = sensor.view(position, alive).point, sensor.view(position, alive).distance
     want_point, want_distance = shapely_detections(sensor, position, alive, 1.0)

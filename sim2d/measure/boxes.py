@@ -1,0 +1,21 @@
+"""Bounding boxes of a shape's parts and the distance to them, a lower bound on the distance to the
+shape: the obstacle detector (`sim2d.sim.sensing`) and the clearance metric
+(`sim2d.measure.contacts`) ask shapely only about the robots these do not settle."""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+
+def part_boxes(geom: shapely.Geometry) -> np.ndarray:
+    """(parts, 2, 2) bounding boxes [low, high] of a shape's parts (each line of a wall's segments, a
+    polygon whole)."""
+    return shapely.bounds(shapely.get_parts(geom)).reshape(-1, 2, 2)
+
+
+def box_distance(position: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """(n,) distance of each position (n, 2) to the nearest of the boxes (m, 2, 2) [low, high]: at
+    most its distance to any shape inside them (0 within a box)."""
+    off = np.maximum(np.maximum(boxes[:, 0] - position[:, None], position[:, None] - boxes[:, 1]), 0.0)
+    return np.hypot(off[..., 0], off[..., 1]).min(axis=1)
