@@ -7,6 +7,10 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+BOX_MARGIN = 1e-6
+"""m: how far beyond a bound a robot must be for the box distance to settle it (shapely's rounding of
+a distance is far below it)."""
+
 
 def part_boxes(geom: shapely.Geometry) -> np.ndarray:
     """(parts, 2, 2) bounding boxes [low, high] of a shape's parts (each line of a wall's segments, a

@@ -29,11 +29,9 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
-from sim2d.measure.boxes import box_distance, part_boxes
+from sim2d.measure.boxes import BOX_MARGIN, box_distance, part_boxes
 from sim2d.measure.separation import sampled_separation, swept_separation
 from sim2d.types import VIOLATION_DEPTH, Trajectory
-
-BOX_MARGIN = 1e-6  # m: a sample this much farther than the nearest found from every box is not nearest
 
 
 class Clearance:

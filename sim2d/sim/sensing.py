@@ -6,12 +6,10 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
-from sim2d.measure.boxes import box_distance, part_boxes
+from sim2d.measure.boxes import BOX_MARGIN, box_distance, part_boxes
 from sim2d.sim.space import convex_pieces
 from sim2d.types import BoundaryView, ObstacleView
 from sim2d.world.geometry import WALL_RADIUS, Polyline, Walls
-
-BOX_MARGIN = 1e-6  # m: a robot this much beyond R_s of a shape's bounding boxes is out of its range
 
 
 class BoundarySensor:
