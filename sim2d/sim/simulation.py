@@ -850,9 +850,9 @@ class Simulation:
         if self.done:
             raise SimulationError("the run is over: call reset() to run it again")
         world, k = self.world, self.k
-        commands = self._given(command)
+        commands, by_law = self._given(command)
         try:
-            whole, running = self._decide(command, commands)
+            whole, running = self._decide(command, commands, by_law)
             if running:
                 kind = whole.heading is not None
                 if self._kind is not None and kind != self._kind:
@@ -876,13 +876,13 @@ class Simulation:
                     lane.fault(exc)
         self.done = all(lane.done for lane in self.lanes)
 
-    def _given(self, command: Command | list[Command | None] | None) -> list[Any]:
-        """`step`'s `command` as one per world (a side-by-side Command standing for each), or a
-        SimulationError for a batch given too few or too many, or commands for only some worlds
-        while its law runs once over them all."""
+    def _given(self, command: Command | list[Command | None] | None) -> tuple[list[Any], bool]:
+        """`step`'s `command` as one per world (a side-by-side Command standing for each) and whether
+        every running world's is the law's (None), or a SimulationError for a batch given too few or
+        too many, or commands for only some worlds while its law runs once over them all."""
         worlds = len(self.lanes)
         if self.seeds is None:
-            return [command]
+            return [command], command is None
         commands = [command] * worlds if isinstance(command, Command) else command or [None] * worlds
         if len(commands) != worlds:
             raise SimulationError(f"step() got {len(commands)} commands for {worlds} seeds")
@@ -891,21 +891,21 @@ class Simulation:
             raise SimulationError(f"the controller {self.world.controller.name!r} runs once over every "
                                   "world of this batch: step() takes commands for every world or "
                                   "for none")
-        return commands
+        return commands, by_law == {True}
 
-    def _decide(self, command: Command | list[Command | None] | None, commands: list[Any]
+    def _decide(self, command: Command | list[Command | None] | None, commands: list[Any], by_law: bool
                 ) -> tuple[Command | None, list[_Lane]]:
         """This period's commands of every world side by side (a brake for a world that has ended),
         and the worlds running on: the batch's law's (once over all worlds, for a `lockstep` law),
-        or `command`'s (`commands`: one per world, or a Command of every world's rows side by side).
+        or `command`'s (`commands`: one per world, or a Command of every world's rows side by side;
+        `by_law`: none was given for a running world).
         Taken as they are when every world runs and needs no step of its own (`_Lane.own_decide`)
         and the command is well formed as one; else world by world (`_Lane.decide`), where a world
         whose command fails ends alone."""
         n, worlds, k = self.n, len(self.lanes), self.k
         side_by_side = self.seeds is not None and isinstance(command, Command)
         given_checked = side_by_side and _well_formed(command, worlds * n)
-        shared = self.shared is not None and all(
-            c is None for lane, c in zip(self.lanes, commands, strict=True) if not lane.done)
+        shared = self.shared is not None and by_law
         checked = given_checked
         if shared:
             try:
