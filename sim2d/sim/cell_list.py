@@ -32,28 +32,45 @@ def _bounds(position: np.ndarray) -> tuple[float, float, float, float, int]:
 
 
 @njit(cache=True)
-def _by_cell(cell: np.ndarray, order: np.ndarray, start: np.ndarray) -> None:
-    """The robots sorted by cell (stable) into `order`, and where each cell's robots begin into
-    `start` (zeros, one more than the cells)."""
-    for c in cell:
-        start[c + 1] += 1
+def _cells(position: np.ndarray, x0: float, y0: float, h: float, cx: np.ndarray, cy: np.ndarray
+           ) -> tuple[int, int]:
+    """Each robot's cell column into `cx` and row into `cy`, both from 1 (a ring of empty cells round
+    the team); returns the largest of each."""
+    columns = rows = 0
+    for i in range(len(position)):
+        cx[i] = np.int64(np.floor((position[i, 0] - x0) / h)) + 1
+        cy[i] = np.int64(np.floor((position[i, 1] - y0) / h)) + 1
+        columns, rows = max(columns, cx[i]), max(rows, cy[i])
+    return columns, rows
+
+
+@njit(cache=True)
+def _by_cell(position: np.ndarray, cx: np.ndarray, cy: np.ndarray, ny: int, start: np.ndarray,
+             order: np.ndarray, xs: np.ndarray, ys: np.ndarray, cell: np.ndarray) -> None:
+    """The robots sorted by cell (numbered cx ny + cy; stable) into `order`, their x, y and cell in
+    that order into `xs`, `ys` and `cell`, and where each cell's robots begin into `start` (zeros,
+    one more than the cells)."""
+    for i in range(len(cx)):
+        start[cx[i] * ny + cy[i] + 1] += 1
     for c in range(len(start) - 1):
         start[c + 1] += start[c]
     at = start[:-1].copy()
-    for i in range(len(cell)):
-        order[at[cell[i]]] = i
-        at[cell[i]] += 1
+    for i in range(len(cx)):
+        c = cx[i] * ny + cy[i]
+        order[at[c]] = i
+        xs[at[c]], ys[at[c]], cell[at[c]] = position[i, 0], position[i, 1], c
+        at[c] += 1
 
 
 @njit(cache=True)
 def _links(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: np.ndarray, ny: int, order: np.ndarray,
            r2: float, out: np.ndarray, indptr: np.ndarray, fill: bool) -> None:
-    """Every link once: count both ends' degrees into indptr[1:] (fill False), or write each end
-    into the other's row of `out` from indptr (fill True, `indptr` then the rows' starts; rows
-    left unsorted). Robots are visited in cell order (`xs`, `ys` and `cell` are in that order,
-    `order` maps it back to robot numbers), each against the robots after it in its own cell and
-    the cell above (c + 1), and in the three cells of the next column (c + ny - 1 .. c + ny + 1):
-    two runs of the sorted robots, and each pair of neighbouring cells searched once."""
+    """Every link once: count both ends' degrees into indptr[1:] and sum them into the rows' starts
+    (fill False; indptr zeros), or write each end into the other's row of `out` from those starts
+    (fill True; rows left unsorted). Robots are visited in cell order (`xs`, `ys` and `cell` are in
+    that order, `order` maps it back to robot numbers), each against the robots after it in its own
+    cell and the cell above (c + 1), and in the three cells of the next column (c + ny - 1 .. c + ny
+    + 1): two runs of the sorted robots, and each pair of neighbouring cells searched once."""
     at = indptr[:-1].copy()
     for s in range(len(xs)):
         i = order[s]
@@ -72,6 +89,9 @@ def _links(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: np.ndarray, 
                     else:
                         indptr[i + 1] += 1
                         indptr[j + 1] += 1
+    if not fill:
+        for i in range(len(indptr) - 1):
+            indptr[i + 1] += indptr[i]
 
 
 @njit(cache=True)
@@ -126,21 +146,18 @@ def cell_list_graph(position: np.ndarray, radius: float) -> tuple[np.ndarray, np
     x0, y0, x1, y1, bad = _bounds(position)
     if bad >= 0:  # a cell of no number would index outside the grid
         raise ValueError(f"robot {bad}'s position {position[bad].tolist()} is not finite")
-    low = np.array([x0, y0])
     span = max(x1 - x0, y1 - y0)
-    # at most about 4 n cells; a hair wider than R, so that rounding the quotients below cannot put
-    # two robots R apart two cells apart
+    # at most about 4 n cells; a hair wider than R, so that rounding the quotients cannot put two
+    # robots R apart two cells apart
     h = max(radius * (1.0 + 1e-9), span / max(1.0, np.sqrt(4.0 * n)))
-    cx = np.floor((position[:, 0] - low[0]) / h).astype(np.int64) + 1  # a ring of empty cells round
-    cy = np.floor((position[:, 1] - low[1]) / h).astype(np.int64) + 1
-    ny = int(cy.max()) + 2
-    cell = cx * ny + cy
-    order, start = np.empty(n, dtype=np.int64), np.zeros((int(cx.max()) + 2) * ny + 1, dtype=np.int64)
-    _by_cell(cell, order, start)
-    xs, ys, cell = position[order, 0], position[order, 1], cell[order]
+    cx, cy = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+    columns, rows = _cells(position, x0, y0, h, cx, cy)
+    ny = rows + 2
+    start = np.zeros((columns + 2) * ny + 1, dtype=np.int64)
+    order, xs, ys, cell = np.empty(n, dtype=np.int64), np.empty(n), np.empty(n), np.empty(n, dtype=np.int64)
+    _by_cell(position, cx, cy, ny, start, order, xs, ys, cell)
     indptr = np.zeros(n + 1, dtype=np.int64)
     _links(xs, ys, cell, start, ny, order, radius * radius, np.empty(0, dtype=np.int64), indptr, False)
-    np.cumsum(indptr, out=indptr)
     out = np.empty(indptr[-1], dtype=np.int64)
     _links(xs, ys, cell, start, ny, order, radius * radius, out, indptr, True)
     _sort_rows(out, indptr)

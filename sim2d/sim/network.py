@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from scipy import sparse
 from scipy.sparse import csr_array
 from scipy.spatial import Delaunay, QhullError
@@ -24,7 +25,7 @@ def _symmetric(i: np.ndarray, j: np.ndarray, n: int) -> csr_array:
     return csr_array((np.ones(len(rows)), cols[order], indptr), shape=(n, n))
 
 
-DENSE_TEAM = 32  # teams up to this size compare every pair (one array operation for a whole batch)
+DENSE_TEAM = 64  # teams up to this size compare every pair (one compiled pass for a whole batch)
 
 
 def disk_graph(position: np.ndarray, alive: np.ndarray, radius: float) -> csr_array:
@@ -37,45 +38,70 @@ def disk_graphs(position: np.ndarray, alive: np.ndarray, radius: float) -> csr_a
     graph: team b's robots are rows b n .. (b + 1) n, linked among themselves only
     (`sim2d.sim.lanes.blocks` takes a team's graph out).
 
-    Teams of up to DENSE_TEAM robots compare every pair, all teams at once:
-    a pair is linked when dx^2 + dy^2 <= radius^2, the test cKDTree makes for
-    its pairs, so both searches give the same graph. Larger teams are searched
-    one at a time with a compiled cell list (`sim2d.sim.cell_list`).
+    Teams of up to DENSE_TEAM robots compare every pair, all teams in one
+    compiled pass (`_dense_links`): a pair is linked when dx^2 + dy^2 <=
+    radius^2, the test cKDTree makes for its pairs, so both searches give the
+    same graph. Larger teams are searched one at a time with a compiled cell
+    list (`sim2d.sim.cell_list`).
     """
     worlds, n = alive.shape
     size = worlds * n
     if n < 2 or radius <= 0.0:
         return csr_array((size, size))
     if n > DENSE_TEAM:
-        found = [_tree_links(p, a, radius) for p, a in zip(position, alive, strict=True)]
-        degree = np.concatenate([d for d, _ in found])
-        columns = np.concatenate([cols + b * n for b, (_, cols) in enumerate(found)])
+        found = [_cell_list_links(p, a, radius) for p, a in zip(position, alive, strict=True)]
+        if worlds == 1:
+            indptr, columns = found[0]
+        else:  # each team's rows after the teams before it
+            ends = np.cumsum([0] + [len(cols) for _, cols in found])
+            indptr = np.concatenate([[0]] + [ptr[1:] + end for (ptr, _), end in zip(found, ends, strict=False)])
+            columns = np.concatenate([cols + b * n for b, (_, cols) in enumerate(found)])
     else:
-        gap = position[:, :, None, :] - position[:, None, :, :]
-        linked = gap[..., 0] * gap[..., 0] + gap[..., 1] * gap[..., 1] <= radius * radius
-        linked &= alive[:, :, None] & alive[:, None, :]
-        linked[:, np.arange(n), np.arange(n)] = False
-        team, _, col = np.nonzero(linked)  # in C order: team, then row, then column (a CSR's order)
-        degree, columns = linked.sum(axis=2).reshape(-1), col + team * n
-    indptr = np.zeros(size + 1, dtype=np.int64)
-    np.cumsum(degree, out=indptr[1:])
+        xy = np.ascontiguousarray(position, dtype=np.float64)
+        indptr = np.zeros(size + 1, dtype=np.int64)
+        columns = np.empty(0, dtype=np.int64)
+        _dense_links(xy, alive, radius * radius, indptr, columns, False)
+        columns = np.empty(indptr[-1], dtype=np.int64)
+        _dense_links(xy, alive, radius * radius, indptr, columns, True)
     return csr_array((np.ones(len(columns)), columns, indptr), shape=(size, size))
 
 
-def _tree_links(position: np.ndarray, alive: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
-    """One team's disk graph by the compiled cell list (`sim2d.sim.cell_list`): each robot's link
-    count (n,) and the columns of the links, row after row, each row's sorted."""
-    n = len(position)
+@njit(cache=True)
+def _dense_links(position: np.ndarray, alive: np.ndarray, r2: float, indptr: np.ndarray, out: np.ndarray,
+                 fill: bool) -> None:
+    """Every pair of alive robots of each team ((B, n, 2) positions, (B, n) alive) compared, in CSR
+    order (team, then row, then column): the rows' running link counts into indptr[1:] (fill False),
+    or each row's columns, numbered over the whole batch, into `out` (fill True)."""
+    worlds, n = alive.shape
+    at = 0
+    for b in range(worlds):
+        for i in range(n):
+            if alive[b, i]:
+                for j in range(n):
+                    if j != i and alive[b, j]:
+                        dx = position[b, i, 0] - position[b, j, 0]
+                        dy = position[b, i, 1] - position[b, j, 1]
+                        if dx * dx + dy * dy <= r2:
+                            if fill:
+                                out[at] = b * n + j
+                            at += 1
+            if not fill:
+                indptr[b * n + i + 1] = at
+
+
+def _cell_list_links(position: np.ndarray, alive: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """One team's disk graph by the compiled cell list (`sim2d.sim.cell_list`): its CSR indptr (n + 1,)
+    and columns, each row's sorted."""
     if alive.all():  # the usual case: no re-indexing
-        indptr, indices = cell_list_graph(position, radius)
-        return np.diff(indptr), indices
-    idx = np.flatnonzero(alive)
-    degree = np.zeros(n, dtype=np.int64)
+        return cell_list_graph(position, radius)
+    n, idx = len(position), np.flatnonzero(alive)
+    indptr = np.zeros(n + 1, dtype=np.int64)
     if len(idx) < 2:
-        return degree, np.empty(0, dtype=np.int64)
+        return indptr, np.empty(0, dtype=np.int64)
     inner, indices = cell_list_graph(position[idx], radius)
-    degree[idx] = np.diff(inner)
-    return degree, idx[indices]
+    indptr[idx + 1] = np.diff(inner)
+    np.cumsum(indptr, out=indptr)
+    return indptr, idx[indices]
 
 
 def voronoi_graph(position: np.ndarray, alive: np.ndarray) -> csr_array:
