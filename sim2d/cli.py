@@ -337,7 +337,9 @@ def _render(runs, path: Path, args: argparse.Namespace, kept: Path | str,
                   file=sys.stderr)
             return 1
         periods, robots = runs[0][1].position.shape[:2]
-        print(f"  replay of {periods} periods x {robots} robots, {size / 1e6:.2f} MB "
+        every = runs[0][0].run.record_every
+        which = f" (every {every}-th)" if every > 1 else ""
+        print(f"  replay of {periods} periods{which} x {robots} robots, {size / 1e6:.2f} MB "
               f"({size / (periods * robots):.1f} bytes per robot-period) -> {path}")
         return 0
     try:

@@ -349,14 +349,17 @@ class Command:
 class Trajectory:
     """A run's recorded arrays (docs/architecture.md, "Run folders").
 
-    State arrays have one row per recorded period 0..K (K + 1 rows), command
-    arrays one per executed period (K rows). `coordination` is None when the
+    State arrays have one row per recorded period: every period 0..K (K + 1
+    rows), or with `[run] record_every` = m periods 0, m, 2m, ... and the last,
+    K; `period` holds each row's period. Command arrays have one row per state
+    row but the last, the command of that row's period (K rows when every
+    period is recorded); the contact series one per executed period (K). `coordination` is None when the
     controller exposes none; exactly one of `command_heading` and
     `command_turn_rate` is set. The `product_*` series (rank and ergodicity
     coefficients of the products of weight matrices, see `sim2d.measure.diagnostics`)
     are present when the world asks for weight-matrix diagnostics. The links
     of period k (the graph as delivered, lost links gone, each undirected link once as
-    i < j) are `links[link_offsets[k]:link_offsets[k + 1]]`. `target` holds
+    i < j) are `links[link_offsets[r]:link_offsets[r + 1]]` for its row r. `target` holds
     each alive robot's target point per period for tasks that have one (NaN
     for the others).
     """
@@ -390,17 +393,23 @@ class Trajectory:
     frame_position: np.ndarray | None = None
     frame_heading: np.ndarray | None = None
     frame_alive: np.ndarray | None = None
+    period: np.ndarray | None = None  # (rows,) int64, each state row's period (given: 0, 1, 2, ...)
+
+    def __post_init__(self) -> None:
+        if self.period is None:  # a run folder of before record_every, or a trajectory made by hand
+            object.__setattr__(self, "period", np.arange(len(self.t)))
 
     @property
     def periods(self) -> int:
         """K, the number of executed control periods."""
-        return len(self.command_speed)
+        return int(self.period[-1]) if len(self.period) else 0
 
-    def period_links(self, k: int) -> np.ndarray:
-        """(links, 2) robot pairs i < j linked in period k (none when the run recorded no links)."""
+    def period_links(self, row: int) -> np.ndarray:
+        """(links, 2) robot pairs i < j linked in the period of state row `row` (none when the run
+        recorded no links)."""
         if self.links is None:
             return np.empty((0, 2), dtype=np.int32)
-        return self.links[self.link_offsets[k]:self.link_offsets[k + 1]]
+        return self.links[self.link_offsets[row]:self.link_offsets[row + 1]]
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The arrays that are present, by their file names."""

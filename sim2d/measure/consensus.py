@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim2d.measure.series import settles_below
+from sim2d.measure.series import period_of, settles_below
 from sim2d.types import Trajectory, link_rows
 
 
@@ -46,12 +46,12 @@ def spread_series(values: np.ndarray, alive: np.ndarray, circular: bool) -> np.n
 
 def iterations_to_consensus(values: np.ndarray, alive: np.ndarray, tol: float,
                             circular: bool = False) -> int | None:
-    """First period k from which the spread stays below `tol` to the end; None if never."""
+    """First row k from which the spread stays below `tol` to the end; None if never."""
     return settles_below(spread_series(values, alive, circular), tol)
 
 
 def iterations_round4(values: np.ndarray, alive: np.ndarray) -> int | None:
-    """The report's count: first period at which all alive values agree rounded to 4 decimals."""
+    """The report's count: first row at which all alive values agree rounded to 4 decimals."""
     rounded = np.round(values, 4)
     first = rounded[np.arange(len(values)), np.argmax(alive, axis=1)]  # each period's first alive robot's
     agree = np.flatnonzero(np.all(~alive | (rounded == first[:, None]), axis=1))
@@ -61,11 +61,12 @@ def iterations_round4(values: np.ndarray, alive: np.ndarray) -> int | None:
 SETTLE_PERIODS = 20
 
 
-def settled(values: np.ndarray, alive: np.ndarray, periods: int = SETTLE_PERIODS) -> bool:
-    """Whether the alive robots' values stayed exactly constant over the last `periods` periods."""
-    if len(values) <= periods:
+def settled(values: np.ndarray, alive: np.ndarray, period: np.ndarray, periods: int = SETTLE_PERIODS) -> bool:
+    """Whether the alive robots' values stayed exactly constant over the last `periods` periods (the
+    rows of them recorded: `period` holds each row's)."""
+    if not len(period) or period[-1] < periods:
         return False
-    tail, mask = values[-periods - 1:], alive[-1]
+    tail, mask = values[period >= period[-1] - periods], alive[-1]
     return bool((tail[:, mask] == tail[-1, mask]).all())
 
 
@@ -82,8 +83,9 @@ def consensus_metrics(traj: Trajectory, tol: float, circular: bool) -> dict[str,
     metrics: dict[str, float | int | bool | None] = {
         "periods": traj.periods,
         "heading_spread": circular_spread(traj.heading[-1][final_alive]),
-        "iterations_to_consensus": iterations_to_consensus(phi, traj.alive, tol, phi_circular),
-        "iterations_round4": iterations_round4(phi, traj.alive),
+        "iterations_to_consensus": period_of(traj.period, iterations_to_consensus(phi, traj.alive, tol,
+                                                                                    phi_circular)),
+        "iterations_round4": period_of(traj.period, iterations_round4(phi, traj.alive)),
         "final_coordination_spread": (circular_spread(final_phi) if phi_circular
                                       else float(np.ptp(final_phi)) if len(final_phi) else 0.0),
         "final_coordination_mean": (circular_mean(final_phi) if phi_circular

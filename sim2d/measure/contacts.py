@@ -21,7 +21,10 @@ metrics:
 
 Robots in the physics are measured at their contacts and at their recorded
 positions (their paths between samples are not straight, so nothing is
-interpolated).
+interpolated). A run recording every m-th period (`[run] record_every`)
+has neither every period's positions nor their straight paths: its
+separation and clearance are not measured (None), nor the violations of
+robots outside the physics (`sim2d.measure.decimated`).
 """
 
 from __future__ import annotations
@@ -93,10 +96,15 @@ def _metric(x: float) -> float | None:
 
 
 def contact_metrics(traj: Trajectory, shapes: list[tuple[shapely.Geometry, float]],
-                    radius: float | np.ndarray, physical: bool, substeps: int
+                    radius: float | np.ndarray, physical: bool, substeps: int, every_period: bool = True
                     ) -> dict[str, float | int | None]:
     """min_separation, min_clearance and obstacle_violations of a run (see the module's text), with the
-    world's obstacles and walls as (geometry, half-thickness) pairs."""
+    world's obstacles and walls as (geometry, half-thickness) pairs; of a recording of every m-th
+    period (not `every_period`), only the violations its contact series count."""
+    if not every_period:
+        violations = (int(traj.contact_violations.sum())
+                      if physical and traj.contact_violations is not None else None)
+        return {"min_separation": None, "min_clearance": None, "obstacle_violations": violations}
     clear = Clearance(shapes, radius)
     if not physical:
         nearest, violations = (clear.swept(traj.position, traj.alive, substeps) if clear.shapes

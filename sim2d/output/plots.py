@@ -72,7 +72,7 @@ def plot_trajectories(world: World, traj: Trajectory, path: Path,
     ax.scatter(pos[0, :, 0], pos[0, :, 1], s=12, facecolors="none", edgecolors="0.3",
                label="start")
     alive = traj.alive[-1]
-    failed = present(world, [len(traj.t) - 1])[0] & ~alive
+    failed = present(world, traj.period[-1:])[0] & ~alive
     ax.scatter(pos[-1, alive, 0], pos[-1, alive, 1], s=14, color="tab:blue", label="end")
     if failed.any():
         ax.scatter(pos[-1, failed, 0], pos[-1, failed, 1], s=30, marker="x", color="k",
@@ -95,8 +95,7 @@ def plot_trajectories(world: World, traj: Trajectory, path: Path,
 def draw_coordination(ax, traj: Trajectory, title: str) -> None:
     """Each robot's coordination variable (heading, rad) against the control period."""
     values = traj.coordination if traj.coordination is not None else traj.heading
-    k = np.arange(len(values))
-    ax.plot(k, values, lw=0.9)
+    ax.plot(traj.period, values, lw=0.9)
     ax.set_xlabel("iteration k (control periods)")
     ax.set_ylabel("coordination variable phi (rad)")
     ax.set_title(title)
@@ -113,12 +112,13 @@ def plot_coordination_pair(runs: list[tuple[str, Trajectory]], path: Path) -> No
     fig.savefig(path)
 
 
-def _deployment(world: World, traj: Trajectory, k: int, path: Path, size: tuple[int, int]) -> None:
+def _deployment(world: World, traj: Trajectory, row: int, path: Path, size: tuple[int, int]) -> None:
     fig = Figure(figsize=(size[0] / 100, size[1] / 100), dpi=100)
     ax = fig.subplots()
     draw_world(ax, world)
+    k = int(traj.period[row])
     here = present(world, [k])[0]
-    pos, heading, alive = traj.position[k][here], traj.heading[k][here], traj.alive[k][here]
+    pos, heading, alive = traj.position[row][here], traj.heading[row][here], traj.alive[row][here]
     r = world.largest_radius
     ax.quiver(pos[alive, 0], pos[alive, 1], np.cos(heading[alive]), np.sin(heading[alive]),
               angles="xy", color="tab:green", width=0.004)
@@ -131,7 +131,7 @@ def _deployment(world: World, traj: Trajectory, k: int, path: Path, size: tuple[
     ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_title(f"{world.name}: deployment at t = {traj.t[k]:g} s (period {k})")
+    ax.set_title(f"{world.name}: deployment at t = {traj.t[row]:g} s (period {k})")
     fig.tight_layout()
     fig.savefig(path)
 

@@ -75,7 +75,8 @@ class RenderOptions:
 
 @dataclass(frozen=True)
 class Samples:
-    """The recorded states a video is drawn from: one row per period, or the finer frame rows."""
+    """The recorded states a video is drawn from: the state rows (one per period, or per m-th with
+    [run] record_every), or the finer frame rows."""
 
     t: np.ndarray
     position: np.ndarray
@@ -104,12 +105,13 @@ def frame_times(world: World, traj: Trajectory, frame_period: float | None) -> n
     how to record them.
     """
     samples = Samples.of(traj)
-    dt = world.run.control_period / samples.per_period
-    period = frame_period or world.run.frame_period or world.run.control_period
+    every = world.run.record_every
+    dt = world.run.control_period * every / samples.per_period
+    period = frame_period or world.run.frame_period or dt
     if period < dt * (1 - 1e-9):
-        raise RenderError(f"frame period {period} s is finer than the recorded states (every {dt} s): "
-                          f"run the world with [run] frame_period = {period} (sim2d run --frame-period) "
-                          "to record them")
+        how = ("run the world with [run] record_every = 1 to record every period" if every > 1 else
+               f"run the world with [run] frame_period = {period} (sim2d run --frame-period) to record them")
+        raise RenderError(f"frame period {period} s is finer than the recorded states (every {dt} s): {how}")
     idx = np.arange(0, len(samples.t), max(1, round(period / dt)))
     if idx[-1] != len(samples.t) - 1:
         idx = np.append(idx, len(samples.t) - 1)
@@ -276,14 +278,16 @@ class RunDrawer:
         c = self.world.controller
         params = ", ".join(f"{key}={value}" for key, value in c.params.items())
         digits = 1 if self.samples.per_period == 1 else 2
+        period = self.traj.period[i // self.samples.per_period]
         return (f"{self.world.name}: {c.name}({params}), {self.world.model_label}\n"
-                f"t = {self.samples.t[i]:.{digits}f} s, period {i // self.samples.per_period}")
+                f"t = {self.samples.t[i]:.{digits}f} s, period {period}")
 
     def update(self, time: float) -> None:
         """Move every artist to the last recorded state at or before `time` (s)."""
         samples, opts = self.samples, self.options
         i = samples.row(time)
-        period = i // samples.per_period
+        row = i // samples.per_period  # the state row (links, ranges, targets) of sample row i
+        period = self.traj.period[row]
         xlim, ylim = self.camera.limits(i)
         self.ax.set_xlim(*xlim)
         self.ax.set_ylim(*ylim)
@@ -299,7 +303,7 @@ class RunDrawer:
         failed = here & ~alive
         self.failed.set_offsets(pos[failed] if failed.any() else np.empty((0, 2)))
         if opts.trail:
-            start = max(0, i - opts.trail * samples.per_period)
+            start = samples.row(samples.t[i] - opts.trail * self.world.run.control_period)
             seg = np.stack([samples.position[start:i], samples.position[start + 1:i + 1]], axis=2)
             seg = seg.reshape(-1, 2, 2)  # (rows * robots, 2, 2), row-major
             age = np.repeat(np.arange(i - start), pos.shape[0])
@@ -309,12 +313,12 @@ class RunDrawer:
             self.trails.set_segments(seg)
             self.trails.set_color(rgba)
         if opts.links:
-            links = self.traj.period_links(period)
+            links = self.traj.period_links(row)
             self.links.set_segments(np.stack([pos[links[:, 0]], pos[links[:, 1]]], axis=1))
         if opts.comm:
             self.comm.set_offsets(pos)
         if self.rays is not None:
-            reading = self.traj.ranges[period]  # (n, rays), NaN for a robot not alive
+            reading = self.traj.ranges[row]  # (n, rays), NaN for a robot not alive
             angle = heading[:, None] + self.ray_angles
             ends = pos[:, None] + reading[..., None] * np.stack([np.cos(angle), np.sin(angle)], axis=-1)
             seen = here & alive
@@ -326,7 +330,7 @@ class RunDrawer:
         if self.region is not None:
             self._cover(pos, here & alive)
         if self.traj.target is not None:
-            goal = self.traj.target[period]
+            goal = self.traj.target[row]
             self.goals.set_offsets(goal[~np.isnan(goal[:, 0])])
         self.title.set_text(self._label(i))
 

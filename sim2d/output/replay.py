@@ -111,7 +111,7 @@ def pack(world: World, traj: Trajectory) -> dict:
     window = float(follow_window(world, traj.position, traj.alive)[0].max())  # as the video's camera
     seen = traj.position[traj.alive] if traj.alive.any() else traj.position[0]
     whole = float(np.ptp(seen, axis=0).max()) + 2 * margin
-    state = np.where(traj.alive, 1, np.where(present(world, np.arange(rows)), 2, 0)).astype("u1")
+    state = np.where(traj.alive, 1, np.where(present(world, traj.period), 2, 0)).astype("u1")
     heading = np.rint(np.mod(traj.heading, 2 * np.pi) / (2 * np.pi) * LEVELS).astype("<u2")
     links = traj.links if traj.links is not None else np.empty((0, 2), dtype=np.int32)
     offsets = (traj.link_offsets if traj.link_offsets is not None else np.zeros(rows + 1)).astype("<u4")
@@ -124,6 +124,7 @@ def pack(world: World, traj: Trajectory) -> dict:
         "position": _b64(quantize(traj.position)), "heading": _b64(heading), "state": _b64(state),
         "target": None if traj.target is None else _b64(quantize(traj.target)),
         "links": _b64(links.astype(index)), "link_offsets": _b64(offsets),
+        "period": _b64(traj.period.astype("<u4")),
         "metrics": {k: _b64(v.astype("<f4")) for k, v in period_metrics(world, traj).items()},
     }
 

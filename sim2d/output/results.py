@@ -108,7 +108,7 @@ REQUIRED = {"t": ("K+1",), "position": ("K+1", "n", 2), "heading": ("K+1", "n"),
             "command_speed": ("K", "n")}
 OPTIONAL = {"coordination": ("K+1", "n"), "command_heading": ("K", "n"), "command_turn_rate": ("K", "n"),
             "target": ("K+1", "n", 2), "link_offsets": ("K+2",), "frame_position": ("F", "n", 2),
-            "frame_heading": ("F", "n"), "frame_alive": ("F", "n"), "frame_t": ("F",)}
+            "frame_heading": ("F", "n"), "frame_alive": ("F", "n"), "frame_t": ("F",), "period": ("K+1",)}
 
 
 def _headers(path: Path) -> dict[str, tuple[tuple[int, ...], np.dtype]]:

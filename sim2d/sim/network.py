@@ -54,7 +54,8 @@ def disk_graphs(position: np.ndarray, alive: np.ndarray, radius: float) -> csr_a
             indptr, columns = found[0]
         else:  # each team's rows after the teams before it
             ends = np.cumsum([0] + [len(cols) for _, cols in found])
-            indptr = np.concatenate([[0]] + [ptr[1:] + end for (ptr, _), end in zip(found, ends, strict=False)])
+            indptr = np.concatenate([[0]] + [ptr[1:] + end
+                                             for (ptr, _), end in zip(found, ends, strict=False)])
             columns = np.concatenate([cols + b * n for b, (_, cols) in enumerate(found)])
     else:
         xy = np.ascontiguousarray(position, dtype=np.float64)

@@ -43,6 +43,7 @@ from scipy.sparse import csr_array
 from sim2d.chipmunk import ContactWatch
 from sim2d.measure.consensus import consensus_metrics, links_beyond_range
 from sim2d.measure.contacts import contact_metrics
+from sim2d.measure.decimated import unmeasured
 from sim2d.measure.diagnostics import ProductDiagnostics, diagnostics_metrics
 from sim2d.measure.teams import team_metrics
 from sim2d.plugins import load_plugins
@@ -453,7 +454,7 @@ class _Lane:
             self.status, self.error = "interrupted", f"{str(exc) or 'interrupted'} at period {self.k}"
         else:  # a user's controller or model failing must not lose the run
             self.status, self.error = "error", f"{type(exc).__name__} at period {self.k}: {exc}"
-        self.k = min(self.k, self.recorder.rows(self.b) - 1)  # a period whose state was not recorded is cut
+        self.k = min(self.k, self.recorder.last_period(self.b))  # a period not recorded is cut
         self.done = True
 
     def result(self, physical: bool, wall_time: float) -> RunResult:
@@ -461,14 +462,15 @@ class _Lane:
         if self._result is not None and self._result[0] == self.k:
             return self._result[1]
         world = self.world
-        trajectory = self.recorder.trajectory(self.b, self.k)
+        trajectory = self.recorder.trajectory(self.b)
         if self.user_commands:
             trajectory = replace(trajectory, coordination=None)
         circular = bool(self.coordinating and self.controller.circular)
         metrics = consensus_metrics(trajectory, world.task.consensus_tolerance, circular)
         solid = [(geom, thickness) for _, geom, thickness in self.walls.shapes()]
         radius = self.robots.radius if world.team else world.robots.radius
-        metrics.update(contact_metrics(trajectory, solid, radius, physical, world.run.substeps))
+        metrics.update(contact_metrics(trajectory, solid, radius, physical, world.run.substeps,
+                                       world.run.record_every == 1))
         if world.team:
             metrics.update(team_metrics(trajectory, world.team_names, self.robots.team))
         if self.voronoi:
@@ -480,6 +482,8 @@ class _Lane:
             metrics.update(self.task.metrics(trajectory, physical))
         except Exception as exc:  # a task's measure failing keeps the run and says so
             status, error = "error", error or f"the task's metrics failed: {type(exc).__name__}: {exc}"
+        if world.run.record_every > 1:
+            metrics.update(dict.fromkeys(unmeasured(metrics, physical)))
         if self.diagnostics is not None:
             diag = self.diagnostics
             series = diag.arrays()
@@ -653,7 +657,8 @@ class Simulation:
         first = self.lanes[0]
         rays = 0 if world.robots.range_sensor is None else world.robots.range_sensor.rays
         self.recorder = Recorder(len(worlds), world.run.periods, self.n, first.coordinating,
-                                 world.run.samples, rays, contacts=self.physical)
+                                 world.run.samples, rays, contacts=self.physical,
+                                 every=world.run.record_every)
         for b, lane in enumerate(self.lanes):
             lane.b, lane.recorder = b, self.recorder
         self._arrives = np.stack([lane.arrives for lane in self.lanes])
@@ -968,7 +973,7 @@ class Simulation:
     def trajectory(self) -> Trajectory | list[Trajectory]:
         """What has been recorded so far, without the metrics `result()` computes (one per seed for
         a batch)."""
-        return self._each([self.recorder.trajectory(lane.b, lane.k) for lane in self.lanes])
+        return self._each([self.recorder.trajectory(lane.b) for lane in self.lanes])
 
     def result(self) -> RunResult | list[RunResult]:
         """The RunResult of the periods run so far (one per seed for a batch)."""

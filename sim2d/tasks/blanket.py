@@ -33,7 +33,7 @@ from sim2d.measure.blanket import (
     locational_cost,
     six_connected,
 )
-from sim2d.measure.series import settles_below
+from sim2d.measure.series import period_of, settles_below
 from sim2d.params import MAX_GAIN, Finite, Length, Parameters, Point
 from sim2d.tasks.registry import TASKS
 from sim2d.tasks.targets import TargetTask, smoothness
@@ -183,7 +183,8 @@ class Blanket(TargetTask):
         coverage = coverage_series(traj.position, traj.alive, region, discs)
         return smoothness(traj, None) | {
             "covered_fraction": float(coverage[-1]),
-            "periods_to_cover": settles_below(1.0 - coverage, self.settings.coverage_tolerance),
+            "periods_to_cover": period_of(traj.period, settles_below(1.0 - coverage,
+                                                                     self.settings.coverage_tolerance)),
             "locational_cost": locational_cost(position, region, self.density),
             "largest_hole": largest_hole(position, region, discs[alive] if world.team else radius),
             "lattice_error": float(lattice_error(position, np.sqrt(3.0) * radius).max()),

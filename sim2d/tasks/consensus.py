@@ -33,4 +33,4 @@ class Consensus(TaskBase):
         alive robots stayed exactly constant over the last 20 periods (a quantized rule that cycles
         never settles)."""
         phi = trajectory.coordination if trajectory.coordination is not None else trajectory.heading
-        return {"headings_settled": settled(phi, trajectory.alive)}
+        return {"headings_settled": settled(phi, trajectory.alive, trajectory.period)}

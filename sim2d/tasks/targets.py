@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from sim2d.measure.series import settles_below
+from sim2d.measure.series import period_of, row_of, settles_below
 from sim2d.tasks.base import TaskBase
 from sim2d.types import Trajectory, wrap
 from sim2d.world.events import event_period
@@ -78,11 +78,12 @@ class TargetTask(TaskBase):
         metrics = self.shape_metrics(traj, traj.position[-1][alive], alive)
         metrics["formation_error"] = float(err.max())
         metrics["formation_error_mean"] = float(err.mean())
-        metrics["periods_to_form"] = settles_below(series, tol)
+        metrics["periods_to_form"] = period_of(traj.period, settles_below(series, tol))
         if self.world.event:
             k_event = min(event_period(self.world, e.at) for e in self.world.event)
-            if 0 < k_event < len(series):
-                metrics["formation_error_before_event"] = float(series[k_event - 1])
-                reformed = settles_below(series, tol, k_event)
+            row = row_of(traj.period, k_event)
+            if 0 < row < len(series):
+                metrics["formation_error_before_event"] = float(series[row - 1])
+                reformed = period_of(traj.period, settles_below(series, tol, row))
                 metrics["periods_to_reform"] = None if reformed is None else reformed - k_event
         return metrics

@@ -67,7 +67,7 @@ def recording_bytes(world: World) -> int:
     frames = periods * samples + 1 if samples > 1 else 0
     sensor = world.robots.range_sensor
     per_period = BYTES_PER_ROBOT_PERIOD + (0 if sensor is None else 4 * sensor.rays)  # float32 readings
-    return (periods + 1) * n * per_period + frames * n * BYTES_PER_ROBOT_FRAME
+    return world.run.rows * n * per_period + frames * n * BYTES_PER_ROBOT_FRAME
 
 
 def expected_links(world: World) -> float:
@@ -100,24 +100,25 @@ def check_resources(world: World, physical: bool) -> None:
         raise WorldCheckError("run.physics_dt", f"control_period / physics_dt = {run.substeps:.3g} physics "
                               f"steps per control period, more than {MAX_SUBSTEPS:,}: raise physics_dt")
     links = expected_links(world)
-    link_bytes = links * (BYTES_PER_LINK + (run.periods + 1) * BYTES_PER_LINK_PERIOD)
+    link_bytes = links * (BYTES_PER_LINK + run.rows * BYTES_PER_LINK_PERIOD)
     recording = recording_bytes(world)
     need, have = recording + link_bytes, RECORD_SHARE * physical_memory()
     if need > have:
-        n, periods = world.team_size, run.periods
+        n, rows = world.team_size, run.rows
+        every = f" (every {run.record_every}-th: run.record_every)" if run.record_every > 1 else ""
         if link_bytes > recording:
             key = "robots.comm_range"
             why = (f"the robots' links: about {links:.3g} a period at the deployment's density ({n:,} robots "
                    f"(robots.count and joins) with R_c = {world.comm_range:g} m (robots.comm_range) in "
                    "robots.deploy), each held while a period is computed and recorded for "
-                   f"{periods + 1:,} periods")
+                   f"{rows:,} periods{every}")
         else:
-            key = "robots.count" if n > periods else "run.duration"
+            key = "robots.count" if n > rows else "run.duration"
             frames = f" x {run.samples} frames per period (run.frame_period)" if run.samples > 1 else ""
-            why = (f"{n:,} robots (robots.count and joins) x {periods + 1:,} periods (run.duration / "
-                   f"run.control_period){frames}")
+            why = (f"{n:,} robots (robots.count and joins) x {rows:,} periods (run.duration / "
+                   f"run.control_period){every}{frames}")
         raise WorldCheckError(key, f"this run needs about {_gib(need)} ({why}), more than {_gib(have)} of "
-                              "this machine's memory")
+                              "this machine's memory; [run] record_every = m records every m-th period")
 
 
 def contact_depth(speed: float, accel: float, dt: float) -> tuple[float, float]:

@@ -88,6 +88,9 @@ class RunSettings(Section):
         None, description="render frame period, s; shorter than control_period, the run also records "
         "the states between control periods")
     seed: Int = Field(0, ge=0, description="the run's seed (a SeedSequence entropy: 0 or more)")
+    record_every: Int = Field(
+        1, ge=1, description="record every m-th control period's state (and the last period run), for "
+        "runs too long or too large to record whole; the metrics are then those of the periods recorded")
 
     @model_validator(mode="after")
     def _clocks(self) -> RunSettings:
@@ -106,12 +109,21 @@ class RunSettings(Section):
                     f"frame_period {self.frame_period} s shorter than control_period must divide "
                     f"it into a whole number of frames, each a whole number of physics steps "
                     f"({self.substeps} per period)")
+        if self.record_every > 1 and self.samples > 1:
+            raise ValueError(f"record_every = {self.record_every} keeps every {self.record_every}-th "
+                             f"period, but frame_period {self.frame_period} s records the states between "
+                             "every two control periods: give one of them")
         return self
 
     @property
     def periods(self) -> int:
         """K, the number of control periods."""
         return round(self.duration / self.control_period)
+
+    @property
+    def rows(self) -> int:
+        """State rows a whole run records: periods 0, m, 2m, ... and the last (m = record_every)."""
+        return -(-self.periods // self.record_every) + 1
 
     @property
     def samples(self) -> int:

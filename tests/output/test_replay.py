@@ -61,6 +61,7 @@ def test_the_page_holds_the_recorded_run(sweep):
     assert np.abs(np.angle(np.exp(1j * (heading - traj.heading)))).max() < 1e-4
     assert np.array_equal(decode(data["links"], "<u2").reshape(-1, 2), traj.links)
     assert np.array_equal(decode(data["link_offsets"], "<u4"), traj.link_offsets)
+    assert np.array_equal(decode(data["period"], "<u4"), traj.period)
     state = decode(data["state"], "u1").reshape(rows, n)
     assert np.array_equal(state == 1, traj.alive) and (state[traj.t >= 500] == 2).any()  # a robot fails
     error = decode(data["metrics"]["formation_error"], "<f4")
@@ -68,7 +69,7 @@ def test_the_page_holds_the_recorded_run(sweep):
     final = np.linalg.norm(traj.position[-1][alive] - traj.target[-1][alive], axis=1).max()
     assert error[-1] == pytest.approx(final)
     packed = (rows * n * (BYTES_PER_ROBOT_PERIOD + 4)  # with targets
-              + len(traj.links) * 2 * 2 + (rows + 1) * 4 + rows * 4 * len(data["metrics"]))
+              + len(traj.links) * 2 * 2 + (rows + 1) * 4 + rows * 4 * (len(data["metrics"]) + 1))  # and periods
     page = sum(len((Path(replay.__file__).with_name(f)).read_bytes()) for f in ("replay.html", "player.js"))
     assert size < 4 / 3 * packed + page + 2_000  # base64, the player, and the JSON around them
 
@@ -132,6 +133,18 @@ def test_the_page_plays_in_a_browser(sweep, tmp_path):
     assert moved["period"] == "300" and moved["robot0"] != first["robot0"]
     later = screenshot(url.replace("#", "#k=300&"), tmp_path / "k300.png")
     assert np.abs(later - image).sum() > 0
+
+
+
+@pytest.mark.slow
+def test_a_replay_of_every_m_th_period_shows_the_periods_recorded(tmp_path):
+    world = load_world("sweep_line", ["run.duration=50", "run.record_every=5"])
+    path = tmp_path / "run.html"
+    write_replay(world, simulate(world).trajectory, path)
+    page = body(f"file://{path}#k=3")
+    assert page.get("ready") == "yes" and "error" not in page and page["period"] == "15", page
+    assert "t = 15.0 s, period 15 of 50" in chromium("--dump-dom", f"file://{path}#k=3")
+    assert body(f"file://{path}#k=10")["period"] == "50"
 
 
 HOSTILE = ["<!--<script>", "</script><script>document.body.dataset.pwned = 1</script>", "-->", "<![CDATA[&amp;"]

@@ -1,0 +1,149 @@
+"""[run] record_every: a recording of every m-th period (and the last) is the whole recording's rows at
+those periods, bit for bit; the metrics that need every period are None, the others are read at the
+recorded periods."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sim2d import Simulation, load_world, simulate
+from sim2d.measure.decimated import unmeasured
+from sim2d.output.render import RenderError, frame_times
+from sim2d.output.results import read_trajectory, write_run
+from sim2d.world.loading import WorldError
+from sim2d.world.resources import recording_bytes
+from tests.conftest import make_world
+
+STATE = ("t", "position", "heading", "speed", "turn_rate", "alive", "neighbour_count", "coordination",
+         "target", "ranges")
+COMMANDS = ("command_speed", "command_heading", "command_turn_rate")
+PER_PERIOD = ("contact_separation", "contact_clearance", "contact_violations")
+# metrics read at the recorded periods: the first recorded period from which a series stays settled
+SETTLING = ("iterations_to_consensus", "iterations_round4", "periods_to_form", "periods_to_cover")
+
+
+def assert_decimated(whole, part, m: int) -> None:
+    """`part`'s trajectory is `whole`'s at periods 0, m, 2m, ... and the last; its commands are those
+    of its rows but the last; its contact series are whole."""
+    full, kept = whole.trajectory, part.trajectory
+    last = full.periods
+    assert kept.period.tolist() == sorted({*range(0, last + 1, m), last})
+    for key in STATE:
+        a, b = getattr(full, key), getattr(kept, key)
+        assert (a is None) == (b is None), key
+        if a is not None:
+            assert a[kept.period].tobytes() == b.tobytes(), key
+    for key in COMMANDS:
+        a, b = getattr(full, key), getattr(kept, key)
+        assert (a is None) == (b is None), key
+        if a is not None:
+            assert a[kept.period[:-1]].tobytes() == b.tobytes(), key
+    for key in PER_PERIOD:
+        a, b = getattr(full, key), getattr(kept, key)
+        assert (a is None) == (b is None) and (a is None or a.tobytes() == b.tobytes()), key
+    for row, k in enumerate(kept.period):
+        assert np.array_equal(kept.period_links(row), full.period_links(k))
+
+
+def assert_metrics(whole, part, physical: bool) -> None:
+    """The decimated run's metrics: None where they need every period, the first recorded period at or
+    after the whole run's where a series settles (these worlds settle once and stay), else equal."""
+    none = set(unmeasured(whole.metrics, physical))
+    assert none and none <= set(whole.metrics)
+    for key, value in whole.metrics.items():
+        got = part.metrics[key]
+        if key in none:
+            assert got is None, key
+        elif key in SETTLING and value is not None:
+            assert got == min(k for k in part.trajectory.period if k >= value), key
+        else:
+            assert got == value, key
+
+
+@pytest.mark.parametrize(("name", "model", "m"), [
+    ("sweep_failure", "ideal_unicycle", 7),  # a failure, periods to form and to re-form
+    ("sweep_join", "ideal_unicycle", 4),  # robots joining
+    ("consensus_random_66", "ideal_unicycle", 3),
+    ("blanket_lloyd", "ideal_unicycle", 5),  # periods to cover
+    ("sweep_obstacle", "diff_drive", 6),  # contacts, every period's
+])
+def test_a_decimated_run_is_the_whole_run_at_its_recorded_periods(name, model, m):
+    world = load_world(name, [f"robots.model={model}", "run.duration=120"])
+    whole = simulate(world)
+    part = simulate(load_world(name, [f"robots.model={model}", "run.duration=120", f"run.record_every={m}"]))
+    assert part.status == whole.status == "ok"
+    assert len(part.trajectory.t) == -(-world.run.periods // m) + 1
+    assert_decimated(whole, part, m)
+    assert_metrics(whole, part, model == "diff_drive")
+
+
+def test_a_batch_recording_every_m_th_period_equals_its_single_runs():
+    world = load_world("sweep_failure", ["run.duration=100", "run.record_every=8"])
+    seeds = [0, 3, 5]
+    for seed, got in zip(seeds, Simulation(world, seeds=seeds).run(), strict=True):
+        alone = simulate(world.with_seed(seed))
+        for key, value in alone.trajectory.arrays().items():
+            assert getattr(got.trajectory, key).tobytes() == value.tobytes(), key
+        assert got.metrics == alone.metrics
+
+
+@pytest.mark.parametrize("stop", [9, 12, 13])
+def test_a_run_stopped_between_recorded_periods_ends_on_its_last_period(stop):
+    """Stepped by hand and stopped anywhere: the recording's last row is the period reached, and the
+    row it took over is written again as the run goes on."""
+    world = load_world("consensus_random_66", ["run.record_every=4"])
+    whole = simulate(load_world("consensus_random_66"))
+    sim = Simulation(world)
+    sim.reset()
+    for _ in range(stop):
+        sim.step()
+    kept = sim.trajectory()
+    assert kept.period.tolist() == sorted({*range(0, stop + 1, 4), stop}) and kept.periods == stop
+    assert kept.position.tobytes() == whole.trajectory.position[kept.period].tobytes()
+    assert np.array_equal(kept.period_links(len(kept.t) - 1), whole.trajectory.period_links(stop))
+    while not sim.done:
+        sim.step()
+    assert_decimated(whole, sim.result(), 4)
+
+
+def test_a_fault_between_recorded_periods_keeps_the_last_period_recorded(small_doc):
+    """A controller failing at some period: the decimated run ends where the whole one does."""
+    small_doc["controller"] = {"name": "faulty:StepFailsForSomeSeeds"}
+    small_doc["run"]["record_every"] = 3
+    world = make_world(small_doc)
+    for seed in range(6):
+        part = simulate(world.with_seed(seed))
+        whole = simulate(make_world({**small_doc, "run": {**small_doc["run"], "record_every": 1}})
+                         .with_seed(seed))
+        assert (part.status, part.error) == (whole.status, whole.error)
+        assert part.trajectory.periods == whole.trajectory.periods
+        assert_decimated(whole, part, 3)
+
+
+def test_a_decimated_run_folder_reads_back_and_renders_at_its_recorded_periods(tmp_path):
+    world = load_world("sweep_line", ["run.duration=50", "run.record_every=5"])
+    result = simulate(world)
+    write_run(result, tmp_path / "run")
+    back = read_trajectory(tmp_path / "run")
+    assert back.period.tolist() == list(range(0, 51, 5)) and back.periods == 50
+    assert np.array_equal(frame_times(world, back, None), np.arange(0.0, 51.0, 5.0))
+    with pytest.raises(RenderError, match="record_every = 1"):
+        frame_times(world, back, 1.0)
+
+
+def test_record_every_is_checked_and_shrinks_the_recording(small_doc):
+    for bad, why in [(0, "greater than or equal to 1"), (1.5, "integer")]:
+        small_doc["run"]["record_every"] = bad
+        with pytest.raises(WorldError, match=f"test.toml: run.record_every: .*{why}"):
+            make_world(small_doc)
+    small_doc["run"] |= {"record_every": 2, "frame_period": small_doc["run"]["control_period"] / 2}
+    with pytest.raises(WorldError, match=r"run: .*record_every = 2 .*frame_period"):
+        make_world(small_doc)
+    del small_doc["run"]["frame_period"]
+    small_doc["run"]["record_every"] = 1
+    whole = make_world(small_doc)
+    small_doc["run"]["record_every"] = 10
+    part = make_world(small_doc)
+    assert part.run.rows == -(-whole.run.periods // 10) + 1
+    assert recording_bytes(part) / recording_bytes(whole) == part.run.rows / whole.run.rows
