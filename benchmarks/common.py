@@ -10,7 +10,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from sim2d.sim.simulation import RunResult, Simulation
+from sim2d.sim.simulation import Batch, RunResult, Simulation
 
 RESULTS = Path(__file__).parent / "results"
 
@@ -39,7 +39,7 @@ def timed_run(world, seeds: list[int] | None = None) -> tuple[float, int, RunRes
     `reset`), the first period (warm caches) and the metrics after the run
     stay out of the figure.
     """
-    sim = Simulation(world, seeds)
+    sim = Simulation(world) if seeds is None else Batch(world, seeds)
     sim.reset()
     sim.step()
     started = time.perf_counter()

@@ -23,7 +23,7 @@ the neighbour graph and records every period). Only the stepping loops are
 timed (set-up excluded in both): IR-SIM's `env.step` loop, and sim2d's run
 loop over periods 2..K. Median of 3 interleaved rounds after a warm-up. At
 N = 10 also a batch of 64 such worlds run in lockstep
-(`Simulation(world, seeds=range(64))`, diff_drive at dt = 1/60 s, T = 1 s
+(`Batch(world, seeds=range(64))`, diff_drive at dt = 1/60 s, T = 1 s
 and T = 0.1 s), its robot-seconds counting every world. Targets:
 diff_drive >= 10x IR-SIM at N = 100 and 300; ideal_unicycle >= 100x; at
 N = 10, diff_drive T = 1 s >= 4x alone and >= 20x as a batch of 64

@@ -2,7 +2,7 @@
 
 Scenario: `sweep_line` on `diff_drive` (6 robots, T = 1 s, dt = 1/60 s, 200
 periods), seeds 0..63. One at a time: `Simulation(world with seed s).run()`
-for each seed. In lockstep: `Simulation(world, seeds=...)` over the same 64
+for each seed. In lockstep: `Batch(world, seeds=...)` over the same 64
 seeds in chunks of B = 4, 16, 32 and 64. Whole runs are timed (set-up,
 loop and metrics), in one process, in interleaved rounds. A second part
 runs 256 worlds of `sweep_arbitrary` on `diff_drive` in lockstep, to the
@@ -24,7 +24,7 @@ import sys
 import time
 
 from benchmarks.common import median_times, report
-from sim2d import Simulation, load_world
+from sim2d import Batch, Simulation, load_world
 from tests.drive_reference import numpy_drive
 
 SEEDS = list(range(64))
@@ -42,7 +42,7 @@ def one_at_a_time(world) -> float:
 def lockstep(world, chunk: int) -> float:
     started = time.perf_counter()
     for i in range(0, len(SEEDS), chunk):
-        Simulation(world, seeds=SEEDS[i:i + chunk]).run()
+        Batch(world, seeds=SEEDS[i:i + chunk]).run()
     return time.perf_counter() - started
 
 
@@ -50,7 +50,7 @@ def pymunk_floor(world) -> float:
     """Seconds per world-step of the pymunk calls alone that lockstep makes for each of 64 worlds
     (bulk read, bulk write, step), with no drive law and no control period: what no batch of
     separate spaces can go below."""
-    sim = Simulation(world, seeds=SEEDS)
+    sim = Batch(world, seeds=SEEDS)
     sim.reset()
     io = sim.model._io
     dt = world.run.control_period / world.run.substeps
@@ -66,7 +66,7 @@ def lockstep_physics(world) -> float:
     """Seconds per world-step of the 64 worlds' physics in lockstep alone (the drive law once over
     all robots, then each space's read, write and step; no control period): the batch's cost if
     everything a period does besides moving the robots were free."""
-    sim = Simulation(world, seeds=SEEDS)
+    sim = Batch(world, seeds=SEEDS)
     sim.reset()
     dt = world.run.control_period / world.run.substeps
     steps = 600
@@ -112,7 +112,7 @@ def peak_rss_of_256_worlds() -> tuple[float, float]:
             "from sim2d import Simulation, load_world\n"
             "w = load_world('sweep_arbitrary', ['robots.model=diff_drive'])\n"
             "t = time.perf_counter()\n"
-            "results = Simulation(w, seeds=range(256)).run()\n"
+            "results = Batch(w, seeds=range(256)).run()\n"
             "assert len(results) == 256\n"
             "print(json.dumps([resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,"
             " time.perf_counter() - t]))\n")

@@ -18,7 +18,7 @@ import numpy as np
 
 from sim2d import load_world
 from sim2d.experiments.compare import paired, summarise
-from sim2d.sim.simulation import Simulation
+from sim2d.sim.simulation import Batch
 
 CHUNK = 25  # seeds in lockstep per job
 CONSENSUS = ("consensus_random_66", "iterations_to_consensus")
@@ -39,7 +39,7 @@ ROWS = [
 def measure(job: tuple[str, str, tuple[str, ...], tuple[int, ...]]) -> list[tuple[float | None, float]]:
     """(metric, delivery_rate) of each seed of one chunk."""
     name, metric, overrides, seeds = job
-    results = Simulation(load_world(name, list(overrides)), seeds=list(seeds)).run()
+    results = Batch(load_world(name, list(overrides)), seeds=list(seeds)).run()
     for seed, r in zip(seeds, results, strict=True):
         if r.status != "ok":
             raise RuntimeError(f"{name} {overrides} seed {seed}: {r.error}")

@@ -12,7 +12,7 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 
 from sim2d import load_world
-from sim2d.sim.simulation import Simulation
+from sim2d.sim.simulation import Batch
 
 FIRST, CHUNK = 1000, 10
 SENSOR = ["robots.range_sensor.rays=16", "robots.range_sensor.max_range=2.0"]
@@ -25,7 +25,7 @@ ROWS = ([(name, "map", []) for name in WORLDS] +
 
 def measure(job: tuple[str, tuple[str, ...], tuple[int, ...]]) -> list[tuple[int, float, bool]]:
     name, overrides, seeds = job
-    results = Simulation(load_world(name, list(overrides)), seeds=list(seeds)).run()
+    results = Batch(load_world(name, list(overrides)), seeds=list(seeds)).run()
     for seed, r in zip(seeds, results, strict=True):
         if r.status != "ok":
             raise RuntimeError(f"{name} seed {seed}: {r.error}")

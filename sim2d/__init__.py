@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 __version__ = "0.1.0"
 
 _EXPORTS = {
+    "Batch": "sim2d.sim.simulation",
     "Simulation": "sim2d.sim.simulation",
     "Observation": "sim2d.sim.simulation",
     "Observations": "sim2d.sim.simulation",
@@ -40,6 +41,7 @@ _EXPORTS = {
 }
 
 __all__ = [
+    "Batch",
     "Observation",
     "Observations",
     "PluginCheckError",
@@ -66,6 +68,7 @@ if TYPE_CHECKING:
     from sim2d.plugins import load_plugin
     from sim2d.sim.checks import PluginCheckError, check_controller, check_model
     from sim2d.sim.simulation import (
+        Batch,
         Observation,
         Observations,
         RunResult,

@@ -509,7 +509,7 @@ class RobotModel(Protocol):
     independent worlds at once, built as `Model(spec, poses, spaces)` with
     every world's poses stacked and a list of B spaces (None for a model
     that is not physical), each world moving exactly as it would alone
-    (`Simulation(world, seeds=...)`; see docs/architecture.md,
+    (`Batch(world, seeds=...)`; see docs/architecture.md,
     "Seeds in lockstep"). Without it a batch builds one model per world.
     Optional too: `set_wheel_gains(gains)`, factors (robots, 2) on each
     robot's right and left wheel speed for the coming period, which a world

@@ -2,7 +2,7 @@
 
 Each sub-environment is `sim2d.envs.central_env`'s episode (the whole team as
 one agent: stacked observations, (n, 2) actions, the summed reward). The
-sub-environments run as the worlds of one `Simulation(world, seeds=...)`:
+sub-environments run as the worlds of one `Batch(world, seeds=...)`:
 one step of every sub-environment is one control period of the batch (the
 robot model moves every world's robots in one call, the graphs and sensors
 are computed over all of them, the observations are built in one pass),
@@ -37,7 +37,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from sim2d.envs.team import Team, next_start, team_rewards
-from sim2d.sim.simulation import Observation, Observations, Simulation
+from sim2d.sim.simulation import Batch, Observation, Observations
 
 
 class _Cohort:
@@ -46,7 +46,7 @@ class _Cohort:
 
     def __init__(self, team: Team, envs: list[int], seeds: list[int]) -> None:
         self.envs = envs
-        self.sim = Simulation(team.world, seeds=seeds)
+        self.sim = Batch(team.world, seeds=seeds)
         self.observations: Observations = self.sim.reset()
 
 

@@ -3,7 +3,7 @@
 Every combination of grid values times every seed is one run. Runs go to
 Dask workers (a local cluster with one single-threaded worker per core by
 default, or an existing scheduler's address) in chunks: a chunk is one grid
-cell and up to `chunk` seeds, run in lockstep by one `Simulation(world,
+cell and up to `chunk` seeds, run in lockstep by one `Batch(world,
 seeds=...)` (each row equals its single run bit for bit). A worker that dies
 has its chunks retried by Dask. A chunk's rows are appended to
 `DIR/rows.jsonl` the moment it arrives, so an interrupted batch (Ctrl-C, a

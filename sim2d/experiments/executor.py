@@ -2,7 +2,7 @@
 `sim2d batch`, `sim2d compare` and `sim2d suite`.
 
 A chunk is one configuration (the world file's text, its overrides and a
-grid cell's values) and up to `CHUNK` seeds, run by one `Simulation(world,
+grid cell's values) and up to `CHUNK` seeds, run by one `Batch(world,
 seeds=...)` on a worker (each run equals its single run bit for bit); its
 result is one row per seed (`run_chunk`). The workers are a local cluster
 of single-threaded processes, one per core by default, or an existing
@@ -111,14 +111,14 @@ def run_chunk(text: str, source: str, name: str, overrides: list[str], cell: dic
     seed whose deployment or controller fails at reset) is run one seed at
     a time, so that only the failing seeds' rows say so.
     """
-    from sim2d.sim.simulation import Simulation
+    from sim2d.sim.simulation import Batch
 
     if len(seeds) == 1:
         return [run_one(text, source, name, overrides, cell, seeds[0], keep, plugins, cell_key)]
     started = time.perf_counter()
     try:
         world = cell_world(text, source, name, overrides, cell, seeds[0], plugins)
-        results = Simulation(world, seeds=seeds).run()
+        results = Batch(world, seeds=seeds).run()
     except Exception:  # some seed cannot start: find which, one at a time
         return [run_one(text, source, name, overrides, cell, s, keep, plugins, cell_key) for s in seeds]
     share = (time.perf_counter() - started) / len(seeds)

@@ -7,7 +7,7 @@ raising, a non-finite command, Ctrl-C) ends the run early but keeps every
 period recorded so far: `result()` carries its status and error message.
 `simulate(world)` is the loop to the end.
 
-`Simulation(world, seeds=range(64))` runs the world once per seed, all in
+`Batch(world, seeds=range(64))` runs the world once per seed, all in
 lockstep in one process: the robot model moves every world's robots at
 once (for the shipped models, one drive law over all of them and one pymunk
 space per world), a controller that declares `lockstep` is stepped once
@@ -16,8 +16,9 @@ block-diagonal graph), the boundary and obstacle detectors, a task's
 `team_targets`, the recording and the observation are made once over them
 all, and what each world keeps of its own (its generators, dropout, other
 sensors, noise, channel, events and faults) runs in one place,
-`Simulation._own_stages`. Every seed's result equals the single run of
-that seed bit for bit.
+`_Runs._own_stages`. Every seed's result equals the single run of that
+seed bit for bit (`Simulation` and `Batch` are the one engine, `_Runs`,
+with one lane or one per seed).
 
     >>> from sim2d import Simulation, load_world
     >>> sim = Simulation(load_world("consensus_random_66", ["run.duration=2"]))
@@ -572,67 +573,20 @@ def _brake(lane: _Lane, heading_kind: bool) -> Command:
     return Command(zero, turn_rate=zero)
 
 
-class Simulation:
-    """One run of a world (or one per seed, in lockstep), a control period at a time.
+class _Runs:
+    """What `Simulation` (one world) and `Batch` (one world per seed, in lockstep) share: the worlds
+    as lanes of one engine, a control period at a time over all of them (a single run is the engine
+    with one lane). Each public class gives its own typed observations and results."""
 
-    `reset()` deploys the team and builds the space, network, sensors,
-    controller and task, and returns the first `Observation`; `step()` runs
-    one control period and returns the observation after it; `done` is true
-    after the last period or a fault; `result()` is the `RunResult` of the
-    periods so far (metrics computed once per period count).
-    `step(command)` drives the robots with your own `Command` instead of the
-    controller's for that period; a run with such periods records no
-    coordination variables (the metrics then use the headings).
+    batch = False  # whether the public face is a batch's (lists, `Observations`)
 
-    With `seeds`, every world of the batch is the same world file with
-    `[run] seed` set to one seed: `reset()` and `step()` then return one
-    observation per seed (`Observations`: `obs[b]` is seed b's, taken out
-    of every world's observation side by side when first read, and
-    `obs.side_by_side()` is that one), `step(commands)` takes a list (None where the
-    controller decides) or one `Command` of every world's robots side by side (rows
-    b n .. (b + 1) n seed b's; its shape and values checked as one),
-    `status` and `error` are lists, and `result()`
-    returns one `RunResult` per seed (its `wall_time` is the batch's divided
-    by the number of seeds). A world that faults ends there while the others
-    go on; `done` is true once every world has ended. When the controller
-    declares `lockstep`, a period takes commands for every world or for none.
-    """
-
-    def __init__(self, world: World, seeds: Iterable[int] | None = None) -> None:
+    def __init__(self, world: World, seeds: list[int] | None) -> None:
         self.world = world
-        self.seeds = None if seeds is None else [int(s) for s in seeds]
-        if self.seeds is not None and not self.seeds:
-            raise ValueError("Simulation(seeds=...) needs at least one seed")
+        self.seeds = seeds
         self.done = True
         self.lanes: list[_Lane] = []
         self.shared: SharedController | None = None
         self._started: float | None = None
-
-    def _each(self, values: list[Any]) -> Any:
-        """One value per world: the list for a batch, its only item for a single run."""
-        return values if self.seeds is not None else values[0]
-
-    @property
-    def observation(self) -> Observation | Observations | None:
-        """The observation of the current period (for a batch, one per seed: `Observations`)."""
-        if not self.lanes:
-            return None
-        return self.lanes[0].observation if self.seeds is None else Observations(self.lanes)
-
-    @property
-    def status(self) -> str | list[str]:
-        """"ok", "error" or "interrupted" (one per seed for a batch)."""
-        return self._each([lane.status for lane in self.lanes])
-
-    @property
-    def error(self) -> str | list[str | None] | None:
-        """The message of the fault that ended the run, else None (one per seed for a batch)."""
-        return self._each([lane.error for lane in self.lanes])
-
-    @property
-    def ended(self) -> bool | list[bool]:
-        """Whether the run has ended, at its last period or at a fault (one per seed for a batch)."""
-        return self._each([lane.done for lane in self.lanes])
 
     @property
     def k(self) -> int:
@@ -644,8 +598,8 @@ class Simulation:
         """The first world's task (every world of a batch has the same)."""
         return self.lanes[0].task
 
-    def reset(self) -> Observation | Observations:
-        """Start the run afresh from the world's seed (or seeds); the observation of period 0."""
+    def _reset(self) -> None:
+        """Start the run afresh from the world's seed (or seeds) and sense period 0."""
         world = self.world
         self._started = time.perf_counter()
         load_plugins(world.plugins)
@@ -686,7 +640,6 @@ class Simulation:
         self.model = world_model(world, classes, poses, spaces)
         self.done = False
         self._observe(self.lanes, self._states(0), faults=False)
-        return self.observation
 
     def _observe(self, lanes: list[_Lane], state: RobotState, faults: bool = True) -> None:
         """Sense the period the running `lanes` have reached, from every world's `state` (stacked):
@@ -844,14 +797,9 @@ class Simulation:
             self.model.place(robots, poses)
         return self.model.state()
 
-    def step(self, command: Command | list[Command | None] | None = None
-             ) -> Observation | Observations:
-        """One control period: decide (or take `command`), check, record, act, sense the next period."""
-        self._period(command)
-        return self.observation
-
     def _period(self, command: Command | list[Command | None] | None) -> None:
-        """`step` but for the observation it returns (a batch's worlds' are taken apart when asked)."""
+        """One control period: decide (or take `command`), check, record, act, sense the next period
+        (`step` but for the observation it returns)."""
         if self.done:
             raise SimulationError("the run is over: call reset() to run it again")
         world, k = self.world, self.k
@@ -886,7 +834,7 @@ class Simulation:
         every running world's is the law's (None), or a SimulationError for a batch given too few or
         too many, or commands for only some worlds while its law runs once over them all."""
         worlds = len(self.lanes)
-        if self.seeds is None:
+        if not self.batch:
             return [command], command is None
         commands = [command] * worlds if isinstance(command, Command) else command or [None] * worlds
         if len(commands) != worlds:
@@ -908,7 +856,7 @@ class Simulation:
         and the command is well formed as one; else world by world (`_Lane.decide`), where a world
         whose command fails ends alone."""
         n, worlds, k = self.n, len(self.lanes), self.k
-        side_by_side = self.seeds is not None and isinstance(command, Command)
+        side_by_side = self.batch and isinstance(command, Command)
         given_checked = side_by_side and _well_formed(command, worlds * n)
         shared = self.shared is not None and by_law
         checked = given_checked
@@ -961,26 +909,154 @@ class Simulation:
                 lane.fault(exc)
         self.done = True
 
-    def run(self, progress: Callable[[int], None] | None = None) -> RunResult | list[RunResult]:
-        """Reset, step to the end (or the first fault), and return the result."""
-        self.reset()
+    def _run(self, progress: Callable[[int], None] | None) -> None:
+        """Reset and step to the end (or until every world has ended)."""
+        self._reset()
         while not self.done:
             self._period(None)
             if progress is not None and any(lane.status == "ok" for lane in self.lanes):
                 progress(self.k)
-        return self.result()
 
-    def trajectory(self) -> Trajectory | list[Trajectory]:
-        """What has been recorded so far, without the metrics `result()` computes (one per seed for
-        a batch)."""
-        return self._each([self.recorder.trajectory(lane.b) for lane in self.lanes])
+    def _trajectories(self) -> list[Trajectory]:
+        return [self.recorder.trajectory(lane.b) for lane in self.lanes]
 
-    def result(self) -> RunResult | list[RunResult]:
-        """The RunResult of the periods run so far (one per seed for a batch)."""
+    def _results(self) -> list[RunResult]:
         if self._started is None:
             raise SimulationError("nothing has run yet: call reset() first")
         wall_time = (time.perf_counter() - self._started) / len(self.lanes)
-        return self._each([lane.result(self.physical, wall_time) for lane in self.lanes])
+        return [lane.result(self.physical, wall_time) for lane in self.lanes]
+
+
+class Simulation(_Runs):
+    """One run of a world, a control period at a time.
+
+    `reset()` deploys the team and builds the space, network, sensors,
+    controller and task, and returns the first `Observation`; `step()` runs
+    one control period and returns the observation after it; `done` is true
+    after the last period or a fault; `result()` is the `RunResult` of the
+    periods so far (metrics computed once per period count).
+    `step(command)` drives the robots with your own `Command` instead of the
+    controller's for that period; a run with such periods records no
+    coordination variables (the metrics then use the headings). Many seeds
+    of one world run fastest as a `Batch`.
+    """
+
+    def __init__(self, world: World) -> None:
+        super().__init__(world, None)
+
+    @property
+    def observation(self) -> Observation | None:
+        """The observation of the current period (None before `reset()`)."""
+        return self.lanes[0].observation if self.lanes else None
+
+    @property
+    def status(self) -> str:
+        """"ok", "error" or "interrupted"."""
+        return self.lanes[0].status
+
+    @property
+    def error(self) -> str | None:
+        """The message of the fault that ended the run, else None."""
+        return self.lanes[0].error
+
+    @property
+    def ended(self) -> bool:
+        """Whether the run has ended, at its last period or at a fault."""
+        return self.lanes[0].done
+
+    def reset(self) -> Observation:
+        """Start the run afresh from the world's seed; the observation of period 0."""
+        self._reset()
+        return self.lanes[0].observation
+
+    def step(self, command: Command | None = None) -> Observation:
+        """One control period: decide (or take `command`), check, record, act, sense the next period."""
+        self._period(command)
+        return self.lanes[0].observation
+
+    def run(self, progress: Callable[[int], None] | None = None) -> RunResult:
+        """Reset, step to the end (or the first fault), and return the result."""
+        self._run(progress)
+        return self.result()
+
+    def trajectory(self) -> Trajectory:
+        """What has been recorded so far, without the metrics `result()` computes."""
+        return self._trajectories()[0]
+
+    def result(self) -> RunResult:
+        """The RunResult of the periods run so far."""
+        return self._results()[0]
+
+
+class Batch(_Runs):
+    """One run of a world per seed, all in lockstep in one process, a control period at a time.
+
+    Every world of the batch is the same world file with `[run] seed` set to
+    one seed. `reset()` and `step()` return one observation per seed
+    (`Observations`: `obs[b]` is seed b's, taken out of every world's
+    observation side by side when first read, and `obs.side_by_side()` is
+    that one); `step(commands)` takes a list (None where the controller
+    decides) or one `Command` of every world's robots side by side (rows
+    b n .. (b + 1) n seed b's; its shape and values checked as one);
+    `status`, `error` and `ended` are lists, and `result()` returns one
+    `RunResult` per seed (its `wall_time` is the batch's divided by the
+    number of seeds). A world that faults ends there while the others go
+    on; `done` is true once every world has ended. When the controller
+    declares `lockstep`, a period takes commands for every world or for
+    none. Every seed's result equals `Simulation` of that seed bit for bit.
+    """
+
+    batch = True
+
+    def __init__(self, world: World, seeds: Iterable[int]) -> None:
+        seeds = [int(s) for s in seeds]
+        if not seeds:
+            raise ValueError("Batch(world, seeds) needs at least one seed")
+        super().__init__(world, seeds)
+
+    @property
+    def observation(self) -> Observations | None:
+        """The observations of the current period, one per seed (None before `reset()`)."""
+        return Observations(self.lanes) if self.lanes else None
+
+    @property
+    def status(self) -> list[str]:
+        """Per seed: "ok", "error" or "interrupted"."""
+        return [lane.status for lane in self.lanes]
+
+    @property
+    def error(self) -> list[str | None]:
+        """Per seed: the message of the fault that ended its run, else None."""
+        return [lane.error for lane in self.lanes]
+
+    @property
+    def ended(self) -> list[bool]:
+        """Per seed: whether its run has ended, at its last period or at a fault."""
+        return [lane.done for lane in self.lanes]
+
+    def reset(self) -> Observations:
+        """Start every seed's run afresh; their observations of period 0."""
+        self._reset()
+        return Observations(self.lanes)
+
+    def step(self, command: Command | list[Command | None] | None = None) -> Observations:
+        """One control period of every world still running: decide (or take `command`: one per seed,
+        or every world's side by side), check, record, act, sense the next period."""
+        self._period(command)
+        return Observations(self.lanes)
+
+    def run(self, progress: Callable[[int], None] | None = None) -> list[RunResult]:
+        """Reset, step until every world has ended, and return one result per seed."""
+        self._run(progress)
+        return self.result()
+
+    def trajectory(self) -> list[Trajectory]:
+        """What each seed has recorded so far, without the metrics `result()` computes."""
+        return self._trajectories()
+
+    def result(self) -> list[RunResult]:
+        """One RunResult per seed, of the periods run so far."""
+        return self._results()
 
 
 def simulate(world: World, progress: Callable[[int], None] | None = None) -> RunResult:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from sim2d.output.results import read_summary, read_trajectory, write_run
-from sim2d.sim.simulation import Simulation, SimulationError, simulate
+from sim2d.sim.simulation import Batch, Simulation, SimulationError, simulate
 from sim2d.world.loading import WorldError
 from tests.conftest import make_world, shipped_doc
 
@@ -139,7 +139,7 @@ def test_a_batch_with_moves_equals_its_single_runs(model):
     doc["event"] = [{"at": 3.0, "move": [{"robot": 2, "to": [0.5, 2.5, "pi"]}]},
                     {"at": 6.0, "fail": [1], "move": [{"robot": 1, "to": [2.0, -2.0, 0.0]}]}]
     world = make_world(doc)
-    batch = Simulation(world, seeds=[0, 4]).run()
+    batch = Batch(world, seeds=[0, 4]).run()
     for seed, got in zip([0, 4], batch, strict=True):
         alone = simulate(world.with_seed(seed)).trajectory
         for key, array in got.trajectory.arrays().items():

@@ -10,7 +10,7 @@ import pymunk
 import pytest
 
 from sim2d.robots import DiffDrive
-from sim2d.sim.simulation import Simulation, robot_spec, simulate
+from sim2d.sim.simulation import Batch, Simulation, robot_spec, simulate
 from sim2d.types import Command, wrap
 from sim2d.world.loading import WorldError, load_world
 from tests.conftest import SMALL, make_world
@@ -82,7 +82,7 @@ def test_a_batch_with_noise_equals_its_single_runs():
     doc["robots"]["deploy"] = {"region": [[0, 0], [3, 0], [3, 3], [0, 3]]}
     doc["run"]["duration"] = 5.0
     world = make_world(doc)
-    batch = Simulation(world, seeds=[0, 1, 2]).run()
+    batch = Batch(world, seeds=[0, 1, 2]).run()
     for seed, result in zip([0, 1, 2], batch, strict=True):
         alone = simulate(world.with_seed(seed))
         assert np.array_equal(result.trajectory.position, alone.trajectory.position)

@@ -8,7 +8,7 @@ import shapely
 
 from sim2d.sim.network import NetworkModel, disk_graph
 from sim2d.sim.radio import delivery_probability, gilbert_elliott_rate
-from sim2d.sim.simulation import Simulation, simulate
+from sim2d.sim.simulation import Batch, simulate
 from sim2d.world.geometry import WALL_RADIUS, Walls, world_walls
 from sim2d.world.loading import WorldError, load_world
 from sim2d.world.schema import Network
@@ -153,7 +153,7 @@ def test_each_world_of_a_batch_has_its_own_channel_equal_to_its_single_run():
     world = load_world("consensus_random_66", [
         "run.duration=10", "network.loss=gilbert_elliott", "network.good_to_bad=0.2",
         "network.bad_to_good=0.3", "network.bandwidth=5", "network.bandwidth_order=random"])
-    batch = Simulation(world, seeds=[3, 4]).run()
+    batch = Batch(world, seeds=[3, 4]).run()
     for seed, result in zip([3, 4], batch, strict=True):
         single = simulate(world.with_seed(seed))
         assert np.array_equal(result.trajectory.links, single.trajectory.links)

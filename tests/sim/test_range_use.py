@@ -7,7 +7,7 @@ import pytest
 
 from sim2d.sim.avoid import AvoidLayer
 from sim2d.sim.ranging import ray_angles, scan_surfaces
-from sim2d.sim.simulation import Simulation, simulate
+from sim2d.sim.simulation import Batch, simulate
 from sim2d.types import Command, Perception
 from sim2d.world.loading import WorldError, load_world
 from tests.conftest import make_world
@@ -60,7 +60,7 @@ OBSTACLE_WORLDS = ["barrier_obstacle", "corridor_obstacles", "sweep_obstacle", "
 def test_the_range_safety_layer_keeps_the_obstacle_worlds_clear_over_unseen_seeds(name, first):
     """50 seeds no test or golden uses, in two lockstep halves; docs/algorithms.md, "Safety" measures the
     office map too."""
-    results = Simulation(load_world(name, RANGES), seeds=range(first, first + 25)).run()
+    results = Batch(load_world(name, RANGES), seeds=range(first, first + 25)).run()
     assert [r.status for r in results] == ["ok"] * 25
     assert [r.metrics["obstacle_violations"] for r in results] == [0] * 25
     assert min(r.metrics["min_clearance"] for r in results) > 0.0
@@ -115,7 +115,7 @@ def test_a_robots_avoided_command_depends_only_on_its_own_readings():
 def test_the_obstacle_field_is_crossed_by_rays_alone():
     world = load_world("barrier_obstacle_field")
     assert world.safety is None and world.avoid is not None
-    results = Simulation(world, seeds=range(2000, 2006)).run()
+    results = Batch(world, seeds=range(2000, 2006)).run()
     for r in results:
         assert r.metrics["periods_to_form"] is not None
         assert r.metrics["obstacle_violations"] == 0

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim2d import Simulation, load_world, simulate
+from sim2d import Batch, Simulation, load_world, simulate
 from sim2d.measure.decimated import unmeasured
 from sim2d.output.render import RenderError, frame_times
 from sim2d.output.results import read_trajectory, write_run
@@ -81,7 +81,7 @@ def test_a_decimated_run_is_the_whole_run_at_its_recorded_periods(name, model, m
 def test_a_batch_recording_every_m_th_period_equals_its_single_runs():
     world = load_world("sweep_failure", ["run.duration=100", "run.record_every=8"])
     seeds = [0, 3, 5]
-    for seed, got in zip(seeds, Simulation(world, seeds=seeds).run(), strict=True):
+    for seed, got in zip(seeds, Batch(world, seeds=seeds).run(), strict=True):
         alone = simulate(world.with_seed(seed))
         for key, value in alone.trajectory.arrays().items():
             assert getattr(got.trajectory, key).tobytes() == value.tobytes(), key

@@ -6,7 +6,17 @@ import numpy as np
 import pytest
 from pydantic import Field
 
-from sim2d import Observations, Simulation, SimulationError, list_worlds, load_world, simulate
+from sim2d import (
+    Batch,
+    Observation,
+    Observations,
+    RunResult,
+    Simulation,
+    SimulationError,
+    list_worlds,
+    load_world,
+    simulate,
+)
 from sim2d.controllers import CONTROLLERS
 from sim2d.params import Parameters, PositiveFinite
 from sim2d.sim.simulation import run_rngs
@@ -72,7 +82,7 @@ def test_each_seed_of_a_batch_equals_its_single_run(name, model):
     """Worlds in lockstep move exactly as alone: `sim2d run WORLD --seed N` reproduces a batch row."""
     world = world_for(name, model, BATCH_PERIODS)
     seeds = [world.run.seed + 1, world.run.seed, world.run.seed + 7]
-    batch = Simulation(world, seeds=seeds).run()
+    batch = Batch(world, seeds=seeds).run()
     assert len(batch) == len(seeds)
     for seed, got in zip(seeds, batch, strict=True):
         alone = simulate(world.with_seed(seed))
@@ -84,7 +94,7 @@ def test_a_batch_with_contacts_equals_its_single_runs():
     """Robots pushing each other and the shore: contacts solved per world, exactly as alone."""
     world = load_world("sweep_line", ["robots.model=diff_drive", "robots.radius=0.45", "run.duration=40"])
     seeds = list(range(4))
-    batch = Simulation(world, seeds=seeds).run()
+    batch = Batch(world, seeds=seeds).run()
     assert_rows_are_single_runs(world, seeds, batch)
     assert min(r.metrics["min_separation"] for r in batch) < 0.01  # they did touch
 
@@ -94,7 +104,7 @@ def test_a_fault_in_one_world_of_a_batch_leaves_the_others(small_doc):
     small_doc["controller"] = {"name": "faulty:StepFailsForSomeSeeds"}
     world = make_world(small_doc)
     seeds = list(range(6))
-    batch = Simulation(world, seeds=seeds).run()
+    batch = Batch(world, seeds=seeds).run()
     assert_rows_are_single_runs(world, seeds, batch)
     assert {r.status for r in batch} == {"ok", "error"}
 
@@ -105,7 +115,7 @@ def test_a_lockstep_law_runs_once_for_the_batch_and_its_faults_stay_per_world(sm
     small_doc["controller"] = {"name": "faulty:NanBeyond"}
     world = make_world(small_doc)
     seeds = list(range(6))
-    sim = Simulation(world, seeds=seeds)
+    sim = Batch(world, seeds=seeds)
     batch = sim.run()
     assert sim.shared is not None
     assert_rows_are_single_runs(world, seeds, batch)
@@ -117,7 +127,7 @@ def test_a_lockstep_law_runs_once_for_the_batch_and_its_faults_stay_per_world(sm
 def test_a_batch_with_a_lockstep_law_takes_commands_for_every_world_or_none(name):
     world = load_world(name, ["run.duration=10"])
     seeds = [0, 1]
-    sim = Simulation(world, seeds=seeds)
+    sim = Batch(world, seeds=seeds)
     obs = sim.reset()
     assert sim.shared is not None
     mine = [CONTROLLERS.get(world.controller.name)(**world.controller.params) for _ in seeds]
@@ -142,7 +152,7 @@ def test_a_batch_with_frames_and_joins_equals_its_single_runs(model):
     doc["event"][0]["at"] = 20.0
     world = make_world(doc)
     seeds = [3, 5]
-    batch = Simulation(world, seeds=seeds).run()
+    batch = Batch(world, seeds=seeds).run()
     assert_rows_are_single_runs(world, seeds, batch)
     assert batch[0].trajectory.frame_position.shape[0] == 4 * 40 + 1
     assert not batch[0].trajectory.alive[19, -1] and batch[0].trajectory.alive[-1, -1]  # it joined
@@ -187,7 +197,8 @@ def test_a_bad_command_of_yours_ends_the_run_and_keeps_it(small_doc):
 def test_commands_that_switch_from_headings_to_turn_rates_end_the_run(small_doc, seeds):
     """A run commanded by heading stays so: a turn-rate command later ends it (every world of a batch
     given one side by side), keeping the periods run."""
-    sim = Simulation(make_world(small_doc), seeds=seeds)
+    world = make_world(small_doc)
+    sim = Simulation(world) if seeds is None else Batch(world, seeds=seeds)
     sim.reset()
     size = 5 * (1 if seeds is None else len(seeds))
     sim.step(Command(np.zeros(size), heading=np.zeros(size)))
@@ -197,6 +208,23 @@ def test_commands_that_switch_from_headings_to_turn_rates_end_the_run(small_doc,
     for result in results:
         assert result.status == "error" and result.trajectory.periods == 1
         assert "must not switch between heading and turn-rate commands" in result.error
+
+
+def test_a_run_and_a_batch_are_two_types(small_doc):
+    """A Simulation gives one observation and result, a Batch one per seed."""
+    world = make_world(small_doc)
+    sim, batch = Simulation(world), Batch(world, seeds=[0, 1])
+    assert sim.observation is None and batch.observation is None
+    assert isinstance(sim.reset(), Observation) and isinstance(batch.reset(), Observations)
+    assert isinstance(sim.step(), Observation) and len(batch.step()) == 2
+    assert (sim.status, sim.error, sim.ended) == ("ok", None, False)
+    assert (batch.status, batch.error, batch.ended) == (["ok", "ok"], [None, None], [False, False])
+    assert isinstance(sim.run(), RunResult) and [type(r) for r in batch.run()] == [RunResult, RunResult]
+    assert sim.trajectory().periods == world.run.periods == batch.trajectory()[1].periods
+    with pytest.raises(TypeError):
+        Simulation(world, seeds=[0])
+    with pytest.raises(ValueError, match="at least one seed"):
+        Batch(world, [])
 
 
 def test_result_before_reset_says_what_to_do(small_doc):
@@ -272,7 +300,7 @@ def test_a_task_failing_for_one_world_of_a_batch_ends_that_world_only(small_doc)
     small_doc["task"] = {"kind": "targets_fail_toy", "gather": 0.8, "tolerance": 0.5}
     world = make_world(small_doc)
     seeds = list(range(8))
-    batch = Simulation(world, seeds=seeds).run()
+    batch = Batch(world, seeds=seeds).run()
     assert_rows_are_single_runs(world, seeds, batch)
     assert {r.status for r in batch} == {"ok", "error"}
     assert all("no target for this team" in r.error for r in batch if r.status == "error")
@@ -297,7 +325,7 @@ def test_a_batch_takes_every_worlds_commands_side_by_side():
             speed[1 * n] = np.nan  # world 1's first robot
         return Command(speed, heading=heading)
 
-    sim = Simulation(world, seeds=seeds)
+    sim = Batch(world, seeds=seeds)
     obs = sim.reset()
     while not sim.done:
         obs = sim.step(command(sim.k, len(seeds)))
@@ -326,7 +354,7 @@ def test_each_world_of_a_batch_observes_what_its_single_run_does():
     field by field (graph, boundary, obstacles, targets); the side-by-side one is as sensed."""
     world = load_world("sweep_obstacle", ["run.duration=3"])
     seeds = [4, 5]
-    sim = Simulation(world, seeds=seeds)
+    sim = Batch(world, seeds=seeds)
     batch = [sim.reset(), sim.step()]
     alone = [Simulation(world.with_seed(s)) for s in seeds]
     singles = [[a.reset(), a.step()] for a in alone]

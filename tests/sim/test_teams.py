@@ -8,7 +8,7 @@ import pytest
 import shapely
 from scipy.sparse import csr_array
 
-from sim2d import Simulation, load_world, simulate
+from sim2d import Batch, Simulation, load_world, simulate
 from sim2d.controllers.lloyd import Lloyd
 from sim2d.types import BlanketInfo, Perception, TaskInfo, TeamView
 from sim2d.world.loading import WorldError, build_task
@@ -80,7 +80,7 @@ def test_teams_deploy_in_their_regions_apart(name, sets):
 def test_a_mixed_batch_row_equals_its_single_run(sets):
     world = load_world("blanket_lloyd_mixed", sets)
     seeds = [3, 0]
-    for seed, got in zip(seeds, Simulation(world, seeds=seeds).run(), strict=True):
+    for seed, got in zip(seeds, Batch(world, seeds=seeds).run(), strict=True):
         assert_same(got, simulate(world.with_seed(seed)))
 
 
