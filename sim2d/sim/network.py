@@ -3,13 +3,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from numba import njit
 from scipy import sparse
 from scipy.sparse import csr_array
 from scipy.spatial import Delaunay, QhullError
 
-from sim2d.sim.cell_list import cell_list_graph
+from sim2d.sim.cell_list import cell_list_graph, upper_links
 from sim2d.sim.radio import GilbertElliott, LineOfSight, bandwidth_kept, delivery_probability
 from sim2d.world.geometry import Walls
 from sim2d.world.schema import Network
@@ -138,13 +140,22 @@ def fixed_graph(links: tuple[np.ndarray, np.ndarray], alive: np.ndarray) -> csr_
     return _symmetric(i[keep], j[keep], len(alive))
 
 
-def drop_links(graph: csr_array, p: float, rng: np.random.Generator) -> csr_array:
-    """Each undirected link independently removed with probability p (both directions)."""
-    if p == 0.0:
-        return graph
-    upper = sparse.triu(graph, 1).tocoo()
-    keep = rng.random(upper.nnz) >= p
-    return _symmetric(upper.row[keep], upper.col[keep], graph.shape[0])
+def drop_links(graph: csr_array, p: float, rngs: Sequence[np.random.Generator]
+               ) -> tuple[csr_array, np.ndarray]:
+    """Each undirected link of B worlds' block-diagonal graph (of n = size / B robots each)
+    independently removed with probability p (both directions), world b's drawn from rngs[b], one
+    number a link in row order (as one world's own graph draws them); the graph, and each world's
+    links offered and kept."""
+    worlds = len(rngs)
+    n = graph.shape[0] // worlds
+    links = upper_links(graph.indptr, graph.indices)
+    ends = np.searchsorted(links[:, 0], np.arange(worlds + 1) * n)
+    keep = np.concatenate([rng.random(hi - lo) >= p for rng, lo, hi in zip(rngs, ends[:-1], ends[1:],
+                                                                         strict=True)])
+    kept, running = links[keep], np.concatenate([[0], np.cumsum(keep)])
+    counts = running[ends[1:]] - running[ends[:-1]]
+    graph = _symmetric(kept[:, 0].astype(np.int64), kept[:, 1].astype(np.int64), graph.shape[0])
+    return graph, ends[1:] - ends[:-1], counts
 
 
 class NetworkModel:
@@ -187,8 +198,8 @@ class NetworkModel:
         spec = self.spec
         if not spec.lossy:
             return g
-        if spec.loss == "iid" and not spec.line_of_sight and spec.bandwidth is None:
-            out = drop_links(g, spec.dropout, self.rng)
+        if spec.dropout_only:
+            out, _, _ = drop_links(g, spec.dropout, [self.rng])
             self.in_range += g.nnz // 2
             self.delivered += out.nnz // 2
             return out

@@ -55,7 +55,7 @@ from sim2d.sim.channel import Channel
 from sim2d.sim.deploy import deploy
 from sim2d.sim.lanes import block_diagonal, blocks, command_part, part, split, stack
 from sim2d.sim.lockstep import SharedController, join_perceptions, obstacle_rows
-from sim2d.sim.network import NetworkModel, disk_graphs
+from sim2d.sim.network import NetworkModel, disk_graphs, drop_links
 from sim2d.sim.ranging import RangeSensor
 from sim2d.sim.recorder import Recorder, Trajectory
 from sim2d.sim.safety import SafetyFilter
@@ -325,7 +325,8 @@ class _Lane:
     @property
     def _own_graph(self) -> bool:
         """Whether this world's graph is its own, not the disk graph as it is."""
-        return self.network.kind != "disk" or self.voronoi or self.world.network.lossy
+        spec = self.world.network
+        return spec.kind != "disk" or self.voronoi or (spec.lossy and not spec.dropout_only)
 
     @property
     def own_stages(self) -> bool:
@@ -643,8 +644,8 @@ class _Runs:
 
     def _observe(self, lanes: list[_Lane], state: RobotState, faults: bool = True) -> None:
         """Sense the period the running `lanes` have reached, from every world's `state` (stacked):
-        the disk graphs, the boundary and obstacle detectors and a task's `team_targets` once over
-        all of them, each world's own stages where the world has some (`_own_stages`), then the
+        the disk graphs (and links lost at random: `[network] dropout`), the boundary and obstacle
+        detectors and a task's `team_targets` once over all of them, each world's own stages where the world has some (`_own_stages`), then the
         recording and the observation of every world still sensing, side by side (one
         block-diagonal graph)."""
         n, world, k = self.n, self.world, lanes[0].k
@@ -655,6 +656,12 @@ class _Runs:
         alive = (self._arrives[which] <= k) & (self._fails[which] > k)
         position = state.position.reshape(len(lanes), n, 2)
         disk = disk_graphs(position, alive, world.comm_range) if world.network.kind == "disk" else None
+        if disk is not None and world.network.dropout_only and not lanes[0].voronoi:  # links lost at random
+            disk, offered, kept = drop_links(disk, world.network.dropout,
+                                             [lane.network.rng for lane in lanes])
+            for lane, many, few in zip(lanes, offered, kept, strict=True):
+                lane.network.in_range += int(many)
+                lane.network.delivered += int(few)
         target, targeted = _team_targets(lanes[0].task, position, alive)
         if self._own:
             lanes, state, alive, sensed = self._own_stages(lanes, state, alive, disk, target, targeted,

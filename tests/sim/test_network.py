@@ -5,10 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy import sparse
 from scipy.spatial import cKDTree
 
 from sim2d.sim.lanes import blocks
-from sim2d.sim.network import DENSE_TEAM, disk_graph, disk_graphs
+from sim2d.sim.network import DENSE_TEAM, disk_graph, disk_graphs, drop_links
 
 
 def tree_links(position: np.ndarray, alive: np.ndarray, radius: float) -> set[tuple[int, int]]:
@@ -112,3 +113,37 @@ def test_a_position_of_no_number_is_an_error_naming_the_robot():
     position[7, 1] = np.nan
     with pytest.raises(ValueError, match="robot 7's position"):
         disk_graph(position, np.ones(len(position), bool), 2.0)
+
+
+def reference_drop(graph, p: float, rng: np.random.Generator) -> set[tuple[int, int]]:
+    """One world's links kept, drawn as a world alone drew them before links were dropped for a whole
+    batch at once: a number per link of scipy's upper triangle, in its order."""
+    upper = sparse.triu(graph, 1).tocoo()
+    keep = rng.random(upper.nnz) >= p
+    rows, cols = upper.row[keep], upper.col[keep]
+    return {(int(i), int(j)) for i, j in zip(rows, cols, strict=True)} | {
+        (int(j), int(i)) for i, j in zip(rows, cols, strict=True)}
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_dropping_a_batch_of_links_draws_each_world_as_alone(seed):
+    """Every world of a batch keeps the links it keeps alone, from its own generator; teams with no
+    link, or no robot alive, draw nothing."""
+    rng = np.random.default_rng(seed)
+    for _ in range(30):
+        worlds, n = int(rng.integers(1, 6)), int(rng.integers(2, 80))
+        position = rng.uniform(0.0, 5.0, (worlds, n, 2))
+        alive = rng.random((worlds, n)) > 0.2
+        alive[rng.integers(worlds)] = rng.random() < 0.5  # a world of all alive, or of none
+        batch = disk_graphs(position, alive, 1.5)
+        p = float(rng.choice([0.1, 0.5, 0.9]))
+        seeds = rng.integers(0, 2**32, worlds)
+        drawn = [np.random.default_rng(s) for s in seeds]
+        dropped, offered, kept = drop_links(batch, p, drawn)
+        for b, s in enumerate(seeds):
+            alone = np.random.default_rng(s)
+            assert links(blocks(dropped, n, [b])) == reference_drop(blocks(batch, n, [b]), p, alone)
+            assert offered[b] == blocks(batch, n, [b]).nnz // 2 and kept[b] == blocks(dropped, n, [b]).nnz // 2
+            assert drawn[b].random() == alone.random()  # as many numbers drawn
+        rows = [dropped.indices[a:e] for a, e in zip(dropped.indptr[:-1], dropped.indptr[1:], strict=True)]
+        assert all(np.all(np.diff(r) > 0) for r in rows) and np.all(dropped.data == 1.0)
