@@ -109,7 +109,7 @@ def physics_step_alone(world) -> dict[str, float]:
 def peak_rss_of_256_worlds() -> tuple[float, float]:
     """Peak RSS (MiB) and wall time (s) of 256 worlds of sweep_arbitrary on diff_drive, to the end."""
     code = ("import json, resource, time\n"
-            "from sim2d import Simulation, load_world\n"
+            "from sim2d import Batch, load_world\n"
             "w = load_world('sweep_arbitrary', ['robots.model=diff_drive'])\n"
             "t = time.perf_counter()\n"
             "results = Batch(w, seeds=range(256)).run()\n"

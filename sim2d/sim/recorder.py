@@ -99,6 +99,8 @@ class Recorder:
                 self.target = np.full(self.position.shape, np.nan)
             self.target[worlds, row] = target.reshape(count, n, 2)
             self.targeted[index[targeted]] = True
+        elif self.target is not None and self.every > 1:  # a row an earlier period wrote targets into
+            self.target[worlds, row] = np.nan
         if ranges is not None:
             self.ranges[worlds, row] = ranges.reshape(count, n, -1)
         if self.samples > 1:

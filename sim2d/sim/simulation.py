@@ -13,9 +13,10 @@ once (for the shipped models, one drive law over all of them and one pymunk
 space per world), a controller that declares `lockstep` is stepped once
 over every world (`sim2d.sim.lockstep`), the disk graphs (one
 block-diagonal graph), the boundary and obstacle detectors, a task's
-`team_targets`, the recording and the observation are made once over them
-all, and what each world keeps of its own (its generators, dropout, other
-sensors, noise, channel, events and faults) runs in one place,
+`team_targets`, links lost at random, the recording and the observation
+are made once over them all, and what each world keeps of its own (its
+other network losses, other sensors, noise, channel, events and faults)
+runs in one place,
 `_Runs._own_stages`. Every seed's result equals the single run of that
 seed bit for bit (`Simulation` and `Batch` are the one engine, `_Runs`,
 with one lane or one per seed).

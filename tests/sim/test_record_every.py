@@ -13,7 +13,7 @@ from sim2d.output.render import RenderError, frame_times
 from sim2d.output.results import read_trajectory, write_run
 from sim2d.world.loading import WorldError
 from sim2d.world.resources import recording_bytes
-from tests.conftest import make_world
+from tests.conftest import make_world, shipped_doc
 
 STATE = ("t", "position", "heading", "speed", "turn_rate", "alive", "neighbour_count", "coordination",
          "target", "ranges")
@@ -147,3 +147,15 @@ def test_record_every_is_checked_and_shrinks_the_recording(small_doc):
     part = make_world(small_doc)
     assert part.run.rows == -(-whole.run.periods // 10) + 1
     assert recording_bytes(part) / recording_bytes(whole) == part.run.rows / whole.run.rows
+
+
+def test_a_row_taken_over_by_a_period_without_targets_has_none():
+    """Every robot fails between two kept periods: the rows after show no targets, as recorded whole."""
+    doc = shipped_doc("formation_wedge")
+    doc["run"]["duration"] = 30.0
+    doc["event"] = [{"at": 14.0, "fail": list(range(7))}]  # period 13 wrote targets into its row
+    whole = simulate(make_world(doc))
+    doc["run"]["record_every"] = 4
+    part = simulate(make_world(doc))
+    assert np.isnan(part.trajectory.target[-1]).all() and not np.isnan(part.trajectory.target[3]).all()
+    assert_decimated(whole, part, 4)
