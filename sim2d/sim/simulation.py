@@ -646,9 +646,9 @@ class _Runs:
     def _observe(self, lanes: list[_Lane], state: RobotState, faults: bool = True) -> None:
         """Sense the period the running `lanes` have reached, from every world's `state` (stacked):
         the disk graphs (and links lost at random: `[network] dropout`), the boundary and obstacle
-        detectors and a task's `team_targets` once over all of them, each world's own stages where the world has some (`_own_stages`), then the
-        recording and the observation of every world still sensing, side by side (one
-        block-diagonal graph)."""
+        detectors and a task's `team_targets` once over all of them, each world's own stages where
+        the world has some (`_own_stages`), then the recording and the observation of every world
+        still sensing, side by side (one block-diagonal graph)."""
         n, world, k = self.n, self.world, lanes[0].k
         T = world.run.control_period
         which = [lane.b for lane in lanes]
