@@ -79,11 +79,34 @@ def mix(weights: csr_array, own: np.ndarray, sent: np.ndarray) -> np.ndarray:
     """sum_j W_ij x_j over a scheme's (n, n + 1) matrix, x_i = own[i] and x_j = sent[j] for the neighbours.
 
     The virtual column multiplies zero (a law adds its virtual member itself).
+    Compiled: each row summed in its stored order from 0, as scipy's matrix-vector
+    product sums it, then, where `own` differs from `sent`, W_ii (own_i - sent_i)
+    added, so the values equal `W @ [sent, 0] + diag(W) (own - sent)` bit for bit
+    (tests/controllers/test_weights.py).
     """
-    total = weights @ np.append(sent, 0.0)
-    if sent is own:
-        return total
-    return total + weights.diagonal() * (own - sent)
+    out = np.empty(weights.shape[0])
+    _mix(weights.indptr, weights.indices, weights.data, np.asarray(own, dtype=float),
+         np.asarray(sent, dtype=float), sent is not own, out)
+    return out
+
+
+@njit(cache=True)
+def _mix(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, own: np.ndarray, sent: np.ndarray,
+         correct: bool, out: np.ndarray) -> None:
+    """`mix` into `out`."""
+    n = len(out)
+    for i in range(n):
+        total = 0.0
+        diagonal = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            if j < n:
+                total += data[k] * sent[j]
+            else:
+                total += data[k] * 0.0
+            if j == i:
+                diagonal = data[k]
+        out[i] = total + diagonal * (own[i] - sent[i]) if correct else total
 
 
 def virtual_weight(weights: csr_array) -> np.ndarray:
@@ -111,24 +134,33 @@ def members(adjacency: csr_array, virtual: VirtualMember | None = None
     the virtual member (column n) where it is present.
 
     `adjacency` has a zero diagonal (the graph of a period). Built by writing
-    the index arrays directly, without sparse additions.
+    the index arrays directly in one compiled pass, without sparse additions.
     """
     n = adjacency.shape[0]
-    degree = np.diff(adjacency.indptr)
-    extra = np.zeros(n, dtype=np.int64) if virtual is None else virtual.present.astype(np.int64)
-    indptr = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(1 + degree + extra, out=indptr[1:])
-    indices = np.empty(indptr[-1], dtype=np.int64)
-    own = indptr[:-1]
-    indices[own] = np.arange(n)
-    if virtual is not None:
-        indices[indptr[1:][virtual.present] - 1] = n
-    slot = np.ones(len(indices), dtype=bool)
-    slot[own] = False
-    if virtual is not None:
-        slot[indptr[1:][virtual.present] - 1] = False
-    indices[slot] = adjacency.indices
+    present = np.zeros(n, dtype=bool) if virtual is None else np.asarray(virtual.present, dtype=bool)
+    indptr = np.empty(n + 1, dtype=np.int64)
+    indices = np.empty(n + len(adjacency.indices) + int(np.count_nonzero(present)), dtype=np.int64)
+    _members(adjacency.indptr, adjacency.indices, present, indptr, indices)
     return indptr, indices
+
+
+@njit(cache=True)
+def _members(adj_indptr: np.ndarray, adj_indices: np.ndarray, present: np.ndarray, indptr: np.ndarray,
+             indices: np.ndarray) -> None:
+    """`members` into `indptr` and `indices`: row i is i, its neighbours in order, then n if present."""
+    n = len(adj_indptr) - 1
+    at = 0
+    for i in range(n):
+        indptr[i] = at
+        indices[at] = i
+        at += 1
+        for k in range(adj_indptr[i], adj_indptr[i + 1]):
+            indices[at] = adj_indices[k]
+            at += 1
+        if present[i]:
+            indices[at] = n
+            at += 1
+    indptr[n] = at
 
 
 def row_normalised(indptr: np.ndarray, indices: np.ndarray, values: np.ndarray) -> csr_array:

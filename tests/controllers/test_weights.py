@@ -7,7 +7,7 @@ import pytest
 from scipy.sparse import csr_array
 
 from sim2d import controllers
-from sim2d.controllers.weights import VirtualMember, square
+from sim2d.controllers.weights import VirtualMember, lazy, members, mix, square
 from sim2d.measure.diagnostics import slem
 from sim2d.sim.network import disk_graph
 from tests.graphs import COMPLETE_12, TWO_CLIQUES, path
@@ -128,3 +128,39 @@ def test_cosine_weights_of_a_team_without_links_keep_each_robot_on_itself():
     w = controllers.SCHEMES.get("cosine")().weights(disk_graph(pos, np.ones(1, dtype=bool), 1.2),
                                                     boundary_at_x0(pos, np.array([False])))
     np.testing.assert_array_equal(w.toarray(), [[1.0, 0.0]])
+
+
+def test_each_robots_members_are_itself_its_neighbours_then_the_virtual_member():
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        n = int(rng.integers(1, 40))
+        graph = disk_graph(rng.uniform(0.0, 4.0, (n, 2)), rng.random(n) > 0.2, 1.2)
+        present = rng.random(n) > 0.5
+        virtual = VirtualMember(present, np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2)))
+        for v in (None, virtual):
+            indptr, indices = members(graph, v)
+            rows = [[i, *graph.indices[graph.indptr[i]:graph.indptr[i + 1]].tolist(),
+                     *([n] if v is not None and present[i] else [])] for i in range(n)]
+            assert indptr.tolist() == np.cumsum([0] + [len(r) for r in rows]).tolist()
+            assert indices.tolist() == [j for r in rows for j in r]
+            assert indptr.dtype == indices.dtype == np.int64
+
+
+@pytest.mark.parametrize("laziness", [0.0, 0.3])
+def test_mixing_equals_scipys_product_bit_for_bit(laziness):
+    """`mix` against the sparse product it stands for, W @ [sent, 0] + diag(W) (own - sent): rows with
+    a virtual member, robots alone, messages equal to or apart from the robots' own values."""
+    rng = np.random.default_rng(9)
+    for _ in range(300):
+        n = int(rng.integers(1, 50))
+        graph = disk_graph(rng.uniform(0.0, 4.0, (n, 2)), rng.random(n) > 0.1, 1.3)
+        present = rng.random(n) > 0.5
+        indptr, indices = members(graph, VirtualMember(present, *np.zeros((4, n, 2))))
+        data = rng.uniform(0.01, 1.0, len(indices))
+        w = lazy(csr_array((data, indices, indptr), shape=(n, n + 1)), laziness)
+        own = rng.normal(0.0, 3.0, n)
+        for sent in (own, own + rng.normal(0.0, 0.1, n)):
+            want = w @ np.append(sent, 0.0)
+            if sent is not own:
+                want = want + w.diagonal() * (own - sent)
+            assert mix(w, own, sent).tobytes() == want.tobytes()
