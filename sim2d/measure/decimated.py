@@ -5,8 +5,8 @@ The metrics of the final state and the periods until a series settles
 needs every period's state (a peak speed, a path, a sweep between two
 consecutive periods, the last period's step, a count of periods) would be
 measured on a sample of them and come out wrong without saying so; a
-decimated run reports it as None instead. Physical robots' obstacle violations stay: their contact
-series keep every period.
+decimated run reports it as None instead. Physical robots' obstacle
+violations stay: their contact series keep every period.
 """
 
 from __future__ import annotations

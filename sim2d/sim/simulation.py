@@ -578,9 +578,7 @@ def _brake(lane: _Lane, heading_kind: bool) -> Command:
 class _Runs:
     """What `Simulation` (one world) and `Batch` (one world per seed, in lockstep) share: the worlds
     as lanes of one engine, a control period at a time over all of them (a single run is the engine
-    with one lane). Each public class gives its own typed observations and results."""
-
-    batch = False  # whether the public face is a batch's (lists, `Observations`)
+    with one lane, `seeds` None). Each public class gives its own typed observations and results."""
 
     def __init__(self, world: World, seeds: list[int] | None) -> None:
         self.world = world
@@ -842,7 +840,7 @@ class _Runs:
         every running world's is the law's (None), or a SimulationError for a batch given too few or
         too many, or commands for only some worlds while its law runs once over them all."""
         worlds = len(self.lanes)
-        if not self.batch:
+        if self.seeds is None:
             return [command], command is None
         commands = [command] * worlds if isinstance(command, Command) else command or [None] * worlds
         if len(commands) != worlds:
@@ -864,7 +862,7 @@ class _Runs:
         and the command is well formed as one; else world by world (`_Lane.decide`), where a world
         whose command fails ends alone."""
         n, worlds, k = self.n, len(self.lanes), self.k
-        side_by_side = self.batch and isinstance(command, Command)
+        side_by_side = self.seeds is not None and isinstance(command, Command)
         given_checked = side_by_side and _well_formed(command, worlds * n)
         shared = self.shared is not None and by_law
         checked = given_checked
@@ -926,9 +924,11 @@ class _Runs:
                 progress(self.k)
 
     def _trajectories(self) -> list[Trajectory]:
+        """Each world's recording so far."""
         return [self.recorder.trajectory(lane.b) for lane in self.lanes]
 
     def _results(self) -> list[RunResult]:
+        """Each world's RunResult of the periods run so far."""
         if self._started is None:
             raise SimulationError("nothing has run yet: call reset() first")
         wall_time = (time.perf_counter() - self._started) / len(self.lanes)
@@ -1013,8 +1013,6 @@ class Batch(_Runs):
     declares `lockstep`, a period takes commands for every world or for
     none. Every seed's result equals `Simulation` of that seed bit for bit.
     """
-
-    batch = True
 
     def __init__(self, world: World, seeds: Iterable[int]) -> None:
         seeds = [int(s) for s in seeds]
