@@ -11,6 +11,8 @@ from sim2d import Batch, Simulation, load_world, simulate
 from sim2d.measure.decimated import unmeasured
 from sim2d.output.render import RenderError, frame_times
 from sim2d.output.results import read_trajectory, write_run
+from sim2d.tasks.targets import error_series
+from sim2d.world.events import event_period
 from sim2d.world.loading import WorldError
 from sim2d.world.resources import recording_bytes
 from tests.conftest import make_world, shipped_doc
@@ -48,30 +50,38 @@ def assert_decimated(whole, part, m: int) -> None:
 
 def assert_metrics(whole, part, physical: bool) -> None:
     """The decimated run's metrics: None where they need every period, the first recorded period at or
-    after the whole run's where a series settles (these worlds settle once and stay), else equal."""
+    after the whole run's where a series settles (these worlds settle once and stay), the error
+    before an event at the last recorded period before it, else equal."""
     none = set(unmeasured(whole.metrics, physical))
     assert none and none <= set(whole.metrics)
+    kept = part.trajectory.period
+    event = min((event_period(whole.world, e.at) for e in whole.world.event), default=None)
     for key, value in whole.metrics.items():
         got = part.metrics[key]
         if key in none:
             assert got is None, key
         elif key in SETTLING and value is not None:
-            assert got == min(k for k in part.trajectory.period if k >= value), key
+            assert got == min(k for k in kept if k >= value), key
+        elif key == "periods_to_reform" and value is not None:
+            assert got == min(k for k in kept if k >= value + event) - event, key
+        elif key == "formation_error_before_event":
+            assert got == error_series(whole.trajectory)[max(k for k in kept if k < event)], key
         else:
             assert got == value, key
 
 
-@pytest.mark.parametrize(("name", "model", "m"), [
-    ("sweep_failure", "ideal_unicycle", 7),  # a failure, periods to form and to re-form
-    ("sweep_join", "ideal_unicycle", 4),  # robots joining
-    ("consensus_random_66", "ideal_unicycle", 3),
-    ("blanket_lloyd", "ideal_unicycle", 5),  # periods to cover
-    ("sweep_obstacle", "diff_drive", 6),  # contacts, every period's
+@pytest.mark.parametrize(("name", "model", "m", "duration"), [
+    ("sweep_failure", "ideal_unicycle", 7, 600),  # a failure at 500 s: periods to form and to re-form
+    ("sweep_join", "ideal_unicycle", 4, 600),  # robots joining at 500 s
+    ("consensus_random_66", "ideal_unicycle", 3, 100),
+    ("blanket_lloyd", "ideal_unicycle", 5, 120),  # periods to cover
+    ("sweep_obstacle", "diff_drive", 6, 120),  # contacts, every period's
 ])
-def test_a_decimated_run_is_the_whole_run_at_its_recorded_periods(name, model, m):
-    world = load_world(name, [f"robots.model={model}", "run.duration=120"])
+def test_a_decimated_run_is_the_whole_run_at_its_recorded_periods(name, model, m, duration):
+    sets = [f"robots.model={model}", f"run.duration={duration}"]
+    world = load_world(name, sets)
     whole = simulate(world)
-    part = simulate(load_world(name, [f"robots.model={model}", "run.duration=120", f"run.record_every={m}"]))
+    part = simulate(load_world(name, [*sets, f"run.record_every={m}"]))
     assert part.status == whole.status == "ok"
     assert len(part.trajectory.t) == -(-world.run.periods // m) + 1
     assert_decimated(whole, part, m)
