@@ -5,7 +5,8 @@ of B n rows; `split` takes such a one apart again, and `part` takes world
 b's rows alone. Dataclasses (`RobotState`, `BoundaryView`, `Messages`,
 `Command`) go field by field; None stays None. A batch's graph is
 block-diagonal, world b's robots linked only among themselves:
-`block_diagonal` joins B worlds' graphs, `blocks` takes some worlds' out.
+`block_diagonal` joins B worlds' graphs (`block_rows` their CSR index arrays),
+`blocks` takes some worlds' out.
 """
 
 from __future__ import annotations
@@ -55,13 +56,23 @@ def split(whole: Any, worlds: int, n: int) -> list[Any]:
     return [part(whole, b, n) for b in range(worlds)]
 
 
+def block_rows(parts: Sequence[tuple[np.ndarray, np.ndarray]], n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The CSR (indptr, indices) of B worlds' (indptr, indices) of n rows each as one block-diagonal
+    pattern: world b's rows after the worlds before it, its columns shifted by b n (one world's as
+    they are)."""
+    if len(parts) == 1:
+        return parts[0]
+    starts = np.cumsum([0] + [indptr[-1] for indptr, _ in parts[:-1]])
+    indptr = np.concatenate([[0], *(ptr[1:] + start for (ptr, _), start in zip(parts, starts, strict=True))])
+    indices = np.concatenate([cols + b * n for b, (_, cols) in enumerate(parts)])
+    return indptr, indices
+
+
 def block_diagonal(graphs: Sequence[csr_array]) -> csr_array:
     """B worlds' graphs of n robots each as one (B n, B n) graph; world b's robots are rows
     b n .. (b + 1) n."""
     n = graphs[0].shape[0]
-    starts = np.cumsum([0] + [g.indptr[-1] for g in graphs[:-1]])
-    indptr = np.concatenate([[0], *(g.indptr[1:] + start for g, start in zip(graphs, starts, strict=True))])
-    indices = np.concatenate([g.indices + b * n for b, g in enumerate(graphs)])
+    indptr, indices = block_rows([(g.indptr, g.indices) for g in graphs], n)
     data = np.concatenate([g.data for g in graphs])
     return csr_array((data, indices, indptr), shape=(len(graphs) * n, len(graphs) * n))
 

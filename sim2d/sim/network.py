@@ -12,6 +12,7 @@ from scipy.sparse import csr_array
 from scipy.spatial import Delaunay, QhullError
 
 from sim2d.sim.cell_list import cell_list_graph, upper_links
+from sim2d.sim.lanes import block_rows
 from sim2d.sim.radio import GilbertElliott, LineOfSight, bandwidth_kept, delivery_probability
 from sim2d.world.geometry import Walls
 from sim2d.world.schema import Network
@@ -51,14 +52,8 @@ def disk_graphs(position: np.ndarray, alive: np.ndarray, radius: float) -> csr_a
     if n < 2 or radius <= 0.0:
         return csr_array((size, size))
     if n > DENSE_TEAM:
-        found = [_cell_list_links(p, a, radius) for p, a in zip(position, alive, strict=True)]
-        if worlds == 1:
-            indptr, columns = found[0]
-        else:  # each team's rows after the teams before it
-            ends = np.cumsum([0] + [len(cols) for _, cols in found])
-            indptr = np.concatenate([[0]] + [ptr[1:] + end
-                                             for (ptr, _), end in zip(found, ends, strict=False)])
-            columns = np.concatenate([cols + b * n for b, (_, cols) in enumerate(found)])
+        indptr, columns = block_rows([_cell_list_links(p, a, radius)
+                                      for p, a in zip(position, alive, strict=True)], n)
     else:
         xy = np.ascontiguousarray(position, dtype=np.float64)
         indptr = np.zeros(size + 1, dtype=np.int64)
