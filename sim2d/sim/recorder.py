@@ -31,8 +31,8 @@ class Recorder:
                  rays: int = 0, contacts: bool = False, every: int = 1) -> None:
         if samples > 1 and every > 1:
             raise ValueError("frames between control periods are recorded for every period")
-        rows = -(-periods // every) + 1
         self.n, self.samples, self.every = n, samples, every
+        rows = self.row(periods) + 1
         frames = periods * samples + 1 if samples > 1 else 0
         self.frame_t = np.zeros(frames)
         self.frame_position = np.zeros((worlds, frames, n, 2))
@@ -73,7 +73,7 @@ class Recorder:
         any) and range readings (kept as float32) side by side (rows j n .. (j + 1) n are the j-th
         world's), which of them have targets, and the links ((links, 2), i < j) of their
         block-diagonal graph (the j-th world's are rows ends[j] .. ends[j + 1])."""
-        n, row = self.n, -(-k // self.every)
+        n, row = self.n, self.row(k)
         index = np.arange(len(self.last))[worlds]
         count = len(index)
         self.t[worlds, row] = t
@@ -105,6 +105,10 @@ class Recorder:
             self.ranges[worlds, row] = ranges.reshape(count, n, -1)
         if self.samples > 1:
             self.frame(k * self.samples, t, worlds, state, alive)
+
+    def row(self, k: int) -> int:
+        """The state row period k is written into: ceil(k / m)."""
+        return -(-k // self.every)
 
     def last_period(self, b: int) -> int:
         """World b's last period recorded (-1: none yet)."""
@@ -142,7 +146,7 @@ class Recorder:
         """The coordination variables of `worlds` at the start of period k (theirs side by side), into
         the row of period k's state."""
         if self.coordination is not None:
-            row = -(-k // self.every)
+            row = self.row(k)
             self.coordination[worlds, row] = np.reshape(values, self.coordination[worlds, row].shape)
 
     def _links_by_world(self) -> tuple[np.ndarray, np.ndarray]:
@@ -163,7 +167,7 @@ class Recorder:
         writes but the last (so a trajectory taken mid-run stays as it was, but for its last row when
         that is between kept periods, and a batch of long runs holds its recording once)."""
         last = int(self.last[b])
-        recorded = -(-last // self.every) + 1
+        recorded = self.row(last) + 1
         rows, cmd = slice(0, recorded), slice(0, recorded - 1)
         heading_cmd = bool(self.command_is_heading[b])
         frames = slice(0, last * self.samples + 1) if self.samples > 1 else None
