@@ -44,7 +44,7 @@ def main() -> None:
 
     def read() -> float:
         started = time.perf_counter()
-        lane.range_sensor.read(state.position, state.heading, alive, present)
+        sim.range_sensor.read(state.position, state.heading, alive, present)
         return time.perf_counter() - started
 
     def physics() -> float:

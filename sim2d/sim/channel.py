@@ -23,7 +23,8 @@ from sim2d.types import TWO_PI, Messages
 
 
 class Channel:
-    """The messages of one world's team, kept for `delay` periods and rounded to `bits`."""
+    """The messages of a team, or of a batch's teams side by side (`arrives`: each robot's joining
+    period), kept for `delay` periods and rounded to `bits`."""
 
     def __init__(self, delay: int, bits: int, comm_range: float, arrives: np.ndarray) -> None:
         self.delay = delay
@@ -36,9 +37,11 @@ class Channel:
         """True when every message arrives current and unrounded (the default)."""
         return self.delay == 0 and self.steps is None
 
-    def deliver(self, k: int, position: np.ndarray, heading: np.ndarray,
-                coordination: np.ndarray | None) -> Messages:
-        """Send period k's messages; return what the neighbours receive in period k."""
+    def deliver(self, k: int, position: np.ndarray, heading: np.ndarray, coordination: np.ndarray | None,
+                rows: slice | np.ndarray = slice(None)) -> Messages:
+        """Send period k's messages of the robots `rows` (every robot, or the rows of a batch's
+        worlds still running: the others' are sent as NaN); return what their neighbours receive
+        in period k. Each robot's message depends on its own row alone."""
         if self.steps is not None:
             length, angle = self.steps
             position = np.round(position / length) * length
@@ -47,12 +50,19 @@ class Channel:
                 coordination = np.round(coordination / angle) * angle
         if self.delay == 0:
             return Messages(position, coordination, heading)
-        sent_coordination = None if coordination is None else coordination.copy()
-        self.sent.append((position.copy(), heading.copy(), sent_coordination))
-        age = np.clip(k - self.arrives, 0, len(self.sent) - 1)  # periods since each message was sent
-        rows = np.arange(len(position))
+        self.sent.append((self._every(position, rows), self._every(heading, rows),
+                          None if coordination is None else self._every(coordination, rows)))
+        rows = np.arange(len(self.arrives))[rows]
+        age = np.clip(k - self.arrives[rows], 0, len(self.sent) - 1)  # periods since each message was sent
         at = len(self.sent) - 1 - age
         position, heading = (np.stack([m[field] for m in self.sent])[at, rows] for field in (0, 1))
         if coordination is not None:
             coordination = np.stack([m[2] for m in self.sent])[at, rows]
         return Messages(position, coordination, heading)
+
+    def _every(self, values: np.ndarray, rows: slice | np.ndarray) -> np.ndarray:
+        """`values` of the robots `rows` as a copy for every robot the channel carries (NaN for the
+        others)."""
+        out = np.full((len(self.arrives), *values.shape[1:]), np.nan)
+        out[rows] = values
+        return out

@@ -65,16 +65,17 @@ class RangeSensor:
     """Casts `rays` rays over `fov` from each robot's centre, to `max_range`.
 
     `noise` is the standard deviation (m) of Gaussian noise added to every
-    reading (drawn from the run's sensing generator; readings stay in
-    [0, max_range]).
+    reading (drawn from each world's sensing generator; readings stay in
+    [0, max_range]). One sensor reads a batch's worlds side by side, their
+    walls the same and their robots seeing only their own world's.
     """
 
     def __init__(self, walls: Walls, radius: float, rays: int, fov: float, max_range: float,
-                 noise: float = 0.0, rng: np.random.Generator | None = None) -> None:
+                 noise: float = 0.0) -> None:
         self.angles = ray_angles(rays, fov)
         self.full_turn = rays == 1 or fov >= TWO_PI - 1e-12  # one ray: no field of view to clip to
         self.cos, self.sin = np.cos(self.angles), np.sin(self.angles)
-        self.radius, self.max_range, self.noise, self.rng = radius, max_range, noise, rng
+        self.radius, self.max_range, self.noise = radius, max_range, noise
         seg = walls.segments
         along = seg[:, 1] - seg[:, 0]
         unit = along / np.hypot(along[:, 0], along[:, 1])[:, None]
@@ -103,11 +104,14 @@ class RangeSensor:
             if geom is not None:
                 shapely.prepare(geom)
 
-    def read(self, position: np.ndarray, heading: np.ndarray, alive: np.ndarray,
-             present: np.ndarray) -> np.ndarray:
+    def read(self, position: np.ndarray, heading: np.ndarray, alive: np.ndarray, present: np.ndarray,
+             rngs: list[np.random.Generator] | None = None) -> np.ndarray:
         """(n, rays) readings of the alive robots (NaN rows for the others); the discs of every
-        present robot (joined, failed or not) block rays."""
+        present robot (joined, failed or not) of the same world block rays. `rngs`: each world's
+        sensing generator, for the noise, B worlds of n / B robots side by side (rows b n / B ..
+        (b + 1) n / B world b's, its noise drawn as alone); None: one world, without noise."""
         n, m = len(position), len(self.angles)
+        team = n if rngs is None else n // len(rngs)
         out = np.full((n, m), np.nan)
         sensing = np.flatnonzero(alive)
         if not len(sensing):
@@ -151,9 +155,10 @@ class RangeSensor:
             rows, cols = _near(origins, self.cap_tree, self.max_range + WALL_RADIUS)
             discs(rows, self.caps[cols], WALL_RADIUS)
         others = np.flatnonzero(present)
-        if len(others) > 1:  # each pair of present robots once, then from each end that senses
-            pairs = others[cKDTree(position[others]).query_pairs(self.max_range + self.radius,
-                                                                  output_type="ndarray")]
+        if len(others) > 1:  # each pair of present robots of a world once, then from each end that senses
+            reach = self.max_range + self.radius  # worlds apart by more than the reach in a third axis
+            apart = np.column_stack([position[others], (others // team) * (2.0 * reach + 1.0)])
+            pairs = others[cKDTree(apart).query_pairs(reach, output_type="ndarray")]
             slot = np.full(n, -1)
             slot[sensing] = np.arange(len(sensing))
             rows, cols = slot[pairs.reshape(-1)], pairs[:, ::-1].reshape(-1)
@@ -161,8 +166,12 @@ class RangeSensor:
             discs(rows[keep], position[cols[keep]], self.radius)
         best[near[self._inside(origin[near])]] = 0.0
         reading = np.minimum(best, self.max_range)
-        if self.noise > 0:
-            reading = np.clip(reading + self.rng.normal(0.0, self.noise, reading.shape), 0.0, self.max_range)
+        if self.noise > 0 and rngs is not None:
+            ends = np.searchsorted(sensing, np.arange(len(rngs) + 1) * team)
+            for rng, lo, hi in zip(rngs, ends[:-1], ends[1:], strict=True):
+                if hi > lo:
+                    reading[lo:hi] = np.clip(reading[lo:hi] + rng.normal(0.0, self.noise, (hi - lo, m)),
+                                             0.0, self.max_range)
         out[sensing] = reading
         return out
 

@@ -13,13 +13,14 @@ once (for the shipped models, one drive law over all of them and one pymunk
 space per world), a controller that declares `lockstep` is stepped once
 over every world (`sim2d.sim.lockstep`), the disk graphs (one
 block-diagonal graph), the boundary and obstacle detectors, a task's
-`team_targets`, links lost at random, the recording and the observation
-are made once over them all, and what each world keeps of its own (its
-other network losses, other sensors, noise, channel, events and faults)
-runs in one place,
-`_Runs._own_stages`. Every seed's result equals the single run of that
-seed bit for bit (`Simulation` and `Batch` are the one engine, `_Runs`,
-with one lane or one per seed).
+`team_targets`, links lost at random, the range sensor, sensor noise and
+the channel (each world's draws from its own generators), the recording
+and the observation are made once over them all, and what each world keeps
+of its own (its other network losses, a task without `team_targets`, the
+landing checks of events, faults) runs in one place, `_Runs._own_stages`.
+Every seed's result equals the single run of that seed bit for bit
+(`Simulation` and `Batch` are the one engine, `_Runs`, with one lane or
+one per seed).
 
     >>> from sim2d import Simulation, load_world
     >>> sim = Simulation(load_world("consensus_random_66", ["run.duration=2"]))
@@ -37,7 +38,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, fields, replace
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 from scipy.sparse import csr_array
@@ -79,7 +80,7 @@ from sim2d.types import (
     wrap,
 )
 from sim2d.world.events import arrival_periods, failure_periods, join_poses, moves
-from sim2d.world.geometry import world_walls
+from sim2d.world.geometry import Walls, world_walls
 from sim2d.world.loading import WorldError, build_controller, build_task, model_class
 from sim2d.world.resources import WHEEL_SIGMAS
 from sim2d.world.schema import World, WorldCheckError
@@ -192,20 +193,6 @@ def _team_targets(task: Task, position: np.ndarray, alive: np.ndarray
     return out.reshape(-1, 2), targeted
 
 
-class _Sensed(NamedTuple):
-    """What a period's stages sensed, of one world (`_Lane.sense`; its graph None: the disk graph
-    as it is) or of several side by side: the graph, the targets and which worlds have them, the
-    range readings, the measured positions and headings and the messages."""
-
-    graph: csr_array | None
-    target: np.ndarray | None
-    targeted: Any
-    ranges: np.ndarray | None
-    position: np.ndarray
-    heading: np.ndarray
-    messages: Any
-
-
 def _well_formed(command: Any, size: int) -> bool:
     """Whether a batch's command is a Command of shape (size,) and finite throughout (then every
     world's rows pass `check_command`; else each world's are checked on their own)."""
@@ -275,19 +262,15 @@ class Observations(Sequence):
 class _Lane:
     """One world of a run: its seed's generators, team, network, sensors, controller, task and recording."""
 
-    def __init__(self, world: World, n: int, physical: bool) -> None:
+    def __init__(self, world: World, n: int, physical: bool, walls: Walls, sensor: RangeSensor | None
+                 ) -> None:
         self.world = world
         rng_deploy, rng_network, self.rng_controller, self.rng_sensing, self.rng_wheels = run_rngs(world)
         self.poses = initial_poses(world, rng_deploy)
         self.task = build_task(world)
         self.controller = build_controller(world)
-        self.walls = walls = world_walls(world)
+        self.walls = walls
         self.network = NetworkModel(world.network, world.comm_range, walls, n, rng_network)
-        spec = world.robots.range_sensor
-        self.range_sensor = (None if spec is None else
-                             RangeSensor(walls, world.robots.radius, spec.rays, spec.fov, spec.max_range,
-                                         spec.noise, self.rng_sensing))
-        sensor = self.range_sensor
         scan = None if sensor is None else (sensor.angles, sensor.max_range, sensor.full_turn)
         self.safety = (None if world.safety is None else
                        SafetyFilter(world.safety.clearance, world.safety.gain, world.safety.robots,
@@ -297,7 +280,6 @@ class _Lane:
                       AvoidLayer(world.avoid.distance, world.robots.radius, scan, world.robots.v_max))
         self.fails = failure_periods(world)
         self.arrives = arrival_periods(world)
-        self.channel = Channel(world.network.delay, world.network.bits, world.comm_range, self.arrives)
         self.joins = set(self.arrives[world.robot_count:].tolist())
         self.join_keys = [f"event[{e}].join[{j}]" for e, event in enumerate(world.event)
                           for j in range(len(event.join))]
@@ -332,10 +314,8 @@ class _Lane:
     @property
     def own_stages(self) -> bool:
         """Whether this world senses anything on its own, world by world (`sense`)."""
-        world = self.world
         return bool((self.physical and (self.joins or self.moves)) or self._own_graph
-                    or team_targets(self.task) is None or self.range_sensor is not None
-                    or world.noise.position or world.noise.heading or not self.channel.exact)
+                    or team_targets(self.task) is None)
 
     @property
     def own_decide(self) -> bool:
@@ -343,40 +323,24 @@ class _Lane:
         avoidance and safety layers, the weight-matrix diagnostics."""
         return self.avoid is not None or self.safety is not None or self.diagnostics is not None
 
-    def sense(self, k: int, state: RobotState, disk: Callable[[], csr_array] | None, alive: np.ndarray,
-              target: np.ndarray | None) -> _Sensed:
-        """This world's own stages of period k, from its `state` and `alive` robots: its landing checks,
-        its network's graph from its disk graph (`disk()`, None for a fixed network; None when the
-        network keeps the disk graph as it is), the targets of a task without `team_targets` (else
-        `target`, the batch's), its range sensor's readings, its noise and its channel's messages
-        (each by its own generators, in this order)."""
-        world = self.world
+    def sense(self, k: int, position: np.ndarray, disk: Callable[[], csr_array] | None, alive: np.ndarray,
+              target: np.ndarray | None) -> tuple[csr_array | None, np.ndarray | None]:
+        """This world's own stages of period k, from its robots' `position` and `alive` robots: its
+        landing checks, its network's graph from its disk graph (`disk()`, None for a fixed network;
+        None when the network keeps the disk graph as it is) and the targets of a task without
+        `team_targets` (else `target`, the batch's)."""
         if self.physical and (k in self.joins or k in self.moves):
-            self._check_landings(state.position, k)
+            self._check_landings(position, k)
         graph = None
         if self._own_graph:
-            graph = self.network.graph(None if disk is None else disk(), alive, state.position, self.voronoi)
+            graph = self.network.graph(None if disk is None else disk(), alive, position, self.voronoi)
         if team_targets(self.task) is None:
-            found = self.task.targets(state.position[alive]) if alive.any() else None
+            found = self.task.targets(position[alive]) if alive.any() else None
             target = None
             if found is not None:
                 target = np.full((self.n, 2), np.nan)
                 target[alive] = found
-        ranges = (None if self.range_sensor is None else
-                  self.range_sensor.read(state.position, state.heading, alive, self.arrives <= k))
-        noise = world.noise
-        position, heading = state.position, state.heading  # as the robots measure them
-        if noise.position:
-            position = position + self.rng_sensing.normal(0.0, noise.position, position.shape)
-        if noise.heading:
-            heading = wrap(heading + self.rng_sensing.normal(0.0, noise.heading, heading.shape))
-        messages = None
-        if not self.channel.exact:
-            coordination = self.controller.coordination if self.coordinating else None
-            if self.coordinating and coordination is None:
-                coordination = heading
-            messages = self.channel.deliver(k, position, heading, coordination)
-        return _Sensed(graph, target, target is not None, ranges, position, heading, messages)
+        return graph, target
 
     def seen(self, whole: Observation, j: int, targeted: bool, alive: np.ndarray) -> None:
         """Period k sensed: this world is world j of the batch's observation `whole` (its own, a
@@ -607,7 +571,12 @@ class _Runs:
         worlds = [world] if self.seeds is None else [world.with_seed(s) for s in self.seeds]
         classes = [model_class(world, t) for t in range(len(world.teams))]
         self.physical = bool(classes[0].physical)
-        self.lanes = [_Lane(w, self.n, self.physical) for w in worlds]
+        walls = world_walls(world)  # the seeds' worlds differ in their draws only
+        spec = world.robots.range_sensor
+        self.range_sensor = (None if spec is None else
+                             RangeSensor(walls, world.robots.radius, spec.rays, spec.fov, spec.max_range,
+                                         spec.noise))
+        self.lanes = [_Lane(w, self.n, self.physical, walls, self.range_sensor) for w in worlds]
         first = self.lanes[0]
         rays = 0 if world.robots.range_sensor is None else world.robots.range_sensor.rays
         self.recorder = Recorder(len(worlds), world.run.periods, self.n, first.coordinating,
@@ -617,13 +586,14 @@ class _Runs:
             lane.b, lane.recorder = b, self.recorder
         self._arrives = np.stack([lane.arrives for lane in self.lanes])
         self._fails = np.stack([lane.fails for lane in self.lanes])
+        self.channel = Channel(world.network.delay, world.network.bits, world.comm_range,
+                               self._arrives.reshape(-1))
         self._robots = stack([lane.robots for lane in self.lanes])
         self._own = any(lane.own_stages for lane in self.lanes)
         self._own_decide = any(lane.own_decide for lane in self.lanes)
         self._kind: bool | None = None  # whether the commands are headings (None before the first)
         self.sensor = (BoundarySensor(world.boundary[0].points, world.boundary_range)
                        if world.boundary else None)
-        walls = first.walls
         sees = world.sensing_ranges if world.team else world.sensing_range  # a mixed team's: each its own
         self.obstacles = ObstacleSensor(walls, sees) if walls.polygons or len(walls.segments) else None
         spaces = [build_space(lane.walls) for lane in self.lanes] if self.physical else None
@@ -645,8 +615,9 @@ class _Runs:
         """Sense the period the running `lanes` have reached, from every world's `state` (stacked):
         the disk graphs (and links lost at random: `[network] dropout`), the boundary and obstacle
         detectors and a task's `team_targets` once over all of them, each world's own stages where
-        the world has some (`_own_stages`), then the recording and the observation of every world
-        still sensing, side by side (one block-diagonal graph)."""
+        the world has some (`_own_stages`), then the range sensor, the noise and the channel, the
+        recording and the observation of every world still sensing, side by side (one
+        block-diagonal graph)."""
         n, world, k = self.n, self.world, lanes[0].k
         T = world.run.control_period
         which = [lane.b for lane in lanes]
@@ -662,52 +633,79 @@ class _Runs:
                 lane.network.in_range += int(many)
                 lane.network.delivered += int(few)
         target, targeted = _team_targets(lanes[0].task, position, alive)
+        graph = disk
         if self._own:
-            lanes, state, alive, sensed = self._own_stages(lanes, state, alive, disk, target, targeted,
-                                                           faults)
+            lanes, state, alive, graph, target, targeted = self._own_stages(
+                lanes, state, alive, disk, target, targeted, faults)
             if not lanes:
                 return
-        else:
-            sensed = _Sensed(disk, target, targeted, None, state.position, state.heading, None)
+            which = [lane.b for lane in lanes]
+        ranges = (None if self.range_sensor is None else
+                  self.range_sensor.read(state.position, state.heading, alive.reshape(-1),
+                                         (self._arrives[which] <= k).reshape(-1),
+                                         [lane.rng_sensing for lane in lanes]))
+        position, heading = self._measured(lanes, state)
+        messages = None
+        if not self.channel.exact:
+            rows = slice(None) if len(lanes) == len(self.lanes) else self._rows_of(which)
+            messages = self.channel.deliver(k, position, heading, self._coordination(lanes, heading), rows)
         if k == 0 and lanes[0].coordinating:  # the laws start from the measured headings
-            self.recorder.coordinate(0, self._worlds(lanes), sensed.heading)
-        graph = sensed.graph
+            self.recorder.coordinate(0, self._worlds(lanes), heading)
         links = upper_links(graph.indptr, graph.indices)
         self.recorder.state(k, k * T, self._worlds(lanes), state, alive, np.diff(graph.indptr), links,
-                            np.searchsorted(links[:, 0], np.arange(len(lanes) + 1) * n), sensed.target,
-                            sensed.targeted, sensed.ranges)
+                            np.searchsorted(links[:, 0], np.arange(len(lanes) + 1) * n), target,
+                            targeted, ranges)
         self._alive = alive = alive.reshape(-1)  # the robots of the worlds sensing now taking part
         perception = Perception(
-            k=k, t=k * T, T=T, position=sensed.position, heading=sensed.heading, speed=state.speed,
+            k=k, t=k * T, T=T, position=position, heading=heading, speed=state.speed,
             alive=alive, neighbours=graph,
             boundary=None if self.sensor is None else self.sensor.view(state.position, alive),
             task=lanes[0].task.info,
             obstacles=None if self.obstacles is None else self.obstacles.view(state.position, alive),
-            ranges=sensed.ranges, messages=sensed.messages,
+            ranges=ranges, messages=messages,
             robots=self._robots if len(lanes) == len(self.lanes) else stack([lane.robots for lane in lanes]),
         )
-        whole = Observation(perception, state, sensed.target)
+        whole = Observation(perception, state, target)
         for j, lane in enumerate(lanes):
-            lane.seen(whole, j, bool(sensed.targeted[j]), alive[j * n:(j + 1) * n])
+            lane.seen(whole, j, bool(targeted[j]), alive[j * n:(j + 1) * n])
+
+    def _measured(self, lanes: list[_Lane], state: RobotState) -> tuple[np.ndarray, np.ndarray]:
+        """The positions and headings the running `lanes`' robots measure ([noise] position and
+        heading: each world's draws from its own sensing generator, after its range noise)."""
+        noise, n = self.world.noise, self.n
+        position, heading = state.position, state.heading
+        if noise.position:
+            position = position + np.concatenate([lane.rng_sensing.normal(0.0, noise.position, (n, 2))
+                                                  for lane in lanes])
+        if noise.heading:
+            heading = wrap(heading + np.concatenate([lane.rng_sensing.normal(0.0, noise.heading, n)
+                                                     for lane in lanes]))
+        return position, heading
+
+    def _coordination(self, lanes: list[_Lane], heading: np.ndarray) -> np.ndarray | None:
+        """What the running `lanes`' robots send as their coordination variables: their controllers'
+        (a law that has none yet: the measured `heading`), None for a law without."""
+        if not lanes[0].coordinating:
+            return None
+        n = self.n
+        return np.concatenate([heading[j * n:(j + 1) * n] if values is None else values
+                               for j, values in enumerate(lane.controller.coordination for lane in lanes)])
 
     def _own_stages(self, lanes: list[_Lane], state: RobotState, alive: np.ndarray, disk: csr_array | None,
                     target: np.ndarray | None, targeted: np.ndarray, faults: bool
-                    ) -> tuple[list[_Lane], RobotState, np.ndarray, _Sensed]:
+                    ) -> tuple[list[_Lane], RobotState, np.ndarray, csr_array, np.ndarray | None, np.ndarray]:
         """The one place a batch's period goes world by world: each world's own stages
-        (`_Lane.sense`: landings, a lossy, fixed or Voronoi network, a task without `team_targets`,
-        the range sensor, noise, the channel), each on its own rows. A world whose stage raises ends
-        there when `faults` (else the error propagates); returns the worlds still sensing, their rows
-        of `state` and `alive`, and what they sensed, side by side."""
+        (`_Lane.sense`: landings, a lossy, fixed or Voronoi network, a task without `team_targets`),
+        each on its own rows. A world whose stage raises ends there when `faults` (else the error
+        propagates); returns the worlds still sensing, their rows of `state` and `alive`, their
+        graph and their targets side by side, and which of them have targets."""
         n, k = self.n, lanes[0].k
         kept, own = [], []
         for j, lane in enumerate(lanes):
-            rows = slice(j * n, (j + 1) * n)
             try:
-                own.append(lane.sense(
-                    k, RobotState(state.position[rows], state.heading[rows], state.speed[rows],
-                                  state.turn_rate[rows]),
-                    None if disk is None else (lambda j=j: blocks(disk, n, [j])), alive[j],
-                    target[rows] if targeted[j] else None))
+                own.append(lane.sense(k, state.position[j * n:(j + 1) * n],
+                                      None if disk is None else (lambda j=j: blocks(disk, n, [j])), alive[j],
+                                      target[j * n:(j + 1) * n] if targeted[j] else None))
                 kept.append(j)
             except Exception as exc:
                 if not faults:
@@ -717,22 +715,23 @@ class _Runs:
             lanes, state, alive = [lanes[j] for j in kept], self._rows(state, kept), alive[kept]
             disk = None if disk is None or not kept else blocks(disk, n, kept)
         if not kept:
-            return [], state, alive, None
-        graph = disk if own[0].graph is None else block_diagonal([o.graph for o in own])
-        target, targeted = _stack_targets([o.target for o in own], n)
-        return lanes, state, alive, _Sensed(
-            graph, target, targeted, stack([o.ranges for o in own]),
-            np.concatenate([o.position for o in own]), np.concatenate([o.heading for o in own]),
-            stack([o.messages for o in own]))
+            return [], state, alive, disk, None, targeted
+        graph = disk if own[0][0] is None else block_diagonal([graph for graph, _ in own])
+        target, targeted = _stack_targets([found for _, found in own], n)
+        return lanes, state, alive, graph, target, targeted
 
     def _worlds(self, lanes: list[_Lane]) -> slice | np.ndarray:
         """Where `lanes` are in the batch's recording: every world, or their places."""
         return slice(None) if len(lanes) == len(self.lanes) else np.array([lane.b for lane in lanes])
 
+    def _rows_of(self, worlds: list[int]) -> np.ndarray:
+        """The stacked rows of `worlds`."""
+        n = self.n
+        return np.concatenate([np.arange(b * n, (b + 1) * n) for b in worlds])
+
     def _rows(self, value: Any, worlds: list[int]) -> Any:
         """The rows of `worlds` of a stacked state or command."""
-        n = self.n
-        rows = np.concatenate([np.arange(b * n, (b + 1) * n) for b in worlds])
+        rows = self._rows_of(worlds)
         return replace(value, **{f.name: getattr(value, f.name)[rows] for f in fields(value)
                                  if getattr(value, f.name) is not None})
 

@@ -99,6 +99,41 @@ def test_a_batch_with_contacts_equals_its_single_runs():
     assert min(r.metrics["min_separation"] for r in batch) < 0.01  # they did touch
 
 
+SENSED = {"robots.range_sensor": "{rays = 8, max_range = 1.5, noise = 0.02}", "noise.position": "0.01",
+          "noise.heading": "0.02", "network.delay": "2", "network.bits": "10"}
+
+
+@pytest.mark.parametrize("model", ["ideal_unicycle", "diff_drive"])
+def test_a_batch_with_sensors_noise_a_channel_and_a_join_equals_its_single_runs(model):
+    """Noisy range readings, positions and headings, a delayed and rounded channel (a law's
+    coordination variables in it) and a robot joining: sensed once over every world, each world's
+    draws from its own generators, and each row its single run bit for bit."""
+    sets = [f"{key}={value}" for key, value in SENSED.items()]
+    for world in (load_world("consensus_random_66", [f"robots.model={model}", "run.duration=15", *sets]),
+                  load_world("sweep_join", [f"robots.model={model}", "run.duration=40", "event.0.at=20", *sets])):
+        seeds = [world.run.seed, world.run.seed + 3, world.run.seed + 8]
+        batch = Batch(world, seeds=seeds).run()
+        assert_rows_are_single_runs(world, seeds, batch)
+        ranges = [r.trajectory.ranges for r in batch]
+        assert not np.array_equal(ranges[0], ranges[1])  # each world reads its own
+        assert all(((r > 0) & (r < 1.5)).any() for r in ranges)  # something in reach
+
+
+def test_a_batch_sensing_together_after_some_worlds_ended_equals_its_single_runs(small_doc):
+    """Worlds whose law failed leave the batch's sensing; the others' ranges, noise and delayed
+    messages (of a robot that joined after them too) go on as alone."""
+    small_doc["controller"] = {"name": "faulty:StepFailsForSomeSeeds"}
+    small_doc["robots"]["range_sensor"] = {"rays": 6, "max_range": 1.0, "noise": 0.01}
+    small_doc["noise"] = {"position": 0.01, "heading": 0.01}
+    small_doc["network"] = {"delay": 3, "bits": 12}
+    small_doc["event"] = [{"at": 2.0, "join": [[1.0, 1.0, 0.0]]}]
+    world = make_world(small_doc)
+    seeds = list(range(6))
+    batch = Batch(world, seeds=seeds).run()
+    assert_rows_are_single_runs(world, seeds, batch)
+    assert {r.status for r in batch} == {"ok", "error"}
+
+
 def test_a_fault_in_one_world_of_a_batch_leaves_the_others(small_doc):
     """A controller failing for some seeds ends those worlds only; the others run to the end."""
     small_doc["controller"] = {"name": "faulty:StepFailsForSomeSeeds"}
