@@ -135,22 +135,51 @@ def fixed_graph(links: tuple[np.ndarray, np.ndarray], alive: np.ndarray) -> csr_
     return _symmetric(i[keep], j[keep], len(alive))
 
 
-def drop_links(graph: csr_array, p: float, rngs: Sequence[np.random.Generator]
-               ) -> tuple[csr_array, np.ndarray]:
-    """Each undirected link of B worlds' block-diagonal graph (of n = size / B robots each)
-    independently removed with probability p (both directions), world b's drawn from rngs[b], one
-    number a link in row order (as one world's own graph draws them); the graph, and each world's
-    links offered and kept."""
-    worlds = len(rngs)
-    n = graph.shape[0] // worlds
-    links = upper_links(graph.indptr, graph.indices)
+def lose_links(graph: csr_array, position: np.ndarray, networks: Sequence[NetworkModel]) -> csr_array:
+    """The links of B worlds' block-diagonal radio `graph` (of n = size / B robots each, at the
+    stacked `position`) that survive this period's losses (`sim2d.sim.radio`, in its order: line of
+    sight, the loss model, the bandwidth), world b's by networks[b]: its generator, its links'
+    burst states and its counts of the links in range and delivered. Geometry goes over every
+    link at once; each world draws from its own generator, one number a link in row order, as its
+    graph alone does (its burst states and bandwidth on its own links, numbered as alone)."""
+    worlds = len(networks)
+    size = graph.shape[0]
+    n = size // worlds
+    spec = networks[0].spec
+    links = upper_links(graph.indptr, graph.indices).astype(np.int64)
     ends = np.searchsorted(links[:, 0], np.arange(worlds + 1) * n)
-    keep = np.concatenate([rng.random(hi - lo) >= p for rng, lo, hi in zip(rngs, ends[:-1], ends[1:],
-                                                                         strict=True)])
-    kept, running = links[keep], np.concatenate([[0], np.cumsum(keep)])
-    counts = running[ends[1:]] - running[ends[:-1]]
-    graph = _symmetric(kept[:, 0].astype(np.int64), kept[:, 1].astype(np.int64), graph.shape[0])
-    return graph, ends[1:] - ends[:-1], counts
+    for net, lo, hi in zip(networks, ends[:-1], ends[1:], strict=True):
+        net.in_range += int(hi - lo)
+    i, j = links[:, 0], links[:, 1]
+    length = np.hypot(*(position[i] - position[j]).T)
+    if networks[0].sight is not None:
+        keep = ~networks[0].sight.blocked(position[i], position[j])
+        i, j, length = i[keep], j[keep], length[keep]
+        running = np.concatenate([[0], np.cumsum(keep)])
+        ends = running[ends]
+    keep = np.empty(len(i), dtype=bool)
+    for b, (net, lo, hi) in enumerate(zip(networks, ends[:-1], ends[1:], strict=True)):
+        if spec.loss == "iid":
+            keep[lo:hi] = net.rng.random(hi - lo) >= spec.dropout
+        elif spec.loss == "distance":
+            keep[lo:hi] = net.rng.random(hi - lo) < delivery_probability(length[lo:hi], spec.half_distance,
+                                                                        spec.fade)
+        else:
+            keep[lo:hi] = net.bursts.delivered(i[lo:hi] - b * n, j[lo:hi] - b * n, net.rng)
+    i, j, length = i[keep], j[keep], length[keep]
+    running = np.concatenate([[0], np.cumsum(keep)])
+    ends = running[ends]
+    if spec.bandwidth is not None:
+        keep = np.concatenate([
+            bandwidth_kept(i[lo:hi] - b * n, j[lo:hi] - b * n, length[lo:hi], n, spec.bandwidth,
+                           spec.bandwidth_order, net.rng)
+            for b, (net, lo, hi) in enumerate(zip(networks, ends[:-1], ends[1:], strict=True))])
+        i, j = i[keep], j[keep]
+        running = np.concatenate([[0], np.cumsum(keep)])
+        ends = running[ends]
+    for net, lo, hi in zip(networks, ends[:-1], ends[1:], strict=True):
+        net.delivered += int(hi - lo)
+    return _symmetric(i, j, size)
 
 
 class NetworkModel:
@@ -190,31 +219,4 @@ class NetworkModel:
             g = self._fixed
         if voronoi:
             g = joined(g, voronoi_graph(position, alive))
-        spec = self.spec
-        if not spec.lossy:
-            return g
-        if spec.dropout_only:
-            out, _, _ = drop_links(g, spec.dropout, [self.rng])
-            self.in_range += g.nnz // 2
-            self.delivered += out.nnz // 2
-            return out
-        upper = sparse.triu(g, 1).tocoo()
-        i, j = upper.row, upper.col
-        self.in_range += len(i)
-        length = np.hypot(*(position[i] - position[j]).T)
-        keep = np.ones(len(i), dtype=bool)
-        if self.sight is not None:
-            keep = ~self.sight.blocked(position[i], position[j])
-        i, j, length = i[keep], j[keep], length[keep]
-        if spec.loss == "iid":
-            keep = self.rng.random(len(i)) >= spec.dropout
-        elif spec.loss == "distance":
-            keep = self.rng.random(len(i)) < delivery_probability(length, spec.half_distance, spec.fade)
-        else:
-            keep = self.bursts.delivered(i, j, self.rng)
-        i, j, length = i[keep], j[keep], length[keep]
-        if spec.bandwidth is not None:
-            keep = bandwidth_kept(i, j, length, g.shape[0], spec.bandwidth, spec.bandwidth_order, self.rng)
-            i, j = i[keep], j[keep]
-        self.delivered += len(i)
-        return _symmetric(i, j, g.shape[0])
+        return lose_links(g, position, [self]) if self.spec.lossy else g

@@ -13,10 +13,10 @@ once (for the shipped models, one drive law over all of them and one pymunk
 space per world), a controller that declares `lockstep` is stepped once
 over every world (`sim2d.sim.lockstep`), the disk graphs (one
 block-diagonal graph), the boundary and obstacle detectors, a task's
-`team_targets`, links lost at random, the range sensor, sensor noise and
+`team_targets`, the links that fail, the range sensor, sensor noise and
 the channel (each world's draws from its own generators), the recording
 and the observation are made once over them all, and what each world keeps
-of its own (its other network losses, a task without `team_targets`, the
+of its own (a fixed or Voronoi network, a task without `team_targets`, the
 landing checks of events, faults) runs in one place, `_Runs._own_stages`.
 Every seed's result equals the single run of that seed bit for bit
 (`Simulation` and `Batch` are the one engine, `_Runs`, with one lane or
@@ -57,7 +57,7 @@ from sim2d.sim.channel import Channel
 from sim2d.sim.deploy import deploy
 from sim2d.sim.lanes import block_diagonal, blocks, command_part, part, split, stack
 from sim2d.sim.lockstep import SharedController, join_perceptions, obstacle_rows
-from sim2d.sim.network import NetworkModel, disk_graphs, drop_links
+from sim2d.sim.network import NetworkModel, disk_graphs, lose_links
 from sim2d.sim.ranging import RangeSensor
 from sim2d.sim.recorder import Recorder, Trajectory
 from sim2d.sim.safety import SafetyFilter
@@ -307,9 +307,9 @@ class _Lane:
 
     @property
     def _own_graph(self) -> bool:
-        """Whether this world's graph is its own, not the disk graph as it is."""
-        spec = self.world.network
-        return spec.kind != "disk" or self.voronoi or (spec.lossy and not spec.dropout_only)
+        """Whether this world's graph is its own (a fixed network, or one joined by Voronoi
+        neighbours), not the batch's disk graph and its losses."""
+        return self.world.network.kind != "disk" or self.voronoi
 
     @property
     def own_stages(self) -> bool:
@@ -613,7 +613,7 @@ class _Runs:
 
     def _observe(self, lanes: list[_Lane], state: RobotState, faults: bool = True) -> None:
         """Sense the period the running `lanes` have reached, from every world's `state` (stacked):
-        the disk graphs (and links lost at random: `[network] dropout`), the boundary and obstacle
+        the disk graphs and the links that fail (`[network]`'s losses), the boundary and obstacle
         detectors and a task's `team_targets` once over all of them, each world's own stages where
         the world has some (`_own_stages`), then the range sensor, the noise and the channel, the
         recording and the observation of every world still sensing, side by side (one
@@ -626,12 +626,8 @@ class _Runs:
         alive = (self._arrives[which] <= k) & (self._fails[which] > k)
         position = state.position.reshape(len(lanes), n, 2)
         disk = disk_graphs(position, alive, world.comm_range) if world.network.kind == "disk" else None
-        if disk is not None and world.network.dropout_only and not lanes[0].voronoi:  # links lost at random
-            disk, offered, kept = drop_links(disk, world.network.dropout,
-                                             [lane.network.rng for lane in lanes])
-            for lane, many, few in zip(lanes, offered, kept, strict=True):
-                lane.network.in_range += int(many)
-                lane.network.delivered += int(few)
+        if disk is not None and world.network.lossy and not lanes[0].voronoi:  # the links that fail
+            disk = lose_links(disk, state.position, [lane.network for lane in lanes])
         target, targeted = _team_targets(lanes[0].task, position, alive)
         graph = disk
         if self._own:
@@ -695,7 +691,7 @@ class _Runs:
                     target: np.ndarray | None, targeted: np.ndarray, faults: bool
                     ) -> tuple[list[_Lane], RobotState, np.ndarray, csr_array, np.ndarray | None, np.ndarray]:
         """The one place a batch's period goes world by world: each world's own stages
-        (`_Lane.sense`: landings, a lossy, fixed or Voronoi network, a task without `team_targets`),
+        (`_Lane.sense`: landings, a fixed or Voronoi network, a task without `team_targets`),
         each on its own rows. A world whose stage raises ends there when `faults` (else the error
         propagates); returns the worlds still sensing, their rows of `state` and `alive`, their
         graph and their targets side by side, and which of them have targets."""

@@ -408,12 +408,6 @@ class Network(Section):
         return (self.loss != "iid" or self.dropout > 0.0 or self.line_of_sight
                 or self.bandwidth is not None)
 
-    @property
-    def dropout_only(self) -> bool:
-        """Whether links fail independently with probability `dropout` and in no other way."""
-        return (self.loss == "iid" and self.dropout > 0.0 and not self.line_of_sight
-                and self.bandwidth is None)
-
     @model_validator(mode="after")
     def _matrix(self) -> Network:
         if self.kind == "fixed" and self.adjacency is None:

@@ -9,7 +9,10 @@ from scipy import sparse
 from scipy.spatial import cKDTree
 
 from sim2d.sim.lanes import blocks
-from sim2d.sim.network import DENSE_TEAM, disk_graph, disk_graphs, drop_links
+from sim2d.sim.network import DENSE_TEAM, NetworkModel, disk_graph, disk_graphs, lose_links
+from sim2d.sim.radio import delivery_probability
+from sim2d.world.geometry import Walls
+from sim2d.world.schema import Network
 
 
 def tree_links(position: np.ndarray, alive: np.ndarray, radius: float) -> set[tuple[int, int]]:
@@ -17,6 +20,9 @@ def tree_links(position: np.ndarray, alive: np.ndarray, radius: float) -> set[tu
     idx = np.flatnonzero(alive)
     pairs = cKDTree(position[idx]).query_pairs(radius) if len(idx) > 1 else set()
     return {(int(idx[i]), int(idx[j])) for i, j in pairs} | {(int(idx[j]), int(idx[i])) for i, j in pairs}
+
+
+NO_WALLS = Walls(np.empty((0, 2, 2)), (), ())
 
 
 def links(graph) -> set[tuple[int, int]]:
@@ -115,35 +121,58 @@ def test_a_position_of_no_number_is_an_error_naming_the_robot():
         disk_graph(position, np.ones(len(position), bool), 2.0)
 
 
-def reference_drop(graph, p: float, rng: np.random.Generator) -> set[tuple[int, int]]:
-    """One world's links kept, drawn as a world alone drew them before links were dropped for a whole
-    batch at once: a number per link of scipy's upper triangle, in its order."""
+def reference_losses(graph, position: np.ndarray, spec: Network, rng: np.random.Generator
+                     ) -> set[tuple[int, int]]:
+    """One world's links kept by the i.i.d. or the distance model, drawn as a world alone drew them
+    before its losses were made for a whole batch at once: a number per link of scipy's upper
+    triangle, in its order."""
     upper = sparse.triu(graph, 1).tocoo()
-    keep = rng.random(upper.nnz) >= p
+    length = np.hypot(*(position[upper.row] - position[upper.col]).T)
+    draw = rng.random(upper.nnz)
+    keep = (draw >= spec.dropout if spec.loss == "iid" else
+            draw < delivery_probability(length, spec.half_distance, spec.fade))
     rows, cols = upper.row[keep], upper.col[keep]
     return {(int(i), int(j)) for i, j in zip(rows, cols, strict=True)} | {
         (int(j), int(i)) for i, j in zip(rows, cols, strict=True)}
 
 
+LOSSES = [dict(dropout=0.1), dict(dropout=0.5), dict(dropout=0.9),
+          dict(loss="distance", half_distance=1.0, fade=0.2),
+          dict(loss="gilbert_elliott", good_to_bad=0.3, bad_to_good=0.4, loss_bad=0.8),
+          dict(dropout=0.2, bandwidth=2, bandwidth_order="random"), dict(bandwidth=3)]
+
+
 @pytest.mark.parametrize("seed", range(3))
-def test_dropping_a_batch_of_links_draws_each_world_as_alone(seed):
-    """Every world of a batch keeps the links it keeps alone, from its own generator; teams with no
-    link, or no robot alive, draw nothing."""
+def test_a_batch_loses_the_links_each_world_loses_alone(seed):
+    """Every world of a batch keeps the links it keeps alone, from its own generator (and its own
+    burst states, over periods), and counts them; teams with no link, or no robot alive, draw
+    nothing."""
     rng = np.random.default_rng(seed)
-    for _ in range(30):
+    lost = 0
+    for _ in range(12):
         worlds, n = int(rng.integers(1, 6)), int(rng.integers(2, 80))
-        position = rng.uniform(0.0, 5.0, (worlds, n, 2))
-        alive = rng.random((worlds, n)) > 0.2
-        alive[rng.integers(worlds)] = rng.random() < 0.5  # a world of all alive, or of none
-        batch = disk_graphs(position, alive, 1.5)
-        p = float(rng.choice([0.1, 0.5, 0.9]))
+        spec = Network(**LOSSES[int(rng.integers(len(LOSSES)))])
         seeds = rng.integers(0, 2**32, worlds)
-        drawn = [np.random.default_rng(s) for s in seeds]
-        dropped, offered, kept = drop_links(batch, p, drawn)
-        for b, s in enumerate(seeds):
-            alone = np.random.default_rng(s)
-            assert links(blocks(dropped, n, [b])) == reference_drop(blocks(batch, n, [b]), p, alone)
-            assert offered[b] == blocks(batch, n, [b]).nnz // 2 and kept[b] == blocks(dropped, n, [b]).nnz // 2
-            assert drawn[b].random() == alone.random()  # as many numbers drawn
-        rows = [dropped.indices[a:e] for a, e in zip(dropped.indptr[:-1], dropped.indptr[1:], strict=True)]
-        assert all(np.all(np.diff(r) > 0) for r in rows) and np.all(dropped.data == 1.0)
+        together = [NetworkModel(spec, 1.5, NO_WALLS, n, np.random.default_rng(s)) for s in seeds]
+        alone = [NetworkModel(spec, 1.5, NO_WALLS, n, np.random.default_rng(s)) for s in seeds]
+        simple = spec.bandwidth is None and spec.loss != "gilbert_elliott"
+        for _ in range(3):  # periods: the burst states carry over
+            position = rng.uniform(0.0, 5.0, (worlds, n, 2))
+            alive = rng.random((worlds, n)) > 0.2
+            alive[rng.integers(worlds)] = rng.random() < 0.5  # a world of all alive, or of none
+            batch = disk_graphs(position, alive, 1.5)
+            kept = lose_links(batch, position.reshape(-1, 2), together)
+            for b, (net, own) in enumerate(zip(alone, together, strict=True)):
+                mine, got = blocks(batch, n, [b]), links(blocks(kept, n, [b]))
+                if simple:  # scipy's order, drawn here (the generator of `alone` stands in)
+                    assert got == reference_losses(mine, position[b], spec, net.rng)
+                    net.in_range += mine.nnz // 2
+                    net.delivered += len(got) // 2
+                else:
+                    assert got == links(lose_links(mine, position[b], [net]))
+                assert (own.in_range, own.delivered) == (net.in_range, net.delivered)
+                assert own.rng.random() == net.rng.random()  # as many numbers drawn
+            lost += batch.nnz - kept.nnz
+        rows = [kept.indices[a:e] for a, e in zip(kept.indptr[:-1], kept.indptr[1:], strict=True)]
+        assert all(np.all(np.diff(r) > 0) for r in rows) and np.all(kept.data == 1.0)
+    assert lost > 0

@@ -149,10 +149,13 @@ def test_a_bandwidth_keeps_at_most_k_links_a_robot_taken_in_its_order(order):
     assert _pairs(again) == kept
 
 
-def test_each_world_of_a_batch_has_its_own_channel_equal_to_its_single_run():
-    world = load_world("consensus_random_66", [
-        "run.duration=10", "network.loss=gilbert_elliott", "network.good_to_bad=0.2",
-        "network.bad_to_good=0.3", "network.bandwidth=5", "network.bandwidth_order=random"])
+@pytest.mark.parametrize(("name", "keys"), [
+    ("consensus_random_66", ["network.loss=gilbert_elliott", "network.good_to_bad=0.2",
+                             "network.bad_to_good=0.3", "network.bandwidth=5", "network.bandwidth_order=random"]),
+    ("corridor_obstacles", ["network.loss=distance", "network.half_distance=1.0", "network.fade=0.2",
+                            "network.line_of_sight=true"])])
+def test_each_world_of_a_batch_has_its_own_channel_equal_to_its_single_run(name, keys):
+    world = load_world(name, ["run.duration=10", *keys])
     batch = Batch(world, seeds=[3, 4]).run()
     for seed, result in zip([3, 4], batch, strict=True):
         single = simulate(world.with_seed(seed))
