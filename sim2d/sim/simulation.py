@@ -14,10 +14,11 @@ space per world), a controller that declares `lockstep` is stepped once
 over every world (`sim2d.sim.lockstep`), the disk graphs (one
 block-diagonal graph), the boundary and obstacle detectors, a task's
 `team_targets`, the links that fail, the range sensor, sensor noise and
-the channel (each world's draws from its own generators), the recording
-and the observation are made once over them all, and what each world keeps
-of its own (a fixed or Voronoi network, a task without `team_targets`, the
-landing checks of events, faults) runs in one place, `_Runs._own_stages`.
+the channel (each world's draws from its own generators), the avoidance
+and safety layers, the recording and the observation are made once over
+them all, and what each world keeps of its own (a fixed or Voronoi
+network, a task without `team_targets`, the landing checks of events,
+faults) runs in one place, `_Runs._own_stages`.
 Every seed's result equals the single run of that seed bit for bit
 (`Simulation` and `Batch` are the one engine, `_Runs`, with one lane or
 one per seed).
@@ -262,8 +263,7 @@ class Observations(Sequence):
 class _Lane:
     """One world of a run: its seed's generators, team, network, sensors, controller, task and recording."""
 
-    def __init__(self, world: World, n: int, physical: bool, walls: Walls, sensor: RangeSensor | None
-                 ) -> None:
+    def __init__(self, world: World, n: int, physical: bool, walls: Walls) -> None:
         self.world = world
         rng_deploy, rng_network, self.rng_controller, self.rng_sensing, self.rng_wheels = run_rngs(world)
         self.poses = initial_poses(world, rng_deploy)
@@ -271,13 +271,6 @@ class _Lane:
         self.controller = build_controller(world)
         self.walls = walls
         self.network = NetworkModel(world.network, world.comm_range, walls, n, rng_network)
-        scan = None if sensor is None else (sensor.angles, sensor.max_range, sensor.full_turn)
-        self.safety = (None if world.safety is None else
-                       SafetyFilter(world.safety.clearance, world.safety.gain, world.safety.robots,
-                                    world.safety.circulation, world.robots.radius,
-                                    scan if world.safety.obstacles == "ranges" else None))
-        self.avoid = (None if world.avoid is None else
-                      AvoidLayer(world.avoid.distance, world.robots.radius, scan, world.robots.v_max))
         self.fails = failure_periods(world)
         self.arrives = arrival_periods(world)
         self.joins = set(self.arrives[world.robot_count:].tolist())
@@ -320,8 +313,8 @@ class _Lane:
     @property
     def own_decide(self) -> bool:
         """Whether this world's commands take a step of their own, world by world (`decide`): the
-        avoidance and safety layers, the weight-matrix diagnostics."""
-        return self.avoid is not None or self.safety is not None or self.diagnostics is not None
+        weight-matrix diagnostics."""
+        return self.diagnostics is not None
 
     def sense(self, k: int, position: np.ndarray, disk: Callable[[], csr_array] | None, alive: np.ndarray,
               target: np.ndarray | None) -> tuple[csr_array | None, np.ndarray | None]:
@@ -390,10 +383,6 @@ class _Lane:
             self.user_commands = True
         if not checked:
             check_command(command, self.n, self.alive_now, k)
-        if self.avoid is not None:
-            command = self.avoid.steer(command, self.observation.perception)
-        if self.safety is not None:
-            command = self.safety.filter(command, self.observation.perception)
         if self.diagnostics is not None:
             if self.user_commands:
                 raise SimulationError(f"period {k} was driven by step(command): it has no weight "
@@ -576,7 +565,15 @@ class _Runs:
         self.range_sensor = (None if spec is None else
                              RangeSensor(walls, world.robots.radius, spec.rays, spec.fov, spec.max_range,
                                          spec.noise))
-        self.lanes = [_Lane(w, self.n, self.physical, walls, self.range_sensor) for w in worlds]
+        scan = (None if self.range_sensor is None else
+                (self.range_sensor.angles, self.range_sensor.max_range, self.range_sensor.full_turn))
+        self.safety = (None if world.safety is None else
+                       SafetyFilter(world.safety.clearance, world.safety.gain, world.safety.robots,
+                                    world.safety.circulation, world.robots.radius,
+                                    scan if world.safety.obstacles == "ranges" else None))
+        self.avoid = (None if world.avoid is None else
+                      AvoidLayer(world.avoid.distance, world.robots.radius, scan, world.robots.v_max))
+        self.lanes = [_Lane(w, self.n, self.physical, walls) for w in worlds]
         first = self.lanes[0]
         rays = 0 if world.robots.range_sensor is None else world.robots.range_sensor.rays
         self.recorder = Recorder(len(worlds), world.run.periods, self.n, first.coordinating,
@@ -855,7 +852,8 @@ class _Runs:
         `by_law`: none was given for a running world).
         Taken as they are when every world runs and needs no step of its own (`_Lane.own_decide`)
         and the command is well formed as one; else world by world (`_Lane.decide`), where a world
-        whose command fails ends alone."""
+        whose command fails ends alone. The running worlds' commands then go through the avoidance
+        and safety layers together (`_layered`)."""
         n, worlds, k = self.n, len(self.lanes), self.k
         side_by_side = self.seeds is not None and isinstance(command, Command)
         given_checked = side_by_side and _well_formed(command, worlds * n)
@@ -874,7 +872,7 @@ class _Runs:
             if not shared:
                 for lane in self.lanes:
                     lane.user_commands = True
-            return (self.shared.command if shared else command), list(self.lanes)
+            return self._layered(self.shared.command if shared else command, self.lanes), list(self.lanes)
         if side_by_side:
             commands = [command_part(command, b, n) for b in range(worlds)]
         running = []
@@ -898,10 +896,37 @@ class _Runs:
                                       "commanded by heading or all by turn rate")
         ran = set(running)
         moving = [lane.command if lane in ran else _brake(lane, heading_kind) for lane in self.lanes]
-        return Command(
+        whole = Command(
             np.concatenate([c.speed for c in moving]),
             heading=np.concatenate([c.heading for c in moving]) if heading_kind else None,
-            turn_rate=None if heading_kind else np.concatenate([c.turn_rate for c in moving])), running
+            turn_rate=None if heading_kind else np.concatenate([c.turn_rate for c in moving]))
+        return self._layered(whole, running), running
+
+    def _layered(self, command: Command, running: list[_Lane]) -> Command:
+        """Every world's checked `command` side by side, the running worlds' rows through the avoidance
+        and safety layers, once over all of them (each robot's change its own: the layers are
+        local, so the worlds' rows are each as alone)."""
+        if self.avoid is None and self.safety is None:
+            return command
+        every = len(running) == len(self.lanes)
+        worlds = [lane.b for lane in running]
+        perception = Observations(self.lanes).side_by_side(None if every else worlds).perception
+        mine = command if every else self._rows(command, worlds)
+        if self.avoid is not None:
+            mine = self.avoid.steer(mine, perception)
+        if self.safety is not None:
+            mine = self.safety.filter(mine, perception)
+        if every:
+            return mine
+        rows = self._rows_of(worlds)
+        out = {}
+        for f in fields(command):
+            whole = getattr(command, f.name)
+            if whole is not None:
+                whole = whole.copy()
+                whole[rows] = getattr(mine, f.name)
+            out[f.name] = whole
+        return Command(**out)
 
     def interrupt(self, exc: KeyboardInterrupt) -> None:
         """End every world still running at its last whole period, as Ctrl-C does inside `step`."""

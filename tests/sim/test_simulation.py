@@ -119,11 +119,15 @@ def test_a_batch_with_sensors_noise_a_channel_and_a_join_equals_its_single_runs(
         assert all(((r > 0) & (r < 1.5)).any() for r in ranges)  # something in reach
 
 
-def test_a_batch_sensing_together_after_some_worlds_ended_equals_its_single_runs(small_doc):
-    """Worlds whose law failed leave the batch's sensing; the others' ranges, noise and delayed
-    messages (of a robot that joined after them too) go on as alone."""
-    small_doc["controller"] = {"name": "faulty:StepFailsForSomeSeeds"}
+@pytest.mark.parametrize("law", ["faulty:StepFailsForSomeSeeds", "faulty:NanBeyond"])
+def test_a_batch_sensing_together_after_some_worlds_ended_equals_its_single_runs(small_doc, law):
+    """Worlds whose law failed (a law of their own raising, or a lockstep law's NaN) leave the
+    batch's sensing and its avoidance and safety layers; the others' ranges, noise, delayed
+    messages (of a robot that joined after them too) and layered commands go on as alone."""
+    small_doc["controller"] = {"name": law}
     small_doc["robots"]["range_sensor"] = {"rays": 6, "max_range": 1.0, "noise": 0.01}
+    small_doc["avoid"] = {"distance": 0.8}
+    small_doc["safety"] = {"clearance": 0.4}
     small_doc["noise"] = {"position": 0.01, "heading": 0.01}
     small_doc["network"] = {"delay": 3, "bits": 12}
     small_doc["event"] = [{"at": 2.0, "join": [[1.0, 1.0, 0.0]]}]
