@@ -1,15 +1,16 @@
-"""What each sensing stage costs a batch: seeds in lockstep against the same seeds one at a time.
+"""What each stage costs a batch: seeds in lockstep against the same seeds one at a time.
 
 Scenario: `sweep_line` (ideal robots, 6 of them, 200 periods), as shipped and
 with one stage added each: links lost at random (`network.dropout = 0.1`),
 position and heading noise (0.01 m, 0.01 rad), a range sensor (16 rays to
 2 m with 0.01 m noise), a delayed and rounded channel (`delay = 2`,
-`bits = 10`), and links lost by distance (`network.loss = "distance"`, half at 1.5 m, fade 0.2 m, which
-still goes world by world: `_Runs._own_stages`). Whole runs are timed (set-up,
+`bits = 10`), the safety layer (clearance 0.05 m), the avoidance layer
+(0.5 m, on 16 rays to 2 m), and links lost by distance (`network.loss =
+"distance"`, half at 1.5 m, fade 0.2 m). Whole runs are timed (set-up,
 loop and metrics), per world: 64 seeds as one `Batch` against 16 single
 runs, in interleaved rounds in one process.
-No target of its own: a stage made once over the batch keeps the ratio of
-the world without it (issue 32, item 1).
+No target of its own: a stage made once over the batch keeps about the
+ratio of the world without it (issue 32, item 1).
 Run: python -m benchmarks.batch_stages
 """
 
@@ -26,6 +27,8 @@ STAGES = {
     "noise": ["noise.position=0.01", "noise.heading=0.01"],
     "range sensor": ["robots.range_sensor={rays = 16, max_range = 2.0, noise = 0.01}"],
     "channel": ["network.delay=2", "network.bits=10"],
+    "safety": ["safety={clearance = 0.05}"],
+    "avoid": ["robots.range_sensor={rays = 16, max_range = 2.0}", "avoid={distance = 0.5}"],
     "loss by distance": ["network.loss=\"distance\"", "network.half_distance=1.5", "network.fade=0.2"],
 }
 BATCH, SINGLE = 64, 16
