@@ -12,7 +12,7 @@ from scipy.sparse import csr_array
 from scipy.spatial import Delaunay, QhullError
 
 from sim2d.sim.cell_list import cell_list_graph, upper_links
-from sim2d.sim.lanes import block_rows
+from sim2d.sim.lanes import block_diagonal, block_rows
 from sim2d.sim.radio import GilbertElliott, LineOfSight, bandwidth_kept, delivery_probability
 from sim2d.world.geometry import Walls
 from sim2d.world.schema import Network
@@ -128,11 +128,28 @@ def joined(a: csr_array, b: csr_array) -> csr_array:
     return _symmetric(upper.row, upper.col, a.shape[0])
 
 
-def fixed_graph(links: tuple[np.ndarray, np.ndarray], alive: np.ndarray) -> csr_array:
-    """A fixed topology, given by its undirected links (i < j), without the dead robots' links."""
+def fixed_graphs(links: tuple[np.ndarray, np.ndarray], alive: np.ndarray) -> csr_array:
+    """B worlds' fixed topology ((B, n) alive), given by its undirected links (i < j), side by side
+    without the dead robots' links."""
     i, j = links
-    keep = alive[i] & alive[j]
-    return _symmetric(i[keep], j[keep], len(alive))
+    worlds, n = alive.shape
+    world, link = np.nonzero(alive[:, i] & alive[:, j])
+    return _symmetric(i[link] + world * n, j[link] + world * n, worlds * n)
+
+
+def radio_graphs(disk: csr_array | None, position: np.ndarray, alive: np.ndarray,
+                 networks: Sequence[NetworkModel], voronoi: bool = False) -> csr_array:
+    """This period's 0/1 graphs of B worlds side by side ((B, n, 2) positions, (B, n) alive; world
+    b's radio networks[b]): their disk graphs (`disk`, from `disk_graphs`; None for a fixed
+    network: its links among the alive robots), joined by each world's Voronoi neighbours when
+    `voronoi` (for a controller that hears them, `Controller.neighbourhood`), then the links that
+    fail (`lose_links`); the dead have no edges. Treat it as read-only."""
+    spec = networks[0].spec
+    graph = fixed_graphs(networks[0].links, alive) if disk is None else disk
+    if voronoi:
+        cells = [voronoi_graph(p, a) for p, a in zip(position, alive, strict=True)]
+        graph = joined(graph, block_diagonal(cells))
+    return lose_links(graph, position.reshape(-1, 2), networks) if spec.lossy else graph
 
 
 def lose_links(graph: csr_array, position: np.ndarray, networks: Sequence[NetworkModel]) -> csr_array:
@@ -183,40 +200,19 @@ def lose_links(graph: csr_array, position: np.ndarray, networks: Sequence[Networ
 
 
 class NetworkModel:
-    """Builds each period's graph for a world: disk or fixed, then how links fail
-    (`sim2d.sim.radio`), counting the links in range and those delivered."""
+    """One world's radio: its `[network]`, fixed links, line of sight and generator, its links' burst
+    states, and its counts of the links in range and those delivered (`radio_graphs`)."""
 
-    def __init__(self, spec: Network, comm_range: float, walls: Walls, n: int,
-                 rng: np.random.Generator) -> None:
+    def __init__(self, spec: Network, walls: Walls, n: int, rng: np.random.Generator) -> None:
         self.spec = spec
-        self.kind = spec.kind
-        self.comm_range = comm_range
         self.links = None if spec.adjacency is None else np.nonzero(np.triu(np.asarray(spec.adjacency), 1))
         self.rng = rng
         self.sight = LineOfSight(walls) if spec.line_of_sight else None
         self.bursts = GilbertElliott(spec, n) if spec.loss == "gilbert_elliott" else None
         self.in_range = 0  # links offered, over the periods so far
         self.delivered = 0  # links the controllers got
-        self._fixed: csr_array | None = None
-        self._fixed_alive: np.ndarray | None = None
 
     @property
     def delivery_rate(self) -> float:
         """The share of the links in range the controllers got, over the periods so far."""
         return self.delivered / self.in_range if self.in_range else float("nan")
-
-    def graph(self, disk: csr_array | None, alive: np.ndarray, position: np.ndarray,
-              voronoi: bool = False) -> csr_array:
-        """This period's 0/1 graph from the team's disk graph (`disk_graphs`, None for a fixed
-        network), joined by the Voronoi neighbours of the robots at `position` when `voronoi` (for a
-        controller that hears them, `Controller.neighbourhood`), then the links that fail; the dead
-        have no edges. Treat it as read-only."""
-        if self.kind == "disk":
-            g = disk
-        else:  # a fixed topology changes only when a robot fails
-            if self._fixed is None or not np.array_equal(self._fixed_alive, alive):
-                self._fixed, self._fixed_alive = fixed_graph(self.links, alive), alive.copy()
-            g = self._fixed
-        if voronoi:
-            g = joined(g, voronoi_graph(position, alive))
-        return lose_links(g, position, [self]) if self.spec.lossy else g

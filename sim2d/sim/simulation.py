@@ -16,9 +16,9 @@ block-diagonal graph), the boundary and obstacle detectors, a task's
 `team_targets`, the links that fail, the range sensor, sensor noise and
 the channel (each world's draws from its own generators), the avoidance
 and safety layers, the recording and the observation are made once over
-them all, and what each world keeps of its own (a fixed or Voronoi
-network, a task without `team_targets`, the landing checks of events,
-faults) runs in one place, `_Runs._own_stages`.
+them all, and what each world keeps of its own (a task without
+`team_targets`, the landing checks of events, faults) runs in one place,
+`_Runs._own_stages`.
 Every seed's result equals the single run of that seed bit for bit
 (`Simulation` and `Batch` are the one engine, `_Runs`, with one lane or
 one per seed).
@@ -42,7 +42,6 @@ from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
-from scipy.sparse import csr_array
 
 from sim2d.chipmunk import ContactWatch
 from sim2d.measure.consensus import consensus_metrics, links_beyond_range
@@ -56,9 +55,9 @@ from sim2d.sim.avoid import AvoidLayer
 from sim2d.sim.cell_list import upper_links
 from sim2d.sim.channel import Channel
 from sim2d.sim.deploy import deploy
-from sim2d.sim.lanes import block_diagonal, blocks, command_part, part, split, stack
+from sim2d.sim.lanes import blocks, command_part, part, split, stack
 from sim2d.sim.lockstep import SharedController, join_perceptions, obstacle_rows
-from sim2d.sim.network import NetworkModel, disk_graphs, lose_links
+from sim2d.sim.network import NetworkModel, disk_graphs, radio_graphs
 from sim2d.sim.ranging import RangeSensor
 from sim2d.sim.recorder import Recorder, Trajectory
 from sim2d.sim.safety import SafetyFilter
@@ -270,7 +269,7 @@ class _Lane:
         self.task = build_task(world)
         self.controller = build_controller(world)
         self.walls = walls
-        self.network = NetworkModel(world.network, world.comm_range, walls, n, rng_network)
+        self.network = NetworkModel(world.network, walls, n, rng_network)
         self.fails = failure_periods(world)
         self.arrives = arrival_periods(world)
         self.joins = set(self.arrives[world.robot_count:].tolist())
@@ -299,16 +298,9 @@ class _Lane:
         self._result: tuple[int, RunResult] | None = None
 
     @property
-    def _own_graph(self) -> bool:
-        """Whether this world's graph is its own (a fixed network, or one joined by Voronoi
-        neighbours), not the batch's disk graph and its losses."""
-        return self.world.network.kind != "disk" or self.voronoi
-
-    @property
     def own_stages(self) -> bool:
         """Whether this world senses anything on its own, world by world (`sense`)."""
-        return bool((self.physical and (self.joins or self.moves)) or self._own_graph
-                    or team_targets(self.task) is None)
+        return bool((self.physical and (self.joins or self.moves)) or team_targets(self.task) is None)
 
     @property
     def own_decide(self) -> bool:
@@ -316,24 +308,20 @@ class _Lane:
         weight-matrix diagnostics."""
         return self.diagnostics is not None
 
-    def sense(self, k: int, position: np.ndarray, disk: Callable[[], csr_array] | None, alive: np.ndarray,
-              target: np.ndarray | None) -> tuple[csr_array | None, np.ndarray | None]:
+    def sense(self, k: int, position: np.ndarray, alive: np.ndarray, target: np.ndarray | None
+              ) -> np.ndarray | None:
         """This world's own stages of period k, from its robots' `position` and `alive` robots: its
-        landing checks, its network's graph from its disk graph (`disk()`, None for a fixed network;
-        None when the network keeps the disk graph as it is) and the targets of a task without
-        `team_targets` (else `target`, the batch's)."""
+        landing checks, and the targets of a task without `team_targets` (else `target`, the
+        batch's), which it returns."""
         if self.physical and (k in self.joins or k in self.moves):
             self._check_landings(position, k)
-        graph = None
-        if self._own_graph:
-            graph = self.network.graph(None if disk is None else disk(), alive, position, self.voronoi)
         if team_targets(self.task) is None:
             found = self.task.targets(position[alive]) if alive.any() else None
             target = None
             if found is not None:
                 target = np.full((self.n, 2), np.nan)
                 target[alive] = found
-        return graph, target
+        return target
 
     def seen(self, whole: Observation, j: int, targeted: bool, alive: np.ndarray) -> None:
         """Period k sensed: this world is world j of the batch's observation `whole` (its own, a
@@ -610,10 +598,10 @@ class _Runs:
 
     def _observe(self, lanes: list[_Lane], state: RobotState, faults: bool = True) -> None:
         """Sense the period the running `lanes` have reached, from every world's `state` (stacked):
-        the disk graphs and the links that fail (`[network]`'s losses), the boundary and obstacle
-        detectors and a task's `team_targets` once over all of them, each world's own stages where
-        the world has some (`_own_stages`), then the range sensor, the noise and the channel, the
-        recording and the observation of every world still sensing, side by side (one
+        a task's `team_targets` once over all of them, each world's own stages where the world has
+        some (`_own_stages`), then, over every world still sensing, the graphs (disk or fixed, a
+        law's Voronoi neighbours, the links that fail), the range sensor, the noise, the channel,
+        the boundary and obstacle detectors, the recording and the observation, side by side (one
         block-diagonal graph)."""
         n, world, k = self.n, self.world, lanes[0].k
         T = world.run.control_period
@@ -622,17 +610,16 @@ class _Runs:
             state = self._rows(state, which)
         alive = (self._arrives[which] <= k) & (self._fails[which] > k)
         position = state.position.reshape(len(lanes), n, 2)
-        disk = disk_graphs(position, alive, world.comm_range) if world.network.kind == "disk" else None
-        if disk is not None and world.network.lossy and not lanes[0].voronoi:  # the links that fail
-            disk = lose_links(disk, state.position, [lane.network for lane in lanes])
         target, targeted = _team_targets(lanes[0].task, position, alive)
-        graph = disk
         if self._own:
-            lanes, state, alive, graph, target, targeted = self._own_stages(
-                lanes, state, alive, disk, target, targeted, faults)
+            lanes, state, alive, target, targeted = self._own_stages(lanes, state, alive, target, targeted,
+                                                                     faults)
             if not lanes:
                 return
             which = [lane.b for lane in lanes]
+            position = state.position.reshape(len(lanes), n, 2)
+        disk = disk_graphs(position, alive, world.comm_range) if world.network.kind == "disk" else None
+        graph = radio_graphs(disk, position, alive, [lane.network for lane in lanes], lanes[0].voronoi)
         ranges = (None if self.range_sensor is None else
                   self.range_sensor.read(state.position, state.heading, alive.reshape(-1),
                                          (self._arrives[which] <= k).reshape(-1),
@@ -684,21 +671,20 @@ class _Runs:
         return np.concatenate([heading[j * n:(j + 1) * n] if values is None else values
                                for j, values in enumerate(lane.controller.coordination for lane in lanes)])
 
-    def _own_stages(self, lanes: list[_Lane], state: RobotState, alive: np.ndarray, disk: csr_array | None,
-                    target: np.ndarray | None, targeted: np.ndarray, faults: bool
-                    ) -> tuple[list[_Lane], RobotState, np.ndarray, csr_array, np.ndarray | None, np.ndarray]:
+    def _own_stages(self, lanes: list[_Lane], state: RobotState, alive: np.ndarray, target: np.ndarray | None,
+                    targeted: np.ndarray, faults: bool
+                    ) -> tuple[list[_Lane], RobotState, np.ndarray, np.ndarray | None, np.ndarray]:
         """The one place a batch's period goes world by world: each world's own stages
-        (`_Lane.sense`: landings, a fixed or Voronoi network, a task without `team_targets`),
-        each on its own rows. A world whose stage raises ends there when `faults` (else the error
-        propagates); returns the worlds still sensing, their rows of `state` and `alive`, their
-        graph and their targets side by side, and which of them have targets."""
+        (`_Lane.sense`: landings, a task without `team_targets`), each on its own rows. A world
+        whose stage raises ends there when `faults` (else the error propagates); returns the worlds
+        still sensing, their rows of `state` and `alive`, their targets side by side, and which of
+        them have targets."""
         n, k = self.n, lanes[0].k
-        kept, own = [], []
+        kept, found = [], []
         for j, lane in enumerate(lanes):
             try:
-                own.append(lane.sense(k, state.position[j * n:(j + 1) * n],
-                                      None if disk is None else (lambda j=j: blocks(disk, n, [j])), alive[j],
-                                      target[j * n:(j + 1) * n] if targeted[j] else None))
+                found.append(lane.sense(k, state.position[j * n:(j + 1) * n], alive[j],
+                                        target[j * n:(j + 1) * n] if targeted[j] else None))
                 kept.append(j)
             except Exception as exc:
                 if not faults:
@@ -706,12 +692,10 @@ class _Runs:
                 lane.fault(exc)
         if len(kept) < len(lanes):
             lanes, state, alive = [lanes[j] for j in kept], self._rows(state, kept), alive[kept]
-            disk = None if disk is None or not kept else blocks(disk, n, kept)
         if not kept:
-            return [], state, alive, disk, None, targeted
-        graph = disk if own[0][0] is None else block_diagonal([graph for graph, _ in own])
-        target, targeted = _stack_targets([found for _, found in own], n)
-        return lanes, state, alive, graph, target, targeted
+            return [], state, alive, None, targeted
+        target, targeted = _stack_targets(found, n)
+        return lanes, state, alive, target, targeted
 
     def _worlds(self, lanes: list[_Lane]) -> slice | np.ndarray:
         """Where `lanes` are in the batch's recording: every world, or their places."""

@@ -153,8 +153,8 @@ def test_a_batch_loses_the_links_each_world_loses_alone(seed):
         worlds, n = int(rng.integers(1, 6)), int(rng.integers(2, 80))
         spec = Network(**LOSSES[int(rng.integers(len(LOSSES)))])
         seeds = rng.integers(0, 2**32, worlds)
-        together = [NetworkModel(spec, 1.5, NO_WALLS, n, np.random.default_rng(s)) for s in seeds]
-        alone = [NetworkModel(spec, 1.5, NO_WALLS, n, np.random.default_rng(s)) for s in seeds]
+        together = [NetworkModel(spec, NO_WALLS, n, np.random.default_rng(s)) for s in seeds]
+        alone = [NetworkModel(spec, NO_WALLS, n, np.random.default_rng(s)) for s in seeds]
         simple = spec.bandwidth is None and spec.loss != "gilbert_elliott"
         for _ in range(3):  # periods: the burst states carry over
             position = rng.uniform(0.0, 5.0, (worlds, n, 2))

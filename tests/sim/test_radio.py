@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import shapely
 
-from sim2d.sim.network import NetworkModel, disk_graph
+from sim2d.sim.network import NetworkModel, disk_graph, radio_graphs
 from sim2d.sim.radio import delivery_probability, gilbert_elliott_rate
 from sim2d.sim.simulation import Batch, simulate
 from sim2d.world.geometry import WALL_RADIUS, Walls, world_walls
@@ -17,7 +17,12 @@ NO_WALLS = Walls(np.empty((0, 2, 2)), (), ())
 
 
 def _model(n: int, walls: Walls = NO_WALLS, seed: int = 0, **keys) -> NetworkModel:
-    return NetworkModel(Network(**keys), 100.0, walls, n, np.random.default_rng(seed))
+    return NetworkModel(Network(**keys), walls, n, np.random.default_rng(seed))
+
+
+def _graph(model: NetworkModel, disk, alive: np.ndarray, position: np.ndarray):
+    """One world's graph of a period by its radio `model`."""
+    return radio_graphs(disk, position[None], alive[None], [model])
 
 
 def _pairs(graph) -> set[tuple[int, int]]:
@@ -33,7 +38,7 @@ def _periods(model: NetworkModel, position: np.ndarray, periods: int) -> np.ndar
     links = sorted(_pairs(disk))
     out = np.zeros((periods, len(links)), dtype=bool)
     for k in range(periods):
-        got = _pairs(model.graph(disk, alive, position))
+        got = _pairs(_graph(model, disk, alive, position))
         out[k] = [pair in got for pair in links]
     return out
 
@@ -87,8 +92,8 @@ def test_a_link_that_comes_back_into_range_starts_from_the_stationary_state():
     near, far = np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([[0.0, 0.0], [200.0, 0.0]])
     delivered = 0
     for _ in range(4000):  # in range one period, out the next: every period is a fresh draw
-        delivered += model.graph(disk_graph(near, alive, 100.0), alive, near).nnz // 2
-        model.graph(disk_graph(far, alive, 100.0), alive, far)
+        delivered += _graph(model, disk_graph(near, alive, 100.0), alive, near).nnz // 2
+        _graph(model, disk_graph(far, alive, 100.0), alive, far)
     assert abs(delivered / 4000 - gilbert_elliott_rate(0.5, 0.01, 0.0, 1.0)) < 0.01
 
 
@@ -101,7 +106,7 @@ def test_line_of_sight_blocks_exactly_the_links_whose_segment_meets_a_solid_poly
     position = np.column_stack([rng.uniform(x0, x1, 60), rng.uniform(y0 - 1, y1 + 1, 60)])
     alive = np.ones(60, dtype=bool)
     disk = disk_graph(position, alive, 4.0)
-    got = _pairs(_model(60, walls, line_of_sight=True).graph(disk, alive, position))
+    got = _pairs(_graph(_model(60, walls, line_of_sight=True), disk, alive, position))
     solid = [shapely.Polygon(p) for p in walls.polygons]
     lines = [shapely.LineString(s) for s in walls.segments]
     blocked = 0
@@ -134,7 +139,7 @@ def test_a_bandwidth_keeps_at_most_k_links_a_robot_taken_in_its_order(order):
     position = np.random.default_rng(6).uniform(0, 5, (30, 2))
     alive = np.ones(30, dtype=bool)
     disk = disk_graph(position, alive, 2.5)
-    graph = _model(30, bandwidth=3, bandwidth_order=order).graph(disk, alive, position)
+    graph = _graph(_model(30, bandwidth=3, bandwidth_order=order), disk, alive, position)
     degree = np.diff(graph.indptr)
     assert degree.max() == 3
     kept = _pairs(graph)
@@ -145,7 +150,7 @@ def test_a_bandwidth_keeps_at_most_k_links_a_robot_taken_in_its_order(order):
         assert full, (i, j)
         if order == "nearest":  # ... with links no longer than it
             assert any(all(length[p] <= length[(i, j)] for p in kept if r in p) for r in full), (i, j)
-    again = _model(30, bandwidth=3, bandwidth_order=order).graph(disk, alive, position)
+    again = _graph(_model(30, bandwidth=3, bandwidth_order=order), disk, alive, position)
     assert _pairs(again) == kept
 
 
@@ -153,7 +158,9 @@ def test_a_bandwidth_keeps_at_most_k_links_a_robot_taken_in_its_order(order):
     ("consensus_random_66", ["network.loss=gilbert_elliott", "network.good_to_bad=0.2",
                              "network.bad_to_good=0.3", "network.bandwidth=5", "network.bandwidth_order=random"]),
     ("corridor_obstacles", ["network.loss=distance", "network.half_distance=1.0", "network.fade=0.2",
-                            "network.line_of_sight=true"])])
+                            "network.line_of_sight=true"]),
+    ("consensus_two_cliques", ["network.dropout=0.2", "event=[{at = 3.0, fail = [2]}]"]),
+    ("blanket_lloyd", ["network.loss=distance", "network.half_distance=1.0", "network.fade=0.3"])])
 def test_each_world_of_a_batch_has_its_own_channel_equal_to_its_single_run(name, keys):
     world = load_world(name, ["run.duration=10", *keys])
     batch = Batch(world, seeds=[3, 4]).run()
