@@ -14,8 +14,9 @@ promise (docs/architecture.md, "Seeds in lockstep").
 from __future__ import annotations
 
 import numpy as np
+from scipy.sparse import csr_array
 
-from sim2d.sim.lanes import block_diagonal, command_part, stack
+from sim2d.sim.lanes import block_diagonal, blocks, command_part, stack
 from sim2d.types import Command, Controller, ObstacleView, Perception
 
 
@@ -61,6 +62,7 @@ class SharedController:
         self.controller = controller
         self.worlds, self.n = worlds, n
         self.command: Command | None = None
+        self._weights: csr_array | None = None  # the law's W of its last step, once asked for
 
     def reset(self, rng: np.random.Generator) -> None:
         """Reset the law for all B n robots (a lockstep law draws nothing from `rng`)."""
@@ -70,6 +72,7 @@ class SharedController:
         """This period's commands of every world's robots, from their perceptions side by side
         (`join_perceptions`)."""
         self.command = self.controller.step(perception)
+        self._weights = None
 
     def share(self, b: int) -> LaneShare:
         """World b's part, to stand in for its own controller."""
@@ -78,6 +81,13 @@ class SharedController:
     def commands(self, b: int) -> Command:
         """World b's rows of the command last decided."""
         return command_part(self.command, b, self.n)
+
+    def weight_matrix(self, b: int) -> csr_array | None:
+        """World b's block of the law's weight matrix W of its last step (its rows are each as the
+        world's law alone makes them: the law is row-local); an AttributeError for a law without."""
+        if self._weights is None:
+            self._weights = self.controller.weight_matrix
+        return None if self._weights is None else blocks(self._weights, self.n, [b])
 
 
 class LaneShare:
@@ -91,6 +101,12 @@ class LaneShare:
     def circular(self) -> bool:
         """Whether the coordination variables are angles."""
         return self.shared.controller.circular
+
+    @property
+    def weight_matrix(self) -> csr_array | None:
+        """This world's weight matrix of the last step (`SharedController.weight_matrix`; a law
+        without one has none: then this is no `WeightMatrixSource`)."""
+        return self.shared.weight_matrix(self.b)
 
     @property
     def coordination(self) -> np.ndarray | None:

@@ -758,8 +758,7 @@ class _Runs:
         each lane holding its share; else None (every lane steps its own)."""
         lanes = self.lanes
         first = lanes[0].controller
-        if (len(lanes) == 1 or not lockstep(type(first))
-                or any(lane.diagnostics is not None for lane in lanes)):
+        if len(lanes) == 1 or not lockstep(type(first)):
             return None
         shared = SharedController(first, len(lanes), self.n)
         shared.reset(lanes[0].rng_controller)

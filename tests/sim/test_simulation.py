@@ -138,6 +138,22 @@ def test_a_batch_sensing_together_after_some_worlds_ended_equals_its_single_runs
     assert {r.status for r in batch} == {"ok", "error"}
 
 
+def test_a_lockstep_law_gives_each_world_its_own_weight_matrices_for_the_diagnostics():
+    """[diagnostics] weight_matrices in a batch: the law runs once over every world and each world's
+    products are of its own block of W, equal to its single run's bit for bit."""
+    world = load_world("consensus_two_cliques", ["run.duration=20", "network.dropout=0.2"])
+    seeds = [0, 1, 2]
+    sim = Batch(world, seeds=seeds)
+    batch = sim.run()
+    assert sim.shared is not None
+    assert_rows_are_single_runs(world, seeds, batch)
+    assert not np.array_equal(batch[0].trajectory.product_kappa, batch[1].trajectory.product_kappa)
+    assert batch[0].metrics["product_kappa_final"] < 1.0
+    without = load_world("barrier_landmarks", ["run.duration=5", "diagnostics.weight_matrices=true"])
+    for got in [simulate(without), *Batch(without, seeds=[0, 1]).run()]:  # a law with no W
+        assert got.error == "controller 'barrier' exposes no weight_matrix, needed by [diagnostics] weight_matrices"
+
+
 def test_a_fault_in_one_world_of_a_batch_leaves_the_others(small_doc):
     """A controller failing for some seeds ends those worlds only; the others run to the end."""
     small_doc["controller"] = {"name": "faulty:StepFailsForSomeSeeds"}
