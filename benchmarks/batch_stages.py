@@ -8,7 +8,11 @@ position and heading noise (0.01 m, 0.01 rad), a range sensor (16 rays to
 (0.5 m, on 16 rays to 2 m), and links lost by distance (`network.loss =
 "distance"`, half at 1.5 m, fade 0.2 m). Whole runs are timed (set-up,
 loop and metrics), per world: 64 seeds as one `Batch` against 16 single
-runs, in interleaved rounds in one process.
+runs, in interleaved rounds in one process. A second table does the same
+for two shipped worlds of other stages: `consensus_two_cliques` (a fixed
+network, `[diagnostics] weight_matrices`: each world's SVD of its own
+product) and `blanket_lloyd` (the law hears its Voronoi neighbours), 60 s
+each.
 No target of its own: a stage made once over the batch keeps about the
 ratio of the world without it (issue 32, item 1).
 Run: python -m benchmarks.batch_stages
@@ -56,6 +60,16 @@ def main() -> None:
            f"sweep_line, ideal robots, 200 periods, whole runs per world: {BATCH} seeds as one Batch "
            f"against {SINGLE} one at a time; median of 3 interleaved rounds after a warm-up",
            ["stage", "lockstep ms/world", "alone ms/world", "ratio"], rows)
+    rows = []
+    for name in ("consensus_two_cliques", "blanket_lloyd"):
+        world = load_world(name, ["run.duration=60"])
+        lockstep, alone = median_times([lambda w=world: per_world(w, True),
+                                        lambda w=world: per_world(w, False)])
+        rows.append([name, 1e3 * lockstep, 1e3 * alone, alone / lockstep])
+    report("batch_stages_worlds",
+           f"shipped worlds, 60 s, whole runs per world: {BATCH} seeds as one Batch against {SINGLE} one "
+           "at a time; median of 3 interleaved rounds after a warm-up",
+           ["world", "lockstep ms/world", "alone ms/world", "ratio"], rows)
 
 
 if __name__ == "__main__":
