@@ -171,9 +171,7 @@ def lose_links(graph: csr_array, position: np.ndarray, networks: Sequence[Networ
     length = np.hypot(*(position[i] - position[j]).T)
     if networks[0].sight is not None:
         keep = ~networks[0].sight.blocked(position[i], position[j])
-        i, j, length = i[keep], j[keep], length[keep]
-        running = np.concatenate([[0], np.cumsum(keep)])
-        ends = running[ends]
+        i, j, length, ends = i[keep], j[keep], length[keep], _kept_ends(keep, ends)
     keep = np.empty(len(i), dtype=bool)
     for b, (net, lo, hi) in enumerate(zip(networks, ends[:-1], ends[1:], strict=True)):
         if spec.loss == "iid":
@@ -183,20 +181,21 @@ def lose_links(graph: csr_array, position: np.ndarray, networks: Sequence[Networ
                                                                         spec.fade)
         else:
             keep[lo:hi] = net.bursts.delivered(i[lo:hi] - b * n, j[lo:hi] - b * n, net.rng)
-    i, j, length = i[keep], j[keep], length[keep]
-    running = np.concatenate([[0], np.cumsum(keep)])
-    ends = running[ends]
+    i, j, length, ends = i[keep], j[keep], length[keep], _kept_ends(keep, ends)
     if spec.bandwidth is not None:
         keep = np.concatenate([
             bandwidth_kept(i[lo:hi] - b * n, j[lo:hi] - b * n, length[lo:hi], n, spec.bandwidth,
                            spec.bandwidth_order, net.rng)
             for b, (net, lo, hi) in enumerate(zip(networks, ends[:-1], ends[1:], strict=True))])
-        i, j = i[keep], j[keep]
-        running = np.concatenate([[0], np.cumsum(keep)])
-        ends = running[ends]
+        i, j, ends = i[keep], j[keep], _kept_ends(keep, ends)
     for net, lo, hi in zip(networks, ends[:-1], ends[1:], strict=True):
         net.delivered += int(hi - lo)
     return _symmetric(i, j, size)
+
+
+def _kept_ends(keep: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """Where each world's links start and end among those `keep` keeps, from where they did before."""
+    return np.concatenate([[0], np.cumsum(keep)])[ends]
 
 
 class NetworkModel:

@@ -260,7 +260,8 @@ class Observations(Sequence):
 
 
 class _Lane:
-    """One world of a run: its seed's generators, team, network, sensors, controller, task and recording."""
+    """One world of a run: its seed's generators, team, radio, controller, task and events, and its place
+    in the batch's recording."""
 
     def __init__(self, world: World, n: int, physical: bool, walls: Walls) -> None:
         self.world = world
