@@ -49,27 +49,29 @@ def per_world(world, batch: bool) -> float:
     return (time.perf_counter() - started) / (BATCH if batch else SINGLE)
 
 
-def main() -> None:
+def ratios(worlds: list[tuple[str, object]]) -> list[list[object]]:
+    """Per labelled world: ms per world in lockstep and alone, and their ratio (interleaved rounds)."""
     rows = []
-    for stage, sets in STAGES.items():
-        world = load_world("sweep_line", ["run.duration=200", *sets])
+    for label, world in worlds:
         lockstep, alone = median_times([lambda w=world: per_world(w, True),
                                         lambda w=world: per_world(w, False)])
-        rows.append([stage, 1e3 * lockstep, 1e3 * alone, alone / lockstep])
+        rows.append([label, 1e3 * lockstep, 1e3 * alone, alone / lockstep])
+    return rows
+
+
+def main() -> None:
+    stages = [(stage, load_world("sweep_line", ["run.duration=200", *sets]))
+              for stage, sets in STAGES.items()]
     report("batch_stages",
            f"sweep_line, ideal robots, 200 periods, whole runs per world: {BATCH} seeds as one Batch "
            f"against {SINGLE} one at a time; median of 3 interleaved rounds after a warm-up",
-           ["stage", "lockstep ms/world", "alone ms/world", "ratio"], rows)
-    rows = []
-    for name in ("consensus_two_cliques", "blanket_lloyd"):
-        world = load_world(name, ["run.duration=60"])
-        lockstep, alone = median_times([lambda w=world: per_world(w, True),
-                                        lambda w=world: per_world(w, False)])
-        rows.append([name, 1e3 * lockstep, 1e3 * alone, alone / lockstep])
+           ["stage", "lockstep ms/world", "alone ms/world", "ratio"], ratios(stages))
+    shipped = [(name, load_world(name, ["run.duration=60"]))
+               for name in ("consensus_two_cliques", "blanket_lloyd")]
     report("batch_stages_worlds",
            f"shipped worlds, 60 s, whole runs per world: {BATCH} seeds as one Batch against {SINGLE} one "
            "at a time; median of 3 interleaved rounds after a warm-up",
-           ["world", "lockstep ms/world", "alone ms/world", "ratio"], rows)
+           ["world", "lockstep ms/world", "alone ms/world", "ratio"], ratios(shipped))
 
 
 if __name__ == "__main__":
