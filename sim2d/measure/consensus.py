@@ -88,8 +88,8 @@ def consensus_metrics(traj: Trajectory, tol: float, circular: bool) -> dict[str,
         "iterations_round4": period_of(traj.period, iterations_round4(phi, traj.alive)),
         "final_coordination_spread": (circular_spread(final_phi) if phi_circular
                                       else float(np.ptp(final_phi)) if len(final_phi) else 0.0),
-        "final_coordination_mean": (circular_mean(final_phi) if phi_circular
-                                    else float(final_phi.mean()) if len(final_phi) else None),
+        "final_coordination_mean": (None if not len(final_phi) else circular_mean(final_phi) if phi_circular
+                                    else float(final_phi.mean())),
         "max_speed": _finite_or_none(np.abs(traj.speed).max(initial=0.0)),
         "max_turn_rate": _finite_or_none(np.abs(traj.turn_rate).max(initial=0.0)),
         "alive_final": int(final_alive.sum()),

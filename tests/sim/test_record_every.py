@@ -4,6 +4,8 @@ recorded periods."""
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -164,7 +166,10 @@ def test_a_row_taken_over_by_a_period_without_targets_has_none():
     doc = shipped_doc("formation_wedge")
     doc["run"]["duration"] = 30.0
     doc["event"] = [{"at": 14.0, "fail": list(range(7))}]  # period 13 wrote targets into its row
-    whole = simulate(make_world(doc))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no mean of no robots' variables
+        whole = simulate(make_world(doc))
+    assert whole.metrics["final_coordination_mean"] is None
     doc["run"]["record_every"] = 4
     part = simulate(make_world(doc))
     assert np.isnan(part.trajectory.target[-1]).all() and not np.isnan(part.trajectory.target[3]).all()
