@@ -72,7 +72,6 @@ from sim2d.types import (
     RobotState,
     Task,
     TeamView,
-    WeightMatrixSource,
     lockstep,
     neighbourhood,
     places,
@@ -376,10 +375,12 @@ class _Lane:
             if self.user_commands:
                 raise SimulationError(f"period {k} was driven by step(command): it has no weight "
                                       "matrix for [diagnostics] weight_matrices")
-            if not isinstance(self.controller, WeightMatrixSource):
+            try:  # read once (a `WeightMatrixSource`'s matrix may be made when read)
+                matrix = self.controller.weight_matrix
+            except AttributeError:
                 raise SimulationError(f"controller {world.controller.name!r} exposes no "
-                                      "weight_matrix, needed by [diagnostics] weight_matrices")
-            self.diagnostics.add(self.controller.weight_matrix)
+                                      "weight_matrix, needed by [diagnostics] weight_matrices") from None
+            self.diagnostics.add(matrix)
         self.command = command
 
     def wheel_gains(self) -> np.ndarray:
