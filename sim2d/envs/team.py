@@ -20,7 +20,7 @@ import numpy as np
 from sim2d.envs.actions import ActionLayout
 from sim2d.envs.observations import NEIGHBOURS, ObservationLayout
 from sim2d.live.watch import Watch
-from sim2d.measure.consensus import circular_spread
+from sim2d.measure.consensus import circular_spread, circular_spreads
 from sim2d.output.render import Frames, RenderOptions
 from sim2d.sim.simulation import Observation
 from sim2d.types import Trajectory
@@ -56,9 +56,8 @@ def team_rewards(obs: Observation, worlds: int) -> np.ndarray:
     targets and rewards 0)."""
     alive = obs.perception.alive.reshape(worlds, -1)
     if obs.target is None:
-        heading = obs.perception.heading.reshape(worlds, -1)
-        return np.array([np.where(a, -circular_spread(h[a]), 0.0).sum()
-                         for h, a in zip(heading, alive, strict=True)])
+        spread = circular_spreads(obs.perception.heading.reshape(worlds, -1), alive)
+        return np.where(alive, -spread[:, None], 0.0).sum(axis=1)
     position = obs.state.position.reshape(worlds, -1, 2)
     target = np.nan_to_num(obs.target).reshape(worlds, -1, 2)
     return np.where(alive, -np.linalg.norm(position - target, axis=2), 0.0).sum(axis=1)

@@ -21,27 +21,38 @@ def circular_spread(angles: np.ndarray) -> float:
 
     For angles whose resultant vanishes (no mean direction) the spread is 2 pi.
     """
-    if len(angles) < 2:
-        return 0.0
-    s, c = np.sin(angles).sum(), np.cos(angles).sum()
-    if np.hypot(s, c) < 1e-12 * len(angles):
-        return 2.0 * np.pi
-    dev = np.angle(np.exp(1j * (angles - np.arctan2(s, c))))
-    return float(2.0 * np.abs(dev).max())
+    return float(_spreads(angles[None])[0]) if len(angles) > 1 else 0.0
+
+
+def circular_spreads(angles: np.ndarray, alive: np.ndarray) -> np.ndarray:
+    """Each row's `circular_spread` of its alive angles ((rows, n) angles and alive; 0 for a row with
+    fewer than two alive): the rows whose every angle counts in one pass, each other row alone (each
+    row's value is the one `circular_spread` gives, to the bit: a row's sums are the same sums)."""
+    count = alive.sum(axis=1)
+    spread = np.zeros(len(angles))
+    whole = count == angles.shape[1]
+    if angles.shape[1] > 1 and whole.any():
+        spread[whole] = _spreads(angles[whole])
+    for row in np.flatnonzero(~whole & (count > 1)):
+        spread[row] = _spreads(angles[row, alive[row]][None])[0]
+    return spread
+
+
+def _spreads(angles: np.ndarray) -> np.ndarray:
+    """The circular spread of each row of (rows, m) angles, m >= 2, every angle counted."""
+    s, c = np.sin(angles).sum(axis=1), np.cos(angles).sum(axis=1)
+    dev = np.angle(np.exp(1j * (angles - np.arctan2(s, c)[:, None])))
+    return np.where(np.hypot(s, c) < 1e-12 * angles.shape[1], 2.0 * np.pi, 2.0 * np.abs(dev).max(axis=1))
 
 
 def spread_series(values: np.ndarray, alive: np.ndarray, circular: bool) -> np.ndarray:
     """Per period: max - min of the alive robots' values (circular spread for angles); 0 with fewer
     than two alive."""
-    several = alive.sum(axis=1) > 1
-    if not circular:
-        spread = np.where(alive, values, -np.inf).max(axis=1, initial=-np.inf) - np.where(
-            alive, values, np.inf).min(axis=1, initial=np.inf)
-        return np.where(several, spread, 0.0)
-    out = np.zeros(len(values))
-    for k in np.flatnonzero(several):
-        out[k] = circular_spread(values[k][alive[k]])
-    return out
+    if circular:
+        return circular_spreads(values, alive)
+    spread = np.where(alive, values, -np.inf).max(axis=1, initial=-np.inf) - np.where(
+        alive, values, np.inf).min(axis=1, initial=np.inf)
+    return np.where(alive.sum(axis=1) > 1, spread, 0.0)
 
 
 def iterations_to_consensus(values: np.ndarray, alive: np.ndarray, tol: float,

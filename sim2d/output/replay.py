@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim2d.measure.consensus import circular_spread
+from sim2d.measure.consensus import circular_spreads
 from sim2d.output.render import follow_window
 from sim2d.types import Trajectory
 from sim2d.world.events import present
@@ -57,7 +57,7 @@ def period_metrics(world: World, traj: Trajectory) -> dict[str, np.ndarray]:
     alive = traj.alive
     count = alive.sum(axis=1)
     degree = np.where(count > 0, (traj.neighbour_count * alive).sum(axis=1) / np.maximum(count, 1), 0.0)
-    spread = np.array([circular_spread(h[a]) for h, a in zip(traj.heading, alive, strict=True)])
+    spread = circular_spreads(traj.heading, alive)
     out = {"alive": count.astype(np.float32), "neighbours": degree.astype(np.float32),
            "heading_spread": spread.astype(np.float32)}
     if traj.target is not None:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim2d.measure.consensus import circular_spread, iterations_round4, spread_series
+from sim2d.measure.consensus import circular_spread, circular_spreads, iterations_round4, spread_series
 from sim2d.tasks.targets import error_series
 from sim2d.types import Trajectory
 
@@ -18,8 +18,19 @@ def _cases(seed: int):
         values = rng.normal(0.0, float(rng.choice([1e-5, 1e-3, 1.0])), (periods, n))
         values[rng.random((periods, n)) < 0.2] = 0.5  # ties, and rows that agree
         values[rng.random((periods, n)) < 0.03] = np.nan
+        values[rng.random(periods) < 0.1] = np.where(np.arange(n) % 2, np.pi, 0.0)  # no mean direction
         alive = rng.random((periods, n)) > float(rng.choice([0.0, 0.3, 0.9]))
         yield values, alive
+
+
+def _circular_spread(angles):
+    """The circular spread of one period's angles, written out as it was computed period by period."""
+    if len(angles) < 2:
+        return 0.0
+    s, c = np.sin(angles).sum(), np.cos(angles).sum()
+    if np.hypot(s, c) < 1e-12 * len(angles):
+        return 2.0 * np.pi
+    return float(2.0 * np.abs(np.angle(np.exp(1j * (angles - np.arctan2(s, c))))).max())
 
 
 def _spread_loop(values, alive, circular):
@@ -27,7 +38,7 @@ def _spread_loop(values, alive, circular):
     for k, (v, a) in enumerate(zip(values, alive, strict=True)):
         v = v[a]
         if len(v) > 1:
-            out[k] = circular_spread(v) if circular else float(v.max() - v.min())
+            out[k] = _circular_spread(v) if circular else float(v.max() - v.min())
     return out
 
 
@@ -56,6 +67,9 @@ def test_the_series_equal_their_loops_bit_for_bit(seed):
         for circular in (False, True):
             got = spread_series(values, alive, circular)
             assert got.tobytes() == _spread_loop(values, alive, circular).tobytes()
+        assert np.array([circular_spread(v[a]) for v, a in zip(values, alive, strict=True)]).tobytes() == (
+            _spread_loop(values, alive, True).tobytes())
+        assert circular_spreads(values, alive).tobytes() == _spread_loop(values, alive, True).tobytes()
         got = iterations_round4(values, alive)
         assert got == _round4_loop(values, alive)
         found.add(got is None)
