@@ -52,6 +52,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from gymnasium import spaces
+from numba import njit
 
 from sim2d.types import Perception, link_rows, neighbourhood
 from sim2d.world.geometry import world_walls
@@ -175,9 +176,8 @@ class ObservationLayout:
         if not k or not len(cols):
             return out
         x, y = _ahead(p.sent_position[cols] - p.position[rows], c[rows], s[rows])
-        order = np.lexsort((cols, np.hypot(x, y), rows))
-        rank = np.empty(len(order), dtype=np.int64)
-        rank[order] = np.arange(len(order)) - g.indptr[rows[order]]
+        rank = np.empty(len(cols), dtype=np.int64)
+        _ranks(g.indptr, cols, np.hypot(x, y), rank)
         keep = rank < k
         rel = p.sent_heading[cols] - p.heading[rows]
         slots = np.column_stack([x, y, np.cos(rel), np.sin(rel), np.ones(len(cols))])
@@ -190,3 +190,32 @@ def _ahead(d: np.ndarray, c: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.
     (ahead, to the left)."""
     return c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]
 
+
+@njit(cache=True)
+def _ranks(indptr: np.ndarray, cols: np.ndarray, distance: np.ndarray, rank: np.ndarray) -> None:
+    """Each link's place among its row's links, nearest first, ties by column, NaN distances last
+    (the order of `np.lexsort((cols, distance, rows))` within each row), into `rank`; a row's links
+    sorted by insertion (a robot hears a few)."""
+    for row in range(len(indptr) - 1):
+        start, end = indptr[row], indptr[row + 1]
+        for at in range(start, end):
+            rank[at] = at - start
+        for at in range(start + 1, end):  # rank[start:end] becomes the row's links in order
+            link = rank[at]
+            place = at
+            while place > start and _before(distance, cols, start + link, start + rank[place - 1]):
+                rank[place] = rank[place - 1]
+                place -= 1
+            rank[place] = link
+        order = rank[start:end].copy()
+        for place in range(end - start):
+            rank[start + order[place]] = place
+
+
+@njit(cache=True)
+def _before(distance: np.ndarray, cols: np.ndarray, a: int, b: int) -> bool:
+    """Whether link a comes before link b: nearer, or as near (both NaN too) with the smaller column."""
+    da, db = distance[a], distance[b]
+    if da == db or (np.isnan(da) and np.isnan(db)):
+        return cols[a] < cols[b]
+    return not np.isnan(da) and (np.isnan(db) or da < db)

@@ -18,6 +18,7 @@ from pettingzoo.test import parallel_api_test, parallel_seed_test
 from sim2d import load_world, simulate
 from sim2d.controllers import CONTROLLERS
 from sim2d.envs import ENV_ID, ActionLayout, ObservationLayout, central_env, parallel_env
+from sim2d.envs.observations import _ranks
 from sim2d.sim.network import disk_graph
 from sim2d.sim.simulation import run_rngs
 from sim2d.world.loading import WorldError, resolve_world, with_events, world_of
@@ -282,3 +283,22 @@ def test_a_robot_moved_far_away_stays_within_the_observation_bounds():
         obs, *_ = env.step(np.zeros(env.action_space.shape, np.float32))
     assert obs["own"][0, 4:].tolist() == [40.0, 30.0]  # not clipped to the deployment's box
     assert env.observation_space.contains(obs)
+
+
+def test_the_neighbour_slots_are_ranked_as_lexsort_ranks_them_nans_and_ties_included():
+    """Each row's links nearest first, ties by column, NaN distances last: the compiled ranking is
+    `np.lexsort((cols, distance, rows))`'s order within each row."""
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        n = int(rng.integers(1, 12))
+        counts = rng.integers(0, n + 1, n)
+        indptr = np.concatenate([[0], np.cumsum(counts)])
+        cols = np.concatenate([np.sort(rng.choice(n, c, replace=False)) for c in counts]).astype(np.int64)
+        distance = rng.choice([0.0, 0.5, 1.0, np.nan, *rng.uniform(0, 2, 3)], len(cols))
+        rows = np.repeat(np.arange(n), counts)
+        order = np.lexsort((cols, distance, rows))
+        expected = np.empty(len(cols), dtype=np.int64)
+        expected[order] = np.arange(len(cols)) - indptr[rows[order]]
+        rank = np.empty(len(cols), dtype=np.int64)
+        _ranks(indptr, cols, distance, rank)
+        assert rank.tolist() == expected.tolist()
