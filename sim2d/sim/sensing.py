@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import shapely
+from numba import njit
 
 from sim2d.measure.boxes import BOX_MARGIN, box_distance, part_boxes
 from sim2d.sim.space import convex_pieces
@@ -39,8 +40,8 @@ class BoundarySensor:
 
 
 class ObstacleSensor:
-    """Detects each obstacle polygon and each solid wall within R_s of each robot (shapely, vectorised;
-    R_s the team's, or each robot's).
+    """Detects each obstacle polygon and each solid wall within R_s of each robot (shapely's nearest
+    points, a wall's compiled to the bit; R_s the team's, or each robot's).
 
     Reports, per robot and shape, the nearest point of the shape's surface
     (walls have the physics' half-thickness WALL_RADIUS) and its distance
@@ -69,6 +70,9 @@ class ObstacleSensor:
         self.surfaces = segments + len(pieces)
         self.pieces = [shapely.Polygon(p) for p in pieces]
         self.boxes = [part_boxes(geom) for geom, _ in self.shapes]
+        # each wall's segments (m, 2, 2), whose nearest points are found as GEOS finds them; None for
+        # an obstacle (shapely's)
+        self.segments = [None] * len(walls.polygons) + [segs for _, segs in walls.groups()]
 
     def view(self, position: np.ndarray, alive: np.ndarray) -> ObstacleView:
         """The detections of this period, made when first read; shapes farther than R_s (and every
@@ -109,14 +113,25 @@ class ObstacleSensor:
         ranges = np.atleast_1d(np.asarray(self.sensing_range, dtype=float))
         return np.tile(ranges, robots // len(ranges)) if len(ranges) > 1 else np.full(robots, ranges[0])
 
+    def _nearest(self, s: int, at: np.ndarray) -> np.ndarray:
+        """Shapely's nearest point of shape s to each position (k, 2): for a wall, compiled
+        (`nearest_on_lines`), shapely's own where two of its segments tie."""
+        segments = self.segments[s]
+        if segments is None:
+            return _shapely_nearest(self.shapes[s][0], at)
+        nearest, tied = nearest_on_lines(segments, at)
+        if tied.any():
+            nearest[tied] = _shapely_nearest(self.shapes[s][0], at[tied])
+        return nearest
+
     def _detect(self, position: np.ndarray, alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(point, distance) of every robot and shape: shapely's nearest point for the robots that
-        the bounding boxes of the shape's parts do not already put out of range."""
+        """(point, distance) of every robot and shape: the shape's nearest point (`_nearest`) for the
+        robots that the bounding boxes of the shape's parts do not already put out of range."""
         n, m = len(position), len(self.shapes)
         point = np.full((n, m, 2), np.nan)
         distance = np.full((n, m), np.nan)
         ranges = self._ranges(n)
-        for s, (geom, thickness) in enumerate(self.shapes):
+        for s, (_, thickness) in enumerate(self.shapes):
             # the distance to the boxes is at most the shape's; the margin keeps out only robots that
             # shapely's rounding could not bring within range
             beyond = box_distance(position, self.boxes[s]) - thickness > ranges + BOX_MARGIN
@@ -124,8 +139,7 @@ class ObstacleSensor:
             if not len(near):
                 continue
             at = position[near]
-            found = shapely.shortest_line(geom, shapely.points(at))
-            nearest = shapely.get_coordinates(found).reshape(len(near), 2, 2)[:, 0]
+            nearest = self._nearest(s, at)
             gap = at - nearest
             centre = np.hypot(gap[:, 0], gap[:, 1])
             surface = np.maximum(centre - thickness, 0.0)
@@ -136,3 +150,66 @@ class ObstacleSensor:
             point[near[seen], s] = on_surface[seen]
             distance[near[seen], s] = surface[seen]
         return point, distance
+
+
+def _shapely_nearest(geom: shapely.Geometry, at: np.ndarray) -> np.ndarray:
+    """Shapely's (GEOS's) nearest point of `geom` to each position (k, 2)."""
+    found = shapely.shortest_line(geom, shapely.points(at))
+    return shapely.get_coordinates(found).reshape(len(at), 2, 2)[:, 0]
+
+
+def nearest_on_lines(segments: np.ndarray, position: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The nearest point of the segments (m, 2, 2) to each position (k, 2), computed as GEOS computes a
+    line's nearest point (each segment's distance as `Distance::pointToSegment`, its point as
+    `LineSegment::closestPoint`, the nearest segment's point kept), and whether another segment is
+    exactly as near with another point (a tie GEOS breaks in the order of its own index, so its
+    answer is to be asked; a position not finite counts as tied). Compiled."""
+    point = np.full((len(position), 2), np.nan)
+    tied = np.zeros(len(position), dtype=bool)
+    _nearest_on_lines(np.ascontiguousarray(segments, dtype=float),
+                      np.ascontiguousarray(position, dtype=float), point, tied)
+    return point, tied
+
+
+@njit(cache=True)
+def _nearest_on_lines(segments: np.ndarray, position: np.ndarray, point: np.ndarray,
+                      tied: np.ndarray) -> None:
+    """`nearest_on_lines` into (point, tied), which come as NaN and False."""
+    for k in range(len(position)):
+        px, py = position[k, 0], position[k, 1]
+        if not (np.isfinite(px) and np.isfinite(py)):
+            tied[k] = True
+            continue
+        best = np.inf
+        for i in range(len(segments)):
+            ax, ay, bx, by = segments[i, 0, 0], segments[i, 0, 1], segments[i, 1, 0], segments[i, 1, 1]
+            da = np.sqrt((px - ax) * (px - ax) + (py - ay) * (py - ay))
+            if ax == bx and ay == by:
+                dist, qx, qy = da, ax, ay
+            else:
+                dx, dy = bx - ax, by - ay
+                len2 = dx * dx + dy * dy
+                r = ((px - ax) * dx + (py - ay) * dy) / len2
+                db = np.sqrt((px - bx) * (px - bx) + (py - by) * (py - by))
+                if r <= 0.0:
+                    dist = da
+                elif r >= 1.0:
+                    dist = db
+                else:
+                    dist = abs(((ay - py) * dx - (ax - px) * dy) / len2) * np.sqrt(len2)
+                if px == ax and py == ay:
+                    r = 0.0
+                elif px == bx and py == by:
+                    r = 1.0
+                if 0.0 < r < 1.0:
+                    qx, qy = ax + r * dx, ay + r * dy
+                elif da < db:
+                    qx, qy = ax, ay
+                else:
+                    qx, qy = bx, by
+            if dist < best:
+                best = dist
+                point[k, 0], point[k, 1] = qx, qy
+                tied[k] = False
+            elif dist == best and (qx != point[k, 0] or qy != point[k, 1]):
+                tied[k] = True

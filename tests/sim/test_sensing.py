@@ -7,7 +7,7 @@ import pytest
 import shapely
 
 from sim2d import load_world
-from sim2d.sim.sensing import BoundarySensor, ObstacleSensor
+from sim2d.sim.sensing import BoundarySensor, ObstacleSensor, nearest_on_lines
 from sim2d.sim.simulation import simulate
 from sim2d.world.geometry import WALL_RADIUS, corridor_walls, world_walls
 from tests.conftest import make_world
@@ -56,6 +56,8 @@ def test_the_obstacle_detector_equals_shapely_for_every_robot(name):
     boxes = np.concatenate(sensor.boxes)
     (x0, y0), (x1, y1) = boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)
     position = rng.uniform([x0 - 2, y0 - 2], [x1 + 2, y1 + 2], (4000, 2))
+    # and on a 0.1 m grid: robots exactly as near two walls (a tie shapely breaks in its own order)
+    position = np.vstack([position, np.round(rng.uniform([x0 - 2, y0 - 2], [x1 + 2, y1 + 2], (4000, 2)), 1)])
     # robots 1 m from each wall segment's surface, beside its first end
     ends = [np.asarray(line.coords)[:2] for geom, _ in sensor.shapes if geom.geom_type == "MultiLineString"
             for line in shapely.get_parts(geom)]
@@ -67,6 +69,25 @@ def test_the_obstacle_detector_equals_shapely_for_every_robot(name):
     want_point, want_distance = shapely_detections(sensor, position, alive, 1.0)
     assert point.tobytes() == want_point.tobytes() and distance.tobytes() == want_distance.tobytes()
     assert (~np.isnan(distance)).sum() > 50  # a test that detects something
+
+
+def test_a_walls_nearest_points_are_shapelys_and_its_ties_are_left_to_shapely():
+    """The compiled nearest points of a wall's segments equal GEOS's bit for bit wherever no two
+    segments tie; on the diagonals of a box's corners they tie, and are flagged."""
+    rng = np.random.default_rng(11)
+    box = np.array([[(0, 0), (8, 0)], [(8, 0), (8, 8)], [(8, 8), (0, 8)], [(0, 8), (0, 0)]], dtype=float)
+    chain = rng.uniform(-5, 5, (12, 2))
+    for segments in (box, np.stack([chain[:-1], chain[1:]], axis=1), box[:1], np.array([[(1, 1), (1, 1)]])):
+        geom = shapely.MultiLineString(list(segments))
+        shapely.prepare(geom)
+        position = np.vstack([rng.uniform(-6, 9, (5000, 2)), np.round(rng.uniform(-6, 9, (5000, 2)), 1),
+                              segments[:, 0], segments[:, 1], 0.5 * (segments[:, 0] + segments[:, 1])])
+        want = shapely.get_coordinates(shapely.shortest_line(geom, shapely.points(position)))[::2]
+        point, tied = nearest_on_lines(segments, position)
+        assert point[~tied].tobytes() == want[~tied].tobytes()
+        assert tied.mean() < 0.05
+    point, tied = nearest_on_lines(box, np.array([[1.0, 1.0], [3.0, 1.0], [np.nan, 1.0]]))
+    assert tied.tolist() == [True, False, True] and point[1].tolist() == [3.0, 0.0]
 
 
 def test_corridor_walls_are_parallel_to_the_axis():
