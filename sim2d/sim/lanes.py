@@ -1,8 +1,8 @@
 """A batch's worlds side by side: rows b n .. (b + 1) n of every stacked array are world b's.
 
 `stack` joins B worlds' arrays, states, views, messages or commands into one
-of B n rows; `split` takes such a one apart again, and `part` takes world
-b's rows alone. Dataclasses (`RobotState`, `BoundaryView`, `Messages`,
+of B n rows; `part` takes world b's rows of such a one, `span` some
+worlds' rows side by side. Dataclasses (`RobotState`, `BoundaryView`, `Messages`,
 `Command`) go field by field; None stays None. A batch's graph is
 block-diagonal, world b's robots linked only among themselves:
 `block_diagonal` joins B worlds' graphs (`block_rows` their CSR index arrays),
@@ -33,11 +33,16 @@ def stack(parts: Sequence[Any]) -> Any:
 
 def part(whole: Any, b: int, n: int) -> Any:
     """World b's rows of a stacked value (views of arrays)."""
+    return span(whole, slice(b * n, (b + 1) * n))
+
+
+def span(whole: Any, rows: slice) -> Any:
+    """Those rows of a stacked value (views of arrays): some worlds' side by side."""
     if whole is None:
         return None
     if is_dataclass(whole):
-        return type(whole)(**{f.name: part(getattr(whole, f.name), b, n) for f in fields(whole)})
-    return whole[b * n:(b + 1) * n]
+        return type(whole)(**{f.name: span(getattr(whole, f.name), rows) for f in fields(whole)})
+    return whole[rows]
 
 
 def command_part(command: Any, b: int, n: int) -> Any:
@@ -49,11 +54,6 @@ def command_part(command: Any, b: int, n: int) -> Any:
     heading, turn_rate = command.heading, command.turn_rate
     return Command(command.speed[rows], heading=None if heading is None else heading[rows],
                    turn_rate=None if turn_rate is None else turn_rate[rows])
-
-
-def split(whole: Any, worlds: int, n: int) -> list[Any]:
-    """Every world's rows of a stacked value."""
-    return [part(whole, b, n) for b in range(worlds)]
 
 
 def block_rows(parts: Sequence[tuple[np.ndarray, np.ndarray]], n: int) -> tuple[np.ndarray, np.ndarray]:

@@ -55,7 +55,7 @@ from sim2d.sim.avoid import AvoidLayer
 from sim2d.sim.cell_list import upper_links
 from sim2d.sim.channel import Channel
 from sim2d.sim.deploy import deploy
-from sim2d.sim.lanes import blocks, command_part, part, split, stack
+from sim2d.sim.lanes import blocks, command_part, part, span, stack
 from sim2d.sim.lockstep import SharedController, join_perceptions, obstacle_rows
 from sim2d.sim.network import NetworkModel, disk_graphs, radio_graphs
 from sim2d.sim.ranging import RangeSensor
@@ -444,54 +444,74 @@ class _Lane:
         return result
 
 
-class _PerWorld:
-    """A robot model without `lockstep` (a plugin's), driving several worlds: one instance per world."""
+CHUNK_ROBOTS = 512
+"""A physical model in lockstep drives at most this many robots (whole worlds of them, at least one)
+as one model; a batch of more runs as models of that many, one after another, each all of a period's
+physics steps: a physics step of one model steps each of its worlds' pymunk spaces, and those of a few
+hundred worlds do not stay in the processor's caches from one step to the next
+(benchmarks/README.md, "Worlds in chunks")."""
+
+
+class _Chunks:
+    """A robot model over several worlds as models of a few worlds each, run one after another: a
+    world each for a model without `lockstep` (a plugin's); for a physical one with it, chunks of up
+    to CHUNK_ROBOTS robots. Worlds never touch one another's robots, so each world moves as alone."""
 
     def __init__(self, cls: type, spec: RobotSpec, poses: list[np.ndarray],
-                 spaces: list[Any] | None, params: dict[str, Any]) -> None:
-        self.models = [cls(spec, p, s, **params)
-                       for p, s in zip(poses, spaces or [None] * len(poses), strict=True)]
+                 spaces: list[Any] | None, params: dict[str, Any], worlds: int) -> None:
         self.n = len(poses[0])
+        self.starts = list(range(0, len(poses), worlds))
+        if worlds == 1:
+            self.models = [cls(spec, p, s, **params)
+                           for p, s in zip(poses, spaces or [None] * len(poses), strict=True)]
+        else:
+            self.models = [cls(spec, np.vstack(poses[b:b + worlds]), spaces[b:b + worlds], **params)
+                           for b in self.starts]
+        self.rows = [slice(b * self.n, min(b + worlds, len(poses)) * self.n) for b in self.starts]
 
     def state(self) -> RobotState:
         """Every world's state, stacked."""
         return stack([m.state() for m in self.models])
 
     def set_present(self, present: np.ndarray) -> None:
-        """Each world's share of the mask to its own model."""
-        for model, mine in zip(self.models, split(present, len(self.models), self.n), strict=True):
-            model.set_present(mine)
+        """Each chunk's share of the mask to its own model."""
+        for model, rows in zip(self.models, self.rows, strict=True):
+            model.set_present(present[rows])
 
     def place(self, robots: np.ndarray, poses: np.ndarray) -> None:
-        """Each world's robots to its own model (`robots` index the stacked team)."""
-        for b, model in enumerate(self.models):
-            mine = (robots // self.n) == b
+        """Each chunk's robots to its own model (`robots` index the stacked team)."""
+        for model, rows in zip(self.models, self.rows, strict=True):
+            mine = (robots >= rows.start) & (robots < rows.stop)
             if mine.any():
-                model.place(robots[mine] % self.n, poses[mine])
+                model.place(robots[mine] - rows.start, poses[mine])
 
     def set_wheel_gains(self, gains: np.ndarray) -> None:
-        """Each world's share of the wheel factors to its own model."""
-        for model, mine in zip(self.models, split(gains, len(self.models), self.n), strict=True):
-            model.set_wheel_gains(mine)
+        """Each chunk's share of the wheel factors to its own model."""
+        for model, rows in zip(self.models, self.rows, strict=True):
+            model.set_wheel_gains(gains[rows])
 
     def advance(self, command: Command, alive: np.ndarray, T: float, substeps: int,
                 samples: int = 1) -> list[RobotState]:
-        """Each world's share of the command to its own model; the states inside, stacked."""
-        worlds = len(self.models)
-        inside = [m.advance(c, a, T, substeps, samples) for m, c, a in zip(
-            self.models, split(command, worlds, self.n), split(alive, worlds, self.n), strict=True)]
+        """Each chunk's share of the command to its own model, which runs the period's physics steps;
+        the states inside, stacked."""
+        inside = [m.advance(span(command, rows), alive[rows], T, substeps, samples)
+                  for m, rows in zip(self.models, self.rows, strict=True)]
         return [stack(states) for states in zip(*inside, strict=True)]
 
 
 def build_model(cls: type, spec: RobotSpec, poses: list[np.ndarray], spaces: list[Any] | None,
                 params: dict[str, Any]) -> Any:
-    """The robot model of one world (poses[0], spaces[0]), or of several: one model over them all
-    for a class with `lockstep`, else one per world; `params`: the model's own table."""
+    """The robot model of one world (poses[0], spaces[0]), or of several: for a class with
+    `lockstep`, one model over them all (ideal) or over chunks of them (physical, `_Chunks`), else
+    one per world; `params`: the model's own table."""
     if len(poses) == 1:
         return cls(spec, poses[0], None if spaces is None else spaces[0], **params)
-    if lockstep(cls):
+    if not lockstep(cls):
+        return _Chunks(cls, spec, poses, spaces, params, 1)
+    worlds = max(1, CHUNK_ROBOTS // len(poses[0]))
+    if spaces is None or len(poses) <= worlds:
         return cls(spec, np.vstack(poses), spaces, **params)
-    return _PerWorld(cls, spec, poses, spaces, params)
+    return _Chunks(cls, spec, poses, spaces, params, worlds)
 
 
 def world_model(world: World, classes: list[type], poses: list[np.ndarray], spaces: list[Any] | None) -> Any:

@@ -19,6 +19,7 @@ from sim2d import (
 )
 from sim2d.controllers import CONTROLLERS
 from sim2d.params import Parameters, PositiveFinite
+from sim2d.sim import simulation
 from sim2d.sim.simulation import run_rngs
 from sim2d.tasks import TASKS
 from sim2d.tasks.targets import TargetTask
@@ -97,6 +98,31 @@ def test_a_batch_with_contacts_equals_its_single_runs():
     batch = Batch(world, seeds=seeds).run()
     assert_rows_are_single_runs(world, seeds, batch)
     assert min(r.metrics["min_separation"] for r in batch) < 0.01  # they did touch
+
+
+@pytest.mark.parametrize("model", ["diff_drive", "holonomic"])
+def test_a_batch_run_in_chunks_of_worlds_equals_its_single_runs(monkeypatch, model):
+    """A physical batch larger than CHUNK_ROBOTS runs as models of a few worlds each, one after
+    another: with chunks of two worlds (and one left over), contacts, wheel noise, a failure, a move, a join
+    and states inside the periods, each row is its single run bit for bit."""
+    contacts = shipped_doc("sweep_line")
+    contacts["robots"] |= {"model": model, "radius": 0.45}
+    contacts["run"]["duration"] = 30.0
+    contacts["noise"] = {"wheel": 0.05}
+    contacts["event"] = [{"at": 12.0, "fail": [2]}, {"at": 18.0, "move": [{"robot": 4, "to": [3.0, 2.0, 1.0]}]}]
+    doc = shipped_doc("sweep_join")
+    doc["robots"]["model"] = model
+    doc["run"] |= {"duration": 30.0, "frame_period": 0.25}
+    doc["event"][0]["at"] = 15.0
+    for world in (make_world(contacts), make_world(doc)):
+        monkeypatch.setattr(simulation, "CHUNK_ROBOTS", 2 * world.team_size + 1)
+        seeds = [4, 0, 9, 2, 7]
+        sim = Batch(world, seeds=seeds)
+        sim.reset()
+        assert [len(m.spaces) for m in sim.model.models] == [2, 2, 1]
+        while not sim.done:
+            sim.step()
+        assert_rows_are_single_runs(world, seeds, sim.result())
 
 
 SENSED = {"robots.range_sensor": "{rays = 8, max_range = 1.5, noise = 0.02}", "noise.position": "0.01",
