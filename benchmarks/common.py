@@ -31,6 +31,14 @@ def median_times(fns: list[Callable[[], float]], repeats: int = 3) -> list[float
     return [statistics.median(t) for t in times]
 
 
+def peak_rss_mib() -> float:
+    """This process's peak resident set size (MiB): the kernel's VmHWM, which starts afresh in a new
+    program (getrusage's ru_maxrss does not: a child keeps its parent's peak from before it started
+    the new program, so a fresh process started by a large one reports the large one's)."""
+    status = Path("/proc/self/status").read_text()
+    return int(next(line.split()[1] for line in status.splitlines() if line.startswith("VmHWM:"))) / 1024
+
+
 def timed_run(world, seeds: list[int] | None = None) -> tuple[float, int, RunResult]:
     """Wall time (s) of sim2d's run loop over periods 2..K, the periods that covers, and the result
     (with `seeds`, of that batch in lockstep, and one result per seed).

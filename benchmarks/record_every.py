@@ -16,12 +16,11 @@ Run: python -m benchmarks.record_every
 from __future__ import annotations
 
 import json
-import resource
 import subprocess
 import sys
 import time
 
-from benchmarks.common import report
+from benchmarks.common import peak_rss_mib, report
 from benchmarks.scale import world_for
 from sim2d import Simulation
 from sim2d.world.loading import world_of
@@ -45,8 +44,7 @@ def measure_one(every: int) -> dict[str, float]:
     started = time.perf_counter()
     result = sim.result()
     metrics = time.perf_counter() - started
-    peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    return {"rows": len(result.trajectory.t), "cost": cost, "metrics": metrics, "peak_mib": peak_kib / 1024}
+    return {"rows": len(result.trajectory.t), "cost": cost, "metrics": metrics, "peak_mib": peak_rss_mib()}
 
 
 def main() -> None:

@@ -99,11 +99,12 @@ def bare_render(world, traj, path: Path) -> float:
 
 def peak_rss(periods: int, suffix: str) -> float:
     """Peak RSS (MiB) of a fresh process that simulates and renders `periods` frames."""
-    code = ("import sys, tempfile, pathlib, resource; from benchmarks.render_rate import *;"
+    code = ("import sys, tempfile, pathlib; from benchmarks.common import peak_rss_mib;"
+            "from benchmarks.render_rate import *;"
             f"w, t = world_and_run({periods});"
             f"p = pathlib.Path(tempfile.mkdtemp()) / 'v{suffix}';"
             "render_video([(w, t)], p, RenderOptions(width=640, height=360, trail=TRAIL));"
-            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)")
+            "print(peak_rss_mib())")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     return float(out.stdout.strip().splitlines()[-1])
 

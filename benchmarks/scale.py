@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import json
 import math
-import resource
 import statistics
 import subprocess
 import sys
@@ -31,7 +30,7 @@ import time
 
 import numpy as np
 
-from benchmarks.common import report
+from benchmarks.common import peak_rss_mib, report
 from sim2d import Simulation
 from sim2d.world.loading import validate_world
 
@@ -80,8 +79,7 @@ def measure_one(controller: str, n: int) -> dict[str, float]:
     world = world_for(controller, n)
     period_cost(world)
     costs, resets = zip(*(period_cost(world) for _ in range(3)), strict=True)
-    peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    return {"cost": statistics.median(costs), "reset": statistics.median(resets), "peak_mib": peak_kib / 1024}
+    return {"cost": statistics.median(costs), "reset": statistics.median(resets), "peak_mib": peak_rss_mib()}
 
 
 def measure(controller: str, n: int) -> dict[str, float]:

@@ -108,13 +108,14 @@ def physics_step_alone(world) -> dict[str, float]:
 
 def peak_rss_of_256_worlds() -> tuple[float, float]:
     """Peak RSS (MiB) and wall time (s) of 256 worlds of sweep_arbitrary on diff_drive, to the end."""
-    code = ("import json, resource, time\n"
+    code = ("import json, time\n"
+            "from benchmarks.common import peak_rss_mib\n"
             "from sim2d import Batch, load_world\n"
             "w = load_world('sweep_arbitrary', ['robots.model=diff_drive'])\n"
             "t = time.perf_counter()\n"
             "results = Batch(w, seeds=range(256)).run()\n"
             "assert len(results) == 256\n"
-            "print(json.dumps([resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,"
+            "print(json.dumps([peak_rss_mib(),"
             " time.perf_counter() - t]))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     rss, seconds = json.loads(out.stdout.strip().splitlines()[-1])

@@ -3,8 +3,8 @@
 sim2d: `sim2d.envs.vector_env` on `sweep_line` with 10 `diff_drive` robots
 (pymunk bodies with collisions, the wheel-speed drive law, neighbour
 graphs, boundary and wall sensing, observations, rewards and everything
-recorded for the task's metrics), normalised random actions drawn
-beforehand, at two control periods: T = 1 s (the report's, 60 physics
+recorded for the task's metrics; episodes of 100 steps), normalised random
+actions drawn beforehand, at two control periods: T = 1 s (the report's, 60 physics
 steps of 1/60 s a step) and T = 0.1 s (6 steps of 1/60 s). VMAS
 (`benchmarks/vmas.py`, its own virtual environment, PyTorch on one thread):
 its `navigation` scenario and a differential-drive scenario with collisions
@@ -47,7 +47,10 @@ PERIODS = ("1.0", "0.1")  # sim2d's control periods (s)
 
 
 def overrides(period: str) -> list[str]:
-    return ["robots.model=diff_drive", f"robots.count={ROBOTS}", f"run.control_period={period}"]
+    """sweep_line with ROBOTS diff-drive robots at control period `period`, episodes of 100 periods
+    (a batch's recording is allocated for the whole episode)."""
+    return ["robots.model=diff_drive", f"robots.count={ROBOTS}", f"run.control_period={period}",
+            f"run.duration={100 * float(period)}"]
 
 
 def sim2d_stepper(period: str, envs: int, steps: int, physics: list[float]):
