@@ -54,7 +54,7 @@ import numpy as np
 from gymnasium import spaces
 from numba import njit
 
-from sim2d.types import Perception, link_rows, neighbourhood
+from sim2d.types import Perception, neighbourhood
 from sim2d.world.geometry import world_walls
 from sim2d.world.loading import controller_class
 from sim2d.world.resources import top_speed
@@ -172,16 +172,15 @@ class ObservationLayout:
         n, k = p.n, self.neighbours
         out = np.zeros((n, k, 5))
         g = p.neighbours
-        rows, cols = link_rows(g.indptr), g.indices
-        if not k or not len(cols):
+        if not k or not g.nnz:
             return out
-        x, y = _ahead(p.sent_position[cols] - p.position[rows], c[rows], s[rows])
-        rank = np.empty(len(cols), dtype=np.int64)
-        _ranks(g.indptr, cols, np.hypot(x, y), rank)
-        keep = rank < k
-        rel = p.sent_heading[cols] - p.heading[rows]
-        slots = np.column_stack([x, y, np.cos(rel), np.sin(rel), np.ones(len(cols))])
-        out[rows[keep], rank[keep]] = slots[keep]
+        link = np.full(n * k, -1, dtype=np.int64)
+        _slots(g.indptr, g.indices, p.sent_position, p.position, c, s, out, link)
+        filled = np.flatnonzero(link >= 0)
+        rel = p.sent_heading[g.indices[link[filled]]] - p.heading[filled // k]
+        slots = out.reshape(n * k, 5)
+        slots[filled, 2] = np.cos(rel)
+        slots[filled, 3] = np.sin(rel)
         return out
 
 
@@ -192,24 +191,33 @@ def _ahead(d: np.ndarray, c: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.
 
 
 @njit(cache=True)
-def _ranks(indptr: np.ndarray, cols: np.ndarray, distance: np.ndarray, rank: np.ndarray) -> None:
-    """Each link's place among its row's links, nearest first, ties by column, NaN distances last
-    (the order of `np.lexsort((cols, distance, rows))` within each row), into `rank`; a row's links
-    sorted by insertion (a robot hears a few)."""
+def _slots(indptr: np.ndarray, cols: np.ndarray, sent: np.ndarray, position: np.ndarray, c: np.ndarray,
+           s: np.ndarray, out: np.ndarray, link: np.ndarray) -> None:
+    """Each robot's K nearest heard robots into `out` (n, K, 5): the sent position ahead and to the
+    left (`_ahead`'s arithmetic) and 1 (the relative heading's cosine and sine are left to numpy), and
+    into `link` (n K,) the link each slot holds; nearest first, ties by column, NaN distances last
+    (`np.lexsort((cols, distance, rows))`'s order within a row), a row's links sorted by insertion
+    (a robot hears a few)."""
+    k = out.shape[1]
     for row in range(len(indptr) - 1):
         start, end = indptr[row], indptr[row + 1]
-        for at in range(start, end):
-            rank[at] = at - start
-        for at in range(start + 1, end):  # rank[start:end] becomes the row's links in order
-            link = rank[at]
-            place = at
-            while place > start and _before(distance, cols, start + link, start + rank[place - 1]):
-                rank[place] = rank[place - 1]
+        x, y, distance = np.empty(end - start), np.empty(end - start), np.empty(end - start)
+        order = np.arange(end - start)
+        for j in range(end - start):
+            dx = sent[cols[start + j], 0] - position[row, 0]
+            dy = sent[cols[start + j], 1] - position[row, 1]
+            x[j] = c[row] * dx + s[row] * dy
+            y[j] = -s[row] * dx + c[row] * dy
+            distance[j] = np.hypot(x[j], y[j])
+            place = j
+            while place > 0 and _before(distance, cols[start:end], j, order[place - 1]):
+                order[place] = order[place - 1]
                 place -= 1
-            rank[place] = link
-        order = rank[start:end].copy()
-        for place in range(end - start):
-            rank[start + order[place]] = place
+            order[place] = j
+        for place in range(min(k, end - start)):
+            j = order[place]
+            out[row, place, 0], out[row, place, 1], out[row, place, 4] = x[j], y[j], 1.0
+            link[row * k + place] = start + j
 
 
 @njit(cache=True)

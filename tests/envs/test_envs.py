@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import replace
+from types import SimpleNamespace
 
 import gymnasium
 import imageio.v3 as iio
@@ -14,11 +15,11 @@ from gymnasium import spaces
 from gymnasium.utils.env_checker import check_env
 from gymnasium.wrappers import RecordVideo
 from pettingzoo.test import parallel_api_test, parallel_seed_test
+from scipy import sparse
 
 from sim2d import load_world, simulate
 from sim2d.controllers import CONTROLLERS
 from sim2d.envs import ENV_ID, ActionLayout, ObservationLayout, central_env, parallel_env
-from sim2d.envs.observations import _ranks
 from sim2d.sim.network import disk_graph
 from sim2d.sim.simulation import run_rngs
 from sim2d.world.loading import WorldError, resolve_world, with_events, world_of
@@ -285,20 +286,39 @@ def test_a_robot_moved_far_away_stays_within_the_observation_bounds():
     assert env.observation_space.contains(obs)
 
 
-def test_the_neighbour_slots_are_ranked_as_lexsort_ranks_them_nans_and_ties_included():
-    """Each row's links nearest first, ties by column, NaN distances last: the compiled ranking is
-    `np.lexsort((cols, distance, rows))`'s order within each row."""
+def _neighbour_slots(p, c, s, k):
+    """The neighbour slots written out in numpy: every link's place by lexsort, the K nearest kept."""
+    n = len(p.position)
+    out = np.zeros((n, k, 5))
+    g = p.neighbours
+    rows, cols = np.repeat(np.arange(n), np.diff(g.indptr)), g.indices
+    d = p.sent_position[cols] - p.position[rows]
+    x, y = c[rows] * d[:, 0] + s[rows] * d[:, 1], -s[rows] * d[:, 0] + c[rows] * d[:, 1]
+    order = np.lexsort((cols, np.hypot(x, y), rows))
+    rank = np.empty(len(order), dtype=np.int64)
+    rank[order] = np.arange(len(order)) - g.indptr[rows[order]]
+    keep = rank < k
+    rel = p.sent_heading[cols] - p.heading[rows]
+    slots = np.column_stack([x, y, np.cos(rel), np.sin(rel), np.ones(len(cols))])
+    out[rows[keep], rank[keep]] = slots[keep]
+    return out
+
+
+def test_the_neighbour_slots_equal_numpys_lexsort_of_them_nans_and_ties_included():
+    """Each robot's K nearest heard robots, nearest first, ties by index, NaN messages last: the
+    compiled slots equal the numpy written out here bit for bit."""
     rng = np.random.default_rng(3)
     for _ in range(200):
-        n = int(rng.integers(1, 12))
+        n, k = int(rng.integers(1, 12)), int(rng.integers(1, 6))
         counts = rng.integers(0, n + 1, n)
         indptr = np.concatenate([[0], np.cumsum(counts)])
         cols = np.concatenate([np.sort(rng.choice(n, c, replace=False)) for c in counts]).astype(np.int64)
-        distance = rng.choice([0.0, 0.5, 1.0, np.nan, *rng.uniform(0, 2, 3)], len(cols))
-        rows = np.repeat(np.arange(n), counts)
-        order = np.lexsort((cols, distance, rows))
-        expected = np.empty(len(cols), dtype=np.int64)
-        expected[order] = np.arange(len(cols)) - indptr[rows[order]]
-        rank = np.empty(len(cols), dtype=np.int64)
-        _ranks(indptr, cols, distance, rank)
-        assert rank.tolist() == expected.tolist()
+        graph = sparse.csr_array((np.ones(len(cols)), cols, indptr), shape=(n, n))
+        position = rng.choice([0.0, 1.0, *rng.uniform(-2, 2, 4)], (n, 2))  # ties
+        sent = np.where(rng.random((n, 1)) < 0.1, np.nan, position + rng.choice([0.0, 0.5], (n, 2)))
+        heading, sent_heading = rng.uniform(-3, 3, n), rng.uniform(-3, 3, n)
+        p = SimpleNamespace(n=n, neighbours=graph, position=position, sent_position=sent, heading=heading,
+                            sent_heading=sent_heading)
+        c, s = np.cos(heading), np.sin(heading)
+        got = ObservationLayout._neighbours(SimpleNamespace(neighbours=k), p, c, s)
+        assert got.tobytes() == _neighbour_slots(p, c, s, k).tobytes()
