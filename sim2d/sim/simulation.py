@@ -449,7 +449,7 @@ CHUNK_ROBOTS = 512
 as one model; a batch of more runs as models of that many, one after another, each all of a period's
 physics steps: a physics step of one model steps each of its worlds' pymunk spaces, and those of a few
 hundred worlds do not stay in the processor's caches from one step to the next
-(benchmarks/README.md, "Worlds in chunks")."""
+(benchmarks/README.md, "Worlds in chunks, VMAS side by side")."""
 
 
 class _Chunks:
