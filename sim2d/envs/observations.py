@@ -202,15 +202,16 @@ def _slots(indptr: np.ndarray, cols: np.ndarray, sent: np.ndarray, position: np.
     for row in range(len(indptr) - 1):
         start, end = indptr[row], indptr[row + 1]
         x, y, distance = np.empty(end - start), np.empty(end - start), np.empty(end - start)
+        heard = cols[start:end]
         order = np.arange(end - start)
         for j in range(end - start):
-            dx = sent[cols[start + j], 0] - position[row, 0]
-            dy = sent[cols[start + j], 1] - position[row, 1]
+            dx = sent[heard[j], 0] - position[row, 0]
+            dy = sent[heard[j], 1] - position[row, 1]
             x[j] = c[row] * dx + s[row] * dy
             y[j] = -s[row] * dx + c[row] * dy
             distance[j] = np.hypot(x[j], y[j])
             place = j
-            while place > 0 and _before(distance, cols[start:end], j, order[place - 1]):
+            while place > 0 and _before(distance, heard, j, order[place - 1]):
                 order[place] = order[place - 1]
                 place -= 1
             order[place] = j

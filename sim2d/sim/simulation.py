@@ -460,14 +460,14 @@ class _Chunks:
     def __init__(self, cls: type, spec: RobotSpec, poses: list[np.ndarray],
                  spaces: list[Any] | None, params: dict[str, Any], worlds: int) -> None:
         self.n = len(poses[0])
-        self.starts = list(range(0, len(poses), worlds))
+        starts = range(0, len(poses), worlds)
         if worlds == 1:
             self.models = [cls(spec, p, s, **params)
                            for p, s in zip(poses, spaces or [None] * len(poses), strict=True)]
         else:
             self.models = [cls(spec, np.vstack(poses[b:b + worlds]), spaces[b:b + worlds], **params)
-                           for b in self.starts]
-        self.rows = [slice(b * self.n, min(b + worlds, len(poses)) * self.n) for b in self.starts]
+                           for b in starts]
+        self.rows = [slice(b * self.n, min(b + worlds, len(poses)) * self.n) for b in starts]
 
     def state(self) -> RobotState:
         """Every world's state, stacked."""
