@@ -5,11 +5,12 @@ Checked against pymunk 7.4 (`CHECKED`; pyproject.toml pins the same range,
 and importing this module on another version raises at once: a test makes
 the same check). What it relies on:
 
-- `Space._space` (the cffi handle of a space's `cpSpace`), `Buffer._float_arr`
-  and `Buffer._int_arr` (the cffi arrays behind `pymunk.batch.Buffer`), and
-  pymunk's C helpers `pmSpaceBodyGetIteratorFuncBatched` and
-  `pmSpaceBodySetIteratorFuncBatched`, called as `pymunk.batch` calls them;
-- Chipmunk's `cpSpaceEachBody`, `cpSpaceStep`, `cpSpaceAddCollisionHandler`,
+- `Space._space` and `Body._body` (the cffi handles of a space's `cpSpace`
+  and a body's `cpBody`), and `pymunk.batch`'s body order and record layout
+  (`get_space_bodies` with BODY_ID, `get_body_layout`);
+- Chipmunk's `cpSpaceStep`, its body getters and setters (`cpBodyGetPosition`
+  .. `cpBodySetTorque`, a `cpVect` passed and returned as its two doubles,
+  as the x86-64 and AArch64 C calling conventions do), `cpSpaceAddCollisionHandler`,
   `cpArbiterGetCount`, `cpArbiterGetDepth` and `cpBodyGetType`, and where
   pymunk's cffi declarations say `cpArbiter` keeps `body_a` and `body_b`.
 
@@ -20,9 +21,13 @@ added. For a world of 6 robots that Python work costs more than the C work
 it wraps: a read, a write and a step through the public calls took 4.3 us,
 through `SpaceIO` 1.5 us (`.venv/bin/python -m benchmarks space_io`,
 benchmarks/README.md), and a lockstep batch pays it once per world per
-physics step. `SpaceIO` builds each space's structs once and calls the same
-C functions. It relies on what the robot models guarantee: no body or shape
-is added or removed once the run has started, collision callbacks only read
+physics step. `SpaceIO` finds each space's bodies in pymunk's order once and
+calls Chipmunk's own getter or setter of each field of each body, and
+`cpSpaceStep`, from one compiled loop (pymunk's batch iterator, which
+`cpSpaceEachBody` calls for every body and which appends to a buffer that
+grows, is slower: benchmarks/README.md, "SpaceIO's own accessors"). It
+relies on what the robot models guarantee: no body or shape is added or
+removed once the run has started, collision callbacks only read
 (as the contact watch does: nothing is added, removed or scheduled after
 the step) and the space is not threaded. tests/robots/test_physics.py checks it
 against pymunk's public calls.
@@ -78,28 +83,16 @@ check_pymunk(metadata.version("pymunk"))
 
 
 
-def _struct(fields: batch.BodyFields, buffer: batch.Buffer):
-    data = ffi.new("pmBatchedData *")
-    data.fields = fields.value
-    data.floatArray = buffer._float_arr
-    data.intArray = buffer._int_arr
-    return data
-
-
-def _address_of(pointer) -> int:
-    return int(ffi.cast("uintptr_t", pointer))
-
-
 class SpaceIO:
     """Bulk reads into `read_slabs[b]` and writes from `write_slabs[b]` of each space b's bodies, and
     the spaces' steps, every space in one compiled loop of the C calls.
 
-    A slab is a (records, stride) float64 array the caller owns (views into
-    larger arrays are fine); a read fills the first records of its space's
-    read slab in pymunk's body order, which needs one spare record (pymunk
-    reallocates a buffer a read fills to the last float). Bodies and shapes
-    must not be added or removed once SpaceIO steps the spaces: pymunk's own
-    `Space.step` handles such changes, SpaceIO does not.
+    A slab is a C-contiguous (records, stride) float64 array the caller owns
+    (views into larger arrays are fine), laid out as `pymunk.batch.get_body_layout`
+    says for its fields, one record per body in pymunk's body order (what
+    `pymunk.batch.get_space_bodies` returns), static bodies included. Bodies
+    and shapes must not be added or removed once SpaceIO steps the spaces:
+    pymunk's own `Space.step` handles such changes, SpaceIO does not.
     """
 
     def __init__(self, spaces: list[pymunk.Space], read_fields: batch.BodyFields,
@@ -108,27 +101,69 @@ class SpaceIO:
         if any(space.threaded for space in spaces):
             raise ValueError("SpaceIO: a threaded space must be stepped by pymunk")
         self._spaces = list(spaces)  # the cffi handles live as long as the pymunk Spaces
-        self._buffers, self._structs = [], []  # kept alive: the structs point into the buffers
-        for read_slab, write_slab in zip(read_slabs, write_slabs, strict=True):
-            reader, writer = batch.Buffer(), batch.Buffer()
-            reader.set_float_buf(read_slab.reshape(-1))
-            writer.set_float_buf(write_slab.reshape(-1))
-            self._buffers += [reader, writer]
-            self._structs += [_struct(read_fields, reader), _struct(write_fields, writer)]
-        # per space: its cpSpace, its read and write structs, and where each struct counts its floats
-        self._table = np.array([[_address_of(space._space), _address_of(read), _address_of(write),
-                                 _address_of(read.floatArray), _address_of(write.floatArray)]
-                                for space, read, write in zip(self._spaces, self._structs[::2],
-                                                              self._structs[1::2], strict=True)],
-                               dtype=np.intp).reshape(-1, 5)
+        self._read_slabs, self._write_slabs = list(read_slabs), list(write_slabs)  # kept alive
+        self._read_fields, self._read_stride = _fields(read_fields)
+        self._write_fields, self._write_stride = _fields(write_fields)
+        bodies = [_in_order(space) for space in self._spaces]
+        for slabs, stride in ((self._read_slabs, self._read_stride), (self._write_slabs, self._write_stride)):
+            for slab, team in zip(slabs, bodies, strict=True):
+                if not (slab.dtype == np.float64 and slab.flags.c_contiguous and slab.ndim == 2
+                        and slab.shape[0] >= len(team) and slab.shape[1] == stride):
+                    raise ValueError(f"SpaceIO: a slab must be a C-contiguous float64 array of at least "
+                                     f"{len(team)} records of {stride} floats, not {slab.dtype} {slab.shape}")
+        # per body, in each space's order: its cpBody, where its read and write records are, and its
+        # space's cpSpace if it is that space's last body (which steps it), else 0; a space without
+        # bodies is one row of no body that steps it
+        plan = []
+        for space, read, write, team in zip(self._spaces, self._read_slabs, self._write_slabs, bodies,
+                                            strict=True):
+            rows = [[_address_of(body._body), read.ctypes.data + k * read.strides[0],
+                     write.ctypes.data + k * write.strides[0], 0] for k, body in enumerate(team)]
+            plan += rows or [[0] * 4]
+            plan[-1][_LAST_OF] = _address_of(space._space)
+        self._plan = np.array(plan, dtype=np.intp).reshape(-1, 4)
+        self._bodies = bodies  # the bodies the plan points to, kept alive with it
 
     def read(self) -> None:
         """Every space's bodies' read fields into its read slab."""
-        _each_read(_FUNCTIONS, self._table)
+        _each_read(self._plan, self._read_fields)
 
     def write_and_step(self, dt: float) -> None:
         """Every space's bodies' write fields from its write slab, then one step of dt of each."""
-        _each_write_and_step(_FUNCTIONS, self._table, dt)
+        _each_write_and_step(self._plan, self._write_fields, _STEP_FUNCTION, dt)
+
+
+def _address_of(pointer) -> int:
+    return int(ffi.cast("uintptr_t", pointer))
+
+
+def _in_order(space: pymunk.Space) -> list[pymunk.Body]:
+    """The space's bodies in pymunk's body order (Chipmunk's `cpSpaceEachBody`), static ones included."""
+    ids = batch.Buffer()
+    batch.get_space_bodies(space, batch.BodyFields.BODY_ID, ids)
+    known = {body.id: body for body in space.bodies}
+    # the space's static body is asked for only once Chipmunk iterates it: pymunk makes it when first
+    # asked, and a space that had none would then hold one more body than it did
+    return [known[i] if i in known else space.static_body
+            for i in np.frombuffer(ids.int_buf(), dtype=np.uintp).tolist()]
+
+
+# each field's Chipmunk getter and setter (a cpVect for two floats, a cpFloat for one)
+_ACCESSORS = {batch.BodyFields.POSITION: "Position", batch.BodyFields.ANGLE: "Angle",
+              batch.BodyFields.VELOCITY: "Velocity", batch.BodyFields.ANGULAR_VELOCITY: "AngularVelocity",
+              batch.BodyFields.FORCE: "Force", batch.BodyFields.TORQUE: "Torque"}
+_GET, _SET, _AT, _SIZE = range(4)  # the columns of a fields table
+
+
+def _fields(fields: batch.BodyFields) -> tuple[np.ndarray, int]:
+    """A (fields, 4) table of each field's getter, setter, offset in a record and size, and the
+    record's stride, as `pymunk.batch.get_body_layout` lays the fields out."""
+    if fields & batch.BodyFields.BODY_ID:
+        raise ValueError("SpaceIO reads and writes floats: BODY_ID is not one of its fields")
+    layout = batch.get_body_layout(fields)
+    rows = [[_address(f"cpBodyGet{name}"), _address(f"cpBodySet{name}"), *layout[field]]
+            for field, name in ((field, _ACCESSORS[field]) for field in layout.fields)]
+    return np.array(rows, dtype=np.intp).reshape(-1, 4), layout.float_stride
 
 
 _STATIC = lib.CP_BODY_TYPE_STATIC
@@ -195,18 +230,30 @@ def _call_double(typingctx, function, address, i):
 
 
 @intrinsic
-def _call_each(typingctx, function, space, iterator, data):
-    """`void function(void *, void *, void *)` at the address `function` (cpSpaceEachBody)."""
+def _call_get_double(typingctx, function, address):
+    """`double function(void *)` at the address `function` (a cpBody getter of a cpFloat)."""
     def codegen(context, builder, sig, args):
-        kind = ir.FunctionType(ir.VoidType(), [_BYTE.as_pointer()] * 3)
-        builder.call(_pointer(builder, args[0], kind), [_pointer(builder, a) for a in args[1:]])
-        return context.get_dummy_value()
-    return types.void(types.intp, types.intp, types.intp, types.intp), codegen
+        kind = ir.FunctionType(ir.DoubleType(), [_BYTE.as_pointer()])
+        return builder.call(_pointer(builder, args[0], kind), [_pointer(builder, args[1])])
+    return types.float64(types.intp, types.intp), codegen
 
 
 @intrinsic
-def _call_step(typingctx, function, space, dt):
-    """`void function(void *, double)` at the address `function` (cpSpaceStep)."""
+def _call_get_vect(typingctx, function, address):
+    """`cpVect function(void *)` at the address `function` (a cpBody getter of a cpVect, which C
+    returns as the two doubles of the struct, as LLVM's {double, double})."""
+    def codegen(context, builder, sig, args):
+        kind = ir.FunctionType(ir.LiteralStructType([ir.DoubleType()] * 2), [_BYTE.as_pointer()])
+        vect = builder.call(_pointer(builder, args[0], kind), [_pointer(builder, args[1])])
+        return context.make_tuple(builder, sig.return_type,
+                                  [builder.extract_value(vect, 0), builder.extract_value(vect, 1)])
+    return types.UniTuple(types.float64, 2)(types.intp, types.intp), codegen
+
+
+@intrinsic
+def _call_with_double(typingctx, function, address, value):
+    """`void function(void *, double)` at the address `function` (cpSpaceStep, a cpBody setter of a
+    cpFloat)."""
     def codegen(context, builder, sig, args):
         kind = ir.FunctionType(ir.VoidType(), [_BYTE.as_pointer(), ir.DoubleType()])
         builder.call(_pointer(builder, args[0], kind), [_pointer(builder, args[1]), args[2]])
@@ -215,36 +262,49 @@ def _call_step(typingctx, function, space, dt):
 
 
 @intrinsic
-def _int32s(typingctx, address):
-    """The 32-bit integers at an address."""
+def _call_with_vect(typingctx, function, address, x, y):
+    """`void function(void *, cpVect)` at the address `function` (a cpBody setter of a cpVect, which
+    C passes as the struct's two doubles)."""
     def codegen(context, builder, sig, args):
-        return _pointer(builder, args[0], ir.IntType(32))
-    return types.CPointer(types.int32)(types.intp), codegen
+        kind = ir.FunctionType(ir.VoidType(), [_BYTE.as_pointer(), ir.DoubleType(), ir.DoubleType()])
+        builder.call(_pointer(builder, args[0], kind), [_pointer(builder, args[1]), args[2], args[3]])
+        return context.get_dummy_value()
+    return types.void(types.intp, types.intp, types.float64, types.float64), codegen
 
 
-# the C functions SpaceIO calls, and the columns of its table of each space's handles
-_FUNCTIONS = np.array([_address(name) for name in ("cpSpaceEachBody", "cpSpaceStep",
-                                                   "pmSpaceBodyGetIteratorFuncBatched",
-                                                   "pmSpaceBodySetIteratorFuncBatched")], dtype=np.intp)
-_EACH, _STEP, _GETTER, _SETTER = range(4)
-_SPACE, _READ_DATA, _WRITE_DATA, _READ_COUNT, _WRITE_COUNT = range(5)
-
-
-@njit(cache=True)
-def _each_read(functions, table):
-    """Each space's bulk read (its float count set to 0 first, as pymunk.batch's clear does)."""
-    for b in range(table.shape[0]):
-        carray(_int32s(table[b, _READ_COUNT]), (1,))[0] = 0
-        _call_each(functions[_EACH], table[b, _SPACE], functions[_GETTER], table[b, _READ_DATA])
+_STEP_FUNCTION = _address("cpSpaceStep")
+_BODY, _READ_RECORD, _WRITE_RECORD, _LAST_OF = range(4)  # the columns of SpaceIO's plan
 
 
 @njit(cache=True)
-def _each_write_and_step(functions, table, dt):
-    """Each space's bulk write, then its step."""
-    for b in range(table.shape[0]):
-        carray(_int32s(table[b, _WRITE_COUNT]), (1,))[0] = 0
-        _call_each(functions[_EACH], table[b, _SPACE], functions[_SETTER], table[b, _WRITE_DATA])
-        _call_step(functions[_STEP], table[b, _SPACE], dt)
+def _each_read(plan, fields):
+    """Each body's fields, read by Chipmunk's getters into its read record."""
+    for row in range(plan.shape[0]):
+        body = plan[row, _BODY]
+        record = _as_doubles(_words(plan[row, _READ_RECORD]))
+        for f in range(fields.shape[0] if body else 0):
+            at = fields[f, _AT]
+            if fields[f, _SIZE] == 2:
+                record[at], record[at + 1] = _call_get_vect(fields[f, _GET], body)
+            else:
+                record[at] = _call_get_double(fields[f, _GET], body)
+
+
+@njit(cache=True)
+def _each_write_and_step(plan, fields, step, dt):
+    """Each body's fields, written by Chipmunk's setters from its write record; each space stepped
+    once its last body is written."""
+    for row in range(plan.shape[0]):
+        body = plan[row, _BODY]
+        record = _as_doubles(_words(plan[row, _WRITE_RECORD]))
+        for f in range(fields.shape[0] if body else 0):
+            at = fields[f, _AT]
+            if fields[f, _SIZE] == 2:
+                _call_with_vect(fields[f, _SET], body, record[at], record[at + 1])
+            else:
+                _call_with_double(fields[f, _SET], body, record[at])
+        if plan[row, _LAST_OF]:
+            _call_with_double(step, plan[row, _LAST_OF], dt)
 
 
 def _pre_solve(arbiter, space, state):

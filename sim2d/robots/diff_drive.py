@@ -33,15 +33,13 @@ def _records(space: pymunk.Space) -> int:
 def space_slabs(spaces: list[pymunk.Space]) -> tuple[np.ndarray, np.ndarray, SpaceIO]:
     """One (worlds, bodies, fields) array for all reads of every space's bodies and one for all writes,
     and the spaces' `SpaceIO`, each space bound to its own slab of them, so a read or a write copies
-    nothing. A
-    read appends to its buffer and pymunk reallocates a buffer it fills to the last float, which a
-    slab inside a larger array must never be: each read slab has one spare record."""
+    nothing."""
     read, write = batch.get_body_layout(_READ), batch.get_body_layout(_WRITE)
     rows = {_records(space) // read.float_stride for space in spaces}
     if len(rows) != 1:
         raise ValueError("diff_drive: the worlds of a lockstep batch must hold the same bodies")
     rows = rows.pop()
-    slab_in = np.zeros((len(spaces), rows + 1, read.float_stride))
+    slab_in = np.zeros((len(spaces), rows, read.float_stride))
     slab_out = np.zeros((len(spaces), rows, write.float_stride))
     return slab_in, slab_out, SpaceIO(spaces, _READ, list(slab_in), _WRITE, list(slab_out))
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import re
 
 import numpy as np
 import pymunk
@@ -297,12 +298,13 @@ def test_the_limits_bind_the_drive_and_contacts_may_push_the_body_past_them(monk
 
 def test_bulk_space_io_moves_bodies_exactly_as_pymunk_public_calls():
     """SpaceIO's direct C calls read, write and step as pymunk.batch and Space.step do, contacts included,
-    for each of the spaces it steps in one call."""
+    for each of the spaces it steps in one call, every field of a body's record (each accessor)."""
     from pymunk import batch
 
     from sim2d.chipmunk import SpaceIO
 
-    fields = batch.BodyFields.POSITION | batch.BodyFields.VELOCITY | batch.BodyFields.ANGLE
+    f = batch.BodyFields
+    fields = f.POSITION | f.VELOCITY | f.ANGLE | f.ANGULAR_VELOCITY | f.FORCE | f.TORQUE
     layout = batch.get_body_layout(fields)
     spaces = []
     for _ in range(3):
@@ -340,6 +342,31 @@ def test_bulk_space_io_moves_bodies_exactly_as_pymunk_public_calls():
         batch.get_space_arbiters(spaces[2], batch.ArbiterFields.BODY_A_ID, arbiters)
         contacts += len(arbiters.int_buf()) > 0
     assert contacts > 100  # the discs pushed each other and the walls most of the time
+
+
+def test_bulk_space_io_refuses_a_slab_it_cannot_fill_in_place_and_steps_a_space_of_no_bodies():
+    from pymunk import batch
+
+    from sim2d.chipmunk import SpaceIO
+
+    space = pymunk.Space()
+    for i in range(3):
+        body = pymunk.Body(1.0, 1.0)
+        body.position = (float(i), 0.0)
+        space.add(body, pymunk.Circle(body, 0.2))
+    fields = batch.BodyFields.POSITION
+    good = np.zeros((3, 2))  # a record for each body (the space has no static body: no wall asked for one)
+    for bad in (np.zeros((2, 2)), np.zeros((6, 2))[::2], np.zeros((3, 3)), np.zeros((3, 2), dtype=np.float32)):
+        with pytest.raises(ValueError, match=re.escape(f"at least 3 records of 2 floats, not {bad.dtype} "
+                                                       f"{bad.shape}")):
+            SpaceIO([space], fields, [bad], fields, [good])
+    with pytest.raises(ValueError, match="BODY_ID"):
+        SpaceIO([space], fields | batch.BodyFields.BODY_ID, [good], fields, [good])
+    empty = pymunk.Space()  # a space of no bodies is stepped all the same
+    io = SpaceIO([space, empty], fields, [good, np.zeros((0, 2))], fields, [good.copy(), np.zeros((0, 2))])
+    io.read()
+    io.write_and_step(0.25)
+    assert good[:, 0].tolist() == [0.0, 1.0, 2.0] and space.current_time_step == empty.current_time_step == 0.25
 
 
 CONCAVE = {  # U (cavity 1 m wide and deep), L, and a bar with a V notch in its top face
