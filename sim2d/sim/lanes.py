@@ -6,7 +6,7 @@ worlds' rows side by side. Dataclasses (`RobotState`, `BoundaryView`, `Messages`
 `Command`) go field by field; None stays None. A batch's graph is
 block-diagonal, world b's robots linked only among themselves:
 `block_diagonal` joins B worlds' graphs (`block_rows` their CSR index arrays),
-`blocks` takes some worlds' out.
+`blocks` takes some worlds' out, `link_ends` finds each world's links among its upper links.
 """
 
 from __future__ import annotations
@@ -66,6 +66,14 @@ def block_rows(parts: Sequence[tuple[np.ndarray, np.ndarray]], n: int) -> tuple[
     indptr = np.concatenate([[0], *(ptr[1:] + start for (ptr, _), start in zip(parts, starts, strict=True))])
     indices = np.concatenate([cols + b * n for b, (_, cols) in enumerate(parts)])
     return indptr, indices
+
+
+def link_ends(links: np.ndarray, n: int, worlds: int) -> np.ndarray:
+    """Where each of `worlds` worlds' links begin among a block-diagonal graph's upper links ((links,
+    2), in row order; world b's are links[ends[b]:ends[b + 1]]). The rows are sought in the links'
+    own dtype: numpy would otherwise convert the links to the rows' (a copy of them all, 0.13 s of a
+    period at N = 10^6, benchmarks/README.md)."""
+    return np.searchsorted(links[:, 0], np.arange(worlds + 1, dtype=links.dtype) * n)
 
 
 def block_diagonal(graphs: Sequence[csr_array]) -> csr_array:

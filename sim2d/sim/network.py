@@ -12,7 +12,7 @@ from scipy.sparse import csr_array
 from scipy.spatial import Delaunay, QhullError
 
 from sim2d.sim.cell_list import cell_list_graph, upper_links
-from sim2d.sim.lanes import block_diagonal, block_rows
+from sim2d.sim.lanes import block_diagonal, block_rows, link_ends
 from sim2d.sim.radio import GilbertElliott, LineOfSight, bandwidth_kept, delivery_probability
 from sim2d.world.geometry import Walls
 from sim2d.world.schema import Network
@@ -164,7 +164,7 @@ def lose_links(graph: csr_array, position: np.ndarray, networks: Sequence[Networ
     n = size // worlds
     spec = networks[0].spec
     links = upper_links(graph.indptr, graph.indices).astype(np.int64)
-    ends = np.searchsorted(links[:, 0], np.arange(worlds + 1) * n)
+    ends = link_ends(links, n, worlds)
     for net, lo, hi in zip(networks, ends[:-1], ends[1:], strict=True):
         net.in_range += int(hi - lo)
     i, j = links[:, 0], links[:, 1]

@@ -85,7 +85,9 @@ class Recorder:
         self.alive[worlds, row] = alive.reshape(count, n)
         self.neighbour_count[worlds, row] = neighbour_count.reshape(count, n)
         per = ends[1:] - ends[:-1]
-        own = links - np.repeat(np.arange(count, dtype=links.dtype) * n, per)[:, None]
+        # each world's links numbered as alone (one world's are: the links themselves, kept as given)
+        own = links if count == 1 else links - np.repeat(np.arange(count, dtype=links.dtype) * n,
+                                                          per)[:, None]
         kept = k % self.every == 0
         if kept:
             self.link_counts[index, len(self.links)] = per

@@ -55,7 +55,7 @@ from sim2d.sim.avoid import AvoidLayer
 from sim2d.sim.cell_list import upper_links
 from sim2d.sim.channel import Channel
 from sim2d.sim.deploy import deploy
-from sim2d.sim.lanes import blocks, command_part, part, span, stack
+from sim2d.sim.lanes import blocks, command_part, link_ends, part, span, stack
 from sim2d.sim.lockstep import SharedController, join_perceptions, obstacle_rows
 from sim2d.sim.network import NetworkModel, disk_graphs, radio_graphs
 from sim2d.sim.ranging import RangeSensor
@@ -655,7 +655,7 @@ class _Runs:
             self.recorder.coordinate(0, self._worlds(lanes), heading)
         links = upper_links(graph.indptr, graph.indices)
         self.recorder.state(k, k * T, self._worlds(lanes), state, alive, np.diff(graph.indptr), links,
-                            np.searchsorted(links[:, 0], np.arange(len(lanes) + 1) * n), target,
+                            link_ends(links, n, len(lanes)), target,
                             targeted, ranges)
         self._alive = alive = alive.reshape(-1)  # the robots of the worlds sensing now taking part
         perception = Perception(

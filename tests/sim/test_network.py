@@ -8,7 +8,8 @@ import pytest
 from scipy import sparse
 from scipy.spatial import cKDTree
 
-from sim2d.sim.lanes import blocks
+from sim2d.sim.cell_list import upper_links
+from sim2d.sim.lanes import blocks, link_ends
 from sim2d.sim.network import DENSE_TEAM, NetworkModel, disk_graph, disk_graphs, lose_links
 from sim2d.sim.radio import delivery_probability
 from sim2d.world.geometry import Walls
@@ -50,6 +51,13 @@ def test_each_team_of_a_batch_gets_the_graph_a_tree_search_finds(seed):
             assert links(graph) == tree_links(position[b], alive[b], radius)
             assert np.all(np.diff(graph.indices[graph.indptr[0]:graph.indptr[1]]) > 0)  # sorted rows
             assert np.all(graph.data == 1.0)
+        upper = upper_links(batch.indptr, batch.indices)
+        ends = link_ends(upper, n, worlds)
+        assert upper.dtype == np.int32 and len(ends) == worlds + 1
+        for b in range(worlds):  # world b's links, and only they, between its ends
+            mine = upper[ends[b]:ends[b + 1]]
+            assert np.all((mine >= b * n) & (mine < (b + 1) * n))
+            assert len(mine) == len(links(blocks(batch, n, [b]))) // 2
 
 
 @pytest.mark.parametrize("layout", ["uniform", "grid", "clusters", "far apart"])
