@@ -10,7 +10,8 @@ the same check). What it relies on:
   (`get_space_bodies` with BODY_ID, `get_body_layout`);
 - Chipmunk's `cpSpaceStep`, its body getters and setters (`cpBodyGetPosition`
   .. `cpBodySetTorque`, a `cpVect` passed and returned as its two doubles,
-  as the x86-64 and AArch64 C calling conventions do), `cpSpaceAddCollisionHandler`,
+  as the System V x86-64 and the AArch64 C calling conventions do: SpaceIO
+  refuses other platforms, `check_calling_convention`), `cpSpaceAddCollisionHandler`,
   `cpArbiterGetCount`, `cpArbiterGetDepth` and `cpBodyGetType`, and where
   pymunk's cffi declarations say `cpArbiter` keeps `body_a` and `body_b`.
 
@@ -50,6 +51,8 @@ are `sim2d.measure.contacts`'s.
 from __future__ import annotations
 
 import functools
+import platform
+import sys
 import weakref
 from importlib import metadata
 
@@ -98,6 +101,7 @@ class SpaceIO:
     def __init__(self, spaces: list[pymunk.Space], read_fields: batch.BodyFields,
                  read_slabs: list[np.ndarray], write_fields: batch.BodyFields,
                  write_slabs: list[np.ndarray]) -> None:
+        check_calling_convention(sys.platform, platform.machine())
         if any(space.threaded for space in spaces):
             raise ValueError("SpaceIO: a threaded space must be stepped by pymunk")
         self._spaces = list(spaces)  # the cffi handles live as long as the pymunk Spaces
@@ -142,10 +146,24 @@ def _in_order(space: pymunk.Space) -> list[pymunk.Body]:
     ids = batch.Buffer()
     batch.get_space_bodies(space, batch.BodyFields.BODY_ID, ids)
     known = {body.id: body for body in space.bodies}
-    # the space's static body is asked for only once Chipmunk iterates it: pymunk makes it when first
-    # asked, and a space that had none would then hold one more body than it did
-    return [known[i] if i in known else space.static_body
-            for i in np.frombuffer(ids.int_buf(), dtype=np.uintp).tolist()]
+    order = []
+    for i in np.frombuffer(ids.int_buf(), dtype=np.uintp).tolist():
+        if i not in known:  # the space's own static body, asked for only now: pymunk makes it when
+            known[space.static_body.id] = space.static_body  # first asked, one more body to iterate
+        if i not in known:
+            raise RuntimeError(f"SpaceIO: Chipmunk iterates a body (id {i}) that is none of the space's")
+        order.append(known[i])
+    return order
+
+
+def check_calling_convention(system: str, machine: str) -> None:
+    """Raise RuntimeError unless the C calling convention of `system` (sys.platform) on `machine`
+    (platform.machine()) passes and returns a cpVect as its two doubles, as SpaceIO calls Chipmunk."""
+    if system == "win32" or machine.lower() not in {"x86_64", "amd64", "aarch64", "arm64"}:
+        raise RuntimeError(f"sim2d.chipmunk.SpaceIO passes Chipmunk's cpVect as two doubles, as the System V "
+                           f"x86-64 and the AArch64 C calling conventions do; {system} on {machine} is not "
+                           "a platform known to pass it so (Windows passes it by reference), so sim2d's "
+                           "robots in the physics cannot run here")
 
 
 # each field's Chipmunk getter and setter (a cpVect for two floats, a cpFloat for one)

@@ -211,3 +211,19 @@ def test_the_pymunk_internals_are_checked_against_the_installed_version():
     pins = tomllib.loads((Path(__file__).parents[2] / "pyproject.toml").read_text())["project"]["dependencies"]
     (low, high) = CHECKED
     assert f"pymunk>={low[0]}.{low[1]},<{high[0]}.{high[1]}" in pins
+
+
+def test_space_io_refuses_a_platform_whose_c_calls_pass_a_cpvect_otherwise():
+    """SpaceIO calls Chipmunk's getters and setters with a cpVect as two doubles: the System V x86-64
+    and AArch64 conventions; Windows passes a 16-byte struct by reference."""
+    import platform
+    import sys
+
+    from sim2d.chipmunk import check_calling_convention
+
+    check_calling_convention(sys.platform, platform.machine())  # this machine's, or no physics would run
+    for system, machine in (("linux", "x86_64"), ("darwin", "arm64"), ("linux", "aarch64")):
+        check_calling_convention(system, machine)
+    for system, machine in (("win32", "AMD64"), ("linux", "ppc64le"), ("linux", "i686")):
+        with pytest.raises(RuntimeError, match=f"{system} on {machine} is not a platform known to pass it so"):
+            check_calling_convention(system, machine)
