@@ -12,7 +12,7 @@ import time
 
 NAMES = ("physics_step_rate", "small_teams", "scale", "irsim_step_rate", "render_rate", "irsim_render",
          "batch_rate", "compare_workers", "range_sensor", "space_io", "vector_env", "live_view",
-         "map_loading", "record_every", "batch_stages", "vmas_side_by_side", "chunks")
+         "map_loading", "record_every", "batch_stages", "vmas_side_by_side", "chunks", "batch_reset")
 
 
 def main(names: list[str]) -> None:

@@ -16,9 +16,28 @@ but the last, as without decimation); the contact series keep every period
 
 from __future__ import annotations
 
+import mmap
+
 import numpy as np
 
 from sim2d.types import Command, RobotState, Trajectory
+
+
+def _zeros(shape: tuple[int, ...], dtype: type = np.float64) -> np.ndarray:
+    """np.zeros(shape, dtype) for an array of several worlds' rows (shape[0] worlds), in memory the
+    kernel maps and zeroes 4 KiB at a time as it is first written. numpy asks for 2 MiB pages for
+    a large array, and a world's rows are contiguous, so one period's row of every world touches
+    a page of each world: the whole recording was zeroed and resident from the first period on
+    (512 worlds of 10 robots on diff_drive, 8,000 periods: 3.1 GB after the reset, which took
+    12.8 s; benchmarks/README.md, "A batch's recording page by page"). One world's rows are written
+    in order, and its array stays numpy's."""
+    size = int(np.prod(shape)) * np.dtype(dtype).itemsize
+    if shape[0] < 2 or size == 0:
+        return np.zeros(shape, dtype)
+    pages = mmap.mmap(-1, size)
+    if hasattr(mmap, "MADV_NOHUGEPAGE"):  # where the system gives huge pages unasked
+        pages.madvise(mmap.MADV_NOHUGEPAGE)
+    return np.frombuffer(pages, dtype=dtype).reshape(shape)
 
 
 class Recorder:
@@ -35,17 +54,17 @@ class Recorder:
         rows = self.row(periods) + 1
         frames = periods * samples + 1 if samples > 1 else 0
         self.frame_t = np.zeros(frames)
-        self.frame_position = np.zeros((worlds, frames, n, 2))
-        self.frame_heading = np.zeros((worlds, frames, n))
-        self.frame_alive = np.zeros((worlds, frames, n), dtype=bool)
+        self.frame_position = _zeros((worlds, frames, n, 2))
+        self.frame_heading = _zeros((worlds, frames, n))
+        self.frame_alive = _zeros((worlds, frames, n), bool)
         self.t = np.zeros((worlds, rows))
         self.period = np.zeros((worlds, rows), dtype=np.int64)
-        self.position = np.zeros((worlds, rows, n, 2))
-        self.heading = np.zeros((worlds, rows, n))
-        self.speed = np.zeros((worlds, rows, n))
-        self.turn_rate = np.zeros((worlds, rows, n))
-        self.alive = np.zeros((worlds, rows, n), dtype=bool)
-        self.neighbour_count = np.zeros((worlds, rows, n), dtype=np.int32)
+        self.position = _zeros((worlds, rows, n, 2))
+        self.heading = _zeros((worlds, rows, n))
+        self.speed = _zeros((worlds, rows, n))
+        self.turn_rate = _zeros((worlds, rows, n))
+        self.alive = _zeros((worlds, rows, n), bool)
+        self.neighbour_count = _zeros((worlds, rows, n), np.int32)
         # per kept period: the links of the worlds recorded, world after world, each world's robots
         # numbered from 0, and how many each world has (a world records every kept period from 0
         # until it ends, so its r-th record is row r); a world's links of a period between kept
@@ -57,12 +76,12 @@ class Recorder:
         self.last = np.full(worlds, -1, dtype=np.int64)  # each world's last period recorded
         self.target: np.ndarray | None = None  # allocated with the first period that has targets
         self.targeted = np.zeros(worlds, dtype=bool)  # which worlds had targets in some period
-        self.coordination = np.zeros((worlds, rows, n)) if coordination else None
-        self.ranges = np.zeros((worlds, rows, n, rays), dtype=np.float32) if rays else None
+        self.coordination = _zeros((worlds, rows, n)) if coordination else None
+        self.ranges = _zeros((worlds, rows, n, rays), np.float32) if rays else None
         self.contacts = (np.full((worlds, periods), np.inf), np.full((worlds, periods), np.inf),
                          np.zeros((worlds, periods), dtype=np.int64)) if contacts else None
-        self.command_speed = np.zeros((worlds, rows - 1, n))
-        self.command_angle = np.zeros((worlds, rows - 1, n))
+        self.command_speed = _zeros((worlds, rows - 1, n))
+        self.command_angle = _zeros((worlds, rows - 1, n))
         self.command_is_heading = np.ones(worlds, dtype=bool)  # as the last command of each world
 
     def state(self, k: int, t: float, worlds: slice | np.ndarray, state: RobotState, alive: np.ndarray,
@@ -97,11 +116,12 @@ class Recorder:
                 self.pending[b] = None if kept else own[ends[j]:ends[j + 1]]
         self.last[index] = k
         if target is not None:
-            if self.target is None:
-                self.target = np.full(self.position.shape, np.nan)
+            if self.target is None:  # NaN in the rows written so far, each later row written in turn
+                self.target = _zeros(self.position.shape)
+                self.target[:, :row + 1] = np.nan
             self.target[worlds, row] = target.reshape(count, n, 2)
             self.targeted[index[targeted]] = True
-        elif self.target is not None and self.every > 1:  # a row an earlier period wrote targets into
+        elif self.target is not None:  # no targets this period (or a row an earlier period wrote into)
             self.target[worlds, row] = np.nan
         if ranges is not None:
             self.ranges[worlds, row] = ranges.reshape(count, n, -1)

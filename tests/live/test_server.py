@@ -16,7 +16,9 @@ from sim2d.live.server import serve
 
 @pytest.fixture
 def server(tmp_path):
-    live = serve(load_world("sweep_line", ["run.duration=2000"]), speed=0, out=tmp_path / "live", block=False)
+    # long enough that a run at full speed is still going when a test is done with it (2,000 periods
+    # ended within the slow viewer's two seconds on a fast spell of this machine)
+    live = serve(load_world("sweep_line", ["run.duration=20000"]), speed=0, out=tmp_path / "live", block=False)
     live.run.command("pause").wait(10)
     yield live
     live.stop()

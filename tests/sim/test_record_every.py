@@ -174,3 +174,31 @@ def test_a_row_taken_over_by_a_period_without_targets_has_none():
     part = simulate(make_world(doc))
     assert np.isnan(part.trajectory.target[-1]).all() and not np.isnan(part.trajectory.target[3]).all()
     assert_decimated(whole, part, 4)
+
+
+def _resident_mib() -> float:
+    with open("/proc/self/status") as status:
+        return next(int(line.split()[1]) for line in status if line.startswith("VmRSS")) / 1024
+
+
+def test_a_batch_recording_is_resident_as_it_is_written_and_rows_without_targets_have_none():
+    """A batch's (worlds, rows, n) arrays are mapped page by page as written (numpy's 2 MiB pages made
+    every world's rows resident at the first period), and still read as zeros; a world's rows after
+    its targets end hold none, as its single run's."""
+    from sim2d.sim.recorder import _zeros
+
+    before = _resident_mib()
+    position = _zeros((256, 4001, 10, 2))  # 164 MiB
+    position[:, 0] = 1.0  # one period of every world
+    assert _resident_mib() - before < 16 and position.sum() == 256 * 20 and position.flags.writeable
+    assert type(_zeros((1, 4001, 10, 2))) is np.ndarray and _zeros((3, 0, 2), bool).dtype == bool
+    doc = shipped_doc("formation_wedge")
+    doc["run"]["duration"] = 30.0
+    doc["event"] = [{"at": 14.0, "fail": list(range(7))}]
+    world = make_world(doc)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # no mean of no robots' variables
+        alone = [simulate(world.with_seed(s)).trajectory.target for s in (0, 1)]
+        batch = [r.trajectory.target for r in Batch(world, seeds=[0, 1]).run()]
+    assert np.isnan(alone[0][-1]).all() and not np.isnan(alone[0][3]).all()
+    assert [t.tobytes() for t in batch] == [t.tobytes() for t in alone]
