@@ -26,9 +26,10 @@ physics step. `SpaceIO` finds each space's bodies in pymunk's order once and
 calls Chipmunk's own getter or setter of each field of each body, and
 `cpSpaceStep`, from one compiled loop (pymunk's batch iterator, which
 `cpSpaceEachBody` calls for every body and which appends to a buffer that
-grows, is slower: benchmarks/README.md, "SpaceIO's own accessors"). It
-relies on what the robot models guarantee: no body or shape is added or
-removed once the run has started, collision callbacks only read
+grows, is slower: benchmarks/README.md, "SpaceIO's own accessors, a batch's
+recording page by page"). It relies on what the robot models guarantee: no
+body or shape is added or removed once the run has started, collision
+callbacks only read
 (as the contact watch does: nothing is added, removed or scheduled after
 the step) and the space is not threaded. tests/robots/test_physics.py checks it
 against pymunk's public calls.

@@ -71,8 +71,9 @@ def block_rows(parts: Sequence[tuple[np.ndarray, np.ndarray]], n: int) -> tuple[
 def link_ends(links: np.ndarray, n: int, worlds: int) -> np.ndarray:
     """Where each of `worlds` worlds' links begin among a block-diagonal graph's upper links ((links,
     2), in row order; world b's are links[ends[b]:ends[b + 1]]). The rows are sought in the links'
-    own dtype: numpy would otherwise convert the links to the rows' (a copy of them all, 0.13 s of a
-    period at N = 10^6, benchmarks/README.md)."""
+    own dtype: numpy would otherwise convert the links to the rows' (a copy of them all: 0.09-0.12 s
+    of a period of 10^6 robots in cProfile, benchmarks/README.md, "SpaceIO's own accessors, a
+    batch's recording page by page")."""
     return np.searchsorted(links[:, 0], np.arange(worlds + 1, dtype=links.dtype) * n)
 
 

@@ -29,8 +29,8 @@ def _zeros(shape: tuple[int, ...], dtype: type = np.float64) -> np.ndarray:
     a large array, and a world's rows are contiguous, so one period's row of every world touches
     a page of each world: the whole recording was zeroed and resident from the first period on
     (512 worlds of 10 robots on diff_drive, 8,000 periods: 3.1 GB after the reset, which took
-    12.8 s; benchmarks/README.md, "A batch's recording page by page"). One world's rows are written
-    in order, and its array stays numpy's."""
+    2.9-9.0 s; benchmarks/README.md, "SpaceIO's own accessors, a batch's recording page by page").
+    One world's rows are written in order, and its array stays numpy's."""
     size = int(np.prod(shape)) * np.dtype(dtype).itemsize
     if shape[0] < 2 or size == 0:
         return np.zeros(shape, dtype)
