@@ -25,7 +25,23 @@ NPY_DISABLE_CPU_FEATURES) with the goldens of 2026-12-18:
   agreed only within the tolerances of `SPREAD` by kind of number, each
   about twice the spread the three levels showed. The comparison still
   catches a law that got worse (tests/tasks/test_coverage.py shows two mutations
-  it fails).
+  it fails);
+- a configuration whose path forks on the last bit at one moment and is
+  otherwise exact keeps the numbers of each level where they differ (a
+  golden file's `other_levels`, by `numpy_simd`), and must match one of
+  its levels' numbers as tightly as above (`compare`). Measured on
+  2026-12-25 on a machine with AVX-512 (X86_V4 and AVX512_ICL), every
+  coverage world at its three levels: `barrier_obstacle_field` on
+  diff_drive, whose turning_mean is 15.4439 at X86_V3 and 15.1461 at the
+  baseline and at X86_V4; `blanket_lloyd_office` on ideal robots, whose
+  turning_mean is 64.61 at the baseline and X86_V3 and 74.81 at X86_V4
+  (turning_worst 279.0 and 418.3: a robot's heading step of about pi goes
+  one way or the other), and on diff_drive, whose turning_mean is 26.68 at
+  X86_V3 and X86_V4 and 26.30 at the baseline; every other number of theirs
+  agreed to `EXACT`, and every other configuration matched its goldens at
+  every level. Add a level's numbers with
+  `NPY_DISABLE_CPU_FEATURES=... .venv/bin/python -m tests.goldens
+  --other-level WORLD`; regenerating a world drops them.
 """
 
 from __future__ import annotations
@@ -140,22 +156,40 @@ def environment() -> dict[str, str]:
     return versions | {"numpy_simd": " ".join(t for t in __cpu_dispatch__ if __cpu_features__.get(t)) or "baseline"}
 
 
+def compare(name: str, config: str, got: dict, stored: dict) -> list[str]:
+    """`mismatches` of `got` against a configuration's goldens (`load(name)`): none when it matches
+    the numbers of one of the levels they were measured at, else those against the main ones."""
+    levels = [stored[config]] + [other[config] for other in stored.get("other_levels", {}).values()
+                                 if config in other]
+    found = [mismatches(name, config, got, want) for want in levels]
+    return [] if not all(found) else found[0]
+
+
 def load(name: str) -> dict[str, dict]:
     """The stored goldens of a world: one entry per configuration, and the `environment` they were
     measured in."""
     return json.loads((GOLDEN_DIR / f"{name}.json").read_text())
 
 
-def main(names: list[str]) -> None:
-    """Measure and write the goldens of the named coverage worlds (all of them if none)."""
+def main(names: list[str], other_level: bool = False) -> None:
+    """Measure and write the goldens of the named coverage worlds (all of them if none); with
+    `other_level`, keep a world's goldens and add this SIMD level's numbers of the configurations
+    that match none of its levels."""
     GOLDEN_DIR.mkdir(exist_ok=True)
     for name in names or coverage_worlds():
-        entries = {key(m, w): measure(name, m, w) for m, w in configurations(name)}
-        entries["environment"] = environment()
         path = Path(GOLDEN_DIR / f"{name}.json")
+        entries = {key(m, w): measure(name, m, w) for m, w in configurations(name)}
+        if other_level:
+            stored = load(name)
+            differ = {config: got for config, got in entries.items() if compare(name, config, got, stored)}
+            if differ:
+                stored.setdefault("other_levels", {}).setdefault(environment()["numpy_simd"], {}).update(differ)
+            entries = stored
+        else:
+            entries["environment"] = environment()
         path.write_text(json.dumps(entries, indent=2, sort_keys=True) + "\n")
         print(path)
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    main([a for a in sys.argv[1:] if a != "--other-level"], "--other-level" in sys.argv[1:])

@@ -41,7 +41,7 @@ def test_coverage_world_matches_its_goldens(name, model, weights):
     stored = goldens.load(name)
     config = goldens.key(model, weights)
     where = f"goldens measured in {stored.get('environment')}, this run in {goldens.environment()}"
-    assert not goldens.mismatches(name, config, got, stored[config]), where
+    assert not goldens.compare(name, config, got, stored), where
 
 
 @pytest.mark.parametrize(("name", "mutation"), [
@@ -191,3 +191,18 @@ def test_sweep_targets_of_many_teams_are_each_team_s_own_bit_for_bit(name):
             alone = task.targets(position[b][alive[b]])
             assert together[b][alive[b]].tobytes() == alone.tobytes()
             assert np.isnan(together[b][~alive[b]]).all()
+
+
+def test_a_configuration_of_several_levels_matches_one_levels_numbers_whole():
+    """`goldens.compare` takes the numbers of one SIMD level whole: a mix of two levels' numbers, or a
+    level's numbers with one moved, match none."""
+    name, config = "blanket_lloyd_office", "ideal_unicycle/default"
+    stored = goldens.load(name)
+    other = stored["other_levels"]["X86_V3 X86_V4 AVX512_ICL"][config]
+    assert goldens.compare(name, config, stored[config], stored) == []
+    assert goldens.compare(name, config, other, stored) == []
+    mixed = dict(stored[config], turning_worst=other["turning_worst"])
+    assert goldens.compare(name, config, mixed, stored) == [
+        f"turning_worst: got {other['turning_worst']!r}, golden {stored[config]['turning_worst']!r} "
+        "(within 2e-05 x golden + 1e-09)"]
+    assert goldens.compare(name, config, dict(other, turning_mean=other["turning_mean"] * 1.001), stored)
