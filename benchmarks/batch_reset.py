@@ -3,9 +3,9 @@
 Scenario: 512 worlds of `sweep_line` with 10 robots on `diff_drive` at T =
 0.1 s (8,000 periods, 6 physics steps a period: the vector env's learning
 setting with the world's whole duration as an episode), in a fresh process:
-the batch's `reset()`, then 20 periods, each timed, with the process's
-resident set (VmRSS) after each and the bytes the whole recording takes
-(`sim2d.world.resources.recording_bytes`, times the worlds). A recording
+the batch's `reset()` and then 20 periods, each of the two timed, with the
+process's resident set (VmRSS) after each, and the bytes the whole recording
+takes (`sim2d.world.resources.recording_bytes`, times the worlds). A recording
 mapped page by page as written holds a few periods' rows after the reset,
 not all of them (sim2d.sim.recorder).
 Run: python -m benchmarks.batch_reset
