@@ -19,6 +19,7 @@ from scipy import sparse
 from scipy.sparse import csr_array
 
 from sim2d.params import Finite
+from sim2d.sparse import csr
 from sim2d.types import Registry, link_rows
 
 SCHEMES: Registry[type] = Registry("weighting scheme")
@@ -169,7 +170,7 @@ def row_normalised(indptr: np.ndarray, indices: np.ndarray, values: np.ndarray) 
     row_sum = np.add.reduceat(values, indptr[:-1]) if len(values) else np.zeros(0)
     data = np.empty_like(values)
     _divided(values, indptr, row_sum, data)
-    return csr_array((data, indices, indptr), shape=(n, n + 1))
+    return csr(data, indices, indptr, (n, n + 1))
 
 
 @njit(cache=True)
@@ -236,7 +237,7 @@ class Uniform(_Scheme):
         n = len(indptr) - 1
         data = np.empty(len(indices))
         _uniform(indptr, data)
-        return csr_array((data, indices, indptr), shape=(n, n + 1))
+        return csr(data, indices, indptr, (n, n + 1))
 
 
 @SCHEMES.register("boundary")
@@ -337,5 +338,5 @@ class Cosine(_Scheme):
         data = np.concatenate([own, w])
         order = np.lexsort((indices, np.concatenate([np.arange(n), rows])))
         indptr = a.indptr + np.arange(n + 1)
-        return csr_array((data[order], indices[order], indptr), shape=(n, n + 1))
+        return csr(data[order], indices[order], indptr, (n, n + 1))
 

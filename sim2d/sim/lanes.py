@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 from scipy.sparse import csr_array
 
+from sim2d.sparse import csr
 from sim2d.types import Command
 
 
@@ -74,6 +75,8 @@ def link_ends(links: np.ndarray, n: int, worlds: int) -> np.ndarray:
     own dtype: numpy would otherwise convert the links to the rows' (a copy of them all: 0.09-0.12 s
     of a period of 10^6 robots in cProfile, benchmarks/README.md, "SpaceIO's own accessors, a
     batch's recording page by page")."""
+    if worlds == 1:
+        return np.array([0, len(links)])
     return np.searchsorted(links[:, 0], np.arange(worlds + 1, dtype=links.dtype) * n)
 
 
@@ -83,7 +86,7 @@ def block_diagonal(graphs: Sequence[csr_array]) -> csr_array:
     n = graphs[0].shape[0]
     indptr, indices = block_rows([(g.indptr, g.indices) for g in graphs], n)
     data = np.concatenate([g.data for g in graphs])
-    return csr_array((data, indices, indptr), shape=(len(graphs) * n, len(graphs) * n))
+    return csr(data, indices, indptr, (len(graphs) * n, len(graphs) * n))
 
 
 def blocks(graph: csr_array, n: int, worlds: Sequence[int]) -> csr_array:
@@ -93,7 +96,7 @@ def blocks(graph: csr_array, n: int, worlds: Sequence[int]) -> csr_array:
     spans = [(indptr[b * n], indptr[(b + 1) * n]) for b in worlds]
     counts = np.concatenate([[0], *(np.diff(indptr[b * n:(b + 1) * n + 1]) for b in worlds)])
     out = len(worlds) * n
-    return csr_array((np.concatenate([data[lo:hi] for lo, hi in spans]),
-                      np.concatenate([indices[lo:hi] - (b - j) * n for j, (b, (lo, hi)) in
-                                      enumerate(zip(worlds, spans, strict=True))]),
-                      np.cumsum(counts)), shape=(out, out))
+    return csr(np.concatenate([data[lo:hi] for lo, hi in spans]),
+               np.concatenate([indices[lo:hi] - (b - j) * n for j, (b, (lo, hi)) in
+                               enumerate(zip(worlds, spans, strict=True))]),
+               np.cumsum(counts), (out, out))

@@ -14,6 +14,7 @@ from scipy.spatial import Delaunay, QhullError
 from sim2d.sim.cell_list import cell_list_graph, upper_links
 from sim2d.sim.lanes import block_diagonal, block_rows, link_ends
 from sim2d.sim.radio import GilbertElliott, LineOfSight, bandwidth_kept, delivery_probability
+from sim2d.sparse import csr
 from sim2d.world.geometry import Walls
 from sim2d.world.schema import Network
 
@@ -25,7 +26,7 @@ def _symmetric(i: np.ndarray, j: np.ndarray, n: int) -> csr_array:
     order = np.argsort(rows * n + cols)
     indptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
-    return csr_array((np.ones(len(rows)), cols[order], indptr), shape=(n, n))
+    return csr(np.ones(len(rows)), cols[order], indptr, (n, n))
 
 
 DENSE_TEAM = 64  # teams up to this size compare every pair (one compiled pass for a whole batch)
@@ -61,7 +62,7 @@ def disk_graphs(position: np.ndarray, alive: np.ndarray, radius: float) -> csr_a
         _dense_links(xy, alive, radius * radius, indptr, columns, False)
         columns = np.empty(indptr[-1], dtype=np.int64)
         _dense_links(xy, alive, radius * radius, indptr, columns, True)
-    return csr_array((np.ones(len(columns)), columns, indptr), shape=(size, size))
+    return csr(np.ones(len(columns)), columns, indptr, (size, size))
 
 
 @njit(cache=True)

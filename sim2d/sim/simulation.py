@@ -181,11 +181,13 @@ def _team_targets(task: Task, position: np.ndarray, alive: np.ndarray
     batched = team_targets(task)
     some = np.flatnonzero(alive.any(axis=1))
     targeted = np.zeros(worlds, dtype=bool)
-    found = None if batched is None or not len(some) else batched(position[some], alive[some])
+    every = len(some) == worlds
+    found = (None if batched is None or not len(some) else
+             batched(position, alive) if every else batched(position[some], alive[some]))
     if found is None:  # no task with team_targets, no robot alive, or a task without target points
         return None, targeted
     targeted[some] = True
-    if len(some) == worlds:
+    if every:
         return np.asarray(found).reshape(-1, 2), targeted
     out = np.full((worlds, n, 2), np.nan)
     out[some] = found
@@ -630,7 +632,9 @@ class _Runs:
         which = [lane.b for lane in lanes]
         if len(lanes) < len(self.lanes):
             state = self._rows(state, which)
-        alive = (self._arrives[which] <= k) & (self._fails[which] > k)
+            alive = (self._arrives[which] <= k) & (self._fails[which] > k)
+        else:
+            alive = (self._arrives <= k) & (self._fails > k)
         position = state.position.reshape(len(lanes), n, 2)
         target, targeted = _team_targets(lanes[0].task, position, alive)
         if self._own:
@@ -899,6 +903,8 @@ class _Runs:
             if (lane.command.heading is not None) != heading_kind:
                 raise SimulationError(f"period {k}: the worlds of a batch must all be "
                                       "commanded by heading or all by turn rate")
+        if len(self.lanes) == 1:  # a single run's command as it is
+            return self._layered(running[0].command, running), running
         ran = set(running)
         moving = [lane.command if lane in ran else _brake(lane, heading_kind) for lane in self.lanes]
         whole = Command(

@@ -12,6 +12,7 @@ from sim2d.sim.cell_list import upper_links
 from sim2d.sim.lanes import blocks, link_ends
 from sim2d.sim.network import DENSE_TEAM, NetworkModel, disk_graph, disk_graphs, lose_links
 from sim2d.sim.radio import delivery_probability
+from sim2d.sparse import csr
 from sim2d.world.geometry import Walls
 from sim2d.world.schema import Network
 
@@ -184,3 +185,29 @@ def test_a_batch_loses_the_links_each_world_loses_alone(seed):
         rows = [kept.indices[a:e] for a, e in zip(kept.indptr[:-1], kept.indptr[1:], strict=True)]
         assert all(np.all(np.diff(r) > 0) for r in rows) and np.all(kept.data == 1.0)
     assert lost > 0
+
+
+@pytest.mark.parametrize("dtype", [np.int64, np.int32])
+@pytest.mark.parametrize("shape", [(6, 6), (6, 7), (0, 1), (3, 0)])
+def test_csr_makes_what_scipys_constructor_makes(dtype, shape):
+    """`sim2d.sparse.csr` against scipy's constructor: the same attributes, of the same dtypes and
+    values, the index arrays kept as given on the short way (a release of scipy that made its arrays
+    otherwise fails here)."""
+    rng = np.random.default_rng(3)
+    rows, cols = shape
+    dense = (rng.random(shape) < 0.4) * rng.random(shape) if rows * cols else np.zeros(shape)
+    made = sparse.csr_array(dense)
+    data, indices, indptr = made.data.astype(float), made.indices.astype(dtype), made.indptr.astype(dtype)
+    ours = csr(data, indices, indptr, shape)
+    theirs = sparse.csr_array((data, indices, indptr), shape=shape)
+    assert type(ours) is type(theirs)
+    assert vars(ours).keys() == vars(theirs).keys()
+    for key, value in vars(theirs).items():
+        if isinstance(value, np.ndarray):
+            assert getattr(ours, key).dtype == value.dtype and np.array_equal(getattr(ours, key), value), key
+        else:
+            assert getattr(ours, key) == value and type(getattr(ours, key)) is type(value), key
+    if dtype is np.int64:
+        assert ours.indices is indices and ours.indptr is indptr and ours.data is data
+    assert np.array_equal(ours.toarray(), dense)
+    assert np.array_equal(ours @ np.arange(cols), theirs @ np.arange(cols))
