@@ -107,6 +107,7 @@ class SpaceIO:
             raise ValueError("SpaceIO: a threaded space must be stepped by pymunk")
         self._spaces = list(spaces)  # the cffi handles live as long as the pymunk Spaces
         self._read_slabs, self._write_slabs = list(read_slabs), list(write_slabs)  # kept alive
+        self._read_mask = read_fields
         self._read_fields, self._read_stride = _fields(read_fields)
         self._write_fields, self._write_stride = _fields(write_fields)
         bodies = [_in_order(space) for space in self._spaces]
@@ -129,9 +130,19 @@ class SpaceIO:
         self._plan = np.array(plan, dtype=np.intp).reshape(-1, 4)
         self._bodies = bodies  # the bodies the plan points to, kept alive with it
 
-    def read(self) -> None:
-        """Every space's bodies' read fields into its read slab."""
-        _each_read(self._plan, self._read_fields)
+    def read(self, fields: np.ndarray | None = None) -> None:
+        """Every space's bodies' read fields into its read slab (only some of them: `fields`, what
+        `reading` returns)."""
+        _each_read(self._plan, self._read_fields if fields is None else fields)
+
+    def reading(self, fields: batch.BodyFields) -> np.ndarray:
+        """What `read` takes to read only `fields`, some of the read fields, each into its place in
+        the records (the others left as they are)."""
+        layout = batch.get_body_layout(self._read_mask)
+        if fields & ~self._read_mask:
+            raise ValueError(f"SpaceIO: {fields!r} are not all among the read fields {self._read_mask!r}")
+        return np.ascontiguousarray(self._read_fields[[k for k, field in enumerate(layout.fields)
+                                                       if field & fields]])
 
     def write_and_step(self, dt: float) -> None:
         """Every space's bodies' write fields from its write slab, then one step of dt of each."""

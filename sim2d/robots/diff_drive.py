@@ -18,8 +18,9 @@ from sim2d.robots.registry import MODELS
 from sim2d.types import Command, RobotSpec, RobotState
 
 _F = batch.BodyFields
-_READ = _F.ANGLE | _F.POSITION | _F.VELOCITY | _F.ANGULAR_VELOCITY  # read every physics step
+_READ = _F.ANGLE | _F.POSITION | _F.VELOCITY | _F.ANGULAR_VELOCITY  # read for a state
 _WRITE = _F.VELOCITY | _F.ANGULAR_VELOCITY
+STEP_FIELDS = _F.ANGLE | _F.VELOCITY | _F.ANGULAR_VELOCITY  # what the drive law reads: not the positions
 ABSENT = pymunk.ShapeFilter(categories=0, mask=0)  # a robot that has not joined yet collides with nothing
 
 
@@ -165,6 +166,7 @@ class DiffDrive:
         read, write = batch.get_body_layout(_READ), batch.get_body_layout(_WRITE)
         off = {f: read[f][0] for f in read.fields}
         self._io = io
+        self._stepped = None if io is None else io.reading(STEP_FIELDS)
         self._read = slab_in[:, first:]  # the kernels index a robot's row from 0
         self._write = slab_out[:, first:]
         self._read_bodies()
@@ -299,8 +301,9 @@ class DiffDrive:
         law.write(work, trig, self._write, modes)
 
     def step_physics(self, dt: float) -> None:
-        """Set every robot's drive velocity for one physics step, then step every space."""
-        self._read_bodies()
+        """Set every robot's drive velocity for one physics step, then step every space (the bodies
+        read for what the drive law needs: their positions are read for a state)."""
+        self._io.read(self._stepped)
         self.drive(dt)
         self._io.write_and_step(dt)
 

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from sim2d.chipmunk import SpaceIO
-from sim2d.robots.diff_drive import space_slabs
+from sim2d.robots.diff_drive import STEP_FIELDS, space_slabs
 from sim2d.types import Command, RobotState
 
 
@@ -41,6 +41,7 @@ class Teams:
 
     def __init__(self, models: list[Any], index: list[np.ndarray], io: SpaceIO | None) -> None:
         self.models, self.index, self._io = models, index, io
+        self._stepped = None if io is None else io.reading(STEP_FIELDS)
         self.physical = io is not None
         self.size = sum(len(rows) for rows in index)
         self._team = np.empty(self.size, dtype=np.int64)  # stacked row -> its team and its row there
@@ -127,7 +128,7 @@ class Teams:
         every = substeps // samples
         inside = []
         for i in range(1, substeps + 1):
-            self._read()
+            self._io.read(self._stepped)
             for model in self.models:
                 model.drive(dt)
             self._io.write_and_step(dt)

@@ -298,7 +298,8 @@ def test_the_limits_bind_the_drive_and_contacts_may_push_the_body_past_them(monk
 
 def test_bulk_space_io_moves_bodies_exactly_as_pymunk_public_calls():
     """SpaceIO's direct C calls read, write and step as pymunk.batch and Space.step do, contacts included,
-    for each of the spaces it steps in one call, every field of a body's record (each accessor)."""
+    for each of the spaces it steps in one call, every field of a body's record (each accessor); a read
+    of some fields (`reading`) reads those and leaves the others as they were."""
     from pymunk import batch
 
     from sim2d.chipmunk import SpaceIO
@@ -322,12 +323,25 @@ def test_bulk_space_io_moves_bodies_exactly_as_pymunk_public_calls():
     public_array = np.zeros((rows, layout.float_stride))
     public_write.set_float_buf(public_array.reshape(-1))
     v = layout[batch.BodyFields.VELOCITY][0]
+    some = io.reading(f.ANGLE | f.VELOCITY)
+    unread = np.ones(layout.float_stride, dtype=bool)
+    for field in (f.ANGLE, f.VELOCITY):
+        at, size = layout[field]
+        unread[at:at + size] = False
     contacts = 0
     for step in range(200):
         public_read.clear()
         batch.get_space_bodies(spaces[0], fields, public_read)
         got = np.frombuffer(public_read.float_buf()).reshape(rows, -1)
-        io.read()
+        if step % 2:
+            io.read()
+        else:
+            before = read.copy()
+            io.read(some)
+            for b in range(2):
+                assert read[b][:rows, ~unread].tobytes() == got[:, ~unread].tobytes(), (b, step)
+                assert read[b][:, unread].tobytes() == before[b][:, unread].tobytes(), (b, step)
+            io.read()
         for b in range(2):
             assert read[b, :rows].tobytes() == got.tobytes(), (b, step)
         push = np.zeros((rows, 2))
@@ -362,6 +376,8 @@ def test_bulk_space_io_refuses_a_slab_it_cannot_fill_in_place_and_steps_a_space_
             SpaceIO([space], fields, [bad], fields, [good])
     with pytest.raises(ValueError, match="BODY_ID"):
         SpaceIO([space], fields | batch.BodyFields.BODY_ID, [good], fields, [good])
+    with pytest.raises(ValueError, match="not all among the read fields"):
+        SpaceIO([space], fields, [good], fields, [good]).reading(fields | batch.BodyFields.ANGLE)
     empty = pymunk.Space()  # a space of no bodies is stepped all the same
     io = SpaceIO([space, empty], fields, [good, np.zeros((0, 2))], fields, [good.copy(), np.zeros((0, 2))])
     io.read()
