@@ -95,17 +95,16 @@ def _metric(x: float) -> float | None:
     return float(x) if np.isfinite(x) else None
 
 
-def contact_metrics(traj: Trajectory, shapes: list[tuple[shapely.Geometry, float]],
-                    radius: float | np.ndarray, physical: bool, substeps: int, every_period: bool = True
-                    ) -> dict[str, float | int | None]:
+def contact_metrics(traj: Trajectory, clear: Clearance, physical: bool, substeps: int,
+                    every_period: bool = True) -> dict[str, float | int | None]:
     """min_separation, min_clearance and obstacle_violations of a run (see the module's text), with the
-    world's obstacles and walls as (geometry, half-thickness) pairs; of a recording of every m-th
-    period (not `every_period`), only the violations its contact series count."""
+    world's obstacles and walls and the robots' radii in `clear`; of a recording of every m-th period
+    (not `every_period`), only the violations its contact series count."""
     if not every_period:
         violations = (int(traj.contact_violations.sum())
                       if physical and traj.contact_violations is not None else None)
         return {"min_separation": None, "min_clearance": None, "obstacle_violations": violations}
-    clear = Clearance(shapes, radius)
+    radius = clear.radius
     if not physical:
         nearest, violations = (clear.swept(traj.position, traj.alive, substeps) if clear.shapes
                                else (np.inf, 0))

@@ -45,7 +45,7 @@ import numpy as np
 
 from sim2d.chipmunk import ContactWatch
 from sim2d.measure.consensus import consensus_metrics, links_beyond_range
-from sim2d.measure.contacts import contact_metrics
+from sim2d.measure.contacts import Clearance, contact_metrics
 from sim2d.measure.decimated import unmeasured
 from sim2d.measure.diagnostics import ProductDiagnostics, diagnostics_metrics
 from sim2d.measure.teams import team_metrics
@@ -293,9 +293,11 @@ class _Lane:
         self.k = 0
         self.done = False
         self.b = 0  # this world's place in its batch (rows b n .. (b + 1) n)
-        self.alive_now = np.zeros(n, dtype=bool)  # which robots take part in the period sensed last
+        # the period sensed last: (the batch's observation side by side, this world's place j in it,
+        # whether it has targets, its alive robots), set by the batch (`_Runs._observe`); and this
+        # world's observation of it, once taken out
         self._seen: tuple[Observation, int, bool, np.ndarray] | None = None
-        self._observation: Observation | None = None
+        self._observation: tuple[tuple, Observation] | None = None
         self.command: Command | None = None
         self._result: tuple[int, RunResult] | None = None
 
@@ -325,22 +327,23 @@ class _Lane:
                 target[alive] = found
         return target
 
-    def seen(self, whole: Observation, j: int, targeted: bool, alive: np.ndarray) -> None:
-        """Period k sensed: this world is world j of the batch's observation `whole` (its own, a
-        batch's rows j n .. (j + 1) n, taken out when first asked for: `observation`), with targets
-        or not."""
-        self._seen = (whole, j, targeted, alive)
-        self._observation = whole if len(alive) == len(whole.perception.alive) else None
-        self.alive_now = alive
-        if self.k == self.periods:
-            self.done = True
+    @property
+    def alive_now(self) -> np.ndarray:
+        """Which robots take part in the period sensed last (none before the first)."""
+        return np.zeros(self.n, dtype=bool) if self._seen is None else self._seen[3]
 
     @property
     def observation(self) -> Observation | None:
-        """The observation of the period this world sensed last (None before the first)."""
-        if self._observation is None and self._seen is not None:
-            self._observation = _taken(self._seen, self.robots)
-        return self._observation
+        """The observation of the period this world sensed last (None before the first): the batch's
+        whole observation when this world sensed alone, else its rows, taken out when first asked for."""
+        seen = self._seen
+        if seen is None:
+            return None
+        if self._observation is None or self._observation[0] is not seen:
+            whole = seen[0]
+            alone = len(seen[3]) == len(whole.perception.alive)
+            self._observation = (seen, whole if alone else _taken(seen, self.robots))
+        return self._observation[1]
 
     def _check_landings(self, position: np.ndarray, k: int) -> None:
         """A robot joining the physics at period k, or moved there, must not land on a robot already
@@ -405,8 +408,9 @@ class _Lane:
         self.k = min(self.k, self.recorder.last_period(self.b))  # a period not recorded is cut
         self.done = True
 
-    def result(self, physical: bool, wall_time: float) -> RunResult:
-        """The RunResult of the periods run so far: trajectory, metrics, status."""
+    def result(self, physical: bool, wall_time: float, clearance: Clearance) -> RunResult:
+        """The RunResult of the periods run so far: trajectory, metrics, status (`clearance`: the
+        world's solid shapes and robot radii, which a batch's worlds share)."""
         if self._result is not None and self._result[0] == self.k:
             return self._result[1]
         world = self.world
@@ -415,9 +419,7 @@ class _Lane:
             trajectory = replace(trajectory, coordination=None)
         circular = bool(self.coordinating and self.controller.circular)
         metrics = consensus_metrics(trajectory, world.task.consensus_tolerance, circular)
-        solid = [(geom, thickness) for _, geom, thickness in self.walls.shapes()]
-        radius = self.robots.radius if world.team else world.robots.radius
-        metrics.update(contact_metrics(trajectory, solid, radius, physical, world.run.substeps,
+        metrics.update(contact_metrics(trajectory, clearance, physical, world.run.substeps,
                                        world.run.record_every == 1))
         if world.team:
             metrics.update(team_metrics(trajectory, world.team_names, self.robots.team))
@@ -595,6 +597,7 @@ class _Runs:
             lane.b, lane.recorder = b, self.recorder
         self._arrives = np.stack([lane.arrives for lane in self.lanes])
         self._fails = np.stack([lane.fails for lane in self.lanes])
+        self._joins = set().union(*(lane.joins for lane in self.lanes))  # the periods some world has joins
         self.channel = Channel(world.network.delay, world.network.bits, world.comm_range,
                                self._arrives.reshape(-1))
         self._robots = stack([lane.robots for lane in self.lanes])
@@ -629,6 +632,7 @@ class _Runs:
         block-diagonal graph)."""
         n, world, k = self.n, self.world, lanes[0].k
         T = world.run.control_period
+        self._whole = None  # until every world has sensed this period
         which = [lane.b for lane in lanes]
         if len(lanes) < len(self.lanes):
             state = self._rows(state, which)
@@ -672,8 +676,13 @@ class _Runs:
             robots=self._robots if len(lanes) == len(self.lanes) else stack([lane.robots for lane in lanes]),
         )
         whole = Observation(perception, state, target)
-        for j, lane in enumerate(lanes):
-            lane.seen(whole, j, bool(targeted[j]), alive[j * n:(j + 1) * n])
+        self._whole = whole if len(lanes) == len(self.lanes) else None
+        for j, (lane, has, rows) in enumerate(zip(lanes, targeted.tolist(), alive.reshape(len(lanes), n),
+                                                  strict=True)):
+            lane._seen = (whole, j, has, rows)
+        if k == world.run.periods:
+            for lane in lanes:
+                lane.done = True
 
     def _measured(self, lanes: list[_Lane], state: RobotState) -> tuple[np.ndarray, np.ndarray]:
         """The positions and headings the running `lanes`' robots measure ([noise] position and
@@ -722,6 +731,11 @@ class _Runs:
             return [], state, alive, None, targeted
         target, targeted = _stack_targets(found, n)
         return lanes, state, alive, target, targeted
+
+    def _side_by_side(self) -> Observation:
+        """Every world's observation side by side: the one sensed, when every world sensed the period
+        together (`Observations.side_by_side`, without asking each world)."""
+        return Observations(self.lanes).side_by_side() if self._whole is None else self._whole
 
     def _worlds(self, lanes: list[_Lane]) -> slice | np.ndarray:
         """Where `lanes` are in the batch's recording: every world, or their places."""
@@ -794,7 +808,8 @@ class _Runs:
 
     def _states(self, k: int) -> RobotState:
         """Every world's state at the start of period k (joins and moves applied), stacked."""
-        if any(lane.joins and (k == 0 or k in lane.joins) for lane in self.lanes if not lane.done):
+        if (self._joins and (k == 0 or k in self._joins)
+                and any(lane.joins and (k == 0 or k in lane.joins) for lane in self.lanes if not lane.done)):
             self.model.set_present(np.concatenate([lane.arrives <= k for lane in self.lanes]))
         moved = self.lanes[0].moves.get(k)
         if moved:
@@ -843,6 +858,8 @@ class _Runs:
         worlds = len(self.lanes)
         if self.seeds is None:
             return [command], command is None
+        if command is None:  # the law's for every world (the run is not over: some world runs)
+            return [None] * worlds, True
         commands = [command] * worlds if isinstance(command, Command) else command or [None] * worlds
         if len(commands) != worlds:
             raise SimulationError(f"step() got {len(commands)} commands for {worlds} seeds")
@@ -870,7 +887,7 @@ class _Runs:
         checked = given_checked
         if shared:
             try:
-                self.shared.decide(Observations(self.lanes).side_by_side().perception)
+                self.shared.decide(self._side_by_side().perception)
                 checked = _well_formed(self.shared.command, worlds * n)
             except Exception as exc:  # the law failed for the world: every world still running
                 for lane in self.lanes:
@@ -921,7 +938,8 @@ class _Runs:
             return command
         every = len(running) == len(self.lanes)
         worlds = [lane.b for lane in running]
-        perception = Observations(self.lanes).side_by_side(None if every else worlds).perception
+        perception = (self._side_by_side() if every else
+                      Observations(self.lanes).side_by_side(worlds)).perception
         mine = command if every else self._rows(command, worlds)
         if self.avoid is not None:
             mine = self.avoid.steer(mine, perception)
@@ -963,7 +981,10 @@ class _Runs:
         if self._started is None:
             raise SimulationError("nothing has run yet: call reset() first")
         wall_time = (time.perf_counter() - self._started) / len(self.lanes)
-        return [lane.result(self.physical, wall_time) for lane in self.lanes]
+        first, world = self.lanes[0], self.world  # every world's walls and robots are the first's
+        clearance = Clearance([(geom, thickness) for _, geom, thickness in first.walls.shapes()],
+                              first.robots.radius if world.team else world.robots.radius)
+        return [lane.result(self.physical, wall_time, clearance) for lane in self.lanes]
 
 
 class Simulation(_Runs):
