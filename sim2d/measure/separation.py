@@ -15,6 +15,20 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 DENSE_PAIRS = 4096  # up to this many robot pairs, all distances at once beat a k-d tree
+SAMPLED = 4096  # about this many robots' nearest neighbours bound the nearest pair's distance
+
+
+def _nearest(points: np.ndarray) -> tuple[float, cKDTree]:
+    """The least distance between two of `points` ((n, 2), n >= 2), as the k-d tree's
+    nearest-neighbour query of every point measures it, and the tree. The nearest neighbours of
+    every (n / SAMPLED)-th point bound it from above; the tree's distances of the pairs within that
+    bound (widened a hair: the tree tests a pair's squared distance, which can round just above the
+    bound's square) hold it (3.7 s -> 1.2 s at 10^6 robots: benchmarks/README.md, "Sparse arrays
+    without their checks, and fewer calls a period")."""
+    tree = cKDTree(points)
+    bound = tree.query(points[::max(1, len(points) // SAMPLED)], k=2)[0][:, 1].min()
+    near = tree.sparse_distance_matrix(tree, bound * (1.0 + 1e-9) + 1e-12, output_type="ndarray")
+    return float(near["v"][near["i"] != near["j"]].min()), tree
 
 
 def _closest(rel: np.ndarray, drift: np.ndarray) -> np.ndarray:
@@ -40,8 +54,8 @@ def _mixed_sampled(position: np.ndarray, radius: np.ndarray) -> float:
     best = np.inf
     slack = 2.0 * float(radius.max() - radius.min())
     for p in position:  # a pair farther apart than the nearest one plus the radii's spread cannot be nearer
-        nearest = cKDTree(p).query(p, k=2)[0][:, 1].min()
-        pairs = cKDTree(p).query_pairs(nearest + slack + 1e-12, output_type="ndarray")
+        nearest, tree = _nearest(p)
+        pairs = tree.query_pairs(nearest + slack + 1e-12, output_type="ndarray")
         i, j = pairs[:, 0], pairs[:, 1]
         best = min(best, _pairs_gap(np.hypot(*(p[i] - p[j]).T), i, j, radius))
     return best
@@ -58,8 +72,8 @@ def _mixed_swept(position: np.ndarray, radius: np.ndarray) -> float:
     slack = 2.0 * float(radius.max() - radius.min())
     for start, end in itertools.pairwise(position):
         travel = np.hypot(*(end - start).T).max()
-        nearest = cKDTree(start).query(start, k=2)[0][:, 1].min()
-        pairs = cKDTree(start).query_pairs(nearest + 2.0 * travel + slack + 1e-12, output_type="ndarray")
+        nearest, tree = _nearest(start)
+        pairs = tree.query_pairs(nearest + 2.0 * travel + slack + 1e-12, output_type="ndarray")
         i, j = pairs[:, 0], pairs[:, 1]
         rel = start[i] - start[j]
         best = min(best, _pairs_gap(_closest(rel, end[i] - end[j] - rel), i, j, radius))
@@ -79,7 +93,7 @@ def sampled_separation(position: np.ndarray, radius: float | np.ndarray) -> floa
         gap = position[:, i] - position[:, j]
         best = float(np.sqrt((gap**2).sum(axis=-1).min()))
     else:
-        best = min(float(cKDTree(p).query(p, k=2)[0][:, 1].min()) for p in position)
+        best = min(_nearest(p)[0] for p in position)
     return best - 2.0 * radius
 
 
@@ -99,9 +113,9 @@ def swept_separation(position: np.ndarray, radius: float | np.ndarray) -> float 
     best = np.inf
     for start, end in itertools.pairwise(position):
         travel = np.hypot(*(end - start).T).max()
-        nearest = cKDTree(start).query(start, k=2)[0][:, 1].min()
+        nearest, tree = _nearest(start)
         # a pair farther apart than the nearest pair plus both robots' travel cannot come nearer
-        pairs = cKDTree(start).query_pairs(nearest + 2.0 * travel + 1e-12, output_type="ndarray")
+        pairs = tree.query_pairs(nearest + 2.0 * travel + 1e-12, output_type="ndarray")
         i, j = pairs[:, 0], pairs[:, 1]
         rel = start[i] - start[j]
         best = min(best, float(_closest(rel, end[i] - end[j] - rel).min()))

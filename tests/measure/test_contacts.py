@@ -45,6 +45,34 @@ def test_ideal_robots_passing_through_each_other_between_samples_are_caught():
     assert np.isclose(swept_separation(passing, R), 0.5 - 2 * R)
 
 
+
+@pytest.mark.parametrize("layout", ["random", "lattice", "clustered", "two on one spot", "two robots"])
+def test_the_nearest_pair_is_the_least_nearest_neighbour_distance_of_every_robot(layout):
+    """`_nearest` (a bound from some robots' nearest neighbours, then the tree's distances within it)
+    against the k-d tree's nearest neighbour of every robot: the same distance, bit for bit; and a
+    team of mixed radii's separation against all pairs."""
+    from scipy.spatial import cKDTree
+
+    from sim2d.measure.separation import SAMPLED, _nearest
+
+    rng = np.random.default_rng(5)
+    n = 3 * SAMPLED
+    grid = np.arange(111) * 1.5
+    points = {"random": rng.uniform(0, 120, (n, 2)),
+              "lattice": np.stack(np.meshgrid(grid, grid), -1).reshape(-1, 2) + rng.normal(0, 1e-4, (111**2, 2)),
+              "clustered": rng.normal(0, 1, (n, 2)) * rng.choice([0.01, 10.0], (n, 1)),
+              "two on one spot": rng.uniform(0, 120, (n, 2)),
+              "two robots": np.array([[0.0, 0.0], [3.0, 4.0]])}[layout]
+    if layout == "two on one spot":
+        points[n // 3] = points[2 * n // 3]
+    assert _nearest(points)[0] == cKDTree(points).query(points, k=2)[0][:, 1].min()
+    some = points[:1500]
+    radius = rng.uniform(0.1, 0.3, len(some))
+    i, j = np.triu_indices(len(some), 1)
+    gap = np.hypot(*(some[i] - some[j]).T) - radius[i] - radius[j]
+    assert np.isclose(sampled_separation(some[None], radius), gap.min(), rtol=0, atol=1e-12)
+
+
 def test_swept_separation_of_a_large_team_equals_all_pairs():
     rng = np.random.default_rng(1)
     start = rng.uniform(0, 10, size=(80, 2))  # 80 robots: more pairs than the dense path takes
