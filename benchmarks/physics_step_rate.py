@@ -10,7 +10,8 @@ mechanism (body velocities set in bulk with pymunk's batch API, then
 `space.step`) replaying the commands sim2d recorded, with no sensing,
 controller, drive law or recording: the limit.
 Both are timed over periods 2..K, set-up and post-run metrics excluded.
-Targets: ratio >= 0.5 at N = 1000 (issue 2), at N = 5000 (issue 7) and at N = 100 (issue 12).
+Targets: ratio >= 0.5 at N = 100 (issue 12), >= 0.7 at N = 1000 and 5000 (issue 32; 0.5 in issues 2
+and 7).
 Run: python -m benchmarks.physics_step_rate
 """
 
@@ -31,6 +32,7 @@ from sim2d.world.loading import validate_world
 
 PERIODS = 40
 SUBSTEPS = 30
+TARGETS = {100: 0.5, 1000: 0.7, 5000: 0.7}
 
 
 V_MAX = 0.8
@@ -91,7 +93,7 @@ def bare_loop(world, speed: np.ndarray, heading: np.ndarray) -> float:
 
 def main() -> None:
     rows = []
-    for n in (100, 1000, 5000):
+    for n in TARGETS:
         world = world_for(n)
         steps = n * (PERIODS - 1) * SUBSTEPS
         _, speed, heading = sim2d_loop(world)  # the commands the bare loop replays
@@ -106,7 +108,8 @@ def main() -> None:
            "replaying sim2d's commands; median of 5 interleaved rounds after a warm-up",
            ["N", "sim2d robot-steps/s", "bare robot-steps/s", "ratio"], rows)
     for n, *_, ratio in rows:
-        print(f"target ratio >= 0.5 at N = {n}: {'met' if ratio >= 0.5 else 'NOT met'} ({ratio:.2f})")
+        target = TARGETS[n]
+        print(f"target ratio >= {target} at N = {n}: {'met' if ratio >= target else 'NOT met'} ({ratio:.2f})")
 
 
 if __name__ == "__main__":

@@ -3,13 +3,13 @@
 `scipy.sparse.csr_array((data, indices, indptr), shape=shape)` checks and
 converts its arguments in Python every time: 10-20 us however small the
 array, the same for 100 robots as for 10,000. A control period makes two
-(the disk graph, and the weights of an averaging law), some 5 % of a period of
-100 robots (benchmarks/README.md, "Sparse arrays without their checks").
-`csr` makes the array scipy's constructor would, from arrays that are a
-valid CSR by construction (each built by one of sim2d's kernels), without
-the checks: attribute for attribute what the constructor makes
-(tests/sim/test_network.py), and the constructor itself for any other kind
-of argument.
+(the disk graph, and the weights of an averaging law), 3-5 % of a period
+of 100 robots (benchmarks/README.md, "Sparse arrays without their checks,
+and fewer calls a period"). `csr` makes the array scipy's constructor
+would, from arrays that are a valid CSR by construction (each built by
+one of sim2d's kernels), without the checks: attribute for attribute what
+the constructor makes (tests/sim/test_network.py), and the constructor
+itself for any other kind of argument.
 """
 
 from __future__ import annotations
