@@ -210,6 +210,8 @@ class DiffDrive:
         self._work = np.zeros((5, worlds, n))
         self._driven = self._work[:law.ERR]  # (v, w, lateral) of the last physics step
         self._rows = (*self._trig, self._work[law.ERR], self._work[law.COS_ERR])  # views, made once
+        self._law = (self._read, self._modes, self._targets, self._params, self._trig, self._work,
+                     self._write)  # the kernels' arguments, in `drive`'s order
 
     @property
     def min_turn_radius(self) -> float:
@@ -287,18 +289,19 @@ class DiffDrive:
     def drive(self, dt: float) -> None:
         """Every robot's drive velocity for one physics step, into the write slab (the kernels of
         `sim2d.robots.drive_law`, with numpy's float32 cosines and sines between them)."""
-        law, trig, work, modes = drive_law, self._trig, self._work, self._modes
+        law = drive_law
+        robots, modes, targets, params, trig, work, out = self._law
         heading32, cos32, sin32, mid32, err, cos_err = self._rows
-        law.headings(self._read, modes, self._targets, trig, work)
-        np.cos(heading32, out=cos32)
-        np.sin(heading32, out=sin32)
+        law.headings(robots, modes, targets, trig, work)
+        np.cos(heading32, cos32)
+        np.sin(heading32, sin32)
         if self.settings.slow_while_turning and modes[law.BY_HEADING]:
-            np.cos(err, out=cos_err)
-        self._params[law.DT] = dt
-        law.drive(self._read, modes, self._targets, self._params, trig, work)
-        np.cos(mid32, out=cos32)
-        np.sin(mid32, out=sin32)
-        law.write(work, trig, self._write, modes)
+            np.cos(err, cos_err)
+        params[law.DT] = dt
+        law.drive(robots, modes, targets, params, trig, work)
+        np.cos(mid32, cos32)
+        np.sin(mid32, sin32)
+        law.write(work, trig, out, modes)
 
     def step_physics(self, dt: float) -> None:
         """Set every robot's drive velocity for one physics step, then step every space (the bodies
