@@ -21,12 +21,15 @@ SAMPLED = 4096  # about this many robots' nearest neighbours bound the nearest p
 def _nearest(points: np.ndarray) -> tuple[float, cKDTree]:
     """The least distance between two of `points` ((n, 2), n >= 2), as the k-d tree's
     nearest-neighbour query of every point measures it, and the tree. The nearest neighbours of
-    every (n / SAMPLED)-th point bound it from above; the tree's distances of the pairs within that
-    bound (widened a hair: the tree tests a pair's squared distance, which can round just above the
-    bound's square) hold it (3.7 s -> 1.2 s at 10^6 robots: benchmarks/README.md, "Sparse arrays
-    without their checks, and fewer calls a period")."""
+    every (n / SAMPLED)-th point (of every point, for fewer than 2 SAMPLED) bound it from above;
+    the tree's distances of the pairs within that bound (widened a hair: the tree tests a pair's
+    squared distance, which can round just above the bound's square) hold it (3.7 s -> 1.2 s at
+    10^6 robots: benchmarks/README.md, "Sparse arrays without their checks, and fewer calls a
+    period")."""
     tree = cKDTree(points)
     bound = tree.query(points[::max(1, len(points) // SAMPLED)], k=2)[0][:, 1].min()
+    if len(points) < 2 * SAMPLED:  # every point was asked
+        return float(bound), tree
     near = tree.sparse_distance_matrix(tree, bound * (1.0 + 1e-9) + 1e-12, output_type="ndarray")
     return float(near["v"][near["i"] != near["j"]].min()), tree
 
