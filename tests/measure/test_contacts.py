@@ -45,7 +45,6 @@ def test_ideal_robots_passing_through_each_other_between_samples_are_caught():
     assert np.isclose(swept_separation(passing, R), 0.5 - 2 * R)
 
 
-
 @pytest.mark.parametrize("layout", ["random", "lattice", "clustered", "two on one spot", "two robots"])
 def test_the_nearest_pair_is_the_least_nearest_neighbour_distance_of_every_robot(layout):
     """`_nearest` (a bound from some robots' nearest neighbours, then the tree's distances within it)
