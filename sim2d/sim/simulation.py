@@ -569,6 +569,7 @@ class _Runs:
         """Start the run afresh from the world's seed (or seeds) and sense period 0."""
         world = self.world
         self._started = time.perf_counter()
+        self._clearance: Clearance | None = None  # the metrics' shapes, made when first asked for
         load_plugins(world.plugins)
         self.n = world.team_size
         worlds = [world] if self.seeds is None else [world.with_seed(s) for s in self.seeds]
@@ -981,10 +982,11 @@ class _Runs:
         if self._started is None:
             raise SimulationError("nothing has run yet: call reset() first")
         wall_time = (time.perf_counter() - self._started) / len(self.lanes)
-        first, world = self.lanes[0], self.world  # every world's walls and robots are the first's
-        clearance = Clearance([(geom, thickness) for _, geom, thickness in first.walls.shapes()],
-                              first.robots.radius if world.team else world.robots.radius)
-        return [lane.result(self.physical, wall_time, clearance) for lane in self.lanes]
+        if self._clearance is None:  # every world's walls and robots are the first's
+            first, world = self.lanes[0], self.world
+            self._clearance = Clearance([(geom, thickness) for _, geom, thickness in first.walls.shapes()],
+                                        first.robots.radius if world.team else world.robots.radius)
+        return [lane.result(self.physical, wall_time, self._clearance) for lane in self.lanes]
 
 
 class Simulation(_Runs):
