@@ -8,6 +8,13 @@ once): every robot within R of it is among them. A pair is linked when dx^2 + dy
 cKDTree pair search makes, so both find the same graph
 (tests/sim/test_network.py). Each row's columns are sorted, so the CSR
 arrays are those a sort of the tree's pairs gives.
+
+The degrees are counted in cell order, where both ends of a link lie near in
+memory; so are the places each row is written to as the links are found, and
+only the writes of the links themselves go to robots far apart in memory (at
+10^6 robots at random this builds the graph in 0.33-0.50 s against
+0.40-0.64 s for counting and writing by robot number: benchmarks/README.md,
+"A million robots' graph in cell order and their records in small pages").
 """
 
 from __future__ import annotations
@@ -63,15 +70,31 @@ def _by_cell(position: np.ndarray, cx: np.ndarray, cy: np.ndarray, ny: int, star
 
 
 @njit(cache=True)
+def _degrees(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: np.ndarray, ny: int, r2: float,
+             degree: np.ndarray) -> None:
+    """Every robot's links counted into `degree` (zeros), in cell order (`xs`, `ys`, `cell` and
+    `degree` are in that order, so both ends of a link are near in memory). Each robot is compared
+    with the robots after it in its own cell and the cell above (c + 1), and in the three cells of the
+    next column (c + ny - 1 .. c + ny + 1): two runs of the sorted robots, and each pair of
+    neighbouring cells searched once."""
+    for s in range(len(xs)):
+        c = cell[s]
+        for first, last in ((s + 1, start[c + 2]), (start[c + ny - 1], start[c + ny + 2])):
+            for t in range(first, last):
+                dx = xs[s] - xs[t]
+                dy = ys[s] - ys[t]
+                if dx * dx + dy * dy <= r2:
+                    degree[s] += 1
+                    degree[t] += 1
+
+
+@njit(cache=True)
 def _links(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: np.ndarray, ny: int, order: np.ndarray,
-           r2: float, out: np.ndarray, indptr: np.ndarray, fill: bool) -> None:
-    """Every link once: count both ends' degrees into indptr[1:] and sum them into the rows' starts
-    (fill False; indptr zeros), or write each end into the other's row of `out` from those starts
-    (fill True; rows left unsorted). Robots are visited in cell order (`xs`, `ys` and `cell` are in
-    that order, `order` maps it back to robot numbers), each against the robots after it in its own
-    cell and the cell above (c + 1), and in the three cells of the next column (c + ny - 1 .. c + ny
-    + 1): two runs of the sorted robots, and each pair of neighbouring cells searched once."""
-    at = indptr[:-1].copy()
+           r2: float, indptr: np.ndarray, out: np.ndarray) -> None:
+    """Every link once, the robots compared as `_degrees` compares them: each end written into the
+    other's row of `out` from the rows' starts `indptr` (rows left unsorted; `order` maps cell order
+    back to robot numbers). Where each row is written to is kept in cell order too."""
+    at = indptr[order]
     for s in range(len(xs)):
         i = order[s]
         c = cell[s]
@@ -80,18 +103,10 @@ def _links(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: np.ndarray, 
                 dx = xs[s] - xs[t]
                 dy = ys[s] - ys[t]
                 if dx * dx + dy * dy <= r2:
-                    j = order[t]
-                    if fill:
-                        out[at[i]] = j
-                        out[at[j]] = i
-                        at[i] += 1
-                        at[j] += 1
-                    else:
-                        indptr[i + 1] += 1
-                        indptr[j + 1] += 1
-    if not fill:
-        for i in range(len(indptr) - 1):
-            indptr[i + 1] += indptr[i]
+                    out[at[s]] = order[t]
+                    out[at[t]] = i
+                    at[s] += 1
+                    at[t] += 1
 
 
 @njit(cache=True)
@@ -156,9 +171,12 @@ def cell_list_graph(position: np.ndarray, radius: float) -> tuple[np.ndarray, np
     start = np.zeros((columns + 2) * ny + 1, dtype=np.int64)
     order, xs, ys, cell = np.empty(n, dtype=np.int64), np.empty(n), np.empty(n), np.empty(n, dtype=np.int64)
     _by_cell(position, cx, cy, ny, start, order, xs, ys, cell)
+    degree = np.zeros(n, dtype=np.int64)
+    _degrees(xs, ys, cell, start, ny, radius * radius, degree)
     indptr = np.zeros(n + 1, dtype=np.int64)
-    _links(xs, ys, cell, start, ny, order, radius * radius, np.empty(0, dtype=np.int64), indptr, False)
+    indptr[order + 1] = degree
+    np.cumsum(indptr, out=indptr)
     out = np.empty(indptr[-1], dtype=np.int64)
-    _links(xs, ys, cell, start, ny, order, radius * radius, out, indptr, True)
+    _links(xs, ys, cell, start, ny, order, radius * radius, indptr, out)
     _sort_rows(out, indptr)
     return indptr, out

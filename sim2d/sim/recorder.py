@@ -22,17 +22,22 @@ import numpy as np
 
 from sim2d.types import Command, RobotState, Trajectory
 
+HUGE_PAGE_SIZE = 4 << 20  # numpy asks for 2 MiB pages for an array this large or larger
+
 
 def _zeros(shape: tuple[int, ...], dtype: type = np.float64) -> np.ndarray:
-    """np.zeros(shape, dtype) for an array of several worlds' rows (shape[0] worlds), in memory the
-    kernel maps and zeroes 4 KiB at a time as it is first written. numpy asks for 2 MiB pages for
-    a large array, and a world's rows are contiguous, so one period's row of every world touches
-    a page of each world: the whole recording was zeroed and resident from the first period on
-    (512 worlds of 10 robots on diff_drive, 8,000 periods: 3.1 GB after the reset, which took
-    2.9-9.0 s; benchmarks/README.md, "SpaceIO's own accessors, a batch's recording page by page").
-    One world's rows are written in order, and its array stays numpy's."""
+    """np.zeros(shape, dtype) for an array of several worlds' rows (shape[0] worlds) or of 4 MiB or
+    more, in memory the kernel maps and zeroes 4 KiB at a time as it is first written. numpy asks for
+    2 MiB pages for a large array, and a world's rows are contiguous, so one period's row of every
+    world touches a page of each world: the whole recording was zeroed and resident from the first
+    period on (512 worlds of 10 robots on diff_drive, 8,000 periods: 3.1 GB after the reset, which
+    took 2.9-9.0 s; benchmarks/README.md, "SpaceIO's own accessors, a batch's recording page by
+    page"). A large team's rows are written once each, and a 2 MiB page first written in a run's
+    loop is slow to come by: recording a period of 10^6 robots took 105-110 ms in them and 21-23 ms
+    in 4 KiB pages (benchmarks/README.md, "A million robots' graph in cell order and their records
+    in small pages"). A small array of one world stays numpy's."""
     size = int(np.prod(shape)) * np.dtype(dtype).itemsize
-    if shape[0] < 2 or size == 0:
+    if (shape[0] < 2 and size < HUGE_PAGE_SIZE) or size == 0:
         return np.zeros(shape, dtype)
     pages = mmap.mmap(-1, size)
     if hasattr(mmap, "MADV_NOHUGEPAGE"):  # where the system gives huge pages unasked
