@@ -116,10 +116,9 @@ class Sweep:
         theta = mix(w, phi, p.sent_coordination(phi)) + w_b * phi0
         cos, sin = np.cos(theta), np.sin(theta)
         x, y = p.position[:, 0], p.position[:, 1]
-        sx, sy = (x, y) if sent is p.position else (sent[:, 0], sent[:, 1])
         m_b = virtual_weight(m)
-        c_big = (cos * mix(m, x, sx) + sin * mix(m, y, sy)
-                 + m_b * (f[:, 0] * cos + f[:, 1] * sin))
+        mean = mix(m, p.position, sent)
+        c_big = cos * mean[:, 0] + sin * mean[:, 1] + m_b * (f[:, 0] * cos + f[:, 1] * sin)
         c_own = x * cos + y * sin
         q_own = x * sin - y * cos
         graph = p.neighbours

@@ -79,22 +79,25 @@ class VirtualMember:
 def mix(weights: csr_array, own: np.ndarray, sent: np.ndarray) -> np.ndarray:
     """sum_j W_ij x_j over a scheme's (n, n + 1) matrix, x_i = own[i] and x_j = sent[j] for the neighbours.
 
-    The virtual column multiplies zero (a law adds its virtual member itself).
+    `own` and `sent` are (n,) or (n, 2) (points: both coordinates mixed in
+    one pass over the weights, each neighbour's point looked up once). The
+    virtual column multiplies zero (a law adds its virtual member itself).
     Compiled: each row summed in its stored order from 0, as scipy's matrix-vector
     product sums it, then, where `own` differs from `sent`, W_ii (own_i - sent_i)
     added, so the values equal `W @ [sent, 0] + diag(W) (own - sent)` bit for bit
     (tests/controllers/test_weights.py).
     """
-    out = np.empty(weights.shape[0])
-    _mix(weights.indptr, weights.indices, weights.data, np.asarray(own, dtype=float),
-         np.asarray(sent, dtype=float), sent is not own, out)
+    kernel = _mix if np.ndim(own) == 1 else _mix_points
+    out = np.empty(np.shape(own))
+    kernel(weights.indptr, weights.indices, weights.data, np.asarray(own, dtype=float),
+           np.asarray(sent, dtype=float), sent is not own, out)
     return out
 
 
 @njit(cache=True)
 def _mix(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, own: np.ndarray, sent: np.ndarray,
          correct: bool, out: np.ndarray) -> None:
-    """`mix` into `out`."""
+    """`mix` of (n,) values into `out`."""
     n = len(out)
     for i in range(n):
         total = 0.0
@@ -108,6 +111,31 @@ def _mix(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, own: np.ndar
             if j == i:
                 diagonal = data[k]
         out[i] = total + diagonal * (own[i] - sent[i]) if correct else total
+
+
+@njit(cache=True)
+def _mix_points(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, own: np.ndarray, sent: np.ndarray,
+                correct: bool, out: np.ndarray) -> None:
+    """`mix` of (n, 2) points into `out`: `_mix` of each coordinate, in one pass."""
+    n = len(out)
+    for i in range(n):
+        x = y = 0.0
+        diagonal = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            if j < n:
+                x += data[k] * sent[j, 0]
+                y += data[k] * sent[j, 1]
+            else:
+                x += data[k] * 0.0
+                y += data[k] * 0.0
+            if j == i:
+                diagonal = data[k]
+        if correct:
+            x += diagonal * (own[i, 0] - sent[i, 0])
+            y += diagonal * (own[i, 1] - sent[i, 1])
+        out[i, 0] = x
+        out[i, 1] = y
 
 
 def virtual_weight(weights: csr_array) -> np.ndarray:

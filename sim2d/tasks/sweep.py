@@ -90,6 +90,21 @@ def _ordered_sums(position: np.ndarray, order: np.ndarray, step: np.ndarray, cou
     return out
 
 
+QUICK_SORT_FROM = 8192  # keys from which numpy's unstable sort and a check beat its stable sort
+
+
+def _stable_order(key: np.ndarray) -> np.ndarray:
+    """np.argsort(key, axis=1, kind="stable"). From QUICK_SORT_FROM keys on, numpy's unstable sort
+    (3-4x faster there, 2-3x slower on a few hundred) where it leaves every row strictly increasing:
+    the one order that sorts keys all different."""
+    if key.size >= QUICK_SORT_FROM:
+        order = np.argsort(key, axis=1)
+        ranked = np.take_along_axis(key, order, axis=1)
+        if (ranked[:, 1:] > ranked[:, :-1]).all():
+            return order
+    return np.argsort(key, axis=1, kind="stable")
+
+
 @TASKS.register("sweep")
 class Sweep(TargetTask):
     """The line perpendicular to the first [[boundary]], on its `side`, moving along it.
@@ -158,7 +173,7 @@ class Sweep(TargetTask):
         normal = foot.normal[:, None, :]
         rel = position - foot.start[:, None, :]
         key = np.where(alive, rel[..., 0] * normal[..., 0] + rel[..., 1] * normal[..., 1], np.inf)
-        order = np.argsort(key, axis=1, kind="stable")  # the alive robots first, z_1 nearest
+        order = _stable_order(key)  # the alive robots first, z_1 nearest
         step = np.arange(1, n + 1)[:, None] * self.settings.spacing * normal  # i d n_B
         count = alive.sum(axis=1)
         placed = _ordered_sums(position, order, step, count)

@@ -149,7 +149,8 @@ def test_each_robots_members_are_itself_its_neighbours_then_the_virtual_member()
 @pytest.mark.parametrize("laziness", [0.0, 0.3])
 def test_mixing_equals_scipys_product_bit_for_bit(laziness):
     """`mix` against the sparse product it stands for, W @ [sent, 0] + diag(W) (own - sent): rows with
-    a virtual member, robots alone, messages equal to or apart from the robots' own values."""
+    a virtual member, robots alone, messages equal to or apart from the robots' own values, of
+    numbers and of points."""
     rng = np.random.default_rng(9)
     for _ in range(300):
         n = int(rng.integers(1, 50))
@@ -164,3 +165,10 @@ def test_mixing_equals_scipys_product_bit_for_bit(laziness):
             if sent is not own:
                 want = want + w.diagonal() * (own - sent)
             assert mix(w, own, sent).tobytes() == want.tobytes()
+        points = rng.normal(0.0, 3.0, (n, 2))
+        for sent in (points, points + rng.normal(0.0, 0.1, (n, 2))):
+            want = w @ np.vstack([sent, np.zeros((1, 2))])
+            if sent is not points:
+                want = want + w.diagonal()[:, None] * (points - sent)
+            got = mix(w, points, sent)
+            assert got.shape == (n, 2) and got.tobytes() == np.ascontiguousarray(want).tobytes()

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim2d.tasks.sweep import _foot_segments, _ordered_sums
+from sim2d.tasks.sweep import QUICK_SORT_FROM, _foot_segments, _ordered_sums, _stable_order
 from sim2d.world.geometry import Polyline
 
 
@@ -37,3 +37,15 @@ def test_each_team_s_foot_is_the_segment_nearest_its_robot_nearest_the_boundary(
         seg = np.empty(teams, dtype=np.int64)
         _foot_segments(position, alive, line.start, line.tangent, line.length, seg)
         np.testing.assert_array_equal(seg, dist[np.arange(teams), closest].argmin(axis=1))
+
+
+def test_the_robots_are_ordered_as_a_stable_sort_orders_them_with_ties_or_without():
+    """`_stable_order` against numpy's stable sort, below and above QUICK_SORT_FROM keys: keys all
+    different, ties on a lattice, and the dead robots' infinities."""
+    rng = np.random.default_rng(4)
+    for shape in ((3, 10), (1, QUICK_SORT_FROM), (2, QUICK_SORT_FROM)):
+        distinct = rng.uniform(0.0, 100.0, shape)
+        lattice = np.floor(distinct / 5.0)
+        dead = np.where(rng.random(shape) < 0.1, np.inf, distinct)
+        for key in (distinct, lattice, dead):
+            assert np.array_equal(_stable_order(key), np.argsort(key, axis=1, kind="stable"))
