@@ -12,9 +12,9 @@ arrays are those a sort of the tree's pairs gives.
 The degrees are counted in cell order, where both ends of a link lie near in
 memory; so are the places each row is written to as the links are found, and
 only the writes of the links themselves go to robots far apart in memory (at
-10^6 robots at random this builds the graph in 0.33-0.50 s against
-0.40-0.64 s for counting and writing by robot number: benchmarks/README.md,
-"A million robots' graph in cell order and their records in small pages").
+10^6 robots at random the graph takes 0.31-0.33 s, against 0.36-0.40 s
+counting and writing by robot number: benchmarks/README.md, "A million
+robots' graph in cell order, their points mixed in one pass").
 """
 
 from __future__ import annotations
@@ -70,13 +70,14 @@ def _by_cell(position: np.ndarray, cx: np.ndarray, cy: np.ndarray, ny: int, star
 
 
 @njit(cache=True)
-def _degrees(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: np.ndarray, ny: int, r2: float,
-             degree: np.ndarray) -> None:
-    """Every robot's links counted into `degree` (zeros), in cell order (`xs`, `ys`, `cell` and
-    `degree` are in that order, so both ends of a link are near in memory). Each robot is compared
-    with the robots after it in its own cell and the cell above (c + 1), and in the three cells of the
-    next column (c + ny - 1 .. c + ny + 1): two runs of the sorted robots, and each pair of
-    neighbouring cells searched once."""
+def _row_starts(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: np.ndarray, ny: int,
+                order: np.ndarray, r2: float, indptr: np.ndarray, at: np.ndarray) -> None:
+    """Every robot's links counted in cell order (`xs`, `ys`, `cell` and `at` are in that order, so
+    both ends of a link are near in memory; `order` maps it back to robot numbers), then the rows'
+    starts by robot number into `indptr` (n + 1; zeros) and, in cell order, into `at` (zeros). Each
+    robot is compared with the robots after it in its own cell and the cell above (c + 1), and in the
+    three cells of the next column (c + ny - 1 .. c + ny + 1): two runs of the sorted robots, and each
+    pair of neighbouring cells searched once."""
     for s in range(len(xs)):
         c = cell[s]
         for first, last in ((s + 1, start[c + 2]), (start[c + ny - 1], start[c + ny + 2])):
@@ -84,17 +85,21 @@ def _degrees(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: np.ndarray
                 dx = xs[s] - xs[t]
                 dy = ys[s] - ys[t]
                 if dx * dx + dy * dy <= r2:
-                    degree[s] += 1
-                    degree[t] += 1
+                    at[s] += 1
+                    at[t] += 1
+    for s in range(len(xs)):
+        indptr[order[s] + 1] = at[s]
+    for i in range(len(xs)):
+        indptr[i + 1] += indptr[i]
+    for s in range(len(xs)):
+        at[s] = indptr[order[s]]
 
 
 @njit(cache=True)
 def _links(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: np.ndarray, ny: int, order: np.ndarray,
-           r2: float, indptr: np.ndarray, out: np.ndarray) -> None:
-    """Every link once, the robots compared as `_degrees` compares them: each end written into the
-    other's row of `out` from the rows' starts `indptr` (rows left unsorted; `order` maps cell order
-    back to robot numbers). Where each row is written to is kept in cell order too."""
-    at = indptr[order]
+           r2: float, at: np.ndarray, out: np.ndarray) -> None:
+    """Every link once, the robots compared as `_row_starts` compares them: each end written into the
+    other's row of `out` at the places `at` keeps in cell order (rows left unsorted)."""
     for s in range(len(xs)):
         i = order[s]
         c = cell[s]
@@ -171,12 +176,9 @@ def cell_list_graph(position: np.ndarray, radius: float) -> tuple[np.ndarray, np
     start = np.zeros((columns + 2) * ny + 1, dtype=np.int64)
     order, xs, ys, cell = np.empty(n, dtype=np.int64), np.empty(n), np.empty(n), np.empty(n, dtype=np.int64)
     _by_cell(position, cx, cy, ny, start, order, xs, ys, cell)
-    degree = np.zeros(n, dtype=np.int64)
-    _degrees(xs, ys, cell, start, ny, radius * radius, degree)
-    indptr = np.zeros(n + 1, dtype=np.int64)
-    indptr[order + 1] = degree
-    np.cumsum(indptr, out=indptr)
+    indptr, at = np.zeros(n + 1, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    _row_starts(xs, ys, cell, start, ny, order, radius * radius, indptr, at)
     out = np.empty(indptr[-1], dtype=np.int64)
-    _links(xs, ys, cell, start, ny, order, radius * radius, indptr, out)
+    _links(xs, ys, cell, start, ny, order, radius * radius, at, out)
     _sort_rows(out, indptr)
     return indptr, out
