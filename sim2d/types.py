@@ -276,7 +276,8 @@ class Perception:
     """Everything a controller may use in one control period.
 
     Row i of every array is robot i's own measurement; `neighbours` is the 0/1
-    communication graph of this period (the dead have no edges). Robot i's
+    communication graph of this period (the dead have no edges; its entries
+    are read-only: a law that weighs the links builds its own array). Robot i's
     command may depend only on its own row and on the rows of robots that can
     reach it by a message. `boundary` is the boundary detector's view (worlds
     with a `[[boundary]]`), `obstacles` the obstacle detector's (worlds with

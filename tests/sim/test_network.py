@@ -211,3 +211,23 @@ def test_csr_makes_what_scipys_constructor_makes(dtype, shape):
         assert ours.indices is indices and ours.indptr is indptr and ours.data is data
     assert np.array_equal(ours.toarray(), dense)
     assert np.array_equal(ours @ np.arange(cols), theirs @ np.arange(cols))
+
+
+def test_a_graph_s_entries_are_one_read_only_value_that_scipy_uses_as_an_array():
+    """The disk graph's entries, small team and large: ones that cannot be written (no period's
+    graph is changed in place), and every product, sum and dense form equal to the graph's with
+    its ones written out."""
+    rng = np.random.default_rng(3)
+    for n in (12, 300):
+        position = rng.uniform(0.0, 6.0, (n, 2))
+        graph = disk_graph(position, np.ones(n, dtype=bool), 1.5)
+        written = sparse.csr_array((np.ones(len(graph.indices)), graph.indices, graph.indptr),
+                                   shape=graph.shape)
+        assert len(graph.data) == len(graph.indices) and (graph.data == 1.0).all()
+        with pytest.raises(ValueError, match="read-only"):
+            graph.data[0] = 2.0
+        x = rng.normal(size=(n, 2))
+        assert np.array_equal(graph @ x, written @ x)
+        assert np.array_equal(graph.sum(axis=1), written.sum(axis=1))
+        assert np.array_equal(graph.toarray(), written.toarray())
+        assert (abs(graph @ graph - written @ written)).max() == 0.0
