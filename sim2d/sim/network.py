@@ -18,7 +18,6 @@ from sim2d.sparse import csr
 from sim2d.world.geometry import Walls
 from sim2d.world.schema import Network
 
-
 _ONES = np.broadcast_to(np.float64(1.0), (1 << 48,))  # read-only, one value seen at every index
 
 
