@@ -21,7 +21,7 @@ from sim2d.world.schema import Network
 _ONES = np.broadcast_to(np.float64(1.0), (1 << 48,))  # read-only, one value seen at every index
 
 
-def links_of(count: int) -> np.ndarray:
+def _link_entries(count: int) -> np.ndarray:
     """The entries of a 0/1 graph of `count` links: ones, one read-only value seen at every index (a
     period's graph of 10^6 robots has 8.7 million: 70 MB a period written for nothing, 5-9 % of a
     consensus period at 10^6; benchmarks/README.md, "A million robots' graph in cell order, their
@@ -36,7 +36,7 @@ def _symmetric(i: np.ndarray, j: np.ndarray, n: int) -> csr_array:
     order = np.argsort(rows * n + cols)
     indptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
-    return csr(links_of(len(rows)), cols[order], indptr, (n, n))
+    return csr(_link_entries(len(rows)), cols[order], indptr, (n, n))
 
 
 DENSE_TEAM = 64  # teams up to this size compare every pair (one compiled pass for a whole batch)
@@ -72,7 +72,7 @@ def disk_graphs(position: np.ndarray, alive: np.ndarray, radius: float) -> csr_a
         _dense_links(xy, alive, radius * radius, indptr, columns, False)
         columns = np.empty(indptr[-1], dtype=np.int64)
         _dense_links(xy, alive, radius * radius, indptr, columns, True)
-    return csr(links_of(len(columns)), columns, indptr, (size, size))
+    return csr(_link_entries(len(columns)), columns, indptr, (size, size))
 
 
 @njit(cache=True)
