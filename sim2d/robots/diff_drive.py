@@ -7,6 +7,7 @@ from typing import Any, ClassVar, Literal
 
 import numpy as np
 import pymunk
+from numba import njit
 from pydantic import Field
 from pymunk import batch
 
@@ -59,6 +60,22 @@ class RollingParams(DriveParams):
         "midpoint", description="each physics step moves along the mid-step heading (second order), or "
         "along the heading at its start: forward Euler, the Robotarium simulator's integration")
 
+
+
+@njit(cache=True)
+def _state_rows(robots: np.ndarray, at: np.ndarray, cos: np.ndarray, sin: np.ndarray, position: np.ndarray,
+                speed: np.ndarray, turn_rate: np.ndarray) -> None:
+    """Each robot's position, forward speed vx cos + vy sin and turn rate, robot after robot, from
+    its read record ((worlds, n, record) `robots`; `at` holds where x, vx and the angular velocity
+    are; `cos` and `sin` of its heading, numpy's)."""
+    worlds, n, _ = robots.shape
+    x, vx, omega = at[0], at[1], at[2]
+    for b in range(worlds):
+        for i in range(n):
+            k = b * n + i
+            position[k, 0], position[k, 1] = robots[b, i, x], robots[b, i, x + 1]
+            speed[k] = robots[b, i, vx] * cos[k] + robots[b, i, vx + 1] * sin[k]
+            turn_rate[k] = robots[b, i, omega]
 
 @MODELS.register("diff_drive")
 class DiffDrive:
@@ -180,7 +197,8 @@ class DiffDrive:
             raise RuntimeError("diff_drive: pymunk's batch layout is not (velocity, angular velocity)")
         robots_in = self._read[:, :n]
         self._angle = robots_in[..., off[_F.ANGLE]]
-        self._x, self._y = robots_in[..., p], robots_in[..., p + 1]
+        self._robots_in = robots_in
+        self._state_at = np.array([p, off[_F.VELOCITY], off[_F.ANGULAR_VELOCITY]])
         v = off[_F.VELOCITY]
         self._vx, self._vy = robots_in[..., v], robots_in[..., v + 1]
         self._omega = robots_in[..., off[_F.ANGULAR_VELOCITY]]
@@ -228,9 +246,9 @@ class DiffDrive:
         """Positions, body headings, forward speeds and turn rates, read in bulk (contiguous copies)."""
         self._read_bodies()
         angle = self._angle.flatten()
-        speed = self._vx.flatten() * np.cos(angle) + self._vy.flatten() * np.sin(angle)
-        position = np.column_stack([self._x.flatten(), self._y.flatten()])
-        return RobotState(position, angle, speed, self._omega.flatten())
+        position, speed, turn_rate = np.empty((len(angle), 2)), np.empty(len(angle)), np.empty(len(angle))
+        _state_rows(self._robots_in, self._state_at, np.cos(angle), np.sin(angle), position, speed, turn_rate)
+        return RobotState(position, angle, speed, turn_rate)
 
     def lateral_speed(self) -> np.ndarray:
         """Body speed normal to the heading right now (m/s), every robot: slip, or a push."""
@@ -272,19 +290,16 @@ class DiffDrive:
 
     def set_command(self, command: Command, alive: np.ndarray) -> None:
         """Hold `command` as the drive target until the next call."""
-        law, targets = drive_law, self._targets
         shape = self._driven.shape[1:]
-        alive = np.asarray(alive, dtype=bool).reshape(shape)
-        targets[law.SPEED] = np.where(alive, np.reshape(command.speed, shape), 0.0)
-        targets[law.TURN_CAP] = np.where(alive, self._w_cap, 0.0)  # the failed brake to rest
-        self._modes[law.BY_HEADING] = command.heading is not None
-        if command.heading is not None:
-            heading = np.reshape(command.heading, shape)
-            if self.spec.heading_steps:
-                heading = snap_heading(heading, self.spec.heading_steps)
-            targets[law.HEADING] = heading
-        else:
-            targets[law.TURN_RATE] = np.where(alive, np.reshape(command.turn_rate, shape), 0.0)
+        by_heading = command.heading is not None
+        steer = command.heading if by_heading else command.turn_rate
+        if by_heading and self.spec.heading_steps:
+            steer = snap_heading(np.reshape(steer, shape), self.spec.heading_steps)
+        self._modes[drive_law.BY_HEADING] = by_heading
+        drive_law.hold(np.asarray(alive, dtype=bool).reshape(shape),
+                       np.asarray(command.speed, dtype=np.float64).reshape(shape),
+                       np.asarray(steer, dtype=np.float64).reshape(shape), by_heading, self._w_cap,
+                       self._targets)
 
     def drive(self, dt: float) -> None:
         """Every robot's drive velocity for one physics step, into the write slab (the kernels of

@@ -75,6 +75,24 @@ def wanted(spec: RobotSpec, targets: np.ndarray, by_heading: bool, angle: np.nda
 
 
 @njit(cache=True)
+def hold(alive: np.ndarray, speed: np.ndarray, steer: np.ndarray, by_heading: bool, turn_cap: float,
+         targets: np.ndarray) -> None:
+    """A command held as the drive's targets ((worlds, n) `alive`, `speed` and `steer`): SPEED and
+    TURN_CAP (`turn_cap`; both 0 for the robots not alive: the failed brake to rest), and HEADING
+    (every robot's `steer`, by_heading) or TURN_RATE (`steer`, 0 for the robots not alive)."""
+    _, worlds, n = targets.shape
+    for b in range(worlds):
+        for i in range(n):
+            here = alive[b, i]
+            targets[SPEED, b, i] = speed[b, i] if here else 0.0
+            targets[TURN_CAP, b, i] = turn_cap if here else 0.0
+            if by_heading:
+                targets[HEADING, b, i] = steer[b, i]
+            else:
+                targets[TURN_RATE, b, i] = steer[b, i] if here else 0.0
+
+
+@njit(cache=True)
 def _wrap(angle: float) -> float:
     return angle - TWO_PI * np.rint(angle / TWO_PI)
 
