@@ -179,10 +179,12 @@ def _team_targets(task: Task, position: np.ndarray, alive: np.ndarray
     `_Lane.sense`)."""
     worlds, n = alive.shape
     batched = team_targets(task)
-    some = np.flatnonzero(alive.any(axis=1))
     targeted = np.zeros(worlds, dtype=bool)
+    if batched is None:
+        return None, targeted
+    some = np.flatnonzero(alive.any(axis=1))
     every = len(some) == worlds
-    found = (None if batched is None or not len(some) else
+    found = (None if not len(some) else
              batched(position, alive) if every else batched(position[some], alive[some]))
     if found is None:  # no task with team_targets, no robot alive, or a task without target points
         return None, targeted
