@@ -116,7 +116,7 @@ class Sweep:
         theta = mix(w, phi, p.sent_coordination(phi)) + w_b * phi0
         cos, sin = np.cos(theta), np.sin(theta)
         x, y = p.position[:, 0], p.position[:, 1]
-        m_b = virtual_weight(m)
+        m_b = w_b if m is w else virtual_weight(m)
         mean = mix(m, p.position, sent)
         c_big = cos * mean[:, 0] + sin * mean[:, 1] + m_b * (f[:, 0] * cos + f[:, 1] * sin)
         c_own = x * cos + y * sin
