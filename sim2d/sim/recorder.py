@@ -33,7 +33,7 @@ def _zeros(shape: tuple[int, ...], dtype: type = np.float64) -> np.ndarray:
     period on (512 worlds of 10 robots on diff_drive, 8,000 periods: 3.1 GB after the reset, which
     took 2.9-9.0 s; benchmarks/README.md, "SpaceIO's own accessors, a batch's recording page by
     page"). A large team's rows are written once each, and a 2 MiB page first written in a run's
-    loop is slow to come by: recording a period of 10^6 robots took 105-110 ms in them and 21-23 ms
+    loop is slow to come by: recording a period of 10^6 robots took 98-110 ms in them and 31-32 ms
     in 4 KiB pages (benchmarks/README.md, "A million robots' graph in cell order, their points mixed
     in one pass"). A small array of one world stays numpy's."""
     size = int(np.prod(shape)) * np.dtype(dtype).itemsize
