@@ -70,14 +70,15 @@ def _by_cell(position: np.ndarray, cx: np.ndarray, cy: np.ndarray, ny: int, star
 
 
 @njit(cache=True)
-def _row_starts(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: np.ndarray, ny: int,
-                order: np.ndarray, r2: float, indptr: np.ndarray, at: np.ndarray) -> None:
-    """Every robot's links counted in cell order (`xs`, `ys`, `cell` and `at` are in that order, so
-    both ends of a link are near in memory; `order` maps it back to robot numbers), then the rows'
-    starts by robot number into `indptr` (n + 1; zeros) and, in cell order, into `at` (zeros). Each
-    robot is compared with the robots after it in its own cell and the cell above (c + 1), and in the
-    three cells of the next column (c + ny - 1 .. c + ny + 1): two runs of the sorted robots, and each
-    pair of neighbouring cells searched once."""
+def _links(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: np.ndarray, ny: int, order: np.ndarray,
+           r2: float, at: np.ndarray, out: np.ndarray, fill: bool) -> None:
+    """Every link once, in cell order (`xs`, `ys`, `cell` and `at` are in that order, so both ends
+    of a link are near in memory; `order` maps it back to robot numbers): count both ends' links into
+    `at` (fill False; zeros), or write each end's robot number into the other's row of `out` at the
+    places `at` holds (fill True; rows left unsorted). Each robot is compared with the robots after
+    it in its own cell and the cell above (c + 1), and in the three cells of the next column
+    (c + ny - 1 .. c + ny + 1): two runs of the sorted robots, and each pair of neighbouring cells
+    searched once."""
     for s in range(len(xs)):
         c = cell[s]
         for first, last in ((s + 1, start[c + 2]), (start[c + ny - 1], start[c + ny + 2])):
@@ -85,33 +86,23 @@ def _row_starts(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: np.ndar
                 dx = xs[s] - xs[t]
                 dy = ys[s] - ys[t]
                 if dx * dx + dy * dy <= r2:
+                    if fill:
+                        out[at[s]] = order[t]
+                        out[at[t]] = order[s]
                     at[s] += 1
                     at[t] += 1
-    for s in range(len(xs)):
-        indptr[order[s] + 1] = at[s]
-    for i in range(len(xs)):
-        indptr[i + 1] += indptr[i]
-    for s in range(len(xs)):
-        at[s] = indptr[order[s]]
 
 
 @njit(cache=True)
-def _links(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: np.ndarray, ny: int, order: np.ndarray,
-           r2: float, at: np.ndarray, out: np.ndarray) -> None:
-    """Every link once, the robots compared as `_row_starts` compares them: each end written into the
-    other's row of `out` at the places `at` keeps in cell order (rows left unsorted)."""
-    for s in range(len(xs)):
-        i = order[s]
-        c = cell[s]
-        for first, last in ((s + 1, start[c + 2]), (start[c + ny - 1], start[c + ny + 2])):
-            for t in range(first, last):
-                dx = xs[s] - xs[t]
-                dy = ys[s] - ys[t]
-                if dx * dx + dy * dy <= r2:
-                    out[at[s]] = order[t]
-                    out[at[t]] = i
-                    at[s] += 1
-                    at[t] += 1
+def _row_starts(order: np.ndarray, at: np.ndarray, indptr: np.ndarray) -> None:
+    """From each robot's link count in cell order (`at`), the rows' starts by robot number into
+    `indptr` (n + 1; zeros) and, in cell order, back into `at`."""
+    for s in range(len(order)):
+        indptr[order[s] + 1] = at[s]
+    for i in range(len(order)):
+        indptr[i + 1] += indptr[i]
+    for s in range(len(order)):
+        at[s] = indptr[order[s]]
 
 
 @njit(cache=True)
@@ -177,8 +168,10 @@ def cell_list_graph(position: np.ndarray, radius: float) -> tuple[np.ndarray, np
     order, xs, ys, cell = np.empty(n, dtype=np.int64), np.empty(n), np.empty(n), np.empty(n, dtype=np.int64)
     _by_cell(position, cx, cy, ny, start, order, xs, ys, cell)
     indptr, at = np.zeros(n + 1, dtype=np.int64), np.zeros(n, dtype=np.int64)
-    _row_starts(xs, ys, cell, start, ny, order, radius * radius, indptr, at)
+    r2 = radius * radius
+    _links(xs, ys, cell, start, ny, order, r2, at, np.empty(0, dtype=np.int64), False)
+    _row_starts(order, at, indptr)
     out = np.empty(indptr[-1], dtype=np.int64)
-    _links(xs, ys, cell, start, ny, order, radius * radius, at, out)
+    _links(xs, ys, cell, start, ny, order, r2, at, out, True)
     _sort_rows(out, indptr)
     return indptr, out
