@@ -79,6 +79,7 @@ class Recorder:
         self.pending: list[np.ndarray | None] = [None] * worlds
         self._by_world: tuple[int, np.ndarray, np.ndarray] | None = None
         self.last = np.full(worlds, -1, dtype=np.int64)  # each world's last period recorded
+        self._every_world = np.arange(worlds)
         self.target: np.ndarray | None = None  # allocated with the first period that has targets
         self.targeted = np.zeros(worlds, dtype=bool)  # which worlds had targets in some period
         self.coordination = _zeros((worlds, rows, n)) if coordination else None
@@ -98,7 +99,7 @@ class Recorder:
         world's), which of them have targets, and the links ((links, 2), i < j) of their
         block-diagonal graph (the j-th world's are rows ends[j] .. ends[j + 1])."""
         n, row = self.n, self.row(k)
-        index = np.arange(len(self.last))[worlds]
+        index = self._every_world[worlds]
         count = len(index)
         self.t[worlds, row] = t
         self.period[worlds, row] = k
@@ -114,12 +115,12 @@ class Recorder:
                                                           per)[:, None]
         kept = k % self.every == 0
         if kept:
-            self.link_counts[index, len(self.links)] = per
+            self.link_counts[worlds, len(self.links)] = per
             self.links.append(own)
         if self.every > 1:
             for j, b in enumerate(index):
                 self.pending[b] = None if kept else own[ends[j]:ends[j + 1]]
-        self.last[index] = k
+        self.last[worlds] = k
         if target is not None:
             if self.target is None:  # NaN in the rows written so far, each later row written in turn
                 self.target = _zeros(self.position.shape)
