@@ -87,8 +87,11 @@ def mix(weights: csr_array, own: np.ndarray, sent: np.ndarray) -> np.ndarray:
     added, so the values equal `W @ [sent, 0] + diag(W) (own - sent)` bit for bit
     (tests/controllers/test_weights.py).
     """
-    kernel = _mix if np.ndim(own) == 1 else _mix_points
-    out = np.empty(np.shape(own))
+    shape = np.shape(own)
+    if len(shape) not in (1, 2) or shape[1:] not in ((), (2,)):
+        raise ValueError(f"mix: values of shape (n,) or (n, 2), got {shape}")
+    kernel = _mix if len(shape) == 1 else _mix_points
+    out = np.empty(shape)
     kernel(weights.indptr, weights.indices, weights.data, np.asarray(own, dtype=float),
            np.asarray(sent, dtype=float), sent is not own, out)
     return out

@@ -61,7 +61,6 @@ class RollingParams(DriveParams):
         "along the heading at its start: forward Euler, the Robotarium simulator's integration")
 
 
-
 @njit(cache=True)
 def _state_rows(robots: np.ndarray, at: np.ndarray, cos: np.ndarray, sin: np.ndarray, position: np.ndarray,
                 speed: np.ndarray, turn_rate: np.ndarray) -> None:
@@ -76,6 +75,7 @@ def _state_rows(robots: np.ndarray, at: np.ndarray, cos: np.ndarray, sin: np.nda
             position[k, 0], position[k, 1] = robots[b, i, x], robots[b, i, x + 1]
             speed[k] = robots[b, i, vx] * cos[k] + robots[b, i, vx + 1] * sin[k]
             turn_rate[k] = robots[b, i, omega]
+
 
 @MODELS.register("diff_drive")
 class DiffDrive:

@@ -23,7 +23,7 @@ _ONES = np.broadcast_to(np.float64(1.0), (1 << 48,))  # read-only, one value see
 
 def _link_entries(count: int) -> np.ndarray:
     """The entries of a 0/1 graph of `count` links: ones, one read-only value seen at every index (a
-    period's graph of 10^6 robots has 8.7 million: 70 MB a period written for nothing, 5-9 % of a
+    period's graph of 10^6 robots has 8.7 million: 70 MB a period written for nothing, 4-9 % of a
     consensus period at 10^6; benchmarks/README.md, "A million robots' graph in cell order, their
     points mixed in one pass"). scipy's products read it as any array."""
     return _ONES[:count]

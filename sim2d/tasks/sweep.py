@@ -95,8 +95,8 @@ QUICK_SORT_FROM = 8192  # keys from which numpy's unstable sort and a check beat
 
 def _stable_order(key: np.ndarray) -> np.ndarray:
     """np.argsort(key, axis=1, kind="stable"). From QUICK_SORT_FROM keys on, numpy's unstable sort
-    (3-4x faster there, 2-3x slower on a few hundred) where it leaves every row strictly increasing:
-    the one order that sorts keys all different."""
+    where it leaves every row strictly increasing: the one order that sorts keys all different (3-4.5x
+    faster from 10^4 keys, 2-5x slower, with its check, below a few thousand)."""
     if key.size >= QUICK_SORT_FROM:
         order = np.argsort(key, axis=1)
         ranked = np.take_along_axis(key, order, axis=1)

@@ -172,3 +172,5 @@ def test_mixing_equals_scipys_product_bit_for_bit(laziness):
                 want = want + w.diagonal()[:, None] * (points - sent)
             got = mix(w, points, sent)
             assert got.shape == (n, 2) and got.tobytes() == np.ascontiguousarray(want).tobytes()
+    with pytest.raises(ValueError, match=r"\(n,\) or \(n, 2\), got \(3, 3\)"):
+        mix(w[:3], np.zeros((3, 3)), np.zeros((3, 3)))
