@@ -12,10 +12,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sim2d import load_world, simulate
-from sim2d.robots import Bicycle, Holonomic
+from sim2d.robots import Bicycle, Holonomic, drive_law
 from sim2d.robots.diff_drive import DiffDrive
 from sim2d.robots.ideal_unicycle import IdealUnicycle
-from sim2d.robots.limits import saturate, snap_heading
+from sim2d.robots.limits import saturate, snap_heading, turn_rate_cap
 from sim2d.sim.space import build_space
 from sim2d.types import Command, RobotSpec, wrap
 from sim2d.world.geometry import WALL_RADIUS, Walls
@@ -125,6 +125,40 @@ def test_the_compiled_drive_law_equals_it_in_numpy_bit_for_bit(robots, mode, slo
     model._read_bodies()
     model.drive(DT)
     assert model._write.tobytes() == numpy_drive(model, DT).tobytes()
+
+
+@pytest.mark.parametrize("mode", ["heading", "turn_rate"])
+@pytest.mark.parametrize("worlds", [1, 3])
+def test_a_held_command_and_a_state_are_what_numpy_makes_of_them(mode, worlds):
+    """`DiffDrive.set_command` holds, bit for bit, what np.where makes of the command (the robots not
+    alive at rest: speed, turn cap and turn rate 0; a heading kept for every robot), and `state`
+    reads what numpy makes of the bodies (position, vx cos + vy sin, turn rate)."""
+    rng = np.random.default_rng(worlds)
+    n = 5 * worlds
+    spaces = [build_space(NO_WALLS) for _ in range(worlds)]
+    model = DiffDrive(SPEC, spread_out(n), spaces)
+    for body in (body for space in spaces for body in space.bodies):
+        body.angle, body.angular_velocity = rng.uniform(-9.0, 9.0), rng.normal()
+        body.velocity = tuple(rng.normal(size=2))
+    speed, steer = rng.normal(size=n), np.where(rng.random(n) < 0.2, -0.0, rng.normal(size=n))
+    alive = rng.random(n) < 0.7
+    model.set_command(Command(speed, heading=steer) if mode == "heading" else Command(speed, turn_rate=steer),
+                      alive)
+    law, shape = drive_law, (worlds, n // worlds)
+    here = alive.reshape(shape)
+    assert model._targets[law.SPEED].tobytes() == np.where(here, speed.reshape(shape), 0.0).tobytes()
+    assert model._targets[law.TURN_CAP].tobytes() == np.where(here, turn_rate_cap(SPEC), 0.0).tobytes()
+    held = law.HEADING if mode == "heading" else law.TURN_RATE
+    want = steer.reshape(shape) if mode == "heading" else np.where(here, steer.reshape(shape), 0.0)
+    assert model._targets[held].tobytes() == want.tobytes()
+    state = model.state()
+    bodies = [body for space in spaces for body in space.bodies][:n]
+    angle = np.array([body.angle for body in bodies])
+    vx, vy = np.array([body.velocity for body in bodies]).T
+    assert state.position.tobytes() == np.array([body.position for body in bodies]).tobytes()
+    assert state.heading.tobytes() == angle.tobytes()
+    assert state.speed.tobytes() == (vx * np.cos(angle) + vy * np.sin(angle)).tobytes()
+    assert state.turn_rate.tobytes() == np.array([body.angular_velocity for body in bodies]).tobytes()
 
 
 def test_whole_runs_move_the_same_driven_by_the_law_in_numpy(monkeypatch):
