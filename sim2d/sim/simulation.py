@@ -637,11 +637,9 @@ class _Runs:
         T = world.run.control_period
         self._whole = None  # until every world has sensed this period
         which = [lane.b for lane in lanes]
+        alive = (self._arrives <= k) & (self._fails > k)
         if len(lanes) < len(self.lanes):
-            state = self._rows(state, which)
-            alive = (self._arrives[which] <= k) & (self._fails[which] > k)
-        else:
-            alive = (self._arrives <= k) & (self._fails > k)
+            state, alive = self._rows(state, which), alive[which]
         position = state.position.reshape(len(lanes), n, 2)
         target, targeted = _team_targets(lanes[0].task, position, alive)
         if self._own:
