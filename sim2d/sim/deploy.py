@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import shapely
 from numba import njit
-from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from sim2d.sim.cell_list import cell_list_graph, upper_links
@@ -40,6 +39,31 @@ def _first_drawn(pairs: np.ndarray, keep: np.ndarray) -> None:
                 if keep[earlier[k]]:
                     keep[j] = False
                     break
+
+
+@njit(cache=True)
+def _connected(indptr: np.ndarray, indices: np.ndarray) -> bool:
+    """Whether the undirected graph of CSR rows (indptr, indices) is one component: every vertex
+    reached from vertex 0 (a search in one compiled pass; scipy's connected_components checks and
+    converts its input at a cost of about 0.2 ms, most of a small team's draw)."""
+    n = len(indptr) - 1
+    if n < 2:
+        return True
+    seen = np.zeros(n, dtype=np.bool_)
+    stack = np.empty(n, dtype=np.int64)
+    seen[0], stack[0] = True, 0
+    top, reached = 1, 1
+    while top:
+        top -= 1
+        i = stack[top]
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            if not seen[j]:
+                seen[j] = True
+                stack[top] = j
+                top += 1
+                reached += 1
+    return reached == n
 
 
 def _draw_positions(region: shapely.Polygon, place: Placement, n: int, gap: float,
@@ -140,7 +164,7 @@ def deploy(world: World, rng: np.random.Generator) -> np.ndarray:
             return out
         alive = np.ones(len(out), dtype=bool)
         graph = disk_graph(out[:, :2], alive, world.comm_range)
-        if connected_components(graph, directed=False)[0] == 1:
+        if _connected(graph.indptr, graph.indices):
             return out
     key = next(k for k, team in zip(keys, teams, strict=True) if team.deploy.connected)
     raise WorldCheckError(

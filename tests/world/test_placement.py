@@ -11,9 +11,11 @@ import pytest
 import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.sparse.csgraph import connected_components
 
 from sim2d import load_world
-from sim2d.sim.deploy import deploy
+from sim2d.sim.deploy import _connected, deploy
+from sim2d.sim.network import disk_graph
 from sim2d.sim.simulation import simulate
 from sim2d.world.geometry import WALL_RADIUS
 from sim2d.world.loading import WorldError
@@ -91,6 +93,18 @@ def test_deployment_needing_the_obstacles_room_says_so():
     doc = _doc(obstacle=[{"polygon": [[-0.1, -0.1], [2.1, -0.1], [2.1, 1.9], [-0.1, 1.9]]}])
     with pytest.raises(WorldCheckError, match="clear of obstacles and walls"):
         deploy(make_world(doc), np.random.default_rng(0))
+
+
+def test_a_deployment_is_connected_exactly_when_scipy_finds_one_component():
+    rng = np.random.default_rng(5)
+    verdicts = set()
+    for n in (1, 2, 3, 6, 12, 40):
+        for _ in range(50):
+            graph = disk_graph(rng.uniform(0.0, 4.0, (n, 2)), np.ones(n, dtype=bool), rng.uniform(0.3, 2.5))
+            one = connected_components(graph, directed=False)[0] == 1
+            assert _connected(graph.indptr, graph.indices) == one
+            verdicts.add(one)
+    assert verdicts == {True, False}
 
 
 def _boxes(draw_box):
