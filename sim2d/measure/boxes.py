@@ -18,8 +18,16 @@ def part_boxes(geom: shapely.Geometry) -> np.ndarray:
     return shapely.bounds(shapely.get_parts(geom)).reshape(-1, 2, 2)
 
 
-def box_distance(position: np.ndarray, boxes: np.ndarray) -> np.ndarray:
-    """(n,) distance of each position (n, 2) to the nearest of the boxes (m, 2, 2) [low, high]: at
-    most its distance to any shape inside them (0 within a box)."""
-    off = np.maximum(np.maximum(boxes[:, 0] - position[:, None], position[:, None] - boxes[:, 1]), 0.0)
+BOX_PAIRS = 1 << 20  # (region, box) pairs measured at once, at most
+
+
+def box_distance(low: np.ndarray, high: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """(n,) distance of each axis-aligned region [low, high] ((n, 2) each; a point: low = high) to the
+    nearest of the boxes (m, 2, 2) [low, high]: at most its distance to any shape inside them (0
+    within or across a box); the regions BOX_PAIRS / m at a time."""
+    step = max(1, BOX_PAIRS // max(1, len(boxes)))
+    if len(low) > step:
+        return np.concatenate([box_distance(low[first:first + step], high[first:first + step], boxes)
+                               for first in range(0, len(low), step)])
+    off = np.maximum(np.maximum(boxes[:, 0] - high[:, None], low[:, None] - boxes[:, 1]), 0.0)
     return np.hypot(off[..., 0], off[..., 1]).min(axis=1)

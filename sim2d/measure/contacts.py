@@ -53,9 +53,22 @@ class Clearance:
         radius = self.radius[robots] if np.ndim(self.radius) else self.radius
         return np.min(gaps, axis=0) - radius
 
+    def _lower_bounds(self, low: np.ndarray, high: np.ndarray, robots: np.ndarray) -> np.ndarray:
+        """A lower bound of the clearance of each of `robots` anywhere in its region [low, high]: the
+        region's distance to the shapes' part boxes, less the shapes' half-thickness and its radius."""
+        radius = self.radius[robots] if np.ndim(self.radius) else self.radius
+        return np.min([box_distance(low, high, boxes) - thickness for boxes, (_, thickness)
+                       in zip(self.boxes, self.shapes, strict=True)], axis=0) - radius
+
     def swept(self, position: np.ndarray, alive: np.ndarray, substeps: int) -> tuple[float, int]:
         """(min_clearance, obstacle_violations) of alive robots moving straight between recorded
-        positions, violations counted at `substeps` points per period."""
+        positions, violations counted at `substeps` points per period.
+
+        Only the paths whose bounding boxes do not already put them beyond both the path nearest by
+        its box and the violation depth are measured by shapely (the boxes' distances are at most
+        the shapes', so the least clearance and every violating path are among them), and the
+        points inside the violating paths all in one call.
+        """
         start, end = position[:-1], position[1:]
         active = alive[:-1] if len(position) > 1 else alive
         if len(position) == 1:
@@ -64,15 +77,24 @@ class Clearance:
         if not len(k):
             return np.inf, 0
         a, b = start[k, i], end[k, i]
-        moved = np.hypot(*(b - a).T) > 1e-9  # GEOS divides by the length: a shorter path is its point
+        low = self._lower_bounds(np.minimum(a, b), np.maximum(a, b), i)
+        first = np.argmin(low)  # a NaN position's first: then every path is measured
+        found = self._paths(a[[first]], b[[first]], i[[first]])[0]
+        near = np.flatnonzero(~(low > max(found + BOX_MARGIN, -VIOLATION_DEPTH + BOX_MARGIN)))
+        a, b, i = a[near], b[near], i[near]
+        nearest = self._paths(a, b, i)
+        deep = np.flatnonzero(nearest < -VIOLATION_DEPTH)  # count the physics steps inside
+        t = (np.arange(1, substeps + 1)[:, None] / substeps)[None]
+        inside = a[deep, None] + t * (b[deep] - a[deep])[:, None]
+        hits = self.of(shapely.points(inside.reshape(-1, 2)), np.repeat(i[deep], substeps))
+        return float(nearest.min()), int((hits < -VIOLATION_DEPTH).sum())
+
+    def _paths(self, a: np.ndarray, b: np.ndarray, robots: np.ndarray) -> np.ndarray:
+        """`of` the straight paths a -> b of `robots` (a path shorter than 1e-9 m is its point: GEOS
+        divides by the length)."""
+        moved = np.hypot(*(b - a).T) > 1e-9
         paths = np.where(moved, shapely.linestrings(np.stack([a, b], axis=1)), shapely.points(a))
-        nearest = self.of(paths, i)
-        violations = 0
-        for p in np.flatnonzero(nearest < -VIOLATION_DEPTH):  # count the physics steps inside
-            t = np.arange(1, substeps + 1)[:, None] / substeps
-            inside = self.of(shapely.points(a[p] + t * (b[p] - a[p])), i[p])
-            violations += int((inside < -VIOLATION_DEPTH).sum())
-        return float(nearest.min()), violations
+        return self.of(paths, robots)
 
     def sampled(self, position: np.ndarray, alive: np.ndarray) -> float:
         """Least clearance of the alive robots at the recorded positions (shapely's distances of the
@@ -82,9 +104,7 @@ class Clearance:
         if not len(k):
             return np.inf
         at = position[k, i]
-        radius = self.radius[i] if np.ndim(self.radius) else self.radius
-        low = np.min([box_distance(at, boxes) - thickness for boxes, (_, thickness)
-                      in zip(self.boxes, self.shapes, strict=True)], axis=0) - radius
+        low = self._lower_bounds(at, at, i)
         first = np.argmin(low)  # a NaN position's first: then every sample is measured
         found = self.of(shapely.points(at[[first]]), i[[first]])[0]
         near = np.flatnonzero(~(low > found + BOX_MARGIN))

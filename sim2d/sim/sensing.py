@@ -134,7 +134,7 @@ class ObstacleSensor:
         for s, (_, thickness) in enumerate(self.shapes):
             # the distance to the boxes is at most the shape's; the margin keeps out only robots that
             # shapely's rounding could not bring within range
-            beyond = box_distance(position, self.boxes[s]) - thickness > ranges + BOX_MARGIN
+            beyond = box_distance(position, position, self.boxes[s]) - thickness > ranges + BOX_MARGIN
             near = np.flatnonzero(alive & ~beyond)
             if not len(near):
                 continue

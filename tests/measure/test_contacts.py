@@ -105,6 +105,45 @@ def test_the_sampled_clearance_is_the_least_of_every_samples(name):
             assert clear.sampled(position, alive) == every
 
 
+def _swept_by_every_path(clear, position, alive, substeps):
+    """`Clearance.swept` measuring every path with shapely, and the points inside each violating path
+    one path at a time: the reference its bounding boxes must equal."""
+    start, end = (position[:-1], position[1:]) if len(position) > 1 else (position, position)
+    k, i = np.nonzero(alive[:-1] if len(position) > 1 else alive)
+    a, b = start[k, i], end[k, i]
+    moved = np.hypot(*(b - a).T) > 1e-9
+    nearest = clear.of(np.where(moved, shapely.linestrings(np.stack([a, b], axis=1)), shapely.points(a)), i)
+    violations = 0
+    for p in np.flatnonzero(nearest < -VIOLATION_DEPTH):
+        t = np.arange(1, substeps + 1)[:, None] / substeps
+        violations += int((clear.of(shapely.points(a[p] + t * (b[p] - a[p])), i[p]) < -VIOLATION_DEPTH).sum())
+    return float(nearest.min()), violations
+
+
+@pytest.mark.parametrize("name", ["sweep_line", "corridor_obstacles", "blanket_lloyd_office",
+                                  "barrier_obstacle_field"])
+def test_the_swept_clearance_and_violations_are_those_of_every_path(name):
+    """`Clearance.swept` measures with shapely only the paths its boxes leave in the running: the same
+    least clearance and violations as every path measured, bit for bit (random walks into and
+    through the obstacles, robots standing still, dead robots, mixed radii, one period)."""
+    walls = world_walls(load_world(name))
+    shapes = [(geom, thickness) for _, geom, thickness in walls.shapes()]
+    rng = np.random.default_rng(4)
+    boxes = np.array([shapely.bounds(geom) for geom, _ in shapes])
+    low, high = boxes[:, :2].min(axis=0), boxes[:, 2:].max(axis=0)
+    deep = 0
+    for radius in (0.15, rng.uniform(0.1, 0.4, 12)):
+        clear = Clearance(shapes, radius)
+        for periods in (1, 2, 40, 40, 40):
+            steps = rng.normal(0, 0.4, (periods, 12, 2)) * (rng.uniform(size=(periods, 12, 1)) < 0.8)
+            position = rng.uniform(low - 1, high + 1, (1, 12, 2)) + np.cumsum(steps, 0)
+            alive = rng.uniform(size=(periods, 12)) < 0.9
+            got = clear.swept(position, alive, 6)
+            assert got == _swept_by_every_path(clear, position, alive, 6)
+            deep += got[1] > 0
+    assert deep  # some paths went through a shape
+
+
 def test_an_ideal_robot_driving_through_an_obstacle_counts_its_violations():
     doc = _posed([[0.0, 0.0, 0.0]], obstacle=[{"polygon": [[1.0, -0.5], [1.4, -0.5], [1.4, 0.5], [1.0, 0.5]]}])
     doc["robots"].update(speed=0.5)
