@@ -14,6 +14,8 @@ import itertools
 import numpy as np
 from scipy.spatial import cKDTree
 
+from sim2d.sim.cell_list import cell_list_graph, upper_links
+
 DENSE_PAIRS = 4096  # up to this many robot pairs, all distances at once beat a k-d tree
 SAMPLED = 4096  # about this many robots' nearest neighbours bound the nearest pair's distance
 
@@ -32,6 +34,21 @@ def _nearest(points: np.ndarray) -> tuple[float, cKDTree]:
         return float(bound), tree
     near = tree.sparse_distance_matrix(tree, bound * (1.0 + 1e-9) + 1e-12, output_type="ndarray")
     return float(near["v"][near["i"] != near["j"]].min()), tree
+
+
+def _pairs_within_reach(points: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (i, j), i < j, of `points` ((n, 2), n >= 2) at most d + `reach` apart, d the distance of
+    a pair near one another, which is at least the nearest pair's (so the pairs at most the nearest
+    pair's distance plus `reach` apart are all among them), by the compiled cell list: d the least
+    distance of the pairs within about the team's mean spacing (the spacing doubled until some pair
+    is). At 10^5 robots 2x faster than a k-d tree's pair search after its nearest pair."""
+    span = float(np.max(points.max(axis=0) - points.min(axis=0)))
+    spacing = max(span / np.sqrt(len(points)), 1e-9)
+    while not len(pairs := upper_links(*cell_list_graph(points, spacing))):
+        spacing *= 2.0
+    gap = points[pairs[:, 0]] - points[pairs[:, 1]]
+    pairs = upper_links(*cell_list_graph(points, float(np.sqrt((gap * gap).sum(axis=1).min())) + reach))
+    return pairs[:, 0], pairs[:, 1]
 
 
 def _closest(rel: np.ndarray, drift: np.ndarray) -> np.ndarray:
@@ -75,9 +92,7 @@ def _mixed_swept(position: np.ndarray, radius: np.ndarray) -> float:
     slack = 2.0 * float(radius.max() - radius.min())
     for start, end in itertools.pairwise(position):
         travel = np.hypot(*(end - start).T).max()
-        nearest, tree = _nearest(start)
-        pairs = tree.query_pairs(nearest + 2.0 * travel + slack + 1e-12, output_type="ndarray")
-        i, j = pairs[:, 0], pairs[:, 1]
+        i, j = _pairs_within_reach(start, 2.0 * travel + slack + 1e-12)
         rel = start[i] - start[j]
         best = min(best, _pairs_gap(_closest(rel, end[i] - end[j] - rel), i, j, radius))
     return best
@@ -116,10 +131,8 @@ def swept_separation(position: np.ndarray, radius: float | np.ndarray) -> float 
     best = np.inf
     for start, end in itertools.pairwise(position):
         travel = np.hypot(*(end - start).T).max()
-        nearest, tree = _nearest(start)
         # a pair farther apart than the nearest pair plus both robots' travel cannot come nearer
-        pairs = tree.query_pairs(nearest + 2.0 * travel + 1e-12, output_type="ndarray")
-        i, j = pairs[:, 0], pairs[:, 1]
+        i, j = _pairs_within_reach(start, 2.0 * travel + 1e-12)
         rel = start[i] - start[j]
         best = min(best, float(_closest(rel, end[i] - end[j] - rel).min()))
     return best - 2.0 * radius

@@ -85,6 +85,31 @@ def test_swept_separation_of_a_large_team_equals_all_pairs():
     assert swept_separation(position, R) < sampled_separation(position, R)
 
 
+@pytest.mark.parametrize("layout", ["random", "clustered", "lattice", "two far apart", "on one spot"])
+def test_swept_separation_takes_the_least_of_every_pair_bit_for_bit(layout):
+    """A large team's swept separation (its pairs found by the cell list) against `_closest` of every
+    pair: the same number, bit for bit, one radius and mixed."""
+    from sim2d.measure.separation import _closest, _mixed_swept
+
+    rng = np.random.default_rng(8)
+    n = {"two far apart": 2, "lattice": 144}.get(layout, 150)
+    grid = np.stack(np.meshgrid(np.arange(12), np.arange(12)), -1).reshape(-1, 2) * 1.2  # no pair within
+    # the team's mean spacing (11 x 1.2 / 12 m): the search doubles it
+    start = {"random": rng.uniform(0, 30, (n, 2)),
+             "clustered": rng.normal(0, 1, (n, 2)) * rng.choice([0.01, 10.0], (n, 1)),
+             "lattice": grid + rng.normal(0, 1e-4, grid.shape),
+             "two far apart": np.array([[0.0, 0.0], [30.0, 40.0]]),
+             "on one spot": np.zeros((n, 2))}[layout]
+    position = np.cumsum(np.concatenate([start[None], rng.normal(0, 0.3, (4, n, 2))]), axis=0)
+    i, j = np.triu_indices(n, 1)
+    rel = position[:-1, i] - position[:-1, j]
+    closest = _closest(rel, position[1:, i] - position[1:, j] - rel)
+    if n * n > 4096:
+        assert swept_separation(position, R) == float(closest.min()) - 2 * R
+    radius = rng.uniform(0.1, 0.3, n)
+    assert _mixed_swept(position, radius) == float((closest - (radius[i] + radius[j])).min())
+
+
 @pytest.mark.parametrize("name", ["sweep_line", "corridor_obstacles", "blanket_lloyd_office",
                                   "barrier_obstacle_field"])
 def test_the_sampled_clearance_is_the_least_of_every_samples(name):
