@@ -12,9 +12,10 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
+from numba import njit
 from scipy.spatial import cKDTree
 
-from sim2d.sim.cell_list import cell_list_graph, upper_links
+from sim2d.sim.cell_list import by_cell
 
 DENSE_PAIRS = 4096  # up to this many robot pairs, all distances at once beat a k-d tree
 SAMPLED = 4096  # about this many robots' nearest neighbours bound the nearest pair's distance
@@ -36,19 +37,61 @@ def _nearest(points: np.ndarray) -> tuple[float, cKDTree]:
     return float(near["v"][near["i"] != near["j"]].min()), tree
 
 
-def _pairs_within_reach(points: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
-    """Pairs (i, j), i < j, of `points` ((n, 2), n >= 2) at most d + `reach` apart, d the distance of
-    a pair near one another, which is at least the nearest pair's (so the pairs at most the nearest
-    pair's distance plus `reach` apart are all among them), by the compiled cell list: d the least
-    distance of the pairs within about the team's mean spacing (the spacing doubled until some pair
-    is). At 10^5 robots 2x faster than a k-d tree's pair search after its nearest pair."""
-    span = float(np.max(points.max(axis=0) - points.min(axis=0)))
-    spacing = max(span / np.sqrt(len(points)), 1e-9)
-    while not len(pairs := upper_links(*cell_list_graph(points, spacing))):
+def _least_swept_gap(start: np.ndarray, end: np.ndarray, radius: np.ndarray, reach: float) -> float:
+    """The least surface gap of two robots moving straight from `start` to `end` ((n, 2) each,
+    n >= 2; `radius` each robot's), over the pairs at most d + `reach` apart at the start, d the
+    distance of a pair near one another (at least the nearest pair's, so every pair nearer than the
+    nearest pair plus `reach` is among them): the compiled cell list's pairs in neighbouring cells,
+    d the least of them in cells of about the team's mean spacing (doubled until two robots are
+    neighbours), the gaps `_closest`'s bit for bit (20x faster than a k-d tree's pairs and numpy's
+    arrays of them at 10^6 robots: benchmarks/README.md, "Metrics at the end of a large team's run")."""
+    span = float(np.max(start.max(axis=0) - start.min(axis=0)))
+    spacing = max(span / np.sqrt(len(start)), 1e-9)
+    while not np.isfinite(nearest := _nearest_in_cells(*by_cell(start, spacing)[1:])):
         spacing *= 2.0
-    gap = points[pairs[:, 0]] - points[pairs[:, 1]]
-    pairs = upper_links(*cell_list_graph(points, float(np.sqrt((gap * gap).sum(axis=1).min())) + reach))
-    return pairs[:, 0], pairs[:, 1]
+    within = np.sqrt(nearest) + reach
+    order, xs, ys, cell, first, ny = by_cell(start, within)
+    return _least_gap_in_cells(order, xs, ys, cell, first, ny, end, radius, within * within)
+
+
+@njit(cache=True)
+def _nearest_in_cells(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: np.ndarray, ny: int) -> float:
+    """The least squared distance of two robots in neighbouring cells (`sim2d.sim.cell_list.Cells`;
+    inf when no two are)."""
+    best = np.inf
+    for s in range(len(xs)):
+        c = cell[s]
+        for first, last in ((s + 1, start[c + 2]), (start[c + ny - 1], start[c + ny + 2])):
+            for t in range(first, last):
+                dx, dy = xs[s] - xs[t], ys[s] - ys[t]
+                best = min(best, dx * dx + dy * dy)
+    return best
+
+
+@njit(cache=True)
+def _least_gap_in_cells(order: np.ndarray, xs: np.ndarray, ys: np.ndarray, cell: np.ndarray,
+                        start: np.ndarray, ny: int, end: np.ndarray, radius: np.ndarray, r2: float) -> float:
+    """The least over the pairs of robots in neighbouring cells at most sqrt(r2) apart at the start
+    (xs, ys) of their closest approach moving straight to `end` (by robot number, as `radius`) less
+    their radii, each as `_closest` makes it (a NaN, once met, the least, as np.min has it)."""
+    best = np.inf
+    for s in range(len(xs)):
+        c, i = cell[s], order[s]
+        for first, last in ((s + 1, start[c + 2]), (start[c + ny - 1], start[c + ny + 2])):
+            for t in range(first, last):
+                rx, ry = xs[s] - xs[t], ys[s] - ys[t]
+                if rx * rx + ry * ry > r2:
+                    continue
+                j = order[t]
+                dx, dy = (end[i, 0] - end[j, 0]) - rx, (end[i, 1] - end[j, 1]) - ry
+                speed2 = dx * dx + dy * dy
+                u = -(rx * dx + ry * dy) / (speed2 if speed2 > 0 else 1.0)
+                u = u if u != u or u > 0.0 else 0.0  # np.clip(u, 0, 1)
+                u = u if u != u or u < 1.0 else 1.0
+                gap = np.hypot(rx + u * dx, ry + u * dy) - (radius[i] + radius[j])
+                if gap < best or gap != gap:
+                    best = gap
+    return best
 
 
 def _closest(rel: np.ndarray, drift: np.ndarray) -> np.ndarray:
@@ -92,9 +135,7 @@ def _mixed_swept(position: np.ndarray, radius: np.ndarray) -> float:
     slack = 2.0 * float(radius.max() - radius.min())
     for start, end in itertools.pairwise(position):
         travel = np.hypot(*(end - start).T).max()
-        i, j = _pairs_within_reach(start, 2.0 * travel + slack + 1e-12)
-        rel = start[i] - start[j]
-        best = min(best, _pairs_gap(_closest(rel, end[i] - end[j] - rel), i, j, radius))
+        best = min(best, _least_swept_gap(start, end, radius, 2.0 * travel + slack + 1e-12))
     return best
 
 
@@ -129,10 +170,9 @@ def swept_separation(position: np.ndarray, radius: float | np.ndarray) -> float 
         drift = position[1:, i] - position[1:, j] - rel
         return float(_closest(rel, drift).min() - 2.0 * radius)
     best = np.inf
+    centres = np.zeros(n)  # the gaps of the centres: less the radii after
     for start, end in itertools.pairwise(position):
         travel = np.hypot(*(end - start).T).max()
         # a pair farther apart than the nearest pair plus both robots' travel cannot come nearer
-        i, j = _pairs_within_reach(start, 2.0 * travel + 1e-12)
-        rel = start[i] - start[j]
-        best = min(best, float(_closest(rel, end[i] - end[j] - rel).min()))
+        best = min(best, _least_swept_gap(start, end, centres, 2.0 * travel + 1e-12))
     return best - 2.0 * radius

@@ -19,6 +19,8 @@ robots' graph in cell order, their points mixed in one pass").
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
@@ -148,18 +150,28 @@ def _upper(indptr: np.ndarray, indices: np.ndarray, out: np.ndarray) -> None:
                 at += 1
 
 
-def cell_list_graph(position: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
-    """(indptr, indices) of the disk graph of radius `radius` on `position` (n, 2), every row's
-    columns sorted (int64)."""
+class Cells(NamedTuple):
+    """Robots sorted by square cells of side h (numbered cx ny + cy; a ring of empty cells round the
+    team): in cell order their robot numbers, x, y and cells, and where each cell's robots begin."""
+
+    order: np.ndarray
+    xs: np.ndarray
+    ys: np.ndarray
+    cell: np.ndarray
+    start: np.ndarray
+    ny: int
+
+
+def by_cell(position: np.ndarray, radius: float) -> Cells:
+    """The robots at `position` (n >= 1, 2) sorted by cells a hair wider than `radius` (wider only
+    where the team's extent would need more than about 4 n cells): every robot within `radius` of
+    one is in its cell or the eight around it."""
     n = len(position)
-    if not n:
-        return np.zeros(1, dtype=np.int64), np.empty(0, dtype=np.int64)
     x0, y0, x1, y1, bad = _bounds(position)
     if bad >= 0:  # a cell of no number would index outside the grid
         raise ValueError(f"robot {bad}'s position {position[bad].tolist()} is not finite")
     span = max(x1 - x0, y1 - y0)
-    # at most about 4 n cells; a hair wider than R, so that rounding the quotients cannot put two
-    # robots R apart two cells apart
+    # a hair wider than R, so that rounding the quotients cannot put two robots R apart two cells apart
     h = max(radius * (1.0 + 1e-9), span / max(1.0, np.sqrt(4.0 * n)))
     cx, cy = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
     columns, rows = _cells(position, x0, y0, h, cx, cy)
@@ -167,6 +179,16 @@ def cell_list_graph(position: np.ndarray, radius: float) -> tuple[np.ndarray, np
     start = np.zeros((columns + 2) * ny + 1, dtype=np.int64)
     order, xs, ys, cell = np.empty(n, dtype=np.int64), np.empty(n), np.empty(n), np.empty(n, dtype=np.int64)
     _by_cell(position, cx, cy, ny, start, order, xs, ys, cell)
+    return Cells(order, xs, ys, cell, start, ny)
+
+
+def cell_list_graph(position: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """(indptr, indices) of the disk graph of radius `radius` on `position` (n, 2), every row's
+    columns sorted (int64)."""
+    n = len(position)
+    if not n:
+        return np.zeros(1, dtype=np.int64), np.empty(0, dtype=np.int64)
+    order, xs, ys, cell, start, ny = by_cell(position, radius)
     indptr, at = np.zeros(n + 1, dtype=np.int64), np.zeros(n, dtype=np.int64)
     r2 = radius * radius
     _links(xs, ys, cell, start, ny, order, r2, at, np.empty(0, dtype=np.int64), False)
