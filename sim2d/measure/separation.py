@@ -41,17 +41,17 @@ def _least_swept_gap(start: np.ndarray, end: np.ndarray, radius: np.ndarray, rea
     """The least surface gap of two robots moving straight from `start` to `end` ((n, 2) each,
     n >= 2; `radius` each robot's), over the pairs at most d + `reach` apart at the start, d the
     distance of a pair near one another (at least the nearest pair's, so every pair nearer than the
-    nearest pair plus `reach` is among them): the compiled cell list's pairs in neighbouring cells,
-    d the least of them in cells of about the team's mean spacing (doubled until two robots are
-    neighbours), the gaps `_closest`'s bit for bit (20x faster than a k-d tree's pairs and numpy's
-    arrays of them at 10^6 robots: benchmarks/README.md, "Metrics at the end of a large team's run")."""
+    nearest pair plus `reach` is among them): the compiled cell list's pairs in neighbouring cells
+    about the team's mean spacing plus `reach` wide, d the least of them (the cells made again
+    d + `reach` wide when that is wider), the gaps `_closest`'s bit for bit (without a k-d tree
+    or arrays of the pairs: benchmarks/README.md, "Metrics at the end of a large team's run")."""
     span = float(np.max(start.max(axis=0) - start.min(axis=0)))
-    spacing = max(span / np.sqrt(len(start)), 1e-9)
-    while not np.isfinite(nearest := _nearest_in_cells(*by_cell(start, spacing)[1:])):
-        spacing *= 2.0
-    within = np.sqrt(nearest) + reach
-    order, xs, ys, cell, first, ny = by_cell(start, within)
-    return _least_gap_in_cells(order, xs, ys, cell, first, ny, end, radius, within * within)
+    side = max(span / np.sqrt(len(start)), 1e-9) + reach
+    cells = by_cell(start, side)  # at most (sqrt(n) + 1)^2 cells: a 2 x 2 block of them holds two robots
+    within = np.sqrt(_nearest_in_cells(*cells[1:])) + reach
+    if within > side:  # the pair found is farther apart than the cells are wide
+        cells = by_cell(start, within)
+    return _least_gap_in_cells(*cells, end, radius, within * within)
 
 
 @njit(cache=True)

@@ -182,13 +182,25 @@ class Recorder:
         and where each world's start (made once for the records there are)."""
         records = len(self.links)
         if self._by_world is None or self._by_world[0] != records:
-            links = np.concatenate(self.links) if records else np.zeros((0, 2), dtype=np.int32)
+            links = self._joined()
             counts = self.link_counts[:, :records]
             if len(counts) > 1:  # each record's links are world after world: regroup them by world
                 owner = np.repeat(np.tile(np.arange(len(counts)), records), counts.T.reshape(-1))
                 links = links[np.argsort(owner, kind="stable")]
             self._by_world = (records, links, np.concatenate([[0], np.cumsum(counts.sum(axis=1))]))
         return self._by_world[1:]
+
+    def _joined(self) -> np.ndarray:
+        """Every record's links in one array, each record becoming a view of its rows there, so that
+        each record's own array is let go as it is copied (the recording holds its links once: a
+        million robots' 24 periods of links are 0.8 GB)."""
+        out = np.empty((sum(len(part) for part in self.links), 2), dtype=np.int32)
+        at = 0
+        for r, part in enumerate(self.links):
+            out[at:at + len(part)] = part
+            self.links[r] = out[at:at + len(part)]
+            at += len(part)
+        return out
 
     def trajectory(self, b: int) -> Trajectory:
         """World b's arrays of the periods it has recorded: views cut to length, of rows no later period

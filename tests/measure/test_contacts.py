@@ -93,14 +93,15 @@ def test_swept_separation_takes_the_least_of_every_pair_bit_for_bit(layout):
 
     rng = np.random.default_rng(8)
     n = {"two far apart": 2, "lattice": 144}.get(layout, 150)
-    grid = np.stack(np.meshgrid(np.arange(12), np.arange(12)), -1).reshape(-1, 2) * 1.2  # no pair within
-    # the team's mean spacing (11 x 1.2 / 12 m): the search doubles it
+    grid = np.stack(np.meshgrid(np.arange(12), np.arange(12)), -1).reshape(-1, 2) * 1.2  # standing still
+    # 1.2 m apart in cells 1.1 m wide (the team's mean spacing): the cells are made again
     start = {"random": rng.uniform(0, 30, (n, 2)),
              "clustered": rng.normal(0, 1, (n, 2)) * rng.choice([0.01, 10.0], (n, 1)),
              "lattice": grid + rng.normal(0, 1e-4, grid.shape),
              "two far apart": np.array([[0.0, 0.0], [30.0, 40.0]]),
              "on one spot": np.zeros((n, 2))}[layout]
-    position = np.cumsum(np.concatenate([start[None], rng.normal(0, 0.3, (4, n, 2))]), axis=0)
+    steps = rng.normal(0, 0.3, (4, n, 2)) * (layout != "lattice")
+    position = np.cumsum(np.concatenate([start[None], steps]), axis=0)
     i, j = np.triu_indices(n, 1)
     rel = position[:-1, i] - position[:-1, j]
     closest = _closest(rel, position[1:, i] - position[1:, j] - rel)
