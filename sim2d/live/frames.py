@@ -25,11 +25,11 @@ from typing import Any
 import numpy as np
 import shapely
 
+from sim2d.cell_list import upper_links
 from sim2d.measure.consensus import circular_spread
 from sim2d.output.plots import partition
 from sim2d.output.render import follow_window
 from sim2d.output.replay import world_scene
-from sim2d.sim.cell_list import upper_links
 from sim2d.sim.simulation import Observation
 from sim2d.types import Task, covered_density, covered_region
 from sim2d.world.events import arrival_periods

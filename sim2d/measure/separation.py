@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 from scipy.spatial import cKDTree
 
-from sim2d.sim.cell_list import by_cell
+from sim2d.cell_list import by_cell
 
 DENSE_PAIRS = 4096  # up to this many robot pairs, all distances at once beat a k-d tree
 SAMPLED = 4096  # about this many robots' nearest neighbours bound the nearest pair's distance
@@ -56,7 +56,7 @@ def _least_swept_gap(start: np.ndarray, end: np.ndarray, radius: np.ndarray, rea
 
 @njit(cache=True)
 def _nearest_in_cells(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: np.ndarray, ny: int) -> float:
-    """The least squared distance of two robots in neighbouring cells (`sim2d.sim.cell_list.Cells`;
+    """The least squared distance of two robots in neighbouring cells (`sim2d.cell_list.Cells`;
     inf when no two are)."""
     best = np.inf
     for s in range(len(xs)):

@@ -7,7 +7,7 @@ import shapely
 from numba import njit
 from scipy.spatial import cKDTree
 
-from sim2d.sim.cell_list import cell_list_graph, upper_links
+from sim2d.cell_list import cell_list_graph, upper_links
 from sim2d.sim.network import disk_graph
 from sim2d.world.placement import Placement
 from sim2d.world.schema import Robots, World, WorldCheckError, team_keys
@@ -77,7 +77,7 @@ def _draw_positions(region: shapely.Polygon, place: Placement, n: int, gap: floa
     until enough are taken (a candidate's fate depends on those before it
     only, so the points are those of the whole batch): the clashes among the
     points taken and a piece (found by the compiled cell list,
-    `sim2d.sim.cell_list`; no two points taken clash) are settled in draw
+    `sim2d.cell_list`; no two points taken clash) are settled in draw
     order by one compiled pass (`_first_drawn`).
     """
     xmin, ymin, xmax, ymax = region.bounds

@@ -11,7 +11,7 @@ from scipy import sparse
 from scipy.sparse import csr_array
 from scipy.spatial import Delaunay, QhullError
 
-from sim2d.sim.cell_list import cell_list_graph, upper_links
+from sim2d.cell_list import cell_list_graph, upper_links
 from sim2d.sim.lanes import block_diagonal, block_rows, link_ends
 from sim2d.sim.radio import GilbertElliott, LineOfSight, bandwidth_kept, delivery_probability
 from sim2d.sparse import csr
@@ -56,7 +56,7 @@ def disk_graphs(position: np.ndarray, alive: np.ndarray, radius: float) -> csr_a
     compiled pass (`_dense_links`): a pair is linked when dx^2 + dy^2 <=
     radius^2, the test cKDTree makes for its pairs, so both searches give the
     same graph. Larger teams are searched one at a time with a compiled cell
-    list (`sim2d.sim.cell_list`).
+    list (`sim2d.cell_list`).
     """
     worlds, n = alive.shape
     size = worlds * n
@@ -99,7 +99,7 @@ def _dense_links(position: np.ndarray, alive: np.ndarray, r2: float, indptr: np.
 
 
 def _cell_list_links(position: np.ndarray, alive: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
-    """One team's disk graph by the compiled cell list (`sim2d.sim.cell_list`): its CSR indptr (n + 1,)
+    """One team's disk graph by the compiled cell list (`sim2d.cell_list`): its CSR indptr (n + 1,)
     and columns, each row's sorted."""
     if alive.all():  # the usual case: no re-indexing
         return cell_list_graph(position, radius)

@@ -43,6 +43,7 @@ from typing import Any
 
 import numpy as np
 
+from sim2d.cell_list import upper_links
 from sim2d.chipmunk import ContactWatch
 from sim2d.measure.consensus import consensus_metrics, links_beyond_range
 from sim2d.measure.contacts import Clearance, contact_metrics
@@ -52,7 +53,6 @@ from sim2d.measure.teams import team_metrics
 from sim2d.plugins import load_plugins
 from sim2d.robots.limits import speed_cap, turn_rate_cap
 from sim2d.sim.avoid import AvoidLayer
-from sim2d.sim.cell_list import upper_links
 from sim2d.sim.channel import Channel
 from sim2d.sim.deploy import deploy
 from sim2d.sim.lanes import blocks, command_part, link_ends, part, span, stack

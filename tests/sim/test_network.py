@@ -8,7 +8,7 @@ import pytest
 from scipy import sparse
 from scipy.spatial import cKDTree
 
-from sim2d.sim.cell_list import upper_links
+from sim2d.cell_list import upper_links
 from sim2d.sim.lanes import blocks, link_ends
 from sim2d.sim.network import DENSE_TEAM, NetworkModel, disk_graph, disk_graphs, lose_links
 from sim2d.sim.radio import delivery_probability

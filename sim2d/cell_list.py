@@ -15,6 +15,10 @@ only the writes of the links themselves go to robots far apart in memory (at
 10^6 robots at random the graph takes 0.31-0.33 s, against 0.36-0.40 s
 counting and writing by robot number: benchmarks/README.md, "A million
 robots' graph in cell order, their points mixed in one pass").
+
+A leaf module (numpy and numba): the engine's disk graphs and deployment
+(`sim2d.sim`), the live view's links, and the swept separation's pairs
+(`sim2d.measure.separation`, from the robots sorted by cell, `by_cell`).
 """
 
 from __future__ import annotations
