@@ -10,9 +10,10 @@ fresh process (its peak RSS is the process's): a warm-up run, then 3 timed
 runs of K periods; the cost per period is the run loop's wall time over
 periods 2..K (sensing, neighbour search, controller, robot model,
 recording; deployment and the metrics after the run excluded), median of
-the 3, and the reset (deployment, the first sensing) and the metrics after
-the run (`result()`) of the same runs, medians. The fitted exponent b of cost ~ N^b from 10^4 to 10^6 is compared
-with that of N log N over the same N. Targets: b no larger than N log N's
+the 3, and the reset (deployment, the first sensing) of the same runs,
+median, and the metrics after the last of them (`result()`). The fitted
+exponent b of cost ~ N^b from 10^4 to 10^6 is compared with that of
+N log N over the same N. Targets: b no larger than N log N's
 and at most 1.05; N = 10,000 at >= 5 periods per second; at N = 10^6,
 consensus >= 1 and sweep >= 0.5 periods per second, reset < 5 s, peak RSS
 < 4 GiB.
@@ -60,9 +61,8 @@ def world_for(controller: str, n: int):
     return validate_world(doc, f"scale-{controller}-{n}")
 
 
-def period_cost(world) -> tuple[float, float, float]:
-    """Wall time (s) per period of one run's loop, over periods 2..K, of its reset and of its metrics
-    after the run (`result()`)."""
+def period_cost(world) -> tuple[float, float, Simulation]:
+    """Wall time (s) per period of one run's loop, over periods 2..K, and of its reset; and the run."""
     sim = Simulation(world)
     started = time.perf_counter()
     sim.reset()
@@ -71,20 +71,19 @@ def period_cost(world) -> tuple[float, float, float]:
     started = time.perf_counter()
     while not sim.done:
         sim.step()
-    cost = (time.perf_counter() - started) / (world.run.periods - 1)
-    started = time.perf_counter()
-    sim.result()
-    return cost, reset, time.perf_counter() - started
+    return (time.perf_counter() - started) / (world.run.periods - 1), reset, sim
 
 
 def measure_one(controller: str, n: int) -> dict[str, float]:
-    """In this process: the median cost per period, reset and metrics of 3 runs after a warm-up, and
-    the peak RSS."""
+    """In this process: the median cost per period and reset of 3 runs after a warm-up, the metrics
+    after the last of them (`result()`, timed once the loops are done), and the peak RSS."""
     world = world_for(controller, n)
     period_cost(world)
-    costs, resets, metrics = zip(*(period_cost(world) for _ in range(3)), strict=True)
+    costs, resets, runs = zip(*(period_cost(world) for _ in range(3)), strict=True)
+    started = time.perf_counter()
+    runs[-1].result()
     return {"cost": statistics.median(costs), "reset": statistics.median(resets),
-            "metrics": statistics.median(metrics), "peak_mib": peak_rss_mib()}
+            "metrics": time.perf_counter() - started, "peak_mib": peak_rss_mib()}
 
 
 def measure(controller: str, n: int) -> dict[str, float]:
@@ -122,8 +121,8 @@ def main() -> None:
                         f"peak RSS {top['peak_mib'] / 1024:.2f} GiB ({met(top['peak_mib'] < 4096)}, "
                         "target < 4)")
     report("scale", "ideal unicycles, 0.69 robots/m^2, R_c = 2 m, T = 1 s; cost per period over "
-           "periods 2..K, the reset and the metrics after the run, medians of 3 runs after a warm-up, "
-           "one fresh process per row",
+           "periods 2..K and the reset, medians of 3 runs after a warm-up, and the metrics after the "
+           "last; one fresh process per row",
            ["controller", "N", "K", "periods/s", "us per robot-period", "reset s", "metrics s",
             "peak RSS MiB", "fitted exponent"], rows)
     print(*verdicts, sep="\n")
