@@ -61,8 +61,9 @@ def world_for(controller: str, n: int):
     return validate_world(doc, f"scale-{controller}-{n}")
 
 
-def period_cost(world) -> tuple[float, float, Simulation]:
-    """Wall time (s) per period of one run's loop, over periods 2..K, and of its reset; and the run."""
+def period_cost(world, metrics: bool = False) -> tuple[float, float, float | None]:
+    """Wall time (s) per period of one run's loop, over periods 2..K, of its reset, and of its metrics
+    after the run (`result()`) if `metrics`."""
     sim = Simulation(world)
     started = time.perf_counter()
     sim.reset()
@@ -71,19 +72,22 @@ def period_cost(world) -> tuple[float, float, Simulation]:
     started = time.perf_counter()
     while not sim.done:
         sim.step()
-    return (time.perf_counter() - started) / (world.run.periods - 1), reset, sim
+    cost = (time.perf_counter() - started) / (world.run.periods - 1)
+    if not metrics:
+        return cost, reset, None
+    started = time.perf_counter()
+    sim.result()
+    return cost, reset, time.perf_counter() - started
 
 
 def measure_one(controller: str, n: int) -> dict[str, float]:
     """In this process: the median cost per period and reset of 3 runs after a warm-up, the metrics
-    after the last of them (`result()`, timed once the loops are done), and the peak RSS."""
+    after the last of them, and the peak RSS."""
     world = world_for(controller, n)
     period_cost(world)
-    costs, resets, runs = zip(*(period_cost(world) for _ in range(3)), strict=True)
-    started = time.perf_counter()
-    runs[-1].result()
-    return {"cost": statistics.median(costs), "reset": statistics.median(resets),
-            "metrics": time.perf_counter() - started, "peak_mib": peak_rss_mib()}
+    costs, resets, metrics = zip(*(period_cost(world, metrics=k == 2) for k in range(3)), strict=True)
+    return {"cost": statistics.median(costs), "reset": statistics.median(resets), "metrics": metrics[-1],
+            "peak_mib": peak_rss_mib()}
 
 
 def measure(controller: str, n: int) -> dict[str, float]:
