@@ -42,6 +42,7 @@ from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from sim2d.cell_list import upper_links
 from sim2d.chipmunk import ContactWatch
@@ -144,15 +145,23 @@ def check_command(command: Command, n: int, alive: np.ndarray, k: int) -> None:
             raise SimulationError(
                 f"controller returned {name} of shape {np.shape(value)}, expected ({n},) at period {k}"
             )
-        finite = np.isfinite(value)
-        if finite.all():
+        if _all_finite(np.asarray(value, dtype=np.float64)):
             continue
-        bad = np.flatnonzero(alive & ~finite)
+        bad = np.flatnonzero(alive & ~np.isfinite(value))
         if len(bad):
             raise SimulationError(
                 f"controller returned a non-finite {name} ({value[bad[0]]}) for robot {bad[0]} "
                 f"at period {k}"
             )
+
+
+@njit(cache=True)
+def _all_finite(values: np.ndarray) -> bool:
+    """Whether every value is finite (a compiled pass: numpy's isfinite and all are two calls)."""
+    for v in values:
+        if not np.isfinite(v):
+            return False
+    return True
 
 
 def run_rngs(world: World) -> list[np.random.Generator]:
@@ -202,7 +211,7 @@ def _well_formed(command: Any, size: int) -> bool:
     if not isinstance(command, Command):
         return False
     values = [v for v in (command.speed, command.heading, command.turn_rate) if v is not None]
-    return all(np.shape(v) == (size,) and np.isfinite(v).all() for v in values)
+    return all(np.shape(v) == (size,) and _all_finite(np.asarray(v, dtype=np.float64)) for v in values)
 
 
 def _stack_targets(targets: list[np.ndarray | None], n: int) -> tuple[np.ndarray | None, np.ndarray]:

@@ -40,6 +40,20 @@ def test_trajectory_arrays_have_the_documented_shapes(small_doc):
     assert np.allclose(traj.t, 0.5 * np.arange(K + 1))
 
 
+def test_a_command_is_finite_exactly_when_numpy_finds_every_value_finite():
+    from sim2d.sim.simulation import _all_finite
+
+    rng = np.random.default_rng(2)
+    seen = set()
+    for n in range(12):
+        for _ in range(30):
+            values = rng.normal(size=n)
+            values[rng.random(n) < 0.05] = rng.choice([np.nan, np.inf, -np.inf])
+            seen.add(bool(np.isfinite(values).all()))
+            assert _all_finite(values) == np.isfinite(values).all()
+    assert seen == {True, False}
+
+
 def test_non_finite_command_stops_the_run_and_keeps_what_was_computed(small_doc, tmp_path):
     small_doc["controller"] = {"name": "faulty:NanAtPeriod", "at": 3, "robot": 2}
     result = simulate(make_world(small_doc))
