@@ -37,21 +37,24 @@ def _nearest(points: np.ndarray) -> tuple[float, cKDTree]:
     return float(near["v"][near["i"] != near["j"]].min()), tree
 
 
-def _least_swept_gap(start: np.ndarray, end: np.ndarray, radius: np.ndarray, reach: float) -> float:
+def _least_swept_gap(start: np.ndarray, end: np.ndarray, radius: np.ndarray, extra: float) -> float:
     """The least surface gap of two robots moving straight from `start` to `end` ((n, 2) each,
-    n >= 2; `radius` each robot's), over the pairs at most d + `reach` apart at the start, d the
-    distance of a pair near one another (at least the nearest pair's, so every pair nearer than the
-    nearest pair plus `reach` is among them): the compiled cell list's pairs in neighbouring cells
-    about the team's mean spacing plus `reach` wide, d the least of them (the cells made again
-    d + `reach` wide when that is wider), the gaps `_closest`'s bit for bit (without a k-d tree
-    or arrays of the pairs: benchmarks/README.md, "Metrics at the end of a large team's run")."""
+    n >= 2; `radius` each robot's), over the pairs at most d + their two travels + `extra` apart at
+    the start, d the distance of a pair near one another, at least the nearest pair's (a pair
+    farther apart than the nearest pair plus both robots' travel cannot come nearer): the compiled
+    cell list's pairs in neighbouring cells about the team's mean spacing plus twice the longest
+    travel wide, d the least of them (the cells made again when the pair found needs wider ones),
+    the gaps `_closest`'s bit for bit (without a k-d tree or arrays of the pairs:
+    benchmarks/README.md, "Metrics at the end of a large team's run")."""
+    travel = np.hypot(end[:, 0] - start[:, 0], end[:, 1] - start[:, 1])
+    reach = 2.0 * float(travel.max()) + extra
     span = float(np.max(start.max(axis=0) - start.min(axis=0)))
     side = max(span / np.sqrt(len(start)), 1e-9) + reach
     cells = by_cell(start, side)  # at most (sqrt(n) + 1)^2 cells: a 2 x 2 block of them holds two robots
-    within = np.sqrt(_nearest_in_cells(*cells[1:])) + reach
-    if within > side:  # the pair found is farther apart than the cells are wide
-        cells = by_cell(start, within)
-    return _least_gap_in_cells(*cells, end, radius, within * within)
+    near = np.sqrt(_nearest_in_cells(*cells[1:])) + extra
+    if near + reach - extra > side:  # the pair found is farther apart than the cells are wide
+        cells = by_cell(start, near + reach - extra)
+    return _least_gap_in_cells(*cells, end, radius, travel, near)
 
 
 @njit(cache=True)
@@ -70,19 +73,22 @@ def _nearest_in_cells(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: n
 
 @njit(cache=True)
 def _least_gap_in_cells(order: np.ndarray, xs: np.ndarray, ys: np.ndarray, cell: np.ndarray,
-                        start: np.ndarray, ny: int, end: np.ndarray, radius: np.ndarray, r2: float) -> float:
-    """The least over the pairs of robots in neighbouring cells at most sqrt(r2) apart at the start
-    (xs, ys) of their closest approach moving straight to `end` (by robot number, as `radius`) less
-    their radii, each as `_closest` makes it (a NaN, once met, the least, as np.min has it)."""
+                        start: np.ndarray, ny: int, end: np.ndarray, radius: np.ndarray, travel: np.ndarray,
+                        near: float) -> float:
+    """The least over the pairs of robots in neighbouring cells at most `near` plus their two
+    `travel`s apart at the start (xs, ys) of their closest approach moving straight to `end` (by
+    robot number, as `radius` and `travel`) less their radii, each as `_closest` makes it (a NaN,
+    once met, the least, as np.min has it)."""
     best = np.inf
     for s in range(len(xs)):
         c, i = cell[s], order[s]
         for first, last in ((s + 1, start[c + 2]), (start[c + ny - 1], start[c + ny + 2])):
             for t in range(first, last):
-                rx, ry = xs[s] - xs[t], ys[s] - ys[t]
-                if rx * rx + ry * ry > r2:
-                    continue
                 j = order[t]
+                rx, ry = xs[s] - xs[t], ys[s] - ys[t]
+                reach = near + travel[i] + travel[j]
+                if rx * rx + ry * ry > reach * reach:
+                    continue
                 dx, dy = (end[i, 0] - end[j, 0]) - rx, (end[i, 1] - end[j, 1]) - ry
                 speed2 = dx * dx + dy * dy
                 u = -(rx * dx + ry * dy) / (speed2 if speed2 > 0 else 1.0)
@@ -134,8 +140,7 @@ def _mixed_swept(position: np.ndarray, radius: np.ndarray) -> float:
     best = np.inf
     slack = 2.0 * float(radius.max() - radius.min())
     for start, end in itertools.pairwise(position):
-        travel = np.hypot(*(end - start).T).max()
-        best = min(best, _least_swept_gap(start, end, radius, 2.0 * travel + slack + 1e-12))
+        best = min(best, _least_swept_gap(start, end, radius, slack + 1e-12))
     return best
 
 
@@ -172,7 +177,5 @@ def swept_separation(position: np.ndarray, radius: float | np.ndarray) -> float 
     best = np.inf
     centres = np.zeros(n)  # the gaps of the centres: less the radii after
     for start, end in itertools.pairwise(position):
-        travel = np.hypot(*(end - start).T).max()
-        # a pair farther apart than the nearest pair plus both robots' travel cannot come nearer
-        best = min(best, _least_swept_gap(start, end, centres, 2.0 * travel + 1e-12))
+        best = min(best, _least_swept_gap(start, end, centres, 1e-12))
     return best - 2.0 * radius

@@ -85,10 +85,12 @@ def test_swept_separation_of_a_large_team_equals_all_pairs():
     assert swept_separation(position, R) < sampled_separation(position, R)
 
 
-@pytest.mark.parametrize("layout", ["random", "clustered", "lattice", "two far apart", "on one spot"])
+@pytest.mark.parametrize("layout", ["random", "clustered", "lattice", "two far apart", "on one spot",
+                                    "two meet"])
 def test_swept_separation_takes_the_least_of_every_pair_bit_for_bit(layout):
-    """A large team's swept separation (its pairs found by the cell list) against `_closest` of every
-    pair: the same number, bit for bit, one radius and mixed."""
+    """A large team's swept separation (its pairs found by the cell list, each within a near pair's
+    distance plus both robots' travel) against `_closest` of every pair: the same number, bit for
+    bit, one radius and mixed."""
     from sim2d.measure.separation import _closest, _mixed_swept
 
     rng = np.random.default_rng(8)
@@ -99,8 +101,13 @@ def test_swept_separation_takes_the_least_of_every_pair_bit_for_bit(layout):
              "clustered": rng.normal(0, 1, (n, 2)) * rng.choice([0.01, 10.0], (n, 1)),
              "lattice": grid + rng.normal(0, 1e-4, grid.shape),
              "two far apart": np.array([[0.0, 0.0], [30.0, 40.0]]),
-             "on one spot": np.zeros((n, 2))}[layout]
-    steps = rng.normal(0, 0.3, (4, n, 2)) * (layout != "lattice")
+             "on one spot": np.zeros((n, 2)),
+             "two meet": rng.uniform(0, 30, (n, 2))}[layout]
+    pace = rng.choice([0.0, 0.3, 1.0, 4.0], (1, n, 1))  # robots standing, slow and fast
+    steps = rng.normal(0, 0.3, (4, n, 2)) * pace * (layout not in ("lattice", "two meet"))
+    if layout == "two meet":  # 12 m apart, they pass 1 cm apart: only their two travels together reach
+        start[:2] = [[-20.0, 15.0], [-8.0, 15.01]]
+        steps[0, :2] = [[8.0, 0.0], [-8.0, 0.0]]
     position = np.cumsum(np.concatenate([start[None], steps]), axis=0)
     i, j = np.triu_indices(n, 1)
     rel = position[:-1, i] - position[:-1, j]
