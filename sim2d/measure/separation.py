@@ -17,7 +17,7 @@ from scipy.spatial import cKDTree
 
 from sim2d.cell_list import by_cell
 
-DENSE_PAIRS = 4096  # up to this many robot pairs, all distances at once beat a k-d tree
+DENSE_PAIRS = 4096  # up to this many robot pairs, all distances at once beat a search of near pairs
 SAMPLED = 4096  # about this many robots' nearest neighbours bound the nearest pair's distance
 
 

@@ -45,7 +45,7 @@ def _first_drawn(pairs: np.ndarray, keep: np.ndarray) -> None:
 def _connected(indptr: np.ndarray, indices: np.ndarray) -> bool:
     """Whether the undirected graph of CSR rows (indptr, indices) is one component: every vertex
     reached from vertex 0 (a search in one compiled pass; scipy's connected_components checks and
-    converts its input at a cost of about 0.2 ms, most of a small team's draw)."""
+    converts its input at a cost of about 0.2 ms a draw, a third of a small team's deployment)."""
     n = len(indptr) - 1
     if n < 2:
         return True
