@@ -75,19 +75,27 @@ def _by_cell(position: np.ndarray, cx: np.ndarray, cy: np.ndarray, ny: int, star
         at[c] += 1
 
 
+@njit(cache=True, inline="always")
+def neighbour_runs(s: int, start: np.ndarray, cell: np.ndarray, ny: int
+                   ) -> tuple[tuple[int, int], tuple[int, int]]:
+    """The two runs (first, last) of robots in cell order that robot s (in cell order) is compared
+    with so that each pair of robots in neighbouring cells is met once: those after it in its own
+    cell and the cell above (c + 1), and those in the three cells of the next column (c + ny - 1 ..
+    c + ny + 1)."""
+    c = cell[s]
+    return (s + 1, start[c + 2]), (start[c + ny - 1], start[c + ny + 2])
+
+
 @njit(cache=True)
 def _links(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: np.ndarray, ny: int, order: np.ndarray,
            r2: float, at: np.ndarray, out: np.ndarray, fill: bool) -> None:
     """Every link once, in cell order (`xs`, `ys`, `cell` and `at` are in that order, so both ends
     of a link are near in memory; `order` maps it back to robot numbers): count both ends' links into
     `at` (fill False; zeros), or write each end's robot number into the other's row of `out` at the
-    places `at` holds (fill True; rows left unsorted). Each robot is compared with the robots after
-    it in its own cell and the cell above (c + 1), and in the three cells of the next column
-    (c + ny - 1 .. c + ny + 1): two runs of the sorted robots, and each pair of neighbouring cells
-    searched once."""
+    places `at` holds (fill True; rows left unsorted). Each robot is compared with the two runs of
+    robots `neighbour_runs` gives."""
     for s in range(len(xs)):
-        c = cell[s]
-        for first, last in ((s + 1, start[c + 2]), (start[c + ny - 1], start[c + ny + 2])):
+        for first, last in neighbour_runs(s, start, cell, ny):
             for t in range(first, last):
                 dx = xs[s] - xs[t]
                 dy = ys[s] - ys[t]

@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 from scipy.spatial import cKDTree
 
-from sim2d.cell_list import by_cell
+from sim2d.cell_list import by_cell, neighbour_runs
 
 DENSE_PAIRS = 4096  # up to this many robot pairs, all distances at once beat a search of near pairs
 SAMPLED = 4096  # about this many robots' nearest neighbours bound the nearest pair's distance
@@ -51,10 +51,12 @@ def _least_swept_gap(start: np.ndarray, end: np.ndarray, radius: np.ndarray, ext
     span = float(np.max(start.max(axis=0) - start.min(axis=0)))
     side = max(span / np.sqrt(len(start)), 1e-9) + reach
     cells = by_cell(start, side)  # at most (sqrt(n) + 1)^2 cells: a 2 x 2 block of them holds two robots
-    near = np.sqrt(_nearest_in_cells(*cells[1:])) + extra
-    if near + reach - extra > side:  # the pair found is farther apart than the cells are wide
-        cells = by_cell(start, near + reach - extra)
-    return _least_gap_in_cells(*cells, end, radius, travel, near)
+    near = np.sqrt(_nearest_in_cells(cells.xs, cells.ys, cells.cell, cells.start, cells.ny)) + extra
+    wide = near + reach - extra  # the farthest apart two robots may start and still be measured
+    if wide > side:  # the pair found is farther apart than the cells are wide
+        cells = by_cell(start, wide)
+    return _least_gap_in_cells(cells.order, cells.xs, cells.ys, cells.cell, cells.start, cells.ny, end,
+                               radius, travel, near)
 
 
 @njit(cache=True)
@@ -63,8 +65,7 @@ def _nearest_in_cells(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: n
     inf when no two are)."""
     best = np.inf
     for s in range(len(xs)):
-        c = cell[s]
-        for first, last in ((s + 1, start[c + 2]), (start[c + ny - 1], start[c + ny + 2])):
+        for first, last in neighbour_runs(s, start, cell, ny):
             for t in range(first, last):
                 dx, dy = xs[s] - xs[t], ys[s] - ys[t]
                 best = min(best, dx * dx + dy * dy)
@@ -81,8 +82,8 @@ def _least_gap_in_cells(order: np.ndarray, xs: np.ndarray, ys: np.ndarray, cell:
     once met, the least, as np.min has it)."""
     best = np.inf
     for s in range(len(xs)):
-        c, i = cell[s], order[s]
-        for first, last in ((s + 1, start[c + 2]), (start[c + ny - 1], start[c + ny + 2])):
+        i = order[s]
+        for first, last in neighbour_runs(s, start, cell, ny):
             for t in range(first, last):
                 j = order[t]
                 rx, ry = xs[s] - xs[t], ys[s] - ys[t]
