@@ -190,8 +190,9 @@ class DiffDrive:
         p = off[_F.POSITION]
         if not np.allclose(self._read[:, :n, p:p + 2].reshape(-1, 2), self._poses[:, :2]):
             raise RuntimeError("diff_drive: robots must be the first bodies of each space")
-        # (worlds, n) strided views of each scalar a read fills (for `state`, and for the drives
-        # written in numpy): the slabs are filled in place, so the views stay current
+        # (worlds, n) strided views of each scalar a read fills (for `lateral_speed` and the drives
+        # written in numpy; `state` reads the records by their offsets): the slabs are filled in
+        # place, so the views stay current
         wvel = write[_F.VELOCITY][0]
         if (wvel, write[_F.ANGULAR_VELOCITY][0]) != (0, 2):
             raise RuntimeError("diff_drive: pymunk's batch layout is not (velocity, angular velocity)")
