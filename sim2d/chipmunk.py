@@ -391,7 +391,9 @@ class ContactWatch:
         word = self._state.itemsize
         self._state[:, [_BODY_A, _BODY_B]] = [ffi.offsetof("cpArbiter", "body_a") // word,
                                               ffi.offsetof("cpArbiter", "body_b") // word]
-        self._deepest = self._state.view(np.float64)
+        # a period's start in the last three words (no contact seen: inf and inf, as their bits; no
+        # violation: 0.0's bits are 0), which `take` copies out and sets back in one step each
+        self._fresh = np.array([np.inf, np.inf, 0.0]).view(np.intp)
         self.take()
         for space, row in zip(spaces, self._state, strict=True):
             _WATCHES[space] = self
@@ -402,8 +404,7 @@ class ContactWatch:
     def take(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(separation, clearance, violations) of each space in the period now ended; the watch
         starts afresh."""
-        state, deepest = self._state, self._deepest
-        seen = (deepest[:, _SEPARATION].copy(), deepest[:, _CLEARANCE].copy(), state[:, _VIOLATIONS].copy())
-        deepest[:, _SEPARATION] = deepest[:, _CLEARANCE] = np.inf
-        state[:, _VIOLATIONS] = 0
-        return seen
+        seen = self._state[:, _SEPARATION:].copy()
+        self._state[:, _SEPARATION:] = self._fresh
+        deepest = seen.view(np.float64)
+        return deepest[:, 0], deepest[:, 1], seen[:, 2]

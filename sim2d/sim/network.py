@@ -66,13 +66,21 @@ def disk_graphs(position: np.ndarray, alive: np.ndarray, radius: float) -> csr_a
         indptr, columns = block_rows([_cell_list_links(p, a, radius)
                                       for p, a in zip(position, alive, strict=True)], n)
     else:
-        xy = np.ascontiguousarray(position, dtype=np.float64)
-        indptr = np.zeros(size + 1, dtype=np.int64)
-        columns = np.empty(0, dtype=np.int64)
-        _dense_links(xy, alive, radius * radius, indptr, columns, False)
-        columns = np.empty(indptr[-1], dtype=np.int64)
-        _dense_links(xy, alive, radius * radius, indptr, columns, True)
+        indptr, columns = _dense_graph(np.ascontiguousarray(position, dtype=np.float64), alive,
+                                       radius * radius)
     return csr(_link_entries(len(columns)), columns, indptr, (size, size))
+
+
+@njit(cache=True)
+def _dense_graph(position: np.ndarray, alive: np.ndarray, r2: float) -> tuple[np.ndarray, np.ndarray]:
+    """The CSR indptr and columns of every team's pairs within sqrt(r2) (`_dense_links`' two passes,
+    in one call)."""
+    worlds, n = alive.shape
+    indptr = np.zeros(worlds * n + 1, dtype=np.int64)
+    _dense_links(position, alive, r2, indptr, indptr[:0], False)
+    columns = np.empty(indptr[-1], dtype=np.int64)
+    _dense_links(position, alive, r2, indptr, columns, True)
+    return indptr, columns
 
 
 @njit(cache=True)

@@ -160,15 +160,17 @@ class Recorder:
         if k % self.every:
             return
         row, count = k // self.every, len(self.command_speed[worlds])
-        self.command_speed[worlds, row] = np.reshape(command.speed, (count, self.n))
+        self.command_speed[worlds, row] = np.asarray(command.speed).reshape(count, self.n)
         angle = command.heading if is_heading else command.turn_rate
-        self.command_angle[worlds, row] = np.reshape(angle, (count, self.n))
+        self.command_angle[worlds, row] = np.asarray(angle).reshape(count, self.n)
 
     def contact(self, k: int, worlds: slice | np.ndarray, separation: np.ndarray, clearance: np.ndarray,
                 violations: np.ndarray) -> None:
         """Period k's deepest contacts over its physics steps of `worlds` (`sim2d.chipmunk.ContactWatch`)."""
-        for series, value in zip(self.contacts, (separation, clearance, violations), strict=True):
-            series[worlds, k] = value
+        separations, clearances, counts = self.contacts
+        separations[worlds, k] = separation
+        clearances[worlds, k] = clearance
+        counts[worlds, k] = violations
 
     def coordinate(self, k: int, worlds: slice | np.ndarray, values: np.ndarray) -> None:
         """The coordination variables of `worlds` at the start of period k (theirs side by side), into

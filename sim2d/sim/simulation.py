@@ -164,6 +164,32 @@ def _all_finite(values: np.ndarray) -> bool:
     return True
 
 
+@njit(cache=True)
+def _alive_at(arrives: np.ndarray, fails: np.ndarray, k: int) -> np.ndarray:
+    """Which robots take part in period k: arrived by it and not yet failed ((arrives <= k) &
+    (fails > k) in one compiled pass)."""
+    alive = np.empty(arrives.shape, dtype=np.bool_)
+    for b in range(arrives.shape[0]):
+        for i in range(arrives.shape[1]):
+            alive[b, i] = arrives[b, i] <= k and fails[b, i] > k
+    return alive
+
+
+@njit(cache=True)
+def _alive_worlds(alive: np.ndarray) -> np.ndarray:
+    """The worlds ((B, n) `alive`) with some robot alive, in order (one compiled pass: numpy's any
+    along the rows and flatnonzero are two calls)."""
+    found = np.empty(alive.shape[0], dtype=np.int64)
+    count = 0
+    for b in range(alive.shape[0]):
+        for here in alive[b]:
+            if here:
+                found[count] = b
+                count += 1
+                break
+    return found[:count]
+
+
 def run_rngs(world: World) -> list[np.random.Generator]:
     """Independent generators for deployment, network, controller, sensors and actuators, from the
     run's seed (each SeedSequence child is the same however many are spawned, so adding one changes
@@ -191,7 +217,7 @@ def _team_targets(task: Task, position: np.ndarray, alive: np.ndarray
     targeted = np.zeros(worlds, dtype=bool)
     if batched is None:
         return None, targeted
-    some = np.flatnonzero(alive.any(axis=1))
+    some = _alive_worlds(alive)
     every = len(some) == worlds
     found = (None if not len(some) else
              batched(position, alive) if every else batched(position[some], alive[some]))
@@ -583,6 +609,9 @@ class _Runs:
         self._clearance: Clearance | None = None  # the metrics' shapes, made when first asked for
         load_plugins(world.plugins)
         self.n = world.team_size
+        run = world.run  # its derived figures, read once
+        self._T, self._periods = run.control_period, run.periods
+        self._substeps, self._samples = run.substeps, run.samples
         worlds = [world] if self.seeds is None else [world.with_seed(s) for s in self.seeds]
         classes = [model_class(world, t) for t in range(len(world.teams))]
         self.physical = bool(classes[0].physical)
@@ -643,10 +672,10 @@ class _Runs:
         the boundary and obstacle detectors, the recording and the observation, side by side (one
         block-diagonal graph)."""
         n, world, k = self.n, self.world, lanes[0].k
-        T = world.run.control_period
+        T = self._T
         self._whole = None  # until every world has sensed this period
         which = [lane.b for lane in lanes]
-        alive = (self._arrives <= k) & (self._fails > k)
+        alive = _alive_at(self._arrives, self._fails, k)
         if len(lanes) < len(self.lanes):
             state, alive = self._rows(state, which), alive[which]
         position = state.position.reshape(len(lanes), n, 2)
@@ -672,9 +701,9 @@ class _Runs:
         if k == 0 and lanes[0].coordinating:  # the laws start from the measured headings
             self.recorder.coordinate(0, self._worlds(lanes), heading)
         links = upper_links(graph.indptr, graph.indices)
-        self.recorder.state(k, k * T, self._worlds(lanes), state, alive, np.diff(graph.indptr), links,
-                            link_ends(links, n, len(lanes)), target,
-                            targeted, ranges)
+        indptr = graph.indptr
+        self.recorder.state(k, k * T, self._worlds(lanes), state, alive, indptr[1:] - indptr[:-1], links,
+                            link_ends(links, n, len(lanes)), target, targeted, ranges)
         self._alive = alive = alive.reshape(-1)  # the robots of the worlds sensing now taking part
         perception = Perception(
             k=k, t=k * T, T=T, position=position, heading=heading, speed=state.speed,
@@ -690,7 +719,7 @@ class _Runs:
         for j, (lane, has, rows) in enumerate(zip(lanes, targeted.tolist(), alive.reshape(len(lanes), n),
                                                   strict=True)):
             lane._seen = (whole, j, has, rows)
-        if k == world.run.periods:
+        if k == self._periods:
             for lane in lanes:
                 lane.done = True
 
@@ -785,16 +814,18 @@ class _Runs:
     def _moved(self, lanes: list[_Lane], inside: list[RobotState]) -> None:
         """Record the running `lanes`' period k: its deepest contacts and the states inside it ([run]
         frame_period; every world's, stacked); move them on to period k + 1."""
-        world, k = self.world, lanes[0].k
-        worlds = self._worlds(lanes)
+        k, worlds = lanes[0].k, self._worlds(lanes)
         if self.watch is not None:
-            self.recorder.contact(k, worlds, *(seen[worlds] for seen in self.watch.take()))
-        samples = world.run.samples
+            seen = self.watch.take()
+            if len(lanes) < len(self.lanes):
+                seen = tuple(value[worlds] for value in seen)
+            self.recorder.contact(k, worlds, *seen)
+        samples = self._samples
         if samples > 1:
             if len(inside) != samples - 1:
                 raise SimulationError(f"robot model returned {len(inside)} states inside period "
                                       f"{k}, expected {samples - 1} ([run] frame_period)")
-            T = world.run.control_period
+            T = self._T
             alive = np.concatenate([lane.alive_now for lane in lanes])
             for j, between in enumerate(inside, 1):
                 if len(lanes) < len(self.lanes):
@@ -851,8 +882,7 @@ class _Runs:
                 alive = (self._alive if len(running) == len(self.lanes) else
                          np.concatenate([lane.alive_now if lane in ran else np.zeros(self.n, bool)
                                          for lane in self.lanes]))
-                inside = self.model.advance(whole, alive, world.run.control_period, world.run.substeps,
-                                            world.run.samples)
+                inside = self.model.advance(whole, alive, self._T, self._substeps, self._samples)
                 self._moved(running, inside)
                 self._observe(running, self._states(k + 1))
         except (Exception, KeyboardInterrupt) as exc:  # the model, or Ctrl-C: every world still running

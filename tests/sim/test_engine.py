@@ -54,6 +54,24 @@ def test_a_command_is_finite_exactly_when_numpy_finds_every_value_finite():
     assert seen == {True, False}
 
 
+def test_who_takes_part_and_which_worlds_have_someone_are_numpys_answers():
+    from sim2d.sim.simulation import _alive_at, _alive_worlds
+
+    rng = np.random.default_rng(3)
+    seen = set()
+    for worlds in range(1, 5):
+        for n in range(1, 7):
+            arrives = rng.integers(0, 4, (worlds, n))
+            fails = rng.integers(0, 6, (worlds, n))
+            for k in range(6):
+                alive = _alive_at(arrives, fails, k)
+                expected = (arrives <= k) & (fails > k)
+                assert alive.dtype == bool and np.array_equal(alive, expected)
+                assert np.array_equal(_alive_worlds(alive), np.flatnonzero(expected.any(axis=1)))
+                seen.add(len(_alive_worlds(alive)) / worlds)
+    assert {0.0, 1.0} <= seen and len(seen) > 2
+
+
 def test_non_finite_command_stops_the_run_and_keeps_what_was_computed(small_doc, tmp_path):
     small_doc["controller"] = {"name": "faulty:NanAtPeriod", "at": 3, "robot": 2}
     result = simulate(make_world(small_doc))
