@@ -18,7 +18,11 @@ robots' graph in cell order, their points mixed in one pass").
 
 A leaf module (numpy and numba): the engine's disk graphs and deployment
 (`sim2d.sim`), the live view's links, and the swept separation's pairs
-(`sim2d.measure.separation`, from the robots sorted by cell, `by_cell`).
+(`sim2d.measure.separation`: the robots sorted by cell, `by_cell`, then
+`nearest_in_cells` and `least_gap_in_cells`). Every kernel that scans
+neighbouring cells is in this file: numba's cache of a kernel is made
+afresh only when the kernel's own file changes, so a scan compiled into
+another file's kernel could keep an older cell layout.
 """
 
 from __future__ import annotations
@@ -76,7 +80,7 @@ def _by_cell(position: np.ndarray, cx: np.ndarray, cy: np.ndarray, ny: int, star
 
 
 @njit(cache=True, inline="always")
-def neighbour_runs(s: int, start: np.ndarray, cell: np.ndarray, ny: int
+def _neighbour_runs(s: int, start: np.ndarray, cell: np.ndarray, ny: int
                    ) -> tuple[tuple[int, int], tuple[int, int]]:
     """The two runs (first, last) of robots in cell order that robot s (in cell order) is compared
     with so that each pair of robots in neighbouring cells is met once: those after it in its own
@@ -93,9 +97,9 @@ def _links(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: np.ndarray, 
     of a link are near in memory; `order` maps it back to robot numbers): count both ends' links into
     `at` (fill False; zeros), or write each end's robot number into the other's row of `out` at the
     places `at` holds (fill True; rows left unsorted). Each robot is compared with the two runs of
-    robots `neighbour_runs` gives."""
+    robots `_neighbour_runs` gives."""
     for s in range(len(xs)):
-        for first, last in neighbour_runs(s, start, cell, ny):
+        for first, last in _neighbour_runs(s, start, cell, ny):
             for t in range(first, last):
                 dx = xs[s] - xs[t]
                 dy = ys[s] - ys[t]
@@ -209,3 +213,55 @@ def cell_list_graph(position: np.ndarray, radius: float) -> tuple[np.ndarray, np
     _links(xs, ys, cell, start, ny, order, r2, at, out, True)
     _sort_rows(out, indptr)
     return indptr, out
+
+
+def nearest_in_cells(cells: Cells) -> float:
+    """The least squared distance of two robots in neighbouring cells (inf when no two are)."""
+    return _nearest_in_cells(cells.xs, cells.ys, cells.cell, cells.start, cells.ny)
+
+
+def least_gap_in_cells(cells: Cells, end: np.ndarray, radius: np.ndarray, travel: np.ndarray,
+                       near: float) -> float:
+    """The least over the pairs of robots in neighbouring cells at most `near` plus their two
+    `travel`s apart at the start (the cells' positions) of their closest approach moving straight
+    to `end` (by robot number, as `radius` and `travel`) less their radii: the closest point of
+    their relative motion, its parameter clipped to [0, 1] (a NaN, once met, the least, as np.min
+    has it)."""
+    return _least_gap_in_cells(cells.order, cells.xs, cells.ys, cells.cell, cells.start, cells.ny, end,
+                               radius, travel, near)
+
+
+@njit(cache=True)
+def _nearest_in_cells(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: np.ndarray, ny: int) -> float:
+    best = np.inf
+    for s in range(len(xs)):
+        for first, last in _neighbour_runs(s, start, cell, ny):
+            for t in range(first, last):
+                dx, dy = xs[s] - xs[t], ys[s] - ys[t]
+                best = min(best, dx * dx + dy * dy)
+    return best
+
+
+@njit(cache=True)
+def _least_gap_in_cells(order: np.ndarray, xs: np.ndarray, ys: np.ndarray, cell: np.ndarray,
+                        start: np.ndarray, ny: int, end: np.ndarray, radius: np.ndarray, travel: np.ndarray,
+                        near: float) -> float:
+    best = np.inf
+    for s in range(len(xs)):
+        i = order[s]
+        for first, last in _neighbour_runs(s, start, cell, ny):
+            for t in range(first, last):
+                j = order[t]
+                rx, ry = xs[s] - xs[t], ys[s] - ys[t]
+                reach = near + travel[i] + travel[j]
+                if rx * rx + ry * ry > reach * reach:
+                    continue
+                dx, dy = (end[i, 0] - end[j, 0]) - rx, (end[i, 1] - end[j, 1]) - ry
+                speed2 = dx * dx + dy * dy
+                u = -(rx * dx + ry * dy) / (speed2 if speed2 > 0 else 1.0)
+                u = u if u != u or u > 0.0 else 0.0  # np.clip(u, 0, 1)
+                u = u if u != u or u < 1.0 else 1.0
+                gap = np.hypot(rx + u * dx, ry + u * dy) - (radius[i] + radius[j])
+                if gap < best or gap != gap:
+                    best = gap
+    return best

@@ -12,10 +12,9 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
-from numba import njit
 from scipy.spatial import cKDTree
 
-from sim2d.cell_list import by_cell, neighbour_runs
+from sim2d.cell_list import by_cell, least_gap_in_cells, nearest_in_cells
 
 DENSE_PAIRS = 4096  # up to this many robot pairs, all distances at once beat a search of near pairs
 SAMPLED = 4096  # about this many robots' nearest neighbours bound the nearest pair's distance
@@ -51,54 +50,11 @@ def _least_swept_gap(start: np.ndarray, end: np.ndarray, radius: np.ndarray, ext
     span = float(np.max(start.max(axis=0) - start.min(axis=0)))
     side = max(span / np.sqrt(len(start)), 1e-9) + reach
     cells = by_cell(start, side)  # at most (sqrt(n) + 1)^2 cells: a 2 x 2 block of them holds two robots
-    near = np.sqrt(_nearest_in_cells(cells.xs, cells.ys, cells.cell, cells.start, cells.ny)) + extra
+    near = np.sqrt(nearest_in_cells(cells)) + extra
     wide = near + reach - extra  # the farthest apart two robots may start and still be measured
     if wide > side:  # the pair found is farther apart than the cells are wide
         cells = by_cell(start, wide)
-    return _least_gap_in_cells(cells.order, cells.xs, cells.ys, cells.cell, cells.start, cells.ny, end,
-                               radius, travel, near)
-
-
-@njit(cache=True)
-def _nearest_in_cells(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: np.ndarray, ny: int) -> float:
-    """The least squared distance of two robots in neighbouring cells (`sim2d.cell_list.Cells`;
-    inf when no two are)."""
-    best = np.inf
-    for s in range(len(xs)):
-        for first, last in neighbour_runs(s, start, cell, ny):
-            for t in range(first, last):
-                dx, dy = xs[s] - xs[t], ys[s] - ys[t]
-                best = min(best, dx * dx + dy * dy)
-    return best
-
-
-@njit(cache=True)
-def _least_gap_in_cells(order: np.ndarray, xs: np.ndarray, ys: np.ndarray, cell: np.ndarray,
-                        start: np.ndarray, ny: int, end: np.ndarray, radius: np.ndarray, travel: np.ndarray,
-                        near: float) -> float:
-    """The least over the pairs of robots in neighbouring cells at most `near` plus their two
-    `travel`s apart at the start (xs, ys) of their closest approach moving straight to `end` (by
-    robot number, as `radius` and `travel`) less their radii, each as `_closest` makes it (a NaN,
-    once met, the least, as np.min has it)."""
-    best = np.inf
-    for s in range(len(xs)):
-        i = order[s]
-        for first, last in neighbour_runs(s, start, cell, ny):
-            for t in range(first, last):
-                j = order[t]
-                rx, ry = xs[s] - xs[t], ys[s] - ys[t]
-                reach = near + travel[i] + travel[j]
-                if rx * rx + ry * ry > reach * reach:
-                    continue
-                dx, dy = (end[i, 0] - end[j, 0]) - rx, (end[i, 1] - end[j, 1]) - ry
-                speed2 = dx * dx + dy * dy
-                u = -(rx * dx + ry * dy) / (speed2 if speed2 > 0 else 1.0)
-                u = u if u != u or u > 0.0 else 0.0  # np.clip(u, 0, 1)
-                u = u if u != u or u < 1.0 else 1.0
-                gap = np.hypot(rx + u * dx, ry + u * dy) - (radius[i] + radius[j])
-                if gap < best or gap != gap:
-                    best = gap
-    return best
+    return least_gap_in_cells(cells, end, radius, travel, near)
 
 
 def _closest(rel: np.ndarray, drift: np.ndarray) -> np.ndarray:
