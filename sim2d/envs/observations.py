@@ -160,9 +160,10 @@ class ObservationLayout:
             parts["landmarks"] = np.stack(_ahead(d, c[:, None], s[:, None]), axis=-1)
         out = {}
         for key, (low, high) in self.bounds.items():  # within the bounds; 0 (clipped) for NaN and the dead
-            value = np.clip(np.asarray(parts[key], dtype=float).reshape(n, *low.shape), low, high)
-            blank = np.isnan(value) | ~alive.reshape(n, *(1,) * low.ndim)
-            out[key] = np.where(blank, np.clip(0.0, low, high), value).astype(self.dtype)
+            value = np.ascontiguousarray(parts[key], dtype=np.float64).reshape(n, -1)
+            bounded = np.empty(value.shape, dtype=self.dtype)
+            _bounded(value, np.asarray(alive, dtype=bool), low.reshape(-1), high.reshape(-1), bounded)
+            out[key] = bounded.reshape(n, *low.shape)
         if self.flat:
             return np.concatenate([value.reshape(n, -1) for value in out.values()], axis=1)
         return out
@@ -191,19 +192,38 @@ def _ahead(d: np.ndarray, c: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.
 
 
 @njit(cache=True)
+def _bounded(value: np.ndarray, alive: np.ndarray, low: np.ndarray, high: np.ndarray,
+             out: np.ndarray) -> None:
+    """out[i, j]: value[i, j] within [low[j], high[j]], or 0 within them where the value is NaN or
+    robot i is not alive, in out's dtype: np.clip, isnan, where and astype in one pass, value for
+    value (the sign of a zero clipped to a bound of zero is numpy's loop's to choose)."""
+    n, m = value.shape
+    for i in range(n):
+        for j in range(m):
+            v = value[i, j]
+            if v != v or not alive[i]:
+                v = 0.0
+            v = v if v > low[j] else low[j]
+            out[i, j] = v if v < high[j] else high[j]
+
+
+@njit(cache=True)
 def _slots(indptr: np.ndarray, cols: np.ndarray, sent: np.ndarray, position: np.ndarray, c: np.ndarray,
            s: np.ndarray, out: np.ndarray, link: np.ndarray) -> None:
     """Each robot's K nearest heard robots into `out` (n, K, 5): the sent position ahead and to the
     left (`_ahead`'s arithmetic) and 1 (the relative heading's cosine and sine are left to numpy), and
     into `link` (n K,) the link each slot holds; nearest first, ties by column, NaN distances last
     (`np.lexsort((cols, distance, rows))`'s order within a row), a row's links sorted by insertion
-    (a robot hears a few)."""
-    k = out.shape[1]
-    for row in range(len(indptr) - 1):
+    (a robot hears a few), into rows of scratch as long as the longest."""
+    k, rows = out.shape[1], len(indptr) - 1
+    most = 0
+    for row in range(rows):
+        most = max(most, indptr[row + 1] - indptr[row])
+    x, y, distance = np.empty(most), np.empty(most), np.empty(most)
+    order = np.empty(most, dtype=np.int64)
+    for row in range(rows):
         start, end = indptr[row], indptr[row + 1]
-        x, y, distance = np.empty(end - start), np.empty(end - start), np.empty(end - start)
         heard = cols[start:end]
-        order = np.arange(end - start)
         for j in range(end - start):
             dx = sent[heard[j], 0] - position[row, 0]
             dy = sent[heard[j], 1] - position[row, 1]

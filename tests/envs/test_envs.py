@@ -322,3 +322,30 @@ def test_the_neighbour_slots_equal_numpys_lexsort_of_them_nans_and_ties_included
         c, s = np.cos(heading), np.sin(heading)
         got = ObservationLayout._neighbours(SimpleNamespace(neighbours=k), p, c, s)
         assert got.tobytes() == _neighbour_slots(p, c, s, k).tobytes()
+
+
+def test_an_observation_is_clipped_and_blanked_as_numpy_would():
+    """Within the bounds, 0 within them for NaN and the dead, in the observation's dtype: the compiled
+    pass equals np.clip, isnan, where and astype value for value (NaN, infinities, values on the
+    bounds, bounds of zero width; a zero's sign, which numpy's clip leaves to its loop, aside)."""
+    from sim2d.envs.observations import _bounded
+
+    rng = np.random.default_rng(4)
+    for _ in range(500):
+        n, m = int(rng.integers(1, 9)), int(rng.integers(1, 7))
+        low = rng.choice([-2.5, -1.0, -0.0, 0.0, 0.5], m)
+        high = low + rng.choice([0.0, 1.0, 3.0, np.inf], m)
+        value = rng.normal(0.0, 2.0, (n, m))
+        pick = rng.random((n, m))
+        value[pick < 0.1] = np.nan
+        value[(pick >= 0.1) & (pick < 0.2)] = rng.choice([np.inf, -np.inf, 0.0, -0.0])
+        on = (pick >= 0.2) & (pick < 0.3)
+        value[on] = np.broadcast_to(rng.choice([low, high]), (n, m))[on]
+        alive = rng.random(n) < 0.8
+        for dtype in (np.float32, np.float64):
+            clipped = np.clip(value, low, high)
+            blank = np.isnan(clipped) | ~alive[:, None]
+            want = np.where(blank, np.clip(0.0, low, high), clipped).astype(dtype)
+            got = np.empty((n, m), dtype)
+            _bounded(value, alive, low, high, got)
+            assert np.array_equal(got, want)
