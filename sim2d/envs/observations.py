@@ -212,9 +212,10 @@ def _slots(indptr: np.ndarray, cols: np.ndarray, sent: np.ndarray, position: np.
            s: np.ndarray, out: np.ndarray, link: np.ndarray) -> None:
     """Each robot's K nearest heard robots into `out` (n, K, 5): the sent position ahead and to the
     left (`_ahead`'s arithmetic) and 1 (the relative heading's cosine and sine are left to numpy), and
-    into `link` (n K,) the link each slot holds; nearest first, ties by column, NaN distances last
-    (`np.lexsort((cols, distance, rows))`'s order within a row), a row's links sorted by insertion
-    (a robot hears a few), into rows of scratch as long as the longest."""
+    into `link` (n K,) the link each slot holds; nearest first (by x^2 + y^2: libm's hypot took 60 % of
+    the pass), ties by column, NaN distances last (`np.lexsort((cols, x**2 + y**2, rows))`'s order
+    within a row), a row's links sorted by insertion (a robot hears a few) in scratch rows as long as
+    the longest."""
     k, rows = out.shape[1], len(indptr) - 1
     most = 0
     for row in range(rows):
@@ -229,7 +230,7 @@ def _slots(indptr: np.ndarray, cols: np.ndarray, sent: np.ndarray, position: np.
             dy = sent[heard[j], 1] - position[row, 1]
             x[j] = c[row] * dx + s[row] * dy
             y[j] = -s[row] * dx + c[row] * dy
-            distance[j] = np.hypot(x[j], y[j])
+            distance[j] = x[j] * x[j] + y[j] * y[j]
             place = j
             while place > 0 and _before(distance, heard, j, order[place - 1]):
                 order[place] = order[place - 1]

@@ -294,7 +294,7 @@ def _neighbour_slots(p, c, s, k):
     rows, cols = np.repeat(np.arange(n), np.diff(g.indptr)), g.indices
     d = p.sent_position[cols] - p.position[rows]
     x, y = c[rows] * d[:, 0] + s[rows] * d[:, 1], -s[rows] * d[:, 0] + c[rows] * d[:, 1]
-    order = np.lexsort((cols, np.hypot(x, y), rows))
+    order = np.lexsort((cols, x * x + y * y, rows))
     rank = np.empty(len(order), dtype=np.int64)
     rank[order] = np.arange(len(order)) - g.indptr[rows[order]]
     keep = rank < k
