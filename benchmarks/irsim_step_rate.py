@@ -140,16 +140,16 @@ def main() -> None:
                 batched = rate.pop(("batch", T)) / ir
                 alone = rate["diff_drive", T, None] / ir
                 verdicts.append(
-                    f"N = {n}, diff_drive, T = {T:g} s: {alone:.1f}x IR-SIM alone "
+                    f"N = {n}, diff_drive, T = {T:g} s: {alone:.2f}x IR-SIM alone "
                     f"({'met' if alone >= alone_target else 'NOT met'}, target {alone_target}x), "
-                    f"{batched:.1f}x as a batch of {BATCH} "
+                    f"{batched:.2f}x as a batch of {BATCH} "
                     f"({'met' if batched >= batch_target else 'NOT met'}, target {batch_target}x)")
         rows.append([n, ir, *rate.values(), *(r / ir for r in rate.values())])
         if n >= 100:
             for (model, T, dt), r in rate.items():
                 target = 10 if model == "diff_drive" else 100
                 step = "" if dt is None else f", dt = {dt:g} s"
-                verdicts.append(f"N = {n}, {model}, T = {T:g} s{step}: {r / ir:.1f}x IR-SIM "
+                verdicts.append(f"N = {n}, {model}, T = {T:g} s{step}: {r / ir:.2f}x IR-SIM "
                                 f"({'met' if r / ir >= target else 'NOT met'}, target {target}x)")
     names = [f"{'phys' if m == 'diff_drive' else 'ideal'} T={T:g}{'' if dt is None else f' dt={dt:g}'}"
              for m, T, dt in CONFIGS]

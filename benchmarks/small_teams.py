@@ -134,7 +134,7 @@ def main() -> None:
            "0..63; whole runs; one round after a warm-up round, interleaved",
            ["how", "world-steps/s", "ratio"], rows)
     ratio = rows[-1][2]
-    print(f"target B = 64 >= 10x one at a time: {'met' if ratio >= 10 else 'NOT met'} ({ratio:.1f}x)")
+    print(f"target B = 64 >= 10x one at a time: {'met' if ratio >= 10 else 'NOT met'} ({ratio:.2f}x)")
     floor = pymunk_floor(world)
     alone = times[0] / steps
     physics = lockstep_physics(world)

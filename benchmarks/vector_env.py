@@ -57,7 +57,7 @@ def main(steps: int = 40) -> None:
            ["model", "sub-envs", "lockstep env-steps/s", "sync env-steps/s", "lockstep / sync"], rows)
     for model, envs, _, _, ratio, *_ in rows:
         if envs == 64:
-            print(f"{model} at 64 sub-envs: {ratio:.1f}x the SyncVectorEnv (target >= 10)")
+            print(f"{model} at 64 sub-envs: {ratio:.2f}x the SyncVectorEnv (target >= 10)")
 
 
 if __name__ == "__main__":
