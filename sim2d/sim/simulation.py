@@ -141,7 +141,7 @@ def check_command(command: Command, n: int, alive: np.ndarray, k: int) -> None:
         value = getattr(command, name)
         if value is None:
             continue
-        if np.shape(value) != (n,):
+        if (value.shape if isinstance(value, np.ndarray) else np.shape(value)) != (n,):
             raise SimulationError(
                 f"controller returned {name} of shape {np.shape(value)}, expected ({n},) at period {k}"
             )
