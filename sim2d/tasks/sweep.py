@@ -77,17 +77,45 @@ def _from_segment(p: np.ndarray, a: np.ndarray, t: np.ndarray, length: float) ->
 
 
 @njit(cache=True)
-def _ordered_sums(position: np.ndarray, order: np.ndarray, step: np.ndarray, count: np.ndarray) -> np.ndarray:
-    """(B, 2): each team's sum of position[b, order[b, k]] - step[b, k] over k < count[b] (at least
-    1), added in that order (as a cumulative sum along k adds them; compiled, no (B, n, 2) arrays)."""
-    out = np.empty((len(count), 2))
-    for b in range(len(count)):
+def _keys(position: np.ndarray, alive: np.ndarray, start: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """(B, n): each alive robot's distance from its team's foot along n_B, (p - start) . n_B; inf
+    for the others (so that a sort puts them last)."""
+    teams, n = alive.shape
+    key = np.empty((teams, n))
+    for b in range(teams):
+        for r in range(n):
+            key[b, r] = ((position[b, r, 0] - start[b, 0]) * normal[b, 0]
+                         + (position[b, r, 1] - start[b, 1]) * normal[b, 1]) if alive[b, r] else np.inf
+    return key
+
+
+@njit(cache=True)
+def _placed(position: np.ndarray, alive: np.ndarray, order: np.ndarray, start: np.ndarray,
+            normal: np.ndarray, t: np.ndarray, spacing: float, out: np.ndarray) -> None:
+    """Into out (B, n, 2): robot z_k's target p_b + k d n_B (z_k the k-th of `order`, k from 1), NaN
+    for the robots not alive. p_b is the foot `start` plus the projection on the segment's direction
+    `t` of the mean of s_{z_k} - k d n_B less the foot, the mean summed robot after robot in order,
+    as a cumulative sum adds them (k d is float(k) * d, then times n_B, as numpy broadcasts it)."""
+    teams, n = alive.shape
+    for b in range(teams):
+        count = 0
+        for r in range(n):
+            count += alive[b, r]
+        mean = np.empty(2)
         for c in range(2):
-            acc = position[b, order[b, 0], c] - step[b, 0, c]
-            for k in range(1, count[b]):
-                acc += position[b, order[b, k], c] - step[b, k, c]
-            out[b, c] = acc
-    return out
+            acc = position[b, order[b, 0], c] - (1.0 * spacing) * normal[b, c]
+            for k in range(1, count):
+                acc += position[b, order[b, k], c] - (np.float64(k + 1) * spacing) * normal[b, c]
+            mean[c] = acc / count - start[b, c]
+        along = mean[0] * t[b, 0] + mean[1] * t[b, 1]
+        x, y = start[b, 0] + along * t[b, 0], start[b, 1] + along * t[b, 1]
+        for k in range(n):
+            r = order[b, k]
+            if alive[b, r]:
+                step = np.float64(k + 1) * spacing
+                out[b, r, 0], out[b, r, 1] = x + step * normal[b, 0], y + step * normal[b, 1]
+            else:
+                out[b, r, 0], out[b, r, 1] = np.nan, np.nan
 
 
 QUICK_SORT_FROM = 8192  # keys from which numpy's unstable sort and a check beat its stable sort
@@ -110,9 +138,10 @@ class Sweep(TargetTask):
     """The line perpendicular to the first [[boundary]], on its `side`, moving along it.
 
     `team_targets` computes the targets of B teams (a lockstep batch's
-    worlds) at once; each team's are what it alone would get, bit for bit
-    (element-wise arithmetic, and the mean summed robot after robot by
-    `np.cumsum`).
+    worlds) at once, in two compiled passes about numpy's cosines of the
+    feet and its stable sort; each team's are what it alone would get, bit
+    for bit (element-wise arithmetic, and the mean summed robot after robot;
+    tests/tasks/test_sweep_targets.py holds the numpy it equals).
     """
 
     Params = SweepParams
@@ -167,21 +196,10 @@ class Sweep(TargetTask):
         """`targets` of the alive robots of B teams ((B, n, 2) positions, (B, n) alive; every team
         has an alive robot), NaN for the others."""
         foot = self.feet(position, alive)
-        teams, n = alive.shape
-        team = np.arange(teams)[:, None]
         t = np.stack([np.cos(foot.direction), np.sin(foot.direction)], axis=-1)
-        normal = foot.normal[:, None, :]
-        rel = position - foot.start[:, None, :]
-        key = np.where(alive, rel[..., 0] * normal[..., 0] + rel[..., 1] * normal[..., 1], np.inf)
-        order = _stable_order(key)  # the alive robots first, z_1 nearest
-        step = np.arange(1, n + 1)[:, None] * self.settings.spacing * normal  # i d n_B
-        count = alive.sum(axis=1)
-        placed = _ordered_sums(position, order, step, count)
-        offset = placed / count[:, None] - foot.start  # the mean of s_{z_i} - i d n_B, from the foot
-        p_b = foot.start + (offset[:, 0] * t[:, 0] + offset[:, 1] * t[:, 1])[:, None] * t
+        order = _stable_order(_keys(position, alive, foot.start, foot.normal))  # alive first, z_1 nearest
         out = np.empty_like(position)
-        out[team, order] = p_b[:, None, :] + step
-        out[~alive] = np.nan
+        _placed(position, alive, order, foot.start, foot.normal, t, self.settings.spacing, out)
         return out
 
     def boundary_periods(self, traj: Trajectory) -> dict[str, int]:
