@@ -74,13 +74,6 @@ def _finite_or_nan(best: float) -> float:
     return best if np.isfinite(best) else np.nan
 
 
-def spacing_target(p: np.ndarray, left: np.ndarray, right: np.ndarray, d: float) -> np.ndarray:
-    """Q: the midpoint of the two nearest neighbours, or a spacing d beyond the one there is."""
-    has_l, has_r = ~np.isnan(left), ~np.isnan(right)
-    one_side = np.where(has_l, (left + p + d) / 2, np.where(has_r, (right + p - d) / 2, p))
-    return np.where(has_l & has_r, (left + right) / 2, one_side)
-
-
 def toward(position: np.ndarray, target: np.ndarray, T: float) -> Command:
     """Drive to `target` in one period: speed |target - s| / T along atan2(target - s)."""
     step = target - position

@@ -8,9 +8,10 @@ from __future__ import annotations
 from typing import Any, ClassVar, Literal
 
 import numpy as np
+from numba import njit
 from pydantic import Field
 
-from sim2d.controllers.lines import sides_across, spacing_target
+from sim2d.controllers.lines import sides_across
 from sim2d.controllers.registry import CONTROLLERS
 from sim2d.controllers.weights import Laziness, VirtualMember, mix, scheme_of, virtual_weight
 from sim2d.params import Parameters
@@ -115,36 +116,73 @@ class Sweep:
         w_b = virtual_weight(w)
         theta = mix(w, phi, p.sent_coordination(phi)) + w_b * phi0
         cos, sin = np.cos(theta), np.sin(theta)
-        x, y = p.position[:, 0], p.position[:, 1]
         m_b = w_b if m is w else virtual_weight(m)
         mean = mix(m, p.position, sent)
-        c_big = cos * mean[:, 0] + sin * mean[:, 1] + m_b * (f[:, 0] * cos + f[:, 1] * sin)
-        c_own = x * cos + y * sin
-        q_own = x * sin - y * cos
-        graph = p.neighbours
         sigma = 1.0 if p.task.sweep.side != "left" else -1.0
-        own = sigma * q_own
+        c_big, c_own, own = _line_frame(p.position, mean, m_b, f, cos, sin, sigma)
+        graph = p.neighbours
         left, right = sides_across(graph.indptr, graph.indices, sent, sin, cos, sigma, own)
-        # the boundary as an end neighbour, at b on the line p . e_T = C through B's direction
-        along = t[:, 0] * cos + t[:, 1] * sin
-        with np.errstate(divide="ignore", invalid="ignore"):
-            shift = np.where(np.abs(along) < PARALLEL, 0.0,
-                             (c_big - (f[:, 0] * cos + f[:, 1] * sin)) / along)
-        b = f + shift[:, None] * t
-        qb = sigma * (b[:, 0] * sin - b[:, 1] * cos)
-        if self.boundary_rule == "corrected":
-            behind = det & (qb >= own)
-            right = np.where(behind & ~np.isnan(right) & (right <= qb), np.nan, right)
-            left = np.where(behind | (det & (np.isnan(left) | (qb > left))), qb, left)
-        else:  # as printed: q_r := q_b if q_b <= q_i; q_l := q_b if q_b >= q_i
-            right = np.where(det & (qb <= own), qb, right)
-            left = np.where(det & (qb >= own), qb, left)
-        target = spacing_target(own, left, right, d)
-        vbar = sigma * (target - own) / T
-        vhat = (c_big - c_own + p.task.sweep.sweep_speed * T) / T
-        vel_x = vbar * sin + vhat * cos
-        vel_y = -vbar * cos + vhat * sin
+        vel = np.empty((p.n, 2))
+        _velocity(det, f, t, cos, sin, c_big, c_own, own, left, right, sigma, d, T,
+                  p.task.sweep.sweep_speed, self.boundary_rule == "corrected", vel)
+        vel_x, vel_y = vel[:, 0], vel[:, 1]
         speed = np.hypot(vel_x, vel_y)
         heading = np.where(speed < STILL, theta, np.arctan2(vel_y, vel_x))
         self.coordination = np.where(p.alive, theta, phi)
         return Command(speed=speed, heading=heading)
+
+
+@njit(cache=True)
+def _line_frame(position: np.ndarray, mean: np.ndarray, m_b: np.ndarray, f: np.ndarray, cos: np.ndarray,
+                sin: np.ndarray, sigma: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per robot, in the frame (e_T, e_L) of its Theta (cos, sin): C = sum m (point . e_T) (the
+    members' `mean` point plus the boundary point f weighted m_b), c_ii = s_i . e_T and its own
+    sigma q_i = sigma (s_i . e_L)."""
+    n = len(cos)
+    c_big, c_own, own = np.empty(n), np.empty(n), np.empty(n)
+    for i in range(n):
+        x, y, c, s = position[i, 0], position[i, 1], cos[i], sin[i]
+        c_big[i] = c * mean[i, 0] + s * mean[i, 1] + m_b[i] * (f[i, 0] * c + f[i, 1] * s)
+        c_own[i] = x * c + y * s
+        own[i] = sigma * (x * s - y * c)
+    return c_big, c_own, own
+
+
+@njit(cache=True)
+def _velocity(det: np.ndarray, f: np.ndarray, t: np.ndarray, cos: np.ndarray, sin: np.ndarray,
+              c_big: np.ndarray, c_own: np.ndarray, own: np.ndarray, left: np.ndarray, right: np.ndarray,
+              sigma: float, d: float, T: float, v0: float, corrected: bool, vel: np.ndarray) -> None:
+    """Per robot, the commanded velocity vbar e_L + vhat e_T into `vel`: the boundary as an end
+    neighbour at b, where the line p . e_T = C meets the line through f along B's direction t (f
+    itself when they run parallel), by the corrected rule or the printed one; the spacing target Q,
+    the midpoint of the nearest neighbours on either side in q or a spacing d beyond the one there
+    is; vbar = sigma (Q - q_i) / T, vhat = (C - c_ii + v_0 T) / T."""
+    for i in range(len(cos)):
+        c, s = cos[i], sin[i]
+        along = t[i, 0] * c + t[i, 1] * s
+        shift = 0.0 if abs(along) < PARALLEL else (c_big[i] - (f[i, 0] * c + f[i, 1] * s)) / along
+        qb = sigma * ((f[i, 0] + shift * t[i, 0]) * s - (f[i, 1] + shift * t[i, 1]) * c)
+        lo, hi, q = left[i], right[i], own[i]
+        if corrected:
+            behind = det[i] and qb >= q
+            if behind and hi == hi and hi <= qb:
+                hi = np.nan
+            if behind or (det[i] and (lo != lo or qb > lo)):
+                lo = qb
+        else:  # as printed: q_r := q_b if q_b <= q_i; q_l := q_b if q_b >= q_i
+            if det[i] and qb <= q:
+                hi = qb
+            if det[i] and qb >= q:
+                lo = qb
+        if lo == lo and hi == hi:
+            target = (lo + hi) / 2
+        elif lo == lo:
+            target = (lo + q + d) / 2
+        elif hi == hi:
+            target = (hi + q - d) / 2
+        else:
+            target = q
+        vbar = sigma * (target - q) / T
+        vhat = (c_big[i] - c_own[i] + v0 * T) / T
+        vel[i, 0] = vbar * s + vhat * c
+        vel[i, 1] = -vbar * c + vhat * s
