@@ -196,7 +196,7 @@ def _bounded(value: np.ndarray, alive: np.ndarray, low: np.ndarray, high: np.nda
              out: np.ndarray) -> None:
     """out[i, j]: value[i, j] within [low[j], high[j]], or 0 within them where the value is NaN or
     robot i is not alive, in out's dtype: np.clip, isnan, where and astype in one pass, value for
-    value (the sign of a zero clipped to a bound of zero is numpy's loop's to choose)."""
+    value (a zero clipped to a bound of zero may keep the other sign than numpy's loop gives it)."""
     n, m = value.shape
     for i in range(n):
         for j in range(m):

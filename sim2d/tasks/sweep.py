@@ -95,19 +95,20 @@ def _placed(position: np.ndarray, alive: np.ndarray, order: np.ndarray, start: n
     """Into out (B, n, 2): robot z_k's target p_b + k d n_B (z_k the k-th of `order`, k from 1), NaN
     for the robots not alive. p_b is the foot `start` plus the projection on the segment's direction
     `t` of the mean of s_{z_k} - k d n_B less the foot, the mean summed robot after robot in order,
-    as a cumulative sum adds them (k d is float(k) * d, then times n_B, as numpy broadcasts it)."""
+    as a cumulative sum adds them (k d is float(k) d, then times n_B, as numpy broadcasts it)."""
     teams, n = alive.shape
     for b in range(teams):
         count = 0
         for r in range(n):
             count += alive[b, r]
-        mean = np.empty(2)
-        for c in range(2):
-            acc = position[b, order[b, 0], c] - (1.0 * spacing) * normal[b, c]
-            for k in range(1, count):
-                acc += position[b, order[b, k], c] - (np.float64(k + 1) * spacing) * normal[b, c]
-            mean[c] = acc / count - start[b, c]
-        along = mean[0] * t[b, 0] + mean[1] * t[b, 1]
+        first = order[b, 0]  # 1 d is d itself
+        sx = position[b, first, 0] - spacing * normal[b, 0]
+        sy = position[b, first, 1] - spacing * normal[b, 1]
+        for k in range(1, count):
+            step = np.float64(k + 1) * spacing
+            sx += position[b, order[b, k], 0] - step * normal[b, 0]
+            sy += position[b, order[b, k], 1] - step * normal[b, 1]
+        along = (sx / count - start[b, 0]) * t[b, 0] + (sy / count - start[b, 1]) * t[b, 1]
         x, y = start[b, 0] + along * t[b, 0], start[b, 1] + along * t[b, 1]
         for k in range(n):
             r = order[b, k]
