@@ -55,7 +55,9 @@ def test_the_line_frame_and_the_velocity_are_the_numpy_law_bit_for_bit(rule):
         left, right = own - rng.uniform(0.1, 2.0, n), own + rng.uniform(0.1, 2.0, n)
         left[rng.random(n) < 0.3] = np.nan
         right[rng.random(n) < 0.3] = np.nan
-        on = along_line & (rng.random(n) < 0.5)  # a neighbour exactly at the boundary's point (b = f)
+        mine = along_line & (rng.random(n) < 0.3)  # the boundary's point at the robot's own q (b = f)
+        f[mine] = position[mine]
+        on = along_line & ~mine & (rng.random(n) < 0.5)  # a neighbour exactly at the boundary's point
         right[on] = (sigma * (f[:, 0] * sin - f[:, 1] * cos))[on]
         want = _in_numpy(position, mean, m_b, f, t, cos, sin, det, left, right, sigma, d, T, v0, rule)
         frame = _line_frame(position, mean, m_b, f, cos, sin, sigma)
