@@ -50,6 +50,7 @@ as local as the laws.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from sim2d.sim.ranging import scan_surfaces
 from sim2d.types import Command, Perception
@@ -60,24 +61,50 @@ SWEEPS = 50  # Hildreth sweeps over the constraints, at most (it stops at a fixe
 def safe_displacement(wanted: np.ndarray, normal: np.ndarray, bound: np.ndarray, active: np.ndarray
                       ) -> np.ndarray:
     """The d nearest `wanted` (n, 2) with normal[:, k] . d >= bound[:, k] for every active k
-    ((n, K, 2), (n, K), (n, K)); the normals are unit vectors."""
-    d = wanted.copy()
-    lam = np.zeros(bound.shape)
+    ((n, K, 2), (n, K), (n, K)); the normals are unit vectors.
+
+    Hildreth's sweeps, compiled (`_hildreth`): constraint after constraint,
+    every robot's multiplier stepped at once, the sweeps stopping when one
+    moves no robot's d; tests/sim/test_safety.py holds the same sweeps in
+    numpy and checks them against it bit for bit."""
+    d = np.array(wanted, dtype=np.float64)
     used = np.flatnonzero(active.any(axis=0))  # a constraint no robot has never moves d: skipped
+    _hildreth(np.ascontiguousarray(normal, dtype=np.float64), np.ascontiguousarray(bound, dtype=np.float64),
+              np.ascontiguousarray(active, dtype=np.bool_), used, d)
+    return d
+
+
+@njit(cache=True)
+def _hildreth(normal: np.ndarray, bound: np.ndarray, active: np.ndarray, used: np.ndarray, d: np.ndarray
+              ) -> None:
+    """`safe_displacement`'s sweeps on d in place: for constraint k, each robot's step
+    bound - a . d (0 where k is not active), its multiplier max(lam + step, 0) (NaN kept, as numpy's
+    maximum keeps it), and, where some robot's multiplier changed, every robot's d moved by its
+    change along a."""
+    n = len(d)
+    lam = np.zeros(bound.shape)
+    new = np.empty(n)
     for _ in range(SWEEPS):
         moved = False
         for k in used:
-            a = normal[:, k]
-            step = np.where(active[:, k], bound[:, k] - np.einsum("ij,ij->i", a, d), 0.0)
-            new = np.maximum(lam[:, k] + step, 0.0)
-            change = new - lam[:, k]
-            if change.any():
-                d += change[:, None] * a
-                lam[:, k] = new
+            changed = False
+            for i in range(n):
+                step = 0.0
+                if active[i, k]:
+                    step = bound[i, k] - (normal[i, k, 0] * d[i, 0] + normal[i, k, 1] * d[i, 1])
+                v = lam[i, k] + step
+                new[i] = v if v > 0.0 or v != v else 0.0
+                if new[i] - lam[i, k] != 0.0:
+                    changed = True
+            if changed:
+                for i in range(n):
+                    change = new[i] - lam[i, k]
+                    d[i, 0] += change * normal[i, k, 0]
+                    d[i, 1] += change * normal[i, k, 1]
+                    lam[i, k] = new[i]
                 moved = True
         if not moved:  # a fixed point: every further sweep would leave d as it is
             break
-    return d
 
 
 class SafetyFilter:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.sparse import csr_array
 
-from sim2d.sim.safety import SafetyFilter, safe_displacement
+from sim2d.sim.safety import SWEEPS, SafetyFilter, safe_displacement
 from sim2d.sim.simulation import simulate
 from sim2d.types import Command, Perception
 from tests.conftest import SMALL, make_world
@@ -27,6 +27,42 @@ def test_the_nearest_safe_displacement_is_the_projection():
     assert np.allclose(d[2], [0.25, 0.5])  # a corner: both faces
     inactive = safe_displacement(wanted, normal, bound, np.zeros((3, 2), dtype=bool))
     assert np.array_equal(inactive, wanted)
+
+
+def _sweeps_in_numpy(wanted, normal, bound, active):
+    """Hildreth's sweeps of `safe_displacement` in numpy: the compiled ones' reference."""
+    d = wanted.copy()
+    lam = np.zeros(bound.shape)
+    for _ in range(SWEEPS):
+        moved = False
+        for k in np.flatnonzero(active.any(axis=0)):
+            a = normal[:, k]
+            step = np.where(active[:, k], bound[:, k] - np.einsum("ij,ij->i", a, d), 0.0)
+            new = np.maximum(lam[:, k] + step, 0.0)
+            change = new - lam[:, k]
+            if change.any():
+                d += change[:, None] * a
+                lam[:, k] = new
+                moved = True
+        if not moved:
+            break
+    return d
+
+
+def test_the_compiled_sweeps_are_numpys_bit_for_bit():
+    """Random problems of 1 to 12 robots and 0 to 6 constraints, some inactive, with zeros of both
+    signs in the wanted displacements, the normals and the bounds, and corners that take many sweeps."""
+    rng = np.random.default_rng(7)
+    for _ in range(400):
+        n, k = int(rng.integers(1, 13)), int(rng.integers(0, 7))
+        angle = rng.choice([0.0, np.pi / 2, np.pi, -np.pi / 2, *rng.uniform(-np.pi, np.pi, 3)], (n, k))
+        normal = np.stack([np.cos(angle), np.sin(angle)], axis=-1)
+        normal[rng.random((n, k, 2)) < 0.1] *= -0.0  # a signed zero, where a component was
+        wanted = rng.choice([0.0, -0.0, 0.3, -1.0, *rng.normal(0.0, 1.0, 3)], (n, 2))
+        bound = rng.choice([0.0, -0.0, -0.2, 0.1, *rng.normal(-0.5, 0.5, 3)], (n, k))
+        active = rng.random((n, k)) < 0.7
+        got = safe_displacement(wanted, normal, bound, active)
+        assert got.tobytes() == _sweeps_in_numpy(wanted, normal, bound, active).tobytes()
 
 
 def _doc(poses, headings_toward=None, safety=True, model="ideal_unicycle", **sections):
