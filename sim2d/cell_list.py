@@ -182,10 +182,37 @@ def by_cell(position: np.ndarray, radius: float) -> Cells:
     """The robots at `position` (n >= 1, 2) sorted by cells a hair wider than `radius` (wider only
     where the team's extent would need more than about 4 n cells): every robot within `radius` of
     one is in its cell or the eight around it."""
-    n = len(position)
-    x0, y0, x1, y1, bad = _bounds(position)
+    order, xs, ys, cell, start, ny, bad = _sorted_by_cell(position, radius)
+    _check_finite(position, bad)
+    return Cells(order, xs, ys, cell, start, ny)
+
+
+def cell_list_graph(position: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """(indptr, indices) of the disk graph of radius `radius` on `position` (n, 2), every row's
+    columns sorted (int64)."""
+    if not len(position):
+        return np.zeros(1, dtype=np.int64), np.empty(0, dtype=np.int64)
+    indptr, indices, bad = _graph(position, radius)
+    _check_finite(position, bad)
+    return indptr, indices
+
+
+def _check_finite(position: np.ndarray, bad: int) -> None:
+    """Raise ValueError naming robot `bad` (a kernel's first robot with a coordinate that is not
+    finite, or -1)."""
     if bad >= 0:  # a cell of no number would index outside the grid
         raise ValueError(f"robot {bad}'s position {position[bad].tolist()} is not finite")
+
+
+@njit(cache=True)
+def _sorted_by_cell(position: np.ndarray, radius: float):
+    """`by_cell`'s cells in one call, and the first robot with a coordinate that is not finite (-1
+    for none; then the arrays are empty)."""
+    n = len(position)
+    x0, y0, x1, y1, bad = _bounds(position)
+    if bad >= 0:
+        none = np.empty(0, dtype=np.int64)
+        return none, np.empty(0), np.empty(0), none, none, 0, bad
     span = max(x1 - x0, y1 - y0)
     # a hair wider than R, so that rounding the quotients cannot put two robots R apart two cells apart
     h = max(radius * (1.0 + 1e-9), span / max(1.0, np.sqrt(4.0 * n)))
@@ -195,24 +222,25 @@ def by_cell(position: np.ndarray, radius: float) -> Cells:
     start = np.zeros((columns + 2) * ny + 1, dtype=np.int64)
     order, xs, ys, cell = np.empty(n, dtype=np.int64), np.empty(n), np.empty(n), np.empty(n, dtype=np.int64)
     _by_cell(position, cx, cy, ny, start, order, xs, ys, cell)
-    return Cells(order, xs, ys, cell, start, ny)
+    return order, xs, ys, cell, start, ny, -1
 
 
-def cell_list_graph(position: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
-    """(indptr, indices) of the disk graph of radius `radius` on `position` (n, 2), every row's
-    columns sorted (int64)."""
+@njit(cache=True)
+def _graph(position: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray, int]:
+    """`cell_list_graph`'s (indptr, indices) in one call (n >= 1), and the first robot with a
+    coordinate that is not finite (-1 for none; then the graph is empty)."""
     n = len(position)
-    if not n:
-        return np.zeros(1, dtype=np.int64), np.empty(0, dtype=np.int64)
-    order, xs, ys, cell, start, ny = by_cell(position, radius)
+    order, xs, ys, cell, start, ny, bad = _sorted_by_cell(position, radius)
     indptr, at = np.zeros(n + 1, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    if bad >= 0:
+        return indptr, np.empty(0, dtype=np.int64), bad
     r2 = radius * radius
     _links(xs, ys, cell, start, ny, order, r2, at, np.empty(0, dtype=np.int64), False)
     _row_starts(order, at, indptr)
     out = np.empty(indptr[-1], dtype=np.int64)
     _links(xs, ys, cell, start, ny, order, r2, at, out, True)
     _sort_rows(out, indptr)
-    return indptr, out
+    return indptr, out, -1
 
 
 def nearest_in_cells(cells: Cells) -> float:

@@ -5,11 +5,12 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 import numpy as np
+from numba import njit
 
 from sim2d.params import Parameters
 from sim2d.robots.limits import snap_heading
 from sim2d.robots.registry import MODELS
-from sim2d.types import Command, RobotSpec, RobotState, wrap
+from sim2d.types import TWO_PI, Command, RobotSpec, RobotState
 
 
 @MODELS.register("ideal_unicycle")
@@ -75,30 +76,64 @@ class IdealUnicycle:
         the heading turned by j T w / samples).
         """
         spec = self.spec
-        v = np.where(alive, command.speed, 0.0)
-        if spec.v_max is not None:
-            v = np.clip(v, -spec.v_max, spec.v_max)
+        n = len(self._heading)
+        by_heading = command.heading is not None
+        steer = command.heading if by_heading else command.turn_rate
+        v, new, travel, w = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+        _steer(np.asarray(alive, dtype=bool), np.asarray(command.speed, dtype=np.float64),
+               np.asarray(steer, dtype=np.float64), self._heading, by_heading,
+               np.inf if spec.v_max is None else spec.v_max, np.inf if spec.w_max is None else spec.w_max,
+               T, spec.heading_steps or 0, v, new, travel, w)
         old = self._heading
-        if command.heading is not None:
-            new = np.where(alive, command.heading, old)
-            if spec.heading_steps:
-                new = snap_heading(new, spec.heading_steps)
-            travel = new
-        else:
-            w = np.where(alive, command.turn_rate, 0.0)
-            if spec.w_max is not None:
-                w = np.clip(w, -spec.w_max, spec.w_max)
-            new = old + T * w
-            if spec.heading_steps:
-                new = snap_heading(new, spec.heading_steps)
-            travel = old + 0.5 * T * w
-        step = (T * v)[:, None] * np.column_stack((np.cos(travel), np.sin(travel)))
-        turn_rate = wrap(new - old) / T
+        step, position, turn_rate = np.empty((n, 2)), np.empty((n, 2)), np.empty(n)
+        _move(self._position, v, np.cos(travel), np.sin(travel), new, old, T, step, position, turn_rate)
         inside = [RobotState(self._position + (j / samples) * step,
-                             new if command.heading is not None else old + (j * T / samples) * w,
+                             new if by_heading else old + (j * T / samples) * w,
                              v, turn_rate) for j in range(1, samples)]
-        self._position = self._position + step
+        self._position = position
         self._turn_rate = turn_rate
         self._heading = new
         self._speed = v
         return inside
+
+
+@njit(cache=True)
+def _steer(alive: np.ndarray, speed: np.ndarray, steer: np.ndarray, old: np.ndarray, by_heading: bool,
+           v_max: float, w_max: float, T: float, steps: int, v: np.ndarray, new: np.ndarray,
+           travel: np.ndarray, w: np.ndarray) -> None:
+    """Each robot's speed (0 if not alive, clipped to v_max), its heading at the period's end and the
+    heading it travels along, and its turn rate (turn-rate commands: 0 if not alive, clipped to
+    w_max) into `v`, `new`, `travel` and `w`: np.where, np.clip and `snap_heading`'s arithmetic
+    (steps > 0) value for value."""
+    q = TWO_PI / steps if steps else 0.0
+    for i in range(len(old)):
+        v[i] = _clip(speed[i] if alive[i] else 0.0, v_max)
+        if by_heading:
+            heading = steer[i] if alive[i] else old[i]
+        else:
+            w[i] = _clip(steer[i] if alive[i] else 0.0, w_max)
+            heading = old[i] + T * w[i]
+            travel[i] = old[i] + 0.5 * T * w[i]
+        new[i] = (np.rint(heading / q) % steps) * q if steps else heading
+        if by_heading:
+            travel[i] = new[i]
+
+
+@njit(cache=True, inline="always")
+def _clip(x: float, bound: float) -> float:
+    """np.clip(x, -bound, bound) (a NaN stays NaN)."""
+    return -bound if x < -bound else bound if x > bound else x
+
+
+@njit(cache=True)
+def _move(position: np.ndarray, v: np.ndarray, cos: np.ndarray, sin: np.ndarray, new: np.ndarray,
+          old: np.ndarray, T: float, step: np.ndarray, moved: np.ndarray, turn_rate: np.ndarray) -> None:
+    """Each robot's straight step T v (cos, sin) into `step`, its position after it into `moved`, and
+    its turn rate over the period, the heading's change wrapped to [-pi, pi] over T (`wrap`'s
+    arithmetic), into `turn_rate`."""
+    for i in range(len(v)):
+        for axis, along in ((0, cos[i]), (1, sin[i])):
+            step[i, axis] = T * v[i] * along
+            moved[i, axis] = position[i, axis] + step[i, axis]
+        change = new[i] - old[i]
+        turn_rate[i] = (change - TWO_PI * np.rint(change / TWO_PI)) / T
