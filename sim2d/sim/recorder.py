@@ -19,6 +19,7 @@ from __future__ import annotations
 import mmap
 
 import numpy as np
+from numba import njit
 
 from sim2d.types import Command, RobotState, Trajectory
 
@@ -101,14 +102,10 @@ class Recorder:
         n, row = self.n, self.row(k)
         index = self._every_world[worlds]
         count = len(index)
-        self.t[worlds, row] = t
-        self.period[worlds, row] = k
-        self.position[worlds, row] = state.position.reshape(count, n, 2)
-        self.heading[worlds, row] = state.heading.reshape(count, n)
-        self.speed[worlds, row] = state.speed.reshape(count, n)
-        self.turn_rate[worlds, row] = state.turn_rate.reshape(count, n)
-        self.alive[worlds, row] = alive.reshape(count, n)
-        self.neighbour_count[worlds, row] = neighbour_count.reshape(count, n)
+        _write_states(index, row, t, k, state.position.reshape(-1, 2), state.heading.reshape(-1),
+                      state.speed.reshape(-1), state.turn_rate.reshape(-1), alive.reshape(-1),
+                      neighbour_count.reshape(-1), self.t, self.period, self.position, self.heading,
+                      self.speed, self.turn_rate, self.alive, self.neighbour_count, self.last)
         per = ends[1:] - ends[:-1]
         # each world's links numbered as alone (one world's are: the links themselves, kept as given)
         own = links if count == 1 else links - np.repeat(np.arange(count, dtype=links.dtype) * n,
@@ -120,7 +117,6 @@ class Recorder:
         if self.every > 1:
             for j, b in enumerate(index):
                 self.pending[b] = None if kept else own[ends[j]:ends[j + 1]]
-        self.last[worlds] = k
         if target is not None:
             if self.target is None:  # NaN in the rows written so far, each later row written in turn
                 self.target = _zeros(self.position.shape)
@@ -247,3 +243,29 @@ class Recorder:
                 "frame_alive": self.frame_alive[b, frames],
             }),
         )
+
+
+@njit(cache=True)
+def _write_states(index: np.ndarray, row: int, t: float, k: int, position: np.ndarray, heading: np.ndarray,
+                  speed: np.ndarray, turn_rate: np.ndarray, alive: np.ndarray, count: np.ndarray,
+                  t_out: np.ndarray, period_out: np.ndarray, position_out: np.ndarray,
+                  heading_out: np.ndarray, speed_out: np.ndarray, turn_rate_out: np.ndarray,
+                  alive_out: np.ndarray, count_out: np.ndarray, last: np.ndarray) -> None:
+    """`Recorder.state`'s rows of the worlds `index` (their robots side by side in the sources, the
+    j-th world's rows j n .. (j + 1) n) in one compiled pass: each value as numpy's assignment
+    casts it, and period k as each world's last."""
+    n = alive_out.shape[2]
+    for j in range(len(index)):
+        b = index[j]
+        t_out[b, row] = t
+        period_out[b, row] = k
+        last[b] = k
+        for i in range(n):
+            r = j * n + i
+            position_out[b, row, i, 0] = position[r, 0]
+            position_out[b, row, i, 1] = position[r, 1]
+            heading_out[b, row, i] = heading[r]
+            speed_out[b, row, i] = speed[r]
+            turn_rate_out[b, row, i] = turn_rate[r]
+            alive_out[b, row, i] = alive[r]
+            count_out[b, row, i] = count[r]
