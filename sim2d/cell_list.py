@@ -79,6 +79,25 @@ def _by_cell(position: np.ndarray, cx: np.ndarray, cy: np.ndarray, ny: int, star
         at[c] += 1
 
 
+@njit(cache=True)
+def _rows(position: np.ndarray, cx: np.ndarray, cy: np.ndarray, ny: int, start: np.ndarray, order: np.ndarray,
+          xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, r2: float, at: np.ndarray, indptr: np.ndarray
+          ) -> None:
+    """The robots sorted by cell (`_by_cell`), then the rows' starts by robot number into `indptr` and,
+    in cell order, where each row's columns go into `at` (`_links` counting, `_row_starts`)."""
+    _by_cell(position, cx, cy, ny, start, order, xs, ys, cell)
+    _links(xs, ys, cell, start, ny, order, r2, at, np.empty(0, dtype=np.int64), False)
+    _row_starts(order, at, indptr)
+
+
+@njit(cache=True)
+def _columns(xs: np.ndarray, ys: np.ndarray, cell: np.ndarray, start: np.ndarray, ny: int, order: np.ndarray,
+             r2: float, at: np.ndarray, out: np.ndarray, indptr: np.ndarray) -> None:
+    """Every row's columns into `out`, sorted (`_links` filling, `_sort_rows`)."""
+    _links(xs, ys, cell, start, ny, order, r2, at, out, True)
+    _sort_rows(out, indptr)
+
+
 @njit(cache=True, inline="always")
 def _neighbour_runs(s: int, start: np.ndarray, cell: np.ndarray, ny: int
                    ) -> tuple[tuple[int, int], tuple[int, int]]:
@@ -182,65 +201,57 @@ def by_cell(position: np.ndarray, radius: float) -> Cells:
     """The robots at `position` (n >= 1, 2) sorted by cells a hair wider than `radius` (wider only
     where the team's extent would need more than about 4 n cells): every robot within `radius` of
     one is in its cell or the eight around it."""
-    order, xs, ys, cell, start, ny, bad = _sorted_by_cell(position, radius)
-    _check_finite(position, bad)
+    (order, xs, ys, cell, start, ny), cx, cy = _unsorted(position, radius)
+    _by_cell(position, cx, cy, ny, start, order, xs, ys, cell)
     return Cells(order, xs, ys, cell, start, ny)
 
 
 def cell_list_graph(position: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
     """(indptr, indices) of the disk graph of radius `radius` on `position` (n, 2), every row's
     columns sorted (int64)."""
-    if not len(position):
+    n = len(position)
+    if not n:
         return np.zeros(1, dtype=np.int64), np.empty(0, dtype=np.int64)
-    indptr, indices, bad = _graph(position, radius)
-    _check_finite(position, bad)
-    return indptr, indices
+    (order, xs, ys, cell, start, ny), cx, cy = _unsorted(position, radius)
+    indptr, at = np.zeros(n + 1, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    r2 = radius * radius
+    _rows(position, cx, cy, ny, start, order, xs, ys, cell, r2, at, indptr)
+    out = np.empty(indptr[-1], dtype=np.int64)
+    _columns(xs, ys, cell, start, ny, order, r2, at, out, indptr)
+    return indptr, out
 
 
-def _check_finite(position: np.ndarray, bad: int) -> None:
-    """Raise ValueError naming robot `bad` (a kernel's first robot with a coordinate that is not
-    finite, or -1)."""
+def _unsorted(position: np.ndarray, radius: float) -> tuple[Cells, np.ndarray, np.ndarray]:
+    """`by_cell`'s arrays before the robots are sorted into them (`start` zeros, the others
+    unwritten), and each robot's cell column and row (from 1). They are numpy's, not a kernel's:
+    numpy asks for 2 MiB pages for a large array, and a kernel's 4 KiB pages made a graph of 10^6
+    robots 4-9 % slower (a script, alternating trees)."""
+    n = len(position)
+    cx, cy = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+    columns, rows, bad = _grid(position, radius, cx, cy)
     if bad >= 0:  # a cell of no number would index outside the grid
         raise ValueError(f"robot {bad}'s position {position[bad].tolist()} is not finite")
-
-
-@njit(cache=True)
-def _sorted_by_cell(position: np.ndarray, radius: float):
-    """`by_cell`'s cells in one call, and the first robot with a coordinate that is not finite (-1
-    for none; then the arrays are empty)."""
-    n = len(position)
-    x0, y0, x1, y1, bad = _bounds(position)
-    if bad >= 0:
-        none = np.empty(0, dtype=np.int64)
-        return none, np.empty(0), np.empty(0), none, none, 0, bad
-    span = max(x1 - x0, y1 - y0)
-    # a hair wider than R, so that rounding the quotients cannot put two robots R apart two cells apart
-    h = max(radius * (1.0 + 1e-9), span / max(1.0, np.sqrt(4.0 * n)))
-    cx, cy = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
-    columns, rows = _cells(position, x0, y0, h, cx, cy)
     ny = rows + 2
     start = np.zeros((columns + 2) * ny + 1, dtype=np.int64)
     order, xs, ys, cell = np.empty(n, dtype=np.int64), np.empty(n), np.empty(n), np.empty(n, dtype=np.int64)
-    _by_cell(position, cx, cy, ny, start, order, xs, ys, cell)
-    return order, xs, ys, cell, start, ny, -1
+    return Cells(order, xs, ys, cell, start, ny), cx, cy
 
 
 @njit(cache=True)
-def _graph(position: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray, int]:
-    """`cell_list_graph`'s (indptr, indices) in one call (n >= 1), and the first robot with a
-    coordinate that is not finite (-1 for none; then the graph is empty)."""
+def _grid(position: np.ndarray, radius: float, cx: np.ndarray, cy: np.ndarray) -> tuple[int, int, int]:
+    """Each robot's cell column into `cx` and row into `cy` (`_cells`), the cells a hair wider than
+    `radius` (wider where the team's extent would need more than about 4 n cells); returns the
+    largest column and row and the first robot with a coordinate that is not finite (-1 for none;
+    then nothing is written)."""
     n = len(position)
-    order, xs, ys, cell, start, ny, bad = _sorted_by_cell(position, radius)
-    indptr, at = np.zeros(n + 1, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    x0, y0, x1, y1, bad = _bounds(position)
     if bad >= 0:
-        return indptr, np.empty(0, dtype=np.int64), bad
-    r2 = radius * radius
-    _links(xs, ys, cell, start, ny, order, r2, at, np.empty(0, dtype=np.int64), False)
-    _row_starts(order, at, indptr)
-    out = np.empty(indptr[-1], dtype=np.int64)
-    _links(xs, ys, cell, start, ny, order, r2, at, out, True)
-    _sort_rows(out, indptr)
-    return indptr, out, -1
+        return 0, 0, bad
+    span = max(x1 - x0, y1 - y0)
+    # a hair wider than R, so that rounding the quotients cannot put two robots R apart two cells apart
+    h = max(radius * (1.0 + 1e-9), span / max(1.0, np.sqrt(4.0 * n)))
+    columns, rows = _cells(position, x0, y0, h, cx, cy)
+    return columns, rows, -1
 
 
 def nearest_in_cells(cells: Cells) -> float:
