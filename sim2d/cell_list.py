@@ -225,7 +225,8 @@ def _unsorted(position: np.ndarray, radius: float) -> tuple[Cells, np.ndarray, n
     """`by_cell`'s arrays before the robots are sorted into them (`start` zeros, the others
     unwritten), and each robot's cell column and row (from 1). They are numpy's, not a kernel's:
     numpy asks for 2 MiB pages for a large array, and a kernel's 4 KiB pages made a graph of 10^6
-    robots 4-9 % slower (a script, alternating trees)."""
+    robots 4-9 % slower (benchmarks/README.md, "The ideal unicycle and the cell list in fewer
+    calls, a period's recorded state compiled")."""
     n = len(position)
     cx, cy = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
     columns, rows, bad = _grid(position, radius, cx, cy)

@@ -132,8 +132,9 @@ def _move(position: np.ndarray, v: np.ndarray, cos: np.ndarray, sin: np.ndarray,
     its turn rate over the period, the heading's change wrapped to [-pi, pi] over T (`wrap`'s
     arithmetic), into `turn_rate`."""
     for i in range(len(v)):
-        for axis, along in ((0, cos[i]), (1, sin[i])):
-            step[i, axis] = T * v[i] * along
-            moved[i, axis] = position[i, axis] + step[i, axis]
+        step[i, 0] = T * v[i] * cos[i]
+        step[i, 1] = T * v[i] * sin[i]
+        moved[i, 0] = position[i, 0] + step[i, 0]
+        moved[i, 1] = position[i, 1] + step[i, 1]
         change = new[i] - old[i]
         turn_rate[i] = (change - TWO_PI * np.rint(change / TWO_PI)) / T
